@@ -1,0 +1,48 @@
+# Drill-string vibration pipeline. `make` alone lists the targets.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+NAME ?= smoke
+JOBS ?= 2
+SQL ?= SELECT status, count(*) AS runs FROM runs GROUP BY status
+
+.DEFAULT_GOAL := help
+.PHONY: help venv test check paper study report query bench clean
+
+help:  ## list the targets
+	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+venv: $(STAMP)  ## create .venv and install the package (editable, with dev extras)
+
+test: $(STAMP)  ## run the test suite
+	$(PY) -m pytest -q
+
+check: $(STAMP)  ## ruff and mypy
+	$(PY) -m ruff check pipeline tests bench
+	$(PY) -m mypy pipeline
+
+paper: $(STAMP)  ## the reference study's three experiments -> results/paper/
+	$(PY) -m pipeline paper --out results/paper
+
+study: $(STAMP)  ## run studies/$(NAME).yaml and build its report
+	$(PY) -m pipeline study $(NAME) --jobs $(JOBS)
+	$(PY) -m pipeline report $(NAME)
+
+report: $(STAMP)  ## build results/$(NAME)/report.html and report.pdf
+	$(PY) -m pipeline report $(NAME)
+
+query: $(STAMP)  ## SQL over a study's tables: make query NAME=freq_sweep SQL="..."
+	$(PY) -m pipeline query $(NAME) "$(SQL)"
+
+bench: $(STAMP)  ## benchmarks -> bench/results/*.json
+	$(PY) -m bench
+
+clean:  ## remove the virtual environment and caches
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

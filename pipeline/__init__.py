@@ -1,0 +1,1 @@
+"""Drill-string vibration simulator and parametric-study pipeline."""

@@ -1,0 +1,28 @@
+"""Helpers shared by the sub-commands: ``--set NAME=VALUE`` parsing."""
+
+from __future__ import annotations
+
+import argparse
+
+from pipeline.errors import ParameterError
+
+
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a parameter by its dotted name (repeatable), e.g. rock.wob_kn=100",
+    )
+
+
+def parse_overrides(items: list[str]) -> dict[str, str]:
+    overrides: dict[str, str] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ParameterError(f"--set expects NAME=VALUE, got {item!r}")
+        overrides[name.strip()] = value.strip()
+    return overrides

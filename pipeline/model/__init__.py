@@ -1,0 +1,1 @@
+"""Coupled axial-torsional drill-string model (numpy and scipy only)."""

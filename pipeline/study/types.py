@@ -1,0 +1,47 @@
+"""What a validated study is: its runs, fully resolved, and how to store and report them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pipeline.model.parameters import ModelParams
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a study.
+
+    ``overrides`` holds, under dotted names, every parameter the study sets in
+    ``base`` or varies, with the value of this run (already coerced to the
+    parameter's type); ``params`` is the fully resolved, validated model.
+    ``run_id`` is the hash of ``params`` (all parameters) and the model version.
+    """
+
+    run_id: str
+    overrides: dict[str, float | int | str]
+    params: ModelParams
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """A stability map the report draws: two varied axes."""
+
+    x: str
+    y: str
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A study definition after validation and expansion."""
+
+    name: str
+    description: str
+    path: Path | None  #: the YAML file it came from
+    source_text: str  #: the YAML as read, stored beside the results
+    base: dict[str, float | int | str]
+    axes: dict[str, tuple[float | int | str, ...]]  #: every varied parameter and its values
+    runs: tuple[RunSpec, ...]
+    timeseries: bool = True  #: store decimated time histories of every run
+    timeseries_dt_s: float = 0.1
+    maps: tuple[MapSpec, ...] = field(default_factory=tuple)
