@@ -1,0 +1,181 @@
+"""Global matrices of the string, its end bodies, damping, and the static configuration.
+
+Axial and torsional fields are uncoupled inside the tube, so each is its own
+tridiagonal block on nodes ``0 … N`` (node 0 the top drive, node N the bit).
+The axial block is reduced by locking the bit's axial dof (spec §5), leaving
+``N`` axial and ``N + 1`` torsional dofs: ``2(N + 1) − 1`` in all.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from pipeline.model.elements import element_gravity_load, element_mass, element_stiffness
+from pipeline.model.parameters import ModelParams
+from pipeline.model.tridiagonal import Tridiagonal, assemble_tridiagonal
+
+
+@dataclass(frozen=True)
+class Block:
+    """One field's linear system ``M q̈ + D q̇ + K q`` (all tridiagonal)."""
+
+    mass: Tridiagonal
+    stiffness: Tridiagonal
+    damping: Tridiagonal
+    alpha_1_s: float  #: Rayleigh mass coefficient α [1/s]
+    beta_s: float  #: Rayleigh stiffness coefficient β [s]
+
+
+@dataclass(frozen=True)
+class StringAssembly:
+    """The assembled drill string around its static configuration.
+
+    ``axial_full`` keeps the bit row (needed for the reaction-force WOB);
+    ``axial`` is the reduced block with the bit's axial dof locked.
+    """
+
+    params: ModelParams
+    element_length_m: float
+    axial_full: Block
+    axial: Block
+    torsion: Block
+    gravity_load_n: np.ndarray  #: (N + 1,) axial nodal weights, bit included [N]
+    static_displacement_m: np.ndarray  #: (N + 1,) u_s with u_s(0) = 0 [m]
+    static_hook_load_n: float  #: upward hook load at rest: suspended weight − WOB [N]
+    suspended_weight_n: float  #: string plus bit [N]
+
+    @property
+    def n_elements(self) -> int:
+        return self.params.string.n_elements
+
+    @property
+    def n_axial(self) -> int:
+        return self.axial.mass.size
+
+    @property
+    def n_torsion(self) -> int:
+        return self.torsion.mass.size
+
+
+def _field_matrices(
+    inertia_per_length: float, rigidity: float, n_elements: int, h: float, lumped: bool
+) -> tuple[Tridiagonal, Tridiagonal]:
+    mass_e = np.broadcast_to(element_mass(inertia_per_length, h, lumped), (n_elements, 2, 2))
+    stiff_e = np.broadcast_to(element_stiffness(rigidity, h), (n_elements, 2, 2))
+    return assemble_tridiagonal(np.asarray(mass_e)), assemble_tridiagonal(np.asarray(stiff_e))
+
+
+def _with_end_bodies(mass: Tridiagonal, top: float, bit: float) -> Tridiagonal:
+    diag = mass.diag.copy()
+    diag[0] += top
+    diag[-1] += bit
+    return Tridiagonal(diag, mass.off.copy())
+
+
+def flexible_frequencies(
+    mass: Tridiagonal, stiffness: Tridiagonal, count: int, skip_rigid: bool
+) -> np.ndarray:
+    """The lowest ``count`` natural frequencies [rad/s] of ``K φ = ω² M φ``.
+
+    With ``skip_rigid`` the lowest mode (the rigid rotation of a free–free
+    block) is dropped. Fewer values are returned when the block has fewer modes.
+    """
+    first = 1 if skip_rigid else 0
+    last = min(first + count, mass.size) - 1
+    if last < first:
+        return np.empty(0)
+    eigenvalues = scipy.linalg.eigh(
+        stiffness.to_dense(),
+        mass.to_dense(),
+        eigvals_only=True,
+        subset_by_index=[first, last],
+    )
+    return np.sqrt(np.clip(eigenvalues, 0.0, None))
+
+
+def damping_coefficients(
+    model: str, ratio: float, frequencies_rad_s: np.ndarray
+) -> tuple[float, float]:
+    """Rayleigh ``(α, β)`` giving damping ratio ``ratio`` on the given flexible modes.
+
+    ``rayleigh``: ζ on the first two modes (on the single mode when only one
+    exists, split equally between the two terms); ``stiffness``: ``α = 0`` and
+    ζ on the first mode.
+    """
+    if ratio == 0.0 or frequencies_rad_s.size == 0:
+        return 0.0, 0.0
+    w1 = float(frequencies_rad_s[0])
+    if model == "stiffness":
+        return 0.0, 2.0 * ratio / w1
+    if frequencies_rad_s.size == 1:
+        return ratio * w1, ratio / w1
+    w2 = float(frequencies_rad_s[1])
+    return 2.0 * ratio * w1 * w2 / (w1 + w2), 2.0 * ratio / (w1 + w2)
+
+
+def _block(mass: Tridiagonal, stiffness: Tridiagonal, alpha: float, beta: float) -> Block:
+    return Block(mass, stiffness, mass.scaled_sum(alpha, stiffness, beta), alpha, beta)
+
+
+def assemble(params: ModelParams) -> StringAssembly:
+    """Assemble both fields for ``params`` and solve the static configuration (spec §4–5)."""
+    s = params.string
+    n = s.n_elements
+    h = s.length_m / n
+    lumped = s.mass_matrix == "lumped"
+    rho_a = s.density_kg_m3 * s.area_m2
+    rho_j = s.density_kg_m3 * s.polar_moment_m4
+
+    mass_a, stiff_a = _field_matrices(rho_a, s.youngs_modulus_pa * s.area_m2, n, h, lumped)
+    mass_t, stiff_t = _field_matrices(rho_j, s.shear_modulus_pa * s.polar_moment_m4, n, h, lumped)
+    mass_a = _with_end_bodies(mass_a, params.top_drive.mass_kg, params.bit.mass_kg)
+    mass_t = _with_end_bodies(mass_t, params.top_drive.inertia_kg_m2, params.bit.inertia_kg_m2)
+
+    mass_a_red, stiff_a_red = mass_a.leading(n), stiff_a.leading(n)
+    alpha_a, beta_a = damping_coefficients(
+        s.damping_model,
+        s.damping_ratio,
+        flexible_frequencies(mass_a_red, stiff_a_red, 2, skip_rigid=False),
+    )
+    alpha_t, beta_t = damping_coefficients(
+        s.damping_model,
+        s.damping_ratio,
+        flexible_frequencies(mass_t, stiff_t, 2, skip_rigid=True),
+    )
+
+    gravity = np.zeros(n + 1)
+    w = rho_a * s.gravity_m_s2
+    gravity[:-1] += element_gravity_load(w, h)[0]
+    gravity[1:] += element_gravity_load(w, h)[1]
+    gravity[-1] += params.bit.mass_kg * s.gravity_m_s2  # the top drive's weight is the derrick's
+    displacement = static_displacement(stiff_a, gravity, params.rock.wob_n)
+    weight = w * s.length_m + params.bit.mass_kg * s.gravity_m_s2
+
+    return StringAssembly(
+        params=params,
+        element_length_m=h,
+        axial_full=_block(mass_a, stiff_a, alpha_a, beta_a),
+        axial=_block(mass_a_red, stiff_a_red, alpha_a, beta_a),
+        torsion=_block(mass_t, stiff_t, alpha_t, beta_t),
+        gravity_load_n=gravity,
+        static_displacement_m=displacement,
+        static_hook_load_n=weight - params.rock.wob_n,
+        suspended_weight_n=weight,
+    )
+
+
+def static_displacement(stiffness: Tridiagonal, gravity_n: np.ndarray, wob_n: float) -> np.ndarray:
+    """Hanging string, top fixed, bit pushed up by ``wob_n``: solve ``K u = F`` with ``u_0 = 0``."""
+    load = gravity_n.copy()
+    load[-1] -= wob_n
+    inner = Tridiagonal(stiffness.diag[1:], stiffness.off[1:])
+    bands = np.zeros((3, inner.size))
+    bands[0, 1:] = inner.off
+    bands[1] = inner.diag
+    bands[2, :-1] = inner.off
+    u = np.zeros_like(load)
+    u[1:] = scipy.linalg.solve_banded((1, 1), bands, load[1:])
+    return u

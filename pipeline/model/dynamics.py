@@ -1,0 +1,241 @@
+"""First-order state-space form of the drill string, its Jacobian and its output quantities.
+
+State ``y = [v, φ, v̇, φ̇, p]``: axial displacements around the static
+configuration at nodes ``0 … N−1`` (the bit's axial dof is locked), twist
+angles at nodes ``0 … N``, their rates, and the penetration ``p`` [m].
+The axial block is linear and driven only by the top-drive force; it feeds the
+torsional block through the dynamic WOB (the bit-row reaction force, spec §5).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from pipeline.model.assembly import StringAssembly, assemble
+from pipeline.model.bit_rock import (
+    bit_torque,
+    bit_torque_derivatives,
+    rate_of_penetration,
+    rate_of_penetration_derivatives,
+)
+from pipeline.model.control import axial_top_force, drive_torque
+from pipeline.model.parameters import ModelParams
+from pipeline.model.tridiagonal import Tridiagonal
+
+#: Half-bandwidth kept of the inverse consistent mass in the Jacobian. Its entries
+#: decay like (2 − √3)^k ≈ 0.27^k away from the diagonal, so the dropped part is
+#: below 1e-11 of the kept one: the Jacobian is banded and exact to round-off.
+INVERSE_MASS_HALF_BANDWIDTH = 20
+
+
+class _MassSolver:
+    """Solves ``M x = b`` for a fixed tridiagonal mass, O(n) per solve."""
+
+    def __init__(self, mass: Tridiagonal) -> None:
+        self._lumped = not np.any(mass.off)
+        self._diag = mass.diag
+        self._lu = None if self._lumped else spla.splu(mass.to_sparse())
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self._lumped:
+            return b / (self._diag if b.ndim == 1 else self._diag[:, None])
+        assert self._lu is not None
+        return self._lu.solve(b)
+
+    def banded_inverse(self, half_bandwidth: int) -> sp.csr_matrix:
+        n = self._diag.size
+        if self._lumped:
+            return sp.diags(1.0 / self._diag, format="csr")
+        inverse = self.solve(np.eye(n))
+        rows, cols = np.indices((n, n))
+        inverse[np.abs(rows - cols) > half_bandwidth] = 0.0
+        return sp.csr_matrix(inverse)
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Index ranges of the state vector's parts."""
+
+    n_axial: int
+    n_torsion: int
+
+    @property
+    def size(self) -> int:
+        return 2 * (self.n_axial + self.n_torsion) + 1
+
+    @property
+    def axial(self) -> slice:
+        return slice(0, self.n_axial)
+
+    @property
+    def twist(self) -> slice:
+        return slice(self.n_axial, self.n_axial + self.n_torsion)
+
+    @property
+    def axial_rate(self) -> slice:
+        start = self.n_axial + self.n_torsion
+        return slice(start, start + self.n_axial)
+
+    @property
+    def twist_rate(self) -> slice:
+        start = 2 * self.n_axial + self.n_torsion
+        return slice(start, start + self.n_torsion)
+
+    @property
+    def penetration(self) -> int:
+        return self.size - 1
+
+
+class DrillStringODE:
+    """Right-hand side ``ẏ = f(t, y)``, its banded Jacobian and the derived outputs."""
+
+    def __init__(self, params: ModelParams, assembly: StringAssembly | None = None) -> None:
+        self.params = params
+        self.assembly = assembly if assembly is not None else assemble(params)
+        a = self.assembly
+        self.layout = StateLayout(a.n_axial, a.n_torsion)
+        self._axial_mass = _MassSolver(a.axial.mass)
+        self._torsion_mass = _MassSolver(a.torsion.mass)
+        # Bit row of the full axial equations, coupling node N − 1 to the locked bit dof.
+        self._bit_row_mass = float(a.axial_full.mass.off[-1])
+        self._bit_row_damping = float(a.axial_full.damping.off[-1])
+        self._bit_row_stiffness = float(a.axial_full.stiffness.off[-1])
+        self._wob_static_n = params.rock.wob_n
+        self._jacobian_constant: sp.csr_matrix | None = None
+
+    # ----------------------------------------------------------------- state
+    def initial_state(self) -> np.ndarray:
+        """Static configuration, no twist, every node turning at ``simulation.initial_rpm``."""
+        y0 = np.zeros(self.layout.size)
+        y0[self.layout.twist_rate] = self.params.simulation.initial_rad_s
+        return y0
+
+    def wob_n(self, y: np.ndarray, axial_acceleration: np.ndarray) -> np.ndarray:
+        """Dynamic WOB [N], compression positive: minus the reaction at the locked bit dof."""
+        lay = self.layout
+        v_last = y[lay.axial.stop - 1]
+        vd_last = y[lay.axial_rate.stop - 1]
+        return self._wob_static_n - (
+            self._bit_row_mass * axial_acceleration[-1]
+            + self._bit_row_damping * vd_last
+            + self._bit_row_stiffness * v_last
+        )
+
+    def axial_acceleration(self, t: np.ndarray | float, y: np.ndarray) -> np.ndarray:
+        """``v̈`` of shape (n_axial,) or (n_axial, m) for states of shape (n,) or (n, m)."""
+        lay, blk = self.layout, self.assembly.axial
+        v, vd = y[lay.axial], y[lay.axial_rate]
+        force = -blk.stiffness.matvec(v) - blk.damping.matvec(vd)
+        force[0] += axial_top_force(t, vd[0], self.params.top_drive, self.params.excitation)
+        return self._axial_mass.solve(force)
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """``ẏ`` at time ``t`` [s]."""
+        p, lay, blk = self.params, self.layout, self.assembly.torsion
+        vdd = self.axial_acceleration(t, y)
+        wob = float(self.wob_n(y, vdd))
+        phi, phid = y[lay.twist], y[lay.twist_rate]
+        w = float(phid[-1])
+        torque = -blk.stiffness.matvec(phi) - blk.damping.matvec(phid)
+        torque[0] += float(drive_torque(t, phi[0], phid[0], p.top_drive))
+        torque[-1] -= float(bit_torque(w, wob, p.rock))
+        dydt = np.empty_like(y)
+        dydt[lay.axial] = y[lay.axial_rate]
+        dydt[lay.twist] = phid
+        dydt[lay.axial_rate] = vdd
+        dydt[lay.twist_rate] = self._torsion_mass.solve(torque)
+        dydt[lay.penetration] = float(rate_of_penetration(w, wob, p.rock))
+        return dydt
+
+    # --------------------------------------------------------------- jacobian
+    def _constant_jacobian(self) -> sp.csr_matrix:
+        if self._jacobian_constant is None:
+            lay, p = self.layout, self.params
+            bw = INVERSE_MASS_HALF_BANDWIDTH
+            inv_a = self._axial_mass.banded_inverse(bw)
+            inv_t = self._torsion_mass.banded_inverse(bw)
+            na, nt = lay.n_axial, lay.n_torsion
+            e0_a = sp.csr_matrix(([1.0], ([0], [0])), shape=(na, na))
+            e0_t = sp.csr_matrix(([1.0], ([0], [0])), shape=(nt, nt))
+            ax, tor = self.assembly.axial, self.assembly.torsion
+            blocks = [[None] * 5 for _ in range(5)]
+            blocks[0][2] = sp.identity(na)
+            blocks[1][3] = sp.identity(nt)
+            blocks[2][0] = -(inv_a @ ax.stiffness.to_sparse())
+            blocks[2][2] = -(inv_a @ (ax.damping.to_sparse() + p.top_drive.kd * e0_a))
+            blocks[3][1] = -(inv_t @ (tor.stiffness.to_sparse() + p.top_drive.ki * e0_t))
+            blocks[3][3] = -(inv_t @ (tor.damping.to_sparse() + p.top_drive.kp * e0_t))
+            blocks[4][4] = sp.csr_matrix((1, 1))
+            self._jacobian_constant = sp.bmat(blocks, format="csr")
+            self._inverse_torsion_last_column = inv_t[:, [nt - 1]].toarray().ravel()
+        return self._jacobian_constant
+
+    def jacobian(self, t: float, y: np.ndarray) -> sp.csr_matrix:
+        """Banded ``∂f/∂y``: constant linear part plus the bit's nonlinear rank-one terms."""
+        lay, rock = self.layout, self.params.rock
+        constant = self._constant_jacobian()
+        vdd = self.axial_acceleration(t, y)
+        wob = float(self.wob_n(y, vdd))
+        w = float(y[lay.twist_rate.stop - 1])
+        # ∂WOB/∂(v, v̇): through v̈_{N−1} (a row of the constant part) and directly.
+        states = np.r_[np.arange(lay.axial.start, lay.axial.stop),
+                       np.arange(lay.axial_rate.start, lay.axial_rate.stop)]
+        acc_row = constant[lay.axial_rate.stop - 1][:, states].toarray().ravel()
+        d_wob = -self._bit_row_mass * acc_row
+        d_wob[lay.n_axial - 1] -= self._bit_row_stiffness
+        d_wob[-1] -= self._bit_row_damping
+        dt_dw, dt_dwob = bit_torque_derivatives(w, wob, rock)
+        drop_dw, drop_dwob = rate_of_penetration_derivatives(w, wob, rock)
+        row_cols = np.r_[states, lay.twist_rate.stop - 1]
+        torque_row = np.r_[dt_dwob * d_wob, dt_dw]
+        rop_row = np.r_[drop_dwob * d_wob, drop_dw]
+        column = -self._inverse_torsion_last_column
+        rows_t = np.nonzero(column)[0]
+        outer = np.outer(column[rows_t], torque_row)
+        rr = np.repeat(rows_t + lay.twist_rate.start, row_cols.size)
+        cc = np.tile(row_cols, rows_t.size)
+        r_all = np.r_[rr, np.full(row_cols.size, lay.penetration)]
+        c_all = np.r_[cc, row_cols]
+        v_all = np.r_[outer.ravel(), rop_row]
+        update = sp.csr_matrix((v_all, (r_all, c_all)), shape=constant.shape)
+        return constant + update
+
+    # ---------------------------------------------------------------- outputs
+    def outputs(self, t_s: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
+        """Reported histories (user units) for states of shape (n, m) at times ``t_s`` (m,)."""
+        p, lay = self.params, self.layout
+        rad_s_to_rpm = 30.0 / np.pi
+        vdd = self.axial_acceleration(t_s, states)
+        wob = self.wob_n(states, vdd)
+        top_angle, top_speed = states[lay.twist.start], states[lay.twist_rate.start]
+        bit_angle, bit_speed = states[lay.twist.stop - 1], states[lay.twist_rate.stop - 1]
+        top_force = axial_top_force(t_s, states[lay.axial_rate.start], p.top_drive, p.excitation)
+        return {
+            "t_s": np.asarray(t_s, dtype=float),
+            "top_rpm": top_speed * rad_s_to_rpm,
+            "bit_rpm": bit_speed * rad_s_to_rpm,
+            "top_angle_rad": top_angle,
+            "bit_angle_rad": bit_angle,
+            "torque_top_knm": drive_torque(t_s, top_angle, top_speed, p.top_drive) / 1e3,
+            "tob_knm": bit_torque(bit_speed, wob, p.rock) / 1e3,
+            "wob_kn": wob / 1e3,
+            "hook_kn": (self.assembly.static_hook_load_n - top_force) / 1e3,
+            "rop_m_h": rate_of_penetration(bit_speed, wob, p.rock) * 3600.0,
+            "penetration_m": states[lay.penetration],
+        }
+
+    def energy_j(self, y: np.ndarray) -> float:
+        """Kinetic plus strain energy of both blocks around the static configuration [J]."""
+        lay, a = self.layout, self.assembly
+        v, vd = y[lay.axial], y[lay.axial_rate]
+        phi, phid = y[lay.twist], y[lay.twist_rate]
+        return 0.5 * float(
+            vd @ a.axial.mass.matvec(vd)
+            + v @ a.axial.stiffness.matvec(v)
+            + phid @ a.torsion.mass.matvec(phid)
+            + phi @ a.torsion.stiffness.matvec(phi)
+        )
