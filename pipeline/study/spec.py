@@ -1,0 +1,377 @@
+"""Study definitions: strict YAML → :class:`~pipeline.study.types.StudySpec`.
+
+A study file (``studies/<name>.yaml``) has the top-level keys
+
+- ``name`` (required): a slug ``[a-z0-9_-]+``; it names the results folder. It may
+  differ from the file stem (a copy of a file can be run under its own name).
+- ``description``: free text.
+- ``base``: dotted parameter → one value, applied to every run.
+- ``grid``: dotted parameter → axis (see :mod:`pipeline.study.expand` for the forms);
+  the runs are the Cartesian product, in YAML order, the last axis varying fastest.
+- ``zip``: axes of equal length that vary together; combined with ``grid`` as a product.
+- ``sample``: a seeded Sobol or Latin-hypercube design (``method``, ``n``, ``seed``,
+  ``ranges``); combined with the other points as a product.
+- ``outputs``: ``timeseries`` (bool, default true), ``timeseries_dt_s`` (default 0.1).
+- ``report``: ``maps``, a list of ``{x: axis, y: axis}`` over numeric varied parameters.
+
+Runs are ordered grid, then zip, then sample (the sample index varies fastest). A
+parameter may be set in one section only. No axes at all means one run of ``base``.
+Every run's :class:`~pipeline.model.parameters.ModelParams` is built here, so a bad
+value fails before any run starts. Every problem is a one-line
+:class:`~pipeline.errors.StudySpecError` naming the file, the key path and what is allowed.
+Duplicate YAML keys are errors too (``yaml.safe_load`` would keep the last silently).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pipeline.errors import ParameterError, StudySpecError
+from pipeline.model.parameters import GROUPS, ParameterSpec, build_params
+from pipeline.study._problem import SpecProblem, check_keys, mapping
+from pipeline.study.expand import (
+    Point,
+    Value,
+    coerce,
+    grid_points,
+    number,
+    parse_axis,
+    parse_sample,
+    product_points,
+    sample_points,
+    spec_for,
+    zip_points,
+)
+from pipeline.study.hashing import run_id_for
+from pipeline.study.types import MapSpec, RunSpec, StudySpec
+
+#: Valid top-level keys of a study file, in the order they are documented.
+TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "zip", "sample", "outputs", "report")
+OUTPUT_KEYS = ("timeseries", "timeseries_dt_s")
+REPORT_KEYS = ("maps",)
+MAP_KEYS = ("x", "y")
+DEFAULT_MAX_RUNS = 20_000
+
+_SLUG = re.compile(r"[a-z0-9_-]+")
+_DOTTED = re.compile(r"[a-z_]+\.[a-z0-9_]+")
+
+
+def available_studies(studies_dir: Path = Path("studies")) -> tuple[str, ...]:
+    """The study names (file stems) of ``studies_dir/*.yaml``, sorted."""
+    return tuple(sorted(p.stem for p in Path(studies_dir).glob("*.yaml")))
+
+
+def study_path(name_or_path: str | Path, studies_dir: Path = Path("studies")) -> Path:
+    """The file of a study: a path as given, or ``studies_dir / f"{name}.yaml"`` for a bare name."""
+    text = str(name_or_path)
+    looks_like_path = isinstance(name_or_path, Path) or "/" in text or "\\" in text
+    if looks_like_path or text.endswith((".yaml", ".yml")):
+        path = Path(name_or_path)
+        if path.is_file():
+            return path
+        if not looks_like_path and (Path(studies_dir) / text).is_file():
+            return Path(studies_dir) / text
+        raise StudySpecError(f"{path}: no such study file")
+    path = Path(studies_dir) / f"{text}.yaml"
+    if path.is_file():
+        return path
+    available = available_studies(studies_dir)
+    close = difflib.get_close_matches(text, available, n=1)
+    hint = f" (did you mean {close[0]}?)" if close else ""
+    listed = ", ".join(available) if available else "none"
+    raise StudySpecError(f"unknown study {text!r}{hint}; studies in {studies_dir}/: {listed}")
+
+
+def load_study(
+    name_or_path: str | Path,
+    *,
+    studies_dir: Path = Path("studies"),
+    max_runs: int = DEFAULT_MAX_RUNS,
+) -> StudySpec:
+    """Read, validate and expand a study file.
+
+    Parameters
+    ----------
+    name_or_path
+        A bare study name (``freq_sweep`` → ``studies_dir / "freq_sweep.yaml"``) or a path.
+    studies_dir
+        Where bare names are looked up.
+    max_runs
+        A study with more runs is refused (the CLI's ``--max-runs``).
+
+    Raises
+    ------
+    StudySpecError
+        On any problem, with the file, the key path and what is allowed in one line.
+    """
+    path = study_path(name_or_path, studies_dir)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise StudySpecError(f"{path}: cannot read the study file: {error}") from None
+    return parse_study(text, path=path, max_runs=max_runs)
+
+
+def parse_study(
+    text: str, *, path: Path | None = None, max_runs: int = DEFAULT_MAX_RUNS
+) -> StudySpec:
+    """Validate and expand the YAML ``text`` of a study (``path`` only labels messages)."""
+    label = str(path) if path is not None else "<study>"
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = " ".join(str(p) for p in (error.context, error.problem) if p)
+        raise _one_line(f"{label}: {where}invalid YAML: {problem}") from None
+    except yaml.YAMLError as error:
+        raise _one_line(f"{label}: invalid YAML: {error}") from None
+    try:
+        return _build(data, text, path, max_runs)
+    except SpecProblem as problem:
+        raise _one_line(f"{label}: {problem.key}: {problem.detail}") from None
+
+
+def _one_line(message: str) -> StudySpecError:
+    return StudySpecError(" ".join(message.split()))
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a key repeated in one mapping."""
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
+        seen: set[object] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+                seen.add(key)
+            except TypeError:  # an unhashable key: the base class reports it
+                continue
+            if duplicate:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+        return super().construct_mapping(node, deep=deep)
+
+
+def _parameter(name: object, value: object, key: str) -> ParameterSpec:
+    if str(name) in GROUPS and isinstance(value, Mapping):
+        example = f"{name}.{next(iter(value), 'field')}"
+        raise SpecProblem(key, f"parameters are written with dotted names, such as {example}")
+    return spec_for(name, key)
+
+
+class _Places:
+    """Which section sets each parameter, so that none is set twice."""
+
+    def __init__(self) -> None:
+        self.key_of: dict[str, str] = {}
+
+    def claim(self, name: str, key: str) -> None:
+        if name in self.key_of:
+            raise SpecProblem(
+                key,
+                f"`{name}` is already set at {self.key_of[name]}; a parameter may appear in "
+                "only one of base, grid, zip, sample",
+            )
+        self.key_of[name] = key
+
+
+def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySpec:
+    if not isinstance(data, Mapping):
+        raise SpecProblem(
+            "top level", f"a study is a mapping with the keys {', '.join(TOP_LEVEL_KEYS)}"
+        )
+    check_keys(data, TOP_LEVEL_KEYS, "", what="top-level key")
+    name = _name(data)
+    description = data.get("description", "")
+    if description is None:
+        description = ""
+    if not isinstance(description, str):
+        raise SpecProblem("description", f"expected text, got {description!r}")
+
+    places = _Places()
+    base: dict[str, Value] = {}
+    for pname, raw in mapping(data.get("base"), "base").items():
+        key = f"base.{pname}"
+        spec = _parameter(pname, raw, key)
+        if isinstance(raw, list | Mapping):
+            raise SpecProblem(key, "base takes one value per parameter; put axes in grid: or zip:")
+        places.claim(spec.name, key)
+        base[spec.name] = coerce(spec, raw, key)
+
+    grid = _axes(data, "grid", places, max_runs)
+    for pname, values in grid.items():
+        seen: set[Value] = set()
+        for i, value in enumerate(values):
+            if value in seen:
+                raise SpecProblem(f"grid.{pname}[{i}]", f"value {value!r} appears more than once")
+            seen.add(value)
+    zipped = _axes(data, "zip", places, max_runs)
+    lengths = {pname: len(values) for pname, values in zipped.items()}
+    if len(set(lengths.values())) > 1:
+        listed = ", ".join(f"{p}: {n}" for p, n in lengths.items())
+        raise SpecProblem("zip", f"zip axes must have equal lengths, got {listed}")
+    design = None
+    if data.get("sample") is not None:
+        design = parse_sample(data["sample"], "sample", max_runs)
+        for pname in design.ranges:
+            places.claim(pname, f"sample.ranges.{pname}")
+
+    sizes = [len(v) for v in grid.values()]
+    sizes += [next(iter(lengths.values()))] if zipped else []
+    sizes += [design.n] if design else []
+    total = math.prod(sizes)
+    if total > max_runs:
+        section = "grid" if grid else "zip" if zipped else "sample"
+        raise SpecProblem(
+            section,
+            f"the study has {' x '.join(map(str, sizes))} = {total} runs, more than the limit "
+            f"of {max_runs} (raise it with --max-runs)",
+        )
+
+    points = product_points(
+        grid_points(grid) if grid else None,
+        zip_points(zipped) if zipped else None,
+        sample_points(design) if design else None,
+    )
+    axes: dict[str, tuple[Value, ...]] = {}
+    for pname in places.key_of:
+        if pname not in base:
+            axes[pname] = tuple(dict.fromkeys(point[pname] for point in points))
+
+    timeseries, timeseries_dt_s = _outputs(data)
+    maps = _maps(data, axes)
+    runs = _runs(base, points, places.key_of, timeseries_dt_s if timeseries else None)
+    return StudySpec(
+        name=name,
+        description=description.strip(),
+        path=path,
+        source_text=text,
+        base=base,
+        axes=axes,
+        runs=runs,
+        timeseries=timeseries,
+        timeseries_dt_s=timeseries_dt_s,
+        maps=maps,
+    )
+
+
+def _name(data: Mapping[object, object]) -> str:
+    if "name" not in data:
+        raise SpecProblem("name", "missing; every study needs a name (a slug [a-z0-9_-]+)")
+    name = data["name"]
+    if not isinstance(name, str) or not _SLUG.fullmatch(name):
+        raise SpecProblem("name", f"must be a slug of a-z, 0-9, _ and -, got {name!r}")
+    return name
+
+
+def _axes(
+    data: Mapping[object, object], section: str, places: _Places, limit: int
+) -> dict[str, tuple[Value, ...]]:
+    axes: dict[str, tuple[Value, ...]] = {}
+    for pname, raw in mapping(data.get(section), section).items():
+        key = f"{section}.{pname}"
+        spec = _parameter(pname, raw, key)
+        places.claim(spec.name, key)
+        axes[spec.name] = parse_axis(spec.name, raw, key, limit)
+    return axes
+
+
+def _outputs(data: Mapping[object, object]) -> tuple[bool, float]:
+    section = mapping(data.get("outputs"), "outputs")
+    check_keys(section, OUTPUT_KEYS, "outputs")
+    timeseries = section.get("timeseries", True)
+    if not isinstance(timeseries, bool):
+        raise SpecProblem("outputs.timeseries", f"expected true or false, got {timeseries!r}")
+    dt_s = float(number(section.get("timeseries_dt_s", 0.1), "outputs.timeseries_dt_s"))
+    if dt_s <= 0:
+        raise SpecProblem("outputs.timeseries_dt_s", f"expected a number > 0, got {dt_s!r}")
+    return timeseries, dt_s
+
+
+def _maps(
+    data: Mapping[object, object], axes: Mapping[str, tuple[Value, ...]]
+) -> tuple[MapSpec, ...]:
+    section = mapping(data.get("report"), "report")
+    check_keys(section, REPORT_KEYS, "report")
+    raw_maps = section.get("maps") or []
+    if not isinstance(raw_maps, list):
+        raise SpecProblem("report.maps", "expected a list of {x: axis, y: axis}")
+    numeric = [p for p, values in axes.items() if not isinstance(values[0], str)]
+    allowed = ", ".join(numeric) if numeric else "none (this study varies no numeric parameter)"
+    maps: list[MapSpec] = []
+    for i, entry in enumerate(raw_maps):
+        key = f"report.maps[{i}]"
+        entry = mapping(entry, key, optional=False)
+        check_keys(entry, MAP_KEYS, key)
+        names: list[str] = []
+        for axis in MAP_KEYS:
+            value = entry.get(axis)
+            if value not in numeric:
+                raise SpecProblem(
+                    f"{key}.{axis}", f"{value!r} is not a numeric varied axis; allowed: {allowed}"
+                )
+            names.append(str(value))
+        if names[0] == names[1]:
+            raise SpecProblem(key, f"x and y must be different axes, got {names[0]} twice")
+        maps.append(MapSpec(x=names[0], y=names[1]))
+    return tuple(maps)
+
+
+def _runs(
+    base: dict[str, Value],
+    points: list[Point],
+    key_of: Mapping[str, str],
+    timeseries_dt_s: float | None,
+) -> tuple[RunSpec, ...]:
+    runs: list[RunSpec] = []
+    index_of: dict[str, int] = {}
+    for i, point in enumerate(points):
+        overrides = {**base, **point}
+        try:
+            params = build_params(overrides)
+        except ParameterError as error:
+            raise SpecProblem(
+                _blamed_key(str(error), key_of), f"{error} ({_describe(i, len(points), point)})"
+            ) from None
+        if timeseries_dt_s is not None and timeseries_dt_s < params.simulation.output_dt_s:
+            raise SpecProblem(
+                "outputs.timeseries_dt_s",
+                f"{timeseries_dt_s} is finer than simulation.output_dt_s "
+                f"({params.simulation.output_dt_s}); it must be at least that "
+                f"({_describe(i, len(points), point)})",
+            )
+        run_id = run_id_for(params)
+        if run_id in index_of:
+            first = index_of[run_id]
+            axis_keys = [k for k in key_of.values() if not k.startswith("base.")]
+            raise SpecProblem(
+                axis_keys[0].split(".")[0] if axis_keys else "base",
+                f"runs {first + 1} and {i + 1} have identical parameters "
+                f"({_describe(i, len(points), point)}); remove the repeated point",
+            )
+        index_of[run_id] = i
+        runs.append(RunSpec(run_id=run_id, overrides=overrides, params=params))
+    return tuple(runs)
+
+
+def _blamed_key(message: str, key_of: Mapping[str, str]) -> str:
+    """The key path of the first parameter a ParameterError names that the study sets."""
+    for name in _DOTTED.findall(message):
+        if name in key_of:
+            return key_of[name]
+    return next(iter(key_of.values()), "base")
+
+
+def _describe(i: int, n: int, point: Point) -> str:
+    values = ", ".join(f"{name}={value!r}" for name, value in point.items())
+    return f"run {i + 1} of {n}" + (f": {values}" if values else "")

@@ -1,0 +1,15 @@
+name: paper
+description: >
+  The reference study's three experiments (constant WOB; varying WOB at the
+  bit-speed oscillation frequency; varying WOB with axial velocity feedback),
+  each with both ROP laws, at the reference operating point (7 elements, 100 s).
+base:
+  simulation.duration_s: 100
+  string.n_elements: 7
+grid:
+  rock.rop_law: [linear, regularized]
+zip:                                    # experiment 1, 2, 3
+  excitation.amplitude_kn: [0, 25, 25]
+  top_drive.kd: [0, 0, 1.0e+4]          # N s/m
+  # ω_ex: set from experiment 1 (see README)
+  excitation.frequency_rad_s: [0.5, 0.5, 0.5]
