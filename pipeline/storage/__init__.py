@@ -1,0 +1,56 @@
+"""Results storage: ``results/<study>/`` parts, timeseries, summary and manifest."""
+
+from pipeline.storage.atomic import atomic_write_bytes, atomic_write_table, atomic_write_text
+from pipeline.storage.layout import (
+    ResultsNotFoundError,
+    part_files,
+    study_dir,
+    summary_path,
+    timeseries_files,
+)
+from pipeline.storage.maintenance import repair, retract, study_lock
+from pipeline.storage.manifest import read_manifest, write_manifest, write_study_file
+from pipeline.storage.parts import (
+    RUN_COLUMNS,
+    CorruptPartWarning,
+    completed_run_ids,
+    read_parts,
+    write_runs,
+)
+from pipeline.storage.summary import PROVENANCE_KEY, read_provenance, read_summary, write_summary
+from pipeline.storage.timeseries import (
+    TIMESERIES_COLUMNS,
+    decimate,
+    decimation_step,
+    read_timeseries,
+)
+
+__all__ = [
+    "PROVENANCE_KEY",
+    "RUN_COLUMNS",
+    "TIMESERIES_COLUMNS",
+    "CorruptPartWarning",
+    "ResultsNotFoundError",
+    "atomic_write_bytes",
+    "atomic_write_table",
+    "atomic_write_text",
+    "completed_run_ids",
+    "decimate",
+    "decimation_step",
+    "part_files",
+    "read_manifest",
+    "read_parts",
+    "read_provenance",
+    "read_summary",
+    "read_timeseries",
+    "repair",
+    "retract",
+    "study_dir",
+    "study_lock",
+    "summary_path",
+    "timeseries_files",
+    "write_manifest",
+    "write_runs",
+    "write_study_file",
+    "write_summary",
+]

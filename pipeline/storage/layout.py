@@ -1,0 +1,81 @@
+"""Where a study's results live: ``<results_root>/<study>/`` and the names inside it.
+
+::
+
+    results/<study>/
+        parts/part-<ns>-<pid>-<rand>.parquet       one row per finished run (the commit record)
+        timeseries/part-<ns>-<pid>-<rand>.parquet  decimated histories of the ok runs of the
+                                                   part of the same name
+        summary.parquet                            compaction of all parts, one row per run id
+        manifest.json                              provenance and counts of the last invocation
+        study.yaml                                 the study file as run
+
+A part file is the only record that a run finished; a timeseries file counts only
+while the part of the same name exists and only for the run ids listed there.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pipeline.errors import PipelineError
+
+PARTS_DIR = "parts"
+TIMESERIES_DIR = "timeseries"
+SUMMARY_FILE = "summary.parquet"
+MANIFEST_FILE = "manifest.json"
+STUDY_FILE = "study.yaml"
+LOCK_FILE = ".lock"
+
+#: Glob of committed part files (temporary and quarantined files never match it).
+PART_GLOB = "part-*.parquet"
+#: Suffix given to files that could not be read, so no reader looks at them again.
+CORRUPT_SUFFIX = ".corrupt"
+
+
+class ResultsNotFoundError(PipelineError, FileNotFoundError):
+    """A study has no stored results (or not the file asked for)."""
+
+
+def study_dir(results_root: Path | str, name: str) -> Path:
+    """The results directory of study ``name`` under ``results_root``.
+
+    Raises
+    ------
+    PipelineError
+        If ``name`` is empty or is not a plain directory name.
+    """
+    if not name or name in (".", "..") or "/" in name or "\\" in name:
+        raise PipelineError(f"study name must be a plain directory name, got {name!r}")
+    return Path(results_root) / name
+
+
+def parts_dir(directory: Path) -> Path:
+    return Path(directory) / PARTS_DIR
+
+
+def timeseries_dir(directory: Path) -> Path:
+    return Path(directory) / TIMESERIES_DIR
+
+
+def summary_path(directory: Path) -> Path:
+    return Path(directory) / SUMMARY_FILE
+
+
+def manifest_path(directory: Path) -> Path:
+    return Path(directory) / MANIFEST_FILE
+
+
+def study_file_path(directory: Path) -> Path:
+    return Path(directory) / STUDY_FILE
+
+
+def part_files(directory: Path) -> list[Path]:
+    """Committed part files, oldest first (their names start with a nanosecond clock)."""
+    return sorted(parts_dir(directory).glob(PART_GLOB))
+
+
+def timeseries_files(directory: Path) -> list[Path]:
+    """Timeseries files whose part exists, oldest first."""
+    parts = {p.name for p in part_files(directory)}
+    return [p for p in sorted(timeseries_dir(directory).glob(PART_GLOB)) if p.name in parts]

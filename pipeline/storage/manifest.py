@@ -1,0 +1,50 @@
+"""``manifest.json`` (provenance and counts) and ``study.yaml`` (the study as run)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from pipeline.errors import ResultsCorruptedError
+from pipeline.storage.atomic import atomic_write_text
+from pipeline.storage.layout import ResultsNotFoundError, manifest_path, study_file_path
+
+
+def write_manifest(directory: Path, manifest: Mapping[str, Any]) -> Path:
+    """Write ``manifest`` as indented JSON to ``manifest.json`` (atomically)."""
+    path = manifest_path(directory)
+    atomic_write_text(path, json.dumps(manifest, indent=2, default=str) + "\n")
+    return path
+
+
+def read_manifest(directory: Path) -> dict[str, Any]:
+    """The study's ``manifest.json``.
+
+    Raises
+    ------
+    ResultsNotFoundError
+        If the study has no manifest (never finished an invocation).
+    ResultsCorruptedError
+        If it is not a JSON object.
+    """
+    path = manifest_path(directory)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ResultsNotFoundError(f"no manifest at {path}; run the study first") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ResultsCorruptedError(f"{path} is not valid JSON: {error}") from error
+    if not isinstance(data, dict):
+        raise ResultsCorruptedError(f"{path} must hold a JSON object")
+    return data
+
+
+def write_study_file(directory: Path, source_text: str) -> Path:
+    """Store the study file as run in ``study.yaml`` (atomically)."""
+    path = study_file_path(directory)
+    atomic_write_text(path, source_text)
+    return path

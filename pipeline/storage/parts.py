@@ -1,0 +1,142 @@
+"""Run rows: small Parquet parts written as runs finish, read back deduplicated.
+
+A part holds one row per finished run: ``run_id``, ``status`` (``ok`` | ``failed``),
+``error`` (``""`` when ok), ``elapsed_s``, ``n_steps``, ``n_rhs``, then every parameter
+the study sets under its dotted name, then every metric. Writing the part is what
+marks its runs complete; the timeseries of those runs are written just before it
+under the same file name.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import time
+import warnings
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from pipeline.storage.atomic import atomic_write_table
+from pipeline.storage.layout import part_files, parts_dir, timeseries_dir
+from pipeline.storage.timeseries import timeseries_table
+
+#: The columns every part starts with, in this order.
+RUN_COLUMNS = ("run_id", "status", "error", "elapsed_s", "n_steps", "n_rhs")
+
+
+class CorruptPartWarning(UserWarning):
+    """A stored part could not be read; its runs count as not done."""
+
+
+def new_part_name() -> str:
+    """A unique part file name that sorts in creation order (nanosecond clock first)."""
+    return f"part-{time.time_ns():020d}-{os.getpid()}-{secrets.token_hex(4)}.parquet"
+
+
+def rows_table(rows: Sequence[Mapping[str, object]]) -> pa.Table:
+    """Rows (dicts) as a table; columns in order of first appearance, missing values null."""
+    for row in rows:
+        missing = [c for c in RUN_COLUMNS if c not in row]
+        if missing:
+            raise ValueError(f"run row lacks {', '.join(missing)}: {dict(row)!r}")
+    names = dict.fromkeys(RUN_COLUMNS)
+    for row in rows:
+        names.update(dict.fromkeys(row))
+    return pa.table({name: pa.array([row.get(name) for row in rows]) for name in names})
+
+
+def write_runs(
+    directory: Path,
+    rows: Sequence[Mapping[str, object]],
+    timeseries: Mapping[str, Mapping[str, np.ndarray]] | None = None,
+) -> Path:
+    """Commit finished runs: their histories first, then the part that lists them.
+
+    Parameters
+    ----------
+    directory
+        The study's results directory.
+    rows
+        One mapping per run with at least the :data:`RUN_COLUMNS` keys.
+    timeseries
+        ``run_id -> {column: array}`` of the (decimated) histories to store, or None.
+
+    Returns
+    -------
+    Path
+        The part file written.
+    """
+    if not rows:
+        raise ValueError("write_runs needs at least one row")
+    name = new_part_name()
+    table = rows_table(rows)
+    if timeseries:
+        atomic_write_table(timeseries_dir(directory) / name, timeseries_table(timeseries))
+    path = parts_dir(directory) / name
+    atomic_write_table(path, table)
+    return path
+
+
+def _read_table(path: Path, columns: Sequence[str] | None) -> pa.Table | None:
+    try:
+        table = pq.read_table(path, columns=list(columns) if columns else None)
+    except (OSError, pa.ArrowException, ValueError) as error:
+        warnings.warn(
+            f"ignoring unreadable part {path}: {error}; its runs count as not done",
+            CorruptPartWarning,
+            stacklevel=3,
+        )
+        return None
+    if "run_id" not in table.column_names:
+        warnings.warn(
+            f"ignoring part {path}: it has no run_id column", CorruptPartWarning, stacklevel=3
+        )
+        return None
+    return table
+
+
+def scan_parts(
+    directory: Path, columns: Sequence[str] | None = None
+) -> list[tuple[Path, pa.Table]]:
+    """Every readable part with its table, oldest first; unreadable ones warn and are skipped."""
+    found = []
+    for path in part_files(directory):
+        table = _read_table(path, columns)
+        if table is not None:
+            found.append((path, table))
+    return found
+
+
+def concat_tables(tables: Iterable[pa.Table]) -> pa.Table:
+    """Concatenate tables whose columns may differ (null-only columns take the others' type)."""
+    return pa.concat_tables(list(tables), promote_options="permissive")
+
+
+def read_parts(directory: Path, order: Sequence[str] | None = None) -> pd.DataFrame:
+    """All run rows from the readable parts, one per run id (the newest part wins).
+
+    Rows come in ``order`` (run ids, e.g. the study's) first, then any other stored
+    run ids sorted.
+    """
+    tables = [table for _, table in scan_parts(directory)]
+    if not tables:
+        return pd.DataFrame({c: pd.Series(dtype=object) for c in RUN_COLUMNS})
+    frame = concat_tables(tables).to_pandas()
+    frame = frame.drop_duplicates(subset="run_id", keep="last")
+    rank = {run_id: i for i, run_id in enumerate(order or ())}
+    frame["_rank"] = frame["run_id"].map(lambda r: rank.get(r, len(rank)))
+    frame = frame.sort_values(["_rank", "run_id"], kind="stable").drop(columns="_rank")
+    return frame.reset_index(drop=True)
+
+
+def completed_run_ids(directory: Path) -> set[str]:
+    """Run ids recorded in readable parts (ok or failed); unreadable parts are ignored."""
+    done: set[str] = set()
+    for _, table in scan_parts(directory, columns=["run_id"]):
+        done.update(table.column("run_id").to_pylist())
+    return done

@@ -1,0 +1,74 @@
+"""``summary.parquet``: every part compacted into one row per run id, with provenance."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from pipeline.errors import ResultsCorruptedError
+from pipeline.storage.atomic import atomic_write_table
+from pipeline.storage.layout import ResultsNotFoundError, summary_path
+from pipeline.storage.parts import read_parts
+
+#: Key of the provenance JSON in the summary's Parquet key-value metadata.
+PROVENANCE_KEY = b"pipeline.provenance"
+
+
+def write_summary(
+    directory: Path, provenance: Mapping[str, Any], order: Sequence[str] | None = None
+) -> pd.DataFrame:
+    """Compact the parts into ``summary.parquet`` (atomically) and return its rows.
+
+    Rows are deduplicated and ordered as by :func:`~pipeline.storage.parts.read_parts`;
+    ``provenance`` is stored as JSON under :data:`PROVENANCE_KEY` in the file's
+    key-value metadata.
+    """
+    table = pa.Table.from_pandas(read_parts(directory, order), preserve_index=False)
+    metadata = dict(table.schema.metadata or {})
+    metadata[PROVENANCE_KEY] = json.dumps(provenance, default=str).encode("utf-8")
+    table = table.replace_schema_metadata(metadata)
+    atomic_write_table(summary_path(directory), table)
+    return table.to_pandas()
+
+
+def _summary_file(directory: Path) -> Path:
+    path = summary_path(directory)
+    if not path.is_file():
+        raise ResultsNotFoundError(
+            f"no summary at {path}; run the study first (`pipeline study NAME`)"
+        )
+    return path
+
+
+def read_summary(directory: Path) -> pd.DataFrame:
+    """The study's run table (``summary.parquet``), one row per run id.
+
+    Raises
+    ------
+    ResultsNotFoundError
+        If there is no summary yet.
+    ResultsCorruptedError
+        If the summary cannot be read.
+    """
+    path = _summary_file(directory)
+    try:
+        return pq.read_table(path).to_pandas()
+    except (OSError, pa.ArrowException, ValueError) as error:
+        raise ResultsCorruptedError(f"cannot read {path}: {error}") from error
+
+
+def read_provenance(directory: Path) -> dict[str, Any]:
+    """The provenance stored in ``summary.parquet``'s metadata ({} if it has none)."""
+    path = _summary_file(directory)
+    try:
+        metadata = pq.read_schema(path).metadata or {}
+        raw = metadata.get(PROVENANCE_KEY)
+        return {} if raw is None else dict(json.loads(raw))
+    except (OSError, pa.ArrowException, ValueError) as error:
+        raise ResultsCorruptedError(f"cannot read the provenance of {path}: {error}") from error

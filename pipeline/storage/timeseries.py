@@ -1,0 +1,114 @@
+"""Decimated time histories: one Parquet dataset with a ``run_id`` column.
+
+Decimation keeps every k-th stored sample, ``k = round(timeseries_dt_s / output_dt_s)``
+(at least 1), so the kept values are exact samples of the simulation at multiples of
+its output step, never averages: a peak that falls between kept samples is not seen
+in the histories (the metrics are computed on the full-rate data before decimation).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from pipeline.errors import ResultsCorruptedError
+from pipeline.storage.layout import parts_dir, timeseries_files
+
+#: Columns of the stored histories (besides ``run_id``), in this order.
+TIMESERIES_COLUMNS = (
+    "t_s",
+    "top_rpm",
+    "bit_rpm",
+    "torque_top_knm",
+    "tob_knm",
+    "wob_kn",
+    "hook_kn",
+    "rop_m_h",
+    "penetration_m",
+)
+
+
+def decimation_step(output_dt_s: float, timeseries_dt_s: float) -> int:
+    """How many output samples one stored sample stands for (>= 1)."""
+    return max(1, round(timeseries_dt_s / output_dt_s))
+
+
+def decimate(
+    timeseries: Mapping[str, np.ndarray], output_dt_s: float, timeseries_dt_s: float
+) -> dict[str, np.ndarray]:
+    """Keep every k-th sample of the :data:`TIMESERIES_COLUMNS` histories (see module doc).
+
+    Parameters
+    ----------
+    timeseries
+        Histories sampled every ``output_dt_s`` [s], all of one length; extra keys are dropped.
+    output_dt_s, timeseries_dt_s
+        The simulation's output step and the wanted stored step [s].
+
+    Returns
+    -------
+    dict
+        ``column -> float64 array`` for each of :data:`TIMESERIES_COLUMNS` present.
+    """
+    step = decimation_step(output_dt_s, timeseries_dt_s)
+    return {
+        name: np.ascontiguousarray(np.asarray(timeseries[name], dtype=np.float64)[::step])
+        for name in TIMESERIES_COLUMNS
+        if name in timeseries
+    }
+
+
+def timeseries_table(histories: Mapping[str, Mapping[str, np.ndarray]]) -> pa.Table:
+    """``run_id -> {column: array}`` as one long table (``run_id`` then the columns)."""
+    run_ids: list[np.ndarray] = []
+    columns: dict[str, list[np.ndarray]] = {name: [] for name in TIMESERIES_COLUMNS}
+    for run_id, series in histories.items():
+        length = len(series["t_s"]) if "t_s" in series else len(next(iter(series.values()), []))
+        run_ids.append(np.full(length, run_id, dtype=object))
+        for name in TIMESERIES_COLUMNS:
+            values = series.get(name)
+            if values is None:
+                values = np.full(length, np.nan)
+            if len(values) != length:
+                raise ValueError(f"run {run_id}: {name} has {len(values)} samples, not {length}")
+            columns[name].append(np.asarray(values, dtype=np.float64))
+    data = {"run_id": pa.array(np.concatenate(run_ids) if run_ids else [], type=pa.string())}
+    for name, chunks in columns.items():
+        data[name] = pa.array(np.concatenate(chunks) if chunks else [], type=pa.float64())
+    return pa.table(data)
+
+
+def read_timeseries(directory: Path, run_ids: Sequence[str] | None = None) -> pd.DataFrame:
+    """The stored histories (``run_id``, ``t_s``, ...), optionally of some run ids only.
+
+    A timeseries file counts only while its part exists, and only for the run ids
+    that part lists (a writer killed in between leaves rows that are ignored here
+    and removed by the next run).
+
+    Raises
+    ------
+    ResultsCorruptedError
+        If a timeseries file or its part cannot be read.
+    """
+    wanted = None if run_ids is None else set(run_ids)
+    tables = []
+    for path in timeseries_files(directory):
+        part = parts_dir(directory) / path.name
+        try:
+            listed = set(pq.read_table(part, columns=["run_id"]).column("run_id").to_pylist())
+            keep = listed if wanted is None else listed & wanted
+            if not keep:
+                continue
+            tables.append(pq.read_table(path, filters=[("run_id", "in", sorted(keep))]))
+        except (OSError, pa.ArrowException, ValueError, KeyError) as error:
+            raise ResultsCorruptedError(f"cannot read timeseries file {path}: {error}") from error
+    if not tables:
+        empty = {"run_id": pd.Series(dtype=str)}
+        empty.update({c: pd.Series(dtype=float) for c in TIMESERIES_COLUMNS})
+        return pd.DataFrame(empty)
+    return pa.concat_tables(tables, promote_options="permissive").to_pandas()
