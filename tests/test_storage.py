@@ -83,7 +83,7 @@ def test_atomic_write_leaves_old_file_on_failure(tmp_path: Path) -> None:
 
 
 def test_atomic_write_is_invisible_until_replace(tmp_path: Path, monkeypatch) -> None:
-    """While the data is being written, only a hidden temp file exists; the target appears at once."""
+    """While data is written only a hidden temp file exists; the target appears at once."""
     target = tmp_path / "parts" / "part-1.parquet"
     seen: list[list[str]] = []
     real_replace = os.replace
@@ -133,7 +133,7 @@ def test_compaction_keeps_newest_row_per_run(tmp_path: Path) -> None:
 
 
 def test_provenance_in_parquet_metadata(tmp_path: Path) -> None:
-    """summary.parquet's key-value metadata holds the provenance JSON under b'pipeline.provenance'."""
+    """summary.parquet key-value metadata holds the provenance JSON (b"pipeline.provenance")."""
     write_runs(tmp_path, [_row("a", 1.0)])
     provenance = {"study": "s", "package_version": "0.1.0", "counts": {"ok": 1}}
     write_summary(tmp_path, provenance)
