@@ -130,6 +130,9 @@ def parse_study(
         mark = error.problem_mark or error.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         problem = " ".join(str(p) for p in (error.context, error.problem) if p)
+        start = error.context_mark
+        if start is not None and mark is not None and start.line != mark.line:
+            problem += f" (the construct started at line {start.line + 1})"
         raise _one_line(f"{label}: {where}invalid YAML: {problem}") from None
     except yaml.YAMLError as error:
         raise _one_line(f"{label}: invalid YAML: {error}") from None
