@@ -72,9 +72,21 @@ def atomic_write_text(path: Path | str, text: str) -> None:
 
 
 def atomic_write_table(path: Path | str, table: pa.Table) -> None:
-    """Write ``table`` as a Parquet file (zstd) to ``path`` atomically."""
+    """Write ``table`` as a Parquet file (zstd) to ``path`` atomically.
+
+    Float columns are stored byte-stream-split, not dictionary-encoded: dictionaries
+    of nearly unique doubles cost ten times the write time and compress worse.
+    """
+    floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
+    others = [f.name for f in table.schema if not pa.types.is_floating(f.type)]
     with atomic_open(path) as handle:
-        pq.write_table(table, handle, compression="zstd")
+        pq.write_table(
+            table,
+            handle,
+            compression="zstd",
+            use_dictionary=others,
+            use_byte_stream_split=floats or False,
+        )
 
 
 def remove_temp_files(directory: Path) -> list[Path]:

@@ -64,20 +64,23 @@ def decimate(
 
 
 def timeseries_table(histories: Mapping[str, Mapping[str, np.ndarray]]) -> pa.Table:
-    """``run_id -> {column: array}`` as one long table (``run_id`` then the columns)."""
-    run_ids: list[np.ndarray] = []
+    """``run_id -> {column: array}`` as one long table (``run_id`` then the columns).
+
+    A column a run lacks is stored as NaN; every column of a run must have one length.
+    """
+    ids = list(histories)
+    lengths = []
     columns: dict[str, list[np.ndarray]] = {name: [] for name in TIMESERIES_COLUMNS}
     for run_id, series in histories.items():
-        length = len(series["t_s"]) if "t_s" in series else len(next(iter(series.values()), []))
-        run_ids.append(np.full(length, run_id, dtype=object))
+        length = len(next(iter(series.values()))) if series else 0
+        lengths.append(length)
         for name in TIMESERIES_COLUMNS:
-            values = series.get(name)
-            if values is None:
-                values = np.full(length, np.nan)
+            values = np.asarray(series.get(name, np.full(length, np.nan)), dtype=np.float64)
             if len(values) != length:
                 raise ValueError(f"run {run_id}: {name} has {len(values)} samples, not {length}")
-            columns[name].append(np.asarray(values, dtype=np.float64))
-    data = {"run_id": pa.array(np.concatenate(run_ids) if run_ids else [], type=pa.string())}
+            columns[name].append(values)
+    owner = np.repeat(np.arange(len(ids)), lengths)
+    data = {"run_id": pa.array(ids, type=pa.string()).take(pa.array(owner, type=pa.int64()))}
     for name, chunks in columns.items():
         data[name] = pa.array(np.concatenate(chunks) if chunks else [], type=pa.float64())
     return pa.table(data)

@@ -1,0 +1,62 @@
+"""What produced a study's results: package, git commit, library versions, times."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import importlib.metadata
+import platform
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pipeline
+from pipeline.model.parameters import MODEL_VERSION
+
+PACKAGE = "drillstring-pipeline"
+
+
+def utc_now() -> str:
+    """The current time as ISO 8601 UTC, to the second (``2026-05-09T07:35:25Z``)."""
+    return _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+
+
+def _version(distribution: str) -> str | None:
+    try:
+        return importlib.metadata.version(distribution)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
+def _git(*args: str) -> str | None:
+    source = Path(pipeline.__file__).resolve().parent
+    try:
+        out = subprocess.run(
+            ["git", *args], cwd=source, capture_output=True, text=True, timeout=10, check=True
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip()
+
+
+def git_state() -> dict[str, Any]:
+    """``{"git_commit": sha or None, "git_dirty": bool or None}`` of the package source."""
+    commit = _git("rev-parse", "HEAD")
+    status = _git("status", "--porcelain", "--untracked-files=no") if commit else None
+    return {"git_commit": commit or None, "git_dirty": None if status is None else bool(status)}
+
+
+def environment() -> dict[str, Any]:
+    """Versions of the package, its model, Python and the numerical libraries."""
+    return {
+        "package": PACKAGE,
+        "package_version": _version(PACKAGE),
+        "model_version": MODEL_VERSION,
+        **git_state(),
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        **{
+            f"{name}_version": _version(name)
+            for name in ("numpy", "scipy", "pandas", "pyarrow", "joblib")
+        },
+    }

@@ -1,0 +1,205 @@
+"""One run's outcome as the runner stores it, and how a run becomes one (never raising)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pipeline.storage import decimate
+from pipeline.study.types import RunSpec
+
+#: ``simulate(params, *, time_limit_s) -> PointResult`` (see :mod:`pipeline.execution.point`).
+SimulateFn = Callable[..., Any]
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """A finished run: status, why it failed, cost, parameters set by the study, metrics.
+
+    ``timeseries`` holds the decimated histories of an ok run when the study keeps
+    them, else None.
+    """
+
+    run_id: str
+    status: str  #: "ok" | "failed"
+    error: str  #: "" when ok
+    elapsed_s: float
+    n_steps: int
+    n_rhs: int
+    overrides: dict[str, float | int | str]
+    metrics: dict[str, float | str | None]
+    timeseries: dict[str, np.ndarray] | None = field(default=None, compare=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def row(self) -> dict[str, object]:
+        """The stored row: run columns, then the study's parameters, then the metrics."""
+        return {
+            "run_id": self.run_id,
+            "status": self.status,
+            "error": self.error,
+            "elapsed_s": self.elapsed_s,
+            "n_steps": self.n_steps,
+            "n_rhs": self.n_rhs,
+            **self.overrides,
+            **self.metrics,
+        }
+
+
+def metric_names() -> tuple[str, ...] | None:
+    """:data:`pipeline.metrics.METRIC_NAMES`, or None while the metrics room has none."""
+    try:
+        from pipeline.metrics import METRIC_NAMES
+    except ImportError:
+        return None
+    return tuple(METRIC_NAMES)
+
+
+def failed_metrics() -> dict[str, float | str | None]:
+    """The metrics of a failed run (NaN, None for text), or {} if the names are unknown."""
+    try:
+        from pipeline.metrics import failed_metrics as metrics_of_failure
+    except ImportError:
+        return dict.fromkeys(metric_names() or (), None)
+    return dict(metrics_of_failure())
+
+
+def default_simulate() -> SimulateFn:
+    """The real simulation, imported only when a run needs it (in the worker)."""
+    from pipeline.execution.point import simulate_params
+
+    return simulate_params
+
+
+def _ordered_metrics(metrics: Mapping[str, Any]) -> dict[str, float | str | None]:
+    names = metric_names() or tuple(metrics)
+    ordered = {name: metrics.get(name) for name in names}
+    ordered.update({k: v for k, v in metrics.items() if k not in ordered})
+    return {
+        k: (float(v) if isinstance(v, np.floating | np.integer) else v) for k, v in ordered.items()
+    }
+
+
+def _non_finite(result: Any) -> str:
+    """Why an ok result cannot be trusted ("" if it can): NaN/inf histories, infinite metrics."""
+    for name, values in result.timeseries.items():
+        if not np.all(np.isfinite(np.asarray(values, dtype=float))):
+            return f"non-finite values in time series {name!r}"
+    for name, value in result.metrics.items():
+        if isinstance(value, float | np.floating) and math.isinf(value):
+            return f"non-finite metric {name!r} = {value}"
+    return ""
+
+
+def _failed(run: RunSpec, message: str, elapsed_s: float, n_steps: int = 0, n_rhs: int = 0):
+    return RunRecord(
+        run_id=run.run_id,
+        status="failed",
+        error=message or "failed (no message)",
+        elapsed_s=elapsed_s,
+        n_steps=n_steps,
+        n_rhs=n_rhs,
+        overrides=dict(run.overrides),
+        metrics=_ordered_metrics(failed_metrics()),
+    )
+
+
+def run_one(
+    run: RunSpec,
+    *,
+    time_limit_s: float | None = None,
+    simulate: SimulateFn | None = None,
+    keep_timeseries: bool = False,
+    timeseries_dt_s: float = 0.1,
+) -> RunRecord:
+    """Simulate one run and record it; never raises (except KeyboardInterrupt).
+
+    An exception, a solver failure, non-finite histories or metrics, and a run that
+    took longer than ``time_limit_s`` [s] all give a ``failed`` record whose
+    ``error`` says why (``"TimeoutError: run exceeded 600 s"``, ``"ValueError: ..."``).
+
+    Parameters
+    ----------
+    run
+        The run to simulate.
+    time_limit_s
+        Wall-clock budget passed to ``simulate`` (which stops itself) and checked after.
+    simulate
+        ``simulate(params, *, time_limit_s) -> PointResult``; default the real model.
+    keep_timeseries, timeseries_dt_s
+        Keep the histories of an ok run, decimated to ``timeseries_dt_s`` [s].
+    """
+    started = time.perf_counter()
+    try:
+        function = simulate if simulate is not None else default_simulate()
+        result = function(run.params, time_limit_s=time_limit_s)
+        elapsed_s = time.perf_counter() - started
+        n_steps, n_rhs = int(result.n_steps), int(result.n_rhs)
+        if result.status != "ok":
+            message = str(result.message) or f"solver status {result.status!r}"
+            return _failed(run, message, elapsed_s, n_steps, n_rhs)
+        if time_limit_s is not None and elapsed_s > time_limit_s:
+            return _failed(
+                run, f"TimeoutError: run exceeded {time_limit_s:g} s", elapsed_s, n_steps, n_rhs
+            )
+        problem = _non_finite(result)
+        if problem:
+            return _failed(run, problem, elapsed_s, n_steps, n_rhs)
+        histories = None
+        if keep_timeseries:
+            output_dt_s = run.params.simulation.output_dt_s
+            histories = decimate(result.timeseries, output_dt_s, timeseries_dt_s)
+        return RunRecord(
+            run_id=run.run_id,
+            status="ok",
+            error="",
+            elapsed_s=elapsed_s,
+            n_steps=n_steps,
+            n_rhs=n_rhs,
+            overrides=dict(run.overrides),
+            metrics=_ordered_metrics(result.metrics),
+            timeseries=histories,
+        )
+    except Exception as error:  # a failed run is a row, not a crash
+        message = f"{type(error).__name__}: {error}".rstrip(": ")
+        return _failed(run, message, time.perf_counter() - started)
+
+
+def run_chunk(
+    runs: list[RunSpec],
+    time_limit_s: float | None,
+    simulate: SimulateFn | None,
+    keep_timeseries: bool,
+    timeseries_dt_s: float,
+    stop_on_failure: bool = False,
+) -> list[RunRecord]:
+    """Run several runs in one worker task (amortizes the task overhead of fast runs).
+
+    With ``stop_on_failure`` the chunk ends after its first failed run.
+    """
+    function = simulate
+    if function is None:
+        try:
+            function = default_simulate()
+        except Exception:  # every run will record the import error
+            function = None
+    records = []
+    for run in runs:
+        record = run_one(
+            run,
+            time_limit_s=time_limit_s,
+            simulate=function,
+            keep_timeseries=keep_timeseries,
+            timeseries_dt_s=timeseries_dt_s,
+        )
+        records.append(record)
+        if stop_on_failure and not record.ok:
+            break
+    return records

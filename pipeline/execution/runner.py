@@ -1,0 +1,269 @@
+"""Running a study: every run once, in parallel, resumable, each failure a row.
+
+The parent process plans the runs, sends chunks of them to the workers and
+commits each finished chunk as one Parquet part (plus its timeseries) before it
+looks at the next, so a kill at any moment loses at most the chunks in flight and
+a rerun computes exactly the runs no part records. At the end the parts are
+compacted into ``summary.parquet`` and ``manifest.json`` says what ran.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+from pipeline.errors import PipelineError, SimulationError
+from pipeline.execution.backends import (
+    check_backend,
+    chunk_size,
+    chunks,
+    execution_context,
+    run_unordered,
+)
+from pipeline.execution.progress import Progress
+from pipeline.execution.provenance import environment, utc_now
+from pipeline.execution.records import RunRecord, SimulateFn, run_chunk, run_one
+from pipeline.storage import (
+    completed_run_ids,
+    repair,
+    retract,
+    study_dir,
+    study_lock,
+    write_manifest,
+    write_runs,
+    write_study_file,
+    write_summary,
+)
+from pipeline.study.types import RunSpec, StudySpec
+
+__all__ = ["RunRecord", "StudyOutcome", "run_one", "run_study"]
+
+#: Failure messages an outcome keeps for the command line to show.
+MAX_FAILURES_KEPT = 20
+
+
+@dataclass(frozen=True)
+class StudyOutcome:
+    """Counts of a study after one invocation (``ok + failed + pending == total``)."""
+
+    name: str
+    directory: Path
+    total: int  #: runs in the study
+    ok: int  #: stored ok runs of the study
+    failed: int  #: stored failed runs of the study
+    skipped: int  #: runs already stored before this invocation (resumed)
+    computed: int  #: runs computed by this invocation
+    elapsed_s: float
+    dry_run: bool = False
+    failures: tuple[tuple[str, str], ...] = ()  #: (run_id, error) of this invocation
+
+    @property
+    def pending(self) -> int:
+        """Runs not stored yet (after fail-fast, an interruption or a dry run)."""
+        return self.total - self.ok - self.failed
+
+    @property
+    def exit_status(self) -> int:
+        """0 if no run of the study failed, else 1."""
+        return 1 if self.failed else 0
+
+
+def _check_options(jobs: int, backend: str, scheduler: str | None, timeout: float | None) -> None:
+    if not isinstance(jobs, int) or jobs < 1:
+        raise PipelineError(f"--jobs must be an integer >= 1, got {jobs!r}")
+    check_backend(backend, scheduler)
+    if timeout is not None and not timeout > 0:
+        raise PipelineError(f"--run-timeout must be a number of seconds > 0, got {timeout!r}")
+
+
+def _values_text(values: tuple[Any, ...]) -> str:
+    shown = [f"{v:g}" if isinstance(v, float) else str(v) for v in values]
+    if len(shown) > 6:
+        shown = [*shown[:3], "…", *shown[-2:]]
+    return ", ".join(shown)
+
+
+def _dry_run(spec: StudySpec, directory: Path, force: bool, out: TextIO) -> StudyOutcome:
+    ids = {run.run_id for run in spec.runs}
+    done = 0 if force else len(completed_run_ids(directory) & ids)
+    print(f"[{spec.name}] {len(ids)} runs: {done} already done, {len(ids) - done} to run", file=out)
+    if spec.axes:
+        print("axes:", file=out)
+        for name, values in spec.axes.items():
+            print(f"  {name}: {len(values)} values ({_values_text(values)})", file=out)
+    else:
+        print("axes: none (one run of the base parameters)", file=out)
+    print(f"results: {directory}", file=out)
+    return StudyOutcome(spec.name, directory, len(ids), 0, 0, done, 0, 0.0, dry_run=True)
+
+
+def _commit(directory: Path, records: list[RunRecord]) -> None:
+    histories = {r.run_id: r.timeseries for r in records if r.timeseries is not None}
+    write_runs(directory, [r.row() for r in records], histories or None)
+
+
+def _execute(
+    spec: StudySpec,
+    todo: list[RunSpec],
+    directory: Path,
+    bar: Progress,
+    failures: list[tuple[str, str]],
+    *,
+    jobs: int,
+    backend: str,
+    scheduler: str | None,
+    fail_fast: bool,
+    run_timeout_s: float | None,
+    simulate: SimulateFn | None,
+) -> int:
+    """Run ``todo`` and commit each finished chunk; returns how many runs were computed."""
+    computed = 0
+    with execution_context(backend, jobs, scheduler) as workers:
+        size = chunk_size(len(todo), workers)
+        tasks = [
+            (chunk, run_timeout_s, simulate, spec.timeseries, spec.timeseries_dt_s, fail_fast)
+            for chunk in chunks(todo, size)
+        ]
+        results = run_unordered(run_chunk, tasks, workers)
+        try:
+            for records in results:
+                _commit(directory, records)
+                computed += len(records)
+                failed = [(r.run_id, r.error) for r in records if not r.ok]
+                failures.extend(failed[: max(0, MAX_FAILURES_KEPT - len(failures))])
+                bar.update(len(records), len(failed))
+                if fail_fast and failed:
+                    break
+        finally:
+            results.close()  # cancels the chunks not finished (fail-fast, interrupt, error)
+    return computed
+
+
+def run_study(
+    spec: StudySpec,
+    *,
+    results_root: Path = Path("results"),
+    jobs: int = 2,
+    backend: str = "loky",
+    scheduler: str | None = None,
+    force: bool = False,
+    dry_run: bool = False,
+    fail_fast: bool = False,
+    run_timeout_s: float | None = 600.0,
+    progress: bool = True,
+    simulate: SimulateFn | None = None,
+    out: TextIO | None = None,
+) -> StudyOutcome:
+    """Run every run of ``spec`` not stored yet under ``results_root/<name>/``.
+
+    Parameters
+    ----------
+    spec
+        The validated study.
+    results_root
+        Parent of the study's results directory.
+    jobs
+        Worker processes (loky), or workers of the local dask cluster.
+    backend
+        ``"loky"`` (joblib processes) or ``"dask"`` (``scheduler`` address, else a
+        ``LocalCluster`` started and closed for this call).
+    force
+        Forget the stored results of the study's runs and recompute them.
+    dry_run
+        Print the runs, how many are done and the axes to ``out``; run and write nothing.
+    fail_fast
+        Stop at the first failed run; what completed is stored.
+    run_timeout_s
+        Wall-clock limit of one run [s]; a longer run is recorded as failed.
+    progress
+        Report progress on stderr (a bar on a terminal, else a line every ~10 % or 30 s).
+    simulate
+        ``simulate(params, *, time_limit_s) -> PointResult``; default the real model.
+    out
+        Where a dry run prints (default stdout).
+
+    Returns
+    -------
+    StudyOutcome
+        Counts over the study's runs; ``exit_status`` is 0 without failed runs, else 1.
+
+    Raises
+    ------
+    PipelineError
+        Bad options, the study directory locked by another run, or the workers
+        lost (:class:`SimulationError`; what finished is stored, a rerun resumes).
+    """
+    _check_options(jobs, backend, scheduler, run_timeout_s)
+    directory = study_dir(results_root, spec.name)
+    if dry_run:
+        return _dry_run(spec, directory, force, out if out is not None else sys.stdout)
+    ids = [run.run_id for run in spec.runs]
+    started_utc, started = utc_now(), time.perf_counter()
+    failures: list[tuple[str, str]] = []
+    with study_lock(directory):
+        repair(directory)
+        write_study_file(directory, spec.source_text)
+        if force:
+            retract(directory, ids)
+        done = completed_run_ids(directory) & set(ids)
+        todo = [run for run in spec.runs if run.run_id not in done]
+        bar = Progress(spec.name, len(ids), len(done), enabled=progress)
+        computed, state = 0, "interrupted"
+        try:
+            if todo:
+                computed = _execute(
+                    spec, todo, directory, bar, failures, jobs=jobs, backend=backend,
+                    scheduler=scheduler, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
+                    simulate=simulate,
+                )  # fmt: skip
+            state = "finished"
+        except PipelineError:
+            raise
+        except Exception as error:
+            raise SimulationError(
+                f"execution stopped ({type(error).__name__}: {error}); the finished runs "
+                "are stored, rerun to resume"
+            ) from error
+        finally:
+            bar.close()
+            provenance: dict[str, Any] = {
+                "study": spec.name,
+                "study_file": None if spec.path is None else str(spec.path),
+                "started_utc": started_utc,
+                "finished_utc": utc_now(),
+                "backend": backend,
+                "scheduler": scheduler,
+                "jobs": jobs,
+                "force": force,
+                "fail_fast": fail_fast,
+                "run_timeout_s": run_timeout_s,
+                "state": state,
+                **environment(),
+            }
+            summary = write_summary(directory, provenance, order=ids)
+            stored = summary[summary["run_id"].isin(set(ids))]
+            ok = int((stored["status"] == "ok").sum())
+            failed = int((stored["status"] == "failed").sum())
+            counts = {
+                "total": len(ids),
+                "ok": ok,
+                "failed": failed,
+                "pending": len(ids) - ok - failed,
+                "skipped": len(done),
+                "computed": computed,
+            }
+            write_manifest(directory, {**provenance, "counts": counts})
+    return StudyOutcome(
+        name=spec.name,
+        directory=directory,
+        total=len(ids),
+        ok=ok,
+        failed=failed,
+        skipped=len(done),
+        computed=computed,
+        elapsed_s=time.perf_counter() - started,
+        failures=tuple(failures),
+    )

@@ -1,0 +1,94 @@
+"""A fast, deterministic stand-in for the simulation, and studies built on it.
+
+``fake_simulate`` behaves by ``rock.wob_kn``: 13 raises ValueError, 66 returns a
+failed status, 77 returns NaN histories, 99 sleeps 0.3 s (to overrun a short
+timeout), 3 raises KeyboardInterrupt; any other value succeeds with
+``rop_mean_m_h = wob / 10`` and histories of ``simulation.duration_s`` sampled
+every ``simulation.output_dt_s``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.model.parameters import ModelParams, build_params
+from pipeline.model.result import TIMESERIES_NAMES
+from pipeline.study.hashing import run_id_for
+from pipeline.study.types import RunSpec, StudySpec
+
+
+@dataclass(frozen=True)
+class FakeResult:
+    status: str
+    message: str
+    metrics: dict
+    timeseries: dict
+    params: ModelParams
+    wall_time_s: float
+    n_steps: int
+    n_rhs: int
+
+
+def fake_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> FakeResult:
+    wob = params.rock.wob_kn
+    if wob == 13:
+        raise ValueError("unlucky 13")
+    if wob == 3:
+        raise KeyboardInterrupt
+    if wob == 99:
+        time.sleep(0.3)
+    dt = params.simulation.output_dt_s
+    t = np.arange(round(params.simulation.duration_s / dt) + 1) * dt
+    series = {name: np.sin(t * (i + 1)) * wob for i, name in enumerate(TIMESERIES_NAMES)}
+    series["t_s"] = t
+    if wob == 77:
+        series["bit_rpm"] = series["bit_rpm"] * np.nan
+    if wob == 66:
+        nan = float("nan")
+        return FakeResult(
+            "failed",
+            "solver diverged",
+            {"rop_mean_m_h": nan, "regime": None},
+            series,
+            params,
+            0.0,
+            5,
+            7,
+        )
+    metrics = {
+        "rop_mean_m_h": wob / 10,
+        "bit_rpm_max": float(series["bit_rpm"].max()),
+        "regime": "steady" if wob < 150 else "stick-slip",
+    }
+    return FakeResult("ok", "", metrics, series, params, 0.0, len(t), 2 * len(t))
+
+
+def no_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> FakeResult:
+    raise AssertionError("a resumed study must not simulate anything")
+
+
+def make_spec(
+    wobs: list[float], name: str = "fake", *, timeseries: bool = True, duration_s: float = 2.0
+) -> StudySpec:
+    """A study varying ``rock.wob_kn`` over ``wobs`` (2 s runs, 0.01 s output)."""
+    runs = []
+    for wob in wobs:
+        overrides = {"rock.wob_kn": float(wob), "simulation.duration_s": duration_s}
+        params = build_params(overrides)
+        runs.append(RunSpec(run_id_for(params), overrides, params))
+    source = f"name: {name}\nbase:\n  simulation.duration_s: {duration_s}\n"
+    source += f"grid:\n  rock.wob_kn: {list(map(float, wobs))}\n"
+    return StudySpec(
+        name=name,
+        description="fake study",
+        path=None,
+        source_text=source,
+        base={"simulation.duration_s": duration_s},
+        axes={"rock.wob_kn": tuple(float(w) for w in wobs)},
+        runs=tuple(runs),
+        timeseries=timeseries,
+        timeseries_dt_s=0.1,
+    )
