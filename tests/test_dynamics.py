@@ -1,0 +1,163 @@
+"""State-space form (spec §4–7): layout, analytic Jacobian, damping ratios, time convergence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from pipeline.model.assembly import assemble, flexible_frequencies
+from pipeline.model.dynamics import DrillStringODE
+from pipeline.model.parameters import build_params
+from pipeline.model.simulate import simulate
+
+#: Everything that enters the Jacobian switched on.
+LOADED = {
+    "excitation.amplitude_kn": 25.0,
+    "excitation.frequency_rad_s": 1.1,
+    "top_drive.kd": 1e4,
+    "string.damping_ratio": 0.05,
+}
+
+
+def _random_state(ode: DrillStringODE, seed: int) -> np.ndarray:
+    """A drilling state: v ~ 1 mm, v̇ ~ 1 cm/s, φ ~ 1 rad, φ̇ = 5…15 rad/s (bit turning forwards,
+    WOB near 120 kN, so ROP > 0 and no clipping kink nearby)."""
+    rng = np.random.default_rng(seed)
+    lay = ode.layout
+    y = np.zeros(lay.size)
+    y[lay.axial] = rng.normal(0.0, 1e-3, lay.n_axial)
+    y[lay.axial_rate] = rng.normal(0.0, 1e-2, lay.n_axial)
+    y[lay.twist] = rng.normal(0.0, 1.0, lay.n_torsion)
+    y[lay.twist_rate] = rng.uniform(5.0, 15.0, lay.n_torsion)
+    y[lay.penetration] = rng.uniform(0.0, 1.0)
+    return y
+
+
+def _central_differences(ode: DrillStringODE, t: float, y: np.ndarray) -> np.ndarray:
+    jac = np.empty((y.size, y.size))
+    for j in range(y.size):
+        step = 1e-6 * max(1.0, abs(y[j]))
+        up, down = y.copy(), y.copy()
+        up[j] += step
+        down[j] -= step
+        jac[:, j] = (ode.rhs(t, up) - ode.rhs(t, down)) / (2 * step)
+    return jac
+
+
+@pytest.mark.parametrize("n_elements", [7, 25])
+def test_state_layout(n_elements: int) -> None:
+    """N elements, bit axially locked: N axial + (N + 1) torsional = 2(N + 1) − 1 free dofs;
+    state = dofs, their rates and the penetration: 7 elements → 15 dofs, 31 states."""
+    ode = DrillStringODE(build_params({"string.n_elements": n_elements}))
+    lay = ode.layout
+    assert (lay.n_axial, lay.n_torsion) == (n_elements, n_elements + 1)
+    assert lay.n_axial + lay.n_torsion == 2 * (n_elements + 1) - 1
+    assert lay.size == 2 * (2 * (n_elements + 1) - 1) + 1 == ode.initial_state().size
+    if n_elements == 7:
+        assert lay.size == 31
+    parts = [lay.axial, lay.twist, lay.axial_rate, lay.twist_rate]
+    covered = np.concatenate([np.arange(lay.size)[part] for part in parts] + [[lay.penetration]])
+    np.testing.assert_array_equal(covered, np.arange(lay.size))
+
+
+@pytest.mark.parametrize("rop_law", ["linear", "regularized"])
+@pytest.mark.parametrize(
+    ("mass_matrix", "damping_model", "n_elements"),
+    [("consistent", "rayleigh", 7), ("lumped", "rayleigh", 7), ("consistent", "stiffness", 7),
+     ("consistent", "rayleigh", 26)],  # 26: the banded inverse mass drops entries beyond 20
+)
+def test_jacobian_matches_finite_differences(
+    rop_law: str, mass_matrix: str, damping_model: str, n_elements: int
+) -> None:
+    """Analytic banded ∂f/∂y equals central differences of rhs (relative steps 1e-6) at three
+    random drilling states with excitation, kd = 1e4, ζ = 0.05: ‖J − J_fd‖ ≤ 1e-5 ‖J‖ (max
+    norm), and entry-wise |J − J_fd| ≤ 1e-6 |J| + 1e-8 (row max), so small entries such as
+    ∂ROP/∂w ≈ a3 = 1.4e-4 are checked too (FD agrees to ≈ 1e-10 of the row max)."""
+    params = build_params({
+        **LOADED, "rock.rop_law": rop_law, "string.mass_matrix": mass_matrix,
+        "string.damping_model": damping_model, "string.n_elements": n_elements,
+    })
+    ode = DrillStringODE(params)
+    lay = ode.layout
+    for seed in range(3):
+        y, t = _random_state(ode, seed), 0.5 + 1.7 * seed
+        analytic = ode.jacobian(t, y).toarray()
+        numeric = _central_differences(ode, t, y)
+        error = np.abs(analytic - numeric)
+        assert error.max() <= 1e-5 * np.abs(analytic).max()
+        row_max = np.maximum(np.abs(analytic), np.abs(numeric)).max(axis=1, keepdims=True)
+        assert np.all(error <= 1e-6 * np.abs(analytic) + 1e-8 * row_max)
+        bit_speed = lay.twist_rate.stop - 1
+        assert analytic[lay.penetration, bit_speed] > 0  # the nonlinear terms are present
+        assert analytic[bit_speed, lay.axial.stop - 1] != 0
+
+
+def _modal_damping_ratios(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray):
+    """ζ_k = −Re λ / |λ| of the underdamped eigenvalues (Im λ > 0) of the damped first-order
+    system, by increasing |λ|; the rigid rotation gives real λ and drops out."""
+    n = mass.shape[0]
+    inverse = np.linalg.inv(mass)
+    system = np.block([[np.zeros((n, n)), np.eye(n)], [-inverse @ stiffness, -inverse @ damping]])
+    lam = scipy.linalg.eigvals(system)
+    lam = lam[lam.imag > 1e-9 * np.abs(lam).max()]
+    lam = lam[np.argsort(np.abs(lam))]
+    return -lam.real / np.abs(lam), np.abs(lam)
+
+
+@pytest.mark.parametrize("model", ["rayleigh", "stiffness"])
+def test_damping_ratio_is_achieved(model: str) -> None:
+    """ζ = 0.05, 10 elements: the damped eigenproblem of each block gives ζ on the first two
+    flexible modes (rayleigh) or on the first (stiffness, where mode 2 has ζ ω₂/ω₁ exactly),
+    to 1e-10; the coefficients satisfy α/(2ω) + βω/2 = ζ at those modes."""
+    zeta = 0.05
+    a = assemble(build_params({
+        "string.n_elements": 10, "string.damping_ratio": zeta, "string.damping_model": model,
+    }))
+    for block, skip_rigid in ((a.axial, False), (a.torsion, True)):
+        omega = flexible_frequencies(block.mass, block.stiffness, 3, skip_rigid=skip_rigid)
+        ratios, magnitude = _modal_damping_ratios(
+            block.mass.to_dense(), block.damping.to_dense(), block.stiffness.to_dense()
+        )
+        np.testing.assert_allclose(magnitude[:3], omega, rtol=1e-10)  # classical damping
+        formula = block.alpha_1_s / (2 * omega) + block.beta_s * omega / 2
+        np.testing.assert_allclose(formula, ratios[:3], rtol=1e-10)
+        if model == "rayleigh":
+            np.testing.assert_allclose(ratios[:2], zeta, rtol=1e-10)
+            assert ratios[2] > zeta
+        else:
+            assert block.alpha_1_s == 0.0
+            np.testing.assert_allclose(ratios[:2], zeta * omega[:2] / omega[0], rtol=1e-10)
+
+
+def test_zero_damping_ratio_means_no_damping() -> None:
+    """Default ζ = 0: α = β = 0 and the damping matrices vanish, at any element count."""
+    for n in (1, 2, 7):
+        a = assemble(build_params({"string.n_elements": n}))
+        for block in (a.axial, a.axial_full, a.torsion):
+            assert block.alpha_1_s == block.beta_s == 0.0
+            assert not np.any(block.damping.diag) and not np.any(block.damping.off)
+
+
+def _experiment_1_metrics(rtol: float) -> np.ndarray:
+    """Experiment 1 (constant WOB, 7 elements, 100 s, BDF): ROP mean [m/h], bit RPM max, min,
+    final penetration [m], computed from the sampled histories."""
+    params = build_params({
+        "simulation.method": "BDF", "simulation.rtol": rtol, "simulation.atol": rtol * 1e-2,
+    })
+    series = simulate(params).timeseries
+    return np.array([
+        series["rop_m_h"].mean(), series["bit_rpm"].max(), series["bit_rpm"].min(),
+        series["penetration_m"][-1],
+    ])
+
+
+def test_time_integration_converges() -> None:
+    """Halving rtol (1e-6 → 5e-7, atol = rtol/100) changes experiment 1's ROP mean and final
+    penetration by < 1e-6 relative and its bit-speed extremes by < 0.02 RPM. (Measured: ≈ 1e-8,
+    ≈ 3e-3 RPM on the max ≈ 201.6 RPM, ≈ 1e-5 RPM on the min ≈ 9.15 RPM.)"""
+    coarse, fine = _experiment_1_metrics(1e-6), _experiment_1_metrics(5e-7)
+    np.testing.assert_allclose(coarse[[0, 3]], fine[[0, 3]], rtol=1e-6)
+    np.testing.assert_allclose(coarse[1:3], fine[1:3], atol=0.02)
+    # The regime itself: the bit speed oscillates strongly around the 100 RPM target.
+    assert fine[1] > 150 and fine[2] < 50
