@@ -1,4 +1,7 @@
-"""Top-drive laws: PI speed control and the axial force (spec §7)."""
+"""Top-drive laws: PI speed control and the axial force (spec §7).
+
+Plain arithmetic on numbers or arrays, so the compiled kernel reuses them.
+"""
 
 from __future__ import annotations
 
@@ -7,17 +10,30 @@ import numpy as np
 from pipeline.model.parameters import ExcitationParams, TopDriveParams
 
 
+def pi_torque_law(t, angle, speed, target, kp, ki):  # type: ignore[no-untyped-def]
+    """PI torque [N m]: ``k_p (Ω_r − φ̇(0)) + k_i (Ω_r t − φ(0))``."""
+    return kp * (target - speed) + ki * (target * t - angle)
+
+
+def axial_force_law(t, velocity, amplitude, frequency, kd):  # type: ignore[no-untyped-def]
+    """Dynamic axial top-drive force [N], positive downward, beyond the static hook load.
+
+    ``−A_ex sin(ω_ex t)``: a positive amplitude first raises the hook load (the
+    WOB first drops); ``−k_d u̇(0)`` always damps the top drive's axial motion.
+    """
+    return -amplitude * np.sin(frequency * t) - kd * velocity
+
+
 def drive_torque(
     t_s: np.ndarray | float,
     top_angle_rad: np.ndarray | float,
     top_speed_rad_s: np.ndarray | float,
     top_drive: TopDriveParams,
 ) -> np.ndarray:
-    """PI torque [N m]: ``k_p (Ω_r − φ̇(0)) + k_i (Ω_r t − φ(0))``."""
-    omega = top_drive.target_rad_s
-    return top_drive.kp * (omega - np.asarray(top_speed_rad_s)) + top_drive.ki * (
-        omega * np.asarray(t_s) - np.asarray(top_angle_rad)
-    )
+    """:func:`pi_torque_law` with the gains of ``top_drive`` [N m]."""
+    return np.asarray(pi_torque_law(np.asarray(t_s), np.asarray(top_angle_rad),
+                                    np.asarray(top_speed_rad_s), top_drive.target_rad_s,
+                                    top_drive.kp, top_drive.ki))
 
 
 def axial_top_force(
@@ -26,12 +42,7 @@ def axial_top_force(
     top_drive: TopDriveParams,
     excitation: ExcitationParams,
 ) -> np.ndarray:
-    """Dynamic axial force on the top drive [N], positive downward, beyond the static hook load.
-
-    ``−A_ex sin(ω_ex t)``: a positive amplitude first raises the hook load (the
-    WOB first drops); ``−k_d u̇(0)`` always damps the top drive's axial motion.
-    """
-    t = np.asarray(t_s)
-    return -excitation.amplitude_n * np.sin(excitation.frequency_rad_s * t) - top_drive.kd * (
-        np.asarray(top_velocity_m_s)
-    )
+    """:func:`axial_force_law` with ``excitation`` and the feedback gain of ``top_drive`` [N]."""
+    return np.asarray(axial_force_law(np.asarray(t_s), np.asarray(top_velocity_m_s),
+                                      excitation.amplitude_n, excitation.frequency_rad_s,
+                                      top_drive.kd))

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -39,10 +40,16 @@ class _MassSolver:
         self._lumped = not np.any(mass.off)
         self._diag = mass.diag
         self._lu = None if self._lumped else spla.splu(mass.to_sparse())
+        self._bands = np.zeros((3, mass.size))
+        self._bands[0, 1:] = mass.off
+        self._bands[1] = mass.diag
+        self._bands[2, :-1] = mass.off
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         if self._lumped:
             return b / (self._diag if b.ndim == 1 else self._diag[:, None])
+        if b.ndim == 2:  # many right-hand sides: LAPACK's banded solver beats SuperLU's loop
+            return scipy.linalg.solve_banded((1, 1), self._bands, b, check_finite=False)
         assert self._lu is not None
         return self._lu.solve(b)
 

@@ -52,7 +52,9 @@ def _positive(group: str, obj: object, *field_names: str) -> None:
 def _non_negative(group: str, obj: object, *field_names: str) -> None:
     for f in field_names:
         value = getattr(obj, f)
-        _require(math.isfinite(value) and value >= 0, _name(group, f), "a finite number >= 0", value)
+        _require(
+            math.isfinite(value) and value >= 0, _name(group, f), "a finite number >= 0", value
+        )
 
 
 def _finite(group: str, obj: object, *field_names: str) -> None:

@@ -13,7 +13,7 @@ from pipeline.model.parameters import FAST_METHODS, RPM_TO_RAD_S, SCIPY_METHODS,
 from pipeline.model.result import TIMESERIES_NAMES, SimulationResult
 
 #: What ``simulation.method = default`` means.
-DEFAULT_METHOD = "BDF"
+DEFAULT_METHOD = "fast"
 
 
 class _WallClockExceeded(Exception):
@@ -71,7 +71,9 @@ def failed_result(
     )
 
 
-def _simulate_scipy(params: ModelParams, method: str, time_limit_s: float | None) -> SimulationResult:
+def _simulate_scipy(
+    params: ModelParams, method: str, time_limit_s: float | None
+) -> SimulationResult:
     ode = DrillStringODE(params)
     t_eval = output_times(params)
     limit_rad_s = params.simulation.divergence_rpm * RPM_TO_RAD_S
@@ -94,7 +96,10 @@ def _simulate_scipy(params: ModelParams, method: str, time_limit_s: float | None
     diverged.terminal = True  # type: ignore[attr-defined]
     options: dict[str, object] = {}
     if method in ("BDF", "Radau", "LSODA"):
-        options["jac"] = ode.jacobian
+        # LSODA takes only dense Jacobians; BDF and Radau take the sparse one.
+        options["jac"] = ode.jacobian if method != "LSODA" else (
+            lambda t, y: ode.jacobian(t, y).toarray()
+        )
     try:
         solution = solve_ivp(
             rhs, (0.0, float(t_eval[-1])), ode.initial_state(), method=method, dense_output=True,
