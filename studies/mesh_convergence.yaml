@@ -10,5 +10,5 @@ grid:
 zip:                                    # experiment 1, 2, 3
   excitation.amplitude_kn: [0, 25, 25]
   top_drive.kd: [0, 0, 1.0e+4]          # N s/m
-  # ω_ex: set from experiment 1 (see README)
-  excitation.frequency_rad_s: [0.5, 0.5, 0.5]
+  # ω_ex = 0.286 rad/s: experiment 1's limit-cycle bit-speed frequency (period 21.97 s), see README
+  excitation.frequency_rad_s: [0.286, 0.286, 0.286]

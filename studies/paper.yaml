@@ -6,10 +6,11 @@ description: >
 base:
   simulation.duration_s: 100
   string.n_elements: 7
+  metrics.window_start_s: 30            # metrics over the limit cycle, after the start-up transient
 grid:
   rock.rop_law: [linear, regularized]
 zip:                                    # experiment 1, 2, 3
   excitation.amplitude_kn: [0, 25, 25]
   top_drive.kd: [0, 0, 1.0e+4]          # N s/m
-  # ω_ex: set from experiment 1 (see README)
-  excitation.frequency_rad_s: [0.5, 0.5, 0.5]
+  # ω_ex = 0.286 rad/s: experiment 1's limit-cycle bit-speed frequency (period 21.97 s), see README
+  excitation.frequency_rad_s: [0.286, 0.286, 0.286]
