@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.integrate
 import scipy.linalg
 
 from pipeline.model.assembly import assemble, flexible_frequencies
@@ -161,3 +162,49 @@ def test_time_integration_converges() -> None:
     np.testing.assert_allclose(coarse[1:3], fine[1:3], atol=0.02)
     # The regime itself: the bit speed oscillates strongly around the 100 RPM target.
     assert fine[1] > 150 and fine[2] < 50
+
+
+def test_load_signs() -> None:
+    """Spec §6–7 signs at the initial state (70 RPM everywhere, target 100 RPM): the PI torque
+    kp (Ω_r − φ̇₀) = 200 · π = 628.3 N m drives the top forwards (φ̈₀ > 0); the bit torque
+    resists rotation (φ̈_N < 0); ROP = linear law at 70 RPM, 120 kN. A positive excitation
+    amplitude first raises the hook load, so the WOB first drops (v̈₀ < 0: the top goes up)."""
+    params = build_params({"excitation.amplitude_kn": 25.0, "excitation.frequency_rad_s": 1.0})
+    ode = DrillStringODE(params)
+    lay = ode.layout
+    y0 = ode.initial_state()
+    f = ode.rhs(0.0, y0)
+    assert f[lay.twist_rate][0] > 0 and f[lay.twist_rate][-1] < 0
+    w = 7 * np.pi / 3
+    assert f[lay.penetration] == pytest.approx(-3.429e-3 + 5.672e-8 * 1.2e5 + 1.374e-4 * w)
+    out = ode.outputs(np.array([0.0]), y0[:, None])
+    assert out["torque_top_knm"][0] == pytest.approx(200 * np.pi / 1e3, rel=1e-12)
+    # Excitation: sin(ω t) > 0 for small t, so the top accelerates upward and the WOB drops.
+    t = 0.2
+    assert ode.axial_acceleration(t, y0)[0] < 0
+    hook0 = ode.outputs(np.array([0.0]), y0[:, None])["hook_kn"][0]
+    out_t = ode.outputs(np.array([t]), y0[:, None])
+    assert out_t["hook_kn"][0] == pytest.approx(hook0 + 25.0 * np.sin(t), rel=1e-12)
+    series = simulate(params.with_overrides(
+        {"simulation.duration_s": 1.0, "simulation.output_dt_s": 0.05})).timeseries
+    assert series["wob_kn"][1] < 120.0 and series["hook_kn"][1] > hook0
+
+
+def test_axial_feedback_dissipates() -> None:
+    """F_fb = −kd u̇(0): with ζ = 0, no excitation and kd = 1e5 N s/m, the axial energy rate is
+    −kd v̇₀² ≤ 0 and the axial energy of a displaced string decays by > 10 % in 10 s, while
+    with kd = 0 it is conserved (1e-8)."""
+    def axial_energy(kd: float) -> np.ndarray:
+        ode = DrillStringODE(build_params({"top_drive.kd": kd}))
+        lay, a = ode.layout, ode.assembly
+        y0 = ode.initial_state()
+        y0[lay.axial] = np.linspace(0.0, 1e-2, lay.n_axial)[::-1]  # the top pushed down 1 cm
+        sol = scipy.integrate.solve_ivp(ode.rhs, (0, 10.0), y0, method="DOP853", rtol=1e-10,
+                                        atol=1e-12, t_eval=np.linspace(0, 10, 21))
+        v, vd = sol.y[lay.axial], sol.y[lay.axial_rate]
+        return 0.5 * (np.einsum("it,it->t", vd, a.axial.mass.matvec(vd))
+                      + np.einsum("it,it->t", v, a.axial.stiffness.matvec(v)))
+
+    damped, free = axial_energy(1e5), axial_energy(0.0)
+    assert np.all(np.diff(damped) <= 1e-9 * damped[0]) and damped[-1] < 0.9 * damped[0]
+    np.testing.assert_allclose(free, np.broadcast_to(free[0], free.shape), rtol=1e-8)
