@@ -1,0 +1,33 @@
+"""``pipeline report NAME [--results DIR]``: write results/NAME/report.html and report.pdf."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from pipeline.report import build_report
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "report",
+        help="build results/NAME/report.html and report.pdf",
+        description="Build the HTML and PDF report of a study's stored results.",
+    )
+    parser.add_argument("name", help="study name (results/NAME/) or a results directory")
+    parser.add_argument(
+        "--results", type=Path, default=Path("results"), metavar="DIR",
+        help="folder holding the studies' results (default: results)",
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    name = str(args.name)
+    if name.startswith("NAME="):  # `make report NAME=x` typed as an argument
+        name = name.removeprefix("NAME=")
+    output = build_report(name, results_root=args.results)
+    print(f"wrote {output.html} and {output.pdf} ({output.n_figures} figures, "
+          f"{output.n_pdf_pages} PDF pages)")
+    return 0

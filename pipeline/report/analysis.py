@@ -1,0 +1,183 @@
+"""Choices the report makes from the data: map pairs, panels, scales, representative runs."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pipeline.report.data import StudyData, reference_point
+from pipeline.report.labels import pretty_name, short_value, symbol
+
+#: At most this many panels in one small-multiples map figure.
+MAX_PANELS = 6
+#: At most this many lines in one sweep panel.
+MAX_LINES = 8
+
+
+def map_pairs(data: StudyData) -> list[tuple[str, str]]:
+    """The study's named maps, else every pair of varied numeric axes (study order)."""
+    if data.maps:
+        return list(data.maps)
+    return list(itertools.combinations(data.numeric_axes(), 2))
+
+
+def is_log_spaced(values: Sequence[float]) -> bool:
+    """True for positive values evenly spaced in log but not linearly (≥ 3 distinct values).
+
+    Values spread over more than two decades count as logarithmic as well.
+    """
+    v = np.unique(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v)]
+    if len(v) < 3 or v[0] <= 0:
+        return False
+    diffs = np.diff(v)
+    if np.allclose(diffs, diffs.mean(), rtol=1e-3):
+        return False
+    log_diffs = np.diff(np.log(v))
+    return bool(np.allclose(log_diffs, log_diffs.mean(), rtol=1e-2) or v[-1] / v[0] > 100)
+
+
+def nearest_value(values: Sequence[Any], target: Any) -> Any:
+    """The element of ``values`` closest to ``target`` (exact match for strings, else the first)."""
+    if not values:
+        raise ValueError("no values")
+    if isinstance(target, str) or any(isinstance(v, str) for v in values):
+        return target if target in values else values[0]
+    return min(values, key=lambda v: (abs(float(v) - float(target)), float(v)))
+
+
+def axis_values(data: StudyData, name: str) -> list[Any]:
+    """Distinct values of axis ``name`` present in the results, sorted."""
+    return sorted(data.summary[name].dropna().unique().tolist())
+
+
+@dataclass(frozen=True)
+class PanelPlan:
+    """How a map over (x, y) splits: one panel per ``combos`` entry, other axes fixed."""
+
+    x: str
+    y: str
+    multiples: tuple[str, ...]  #: axes that make the small multiples
+    combos: tuple[tuple[Any, ...], ...]  #: values of ``multiples`` per panel ((),) for one panel
+    fixed: dict[str, Any]  #: further varied axes held at one value
+
+    def describe(self) -> str:
+        """One sentence on how extra axes were handled (empty for a plain two-axis map)."""
+        parts = []
+        if self.multiples:
+            names = ", ".join(pretty_name(m) for m in self.multiples)
+            parts.append(f"one panel per value of {names}")
+        if self.fixed:
+            held = ", ".join(
+                f"{pretty_name(k)} = {short_value(k, v)}" for k, v in self.fixed.items()
+            )
+            parts.append(f"other varied axes fixed at {held} (nearest the reference point)")
+        if not parts:
+            return ""
+        text = "; ".join(parts)
+        return text[:1].upper() + text[1:] + "."
+
+    def subset(self, frame: pd.DataFrame, combo: tuple[Any, ...]) -> pd.DataFrame:
+        """The rows of ``frame`` in the panel of ``combo``."""
+        mask = np.ones(len(frame), dtype=bool)
+        for name, value in [*zip(self.multiples, combo, strict=True), *self.fixed.items()]:
+            mask &= (frame[name] == value).to_numpy()
+        return frame[mask]
+
+    def panel_title(self, combo: tuple[Any, ...]) -> str:
+        return ", ".join(
+            f"{symbol(n)} = {short_value(n, v)}"
+            for n, v in zip(self.multiples, combo, strict=True)
+        )
+
+
+def plan_panels(data: StudyData, x: str, y: str) -> PanelPlan:
+    """Extra axes become small multiples while there are at most :data:`MAX_PANELS` panels.
+
+    Axes are taken greedily in study order; the rest are fixed at the value nearest
+    the reference point.
+    """
+    ref = reference_point()
+    multiples: list[str] = []
+    fixed: dict[str, Any] = {}
+    n_panels = 1
+    for name in data.axes:
+        if name in (x, y):
+            continue
+        values = axis_values(data, name)
+        if n_panels * len(values) <= MAX_PANELS:
+            multiples.append(name)
+            n_panels *= len(values)
+        else:
+            fixed[name] = nearest_value(values, ref.get(name, values[0]))
+    combos = tuple(itertools.product(*(axis_values(data, m) for m in multiples)))
+    return PanelPlan(x, y, tuple(multiples), combos, fixed)
+
+
+def reference_distance(data: StudyData, frame: pd.DataFrame) -> np.ndarray:
+    """Distance of each row from the reference point in the varied axes, each scaled to [0, 1].
+
+    Numeric axes count their (log for log-spaced axes) difference over the axis
+    range; string axes count 1 when they differ from the default.
+    """
+    ref = reference_point()
+    total = np.zeros(len(frame))
+    for name in data.axes:
+        values = axis_values(data, name)
+        if name not in ref or not values:
+            continue
+        column = frame[name]
+        if isinstance(ref[name], str) or not pd.api.types.is_numeric_dtype(column):
+            total += (column.astype(str) != str(ref[name])).to_numpy(dtype=float)
+            continue
+        vals = np.asarray(values, dtype=float)
+        col = column.to_numpy(dtype=float)
+        target = float(ref[name])
+        if is_log_spaced(vals) and target > 0:
+            vals, col, target = np.log(vals), np.log(col), math.log(target)
+        span = float(vals.max() - vals.min()) or 1.0
+        total += ((col - target) / span) ** 2
+    return np.sqrt(total)
+
+
+@dataclass(frozen=True)
+class Representative:
+    """A run whose time history the report shows, and why."""
+
+    run_id: str
+    roles: tuple[str, ...]
+
+
+def representative_runs(data: StudyData) -> list[Representative]:
+    """Baseline (nearest the reference), best mean ROP, lowest and highest severity.
+
+    Only finished runs qualify; a run chosen for several roles appears once.
+    """
+    ok = data.ok
+    if ok.empty:
+        return []
+    picks: list[tuple[str, str]] = []
+    distance = reference_distance(data, ok)
+    nearest = ok["run_id"].iloc[int(np.argmin(distance))]
+    picks.append(("baseline (nearest the reference point)", nearest))
+    for role, column, largest in (
+        ("best mean ROP", "rop_mean_m_h", True),
+        ("lowest stick-slip severity", "stick_slip_severity", False),
+        ("highest stick-slip severity", "stick_slip_severity", True),
+    ):
+        if column not in ok.columns:
+            continue
+        values = pd.to_numeric(ok[column], errors="coerce")
+        if values.notna().any():
+            idx = values.idxmax() if largest else values.idxmin()
+            picks.append((role, ok.loc[idx, "run_id"]))
+    roles: dict[str, list[str]] = {}
+    for role, run_id in picks:
+        roles.setdefault(str(run_id), []).append(role)
+    return [Representative(run_id, tuple(r)) for run_id, r in roles.items()]

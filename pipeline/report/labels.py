@@ -1,0 +1,178 @@
+"""Readable labels with units for parameter and metric names.
+
+Units come from the name's suffix (``_rad_s`` → rad/s, ``_kn`` → kN, ...), the
+project's naming habit, with a short table for the names that carry none.
+"""
+
+from __future__ import annotations
+
+#: Suffix → unit, longest suffixes first (``_m_h`` must win over ``_h``, ``_kg_m2`` over ``_m2``).
+_SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
+    ("_m2_h2", "m²/h²"),
+    ("_m_n_s", "m/(N·s)"),
+    ("_kg_m3", "kg/m³"),
+    ("_kg_m2", "kg·m²"),
+    ("_rad_s", "rad/s"),
+    ("_m_s2", "m/s²"),
+    ("_n_rad", "N/rad"),
+    ("_m_rad", "m/rad"),
+    ("_knm", "kN·m"),
+    ("_mpa", "MPa"),
+    ("_rpm", "RPM"),
+    ("_m_h", "m/h"),
+    ("_m_s", "m/s"),
+    ("_n_m", "N·m"),
+    ("_kn", "kN"),
+    ("_pa", "Pa"),
+    ("_kg", "kg"),
+    ("_m4", "m⁴"),
+    ("_m2", "m²"),
+    ("_s", "s"),
+    ("_m", "m"),
+)
+
+#: Names whose unit is not in a suffix (controller gains, counts, ratios).
+_NAME_UNITS: dict[str, str] = {
+    "top_drive.kp": "N·m·s/rad",
+    "top_drive.ki": "N·m/rad",
+    "top_drive.kd": "N·s/m",
+    "string.n_elements": "–",
+    "string.damping_ratio": "–",
+    "bit_rpm_mean": "RPM",
+    "bit_rpm_max": "RPM",
+    "bit_rpm_min": "RPM",
+    "top_rpm_mean": "RPM",
+    "top_rpm_max": "RPM",
+    "top_rpm_min": "RPM",
+    "rop_cv": "–",
+    "stick_slip_severity": "–",
+    "stick_time_fraction": "–",
+    "n_steps": "–",
+    "n_rhs": "–",
+}
+
+#: Short human names; anything else is derived from the dotted name.
+_PRETTY: dict[str, str] = {
+    "excitation.frequency_rad_s": "Excitation frequency ω_ex",
+    "excitation.amplitude_kn": "Excitation amplitude A_ex",
+    "rock.wob_kn": "Target WOB",
+    "rock.eps_rad_s": "Regularization speed ε",
+    "rock.rop_law": "ROP law",
+    "top_drive.target_rpm": "Target speed Ω_r",
+    "top_drive.kp": "Proportional gain k_p",
+    "top_drive.ki": "Integral gain k_i",
+    "top_drive.kd": "Axial feedback gain k_d",
+    "string.n_elements": "Number of elements",
+    "string.length_m": "String length",
+    "rop_mean_m_h": "Mean ROP",
+    "rop_std_m_h": "ROP std. dev.",
+    "rop_var_m2_h2": "ROP variance",
+    "rop_cv": "ROP coefficient of variation",
+    "penetration_m": "Penetration",
+    "bit_rpm_mean": "Mean bit speed",
+    "bit_rpm_max": "Max bit speed",
+    "bit_rpm_min": "Min bit speed",
+    "top_rpm_mean": "Mean top speed",
+    "top_rpm_max": "Max top speed",
+    "top_rpm_min": "Min top speed",
+    "stick_slip_severity": "Stick-slip severity",
+    "stick_time_fraction": "Stick time fraction",
+    "oscillation_period_s": "Oscillation period",
+    "tob_max_knm": "Max torque on bit",
+    "tob_mean_knm": "Mean torque on bit",
+    "torque_top_max_knm": "Max top-drive torque",
+    "torque_top_mean_knm": "Mean top-drive torque",
+    "wob_mean_kn": "Mean WOB",
+    "wob_min_kn": "Min WOB",
+    "wob_max_kn": "Max WOB",
+    "wob_std_kn": "WOB std. dev.",
+    "mse_mpa": "Mechanical specific energy",
+    "regime": "Regime",
+    "elapsed_s": "Wall time",
+}
+
+
+#: Symbols for tight places (panel titles, legends); the rest use :func:`pretty_name`.
+_SYMBOLS: dict[str, str] = {
+    "excitation.frequency_rad_s": "ω_ex",
+    "excitation.amplitude_kn": "A_ex",
+    "rock.wob_kn": "WOB",
+    "rock.eps_rad_s": "ε",
+    "top_drive.target_rpm": "Ω_r",
+    "top_drive.kp": "k_p",
+    "top_drive.ki": "k_i",
+    "top_drive.kd": "k_d",
+    "string.n_elements": "elements",
+}
+
+
+def symbol(name: str) -> str:
+    """A short symbol for ``name`` (``top_drive.kp`` → ``k_p``), else its pretty name."""
+    return _SYMBOLS.get(name, pretty_name(name))
+
+
+def lower_first(text: str) -> str:
+    """Lower-case the first letter unless it starts an acronym (``Target WOB`` → ``target WOB``)."""
+    if len(text) > 1 and text[1].isupper():
+        return text
+    return text[:1].lower() + text[1:]
+
+
+def unit_of(name: str) -> str:
+    """The unit of a parameter or metric name ("–" when dimensionless, "" when unknown)."""
+    if name in _NAME_UNITS:
+        return _NAME_UNITS[name]
+    leaf = name.rsplit(".", 1)[-1]
+    for suffix, unit in _SUFFIX_UNITS:
+        if leaf.endswith(suffix) and len(leaf) > len(suffix):
+            return unit
+    return ""
+
+
+def pretty_name(name: str) -> str:
+    """A short human name without the unit: ``rock.wob_kn`` → ``Target WOB``."""
+    if name in _PRETTY:
+        return _PRETTY[name]
+    group, _, leaf = name.rpartition(".")
+    for suffix, _unit in _SUFFIX_UNITS:
+        if leaf.endswith(suffix) and len(leaf) > len(suffix):
+            leaf = leaf[: -len(suffix)]
+            break
+    words = (group.replace("_", " ") + " " if group else "") + leaf.replace("_", " ")
+    return words[:1].upper() + words[1:]
+
+
+def axis_label(name: str) -> str:
+    """Axis label with unit, e.g. ``Target WOB [kN]``; string-valued names get none."""
+    unit = unit_of(name)
+    return f"{pretty_name(name)} [{unit}]" if unit else pretty_name(name)
+
+
+def short_value(name: str, value: object) -> str:
+    """``value`` with its unit for legends and captions: ``120 kN``."""
+    text = format_number(value)
+    unit = unit_of(name)
+    return f"{text} {unit}" if unit and unit != "–" else text
+
+
+def format_number(value: object, digits: int = 4) -> str:
+    """Numbers to ``digits`` significant figures (the report's stated rounding); others as text."""
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if value != value:  # NaN
+            return "–"
+        if value.is_integer() and abs(value) < 1e15:
+            return str(int(value))
+        return f"{value:.{digits}g}"
+    try:
+        as_float = float(value)  # numpy scalars
+    except (TypeError, ValueError):
+        return str(value)
+    if hasattr(value, "dtype") and getattr(value.dtype, "kind", "") in "iu":
+        return str(int(as_float))
+    return format_number(as_float, digits)

@@ -1,0 +1,146 @@
+"""The report's tables as formatted text, shared by HTML and PDF.
+
+Numbers are shown to four significant figures (integers in full); the column
+keys name the summary column each table column comes from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import pandas as pd
+
+from pipeline.report.analysis import axis_values
+from pipeline.report.data import StudyData
+from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, unit_of
+
+ROUNDING_NOTE = "Numbers are rounded to 4 significant figures."
+#: Rows at most in the failed-runs table (the rest are counted).
+MAX_FAILED_ROWS = 200
+BEST_ROWS = 10
+STAT_METRICS = ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "wob_std_kn", "mse_mpa")
+
+
+@dataclass(frozen=True)
+class Table:
+    """A titled table: ``keys`` are machine names of the columns, ``header`` their labels."""
+
+    id: str
+    title: str
+    caption: str
+    keys: tuple[str, ...]
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, str):
+        return value
+    try:
+        if pd.isna(value):
+            return "–"
+    except (TypeError, ValueError):
+        pass
+    return format_number(value)
+
+
+def _frame_table(
+    id_: str, title: str, caption: str, frame: pd.DataFrame, keys: list[str],
+    header: list[str] | None = None,
+) -> Table:
+    rows = tuple(tuple(_cell(row[k]) for k in keys) for _, row in frame.iterrows())
+    labels = header or [axis_label(k) if k not in ("run_id", "error") else k for k in keys]
+    return Table(id_, title, caption, tuple(keys), tuple(labels), rows)
+
+
+def grid_table(data: StudyData) -> Table:
+    """Each varied axis with its unit and values, then the parameters the study fixes."""
+    rows = []
+    for name, declared in data.axes.items():
+        values = declared or tuple(axis_values(data, name))
+        rows.append((name, pretty_name(name), unit_of(name) or "–", str(len(values)),
+                     ", ".join(_cell(v) for v in values)))
+    for name, value in data.fixed.items():
+        rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", _cell(value)))
+    return Table("grid-table", "Grid", "Varied axes and their values, then fixed parameters.",
+                 ("parameter", "name", "unit", "count", "values"),
+                 ("Parameter", "Name", "Unit", "Values", "Values used"), tuple(rows))
+
+
+def best_runs_table(data: StudyData) -> Table:
+    """The finished runs without stick-slip with the highest mean ROP."""
+    ok = data.ok
+    if "regime" in ok.columns:
+        ok = ok[ok["regime"] != "stick-slip"]
+    if "rop_mean_m_h" in ok.columns:
+        ok = ok.sort_values("rop_mean_m_h", ascending=False, kind="stable")
+    best = ok.head(BEST_ROWS)
+    metrics = [m for m in ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "mse_mpa",
+                           "regime") if m in best.columns]
+    keys = ["run_id", *data.axes, *metrics]
+    caption = (f"Up to {BEST_ROWS} finished runs whose regime is not stick-slip, by mean ROP "
+               f"(highest first); {len(ok)} such runs in all. {ROUNDING_NOTE}")
+    return _frame_table("best-runs-table", "Best runs by mean ROP without stick-slip", caption,
+                        best, keys)
+
+
+def failed_runs_table(data: StudyData) -> Table:
+    """Every failed run (up to :data:`MAX_FAILED_ROWS`) with its error."""
+    failed = data.failed
+    shown = failed.head(MAX_FAILED_ROWS)
+    more = len(failed) - len(shown)
+    caption = f"{len(failed)} failed run(s)." + (f" The first {len(shown)} are listed." if more
+                                                  else "")
+    keys = ["run_id", *data.axes, "error"]
+    return _frame_table("failed-runs-table", "Failed runs", caption, shown, keys)
+
+
+def axis_stats_tables(data: StudyData) -> list[Table]:
+    """Per axis: counts and the mean of key metrics over finished runs at each value."""
+    tables = []
+    metrics = [m for m in STAT_METRICS if m in data.summary.columns]
+    for index, axis in enumerate(data.axes):
+        records = []
+        for value in axis_values(data, axis):
+            at = data.summary[data.summary[axis] == value]
+            ok = at[at["status"] == "ok"]
+            record: dict[str, Any] = {axis: value, "runs": len(at), "ok": len(ok)}
+            if "regime" in ok.columns:
+                record["stick_slip_share"] = (
+                    float((ok["regime"] == "stick-slip").mean()) if len(ok) else float("nan")
+                )
+            for m in metrics:
+                col = pd.to_numeric(ok[m], errors="coerce")
+                record[m] = float(col.mean()) if col.notna().any() else float("nan")
+            records.append(record)
+        frame = pd.DataFrame.from_records(records)
+        keys = list(frame.columns)
+        header = [axis_label(axis), "Runs", "Finished",
+                  *(["Stick-slip share"] if "stick_slip_share" in keys else []),
+                  *(f"Mean of {lower_first(pretty_name(m))} [{unit_of(m)}]" for m in metrics)]
+        words = lower_first(pretty_name(axis))
+        caption = f"Runs at each value of {words}; means over the finished runs there. "
+        caption += ROUNDING_NOTE
+        tables.append(_frame_table(f"axis-stats-{index}", f"By {words}",
+                                   caption, frame, keys, header))
+    return tables
+
+
+def provenance_rows(data: StudyData) -> list[tuple[str, str]]:
+    """Key / value pairs of the manifest and the summary's provenance (nested keys dotted)."""
+    rows: list[tuple[str, str]] = []
+
+    def walk(prefix: str, value: Any) -> None:
+        if isinstance(value, dict):
+            for k, v in value.items():
+                walk(f"{prefix}.{k}" if prefix else str(k), v)
+        elif isinstance(value, list | tuple):
+            rows.append((prefix, ", ".join(str(v) for v in value)))
+        else:
+            rows.append((prefix, _cell(value) if not isinstance(value, str) else value))
+
+    walk("", data.manifest)
+    if data.provenance:
+        walk("summary provenance", data.provenance)
+    return rows
