@@ -15,6 +15,7 @@ from pipeline.storage.parts import (
     CorruptPartWarning,
     completed_run_ids,
     read_parts,
+    run_statuses,
     write_runs,
 )
 from pipeline.storage.summary import PROVENANCE_KEY, read_provenance, read_summary, write_summary
@@ -45,6 +46,7 @@ __all__ = [
     "read_timeseries",
     "repair",
     "retract",
+    "run_statuses",
     "study_dir",
     "study_lock",
     "summary_path",

@@ -140,3 +140,12 @@ def completed_run_ids(directory: Path) -> set[str]:
     for _, table in scan_parts(directory, columns=["run_id"]):
         done.update(table.column("run_id").to_pylist())
     return done
+
+
+def run_statuses(directory: Path) -> dict[str, str]:
+    """``run_id -> status`` of every stored run (newest part wins); unreadable parts ignored."""
+    statuses: dict[str, str] = {}
+    for _, table in scan_parts(directory, columns=["run_id", "status"]):
+        ids, status = table.column("run_id").to_pylist(), table.column("status").to_pylist()
+        statuses.update(zip(ids, status, strict=True))
+    return statuses

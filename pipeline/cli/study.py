@@ -1,0 +1,95 @@
+"""``pipeline study NAME|PATH [...]``: run a study's missing runs and store them."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+#: Failure messages printed after a study; the rest are in the summary table.
+FAILURES_SHOWN = 5
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "study",
+        help="run a study (resumable) into results/NAME/",
+        description=(
+            "Run every run of a study not stored yet, in parallel, into results/NAME/. "
+            "Interrupt it any time: the rerun resumes. Exit status 0 when no run failed, "
+            "1 when some did, 2 on a user error."
+        ),
+    )
+    parser.add_argument("study", metavar="NAME|PATH", help="studies/NAME.yaml or a study file")
+    parser.add_argument("--jobs", type=int, default=2, metavar="N", help="workers (default: 2)")
+    parser.add_argument(
+        "--backend", choices=("loky", "dask"), default="loky",
+        help="loky processes (default) or a dask cluster",
+    )  # fmt: skip
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS",
+        help="dask scheduler to use (default: start a local cluster of --jobs workers)",
+    )  # fmt: skip
+    parser.add_argument("--force", action="store_true", help="recompute runs already stored")
+    parser.add_argument(
+        "--dry-run", action="store_true", help="print the runs and what is done; run nothing"
+    )
+    parser.add_argument("--fail-fast", action="store_true", help="stop at the first failed run")
+    parser.add_argument(
+        "--run-timeout", type=float, default=600.0, metavar="SECONDS",
+        help="wall-clock limit of one run; longer runs fail (default: 600; 0: none)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--max-runs", type=int, default=None, metavar="N",
+        help="refuse a study with more runs than this (default: 20000)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--results", type=Path, default=Path("results"), metavar="DIR",
+        help="folder holding the studies' results (default: results)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--studies", type=Path, default=Path("studies"), metavar="DIR",
+        help="where bare study names are looked up (default: studies)",
+    )  # fmt: skip
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pipeline.errors import PipelineError
+    from pipeline.execution.runner import run_study
+    from pipeline.study import DEFAULT_MAX_RUNS, load_study
+
+    max_runs = DEFAULT_MAX_RUNS if args.max_runs is None else args.max_runs
+    if max_runs < 1:
+        raise PipelineError(f"--max-runs must be an integer >= 1, got {max_runs}")
+    if args.run_timeout < 0:
+        raise PipelineError(f"--run-timeout must be >= 0 seconds, got {args.run_timeout:g}")
+    spec = load_study(args.study, studies_dir=args.studies, max_runs=max_runs)
+    outcome = run_study(
+        spec,
+        results_root=args.results,
+        jobs=args.jobs,
+        backend=args.backend,
+        scheduler=args.scheduler,
+        force=args.force,
+        dry_run=args.dry_run,
+        fail_fast=args.fail_fast,
+        run_timeout_s=args.run_timeout or None,
+        progress=not args.quiet,
+    )
+    if outcome.dry_run:
+        return 0
+    print(
+        f"[{outcome.name}] {outcome.total} runs: {outcome.ok} ok, {outcome.failed} failed, "
+        f"{outcome.pending} pending ({outcome.computed} computed, {outcome.skipped} already "
+        f"stored) in {outcome.elapsed_s:.1f} s -> {outcome.directory}"
+    )
+    for run_id, error in outcome.failures[:FAILURES_SHOWN]:
+        print(f"  failed {run_id}: {error.splitlines()[0] if error else ''}")
+    if outcome.failed > len(outcome.failures[:FAILURES_SHOWN]):
+        print(
+            f"  see all failures: pipeline query {outcome.name} "
+            "\"SELECT run_id, error FROM runs WHERE status = 'failed'\""
+        )
+    return outcome.exit_status
