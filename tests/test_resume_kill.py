@@ -1,4 +1,4 @@
-"""Resume after SIGKILL: a real study killed twice mid-run, then rerun, loses and repeats nothing."""
+"""Resume after SIGKILL: a real study killed twice mid-run and rerun, loses, repeats nothing."""
 
 from __future__ import annotations
 
