@@ -256,3 +256,18 @@ def test_study_lock_is_exclusive(tmp_path: Path) -> None:
         assert out.stdout.strip() == "PipelineError"
     with study_lock(tmp_path):
         pass
+
+
+def test_timeseries_of_a_run_stored_twice_come_from_the_newest_part(tmp_path: Path) -> None:
+    """Run 'a' in two parts (4 then 2 samples): read_timeseries gives the newer 2 samples only."""
+    write_runs(tmp_path, [_row("a", 1.0)], {"a": _history(4)})
+    write_runs(tmp_path, [_row("a", 2.0)], {"a": _history(2)})
+    assert len(read_timeseries(tmp_path)) == 2
+    assert len(read_timeseries(tmp_path, ["a"])) == 2
+
+
+def test_newest_part_without_histories_hides_older_ones(tmp_path: Path) -> None:
+    """Run 'a' ok with histories, then stored again failed (no histories): no rows for 'a'."""
+    write_runs(tmp_path, [_row("a", 1.0)], {"a": _history(4)})
+    write_runs(tmp_path, [_row("a", 1.0, "failed")])
+    assert read_timeseries(tmp_path).empty

@@ -1,6 +1,7 @@
 """Results storage: ``results/<study>/`` parts, timeseries, summary and manifest."""
 
 from pipeline.storage.atomic import atomic_write_bytes, atomic_write_table, atomic_write_text
+from pipeline.storage.commit import write_runs
 from pipeline.storage.layout import (
     ResultsNotFoundError,
     part_files,
@@ -16,7 +17,6 @@ from pipeline.storage.parts import (
     completed_run_ids,
     read_parts,
     run_statuses,
-    write_runs,
 )
 from pipeline.storage.summary import PROVENANCE_KEY, read_provenance, read_summary, write_summary
 from pipeline.storage.timeseries import (

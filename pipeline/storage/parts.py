@@ -3,8 +3,7 @@
 A part holds one row per finished run: ``run_id``, ``status`` (``ok`` | ``failed``),
 ``error`` (``""`` when ok), ``elapsed_s``, ``n_steps``, ``n_rhs``, then every parameter
 the study sets under its dotted name, then every metric. Writing the part is what
-marks its runs complete; the timeseries of those runs are written just before it
-under the same file name.
+marks its runs complete (see :func:`pipeline.storage.commit.write_runs`).
 """
 
 from __future__ import annotations
@@ -16,14 +15,11 @@ import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from pipeline.storage.atomic import atomic_write_table
-from pipeline.storage.layout import part_files, parts_dir, timeseries_dir
-from pipeline.storage.timeseries import timeseries_table
+from pipeline.storage.layout import part_files
 
 #: The columns every part starts with, in this order.
 RUN_COLUMNS = ("run_id", "status", "error", "elapsed_s", "n_steps", "n_rhs")
@@ -48,38 +44,6 @@ def rows_table(rows: Sequence[Mapping[str, object]]) -> pa.Table:
     for row in rows:
         names.update(dict.fromkeys(row))
     return pa.table({name: pa.array([row.get(name) for row in rows]) for name in names})
-
-
-def write_runs(
-    directory: Path,
-    rows: Sequence[Mapping[str, object]],
-    timeseries: Mapping[str, Mapping[str, np.ndarray]] | None = None,
-) -> Path:
-    """Commit finished runs: their histories first, then the part that lists them.
-
-    Parameters
-    ----------
-    directory
-        The study's results directory.
-    rows
-        One mapping per run with at least the :data:`RUN_COLUMNS` keys.
-    timeseries
-        ``run_id -> {column: array}`` of the (decimated) histories to store, or None.
-
-    Returns
-    -------
-    Path
-        The part file written.
-    """
-    if not rows:
-        raise ValueError("write_runs needs at least one row")
-    name = new_part_name()
-    table = rows_table(rows)
-    if timeseries:
-        atomic_write_table(timeseries_dir(directory) / name, timeseries_table(timeseries))
-    path = parts_dir(directory) / name
-    atomic_write_table(path, table)
-    return path
 
 
 def _read_table(path: Path, columns: Sequence[str] | None) -> pa.Table | None:

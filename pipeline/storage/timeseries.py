@@ -17,7 +17,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.errors import ResultsCorruptedError
-from pipeline.storage.layout import parts_dir, timeseries_files
+from pipeline.storage.layout import timeseries_dir
+from pipeline.storage.parts import scan_parts
 
 #: Columns of the stored histories (besides ``run_id``), in this order.
 TIMESERIES_COLUMNS = (
@@ -91,25 +92,29 @@ def read_timeseries(directory: Path, run_ids: Sequence[str] | None = None) -> pd
 
     A timeseries file counts only while its part exists, and only for the run ids
     that part lists (a writer killed in between leaves rows that are ignored here
-    and removed by the next run).
+    and removed by the next run); a run id stored twice is read from its newest
+    part, as in the summary.
 
     Raises
     ------
     ResultsCorruptedError
-        If a timeseries file or its part cannot be read.
+        If a timeseries file cannot be read (an unreadable part only warns).
     """
     wanted = None if run_ids is None else set(run_ids)
+    seen: set[str] = set()
     tables = []
-    for path in timeseries_files(directory):
-        part = parts_dir(directory) / path.name
+    for part, listed_table in reversed(scan_parts(directory, columns=["run_id"])):  # newest first
+        listed = set(listed_table.column("run_id").to_pylist())
+        keep = (listed if wanted is None else listed & wanted) - seen
+        seen |= listed
+        path = timeseries_dir(directory) / part.name
+        if not keep or not path.is_file():
+            continue
         try:
-            listed = set(pq.read_table(part, columns=["run_id"]).column("run_id").to_pylist())
-            keep = listed if wanted is None else listed & wanted
-            if not keep:
-                continue
             tables.append(pq.read_table(path, filters=[("run_id", "in", sorted(keep))]))
-        except (OSError, pa.ArrowException, ValueError, KeyError) as error:
+        except (OSError, pa.ArrowException, ValueError) as error:
             raise ResultsCorruptedError(f"cannot read timeseries file {path}: {error}") from error
+    tables.reverse()
     if not tables:
         empty = {"run_id": pd.Series(dtype=str)}
         empty.update({c: pd.Series(dtype=float) for c in TIMESERIES_COLUMNS})
