@@ -211,7 +211,7 @@ def run_study(
         done = completed_run_ids(directory) & set(ids)
         todo = [run for run in spec.runs if run.run_id not in done]
         bar = Progress(spec.name, len(ids), len(done), enabled=progress)
-        computed, state = 0, "interrupted"
+        computed, state = 0, "interrupted"  # unless the block below ends otherwise
         try:
             if todo:
                 computed = _execute(
@@ -221,8 +221,10 @@ def run_study(
                 )  # fmt: skip
             state = "finished"
         except PipelineError:
+            state = "error"
             raise
         except Exception as error:
+            state = "error"
             raise SimulationError(
                 f"execution stopped ({type(error).__name__}: {error}); the finished runs "
                 "are stored, rerun to resume"
