@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -61,13 +62,13 @@ def simulate(
 
 def failed_result(
     params: ModelParams, message: str, method: str, partial: dict[str, np.ndarray] | None = None,
-    **counters: float,
+    *, n_steps: int = 0, n_rhs: int = 0, n_jac: int = 0, wall_time_s: float = 0.0,
 ) -> SimulationResult:
     """A failed run holding whatever was sampled before the failure."""
     series = partial or {name: np.empty(0) for name in TIMESERIES_NAMES}
     return SimulationResult(
         params=params, timeseries=series, status="failed", message=message, method=method,
-        **counters,  # type: ignore[arg-type]
+        n_steps=n_steps, n_rhs=n_rhs, n_jac=n_jac, wall_time_s=wall_time_s,
     )
 
 
@@ -111,10 +112,11 @@ def _simulate_scipy(
             n_rhs=calls, wall_time_s=time.perf_counter() - started,
         )
     wall = time.perf_counter() - started
-    counters = {"n_steps": int(solution.t.size - 1), "n_rhs": int(solution.nfev),
-                "n_jac": int(solution.njev), "wall_time_s": wall}
+    counters: dict[str, Any] = {"n_steps": int(solution.t.size - 1), "n_rhs": int(solution.nfev),
+                                "n_jac": int(solution.njev), "wall_time_s": wall}
     t_done = t_eval[t_eval <= solution.t[-1]]
-    series = ode.outputs(t_done, solution.sol(t_done)) if solution.sol is not None else None
+    # dense_output=True: scipy always builds ``sol``.
+    series = ode.outputs(t_done, solution.sol(t_done))
     if solution.status == 1:
         return failed_result(
             params, f"diverged: a rotary speed exceeded {params.simulation.divergence_rpm:g} RPM "
@@ -124,4 +126,4 @@ def _simulate_scipy(
                              **counters)
     if not all(np.all(np.isfinite(values)) for values in series.values()):
         return failed_result(params, "non-finite state", method, series, **counters)
-    return SimulationResult(params=params, timeseries=series, method=method, **counters)  # type: ignore[arg-type]
+    return SimulationResult(params=params, timeseries=series, method=method, **counters)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -159,7 +160,7 @@ def simulate_fast(
         ):
             return failed_result(
                 params, f"TimeoutError: run exceeded its {time_limit_s:g} s wall-time limit",
-                chosen, **_counters(counters, started),
+                chosen, None, **_counters(counters, started),
             )
     done = int(state[3])
     series = ode.outputs(t_out[:done], y_out[:, :done])
@@ -171,10 +172,10 @@ def simulate_fast(
         return failed_result(params, _STATUS_MESSAGES[status], chosen, series,
                              **_counters(counters, started))
     return SimulationResult(params=params, timeseries=series, method=chosen,
-                            **_counters(counters, started))  # type: ignore[arg-type]
+                            **_counters(counters, started))
 
 
-def _counters(counters: np.ndarray, started: float) -> dict[str, float]:
+def _counters(counters: np.ndarray, started: float) -> dict[str, Any]:
     return {
         "n_steps": int(counters[ig.STEPS]),
         "n_rhs": int(counters[ig.RHS_EVALS]),
