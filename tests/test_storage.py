@@ -271,3 +271,27 @@ def test_newest_part_without_histories_hides_older_ones(tmp_path: Path) -> None:
     write_runs(tmp_path, [_row("a", 1.0)], {"a": _history(4)})
     write_runs(tmp_path, [_row("a", 1.0, "failed")])
     assert read_timeseries(tmp_path).empty
+
+
+def test_query_views_over_parts_and_summary(tmp_path: Path) -> None:
+    """DuckDB views: without a summary `runs` is the deduplicated parts (2 runs, a = 200);
+    after compaction it is summary.parquet; `timeseries` counts 4 + 3 rows; bad SQL is one line."""
+    from pipeline.storage import find_results, query_results
+
+    directory = tmp_path / "s"
+    write_runs(directory, [_row("a", 100.0), _row("b", 1.0)], {"b": _history(3)})
+    write_runs(directory, [_row("a", 200.0)], {"a": _history(4)})
+    assert find_results("s", tmp_path) == directory
+    sql = 'SELECT run_id, "rock.wob_kn" AS wob FROM runs ORDER BY run_id'
+    assert query_results(directory, sql).values.tolist() == [["a", 200.0], ["b", 1.0]]
+    write_summary(directory, {"study": "s"})
+    assert query_results(directory, sql).values.tolist() == [["a", 200.0], ["b", 1.0]]
+    counts = query_results(
+        directory, "SELECT run_id, count(*) FROM timeseries GROUP BY 1 ORDER BY 1"
+    )
+    assert counts.values.tolist() == [["a", 4], ["b", 3]]
+    with pytest.raises(PipelineError, match=r"^SQL: .*nope") as error:
+        query_results(directory, "SELECT nope FROM runs")
+    assert "\n" not in str(error.value)
+    with pytest.raises(ResultsNotFoundError):
+        find_results("missing", tmp_path)

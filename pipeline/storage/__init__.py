@@ -18,6 +18,7 @@ from pipeline.storage.parts import (
     read_parts,
     run_statuses,
 )
+from pipeline.storage.query import connect, find_results, query_results
 from pipeline.storage.summary import PROVENANCE_KEY, read_provenance, read_summary, write_summary
 from pipeline.storage.timeseries import (
     TIMESERIES_COLUMNS,
@@ -36,9 +37,12 @@ __all__ = [
     "atomic_write_table",
     "atomic_write_text",
     "completed_run_ids",
+    "connect",
     "decimate",
     "decimation_step",
+    "find_results",
     "part_files",
+    "query_results",
     "read_manifest",
     "read_parts",
     "read_provenance",
