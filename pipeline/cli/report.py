@@ -17,7 +17,10 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("name", help="study name (results/NAME/) or a results directory")
     parser.add_argument(
-        "--results", type=Path, default=Path("results"), metavar="DIR",
+        "--results",
+        type=Path,
+        default=Path("results"),
+        metavar="DIR",
         help="folder holding the studies' results (default: results)",
     )
     parser.set_defaults(func=run)
@@ -28,6 +31,8 @@ def run(args: argparse.Namespace) -> int:
     if name.startswith("NAME="):  # `make report NAME=x` typed as an argument
         name = name.removeprefix("NAME=")
     output = build_report(name, results_root=args.results)
-    print(f"wrote {output.html} and {output.pdf} ({output.n_figures} figures, "
-          f"{output.n_pdf_pages} PDF pages)")
+    print(
+        f"wrote {output.html} and {output.pdf} ({output.n_figures} figures, "
+        f"{output.n_pdf_pages} PDF pages)"
+    )
     return 0

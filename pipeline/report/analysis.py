@@ -92,8 +92,7 @@ class PanelPlan:
 
     def panel_title(self, combo: tuple[Any, ...]) -> str:
         return ", ".join(
-            f"{symbol(n)} = {short_value(n, v)}"
-            for n, v in zip(self.multiples, combo, strict=True)
+            f"{symbol(n)} = {short_value(n, v)}" for n, v in zip(self.multiples, combo, strict=True)
         )
 
 
@@ -139,7 +138,7 @@ def reference_distance(data: StudyData, frame: pd.DataFrame) -> np.ndarray:
         vals = np.asarray(values, dtype=float)
         col = column.to_numpy(dtype=float)
         target = float(ref[name])
-        if is_log_spaced(vals) and target > 0:
+        if is_log_spaced(vals.tolist()) and target > 0:
             vals, col, target = np.log(vals), np.log(col), math.log(target)
         span = float(vals.max() - vals.min()) or 1.0
         total += ((col - target) / span) ** 2
@@ -175,8 +174,9 @@ def representative_runs(data: StudyData) -> list[Representative]:
             continue
         values = pd.to_numeric(ok[column], errors="coerce")
         if values.notna().any():
-            idx = values.idxmax() if largest else values.idxmin()
-            picks.append((role, ok.loc[idx, "run_id"]))
+            array = values.to_numpy(dtype=float)
+            position = int(np.nanargmax(array) if largest else np.nanargmin(array))
+            picks.append((role, str(ok["run_id"].iloc[position])))
     roles: dict[str, list[str]] = {}
     for role, run_id in picks:
         roles.setdefault(str(run_id), []).append(role)

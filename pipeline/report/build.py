@@ -76,7 +76,7 @@ def build_report(study: str | Path, results_root: str | Path = "results") -> Rep
         If the results are missing or unreadable.
     """
     directory = resolve_study_dir(study, results_root)
-    with matplotlib.rc_context(RC_PARAMS):
+    with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
         data = load_study_data(directory)
         return _build(data)
 
@@ -104,20 +104,30 @@ def _overview(data: StudyData) -> dict[str, Any]:
         "ok": int((data.summary["status"] == "ok").sum()),
         "failed": int((data.summary["status"] != "ok").sum()),
     }
-    return {"title": f"Study report: {data.name}", "description": data.description,
-            "ran": ran, "counts": counts,
-            "built": datetime.now().astimezone().isoformat(timespec="seconds")}
+    return {
+        "title": f"Study report: {data.name}",
+        "description": data.description,
+        "ran": ran,
+        "counts": counts,
+        "built": datetime.now().astimezone().isoformat(timespec="seconds"),
+    }
 
 
 def _maps(data: StudyData) -> tuple[str, Iterator[ReportFigure]]:
     pairs = map_pairs(data)
+    if data.ok.empty:
+        return "No run finished, so there is no stability map.", iter(())
     if not pairs:
-        return ("The study varies fewer than two numeric axes, so there is no stability map.",
-                iter(()))
+        return (
+            "The study varies fewer than two numeric axes, so there is no stability map.",
+            iter(()),
+        )
     source = "named in the study file" if data.maps else "every pair of varied numeric axes"
-    words = [f"Maps over {len(pairs)} axis pair(s), {source}: stick-slip severity, mean ROP, "
-             "ROP standard deviation and regime. The stick-slip boundary is the edge between "
-             "runs whose regime is stick-slip and the others."]
+    words = [
+        f"Maps over {len(pairs)} axis pair(s), {source}: stick-slip severity, mean ROP, "
+        "ROP standard deviation and regime. The stick-slip boundary is the edge between "
+        "runs whose regime is stick-slip and the others."
+    ]
     for x, y in pairs:
         described = plan_panels(data, x, y).describe()
         if described:
@@ -133,15 +143,21 @@ def _maps(data: StudyData) -> tuple[str, Iterator[ReportFigure]]:
 def _histories(data: StudyData) -> tuple[str, Iterator[ReportFigure]]:
     picks = representative_runs(data)
     if not data.has_timeseries:
-        return ("This study stored no time series (turned off in the study file), so no time "
-                "histories are shown.", iter(()))
+        return (
+            "This study stored no time series (turned off in the study file), so no time "
+            "histories are shown.",
+            iter(()),
+        )
     if not picks:
         return "No run finished, so there is no time history to show.", iter(())
     histories = data.timeseries([p.run_id for p in picks])
     stored = set(histories["run_id"].astype(str)) if len(histories) else set()
     missing = [p.run_id for p in picks if p.run_id not in stored]
-    intro = ("Bit and top-drive speed, torques, WOB and ROP of representative runs: "
-             + "; ".join(f"{', '.join(p.roles)}: run {p.run_id}" for p in picks) + ".")
+    intro = (
+        "Bit and top-drive speed, torques, WOB and ROP of representative runs: "
+        + "; ".join(f"{', '.join(p.roles)}: run {p.run_id}" for p in picks)
+        + "."
+    )
     if missing:
         intro += f" No stored time series for run(s) {', '.join(missing)}."
     return intro, history_figures(data, picks, histories)
@@ -152,6 +168,9 @@ def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
     canvas = FigureCanvasAgg(fig.figure)
     canvas.draw()
     pixels = np.asarray(canvas.buffer_rgba())
+    # The layout just found holds for the PDF page too (positions are page fractions):
+    # freezing it saves a second constrained-layout pass, the dearest step.
+    fig.figure.set_layout_engine("none")
     cut = int(round(fig.body.bbox.y0))  # display coordinates count from the bottom
     pixels = pixels[: pixels.shape[0] - cut]
     buffer = io.BytesIO()
@@ -171,17 +190,28 @@ def _build(data: StudyData) -> ReportOutput:
     pdf_path = data.directory / PDF_NAME
     pdf_tmp = pdf_path.with_name(pdf_path.name + ".tmp")
     grid = grid_table(data)
-    sections = [Section("grid", "Grid", f"{len(data.axes)} varied axis/axes and "
-                        f"{len(data.fixed)} fixed parameter(s).", tables=[grid])]
+    sections = [
+        Section(
+            "grid",
+            "Grid",
+            f"{len(data.axes)} varied axis/axes and {len(data.fixed)} fixed parameter(s).",
+            tables=[grid],
+        )
+    ]
     counts = overview["counts"]
     with PdfReport(pdf_tmp, overview["title"]) as pdf:
-        pdf.add_text_page(overview["title"], [
-            ("", overview["description"]),
-            ("Run", f"Ran {overview['ran']}. Report built {overview['built']}."),
-            ("Runs", f"{counts['total']} runs: {counts['ok']} finished, "
-                     f"{counts['failed']} failed."),
-            *(("Note", note) for note in data.notes),
-        ])
+        pdf.add_text_page(
+            overview["title"],
+            [
+                ("", overview["description"]),
+                ("Run", f"Ran {overview['ran']}. Report built {overview['built']}."),
+                (
+                    "Runs",
+                    f"{counts['total']} runs: {counts['ok']} finished, {counts['failed']} failed.",
+                ),
+                *(("Note", note) for note in data.notes),
+            ],
+        )
         pdf.add_table(grid, "Grid")
         number = 0
         for section_id, title, (intro, figures) in (
@@ -199,21 +229,34 @@ def _build(data: StudyData) -> ReportOutput:
         failed = failed_runs_table(data)
         stats = axis_stats_tables(data)
         sections.append(Section("best-runs", "Best runs", tables=[best]))
-        sections.append(Section("failed-runs", "Failed runs",
-                                "" if failed.rows else "No run failed.",
-                                tables=[failed] if failed.rows else []))
+        sections.append(
+            Section(
+                "failed-runs",
+                "Failed runs",
+                "" if failed.rows else "No run failed.",
+                tables=[failed] if failed.rows else [],
+            )
+        )
         sections.append(Section("axis-stats", "Summary by axis value", tables=stats))
-        for section_title, tables in ((best.title, [best]),
-                                      ("Failed runs", [failed] if failed.rows else []),
-                                      ("Summary by axis value", stats)):
+        for section_title, tables in (
+            (best.title, [best]),
+            ("Failed runs", [failed] if failed.rows else []),
+            ("Summary by axis value", stats),
+        ):
             for table in tables:
                 pdf.add_table(table, section_title)
         provenance = provenance_rows(data)
         pdf.add_text_page("Provenance", [("", "\n".join(f"{k}: {v}" for k, v in provenance))])
         n_pages = pdf.pages
     pdf_tmp.replace(pdf_path)
-    render_html(html_path, sections, provenance=provenance, study_text=data.study_text,
-                notes=list(data.notes), **overview)
+    render_html(
+        html_path,
+        sections,
+        provenance=provenance,
+        study_text=data.study_text,
+        notes=list(data.notes),
+        **overview,
+    )
     return ReportOutput(html_path, pdf_path, number, n_pages)
 
 
@@ -224,6 +267,9 @@ def _sweeps(data: StudyData) -> tuple[str, Iterator[ReportFigure]]:
     if data.ok.empty:
         return "No run finished, so there is no sweep.", iter(())
     names = ", ".join(pretty_name(a) for a in axes)
-    return (f"Metrics against each varied numeric axis ({names}), "
-            f"one line per combination of the other axes (at most 8 shown; the caption says "
-            f"which).", sweep_figures(data))
+    return (
+        f"Metrics against each varied numeric axis ({names}), "
+        f"one line per combination of the other axes (at most 8 shown; the caption says "
+        f"which).",
+        sweep_figures(data),
+    )

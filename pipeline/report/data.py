@@ -138,8 +138,11 @@ def load_study_data(directory: Path | str) -> StudyData:
     maps = tuple((x, y) for x, y in maps_declared if x in axes and y in axes)
     dropped = [f"{x} × {y}" for x, y in maps_declared if (x, y) not in maps]
     if dropped:
-        notes.append("Maps of the study file over axes without results were left out: "
-                     + ", ".join(dropped) + ".")
+        notes.append(
+            "Maps of the study file over axes without results were left out: "
+            + ", ".join(dropped)
+            + "."
+        )
     name = str(manifest.get("study") or manifest.get("name") or directory.name)
     has_ts = bool(_storage.timeseries_files(directory))
     return StudyData(
@@ -192,8 +195,10 @@ def _read_study_file(
         maps = [(m.x, m.y) for m in spec.maps]
         return spec.description.strip(), dict(spec.axes), maps, text, notes
     except PipelineError as error:
-        notes.append(f"The stored study file no longer validates ({error}); "
-                     "its description and maps were read as plain YAML.")
+        notes.append(
+            f"The stored study file no longer validates ({error}); "
+            "its description and maps were read as plain YAML."
+        )
     try:
         raw = yaml.safe_load(text) or {}
     except yaml.YAMLError as error:
@@ -232,9 +237,9 @@ def _axes_from_summary(
     for name in params:
         if name in axes:
             continue
-        values = summary[name].dropna().unique()
-        if len(values) > 1:
-            axes[name] = tuple(sorted(values.tolist()))
-        elif len(values) == 1:
-            fixed[name] = values[0].item() if hasattr(values[0], "item") else values[0]
+        distinct = summary[name].dropna().unique().tolist()
+        if len(distinct) > 1:
+            axes[name] = tuple(sorted(distinct))
+        elif len(distinct) == 1:
+            fixed[name] = distinct[0]
     return axes, fixed, notes

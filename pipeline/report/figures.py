@@ -72,26 +72,34 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
         picked = _pick_lines(combos, keep)
         if others:
             shown = "; ".join(_combo_label(others, combos[i]) for i in picked)
-            notes.append(f"Lines: {len(picked)} of {len(combos)} combinations of the other axes "
-                         f"({shown}).")
+            notes.append(
+                f"Lines: {len(picked)} of {len(combos)} combinations of the other axes ({shown})."
+            )
     colours = colormaps["viridis"](np.linspace(0.0, 0.85, max(len(picked), 1)))
     log = is_log_spaced(axis_values(data, axis))
     for ax, metric in zip(axes, metrics, strict=False):
         if scatter:
-            ax.plot(ok[axis], ok[metric], "o", color="#21918c", markeredgecolor="black",
-                    markersize=5)
+            ax.plot(
+                ok[axis], ok[metric], "o", color="#21918c", markeredgecolor="black", markersize=5
+            )
         for n, i in enumerate(picked):
             group = groups[i][1].sort_values(axis)
             agg = group.groupby(axis, sort=True)[metric].mean()
             label = _combo_label(others, combos[i]) if others else "all runs"
-            ax.plot(agg.index.to_numpy(dtype=float), agg.to_numpy(dtype=float), marker="o",
-                    linestyle=LINE_STYLES[n % len(LINE_STYLES)], color=colours[n], label=label)
+            ax.plot(
+                agg.index.to_numpy(dtype=float),
+                agg.to_numpy(dtype=float),
+                marker="o",
+                linestyle=LINE_STYLES[n % len(LINE_STYLES)],
+                color=colours[n],
+                label=label,
+            )
         ax.set_ylabel(axis_label(metric))
         if log:
             ax.set_xscale("log")
             ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, alpha=0.3)
-    for ax in list(axes)[len(metrics):]:
+    for ax in list(axes)[len(metrics) :]:
         ax.set_visible(False)
     values = axis_values(data, axis)
     for ax in fig.axes:
@@ -108,8 +116,10 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
     n_failed = len(data.failed)
     if n_failed:
         notes.append(f"{n_failed} failed run(s) are left out.")
-    caption = (f"Mean ROP, ROP standard deviation, stick-slip severity and WOB standard deviation "
-               f"of the finished runs against {lower_first(pretty_name(axis))}. " + " ".join(notes))
+    caption = (
+        f"Mean ROP, ROP standard deviation, stick-slip severity and WOB standard deviation "
+        f"of the finished runs against {lower_first(pretty_name(axis))}. " + " ".join(notes)
+    )
     return ReportFigure(f"sweep-{index}", "sweeps", title, caption, page)
 
 
@@ -155,16 +165,25 @@ def history_figures(
         page, fig = new_figure()
         roles = ", ".join(pick.roles)
         title = f"Time history: {roles[:1].upper() + roles[1:]}"
-        fig.suptitle(f"{title}\nrun {pick.run_id} — "
-                     + _combo_label(list(data.axes), tuple(run[a] for a in data.axes)))
+        fig.suptitle(
+            f"{title}\nrun {pick.run_id} — "
+            + _combo_label(list(data.axes), tuple(run[a] for a in data.axes))
+        )
         axes = fig.subplots(len(_HISTORY_PANELS), 1, sharex=True)
         t = rows["t_s"].to_numpy(dtype=float)
         for ax, (label, series) in zip(axes, _HISTORY_PANELS, strict=True):
-            for (column, name), (colour, style, width) in zip(series, _HISTORY_STYLES,
-                                                              strict=False):
+            for (column, name), (colour, style, width) in zip(
+                series, _HISTORY_STYLES, strict=False
+            ):
                 if column in rows.columns:
-                    ax.plot(t, rows[column].to_numpy(dtype=float), color=colour,
-                            linestyle=style, linewidth=width, label=name)
+                    ax.plot(
+                        t,
+                        rows[column].to_numpy(dtype=float),
+                        color=colour,
+                        linestyle=style,
+                        linewidth=width,
+                        label=name,
+                    )
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
             if len(series) > 1:

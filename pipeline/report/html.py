@@ -49,11 +49,13 @@ class Section:
         return items
 
 
-def encode_png(png: bytes, number: int, id_: str, title: str, caption: str,
-               size_px: tuple[int, int]) -> HtmlFigure:
+def encode_png(
+    png: bytes, number: int, id_: str, title: str, caption: str, size_px: tuple[int, int]
+) -> HtmlFigure:
     """Wrap PNG bytes for the template."""
-    return HtmlFigure(id_, number, title, caption, base64.b64encode(png).decode("ascii"),
-                      size_px[0], size_px[1])
+    return HtmlFigure(
+        id_, number, title, caption, base64.b64encode(png).decode("ascii"), size_px[0], size_px[1]
+    )
 
 
 def render_html(path: Path, sections: Sequence[Section], **context: Any) -> None:

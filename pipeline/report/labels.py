@@ -170,7 +170,7 @@ def format_number(value: object, digits: int = 4) -> str:
             return str(int(value))
         return f"{value:.{digits}g}"
     try:
-        as_float = float(value)  # numpy scalars
+        as_float = float(value)  # type: ignore[arg-type]  # numpy scalars
     except (TypeError, ValueError):
         return str(value)
     if hasattr(value, "dtype") and getattr(value.dtype, "kind", "") in "iu":

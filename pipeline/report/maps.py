@@ -144,8 +144,16 @@ def _draw_panels(
         any_boundary |= boundary
         any_failed |= failed
         if ref_xy is not None:
-            ax.plot(*ref_xy, marker="*", markersize=20, markerfacecolor="white",
-                    markeredgecolor="black", markeredgewidth=1.5, linestyle="none", zorder=6)
+            ax.plot(
+                *ref_xy,
+                marker="*",
+                markersize=20,
+                markerfacecolor="white",
+                markeredgecolor="black",
+                markeredgewidth=1.5,
+                linestyle="none",
+                zorder=6,
+            )
         if plan.multiples:
             ax.set_title(plan.panel_title(combo), fontsize=11)
         x.style(ax, "x", 12 if ncols == 1 else 6)
@@ -194,16 +202,22 @@ def _metric_values(frame: pd.DataFrame, metric: str) -> pd.Series:
 
 def _cell_table(sub: pd.DataFrame, values: pd.Series, x: _Axis, y: _Axis, how: str) -> np.ndarray:
     """(ny, nx) array of ``values`` aggregated per cell with ``how``; NaN where empty."""
-    cells = pd.DataFrame({"ix": np.asarray(x.position(sub[x.name])),
-                          "iy": np.asarray(y.position(sub[y.name])), "v": values.to_numpy()})
+    cells = pd.DataFrame(
+        {
+            "ix": np.asarray(x.position(sub[x.name])),
+            "iy": np.asarray(y.position(sub[y.name])),
+            "v": values.to_numpy(),
+        }
+    )
     if not x.categorical:
         cells["ix"] = np.searchsorted(x.centres, cells["ix"])
     if not y.categorical:
         cells["iy"] = np.searchsorted(y.centres, cells["iy"])
     table = np.full((len(y.values), len(x.values)), np.nan)
     grouped = cells.dropna().groupby(["iy", "ix"])["v"].agg(how)
-    for (iy, ix), v in grouped.items():
-        table[int(iy), int(ix)] = v
+    for key, v in grouped.items():
+        iy, ix = key  # type: ignore[misc]
+        table[int(iy), int(ix)] = v  # type: ignore[has-type]
     return table
 
 
@@ -221,9 +235,18 @@ def _draw_cells(
     has_failed = False
     for iy, ix in zip(*np.nonzero(np.isfinite(counts) & ~np.isfinite(z)), strict=True):
         has_failed = True
-        ax.add_patch(Rectangle((xe[ix], ye[iy]), xe[ix + 1] - xe[ix], ye[iy + 1] - ye[iy],
-                               facecolor=FAILED_COLOUR, edgecolor="black", hatch="xx",
-                               linewidth=0.5, zorder=2))
+        ax.add_patch(
+            Rectangle(
+                (xe[ix], ye[iy]),
+                xe[ix + 1] - xe[ix],
+                ye[iy + 1] - ye[iy],
+                facecolor=FAILED_COLOUR,
+                edgecolor="black",
+                hatch="xx",
+                linewidth=0.5,
+                zorder=2,
+            )
+        )
     stick = _cell_table(ok, (ok["regime"] == "stick-slip").astype(float), x, y, "max")
     return _draw_boundary(ax, stick, xe, ye), has_failed
 
@@ -255,18 +278,34 @@ def _draw_points(
     ok = sub[sub["status"] == "ok"]
     px, py = x.position(ok[x.name]), y.position(ok[y.name])
     if norm is not None and len(ok):
-        ax.scatter(px, py, c=_metric_values(ok, metric).to_numpy(), cmap=cmap, norm=norm,
-                   s=60, edgecolors="black", linewidths=0.5, zorder=3)
+        ax.scatter(
+            px,
+            py,
+            c=_metric_values(ok, metric).to_numpy(),
+            cmap=cmap,
+            norm=norm,
+            s=60,
+            edgecolors="black",
+            linewidths=0.5,
+            zorder=3,
+        )
     failed = sub[sub["status"] != "ok"]
     if len(failed):
-        ax.scatter(x.position(failed[x.name]), y.position(failed[y.name]), marker="x",
-                   color="black", s=50, zorder=4)
+        ax.scatter(
+            x.position(failed[x.name]),
+            y.position(failed[y.name]),
+            marker="x",
+            color="black",
+            s=50,
+            zorder=4,
+        )
     stick = (ok["regime"] == "stick-slip").to_numpy(dtype=float)
     drawn = False
     if len(ok) >= 3 and 0 < stick.sum() < len(stick):
         try:
-            contour = ax.tricontour(px, py, stick, levels=[0.5], colors="black", linewidths=2.5,
-                                    zorder=5)
+            contour = ax.tricontour(
+                px, py, stick, levels=[0.5], colors="black", linewidths=2.5, zorder=5
+            )
             contour.set_path_effects(_OUTLINE)  # type: ignore[attr-defined]
             drawn = True
         except (ValueError, RuntimeError):  # collinear points: no triangulation
@@ -283,11 +322,22 @@ def _legend_handles(metric: str, boundary: bool, failed: bool, reference: bool) 
         line.set_path_effects(_OUTLINE)
         handles.append(line)
     if failed:
-        handles.append(Patch(facecolor=FAILED_COLOUR, edgecolor="black", hatch="xx",
-                             label="failed run"))
+        handles.append(
+            Patch(facecolor=FAILED_COLOUR, edgecolor="black", hatch="xx", label="failed run")
+        )
     if reference:
-        handles.append(Line2D([], [], marker="*", markersize=16, markerfacecolor="white",
-                              markeredgecolor="black", linestyle="none", label="reference point"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                marker="*",
+                markersize=16,
+                markerfacecolor="white",
+                markeredgecolor="black",
+                linestyle="none",
+                label="reference point",
+            )
+        )
     return handles
 
 
@@ -304,8 +354,10 @@ def _caption(
 ) -> str:
     what = "regime of each run" if metric == "regime" else f"{lower_first(pretty_name(metric))}"
     unit_words = "cell" if grid else "point"
-    parts = [f"Colour: {what}; each {unit_words} is one run (cells holding several runs "
-             "show their mean, or for the regime the worst one)."]
+    parts = [
+        f"Colour: {what}; each {unit_words} is one run (cells holding several runs "
+        "show their mean, or for the regime the worst one)."
+    ]
     if boundary:
         parts.append("The black-and-white line separates stick-slip runs from the others.")
     else:
@@ -313,12 +365,16 @@ def _caption(
     if failed:
         parts.append("Hatched grey cells or crosses mark failed runs.")
     if ref_xy is not None:
-        parts.append("The star marks the reference operating point "
-                     f"({short_value(x.name, ref_xy[0])}, {short_value(y.name, ref_xy[1])}).")
+        parts.append(
+            "The star marks the reference operating point "
+            f"({short_value(x.name, ref_xy[0])}, {short_value(y.name, ref_xy[1])})."
+        )
     elif x.name in ref and y.name in ref:
-        parts.append("The reference operating point "
-                     f"({short_value(x.name, ref[x.name])}, {short_value(y.name, ref[y.name])}) "
-                     "lies outside the map.")
+        parts.append(
+            "The reference operating point "
+            f"({short_value(x.name, ref[x.name])}, {short_value(y.name, ref[y.name])}) "
+            "lies outside the map."
+        )
     if x.log or y.log:
         parts.append("Logarithmic axes where the values are log-spaced.")
     described = plan.describe()

@@ -26,8 +26,14 @@ class PdfReport:
     def __init__(self, path: Path, title: str) -> None:
         self.path = path
         self.pages = 0
-        self._pdf = PdfPages(path, metadata={"Title": title, "Creator": "pipeline report",
-                                             "CreationDate": datetime.now().astimezone()})
+        self._pdf = PdfPages(
+            path,
+            metadata={
+                "Title": title,
+                "Creator": "pipeline report",
+                "CreationDate": datetime.now().astimezone(),
+            },
+        )
 
     def __enter__(self) -> PdfReport:
         return self
@@ -85,8 +91,12 @@ class PdfReport:
             ax = fig.add_subplot()
             ax.axis("off")
             header = ["\n".join(textwrap.wrap(h, 16)) or h for h in table.header]
-            drawn = ax.table(cellText=[list(r) for r in chunk], colLabels=header,
-                             loc="upper center", cellLoc="left")
+            drawn = ax.table(
+                cellText=[list(r) for r in chunk],
+                colLabels=header,
+                loc="upper center",
+                cellLoc="left",
+            )
             drawn.auto_set_font_size(False)
             drawn.set_fontsize(8)
             drawn.auto_set_column_width(list(range(len(header))))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import matplotlib
 
@@ -36,7 +37,7 @@ METRIC_CMAPS = {
 #: Line styles cycled with colours so curves stay apart in grey.
 LINE_STYLES = ("-", "--", ":", "-.")
 
-RC_PARAMS = {
+RC_PARAMS: dict[str, Any] = {
     "font.size": 12,
     "axes.titlesize": 12,
     "axes.labelsize": 12,
@@ -74,8 +75,8 @@ def new_figure() -> tuple[Figure, SubFigure]:
     caption on the PDF page and is cut off the PNG.
     """
     fig = Figure(figsize=PAGE_SIZE_IN, dpi=PNG_DPI, layout="constrained")
-    body, _foot = fig.subfigures(2, 1, height_ratios=[1.0 - CAPTION_SHARE, CAPTION_SHARE])
-    return fig, body
+    fig.subfigures(2, 1, height_ratios=[1.0 - CAPTION_SHARE, CAPTION_SHARE])
+    return fig, fig.subfigs[0]
 
 
 def plain_figure() -> Figure:

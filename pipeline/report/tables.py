@@ -46,7 +46,11 @@ def _cell(value: Any) -> str:
 
 
 def _frame_table(
-    id_: str, title: str, caption: str, frame: pd.DataFrame, keys: list[str],
+    id_: str,
+    title: str,
+    caption: str,
+    frame: pd.DataFrame,
+    keys: list[str],
     header: list[str] | None = None,
 ) -> Table:
     rows = tuple(tuple(_cell(row[k]) for k in keys) for _, row in frame.iterrows())
@@ -59,13 +63,25 @@ def grid_table(data: StudyData) -> Table:
     rows = []
     for name, declared in data.axes.items():
         values = declared or tuple(axis_values(data, name))
-        rows.append((name, pretty_name(name), unit_of(name) or "–", str(len(values)),
-                     ", ".join(_cell(v) for v in values)))
+        rows.append(
+            (
+                name,
+                pretty_name(name),
+                unit_of(name) or "–",
+                str(len(values)),
+                ", ".join(_cell(v) for v in values),
+            )
+        )
     for name, value in data.fixed.items():
         rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", _cell(value)))
-    return Table("grid-table", "Grid", "Varied axes and their values, then fixed parameters.",
-                 ("parameter", "name", "unit", "count", "values"),
-                 ("Parameter", "Name", "Unit", "Values", "Values used"), tuple(rows))
+    return Table(
+        "grid-table",
+        "Grid",
+        "Varied axes and their values, then fixed parameters.",
+        ("parameter", "name", "unit", "count", "values"),
+        ("Parameter", "Name", "Unit", "Values", "Values used"),
+        tuple(rows),
+    )
 
 
 def best_runs_table(data: StudyData) -> Table:
@@ -76,13 +92,19 @@ def best_runs_table(data: StudyData) -> Table:
     if "rop_mean_m_h" in ok.columns:
         ok = ok.sort_values("rop_mean_m_h", ascending=False, kind="stable")
     best = ok.head(BEST_ROWS)
-    metrics = [m for m in ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "mse_mpa",
-                           "regime") if m in best.columns]
+    metrics = [
+        m
+        for m in ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "mse_mpa", "regime")
+        if m in best.columns
+    ]
     keys = ["run_id", *data.axes, *metrics]
-    caption = (f"Up to {BEST_ROWS} finished runs whose regime is not stick-slip, by mean ROP "
-               f"(highest first); {len(ok)} such runs in all. {ROUNDING_NOTE}")
-    return _frame_table("best-runs-table", "Best runs by mean ROP without stick-slip", caption,
-                        best, keys)
+    caption = (
+        f"Up to {BEST_ROWS} finished runs whose regime is not stick-slip, by mean ROP "
+        f"(highest first); {len(ok)} such runs in all. {ROUNDING_NOTE}"
+    )
+    return _frame_table(
+        "best-runs-table", "Best runs by mean ROP without stick-slip", caption, best, keys
+    )
 
 
 def failed_runs_table(data: StudyData) -> Table:
@@ -90,8 +112,9 @@ def failed_runs_table(data: StudyData) -> Table:
     failed = data.failed
     shown = failed.head(MAX_FAILED_ROWS)
     more = len(failed) - len(shown)
-    caption = f"{len(failed)} failed run(s)." + (f" The first {len(shown)} are listed." if more
-                                                  else "")
+    caption = f"{len(failed)} failed run(s)." + (
+        f" The first {len(shown)} are listed." if more else ""
+    )
     keys = ["run_id", *data.axes, "error"]
     return _frame_table("failed-runs-table", "Failed runs", caption, shown, keys)
 
@@ -116,14 +139,19 @@ def axis_stats_tables(data: StudyData) -> list[Table]:
             records.append(record)
         frame = pd.DataFrame.from_records(records)
         keys = list(frame.columns)
-        header = [axis_label(axis), "Runs", "Finished",
-                  *(["Stick-slip share"] if "stick_slip_share" in keys else []),
-                  *(f"Mean of {lower_first(pretty_name(m))} [{unit_of(m)}]" for m in metrics)]
+        header = [
+            axis_label(axis),
+            "Runs",
+            "Finished",
+            *(["Stick-slip share"] if "stick_slip_share" in keys else []),
+            *(f"Mean of {lower_first(pretty_name(m))} [{unit_of(m)}]" for m in metrics),
+        ]
         words = lower_first(pretty_name(axis))
         caption = f"Runs at each value of {words}; means over the finished runs there. "
         caption += ROUNDING_NOTE
-        tables.append(_frame_table(f"axis-stats-{index}", f"By {words}",
-                                   caption, frame, keys, header))
+        tables.append(
+            _frame_table(f"axis-stats-{index}", f"By {words}", caption, frame, keys, header)
+        )
     return tables
 
 

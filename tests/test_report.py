@@ -1,0 +1,542 @@
+"""Report room: a report built from a small study in the real results layout.
+
+The fixture study is written with the storage room's own writers (parts,
+timeseries, summary with provenance, manifest, study.yaml) from a real study file,
+with synthetic metrics so every number is known.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from html.parser import HTMLParser
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pipeline import storage
+from pipeline.cli import main as cli_main
+from pipeline.errors import PipelineError
+from pipeline.report import build_report, load_study_data
+from pipeline.report.analysis import MAX_PANELS, representative_runs
+from pipeline.report.labels import axis_label, format_number, unit_of
+from pipeline.study import parse_study
+
+FIXTURE_YAML = """\
+name: {name}
+description: Fixture study for the report tests, a frequency by WOB grid.
+base:
+  simulation.duration_s: 20
+  top_drive.target_rpm: 100
+grid:
+  excitation.frequency_rad_s: {frequencies}
+  rock.wob_kn: {wobs}
+{extra}outputs:
+  timeseries: {timeseries}
+{report}"""
+MAP_BLOCK = """report:
+  maps:
+    - {x: excitation.frequency_rad_s, y: rock.wob_kn}
+"""
+#: Runs (by position in the study's order) that the fixture marks failed.
+FAILED_POSITIONS = (3, 14)
+
+
+def _metrics(point: dict[str, Any]) -> dict[str, Any]:
+    """Synthetic but plausible metrics of one run, a smooth function of its parameters."""
+    f = float(point["excitation.frequency_rad_s"])
+    w = float(point["rock.wob_kn"])
+    kp = float(point.get("top_drive.kp", 200.0))
+    severity = 1.6 * (w / 120.0) * math.exp(-f / 0.8) * (200.0 / kp) ** 0.3
+    stick = max(0.0, (severity - 1.0) / 2.0)
+    regime = "stick-slip" if stick > 0 else ("oscillating" if severity >= 0.2 else "smooth")
+    rop = 17.3 * (w / 120.0) * (1.0 - 0.2 * min(severity, 1.0)) + 0.5 * f
+    rop_std = 8.0 * severity
+    return {
+        "rop_mean_m_h": rop,
+        "rop_std_m_h": rop_std,
+        "rop_var_m2_h2": rop_std**2,
+        "rop_cv": rop_std / rop,
+        "penetration_m": rop * 20.0 / 3600.0,
+        "bit_rpm_mean": 100.0,
+        "bit_rpm_max": 100.0 * (1 + severity),
+        "bit_rpm_min": max(0.0, 100.0 * (1 - severity)),
+        "top_rpm_mean": 100.0,
+        "top_rpm_max": 100.0 + 10 * severity,
+        "top_rpm_min": 100.0 - 10 * severity,
+        "stick_slip_severity": severity,
+        "stick_time_fraction": stick,
+        "oscillation_period_s": 6.0 + f,
+        "tob_max_knm": 12.0 + severity,
+        "tob_mean_knm": 9.0 + 0.01 * w,
+        "torque_top_max_knm": 14.0 + severity,
+        "torque_top_mean_knm": 9.5 + 0.01 * w,
+        "wob_mean_kn": w,
+        "wob_min_kn": w - 10 * f,
+        "wob_max_kn": w + 10 * f,
+        "wob_std_kn": 7.0 * f + 0.1 * w / 120.0,
+        "mse_mpa": 40.0 + 30.0 * severity,
+        "regime": regime,
+    }
+
+
+def _history(metrics: dict[str, Any], wob_kn: float) -> dict[str, np.ndarray]:
+    t = np.arange(0.0, 20.0 + 1e-9, 0.1)
+    s = metrics["stick_slip_severity"]
+    phase = 2 * np.pi * t / metrics["oscillation_period_s"]
+    bit = np.clip(100 + 100 * s * np.sin(phase), 0, None)
+    rop = metrics["rop_mean_m_h"] * (1 + 0.3 * np.sin(phase))
+    return {
+        "t_s": t,
+        "top_rpm": 100 + 10 * s * np.sin(phase + 1),
+        "bit_rpm": bit,
+        "torque_top_knm": 9.5 + np.sin(phase + 1),
+        "tob_knm": 9.0 + np.sin(phase),
+        "wob_kn": wob_kn + 5 * np.sin(3 * phase),
+        "hook_kn": 1500 + 5 * np.sin(3 * phase),
+        "rop_m_h": rop,
+        "penetration_m": np.cumsum(rop) * 0.1 / 3600,
+    }
+
+
+def make_study(
+    root: Path,
+    name: str = "fixture",
+    *,
+    timeseries: bool = True,
+    named_maps: bool = True,
+    kp_values: tuple[float, ...] = (),
+    frequencies: tuple[float, ...] = (0.0, 0.5, 1.0, 1.5, 2.0),
+    wobs: tuple[float, ...] = (80, 100, 120, 140),
+) -> Path:
+    """Write ``root/name/`` in the real results layout and return the directory.
+
+    The grid is frequencies × WOBs (× the ``kp_values`` when given); the runs at
+    :data:`FAILED_POSITIONS` failed.
+    """
+    extra = ""
+    if kp_values:
+        extra = "  top_drive.kp: [" + ", ".join(str(v) for v in kp_values) + "]\n"
+    text = FIXTURE_YAML.format(
+        name=name,
+        extra=extra,
+        frequencies=list(frequencies),
+        wobs=list(wobs),
+        timeseries="true" if timeseries else "false",
+        report=MAP_BLOCK if named_maps else "",
+    )
+    spec = parse_study(text)
+    directory = storage.study_dir(root, name)
+    rows, histories = [], {}
+    for position, run in enumerate(spec.runs):
+        row: dict[str, Any] = {
+            "run_id": run.run_id,
+            "elapsed_s": 1.0 + 0.01 * position,
+            "n_steps": 1000 + position,
+            "n_rhs": 3000 + position,
+        }
+        row.update(run.overrides)
+        if position in FAILED_POSITIONS:
+            row.update(
+                status="failed",
+                error=f"SimulationError: bit speed beyond 5000 RPM at t = {position / 10:.1f} s",
+            )
+            row.update(
+                {k: (None if k == "regime" else float("nan")) for k in _metrics(run.overrides)}
+            )
+        else:
+            metrics = _metrics(run.overrides)
+            row.update(status="ok", error="", **metrics)
+            histories[run.run_id] = _history(metrics, float(run.overrides["rock.wob_kn"]))
+        rows.append(row)
+    # Two parts, as two workers would leave them.
+    half = len(rows) // 2
+    for chunk in (rows[:half], rows[half:]):
+        ids = {r["run_id"] for r in chunk}
+        storage.write_runs(
+            directory,
+            chunk,
+            {k: v for k, v in histories.items() if k in ids} if timeseries else None,
+        )
+    storage.write_summary(
+        directory, {"model_version": "1", "study": name}, order=[r.run_id for r in spec.runs]
+    )
+    n_failed = len(FAILED_POSITIONS)
+    storage.write_manifest(
+        directory,
+        {
+            "study": name,
+            "package_version": "0.1.0",
+            "git_commit": "0123abc",
+            "python": "3.11.2",
+            "numpy": np.__version__,
+            "scipy": "1.x",
+            "started": "2024-05-01T10:00:00+00:00",
+            "finished": "2024-05-01T10:05:00+00:00",
+            "counts": {"ok": len(rows) - n_failed, "failed": n_failed, "total": len(rows)},
+            "backend": "joblib",
+            "jobs": 2,
+        },
+    )
+    storage.write_study_file(directory, text)
+    return directory
+
+
+class _Page(HTMLParser):
+    """Collects ids, headings, images and tables (cells as text) of the report page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.ids: list[str] = []
+        self.headings: list[str] = []
+        self.images: list[dict[str, str]] = []
+        self.tables: dict[str, dict[str, Any]] = {}
+        self._table: dict[str, Any] | None = None
+        self._cell: list[str] | None = None
+        self._row: list[str] | None = None
+        self._heading: list[str] | None = None
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        a = {k: v or "" for k, v in attrs}
+        if "id" in a:
+            self.ids.append(a["id"])
+        if tag == "img":
+            self.images.append(a)
+        elif tag in ("h1", "h2", "h3"):
+            self._heading = []
+        elif tag == "table":
+            self._table = {"keys": [], "rows": []}
+            self.tables[a.get("id", f"table-{len(self.tables)}")] = self._table
+        elif tag == "tr" and self._table is not None:
+            self._row = []
+        elif tag in ("td", "th") and self._table is not None:
+            self._cell = []
+            if "data-col" in a:
+                self._table["keys"].append(a["data-col"])
+
+    def handle_endtag(self, tag: str) -> None:
+        if tag in ("h1", "h2", "h3") and self._heading is not None:
+            self.headings.append("".join(self._heading).strip())
+            self._heading = None
+        elif tag in ("td", "th") and self._cell is not None and self._row is not None:
+            self._row.append("".join(self._cell).strip())
+            self._cell = None
+        elif tag == "tr" and self._row is not None and self._table is not None:
+            self._table["rows"].append(self._row)
+            self._row = None
+        elif tag == "table":
+            self._table = None
+
+    def handle_data(self, data: str) -> None:
+        for buffer in (self._cell, self._heading):
+            if buffer is not None:
+                buffer.append(data)
+
+
+def parse_page(path: Path) -> _Page:
+    page = _Page()
+    page.feed(path.read_text(encoding="utf-8"))
+    for table in page.tables.values():
+        if table["keys"]:
+            table["rows"] = table["rows"][1:]  # the header row
+    return page
+
+
+def assert_cell_matches(cell: str, expected: Any, where: str) -> None:
+    """A table cell shows ``expected`` to 4 significant figures (integers exact, '–' for NaN)."""
+    if isinstance(expected, str):
+        assert cell == expected, where
+        return
+    if expected is None or (isinstance(expected, float) and math.isnan(expected)):
+        assert cell == "–", where
+        return
+    if float(expected).is_integer():
+        assert cell == str(int(expected)), where
+        return
+    assert cell == f"{float(expected):.4g}", where
+    assert float(cell) == pytest.approx(float(expected), rel=5e-4), where
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    root = tmp_path_factory.mktemp("results")
+    directory = make_study(root)
+    output = build_report("fixture", results_root=root)
+    return {
+        "dir": directory,
+        "output": output,
+        "page": parse_page(output.html),
+        "summary": storage.read_summary(directory),
+    }
+
+
+def test_page_has_every_section_and_a_contents_entry_for_each(built: dict[str, Any]) -> None:
+    """The page has the overview, contents, grid, maps, sweeps, histories, the three table
+    sections and the provenance footer, each linked from the contents."""
+    page, html = built["page"], built["output"].html.read_text(encoding="utf-8")
+    sections = [
+        "overview",
+        "contents",
+        "grid",
+        "maps",
+        "sweeps",
+        "histories",
+        "best-runs",
+        "failed-runs",
+        "axis-stats",
+        "provenance",
+    ]
+    for section in sections:
+        assert section in page.ids, section
+    for section in sections[2:]:
+        assert f'href="#{section}"' in html, section
+    for heading in (
+        "Study report: fixture",
+        "Grid",
+        "Stability maps",
+        "Sweeps",
+        "Time histories",
+        "Best runs",
+        "Failed runs",
+        "Summary by axis value",
+        "Provenance",
+    ):
+        assert heading in page.headings, heading
+    assert "Fixture study for the report tests" in html
+    assert "0.1.0" in html and "0123abc" in html  # version and commit of the manifest
+
+
+def test_figure_count_is_what_the_study_implies(built: dict[str, Any]) -> None:
+    """One named map pair × 4 metrics + 2 sweeps + 3 distinct representative runs = 9 images,
+    each an inline PNG, with an anchor in the contents."""
+    page, output = built["page"], built["output"]
+    data = load_study_data(built["dir"])
+    picks = representative_runs(data)
+    assert len(picks) == 3  # the baseline (0 rad/s, 120 kN) also has the highest severity
+    assert len(page.images) == 4 + 2 + 3 == output.n_figures
+    import base64
+
+    for image in page.images:
+        prefix = "data:image/png;base64,"
+        assert image["src"].startswith(prefix)
+        assert base64.b64decode(image["src"][len(prefix) :])[:8] == b"\x89PNG\r\n\x1a\n"
+        assert image["alt"]
+    figure_ids = [i for i in page.ids if re.fullmatch(r"(map|sweep|history)-[\w-]+", i)]
+    assert len(figure_ids) == 9
+
+
+def test_best_runs_table_matches_summary(built: dict[str, Any]) -> None:
+    """The best-runs table lists the 10 ok, non-stick-slip runs of highest mean ROP, in order,
+    every cell equal to the summary value rounded to 4 significant figures."""
+    summary, table = built["summary"], built["page"].tables["best-runs-table"]
+    eligible = summary[(summary["status"] == "ok") & (summary["regime"] != "stick-slip")]
+    expected = eligible.sort_values("rop_mean_m_h", ascending=False).head(10)
+    assert [r[0] for r in table["rows"]] == expected["run_id"].tolist()
+    assert "rop_mean_m_h" in table["keys"] and "rock.wob_kn" in table["keys"]
+    by_id = summary.set_index("run_id")
+    for row in table["rows"]:
+        for key, cell in zip(table["keys"], row, strict=True):
+            if key != "run_id":
+                assert_cell_matches(cell, by_id.loc[row[0], key], f"{row[0]} {key}")
+
+
+def test_failed_runs_table_lists_every_failure_with_its_error(built: dict[str, Any]) -> None:
+    """Exactly the 2 failed runs appear, with their axis values and error text verbatim."""
+    summary, table = built["summary"], built["page"].tables["failed-runs-table"]
+    failed = summary[summary["status"] == "failed"].set_index("run_id")
+    assert sorted(r[0] for r in table["rows"]) == sorted(failed.index)
+    assert len(table["rows"]) == len(FAILED_POSITIONS)
+    for row in table["rows"]:
+        cells = dict(zip(table["keys"], row, strict=True))
+        assert cells["error"] == failed.loc[row[0], "error"]
+        assert_cell_matches(cells["rock.wob_kn"], failed.loc[row[0], "rock.wob_kn"], row[0])
+
+
+def test_axis_statistics_match_grouped_means(built: dict[str, Any]) -> None:
+    """Per axis value: run count, ok count, stick-slip share and the means of the key metrics
+    over ok runs equal a pandas groupby of the summary (4 significant figures)."""
+    summary, tables = built["summary"], built["page"].tables
+    ok = summary[summary["status"] == "ok"]
+    for index, axis in enumerate(["excitation.frequency_rad_s", "rock.wob_kn"]):
+        table = tables[f"axis-stats-{index}"]
+        assert table["keys"][0] == axis
+        means = ok.groupby(axis)[
+            ["rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "wob_std_kn", "mse_mpa"]
+        ].mean()
+        share = ok.groupby(axis)["regime"].apply(lambda r: (r == "stick-slip").mean())
+        assert len(table["rows"]) == summary[axis].nunique()
+        for row in table["rows"]:
+            cells = dict(zip(table["keys"], row, strict=True))
+            value = float(cells[axis])
+            assert int(cells["runs"]) == int((summary[axis] == value).sum())
+            assert int(cells["ok"]) == int((ok[axis] == value).sum())
+            assert_cell_matches(cells["stick_slip_share"], share.loc[value], f"{axis}={value}")
+            for metric in means.columns:
+                assert_cell_matches(cells[metric], means.loc[value, metric], f"{axis} {metric}")
+
+
+def test_grid_table_lists_axes_values_units_and_fixed_parameters(built: dict[str, Any]) -> None:
+    """Grid: frequency (rad/s, 5 values), WOB (kN, 4 values), then the 2 fixed base values."""
+    rows = {r[0]: r for r in built["page"].tables["grid-table"]["rows"]}
+    assert rows["excitation.frequency_rad_s"][2:] == ["rad/s", "5", "0, 0.5, 1, 1.5, 2"]
+    assert rows["rock.wob_kn"][2:] == ["kN", "4", "80, 100, 120, 140"]
+    assert rows["top_drive.target_rpm"][2:] == ["RPM", "fixed", "100"]
+    assert rows["simulation.duration_s"][2:] == ["s", "fixed", "20"]
+
+
+def test_run_counts_and_map_captions(built: dict[str, Any]) -> None:
+    """The overview counts 20 runs, 18 ok, 2 failed; the map captions mark the reference
+    point (0 rad/s, 120 kN) inside the map and the stick-slip boundary."""
+    html = built["output"].html.read_text(encoding="utf-8")
+    counts = re.search(r'class="counts">(.*?)</p>', html, re.S)
+    assert counts is not None
+    text = re.sub(r"<[^>]+>", "", counts.group(1))
+    assert "20 runs" in text and "18 finished" in text and "2 failed" in text
+    assert "The star marks the reference operating point (0 rad/s, 120 kN)" in html
+    assert "separates stick-slip runs from the others" in html
+
+
+def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
+    """The PDF has 19 pages (title, grid, 3 section pages, 9 figures, best, failed, 2 axis
+    tables, provenance) and its text carries the headings, axis labels with units, the
+    best run's id and the commit."""
+    from pypdf import PdfReader
+
+    output, summary = built["output"], built["summary"]
+    reader = PdfReader(str(output.pdf))
+    assert len(reader.pages) == output.n_pdf_pages == 19
+    text = "\n".join(page.extract_text() for page in reader.pages)
+    for expected in (
+        "Study report: fixture",
+        "Stability maps",
+        "Sweeps",
+        "Time histories",
+        "Best runs by mean ROP",
+        "Failed runs",
+        "Provenance",
+        "0123abc",
+        "Target WOB [kN]",
+        "Excitation frequency ω_ex [rad/s]",
+        "Mean ROP [m/h]",
+        "Figure 9.",
+    ):
+        assert expected in text, expected
+    ok = summary[(summary["status"] == "ok") & (summary["regime"] != "stick-slip")]
+    best = ok.sort_values("rop_mean_m_h", ascending=False)["run_id"].iloc[0]
+    assert best in text
+    assert reader.metadata is not None and reader.metadata.title == "Study report: fixture"
+
+
+def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
+    """7 frequencies × 2 WOBs × 2 gains, no named maps: every pair of the 3 numeric axes is
+    mapped (3 × 4 = 12 maps, 3 sweeps). Over (WOB, k_p) the 7 frequencies exceed
+    MAX_PANELS, so frequency is fixed at 0 rad/s (nearest the reference); the other two
+    pairs get one panel per value of the third axis."""
+    assert MAX_PANELS < 7
+    make_study(
+        tmp_path,
+        "three",
+        named_maps=False,
+        kp_values=(100, 200),
+        frequencies=(0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0),
+        wobs=(100, 120),
+    )
+    output = build_report("three", results_root=tmp_path)
+    page = parse_page(output.html)
+    html = output.html.read_text(encoding="utf-8")
+    maps = [i for i in page.ids if i.startswith("map-")]
+    assert len(maps) == 12
+    assert len([i for i in page.ids if i.startswith("sweep-")]) == 3
+    assert "fixed at Excitation frequency ω_ex = 0 rad/s (nearest the reference point)" in html
+    assert "One panel per value of Proportional gain k_p" in html
+    assert "One panel per value of Target WOB" in html
+    assert len(page.images) == output.n_figures
+
+
+def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`pipeline report NAME --results DIR` exits 0 and names both files; with time series
+    off there is no history figure (4 maps + 2 sweeps = 6 images) and the section says the
+    study stored none. An unknown study exits 2 with one `Error:` line naming the study and
+    the ones that exist."""
+    make_study(tmp_path, "nots", timeseries=False)
+    assert cli_main(["report", "nots", "--results", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "report.html" in out and "report.pdf" in out
+    html_path = tmp_path / "nots" / "report.html"
+    assert (tmp_path / "nots" / "report.pdf").stat().st_size > 0
+    page = parse_page(html_path)
+    assert len(page.images) == 6
+    assert "stored no time series" in html_path.read_text(encoding="utf-8")
+    assert cli_main(["report", "nosuch", "--results", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("Error:")
+    assert "nosuch" in err[0] and "nots" in err[0]
+    with pytest.raises(PipelineError):
+        build_report("nosuch", results_root=tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("name", "label"),
+    [
+        ("excitation.frequency_rad_s", "Excitation frequency ω_ex [rad/s]"),
+        ("excitation.amplitude_kn", "Excitation amplitude A_ex [kN]"),
+        ("rock.wob_kn", "Target WOB [kN]"),
+        ("top_drive.target_rpm", "Target speed Ω_r [RPM]"),
+        ("top_drive.kp", "Proportional gain k_p [N·m·s/rad]"),
+        ("top_drive.ki", "Integral gain k_i [N·m/rad]"),
+        ("top_drive.kd", "Axial feedback gain k_d [N·s/m]"),
+        ("string.n_elements", "Number of elements [–]"),
+        ("rop_mean_m_h", "Mean ROP [m/h]"),
+        ("rop_var_m2_h2", "ROP variance [m²/h²]"),
+        ("tob_max_knm", "Max torque on bit [kN·m]"),
+        ("bit_rpm_max", "Max bit speed [RPM]"),
+        ("string.length_m", "String length [m]"),
+        ("rock.rop_law", "ROP law"),
+    ],
+)
+def test_axis_labels_carry_units(name: str, label: str) -> None:
+    """Units come from the name's suffix or the table of unsuffixed names (exact labels)."""
+    assert axis_label(name) == label
+
+
+def test_units_and_number_format() -> None:
+    """Suffix rules: `_s` → s, unknown → ''; numbers to 4 significant figures, ints whole."""
+    assert unit_of("oscillation_period_s") == "s"
+    assert unit_of("regime") == ""
+    assert format_number(17.34567) == "17.35"
+    assert format_number(120.0) == "120"
+    assert format_number(np.int64(7)) == "7"
+    assert format_number(float("nan")) == "–"
+    assert format_number(0.000123456) == "0.0001235"
+
+
+def test_log_spacing_detection() -> None:
+    """logspace(1, 4, 13) is logarithmic; linspace and a grid with 0 are not."""
+    from pipeline.report.analysis import is_log_spaced
+
+    assert is_log_spaced(np.logspace(1, 4, 13))
+    assert not is_log_spaced(np.linspace(10, 200, 15))
+    assert not is_log_spaced([0.0, 1.0, 10.0, 100.0])
+    assert not is_log_spaced([1.0, 10.0])
+
+
+def test_report_of_frame_with_only_failed_runs(tmp_path: Path) -> None:
+    """A study whose every run failed still reports: no figure, the failed table lists all 20."""
+    directory = make_study(tmp_path, "allfail", timeseries=False)
+    summary = pd.read_parquet(directory / "summary.parquet")
+    assert len(summary) == 20
+    data = load_study_data(directory)
+    failed_all = data.summary.assign(status="failed", regime=None, error="boom")
+    from dataclasses import replace
+
+    from pipeline.report.build import _build
+
+    output = _build(replace(data, summary=failed_all))
+    page = parse_page(output.html)
+    assert len(page.images) == 0
+    assert len(page.tables["failed-runs-table"]["rows"]) == 20
