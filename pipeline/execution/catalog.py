@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import datetime as _dt
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from pipeline.errors import PipelineError
+from pipeline.execution.provenance import utc_iso
 from pipeline.storage import (
     find_results,
     part_files,
@@ -41,10 +41,7 @@ def _last_run(directory: Path) -> str | None:
     except PipelineError:
         pass
     stamps = [p.stat().st_mtime for p in part_files(directory)]
-    if not stamps:
-        return None
-    when = _dt.datetime.fromtimestamp(max(stamps), _dt.UTC).replace(microsecond=0)
-    return when.isoformat().replace("+00:00", "Z")
+    return utc_iso(max(stamps)) if stamps else None
 
 
 def _state(name: str, run_ids: list[str] | None, directory: Path) -> StudyState:

@@ -16,9 +16,19 @@ from pipeline.model.parameters import MODEL_VERSION
 PACKAGE = "drillstring-pipeline"
 
 
+def utc_iso(timestamp_s: float | None = None) -> str:
+    """A POSIX time (default now) as ISO 8601 UTC to the second: ``2026-05-09T07:35:25Z``."""
+    when = (
+        _dt.datetime.now(_dt.UTC)
+        if timestamp_s is None
+        else (_dt.datetime.fromtimestamp(timestamp_s, _dt.UTC))
+    )
+    return when.replace(microsecond=0).isoformat().replace("+00:00", "Z")
+
+
 def utc_now() -> str:
-    """The current time as ISO 8601 UTC, to the second (``2026-05-09T07:35:25Z``)."""
-    return _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+    """The current time as :func:`utc_iso` writes it."""
+    return utc_iso()
 
 
 def _version(distribution: str) -> str | None:

@@ -98,7 +98,9 @@ def _non_finite(result: Any) -> str:
     return ""
 
 
-def _failed(run: RunSpec, message: str, elapsed_s: float, n_steps: int = 0, n_rhs: int = 0):
+def _failed(
+    run: RunSpec, message: str, elapsed_s: float, n_steps: int = 0, n_rhs: int = 0
+) -> RunRecord:
     return RunRecord(
         run_id=run.run_id,
         status="failed",
