@@ -21,8 +21,10 @@ from pipeline import storage
 from pipeline.cli import main as cli_main
 from pipeline.errors import PipelineError
 from pipeline.report import build_report, load_study_data
-from pipeline.report.analysis import MAX_PANELS, representative_runs
+from pipeline.report.analysis import MAX_PANELS, map_pairs, plan_panels, representative_runs
+from pipeline.report.figures import sweep_figures
 from pipeline.report.labels import axis_label, format_number, unit_of
+from pipeline.report.maps import map_figures
 from pipeline.study import parse_study
 
 FIXTURE_YAML = """\
@@ -171,13 +173,15 @@ def make_study(
             "study": name,
             "package_version": "0.1.0",
             "git_commit": "0123abc",
+            "git_dirty": False,
+            "state": "finished",
             "python": "3.11.2",
-            "numpy": np.__version__,
-            "scipy": "1.x",
-            "started": "2024-05-01T10:00:00+00:00",
-            "finished": "2024-05-01T10:05:00+00:00",
+            "numpy_version": np.__version__,
+            "scipy_version": "1.x",
+            "started_utc": "2024-05-01T10:00:00Z",
+            "finished_utc": "2024-05-01T10:05:00Z",
             "counts": {"ok": len(rows) - n_failed, "failed": n_failed, "total": len(rows)},
-            "backend": "joblib",
+            "backend": "loky",
             "jobs": 2,
         },
     )
@@ -306,7 +310,11 @@ def test_page_has_every_section_and_a_contents_entry_for_each(built: dict[str, A
     ):
         assert heading in page.headings, heading
     assert "Fixture study for the report tests" in html
-    assert "0.1.0" in html and "0123abc" in html  # version and commit of the manifest
+    # When and with which version it ran, from the manifest.
+    assert (
+        "from 2024-05-01T10:00:00Z to 2024-05-01T10:05:00Z with pipeline 0.1.0 (git 0123abc)"
+        in html
+    )
 
 
 def test_figure_count_is_what_the_study_implies(built: dict[str, Any]) -> None:
@@ -444,16 +452,26 @@ def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
         frequencies=(0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0),
         wobs=(100, 120),
     )
-    output = build_report("three", results_root=tmp_path)
-    page = parse_page(output.html)
-    html = output.html.read_text(encoding="utf-8")
-    maps = [i for i in page.ids if i.startswith("map-")]
-    assert len(maps) == 12
-    assert len([i for i in page.ids if i.startswith("sweep-")]) == 3
-    assert "fixed at Excitation frequency ω_ex = 0 rad/s (nearest the reference point)" in html
-    assert "One panel per value of Proportional gain k_p" in html
-    assert "One panel per value of Target WOB" in html
-    assert len(page.images) == output.n_figures
+    data = load_study_data(tmp_path / "three")
+    assert map_pairs(data) == [
+        ("excitation.frequency_rad_s", "rock.wob_kn"),
+        ("excitation.frequency_rad_s", "top_drive.kp"),
+        ("rock.wob_kn", "top_drive.kp"),
+    ]
+    # Figures are built but not drawn (drawing is what takes the time).
+    figures = [f for i, (x, y) in enumerate(map_pairs(data)) for f in map_figures(data, x, y, i)]
+    assert len(figures) == 12
+    assert [len(f.body.axes) for f in figures[::4]] == [2 + 1, 2 + 1, 1 + 1]  # + colour bar
+    assert "One panel per value of Proportional gain k_p" in figures[0].caption
+    assert "One panel per value of Target WOB" in figures[4].caption
+    fixed = "fixed at Excitation frequency ω_ex = 0 rad/s (nearest the reference point)"
+    assert fixed in figures[8].caption
+    assert [p.fixed for p in (plan_panels(data, x, y) for x, y in map_pairs(data))] == [
+        {},
+        {},
+        {"excitation.frequency_rad_s": 0.0},
+    ]
+    assert len(list(sweep_figures(data))) == 3
 
 
 def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
@@ -540,3 +558,47 @@ def test_report_of_frame_with_only_failed_runs(tmp_path: Path) -> None:
     page = parse_page(output.html)
     assert len(page.images) == 0
     assert len(page.tables["failed-runs-table"]["rows"]) == 20
+
+
+TINY_STUDY = """\
+name: tiny
+description: Two by two, five simulated seconds each.
+base:
+  simulation.duration_s: 5
+  metrics.window_start_s: 1
+grid:
+  rock.wob_kn: [100, 120]
+  excitation.frequency_rad_s: [0.0, 0.5]
+"""
+
+
+@pytest.mark.slow
+def test_report_of_a_real_study_run(tmp_path: Path) -> None:
+    """End to end: `pipeline study` runs a real 2 × 2 study (5 s each), then `pipeline report`.
+    No map is named, so the one pair of numeric axes is mapped: 4 maps + 2 sweeps + one
+    history per distinct representative run; the best-runs table matches the summary and
+    the failed-runs section says no run failed."""
+    study_file = tmp_path / "tiny.yaml"
+    study_file.write_text(TINY_STUDY, encoding="utf-8")
+    results = tmp_path / "results"
+    assert cli_main(
+        ["study", str(study_file), "--results", str(results), "--jobs", "1", "--quiet"]
+    ) in (0, 1)
+    assert cli_main(["report", "tiny", "--results", str(results)]) == 0
+    directory = results / "tiny"
+    summary = storage.read_summary(directory)
+    assert len(summary) == 4
+    data = load_study_data(directory)
+    n_histories = len(representative_runs(data)) if len(data.ok) else 0
+    page = parse_page(directory / "report.html")
+    assert len(page.images) == 4 + 2 + n_histories
+    table = page.tables["best-runs-table"]
+    by_id = summary.set_index("run_id")
+    for row in table["rows"]:
+        for key, cell in zip(table["keys"], row, strict=True):
+            if key != "run_id":
+                assert_cell_matches(cell, by_id.loc[row[0], key], f"{row[0]} {key}")
+    html = (directory / "report.html").read_text(encoding="utf-8")
+    if (summary["status"] == "ok").all():
+        assert "No run failed." in html
+    assert str(data.manifest["git_commit"])[:12] in html

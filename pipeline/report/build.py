@@ -94,11 +94,20 @@ def _meta(manifest: dict[str, Any], *keys: str) -> str:
 
 def _overview(data: StudyData) -> dict[str, Any]:
     m = data.manifest
-    started = _meta(m, "started", "started_at", "start", "times.started")
-    finished = _meta(m, "finished", "finished_at", "end", "times.finished")
-    version = _meta(m, "package_version", "version", "pipeline_version", "versions.pipeline")
-    commit = _meta(m, "git_commit", "commit", "git.commit", "versions.git")
+    started = _meta(m, "started_utc", "started")
+    finished = _meta(m, "finished_utc", "finished")
+    version = _meta(m, "package_version", "version")
+    commit = _meta(m, "git_commit", "commit")[:12]
+    if m.get("git_dirty"):
+        commit += ", with uncommitted changes"
     ran = f"from {started} to {finished} with pipeline {version} (git {commit})"
+    state = m.get("state")
+    notes = []
+    if state not in (None, "finished"):
+        notes.append(
+            f"The last invocation of the study ended in state '{state}'; "
+            "the results may be incomplete."
+        )
     counts = {
         "total": len(data.summary),
         "ok": int((data.summary["status"] == "ok").sum()),
@@ -109,6 +118,7 @@ def _overview(data: StudyData) -> dict[str, Any]:
         "description": data.description,
         "ran": ran,
         "counts": counts,
+        "state_notes": notes,
         "built": datetime.now().astimezone().isoformat(timespec="seconds"),
     }
 
@@ -186,6 +196,7 @@ def _render(fig: ReportFigure, number: int, pdf: PdfReport) -> HtmlFigure:
 
 def _build(data: StudyData) -> ReportOutput:
     overview = _overview(data)
+    notes = [*overview.pop("state_notes"), *data.notes]
     html_path = data.directory / HTML_NAME
     pdf_path = data.directory / PDF_NAME
     pdf_tmp = pdf_path.with_name(pdf_path.name + ".tmp")
@@ -209,7 +220,7 @@ def _build(data: StudyData) -> ReportOutput:
                     "Runs",
                     f"{counts['total']} runs: {counts['ok']} finished, {counts['failed']} failed.",
                 ),
-                *(("Note", note) for note in data.notes),
+                *(("Note", note) for note in notes),
             ],
         )
         pdf.add_table(grid, "Grid")
@@ -254,7 +265,7 @@ def _build(data: StudyData) -> ReportOutput:
         sections,
         provenance=provenance,
         study_text=data.study_text,
-        notes=list(data.notes),
+        notes=notes,
         **overview,
     )
     return ReportOutput(html_path, pdf_path, number, n_pages)

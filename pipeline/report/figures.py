@@ -187,12 +187,13 @@ def history_figures(
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
             if len(series) > 1:
-                ax.legend(loc="upper right", ncols=len(series))
+                # Beside the panel, never over the curves.
+                ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         axes[-1].set_xlabel("Time [s]")
         metrics = ", ".join(
             f"{lower_first(pretty_name(m))} {short_value(m, run[m])}"
             for m in ("rop_mean_m_h", "stick_slip_severity", "regime", "oscillation_period_s")
             if m in run.index
         )
-        caption = f"Run {pick.run_id} ({roles}): {metrics}."
+        caption = f"Run {pick.run_id}, the {roles}: {metrics}."
         yield ReportFigure(f"history-{index}", "histories", title, caption, page)

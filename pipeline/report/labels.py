@@ -152,7 +152,7 @@ def short_value(name: str, value: object) -> str:
     """``value`` with its unit for legends and captions: ``120 kN``."""
     text = format_number(value)
     unit = unit_of(name)
-    return f"{text} {unit}" if unit and unit != "–" else text
+    return f"{text} {unit}" if unit and unit != "–" and text != "–" else text
 
 
 def format_number(value: object, digits: int = 4) -> str:
