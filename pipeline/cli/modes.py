@@ -10,8 +10,7 @@ import numpy as np
 
 from pipeline.cli._common import add_set_option, parse_overrides
 from pipeline.errors import PipelineError
-from pipeline.model.modal import exact_frequencies, fem_frequencies
-from pipeline.model.parameters import build_params
+from pipeline.execution.modes import compare_modes
 
 WIDTHS = (6, 14, 14, 11, 17)  #: table column widths
 
@@ -37,9 +36,8 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.count < 1:
         raise PipelineError(f"--count must be an integer >= 1, got {args.count}")
-    params = build_params(parse_overrides(args.overrides))
-    fem = fem_frequencies(params, args.count)
-    exact = exact_frequencies(params, args.count)
+    modes = compare_modes(parse_overrides(args.overrides), args.count)
+    params, fem, exact = modes.params, modes.fem, modes.exact
     if args.json:
         print(json.dumps({
             "axial_rad_s": fem.axial_rad_s.tolist(),
