@@ -151,8 +151,8 @@ def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps
             rejected_before = True
             if not np.isfinite(err_norm):
                 h *= 0.1
-        if h < 1e-14 * max(1.0, abs(t)):
-            status = STATUS_STEP_TOO_SMALL
+        if not h >= 1e-14 * max(1.0, abs(t)):  # ``not >=``: a NaN step must end the loop too
+            status = STATUS_STEP_TOO_SMALL if np.isfinite(h) else STATUS_NONFINITE
             break
     state[0], state[2], state[3] = t, h, i_out
     return status
@@ -250,8 +250,8 @@ def rosenbrock(state, y, f0, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_
             counters[REJECTED] += 1
             h *= max(0.2, 0.9 * err_norm ** (-1.0 / 3.0)) if np.isfinite(err_norm) else 0.1
             rejected_before = True
-        if h < 1e-14 * max(1.0, abs(t)):
-            status = STATUS_STEP_TOO_SMALL
+        if not h >= 1e-14 * max(1.0, abs(t)):  # ``not >=``: a NaN step must end the loop too
+            status = STATUS_STEP_TOO_SMALL if np.isfinite(h) else STATUS_NONFINITE
             break
     state[0], state[2], state[3] = t, h, i_out
     return status
