@@ -1,0 +1,439 @@
+"""Compiled kernels (pipeline.model.fast): closed-form checks of both integrators, then the
+right-hand side, time derivative and shifted solves against the reference model, the
+method choice and the failure statuses.
+
+Closed-form problem: the model itself made linear, with no bit torque (``a4 = a5 = 0``) and
+the linear ROP law while the bit turns forwards, so ``ẏ = J y + c0 + c1 t + c2 sin(ω t)``
+with ``J`` the exact Jacobian (``DrillStringODE.jacobian``) and the forcing read off the
+reference right-hand side. Its solution is ``expm(B t) z0`` for the augmented state
+``z = [y, 1, t, sin ωt, cos ωt]``. Errors are max norms with component ``i`` scaled by
+``max_t |y_i(t)| + 1e-3``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from pipeline.errors import SimulationError
+from pipeline.model.dynamics import DrillStringODE
+from pipeline.model.fast import choose_method, driver, stiffness_ratio
+from pipeline.model.fast import integrators as ig
+from pipeline.model.fast import kernels as kn
+from pipeline.model.fast.driver import pack_system
+from pipeline.model.parameters import build_params
+from pipeline.model.simulate import simulate
+
+#: Everything the kernels read switched on: excitation, axial feedback, Rayleigh damping.
+LOADED = {
+    "excitation.amplitude_kn": 25.0,
+    "excitation.frequency_rad_s": 1.1,
+    "top_drive.kd": 1e4,
+    "string.damping_ratio": 0.05,
+}
+
+#: The linear model: bit torque off, linear ROP law; the bit speeds up from 70 towards 100 RPM.
+LINEAR = {
+    "rock.a4_n_rad": 0.0,
+    "rock.a5_n_m": 0.0,
+    "rock.rop_law": "linear",
+    "excitation.amplitude_kn": 25.0,
+    "excitation.frequency_rad_s": 3.0,
+    "top_drive.kd": 1e4,
+    "string.damping_ratio": 0.02,
+}
+
+#: The stiff model of the accuracy gate: stiffness-proportional damping on a fine mesh.
+STIFF = {"string.damping_model": "stiffness", "string.damping_ratio": 0.02,
+         "string.n_elements": 30}
+
+DURATION_S = 2.0
+#: Output samples every 0.0737 s (between steps for every fixed step below), then t = 2 s.
+SAMPLE_TIMES = np.r_[np.arange(28) * 0.0737, DURATION_S]
+FIXED_STEPS = (100, 200, 400, 800)
+
+
+@dataclass(frozen=True)
+class LinearProblem:
+    ode: DrillStringODE
+    par: np.ndarray
+    sysmat: np.ndarray
+    jac: np.ndarray  #: (n, n) the exact, constant Jacobian
+    exact: np.ndarray  #: (n, samples) the closed-form states at ``times``
+    times: np.ndarray
+    scale: np.ndarray  #: (n,) per-component error scale
+    forcing: tuple[np.ndarray, np.ndarray, np.ndarray]  #: c0, c1, c2
+
+    def error(self, y: np.ndarray, column: int) -> float:
+        return float(np.max(np.abs(y - self.exact[:, column]) / self.scale))
+
+
+def _linear_problem(overrides: dict[str, object], times: np.ndarray) -> LinearProblem:
+    params = build_params({**LINEAR, **overrides})
+    ode = DrillStringODE(params)
+    y0 = ode.initial_state()
+    jac = ode.jacobian(0.0, y0).toarray()
+    omega = params.excitation.frequency_rad_s
+    probes = (0.3, 1.1, 2.7)
+    basis = np.array([[1.0, t, np.sin(omega * t)] for t in probes])
+    values = np.array([ode.rhs(t, y0) - jac @ y0 for t in probes])
+    c0, c1, c2 = np.linalg.solve(basis, values)
+    n = y0.size
+    big = np.zeros((n + 4, n + 4))
+    big[:n, :n] = jac
+    big[:n, n], big[:n, n + 1], big[:n, n + 2] = c0, c1, c2
+    big[n + 1, n] = 1.0
+    big[n + 2, n + 3], big[n + 3, n + 2] = omega, -omega
+    z0 = np.r_[y0, 1.0, 0.0, 0.0, 1.0]
+    exact = np.array([(scipy.linalg.expm(big * t) @ z0)[:n] for t in times]).T
+    par, sysmat = pack_system(ode)
+    scale = np.max(np.abs(exact), axis=1) + 1e-3
+    return LinearProblem(ode, par, sysmat, jac, exact, times, scale, (c0, c1, c2))
+
+
+@pytest.fixture(scope="module")
+def linear() -> LinearProblem:
+    return _linear_problem({}, SAMPLE_TIMES)
+
+
+def _integrate(
+    prob: LinearProblem, method: str, *, steps: int = 0, rtol: float = 1e6, atol: float = 1e6,
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """Run a kernel over ``prob.times``: ``(status, final y, samples (n, m), counters)``.
+
+    ``steps > 0`` forces ``steps`` equal steps (one per call, the step size reset before
+    each, tolerances so loose that every step is accepted); else adaptive from h = 1e-3 s.
+    """
+    lay = prob.ode.layout
+    na, nt = lay.n_axial, lay.n_torsion
+    y = prob.ode.initial_state()
+    n = y.size
+    t_out, t_end = prob.times, float(prob.times[-1])
+    work = np.empty(2 * nt)
+    counters = np.zeros(5, dtype=np.int64)
+    y_out = np.full((n, t_out.size), np.nan)
+    y_out[:, 0] = y
+    f0 = np.empty(n)
+    kn.rhs(0.0, y, prob.par, prob.sysmat, na, nt, f0, work)
+    h = t_end / steps if steps else 1e-3
+    state = np.array([0.0, t_end, h, 1.0])
+    stages = np.empty((7, n))
+    stages[0] = f0
+    status = ig.STATUS_RUNNING
+    for _ in range(steps + 5 if steps else 1):
+        if steps:
+            state[2] = h
+        chunk = 1 if steps else 10**6
+        if method == "rk":
+            status = ig.dopri5(state, y, stages, t_out, y_out, prob.par, prob.sysmat, na, nt,
+                               rtol, atol, chunk, counters, work)
+        else:
+            status = ig.rosenbrock(state, y, f0, t_out, y_out, prob.par, prob.sysmat, na, nt,
+                                   rtol, atol, chunk, counters, work)
+        if status != ig.STATUS_RUNNING:
+            break
+    return status, y, y_out, counters
+
+
+def _dense_error(prob: LinearProblem, y_out: np.ndarray) -> float:
+    """Largest scaled error over the samples strictly inside (0, t_end)."""
+    inner = slice(1, prob.times.size - 1)
+    return float(np.max(np.abs(y_out[:, inner] - prob.exact[:, inner]) / prob.scale[:, None]))
+
+
+def _slope(x: list[float], y: list[float]) -> float:
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0])
+
+
+def _drilling_state(ode: DrillStringODE, seed: int, bit_rad_s: float | None = None) -> np.ndarray:
+    """v ~ 1 mm, v̇ ~ 1 cm/s, φ ~ 1 rad, φ̇ = 5…15 rad/s (or the bit at ``bit_rad_s``)."""
+    rng = np.random.default_rng(seed)
+    lay = ode.layout
+    y = np.zeros(lay.size)
+    y[lay.axial] = rng.normal(0.0, 1e-3, lay.n_axial)
+    y[lay.axial_rate] = rng.normal(0.0, 1e-2, lay.n_axial)
+    y[lay.twist] = rng.normal(0.0, 1.0, lay.n_torsion)
+    y[lay.twist_rate] = rng.uniform(5.0, 15.0, lay.n_torsion)
+    y[lay.penetration] = rng.uniform(0.0, 1.0)
+    if bit_rad_s is not None:
+        y[lay.twist_rate.stop - 1] = bit_rad_s
+    return y
+
+
+def _kernel_arrays(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
+    par, sysmat = pack_system(ode)
+    lay = ode.layout
+    return par, sysmat, lay.n_axial, lay.n_torsion, np.empty(2 * lay.n_torsion)
+
+
+# ------------------------------------------------------------------ closed-form integrator tests
+def test_linear_problem_is_the_model(linear: LinearProblem) -> None:
+    """The closed form applies: the reference rhs equals J y + c0 + c1 t + c2 sin ωt at three
+    random states (relative 1e-10), and the exact bit speed stays above 7 rad/s over the run,
+    so the ROP law's clipping gate stays open."""
+    ode = linear.ode
+    omega = ode.params.excitation.frequency_rad_s
+    c0, c1, c2 = linear.forcing
+    for seed in range(3):
+        y = _drilling_state(ode, seed)
+        t = 0.7 + seed
+        expected = linear.jac @ y + c0 + c1 * t + c2 * np.sin(omega * t)
+        got = ode.rhs(t, y)
+        assert np.max(np.abs(got - expected)) <= 1e-10 * np.max(np.abs(got))
+    assert np.min(linear.exact[ode.layout.twist_rate]) > 7.0
+
+
+@pytest.mark.parametrize(("method", "order", "slack"), [("rk", 5, 0.5), ("rosenbrock", 3, 0.3)])
+def test_fixed_step_order(linear: LinearProblem, method: str, order: int, slack: float) -> None:
+    """Fixed steps h = 2 s / {100, 200, 400, 800}: the global error at t = 2 s falls like h^p,
+    log–log slope p = 5 ± 0.5 for DOPRI5 and 3 ± 0.3 for ROS34PW2 (measured 4.89, 2.97)."""
+    errors = []
+    for n in FIXED_STEPS:
+        status, y, _, counters = _integrate(linear, method, steps=n)
+        assert status == ig.STATUS_DONE
+        assert counters[ig.REJECTED] == 0
+        assert n <= counters[ig.STEPS] <= n + 1  # + 1: a round-off remainder at the end
+        errors.append(linear.error(y, -1))
+    fitted = _slope([1.0 / n for n in FIXED_STEPS], errors)
+    assert abs(fitted - order) < slack, (errors, fitted)
+
+
+@pytest.mark.parametrize(("method", "low", "high"), [("rk", 4.0, 5.5), ("rosenbrock", 2.7, 3.3)])
+def test_dense_output_order(linear: LinearProblem, method: str, low: float, high: float) -> None:
+    """Samples between steps (every 0.0737 s) at fixed h = 2 s / {100 … 800}: the largest
+    error against the closed form falls like h^p, p in [4, 5.5] for the DOPRI5 interpolant
+    (order 4, measured 5.1: the step error dominates) and in [2.7, 3.3] for the cubic
+    Hermite interpolant of ROS34PW2 (measured 2.94); the sample at t = 2 s is the final state."""
+    errors = []
+    for n in FIXED_STEPS:
+        _, y, y_out, _ = _integrate(linear, method, steps=n)
+        np.testing.assert_allclose(y_out[:, -1], y, rtol=1e-12, atol=1e-14)
+        errors.append(_dense_error(linear, y_out))
+    fitted = _slope([1.0 / n for n in FIXED_STEPS], errors)
+    assert low < fitted < high, (errors, fitted)
+
+
+@pytest.mark.parametrize("method", ["rk", "rosenbrock"])
+def test_adaptive_error_proportional_to_tolerance(linear: LinearProblem, method: str) -> None:
+    """Adaptive runs at rtol = 1e-6, 1e-8, 1e-10 (atol = rtol / 100): the error at the
+    samples between steps is below 100 × rtol (measured 18–25 ×: the global error of a
+    local-error control) and falls like rtol^q, q in [0.8, 1.25] (measured ≈ 1.0 for both)."""
+    tolerances = [1e-6, 1e-8, 1e-10]
+    errors = []
+    for tol in tolerances:
+        status, _, y_out, _ = _integrate(linear, method, rtol=tol, atol=tol / 100)
+        assert status == ig.STATUS_DONE
+        errors.append(_dense_error(linear, y_out))
+        assert errors[-1] < 100 * tol, (tol, errors[-1])
+    assert 0.8 < _slope(tolerances, errors) < 1.25, errors
+
+
+def test_rosenbrock_stable_where_dopri5_is_not() -> None:
+    """Stiff linear model (stiffness damping ζ = 0.02, 30 elements, eigenvalues down to
+    ≈ −670 /s), 100 fixed steps of 0.01 s to t = 1 s (h |λ|max ≈ 6.7, beyond DOPRI5's
+    stability limit ≈ 3.3): ROS34PW2 (L-stable) ends within 1e-4 of the closed form (measured 7e-6),
+    DOPRI5 blows up (error > 1e3, or a failure status)."""
+    prob = _linear_problem(STIFF, np.array([0.0, 1.0]))
+    assert np.min(np.linalg.eigvals(prob.jac).real) < -600.0
+    status, y, _, _ = _integrate(prob, "rosenbrock", steps=100)
+    assert status == ig.STATUS_DONE
+    assert prob.error(y, -1) < 1e-4
+    status, y, _, _ = _integrate(prob, "rk", steps=100)
+    assert status != ig.STATUS_DONE or not prob.error(y, -1) <= 1e3
+
+
+# ---------------------------------------------------------------- kernels vs the reference model
+@pytest.mark.parametrize("rop_law", ["linear", "regularized"])
+@pytest.mark.parametrize(
+    ("mass_matrix", "damping_model", "n_elements"),
+    [("consistent", "rayleigh", 7), ("lumped", "rayleigh", 7), ("consistent", "stiffness", 7),
+     ("consistent", "rayleigh", 30), ("lumped", "stiffness", 30)],
+)
+def test_rhs_matches_reference(
+    rop_law: str, mass_matrix: str, damping_model: str, n_elements: int
+) -> None:
+    """``kernels.rhs`` equals ``DrillStringODE.rhs`` (entry-wise, relative 1e-12 of the
+    largest entry of each block) and returns its dynamic WOB (relative 1e-13), with
+    excitation, kd = 1e4 and ζ = 0.05, at random drilling states and at states with the bit
+    turning backwards (−3 rad/s: ROP clipped to 0), at rest, and at 0.1 rad/s."""
+    params = build_params({**LOADED, "rock.rop_law": rop_law, "string.mass_matrix": mass_matrix,
+                           "string.damping_model": damping_model,
+                           "string.n_elements": n_elements})
+    ode = DrillStringODE(params)
+    par, sysmat, na, nt, work = _kernel_arrays(ode)
+    lay = ode.layout
+    blocks = [lay.axial, lay.twist, lay.axial_rate, lay.twist_rate, slice(lay.penetration, None)]
+    for seed, bit in [(0, None), (1, None), (2, -3.0), (3, 0.0), (4, 0.1)]:
+        y = _drilling_state(ode, seed, bit)
+        t = 1.3 + 2.1 * seed
+        out = np.empty(lay.size)
+        wob = kn.rhs(t, y, par, sysmat, na, nt, out, work)
+        expected = ode.rhs(t, y)
+        for block in blocks:
+            size = np.max(np.abs(expected[block]))
+            assert np.max(np.abs(out[block] - expected[block])) <= 1e-12 * size + 1e-300
+        if bit is not None and bit < 0:
+            assert out[lay.penetration] == 0.0
+        wob_ref = float(ode.wob_n(y, ode.axial_acceleration(t, y)))
+        assert wob == pytest.approx(wob_ref, rel=1e-13)
+
+
+@pytest.mark.parametrize("n_elements", [7, 30])
+@pytest.mark.parametrize("rop_law", ["linear", "regularized"])
+def test_time_derivative_matches_finite_differences(rop_law: str, n_elements: int) -> None:
+    """``kernels.time_derivative`` (excitation −Aω cos ωt, the PI ramp k_i Ω_r, and both through
+    the WOB into the bit torque and the ROP) equals a 4-point central difference of
+    ``kernels.rhs`` in t (δ = 0.01 s) at 2 random states: the position rows exactly 0, the
+    axial and torsional rate rows and the ROP row each within 1e-6 of their largest entry,
+    plus the differences' round-off, 1e-12 of the block's largest rhs entry (at 30 elements
+    the top excitation barely reaches the bit: ∂ROP/∂t ≈ 1e-22 there, ≈ 1e-8 at 7)."""
+    params = build_params({**LOADED, "rock.rop_law": rop_law, "string.n_elements": n_elements})
+    ode = DrillStringODE(params)
+    par, sysmat, na, nt, work = _kernel_arrays(ode)
+    lay = ode.layout
+    n = lay.size
+    delta = 1e-2
+    for seed in range(2):
+        y = _drilling_state(ode, seed)
+        t = 3.7 + seed
+        f_t = np.empty(n)
+        wob = kn.rhs(t, y, par, sysmat, na, nt, np.empty(n), work)
+        sens = np.array(kn.bit_sensitivities(y, wob, par, na, nt))
+        kn.time_derivative(t, par, sysmat, na, nt, sens, f_t, work)
+        f = {0: np.empty(n)}
+        kn.rhs(t, y, par, sysmat, na, nt, f[0], work)
+        for k in (-2, -1, 1, 2):
+            f[k] = np.empty(n)
+            kn.rhs(t + k * delta, y, par, sysmat, na, nt, f[k], work)
+        fd = (f[-2] - 8 * f[-1] + 8 * f[1] - f[2]) / (12 * delta)
+        assert np.all(f_t[: lay.axial_rate.start] == 0.0)
+        for block in (lay.axial_rate, lay.twist_rate, slice(lay.penetration, None)):
+            allowed = 1e-6 * np.max(np.abs(fd[block])) + 1e-12 * np.max(np.abs(f[0][block]))
+            assert np.max(np.abs(f_t[block] - fd[block])) <= allowed
+        if n_elements == 7:  # the bit rows feel the excitation through the WOB
+            assert abs(f_t[lay.penetration]) > 1e-9
+
+
+@pytest.mark.parametrize("s", [1e-3, 1e-2, 5e-2])
+@pytest.mark.parametrize(
+    ("mass_matrix", "damping_model", "rop_law", "n_elements"),
+    [("consistent", "rayleigh", "linear", 7), ("lumped", "rayleigh", "regularized", 7),
+     ("consistent", "stiffness", "regularized", 7), ("consistent", "rayleigh", "linear", 30),
+     ("lumped", "stiffness", "linear", 30)],
+)
+def test_solve_shifted_matches_dense_solve(
+    mass_matrix: str, damping_model: str, rop_law: str, n_elements: int, s: float
+) -> None:
+    """``solve_shifted`` (O(N) block elimination with the shifted Thomas factors of the
+    Rosenbrock step) solves (I − s J) x = b with J = ``DrillStringODE.jacobian`` at a random
+    drilling state: equal to ``numpy.linalg.solve`` within 1e-10 of max |x| (exact up to
+    the 1e-11 band truncation of the inverse mass at 30 elements; measured ≤ 6e-13), with
+    excitation, kd = 1e4 and ζ = 0.05, for a random b."""
+    params = build_params({**LOADED, "string.mass_matrix": mass_matrix, "rock.rop_law": rop_law,
+                           "string.damping_model": damping_model,
+                           "string.n_elements": n_elements})
+    ode = DrillStringODE(params)
+    par, sysmat, na, nt, work = _kernel_arrays(ode)
+    n = ode.layout.size
+    y = _drilling_state(ode, 5)
+    t = 2.9
+    f = np.empty(n)
+    wob = kn.rhs(t, y, par, sysmat, na, nt, f, work)
+    sens = np.array(kn.bit_sensitivities(y, wob, par, na, nt))
+    fac = np.empty((6, nt))
+    kn.shifted_factor(sysmat, s, par[kn.PAR_KD], 0.0, 0.0, fac, 0, na)
+    kn.shifted_factor(sysmat[kn.TORSION:], s, par[kn.PAR_KP], sens[0], par[kn.PAR_KI], fac, 3, nt)
+    b = np.random.default_rng(11).normal(size=n)
+    x = np.empty(n)
+    kn.solve_shifted(b, x, s, par, sysmat, na, nt, sens, fac, work)
+    expected = np.linalg.solve(np.eye(n) - s * ode.jacobian(t, y).toarray(), b)
+    assert np.max(np.abs(x - expected)) <= 1e-10 * np.max(np.abs(expected))
+
+
+# ------------------------------------------------------------------------ method choice, failures
+def test_choose_method() -> None:
+    """``fast`` resolves to ``fast-rosenbrock`` for the stiff case (stiffness damping ζ = 0.02,
+    30 elements: stiffness ratio ≈ 4.1 > 1) and to ``fast-rk`` at the reference point (ratio
+    ≈ 0.96 at 7 elements undamped); an explicit fast method is kept as asked."""
+    stiff = DrillStringODE(build_params(STIFF))
+    reference = DrillStringODE(build_params({}))
+    assert stiffness_ratio(stiff) > driver.STIFFNESS_RATIO_THRESHOLD > stiffness_ratio(reference)
+    assert choose_method(stiff, "fast") == "fast-rosenbrock"
+    assert choose_method(reference, "fast") == "fast-rk"
+    assert choose_method(stiff, "fast-rk") == "fast-rk"
+    assert choose_method(reference, "fast-rosenbrock") == "fast-rosenbrock"
+    result = simulate(build_params({**STIFF, "simulation.duration_s": 1.0}))
+    assert result.method == "fast-rosenbrock"
+
+
+@pytest.mark.parametrize("method", ["fast-rk", "fast-rosenbrock"])
+def test_divergence_is_a_failed_result(method: str) -> None:
+    """A divergence limit of 150 RPM (the reference limit cycle peaks at ≈ 202 RPM) ends the run
+    as ``failed`` with ``diverged: a rotary speed exceeded 150 RPM at t = …``, keeping the
+    samples up to then (all below ≈ 150 RPM); ``throw=True`` raises SimulationError."""
+    params = build_params({"simulation.divergence_rpm": 150.0, "simulation.method": method})
+    result = simulate(params, throw=False)
+    assert result.status == "failed" and not result.ok
+    assert result.message.startswith("diverged: a rotary speed exceeded 150 RPM at t = ")
+    t_fail = float(result.message.rsplit("= ", 1)[1].removesuffix(" s"))
+    t_s = result.timeseries["t_s"]
+    assert 0.0 < t_fail < params.simulation.duration_s
+    assert t_s.size > 0 and t_s[-1] <= t_fail + 1e-9
+    assert np.max(np.abs(result.timeseries["bit_rpm"])) < 151.0
+    with pytest.raises(SimulationError, match="diverged"):
+        simulate(params)
+
+
+@pytest.mark.parametrize("method", ["fast-rk", "fast-rosenbrock"])
+def test_time_limit_is_a_timeout_message(monkeypatch: pytest.MonkeyPatch, method: str) -> None:
+    """With the budget checked every 10 steps, a 1e-9 s wall-time limit ends the run as failed
+    with ``TimeoutError: run exceeded its 1e-09 s wall-time limit``."""
+    monkeypatch.setattr(driver, "CHUNK_STEPS", 10)
+    result = simulate(build_params({"simulation.method": method}), throw=False,
+                      time_limit_s=1e-9)
+    assert result.status == "failed"
+    assert result.message == "TimeoutError: run exceeded its 1e-09 s wall-time limit"
+    assert 0 < result.n_steps <= 10
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("method", ["fast-rk", "fast-rosenbrock"])
+def test_non_finite_start_fails_instead_of_hanging(method: str) -> None:
+    """An initial speed of 1e300 RPM overflows the first right-hand side (a NaN first step):
+    the run ends at once as failed with ``non-finite state`` (it used to loop for ever;
+    the 60 s limit only guards the test)."""
+    params = build_params({"simulation.initial_rpm": 1e300, "simulation.divergence_rpm": 1e308,
+                           "simulation.method": method})
+    result = simulate(params, throw=False, time_limit_s=60.0)
+    assert result.status == "failed"
+    assert result.message == "non-finite state"
+
+
+@pytest.mark.parametrize("method", ["rk", "rosenbrock"])
+def test_nan_state_stops_with_a_failure_status(linear: LinearProblem, method: str) -> None:
+    """A NaN in the state mid-run: every step is rejected and the kernel returns a failure
+    status (step size below round-off or non-finite) within 200 steps, not ``running``."""
+    lay = linear.ode.layout
+    na, nt = lay.n_axial, lay.n_torsion
+    y = linear.ode.initial_state()
+    y[lay.twist_rate.start + 2] = np.nan
+    n = y.size
+    work, counters = np.empty(2 * nt), np.zeros(5, dtype=np.int64)
+    t_out = np.array([0.0, 1.0])
+    y_out = np.empty((n, 2))
+    f0 = np.empty(n)
+    kn.rhs(0.0, y, linear.par, linear.sysmat, na, nt, f0, work)
+    state = np.array([0.0, 1.0, 0.01, 1.0])
+    if method == "rk":
+        stages = np.empty((7, n))
+        stages[0] = f0
+        status = ig.dopri5(state, y, stages, t_out, y_out, linear.par, linear.sysmat, na, nt,
+                           1e-6, 1e-8, 200, counters, work)
+    else:
+        status = ig.rosenbrock(state, y, f0, t_out, y_out, linear.par, linear.sysmat, na, nt,
+                               1e-6, 1e-8, 200, counters, work)
+    assert status in (ig.STATUS_STEP_TOO_SMALL, ig.STATUS_NONFINITE)
+    assert counters[ig.STEPS] == 0 and counters[ig.REJECTED] > 0
