@@ -1,0 +1,115 @@
+"""Accuracy gate of the compiled path: ``simulation.method = default`` (``fast``, rtol 1e-6,
+atol 1e-8) against the reference path (scipy ``solve_ivp``) at rtol = 1e-8, atol = 1e-10.
+
+The gate, per point: ``rop_mean_m_h`` within 0.1 %, ``bit_rpm_max`` and ``bit_rpm_min`` within
+0.5 % of the target speed, ``oscillation_period_s`` within 1 % (or NaN on both paths). The
+reference is DOP853 for the non-stiff points (half the cost of BDF at this tolerance, same
+answers) and BDF with the sparse Jacobian for the stiff one, where an explicit method would
+need ~1e5 steps. Measured agreement is far inside the gate (≤ 1e-7 relative in ROP, ≤ 1e-4
+of the target speed in the bit-speed extremes).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.metrics import compute_metrics
+from pipeline.model.parameters import ModelParams, build_params
+from pipeline.model.simulate import simulate
+from pipeline.study import available_studies, load_study
+
+STUDIES_DIR = Path(__file__).resolve().parents[1] / "studies"
+
+#: The reference path at the gate's tolerance.
+DOP853_REFERENCE = {"simulation.method": "DOP853", "simulation.rtol": 1e-8,
+                    "simulation.atol": 1e-10}
+BDF_REFERENCE = {"simulation.method": "BDF", "simulation.rtol": 1e-8, "simulation.atol": 1e-10}
+
+#: The reference study's experiments (100 s, 7 elements), metrics over the limit cycle (t ≥ 30 s).
+EXPERIMENTS = {
+    1: {},
+    2: {"excitation.amplitude_kn": 25.0, "excitation.frequency_rad_s": 0.286},
+    3: {"excitation.amplitude_kn": 25.0, "excitation.frequency_rad_s": 0.286,
+        "top_drive.kd": 1e4},
+}
+
+#: Stiffness-proportional damping on 30 elements: `fast` takes the Rosenbrock method.
+STIFF = {"string.damping_model": "stiffness", "string.damping_ratio": 0.02,
+         "string.n_elements": 30, "simulation.duration_s": 30.0}
+
+#: Random shipped-study runs: how many, the seed, and what the reference path can afford.
+RANDOM_RUNS = 6
+RANDOM_SEED = 20_240_611
+MAX_ELEMENTS = 20
+MAX_DURATION_S = 150.0
+
+
+def _random_study_runs() -> list[tuple[str, int]]:
+    """A seeded choice of (study, run index) among every shipped study's affordable runs."""
+    pool = []
+    for name in available_studies(STUDIES_DIR):
+        spec = load_study(name, studies_dir=STUDIES_DIR)
+        for index, run in enumerate(spec.runs):
+            p = run.params
+            if p.string.n_elements <= MAX_ELEMENTS and p.simulation.duration_s <= MAX_DURATION_S:
+                pool.append((name, index))
+    rng = np.random.default_rng(RANDOM_SEED)
+    chosen = rng.choice(len(pool), size=RANDOM_RUNS, replace=False)
+    return [pool[i] for i in sorted(chosen)]
+
+
+def _metrics(params: ModelParams, expected_method: str | None = None) -> dict[str, object]:
+    result = simulate(params, throw=True)
+    if expected_method is not None:
+        assert result.method == expected_method
+    return compute_metrics(result)
+
+
+def _assert_gate(params: ModelParams, reference: dict[str, object],
+                 expected_method: str | None = None) -> None:
+    fast = _metrics(params, expected_method)
+    ref = _metrics(params.with_overrides(reference))
+    target_rpm = params.top_drive.target_rpm
+    rop_fast, rop_ref = float(fast["rop_mean_m_h"]), float(ref["rop_mean_m_h"])  # type: ignore[arg-type]
+    assert rop_ref > 0.0
+    assert abs(rop_fast - rop_ref) <= 1e-3 * rop_ref, (rop_fast, rop_ref)
+    for name in ("bit_rpm_max", "bit_rpm_min"):
+        got, want = float(fast[name]), float(ref[name])  # type: ignore[arg-type]
+        assert abs(got - want) <= 5e-3 * target_rpm, (name, got, want)
+    got, want = float(fast["oscillation_period_s"]), float(ref["oscillation_period_s"])  # type: ignore[arg-type]
+    if math.isnan(want):
+        assert math.isnan(got), got
+    else:
+        assert abs(got - want) <= 1e-2 * want, (got, want)
+
+
+@pytest.mark.parametrize("rop_law", ["linear", "regularized"])
+@pytest.mark.parametrize("experiment", sorted(EXPERIMENTS))
+def test_reference_experiments(experiment: int, rop_law: str) -> None:
+    """Experiments 1 (defaults), 2 (25 kN at 0.286 rad/s) and 3 (2 + kd = 1e4 N s/m), 100 s,
+    7 elements, window from 30 s, both ROP laws: fast (→ fast-rk) passes the gate against
+    DOP853 at rtol 1e-8 (e.g. experiment 1: ROP 17.1192 m/h, bit speed 20.61…201.63 RPM,
+    period 21.97 s on both paths)."""
+    params = build_params({**EXPERIMENTS[experiment], "rock.rop_law": rop_law,
+                           "metrics.window_start_s": 30.0})
+    _assert_gate(params, DOP853_REFERENCE, expected_method="fast-rk")
+
+
+@pytest.mark.parametrize(("study", "index"), _random_study_runs())
+def test_random_study_runs(study: str, index: int) -> None:
+    """Six seeded random runs of the shipped studies (those with ≤ 20 elements and ≤ 150 s,
+    615 of them): fast passes the gate against DOP853 at rtol 1e-8 (a 40-run survey of the
+    same pool agreed to ≤ 1e-7 in ROP and ≤ 8e-5 of the target in the bit-speed extremes)."""
+    params = load_study(study, studies_dir=STUDIES_DIR).runs[index].params
+    _assert_gate(params, DOP853_REFERENCE)
+
+
+def test_stiff_case_through_rosenbrock() -> None:
+    """Stiffness damping ζ = 0.02 on 30 elements, 30 s: fast picks fast-rosenbrock and passes
+    the gate against BDF (sparse Jacobian) at rtol 1e-8 (ROP 16.1585 m/h, bit speed
+    9.237…188.84 RPM on both paths; the 30 s window holds no two periods: NaN on both)."""
+    _assert_gate(build_params(STIFF), BDF_REFERENCE, expected_method="fast-rosenbrock")
