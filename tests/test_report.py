@@ -408,14 +408,28 @@ def test_run_counts_and_map_captions(built: dict[str, Any]) -> None:
 
 
 def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
-    """The PDF has 19 pages (title, grid, 3 section pages, 9 figures, best, failed, 2 axis
-    tables, provenance) and its text carries the headings, axis labels with units, the
-    best run's id and the commit."""
+    """The PDF has 17 pages (title, contents, grid, 9 figures, best, failed, 2 axis tables,
+    provenance); the contents give each section's pages; its text carries the headings,
+    axis labels with units, the best run's id and the commit."""
     from pypdf import PdfReader
 
     output, summary = built["output"], built["summary"]
     reader = PdfReader(str(output.pdf))
-    assert len(reader.pages) == output.n_pdf_pages == 19
+    assert len(reader.pages) == output.n_pdf_pages == 17
+    contents = reader.pages[1].extract_text()
+    for entry in (
+        "Grid — page 3",
+        "Stability maps — pages 4–7",
+        "Sweeps — pages 8–9",
+        "Time histories — pages 10–12",
+        "Best runs — page 13",
+        "Failed runs — page 14",
+        "Summary by axis value — pages 15–16",
+        "Provenance — page 17",
+    ):
+        assert entry in contents, entry
+    assert "Sweep over" in reader.pages[7].extract_text()
+    assert "Provenance" in reader.pages[16].extract_text()
     text = "\n".join(page.extract_text() for page in reader.pages)
     for expected in (
         "Study report: fixture",

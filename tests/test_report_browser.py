@@ -138,7 +138,7 @@ def test_pdf_reads_with_poppler(report: Any, tmp_path: Path) -> None:
         "Provenance",
     ):
         assert expected in text, expected
-    # Page 4 is the first map (title, grid, maps section page, then the maps).
+    # Page 4 is the first map (after the title, contents and grid pages).
     subprocess.run(
         [
             "pdftoppm",

@@ -1,13 +1,13 @@
 """Build a study's report: ``results/<study>/report.html`` and ``report.pdf`` in one pass.
 
 Each figure is drawn once, saved as PNG for the page and as a PDF page, then
-dropped, so memory stays flat however large the study.
+dropped, so memory stays flat however large the study. The PDF runs: title page,
+contents (with page numbers), grid, figures by section, tables, provenance.
 """
 
 from __future__ import annotations
 
 import io
-from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -19,15 +19,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
 from pipeline import storage as _storage
-from pipeline.report.analysis import map_pairs, plan_panels, representative_runs
 from pipeline.report.data import StudyData, load_study_data
-from pipeline.report.figures import history_figures, sweep_figures
 from pipeline.report.html import HtmlFigure, Section, encode_png, render_html
-from pipeline.report.labels import pretty_name
-from pipeline.report.maps import map_figures
-from pipeline.report.pdf import PdfReport
+from pipeline.report.pdf import PdfReport, table_pages, text_pages
+from pipeline.report.plan import figure_sections
 from pipeline.report.style import RC_PARAMS, ReportFigure
 from pipeline.report.tables import (
+    Table,
     axis_stats_tables,
     best_runs_table,
     failed_runs_table,
@@ -123,56 +121,6 @@ def _overview(data: StudyData) -> dict[str, Any]:
     }
 
 
-def _maps(data: StudyData) -> tuple[str, Iterator[ReportFigure]]:
-    pairs = map_pairs(data)
-    if data.ok.empty:
-        return "No run finished, so there is no stability map.", iter(())
-    if not pairs:
-        return (
-            "The study varies fewer than two numeric axes, so there is no stability map.",
-            iter(()),
-        )
-    source = "named in the study file" if data.maps else "every pair of varied numeric axes"
-    words = [
-        f"Maps over {len(pairs)} axis pair(s), {source}: stick-slip severity, mean ROP, "
-        "ROP standard deviation and regime. The stick-slip boundary is the edge between "
-        "runs whose regime is stick-slip and the others."
-    ]
-    for x, y in pairs:
-        described = plan_panels(data, x, y).describe()
-        if described:
-            words.append(f"{pretty_name(x)} × {pretty_name(y)}: {described}")
-
-    def figures() -> Iterator[ReportFigure]:
-        for index, (x, y) in enumerate(pairs):
-            yield from map_figures(data, x, y, index)
-
-    return " ".join(words), figures()
-
-
-def _histories(data: StudyData) -> tuple[str, Iterator[ReportFigure]]:
-    picks = representative_runs(data)
-    if not data.has_timeseries:
-        return (
-            "This study stored no time series (turned off in the study file), so no time "
-            "histories are shown.",
-            iter(()),
-        )
-    if not picks:
-        return "No run finished, so there is no time history to show.", iter(())
-    histories = data.timeseries([p.run_id for p in picks])
-    stored = set(histories["run_id"].astype(str)) if len(histories) else set()
-    missing = [p.run_id for p in picks if p.run_id not in stored]
-    intro = (
-        "Bit and top-drive speed, torques, WOB and ROP of representative runs: "
-        + "; ".join(f"{', '.join(p.roles)}: run {p.run_id}" for p in picks)
-        + "."
-    )
-    if missing:
-        intro += f" No stored time series for run(s) {', '.join(missing)}."
-    return intro, history_figures(data, picks, histories)
-
-
 def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
     """The figure's plots as PNG, without the (empty) caption strip."""
     canvas = FigureCanvasAgg(fig.figure)
@@ -201,63 +149,49 @@ def _build(data: StudyData) -> ReportOutput:
     pdf_path = data.directory / PDF_NAME
     pdf_tmp = pdf_path.with_name(pdf_path.name + ".tmp")
     grid = grid_table(data)
-    sections = [
-        Section(
-            "grid",
-            "Grid",
-            f"{len(data.axes)} varied axis/axes and {len(data.fixed)} fixed parameter(s).",
-            tables=[grid],
-        )
+    grid_intro = f"{len(data.axes)} varied axis/axes and {len(data.fixed)} fixed parameter(s)."
+    figure_parts = figure_sections(data)
+    failed = failed_runs_table(data)
+    table_parts: list[tuple[str, str, str, list[Table]]] = [
+        ("best-runs", "Best runs", "", [best_runs_table(data)]),
+        (
+            "failed-runs",
+            "Failed runs",
+            "" if failed.rows else "No run failed.",
+            [failed] if failed.rows else [],
+        ),
+        ("axis-stats", "Summary by axis value", "", axis_stats_tables(data)),
     ]
+    provenance = provenance_rows(data)
     counts = overview["counts"]
+    title_blocks = [
+        ("", overview["description"]),
+        ("Run", f"Ran {overview['ran']}. Report built {overview['built']}."),
+        ("Runs", f"{counts['total']} runs: {counts['ok']} finished, {counts['failed']} failed."),
+        *(("Note", note) for note in notes),
+    ]
+    parts = (grid, grid_intro, figure_parts, table_parts, provenance)
+    n_lead = text_pages(title_blocks) + 1
+    contents = _contents(*parts, first_page=n_lead + 1)
+    if text_pages(contents) > 1:  # a long contents pushes every page number on
+        contents = _contents(*parts, first_page=n_lead + text_pages(contents))
     with PdfReport(pdf_tmp, overview["title"]) as pdf:
-        pdf.add_text_page(
-            overview["title"],
-            [
-                ("", overview["description"]),
-                ("Run", f"Ran {overview['ran']}. Report built {overview['built']}."),
-                (
-                    "Runs",
-                    f"{counts['total']} runs: {counts['ok']} finished, {counts['failed']} failed.",
-                ),
-                *(("Note", note) for note in notes),
-            ],
-        )
+        pdf.add_text_page(overview["title"], title_blocks)
+        pdf.add_text_page("Contents", contents)
         pdf.add_table(grid, "Grid")
+        sections = [Section("grid", "Grid", grid_intro, tables=[grid])]
         number = 0
-        for section_id, title, (intro, figures) in (
-            ("maps", "Stability maps", _maps(data)),
-            ("sweeps", "Sweeps", _sweeps(data)),
-            ("histories", "Time histories", _histories(data)),
-        ):
-            section = Section(section_id, title, intro)
-            pdf.add_text_page(title, [("", intro)])
-            for fig in figures:
+        for part in figure_parts:
+            section = Section(part.id, part.title, part.intro)
+            for make in part.makers:
                 number += 1
-                section.figures.append(_render(fig, number, pdf))
+                section.figures.append(_render(make(), number, pdf))
             sections.append(section)
-        best = best_runs_table(data)
-        failed = failed_runs_table(data)
-        stats = axis_stats_tables(data)
-        sections.append(Section("best-runs", "Best runs", tables=[best]))
-        sections.append(
-            Section(
-                "failed-runs",
-                "Failed runs",
-                "" if failed.rows else "No run failed.",
-                tables=[failed] if failed.rows else [],
-            )
-        )
-        sections.append(Section("axis-stats", "Summary by axis value", tables=stats))
-        for section_title, tables in (
-            (best.title, [best]),
-            ("Failed runs", [failed] if failed.rows else []),
-            ("Summary by axis value", stats),
-        ):
+        for id_, title, intro, tables in table_parts:
+            sections.append(Section(id_, title, intro, tables=tables))
             for table in tables:
-                pdf.add_table(table, section_title)
-        provenance = provenance_rows(data)
-        pdf.add_text_page("Provenance", [("", "\n".join(f"{k}: {v}" for k, v in provenance))])
+                pdf.add_table(table, title)
+        pdf.add_text_page("Provenance", _provenance_blocks(provenance))
         n_pages = pdf.pages
     pdf_tmp.replace(pdf_path)
     render_html(
@@ -271,16 +205,36 @@ def _build(data: StudyData) -> ReportOutput:
     return ReportOutput(html_path, pdf_path, number, n_pages)
 
 
-def _sweeps(data: StudyData) -> tuple[str, Iterator[ReportFigure]]:
-    axes = data.numeric_axes()
-    if not axes:
-        return "The study varies no numeric axis, so there is no sweep.", iter(())
-    if data.ok.empty:
-        return "No run finished, so there is no sweep.", iter(())
-    names = ", ".join(pretty_name(a) for a in axes)
-    return (
-        f"Metrics against each varied numeric axis ({names}), "
-        f"one line per combination of the other axes (at most 8 shown; the caption says "
-        f"which).",
-        sweep_figures(data),
+def _contents(
+    grid: Table,
+    grid_intro: str,
+    figure_parts: list[Any],
+    table_parts: list[tuple[str, str, str, list[Table]]],
+    provenance: list[tuple[str, str]],
+    first_page: int,
+) -> list[tuple[str, str]]:
+    """Contents blocks with the PDF pages of each section, the grid starting at ``first_page``."""
+    blocks: list[tuple[str, str]] = []
+    page = first_page
+
+    def entry(title: str, n_pages: int, intro: str) -> None:
+        nonlocal page
+        where = f"page {page}" if n_pages == 1 else f"pages {page}–{page + n_pages - 1}"
+        blocks.append((f"{title} — {where}" if n_pages else title, intro))
+        page += n_pages
+
+    entry("Grid", table_pages(grid), grid_intro)
+    for part in figure_parts:
+        entry(part.title, len(part.makers), part.intro)
+    for _id, title, intro, tables in table_parts:
+        entry(title, sum(table_pages(t) for t in tables), intro)
+    entry(
+        "Provenance",
+        text_pages(_provenance_blocks(provenance)),
+        "Manifest of the last invocation and the summary's provenance.",
     )
+    return blocks
+
+
+def _provenance_blocks(provenance: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    return [("", "\n".join(f"{k}: {v}" for k, v in provenance))]

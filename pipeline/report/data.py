@@ -224,15 +224,19 @@ def _maps_from_yaml(raw: dict[str, Any]) -> list[tuple[str, str]]:
 def _axes_from_summary(
     summary: pd.DataFrame, declared: dict[str, tuple[Any, ...]]
 ) -> tuple[dict[str, tuple[Any, ...]], dict[str, Any], list[str]]:
-    """Varied and fixed parameters: the declared axes first, then any other varying column."""
+    """Varied and fixed parameters: the declared axes first, then any other varying column.
+
+    A declared axis whose results hold one value only (a zipped constant, or a study
+    stopped early) counts as fixed: it has nothing to map or sweep.
+    """
     notes: list[str] = []
     params = [c for c in summary.columns if "." in c]
     axes: dict[str, tuple[Any, ...]] = {}
     for name, values in declared.items():
-        if name in summary.columns:
-            axes[name] = tuple(values)
-        else:
+        if name not in summary.columns:
             notes.append(f"Axis `{name}` of the study file has no column in the results.")
+        elif summary[name].dropna().nunique() > 1:
+            axes[name] = tuple(values)
     fixed: dict[str, Any] = {}
     for name in params:
         if name in axes:

@@ -152,48 +152,46 @@ _HISTORY_PANELS = (
 _HISTORY_STYLES = (("#440154", "-", 1.4), ("#21918c", "--", 1.4))
 
 
+def history_figure(
+    data: StudyData, pick: Representative, rows: pd.DataFrame, index: int
+) -> ReportFigure:
+    """Speeds, torques, WOB and ROP of one run against time; ``rows`` are its stored samples."""
+    rows = rows.sort_values("t_s")
+    run = data.summary.set_index("run_id").loc[pick.run_id]
+    page, fig = new_figure()
+    roles = ", ".join(pick.roles)
+    title = f"Time history: {roles[:1].upper() + roles[1:]}"
+    fig.suptitle(
+        f"{title}\nrun {pick.run_id} — "
+        + _combo_label(list(data.axes), tuple(run[a] for a in data.axes))
+    )
+    axes = fig.subplots(len(_HISTORY_PANELS), 1, sharex=True)
+    t = rows["t_s"].to_numpy(dtype=float)
+    for ax, (label, series) in zip(axes, _HISTORY_PANELS, strict=True):
+        for (column, name), (colour, style, width) in zip(series, _HISTORY_STYLES, strict=False):
+            if column in rows.columns:
+                values = rows[column].to_numpy(dtype=float)
+                ax.plot(t, values, color=colour, linestyle=style, linewidth=width, label=name)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        if len(series) > 1:
+            # Beside the panel, never over the curves.
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    axes[-1].set_xlabel("Time [s]")
+    metrics = ", ".join(
+        f"{lower_first(pretty_name(m))} {short_value(m, run[m])}"
+        for m in ("rop_mean_m_h", "stick_slip_severity", "regime", "oscillation_period_s")
+        if m in run.index
+    )
+    caption = f"Run {pick.run_id}, the {roles}: {metrics}."
+    return ReportFigure(f"history-{index}", "histories", title, caption, page)
+
+
 def history_figures(
     data: StudyData, picks: list[Representative], histories: pd.DataFrame
 ) -> Iterator[ReportFigure]:
-    """One figure per representative run with stored history (speeds, torques, WOB, ROP)."""
-    by_id = data.summary.set_index("run_id")
+    """One figure per representative run with stored history."""
     for index, pick in enumerate(picks):
-        rows = histories[histories["run_id"] == pick.run_id].sort_values("t_s")
-        if rows.empty:
-            continue
-        run = by_id.loc[pick.run_id]
-        page, fig = new_figure()
-        roles = ", ".join(pick.roles)
-        title = f"Time history: {roles[:1].upper() + roles[1:]}"
-        fig.suptitle(
-            f"{title}\nrun {pick.run_id} — "
-            + _combo_label(list(data.axes), tuple(run[a] for a in data.axes))
-        )
-        axes = fig.subplots(len(_HISTORY_PANELS), 1, sharex=True)
-        t = rows["t_s"].to_numpy(dtype=float)
-        for ax, (label, series) in zip(axes, _HISTORY_PANELS, strict=True):
-            for (column, name), (colour, style, width) in zip(
-                series, _HISTORY_STYLES, strict=False
-            ):
-                if column in rows.columns:
-                    ax.plot(
-                        t,
-                        rows[column].to_numpy(dtype=float),
-                        color=colour,
-                        linestyle=style,
-                        linewidth=width,
-                        label=name,
-                    )
-            ax.set_ylabel(label)
-            ax.grid(True, alpha=0.3)
-            if len(series) > 1:
-                # Beside the panel, never over the curves.
-                ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        axes[-1].set_xlabel("Time [s]")
-        metrics = ", ".join(
-            f"{lower_first(pretty_name(m))} {short_value(m, run[m])}"
-            for m in ("rop_mean_m_h", "stick_slip_severity", "regime", "oscillation_period_s")
-            if m in run.index
-        )
-        caption = f"Run {pick.run_id}, the {roles}: {metrics}."
-        yield ReportFigure(f"history-{index}", "histories", title, caption, page)
+        rows = histories[histories["run_id"] == pick.run_id]
+        if not rows.empty:
+            yield history_figure(data, pick, rows, index)

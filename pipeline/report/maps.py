@@ -88,24 +88,31 @@ def _is_grid(frame: pd.DataFrame, x: _Axis, y: _Axis) -> bool:
     return len(x.values) * len(y.values) <= max(4 * n_points, 16)
 
 
-def map_figures(data: StudyData, x_name: str, y_name: str, index: int) -> Iterator[ReportFigure]:
-    """The four map figures of one axis pair (see :data:`MAP_METRICS`)."""
+def map_metrics(data: StudyData) -> list[str]:
+    """The metrics of :data:`MAP_METRICS` the summary has."""
+    return [m for m in MAP_METRICS if m in data.summary.columns]
+
+
+def map_figure(data: StudyData, x_name: str, y_name: str, index: int, metric: str) -> ReportFigure:
+    """The map of ``metric`` over one axis pair (small multiples for extra axes)."""
     plan = plan_panels(data, x_name, y_name)
     x = _Axis(x_name, axis_values(data, x_name))
     y = _Axis(y_name, axis_values(data, y_name))
-    frame = data.summary
-    grid = _is_grid(frame, x, y)
+    grid = _is_grid(data.summary, x, y)
     ref = reference_point()
     ref_xy = _reference_position(ref, x, y)
-    for metric in MAP_METRICS:
-        if metric != "regime" and metric not in frame.columns:
-            continue
-        fig, body = new_figure()
-        title = f"{pretty_name(metric)} over {pretty_name(x_name)} and {pretty_name(y_name)}"
-        body.suptitle(title)
-        has_boundary, has_failed = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
-        caption = _caption(metric, plan, grid, has_boundary, has_failed, ref_xy, x, y, ref)
-        yield ReportFigure(f"map-{index}-{metric}", "maps", title, caption, fig)
+    fig, body = new_figure()
+    title = f"{pretty_name(metric)} over {pretty_name(x_name)} and {pretty_name(y_name)}"
+    body.suptitle(title)
+    has_boundary, has_failed = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
+    caption = _caption(metric, plan, grid, has_boundary, has_failed, ref_xy, x, y, ref)
+    return ReportFigure(f"map-{index}-{metric}", "maps", title, caption, fig)
+
+
+def map_figures(data: StudyData, x_name: str, y_name: str, index: int) -> Iterator[ReportFigure]:
+    """Every map figure of one axis pair, one per metric of :func:`map_metrics`."""
+    for metric in map_metrics(data):
+        yield map_figure(data, x_name, y_name, index, metric)
 
 
 def _reference_position(ref: dict[str, Any], x: _Axis, y: _Axis) -> tuple[float, float] | None:
@@ -353,11 +360,13 @@ def _caption(
     ref: dict[str, Any],
 ) -> str:
     what = "regime of each run" if metric == "regime" else f"{lower_first(pretty_name(metric))}"
-    unit_words = "cell" if grid else "point"
-    parts = [
-        f"Colour: {what}; each {unit_words} is one run (cells holding several runs "
-        "show their mean, or for the regime the worst one)."
-    ]
+    if grid:
+        parts = [
+            f"Colour: {what}; each cell is one run (cells holding several runs "
+            "show their mean, or for the regime the worst one)."
+        ]
+    else:
+        parts = [f"Colour: {what}; each point is one run (the runs do not form a grid)."]
     if boundary:
         parts.append("The black-and-white line separates stick-slip runs from the others.")
     else:

@@ -60,22 +60,17 @@ class PdfReport:
         self.add_figure(fig.figure)
 
     def add_text_page(self, title: str, blocks: Sequence[tuple[str, str]]) -> None:
-        """A page of headed paragraphs: ``blocks`` are (heading, text) pairs."""
-        fig = Figure(figsize=PAGE_SIZE_IN)
-        y = 0.93
-        fig.text(0.06, y, title, fontsize=20, weight="bold", va="top")
-        y -= 0.08
-        for heading, text in blocks:
-            if heading:
-                fig.text(0.06, y, heading, fontsize=13, weight="bold", va="top")
-                y -= 0.04
-            for line in _wrap(text, 125):
-                fig.text(0.06, y, line, fontsize=10, va="top", family="DejaVu Sans")
-                y -= 0.026
-            y -= 0.02
-            if y < 0.08:
-                break
-        self.add_figure(fig)
+        """Headed paragraphs (``blocks`` of (heading, text)), on more pages if they need them."""
+        for n, page in enumerate(_text_layout(blocks)):
+            fig = Figure(figsize=PAGE_SIZE_IN)
+            heading = title if n == 0 else f"{title} (continued)"
+            fig.text(0.06, _TOP, heading, fontsize=20, weight="bold", va="top")
+            for y, kind, line in page:
+                if kind == "heading":
+                    fig.text(0.06, y, line, fontsize=13, weight="bold", va="top")
+                else:
+                    fig.text(0.06, y, line, fontsize=10, va="top")
+            self.add_figure(fig)
 
     def add_table(self, table: Table, section: str) -> None:
         """``table`` on as many pages as its rows need, header repeated."""
@@ -109,6 +104,39 @@ class PdfReport:
                     cell.set_height(0.032)
             ax.set_title("\n".join(_wrap(table.caption, 150)), fontsize=9, loc="left")
             self.add_figure(fig)
+
+
+_TOP = 0.93
+_BOTTOM = 0.06
+_STEPS = {"heading": 0.04, "line": 0.026}
+
+
+def _text_layout(blocks: Sequence[tuple[str, str]]) -> list[list[tuple[float, str, str]]]:
+    """(y, kind, text) of every line, split into pages below the page title."""
+    pages: list[list[tuple[float, str, str]]] = [[]]
+    y = _TOP - 0.08
+    for heading, text in blocks:
+        items = ([("heading", heading)] if heading else []) + [
+            ("line", line) for line in (_wrap(text, 125) if text else [])
+        ]
+        for kind, line in items:
+            if y - _STEPS[kind] < _BOTTOM:
+                pages.append([])
+                y = _TOP - 0.08
+            pages[-1].append((y, kind, line))
+            y -= _STEPS[kind]
+        y -= 0.02
+    return pages
+
+
+def text_pages(blocks: Sequence[tuple[str, str]]) -> int:
+    """How many PDF pages :meth:`PdfReport.add_text_page` gives ``blocks``."""
+    return len(_text_layout(blocks))
+
+
+def table_pages(table: Table) -> int:
+    """How many PDF pages :meth:`PdfReport.add_table` gives ``table``."""
+    return max(1, -(-len(table.rows) // ROWS_PER_PAGE))
 
 
 def _wrap(text: str, width: int) -> list[str]:

@@ -62,7 +62,7 @@ def grid_table(data: StudyData) -> Table:
     """Each varied axis with its unit and values, then the parameters the study fixes."""
     rows = []
     for name, declared in data.axes.items():
-        values = declared or tuple(axis_values(data, name))
+        values = tuple(dict.fromkeys(declared)) or tuple(axis_values(data, name))
         rows.append(
             (
                 name,
@@ -155,20 +155,23 @@ def axis_stats_tables(data: StudyData) -> list[Table]:
     return tables
 
 
+def _flatten(prefix: str, value: Any, rows: list[tuple[str, str]]) -> None:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flatten(f"{prefix}.{k}" if prefix else str(k), v, rows)
+    elif isinstance(value, list | tuple):
+        rows.append((prefix, ", ".join(str(v) for v in value)))
+    else:
+        rows.append((prefix, value if isinstance(value, str) else _cell(value)))
+
+
 def provenance_rows(data: StudyData) -> list[tuple[str, str]]:
-    """Key / value pairs of the manifest and the summary's provenance (nested keys dotted)."""
+    """Key / value pairs of the manifest (nested keys dotted), then those of the summary's
+    provenance that the manifest does not already state."""
     rows: list[tuple[str, str]] = []
-
-    def walk(prefix: str, value: Any) -> None:
-        if isinstance(value, dict):
-            for k, v in value.items():
-                walk(f"{prefix}.{k}" if prefix else str(k), v)
-        elif isinstance(value, list | tuple):
-            rows.append((prefix, ", ".join(str(v) for v in value)))
-        else:
-            rows.append((prefix, _cell(value) if not isinstance(value, str) else value))
-
-    walk("", data.manifest)
-    if data.provenance:
-        walk("summary provenance", data.provenance)
+    _flatten("", data.manifest, rows)
+    stated = set(rows)
+    extra: list[tuple[str, str]] = []
+    _flatten("", data.provenance, extra)
+    rows += [(f"summary provenance.{k}", v) for k, v in extra if (k, v) not in stated]
     return rows

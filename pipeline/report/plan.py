@@ -1,0 +1,119 @@
+"""Which figures each section of the report holds, decided before any is drawn.
+
+A section lists *makers* (callables that build one figure each), so the report
+knows its page count up front (for the PDF's contents) and draws one figure at a
+time (memory stays flat however large the study).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import pandas as pd
+
+from pipeline.report.analysis import Representative, map_pairs, plan_panels, representative_runs
+from pipeline.report.data import StudyData
+from pipeline.report.figures import history_figure, sweep_figure
+from pipeline.report.labels import pretty_name
+from pipeline.report.maps import map_figure, map_metrics
+from pipeline.report.style import ReportFigure
+
+Maker = Callable[[], ReportFigure]
+
+
+@dataclass(frozen=True)
+class FigureSection:
+    """A section of figures: its anchor, heading, opening paragraph and figure makers."""
+
+    id: str
+    title: str
+    intro: str
+    makers: tuple[Maker, ...]
+
+
+def figure_sections(data: StudyData) -> list[FigureSection]:
+    """The maps, sweeps and time-history sections of ``data``'s report, in order."""
+    return [_maps(data), _sweeps(data), _histories(data)]
+
+
+def _map_maker(data: StudyData, x: str, y: str, index: int, metric: str) -> Maker:
+    return lambda: map_figure(data, x, y, index, metric)
+
+
+def _maps(data: StudyData) -> FigureSection:
+    title = "Stability maps"
+    pairs = map_pairs(data)
+    if data.ok.empty:
+        return FigureSection("maps", title, "No run finished, so there is no stability map.", ())
+    if not pairs:
+        intro = "The study varies fewer than two numeric axes, so there is no stability map."
+        return FigureSection("maps", title, intro, ())
+    source = "named in the study file" if data.maps else "every pair of varied numeric axes"
+    words = [
+        f"Maps over {len(pairs)} axis pair(s), {source}: stick-slip severity, mean ROP, "
+        "ROP standard deviation and regime. The stick-slip boundary is the edge between "
+        "runs whose regime is stick-slip and the others."
+    ]
+    for x, y in pairs:
+        described = plan_panels(data, x, y).describe()
+        if described:
+            words.append(f"{pretty_name(x)} × {pretty_name(y)}: {described}")
+    makers = tuple(
+        _map_maker(data, x, y, index, metric)
+        for index, (x, y) in enumerate(pairs)
+        for metric in map_metrics(data)
+    )
+    return FigureSection("maps", title, " ".join(words), makers)
+
+
+def _sweep_maker(data: StudyData, axis: str, index: int) -> Maker:
+    return lambda: sweep_figure(data, axis, index)
+
+
+def _sweeps(data: StudyData) -> FigureSection:
+    axes = data.numeric_axes()
+    if not axes:
+        return FigureSection("sweeps", "Sweeps", "The study varies no numeric axis.", ())
+    if data.ok.empty:
+        return FigureSection("sweeps", "Sweeps", "No run finished, so there is no sweep.", ())
+    names = ", ".join(pretty_name(a) for a in axes)
+    intro = (
+        f"Metrics against each varied numeric axis ({names}), one line per combination of "
+        "the other axes (at most 8 shown; the caption says which)."
+    )
+    makers = tuple(_sweep_maker(data, axis, i) for i, axis in enumerate(axes))
+    return FigureSection("sweeps", "Sweeps", intro, makers)
+
+
+def _history_maker(data: StudyData, pick: Representative, rows: pd.DataFrame, i: int) -> Maker:
+    return lambda: history_figure(data, pick, rows, i)
+
+
+def _histories(data: StudyData) -> FigureSection:
+    title = "Time histories"
+    if not data.has_timeseries:
+        intro = (
+            "This study stored no time series (turned off in the study file), so no time "
+            "histories are shown."
+        )
+        return FigureSection("histories", title, intro, ())
+    picks = representative_runs(data)
+    if not picks:
+        return FigureSection("histories", title, "No run finished, so no history is shown.", ())
+    histories = data.timeseries([p.run_id for p in picks])
+    ids = histories["run_id"].astype(str)
+    intro = (
+        "Bit and top-drive speed, torques, WOB and ROP of representative runs: "
+        + "; ".join(f"{', '.join(p.roles)}: run {p.run_id}" for p in picks)
+        + "."
+    )
+    missing = [p.run_id for p in picks if not (ids == p.run_id).any()]
+    if missing:
+        intro += f" No stored time series for run(s) {', '.join(missing)}."
+    makers = tuple(
+        _history_maker(data, pick, histories[ids == pick.run_id], i)
+        for i, pick in enumerate(picks)
+        if pick.run_id not in missing
+    )
+    return FigureSection("histories", title, intro, makers)
