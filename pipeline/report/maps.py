@@ -75,11 +75,19 @@ class _Axis:
             # Every k-th value, so labels never crowd however small the panel.
             step = max(1, math.ceil(len(self.values) / max_ticks))
             picked = list(range(0, len(self.values), step))
-            set_ticks(self.centres[picked], [format_number(self.values[i], 3) for i in picked])
+            set_ticks(self.centres[picked], [_tick_label(self.values[i]) for i in picked])
             axis.set_minor_formatter(NullFormatter())
             if self.log:
                 axis.set_minor_locator(NullLocator())
         set_label(axis_label(self.name))
+
+
+def _tick_label(value: Any) -> str:
+    """Three significant figures, without an exponent below a million (3162 → 3160)."""
+    text = format_number(value, 3)
+    if "e+" in text and abs(float(value)) < 1e6:
+        return str(int(float(text)))
+    return text
 
 
 def _is_grid(frame: pd.DataFrame, x: _Axis, y: _Axis) -> bool:
