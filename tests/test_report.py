@@ -616,3 +616,16 @@ def test_report_of_a_real_study_run(tmp_path: Path) -> None:
     if (summary["status"] == "ok").all():
         assert "No run failed." in html
     assert str(data.manifest["git_commit"])[:12] in html
+
+
+def test_reference_point_is_the_model_default() -> None:
+    """The report's reference point (it may not import the model) equals the model's
+    defaults: 0 rad/s, 0 kN, 120 kN, 100 RPM, k_p 200, k_i 100, k_d 0, 7 elements."""
+    from pipeline.model.parameters import PARAMETERS
+    from pipeline.report import reference_point
+
+    ref = reference_point()
+    for name, value in ref.items():
+        assert PARAMETERS[name].default == value, name
+    assert ref["rock.wob_kn"] == 120.0 and ref["string.n_elements"] == 7
+    assert ref["top_drive.kp"] == 200.0 and ref["top_drive.ki"] == 100.0

@@ -52,10 +52,7 @@ def resolve_study_dir(study: str | Path, results_root: str | Path = "results") -
     candidate = Path(study)
     if candidate.is_dir() and (candidate / "summary.parquet").exists():
         return candidate
-    finder = getattr(_storage, "study_dir", None)
-    if finder is not None:
-        return Path(finder(results_root, str(study)))
-    return Path(results_root) / str(study)
+    return _storage.study_dir(results_root, str(study))
 
 
 def build_report(study: str | Path, results_root: str | Path = "results") -> ReportOutput:

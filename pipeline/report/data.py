@@ -19,26 +19,8 @@ from pipeline import study as _study
 from pipeline.errors import PipelineError, ResultsCorruptedError
 from pipeline.study import load_study
 
-#: Metric columns the report reads from the summary (others are ignored).
-KEY_METRICS = (
-    "rop_mean_m_h",
-    "rop_std_m_h",
-    "stick_slip_severity",
-    "wob_std_kn",
-    "mse_mpa",
-)
+#: Regimes as the metrics name them, mildest first (their order on every map legend).
 REGIMES = ("smooth", "oscillating", "stick-slip")
-TIMESERIES_COLUMNS = (
-    "t_s",
-    "top_rpm",
-    "bit_rpm",
-    "torque_top_knm",
-    "tob_knm",
-    "wob_kn",
-    "hook_kn",
-    "rop_m_h",
-    "penetration_m",
-)
 
 # The reference operating point of the model (spec §8). The report may not import
 # the model room; the study room re-exports the parameter table when it can, and
@@ -103,7 +85,7 @@ class StudyData:
     def timeseries(self, run_ids: Sequence[str]) -> pd.DataFrame:
         """Stored histories of ``run_ids`` (one frame, ``run_id`` column), possibly empty."""
         if not self.has_timeseries or not run_ids:
-            return pd.DataFrame(columns=["run_id", *TIMESERIES_COLUMNS])
+            return pd.DataFrame(columns=["run_id", *_storage.TIMESERIES_COLUMNS])
         return _storage.read_timeseries(self.directory, list(run_ids))
 
 
