@@ -22,29 +22,9 @@ from pipeline.study import load_study
 #: Regimes as the metrics name them, mildest first (their order on every map legend).
 REGIMES = ("smooth", "oscillating", "stick-slip")
 
-# The reference operating point of the model (spec §8). The report may not import
-# the model room; the study room re-exports the parameter table when it can, and
-# this copy of the defaults is the fallback.
-_REFERENCE_FALLBACK: dict[str, float | int | str] = {
-    "excitation.frequency_rad_s": 0.0,
-    "excitation.amplitude_kn": 0.0,
-    "rock.wob_kn": 120.0,
-    "rock.rop_law": "linear",
-    "rock.eps_rad_s": 2.0,
-    "top_drive.target_rpm": 100.0,
-    "top_drive.kp": 200.0,
-    "top_drive.ki": 100.0,
-    "top_drive.kd": 0.0,
-    "string.n_elements": 7,
-}
-
-
 def reference_point() -> dict[str, float | int | str]:
-    """The model's default value of every parameter, by dotted name."""
-    table = getattr(_study, "PARAMETERS", None)
-    if table:
-        return {name: spec.default for name, spec in table.items()}
-    return dict(_REFERENCE_FALLBACK)
+    """The model's default value of every parameter, by dotted name (spec §8's operating point)."""
+    return {name: spec.default for name, spec in _study.PARAMETERS.items()}
 
 
 @dataclass(frozen=True)

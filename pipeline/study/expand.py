@@ -32,7 +32,6 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import qmc
 
 from pipeline.errors import ParameterError
 from pipeline.model.parameters import ParameterSpec, coerce_value, parameter_spec
@@ -222,6 +221,8 @@ def _rng_keyword(cls: type) -> str:
 
 
 def _sobol(d: int, n: int, seed: int) -> np.ndarray:
+    from scipy.stats import qmc  # lazy: scipy.stats costs seconds at every CLI start
+
     engine = qmc.Sobol(d, scramble=True, **{_rng_keyword(qmc.Sobol): np.random.default_rng(seed)})
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*balance properties of Sobol")
@@ -229,6 +230,8 @@ def _sobol(d: int, n: int, seed: int) -> np.ndarray:
 
 
 def _lhs(d: int, n: int, seed: int) -> np.ndarray:
+    from scipy.stats import qmc
+
     kw = {_rng_keyword(qmc.LatinHypercube): np.random.default_rng(seed)}
     return qmc.LatinHypercube(d, **kw).random(n)
 
