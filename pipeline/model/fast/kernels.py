@@ -76,32 +76,57 @@ def tri_solve(off, factor, pivot, b, bo, x, xo, n):  # type: ignore[no-untyped-d
 
 
 @njit(cache=True)
+def _block_force(m, base, x, q, qd, out, n):  # type: ignore[no-untyped-def]
+    """``out[0:n] = −(K x[q:q + n] + D x[qd:qd + n])`` for the block whose rows start at ``base``.
+
+    Both products in one pass, reading ``sysmat`` by row index: views of its rows cost
+    as much as the arithmetic at 7 elements (rhs ≈ 25 % faster than two ``tri_matvec``).
+    """
+    ks, ko, ds, do = base + STIFF, base + STIFF_OFF, base + DAMP, base + DAMP_OFF
+    if n == 1:
+        out[0] = -(m[ks, 0] * x[q] + m[ds, 0] * x[qd])
+        return
+    out[0] = -(m[ks, 0] * x[q] + m[ko, 0] * x[q + 1] + m[ds, 0] * x[qd] + m[do, 0] * x[qd + 1])
+    for i in range(1, n - 1):
+        out[i] = -(m[ko, i - 1] * x[q + i - 1] + m[ks, i] * x[q + i] + m[ko, i] * x[q + i + 1]
+                   + m[do, i - 1] * x[qd + i - 1] + m[ds, i] * x[qd + i]
+                   + m[do, i] * x[qd + i + 1])
+    i = n - 1
+    out[i] = -(m[ko, i - 1] * x[q + i - 1] + m[ks, i] * x[q + i]
+               + m[do, i - 1] * x[qd + i - 1] + m[ds, i] * x[qd + i])
+
+
+@njit(cache=True)
+def _mass_solve(m, base, b, x, xo, n):  # type: ignore[no-untyped-def]
+    """:func:`tri_solve` with the block's mass factors read by row index; ``b`` from 0."""
+    mo, fa, pv = base + MASS_OFF, base + FACTOR, base + PIVOT
+    x[xo] = b[0]
+    for i in range(1, n):
+        x[xo + i] = b[i] - m[fa, i - 1] * x[xo + i - 1]
+    x[xo + n - 1] *= m[pv, n - 1]
+    for i in range(n - 2, -1, -1):
+        x[xo + i] = (x[xo + i] - m[mo, i] * x[xo + i + 1]) * m[pv, i]
+
+
+@njit(cache=True)
 def rhs(t, y, par, sysmat, na, nt, out, work):  # type: ignore[no-untyped-def]
     """``out = f(t, y)``; returns the dynamic WOB [N]. ``work`` has length ≥ 2 (N + 1)."""
-    a = sysmat
-    b = sysmat[TORSION:]
     iv, ip, ivd, ipd = 0, na, na + nt, 2 * na + nt
-    # Axial: v̈ = M⁻¹ (−K v − D v̇ + e0 F_top(t)); work[0:na] force, work[nt:nt+na] scratch.
-    tri_matvec(a[STIFF], a[STIFF_OFF], y, iv, work, 0, na)
-    tri_matvec(a[DAMP], a[DAMP_OFF], y, ivd, work, nt, na)
-    for i in range(na):
-        work[i] = -work[i] - work[nt + i]
+    # Axial: v̈ = M⁻¹ (−K v − D v̇ + e0 F_top(t)), the force assembled in work[0:na].
+    _block_force(sysmat, 0, y, iv, ivd, work, na)
     work[0] += _axial_force(t, y[ivd], par[PAR_AMPLITUDE], par[PAR_FREQUENCY], par[PAR_KD])
-    tri_solve(a[MASS_OFF], a[FACTOR], a[PIVOT], work, 0, out, ivd, na)
+    _mass_solve(sysmat, 0, work, out, ivd, na)
     wob = par[PAR_WOB] - (
         par[PAR_ROW_MASS] * out[ivd + na - 1]
         + par[PAR_ROW_DAMPING] * y[ivd + na - 1]
         + par[PAR_ROW_STIFFNESS] * y[iv + na - 1]
     )
     w = y[ipd + nt - 1]
-    tri_matvec(b[STIFF], b[STIFF_OFF], y, ip, work, 0, nt)
-    tri_matvec(b[DAMP], b[DAMP_OFF], y, ipd, work, nt, nt)
-    for i in range(nt):
-        work[i] = -work[i] - work[nt + i]
+    _block_force(sysmat, TORSION, y, ip, ipd, work, nt)
     work[0] += _pi_torque(t, y[ip], y[ipd], par[PAR_TARGET], par[PAR_KP], par[PAR_KI])
     work[nt - 1] -= _torque(w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3],
                             par[PAR_A4], par[PAR_A5])
-    tri_solve(b[MASS_OFF], b[FACTOR], b[PIVOT], work, 0, out, ipd, nt)
+    _mass_solve(sysmat, TORSION, work, out, ipd, nt)
     for i in range(na):
         out[iv + i] = y[ivd + i]
     for i in range(nt):
