@@ -1,0 +1,99 @@
+"""Shared helpers of the benchmarks: timing by medians, log–log fits, JSON, the table."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+RESULTS_DIR = Path(__file__).resolve().parent / "results"
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the printed table."""
+
+    benchmark: str
+    quantity: str
+    value: float
+    unit: str
+    target: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"benchmark": self.benchmark, "quantity": self.quantity, "value": self.value,
+                "unit": self.unit, "target": self.target}
+
+
+def median_time(function: Callable[[], object], repeats: int) -> tuple[float, list[float]]:
+    """Median and all wall times [s] of ``repeats`` calls (no warm-up here: call it first)."""
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - started)
+    return statistics.median(times), times
+
+
+def fit_exponent(xs: list[float], ys: list[float]) -> float:
+    """Slope of log y against log x (least squares)."""
+    import numpy as np
+
+    return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
+
+
+def machine() -> dict[str, Any]:
+    """What the figures were measured on (the machine is shared: note its load)."""
+    import numba
+    import numpy
+    import scipy
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO_ROOT,
+                                capture_output=True, text=True, check=False).stdout.strip()
+    except OSError:
+        commit = ""
+    return {
+        "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "commit": commit,
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+        "cpu_count": os.cpu_count(),
+        "processor": platform.processor() or platform.machine(),
+        "load_average_1min": os.getloadavg()[0],
+    }
+
+
+def save(name: str, payload: dict[str, Any]) -> Path:
+    """Write ``bench/results/<name>.json`` and return its path."""
+    RESULTS_DIR.mkdir(parents=True, exist_ok=True)
+    path = RESULTS_DIR / f"{name}.json"
+    path.write_text(json.dumps(payload, indent=2, default=float) + "\n")
+    return path
+
+
+def format_value(value: float) -> str:
+    if value != value:  # NaN
+        return "nan"
+    magnitude = abs(value)
+    if magnitude == 0 or 1e-3 <= magnitude < 1e5:
+        return f"{value:.4g}"
+    return f"{value:.3e}"
+
+
+def table(rows: list[Row]) -> str:
+    """The rows as a Markdown table."""
+    lines = ["| benchmark | quantity | value | unit | target |", "|---|---|---:|---|---|"]
+    for r in rows:
+        lines.append(f"| {r.benchmark} | {r.quantity} | {format_value(r.value)} | {r.unit} "
+                     f"| {r.target} |")
+    return "\n".join(lines)

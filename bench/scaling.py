@@ -1,0 +1,130 @@
+"""Benchmark 2: element-count scaling, and the stiff case.
+
+For N = 7 … 224 elements, runs of ``DURATION_S`` on both paths (fast default and BDF at the
+default tolerances): BDF at 224 elements needs about a minute for 20 s of drilling, so both
+paths run 20 s at every N. The fast path's cost per right-hand side is timed directly, by a
+compiled loop of ``kernels.rhs`` calls. Steps grow with N on both paths (the undamped
+string's highest modes get resolved), so run times grow faster than the per-rhs cost.
+
+Stiff case: stiffness-proportional damping ζ = 0.02 on 100 elements, 100 s, fast (auto →
+Rosenbrock), fast-rk and BDF.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from bench._common import Row, fit_exponent, median_time
+from pipeline.model.dynamics import DrillStringODE
+from pipeline.model.fast import kernels as kn
+from pipeline.model.fast.driver import pack_system
+from pipeline.model.parameters import build_params
+from pipeline.model.simulate import simulate
+
+NAME = "scaling"
+ELEMENTS = (7, 14, 28, 56, 112, 224)
+DURATION_S = 20.0
+STIFF = {"string.damping_model": "stiffness", "string.damping_ratio": 0.02,
+         "string.n_elements": 100, "simulation.duration_s": 100.0}
+#: A reference run longer than this [s] is repeated 3 times instead of 5.
+SLOW_RUN_S = 3.0
+
+
+@njit
+def _rhs_loop(calls, y, par, sysmat, na, nt, out, work):  # type: ignore[no-untyped-def]
+    total = 0.0
+    for i in range(calls):
+        y[na] += 1e-9  # a changing state, so nothing is hoisted out of the loop
+        total += kn.rhs(1e-3 * i, y, par, sysmat, na, nt, out, work)
+    return total
+
+
+def rhs_time_s(n_elements: int, repeats: int = 5) -> float:
+    """Median time of one compiled ``kernels.rhs`` call [s] at a drilling state."""
+    ode = DrillStringODE(build_params({"string.n_elements": n_elements}))
+    par, sysmat = pack_system(ode)
+    na, nt = ode.layout.n_axial, ode.layout.n_torsion
+    y = ode.initial_state()
+    out, work = np.empty_like(y), np.empty(2 * nt)
+    _rhs_loop(10, y, par, sysmat, na, nt, out, work)
+    calls = max(20_000, 2_000_000 // n_elements)
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        _rhs_loop(calls, y, par, sysmat, na, nt, out, work)
+        times.append((time.perf_counter() - started) / calls)
+    return statistics.median(times)
+
+
+def _timed(overrides: dict[str, object], repeats: int) -> dict[str, Any]:
+    params = build_params(overrides)
+    started = time.perf_counter()
+    warm = simulate(params)  # warm-up, and a first estimate of the cost
+    first_s = time.perf_counter() - started
+    count = repeats if first_s < SLOW_RUN_S else max(3, repeats // 2)
+    median, times = median_time(lambda: simulate(params), count)
+    return {"method": warm.method, "median_s": median, "times_s": times,
+            "n_steps": warm.n_steps, "n_rhs": warm.n_rhs, "n_jac": warm.n_jac}
+
+
+def run(repeats: int = 5, elements: tuple[int, ...] = ELEMENTS,
+        stiff: dict[str, object] = STIFF) -> tuple[dict[str, Any], list[Row]]:
+    """Per-N times of both paths, per-rhs times, fitted exponents; the stiff case."""
+    per_n: list[dict[str, Any]] = []
+    for n in elements:
+        base = {"string.n_elements": n, "simulation.duration_s": DURATION_S}
+        fast = _timed(base, repeats)
+        bdf = _timed({**base, "simulation.method": "BDF"}, repeats)
+        per_n.append({"n_elements": n, "fast": fast, "BDF": bdf,
+                      "rhs_s": rhs_time_s(n), "steps_per_element": fast["n_steps"] / n})
+    ns = [float(r["n_elements"]) for r in per_n]
+    fits = {
+        "fast_time": fit_exponent(ns, [r["fast"]["median_s"] for r in per_n]),
+        "bdf_time": fit_exponent(ns, [r["BDF"]["median_s"] for r in per_n]),
+        "fast_steps": fit_exponent(ns, [r["fast"]["n_steps"] for r in per_n]),
+        "bdf_steps": fit_exponent(ns, [r["BDF"]["n_steps"] for r in per_n]),
+        "rhs_time": fit_exponent(ns, [r["rhs_s"] for r in per_n]),
+    }
+    tail = [r for r in per_n if r["n_elements"] >= 28]
+    if len(tail) >= 2:
+        fits["rhs_time_n_ge_28"] = fit_exponent([float(r["n_elements"]) for r in tail],
+                                                [r["rhs_s"] for r in tail])
+    stiff_runs = {
+        "fast": _timed(dict(stiff), repeats),
+        "fast-rk": _timed({**stiff, "simulation.method": "fast-rk"}, repeats),
+        "BDF": _timed({**stiff, "simulation.method": "BDF"}, repeats),
+    }
+    results = {"duration_s": DURATION_S, "per_n": per_n, "exponents": fits,
+               "stiff": {"params": stiff, "runs": stiff_runs}}
+    rows = []
+    for r in per_n:
+        n = r["n_elements"]
+        rows.append(Row("2 scaling", f"N={n}: fast ({DURATION_S:g} s)",
+                        r["fast"]["median_s"], "s"))
+        rows.append(Row("2 scaling", f"N={n}: BDF ({DURATION_S:g} s)", r["BDF"]["median_s"], "s"))
+        rows.append(Row("2 scaling", f"N={n}: speed-up BDF / fast",
+                        r["BDF"]["median_s"] / r["fast"]["median_s"], "x"))
+        rows.append(Row("2 scaling", f"N={n}: fast steps ({r['steps_per_element']:.0f} per "
+                        f"element; BDF {r['BDF']['n_steps']})", r["fast"]["n_steps"], "steps"))
+        rows.append(Row("2 scaling", f"N={n}: fast time per rhs", r["rhs_s"] * 1e9, "ns"))
+    rows += [
+        Row("2 scaling", "exponent: fast time vs N", fits["fast_time"], ""),
+        Row("2 scaling", "exponent: BDF time vs N", fits["bdf_time"], ""),
+        Row("2 scaling", "exponent: fast steps vs N", fits["fast_steps"], ""),
+        Row("2 scaling", "exponent: BDF steps vs N", fits["bdf_steps"], ""),
+        Row("2 scaling", "exponent: fast time per rhs vs N", fits["rhs_time"], "", "<= 1.1"),
+    ]
+    if "rhs_time_n_ge_28" in fits:
+        rows.append(Row("2 scaling", "exponent: time per rhs, N >= 28",
+                        fits["rhs_time_n_ge_28"], "", "<= 1.1"))
+    n_stiff = stiff["string.n_elements"]
+    for label, data in stiff_runs.items():
+        rows.append(Row("2 stiff", f"{n_stiff} el, {stiff['simulation.duration_s']:g} s: "
+                        f"{label} ({data['method']}, {data['n_steps']} steps)",
+                        data["median_s"], "s"))
+    return results, rows

@@ -1,0 +1,38 @@
+"""Benchmark 1: one 100-s run of experiment 1 (7 elements), fast default vs BDF.
+
+Both paths at the same tolerances (the defaults, rtol 1e-6 and atol 1e-8), timed side by
+side in this process after one warm-up call each (JIT cache load, scipy imports).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from bench._common import Row, median_time
+from pipeline.model.parameters import build_params
+from pipeline.model.simulate import simulate
+
+NAME = "single_run"
+EXPERIMENT_1 = {"string.n_elements": 7, "simulation.duration_s": 100.0}
+
+
+def run(repeats: int = 7, reference_repeats: int = 5) -> tuple[dict[str, Any], list[Row]]:
+    """Median wall times [s] of ``simulate`` on both paths and their ratio."""
+    fast = build_params(EXPERIMENT_1)
+    bdf = fast.with_overrides({"simulation.method": "BDF"})
+    results: dict[str, Any] = {"params": EXPERIMENT_1, "rtol": fast.simulation.rtol,
+                               "atol": fast.simulation.atol}
+    for label, params, count in (("fast", fast, repeats), ("BDF", bdf, reference_repeats)):
+        warm = simulate(params)  # warm-up: JIT cache load / imports
+        median, times = median_time(lambda p=params: simulate(p), count)
+        results[label] = {"method": warm.method, "median_s": median, "times_s": times,
+                          "n_steps": warm.n_steps, "n_rhs": warm.n_rhs}
+    ratio = results["BDF"]["median_s"] / results["fast"]["median_s"]
+    results["speedup"] = ratio
+    rows = [
+        Row("1 single run", f"fast ({results['fast']['method']}), 100 s, 7 el",
+            results["fast"]["median_s"], "s"),
+        Row("1 single run", "BDF, same rtol/atol", results["BDF"]["median_s"], "s"),
+        Row("1 single run", "speed-up BDF / fast", ratio, "x", ">= 100"),
+    ]
+    return results, rows
