@@ -135,16 +135,18 @@ def assemble(params: ModelParams) -> StringAssembly:
     mass_t = _with_end_bodies(mass_t, params.top_drive.inertia_kg_m2, params.bit.inertia_kg_m2)
 
     mass_a_red, stiff_a_red = mass_a.leading(n), stiff_a.leading(n)
-    alpha_a, beta_a = damping_coefficients(
-        s.damping_model,
-        s.damping_ratio,
-        flexible_frequencies(mass_a_red, stiff_a_red, 2, skip_rigid=False),
-    )
-    alpha_t, beta_t = damping_coefficients(
-        s.damping_model,
-        s.damping_ratio,
-        flexible_frequencies(mass_t, stiff_t, 2, skip_rigid=True),
-    )
+    alpha_a = beta_a = alpha_t = beta_t = 0.0
+    if s.damping_ratio > 0.0:  # the eigenproblems only set the damping coefficients
+        alpha_a, beta_a = damping_coefficients(
+            s.damping_model,
+            s.damping_ratio,
+            flexible_frequencies(mass_a_red, stiff_a_red, 2, skip_rigid=False),
+        )
+        alpha_t, beta_t = damping_coefficients(
+            s.damping_model,
+            s.damping_ratio,
+            flexible_frequencies(mass_t, stiff_t, 2, skip_rigid=True),
+        )
 
     gravity = np.zeros(n + 1)
     w = rho_a * s.gravity_m_s2

@@ -39,7 +39,8 @@ class _MassSolver:
     def __init__(self, mass: Tridiagonal) -> None:
         self._lumped = not np.any(mass.off)
         self._diag = mass.diag
-        self._lu = None if self._lumped else spla.splu(mass.to_sparse())
+        self._mass = mass
+        self._lu: spla.SuperLU | None = None  # factorized on first use; the fast path never is
         self._bands = np.zeros((3, mass.size))
         self._bands[0, 1:] = mass.off
         self._bands[1] = mass.diag
@@ -50,7 +51,8 @@ class _MassSolver:
             return b / (self._diag if b.ndim == 1 else self._diag[:, None])
         if b.ndim == 2:  # many right-hand sides: LAPACK's banded solver beats SuperLU's loop
             return scipy.linalg.solve_banded((1, 1), self._bands, b, check_finite=False)
-        assert self._lu is not None
+        if self._lu is None:
+            self._lu = spla.splu(self._mass.to_sparse())
         return self._lu.solve(b)
 
     def banded_inverse(self, half_bandwidth: int) -> sp.csr_matrix:

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from pipeline.model.assembly import Block
+from pipeline.model.bit_rock import torque_law_derivatives
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.fast import integrators as ig
 from pipeline.model.fast import kernels as kn
@@ -29,6 +31,13 @@ CHUNK_STEPS = 20_000
 #: linearized model exceeds this multiple of its highest natural frequency: an
 #: explicit method would then be held to steps far below what accuracy needs.
 STIFFNESS_RATIO_THRESHOLD = 1.0
+
+#: ``fast`` also takes the Rosenbrock method above this highest natural frequency
+#: (about 150 elements at the reference geometry). The explicit method's steps are
+#: bound by stability to ω_max, so they grow like N, while the L-stable method's
+#: stay near what the stick-slip cycle needs (≈ 400 per simulated second at
+#: rtol 1e-6); measured side by side, the crossover lies at 110–180 elements.
+FREQUENCY_SWITCH_RAD_S = 900.0
 
 
 def pack_system(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray]:
@@ -62,42 +71,53 @@ def pack_system(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray]:
     return par, sysmat
 
 
+def highest_frequency_rad_s(ode: DrillStringODE) -> float:
+    """Upper bound of the highest natural frequency of both blocks (Gershgorin discs) [rad/s]."""
+    return max(_block_bounds(blk)[0] for blk in (ode.assembly.axial, ode.assembly.torsion))
+
+
+def _block_bounds(blk: Block) -> tuple[float, float]:
+    """``(ω_max bound, decay rate of that mode)`` of one block."""
+    stiff_row = np.abs(blk.stiffness.diag).copy()
+    stiff_row[:-1] += np.abs(blk.stiffness.off)
+    stiff_row[1:] += np.abs(blk.stiffness.off)
+    # Lumped (row-sum) mass bounds the consistent one's spectrum within a factor 3.
+    mass_row = blk.mass.diag.copy()
+    mass_row[:-1] += blk.mass.off
+    mass_row[1:] += blk.mass.off
+    omega = math.sqrt(3.0 * float(np.max(stiff_row / mass_row)))
+    return omega, blk.alpha_1_s / 2.0 + blk.beta_s * omega**2
+
+
 def stiffness_ratio(ode: DrillStringODE) -> float:
     """Fastest decay rate of the linearized model over its highest natural frequency.
 
-    Decay rates: Rayleigh damping on the highest mode (``α/2 + β ω_max²/2``, or
-    ``β ω_max²`` once overdamped), and the bit's friction slope ``∂T/∂w`` at
-    rest over the bit inertia. Frequencies are bounded with Gershgorin discs.
+    Decay rates: Rayleigh damping on the highest mode (at most ``α/2 + β ω_max²``)
+    and the steepest slope ``∂T/∂w`` of the bit torque over the bit inertia.
     """
-    p, a = ode.params, ode.assembly
-    ratio = 0.0
-    omega_max = 0.0
-    for blk in (a.axial, a.torsion):
-        stiff_row = np.abs(blk.stiffness.diag).copy()
-        stiff_row[:-1] += np.abs(blk.stiffness.off)
-        stiff_row[1:] += np.abs(blk.stiffness.off)
-        # Lumped (row-sum) mass bounds the consistent one's spectrum within a factor 3.
-        mass_row = blk.mass.diag.copy()
-        mass_row[:-1] += blk.mass.off
-        mass_row[1:] += blk.mass.off
-        omega = math.sqrt(3.0 * float(np.max(stiff_row / mass_row)))
-        decay = blk.alpha_1_s / 2.0 + blk.beta_s * omega**2
-        omega_max = max(omega_max, omega)
-        ratio = max(ratio, decay / omega)
+    p = ode.params
+    bounds = [_block_bounds(blk) for blk in (ode.assembly.axial, ode.assembly.torsion)]
+    omega_max = max(omega for omega, _ in bounds)
+    ratio = max(decay / omega for omega, decay in bounds)
     rock = p.rock
-    friction_slope = rock.a5_n_m / rock.eps_rad_s + max(
-        0.0, (-rock.a1_m_s + rock.a2_m_n_s * rock.wob_n)
-    ) * rock.a4_n_rad / rock.eps_rad_s**2
-    ratio = max(ratio, friction_slope / p.bit.inertia_kg_m2 / omega_max)
-    return ratio
+    speeds = np.linspace(-10.0, 10.0, 401) * rock.eps_rad_s
+    slope, _ = torque_law_derivatives(speeds, rock.wob_n, rock.eps_rad_s, rock.a1_m_s,
+                                      rock.a2_m_n_s, rock.a3_m_rad, rock.a4_n_rad, rock.a5_n_m)
+    friction_rate = float(np.max(np.abs(slope))) / p.bit.inertia_kg_m2
+    return max(ratio, friction_rate / omega_max)
 
 
 def choose_method(ode: DrillStringODE, method: str) -> str:
-    """``fast`` resolved to ``fast-rk`` or ``fast-rosenbrock`` by :func:`stiffness_ratio`."""
+    """``fast`` resolved to ``fast-rk`` or ``fast-rosenbrock``.
+
+    Rosenbrock when the model is stiff (:func:`stiffness_ratio`) or its highest
+    frequency makes the explicit method's stability-bound steps the dearer ones.
+    """
     if method != "fast":
         return method
     stiff = stiffness_ratio(ode) > STIFFNESS_RATIO_THRESHOLD
-    return "fast-rosenbrock" if stiff else "fast-rk"
+    fine = highest_frequency_rad_s(ode) > FREQUENCY_SWITCH_RAD_S
+    return "fast-rosenbrock" if stiff or fine else "fast-rk"
 
 
 def _initial_step(ode: DrillStringODE, y0: np.ndarray, f0: np.ndarray, order: int) -> float:
