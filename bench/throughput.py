@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -39,12 +38,17 @@ grid:
 
 
 class _MemorySampler(threading.Thread):
-    """Polls the RSS of this process's descendants every ``period_s`` and keeps each one's peak."""
+    """Polls the RSS of this process and its descendants every ``period_s``; keeps each peak.
+
+    (Not ``getrusage``: Linux carries ``ru_maxrss`` over fork and exec, so a child started
+    by a big process reports its parent's peak.)
+    """
 
     def __init__(self, period_s: float = 0.05) -> None:
         super().__init__(daemon=True)
         self.period_s = period_s
         self.peaks: dict[int, tuple[int, str]] = {}
+        self.own_peak = 0
         self._stop_event = threading.Event()
 
     def run(self) -> None:
@@ -52,6 +56,7 @@ class _MemorySampler(threading.Thread):
 
         me = psutil.Process()
         while not self._stop_event.is_set():
+            self.own_peak = max(self.own_peak, me.memory_info().rss)
             for child in me.children(recursive=True):
                 try:
                     rss = child.memory_info().rss
@@ -82,7 +87,7 @@ def _child(results_root: str, n_frequencies: int, n_amplitudes: int) -> dict[str
     sampler.stop()
     from joblib.externals.loky import get_reusable_executor
 
-    get_reusable_executor().shutdown(wait=True)  # reap the workers: RUSAGE_CHILDREN sees them
+    get_reusable_executor().shutdown(wait=True)
     workers = {pid: rss for pid, (rss, command) in sampler.peaks.items() if "loky" in command
                and "resource_tracker" not in command}
     size = sum(f.stat().st_size for f in Path(results_root).rglob("*") if f.is_file())
@@ -93,8 +98,7 @@ def _child(results_root: str, n_frequencies: int, n_amplitudes: int) -> dict[str
         "run_study_s": finished - imported,
         "import_and_parse_s": imported - started,
         "worker_peak_rss_mib": sorted(rss / 2**20 for rss in workers.values()),
-        "parent_peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-        "children_maxrss_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+        "parent_peak_rss_mib": sampler.own_peak / 2**20,
         "results_mib": size / 2**20,
     }
 
@@ -114,7 +118,7 @@ def _one_repeat(n_frequencies: int, n_amplitudes: int) -> dict[str, Any]:
     return data
 
 
-def run(repeats: int = 3, n_frequencies: int = 40, n_amplitudes: int = 25
+def run(repeats: int = 5, n_frequencies: int = 40, n_amplitudes: int = 25
         ) -> tuple[dict[str, Any], list[Row]]:
     """Median wall time and runs per second of the study, and the workers' peak memory."""
     _one_repeat(2, 2)  # warm-up: the JIT cache on disk is current
