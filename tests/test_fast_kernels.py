@@ -357,7 +357,8 @@ def test_solve_shifted_matches_dense_solve(
 def test_choose_method() -> None:
     """``fast`` resolves to ``fast-rosenbrock`` for the stiff case (stiffness damping ζ = 0.02,
     30 elements: stiffness ratio ≈ 4.1 > 1) and to ``fast-rk`` at the reference point (ratio
-    ≈ 0.96 at 7 elements undamped); an explicit fast method is kept as asked."""
+    ≈ 0.24, highest frequency bound ≈ 41 rad/s at 7 elements); an explicit fast method is
+    kept as asked."""
     stiff = DrillStringODE(build_params(STIFF))
     reference = DrillStringODE(build_params({}))
     assert stiffness_ratio(stiff) > driver.STIFFNESS_RATIO_THRESHOLD > stiffness_ratio(reference)
@@ -367,6 +368,19 @@ def test_choose_method() -> None:
     assert choose_method(reference, "fast-rosenbrock") == "fast-rosenbrock"
     result = simulate(build_params({**STIFF, "simulation.duration_s": 1.0}))
     assert result.method == "fast-rosenbrock"
+
+
+def test_choose_method_on_fine_meshes() -> None:
+    """Undamped (not stiff), the explicit method's steps follow the highest frequency: past
+    ``FREQUENCY_SWITCH_RAD_S`` (224 elements, bound ≈ 1300 rad/s) ``fast`` takes Rosenbrock,
+    below it (112 elements, ≈ 660 rad/s) DOPRI5."""
+    fine = DrillStringODE(build_params({"string.n_elements": 224}))
+    medium = DrillStringODE(build_params({"string.n_elements": 112}))
+    assert stiffness_ratio(fine) < driver.STIFFNESS_RATIO_THRESHOLD
+    assert driver.highest_frequency_rad_s(fine) > driver.FREQUENCY_SWITCH_RAD_S
+    assert driver.highest_frequency_rad_s(medium) < driver.FREQUENCY_SWITCH_RAD_S
+    assert choose_method(fine, "fast") == "fast-rosenbrock"
+    assert choose_method(medium, "fast") == "fast-rk"
 
 
 @pytest.mark.parametrize("method", ["fast-rk", "fast-rosenbrock"])
