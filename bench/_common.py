@@ -25,11 +25,11 @@ class Row:
     quantity: str
     value: float
     unit: str
-    target: str = ""
+    note: str = ""  #: target, counts, side figures
 
     def as_dict(self) -> dict[str, Any]:
         return {"benchmark": self.benchmark, "quantity": self.quantity, "value": self.value,
-                "unit": self.unit, "target": self.target}
+                "unit": self.unit, "note": self.note}
 
 
 def median_time(function: Callable[[], object], repeats: int) -> tuple[float, list[float]]:
@@ -92,8 +92,8 @@ def format_value(value: float) -> str:
 
 def table(rows: list[Row]) -> str:
     """The rows as a Markdown table."""
-    lines = ["| benchmark | quantity | value | unit | target |", "|---|---|---:|---|---|"]
+    lines = ["| benchmark | quantity | value | unit | target, notes |", "|---|---|---:|---|---|"]
     for r in rows:
         lines.append(f"| {r.benchmark} | {r.quantity} | {format_value(r.value)} | {r.unit} "
-                     f"| {r.target} |")
+                     f"| {r.note} |")
     return "\n".join(lines)

@@ -5,6 +5,8 @@ default tolerances): BDF at 224 elements needs about a minute for 20 s of drilli
 paths run 20 s at every N. The fast path's cost per right-hand side is timed directly, by a
 compiled loop of ``kernels.rhs`` calls. Steps grow with N on both paths (the undamped
 string's highest modes get resolved), so run times grow faster than the per-rhs cost.
+``fast`` switches to Rosenbrock on fine meshes, so both compiled methods are timed at
+every N as well.
 
 Stiff case: stiffness-proportional damping ζ = 0.02 on 100 elements, 100 s, fast (auto →
 Rosenbrock), fast-rk and BDF.
@@ -78,16 +80,27 @@ def run(repeats: int = 5, elements: tuple[int, ...] = ELEMENTS,
     per_n: list[dict[str, Any]] = []
     for n in elements:
         base = {"string.n_elements": n, "simulation.duration_s": DURATION_S}
-        fast = _timed(base, repeats)
-        bdf = _timed({**base, "simulation.method": "BDF"}, repeats)
-        per_n.append({"n_elements": n, "fast": fast, "BDF": bdf,
-                      "rhs_s": rhs_time_s(n), "steps_per_element": fast["n_steps"] / n})
+        entry: dict[str, Any] = {"n_elements": n, "fast": _timed(base, repeats)}
+        # Both compiled methods at every N too: `fast` switches to Rosenbrock on fine meshes.
+        for method in ("fast-rk", "fast-rosenbrock"):
+            entry[method] = _timed({**base, "simulation.method": method}, repeats)
+        entry["BDF"] = _timed({**base, "simulation.method": "BDF"}, repeats)
+        entry["rhs_s"] = rhs_time_s(n)
+        entry["steps_per_element"] = entry["fast"]["n_steps"] / n
+        per_n.append(entry)
     ns = [float(r["n_elements"]) for r in per_n]
+
+    def fit(path: str, key: str = "median_s") -> float:
+        return fit_exponent(ns, [r[path][key] for r in per_n])
+
     fits = {
-        "fast_time": fit_exponent(ns, [r["fast"]["median_s"] for r in per_n]),
-        "bdf_time": fit_exponent(ns, [r["BDF"]["median_s"] for r in per_n]),
-        "fast_steps": fit_exponent(ns, [r["fast"]["n_steps"] for r in per_n]),
-        "bdf_steps": fit_exponent(ns, [r["BDF"]["n_steps"] for r in per_n]),
+        "fast_time": fit("fast"),
+        "fast_rk_time": fit("fast-rk"),
+        "fast_rosenbrock_time": fit("fast-rosenbrock"),
+        "bdf_time": fit("BDF"),
+        "fast_rk_steps": fit("fast-rk", "n_steps"),
+        "fast_rosenbrock_steps": fit("fast-rosenbrock", "n_steps"),
+        "bdf_steps": fit("BDF", "n_steps"),
         "rhs_time": fit_exponent(ns, [r["rhs_s"] for r in per_n]),
     }
     tail = [r for r in per_n if r["n_elements"] >= 28]
@@ -103,28 +116,33 @@ def run(repeats: int = 5, elements: tuple[int, ...] = ELEMENTS,
                "stiff": {"params": stiff, "runs": stiff_runs}}
     rows = []
     for r in per_n:
-        n = r["n_elements"]
-        rows.append(Row("2 scaling", f"N={n}: fast ({DURATION_S:g} s)",
-                        r["fast"]["median_s"], "s"))
-        rows.append(Row("2 scaling", f"N={n}: BDF ({DURATION_S:g} s)", r["BDF"]["median_s"], "s"))
-        rows.append(Row("2 scaling", f"N={n}: speed-up BDF / fast",
-                        r["BDF"]["median_s"] / r["fast"]["median_s"], "x"))
-        rows.append(Row("2 scaling", f"N={n}: fast steps ({r['steps_per_element']:.0f} per "
-                        f"element; BDF {r['BDF']['n_steps']})", r["fast"]["n_steps"], "steps"))
+        n, fast, bdf = r["n_elements"], r["fast"], r["BDF"]
+        rk, ros = r["fast-rk"], r["fast-rosenbrock"]
+        rows.append(Row("2 scaling", f"N={n}, {DURATION_S:g} s: fast ({fast['method']})",
+                        fast["median_s"], "s",
+                        f"{fast['n_steps']} steps ({r['steps_per_element']:.0f}/element); "
+                        f"fast-rk {rk['median_s']:.3g} s, {rk['n_steps']} steps; "
+                        f"fast-rosenbrock {ros['median_s']:.3g} s, {ros['n_steps']} steps"))
+        rows.append(Row("2 scaling", f"N={n}, {DURATION_S:g} s: BDF", bdf["median_s"], "s",
+                        f"{bdf['n_steps']} steps; speed-up "
+                        f"{bdf['median_s'] / fast['median_s']:.0f}x"))
         rows.append(Row("2 scaling", f"N={n}: fast time per rhs", r["rhs_s"] * 1e9, "ns"))
     rows += [
-        Row("2 scaling", "exponent: fast time vs N", fits["fast_time"], ""),
-        Row("2 scaling", "exponent: BDF time vs N", fits["bdf_time"], ""),
-        Row("2 scaling", "exponent: fast steps vs N", fits["fast_steps"], ""),
-        Row("2 scaling", "exponent: BDF steps vs N", fits["bdf_steps"], ""),
-        Row("2 scaling", "exponent: fast time per rhs vs N", fits["rhs_time"], "", "<= 1.1"),
+        Row("2 scaling", "exponent vs N: fast time (auto)", fits["fast_time"], ""),
+        Row("2 scaling", "exponent vs N: fast-rk time", fits["fast_rk_time"],
+            "", f"fast-rosenbrock {fits['fast_rosenbrock_time']:.2f}"),
+        Row("2 scaling", "exponent vs N: BDF time", fits["bdf_time"], ""),
+        Row("2 scaling", "exponent vs N: fast-rk steps", fits["fast_rk_steps"], "",
+            f"BDF {fits['bdf_steps']:.2f}; fast-rosenbrock {fits['fast_rosenbrock_steps']:.2f}"),
+        Row("2 scaling", "exponent vs N: fast time per rhs", fits["rhs_time"], "",
+            "target <= 1.1"),
     ]
     if "rhs_time_n_ge_28" in fits:
-        rows.append(Row("2 scaling", "exponent: time per rhs, N >= 28",
-                        fits["rhs_time_n_ge_28"], "", "<= 1.1"))
+        rows.append(Row("2 scaling", "exponent vs N: time per rhs, N >= 28",
+                        fits["rhs_time_n_ge_28"], "", "target <= 1.1"))
     n_stiff = stiff["string.n_elements"]
     for label, data in stiff_runs.items():
         rows.append(Row("2 stiff", f"{n_stiff} el, {stiff['simulation.duration_s']:g} s: "
-                        f"{label} ({data['method']}, {data['n_steps']} steps)",
-                        data["median_s"], "s"))
+                        f"{label} ({data['method']})", data["median_s"], "s",
+                        f"{data['n_steps']} steps"))
     return results, rows

@@ -29,10 +29,12 @@ def run(repeats: int = 7, reference_repeats: int = 5) -> tuple[dict[str, Any], l
                           "n_steps": warm.n_steps, "n_rhs": warm.n_rhs}
     ratio = results["BDF"]["median_s"] / results["fast"]["median_s"]
     results["speedup"] = ratio
+    fast_run, bdf_run = results["fast"], results["BDF"]
     rows = [
-        Row("1 single run", f"fast ({results['fast']['method']}), 100 s, 7 el",
-            results["fast"]["median_s"], "s"),
-        Row("1 single run", "BDF, same rtol/atol", results["BDF"]["median_s"], "s"),
-        Row("1 single run", "speed-up BDF / fast", ratio, "x", ">= 100"),
+        Row("1 single run", f"fast ({fast_run['method']}), 100 s, 7 el", fast_run["median_s"],
+            "s", f"{fast_run['n_steps']} steps, {fast_run['n_rhs']} rhs"),
+        Row("1 single run", "BDF, same rtol/atol", bdf_run["median_s"], "s",
+            f"{bdf_run['n_steps']} steps, {bdf_run['n_rhs']} rhs"),
+        Row("1 single run", "speed-up BDF / fast", ratio, "x", "target >= 100"),
     ]
     return results, rows

@@ -124,20 +124,24 @@ def run(repeats: int = 5, n_frequencies: int = 40, n_amplitudes: int = 25
     _one_repeat(2, 2)  # warm-up: the JIT cache on disk is current
     repeats_data = [_one_repeat(n_frequencies, n_amplitudes) for _ in range(repeats)]
     runs = repeats_data[0]["runs"]
-    wall = statistics.median(r["run_study_s"] for r in repeats_data)
+    walls = [r["run_study_s"] for r in repeats_data]
+    wall = statistics.median(walls)
     process = statistics.median(r["process_s"] for r in repeats_data)
     worker_peak = max(max(r["worker_peak_rss_mib"], default=float("nan")) for r in repeats_data)
     results = {"jobs": JOBS, "grid": [n_frequencies, n_amplitudes], "repeats": repeats_data,
                "median_run_study_s": wall, "median_process_s": process,
                "runs_per_s": runs / wall, "worker_peak_rss_mib": worker_peak}
     rows = [
-        Row("3 throughput", f"{runs} runs, {JOBS} workers: run_study wall", wall, "s", "< 20"),
-        Row("3 throughput", "runs per second (incl. Parquet)", runs / wall, "runs/s", ">= 50"),
+        Row("3 throughput", f"{runs} runs, {JOBS} workers: run_study wall", wall, "s",
+            "target < 20; repeats " + ", ".join(f"{t:.1f}" for t in walls)),
+        Row("3 throughput", "runs per second (incl. Parquet)", runs / wall, "runs/s",
+            "target >= 50"),
         Row("3 throughput", "whole process (interpreter + imports too)", process, "s"),
         Row("3 throughput", "peak RSS per worker", worker_peak, "MiB"),
         Row("3 throughput", "peak RSS of the parent",
             statistics.median(r["parent_peak_rss_mib"] for r in repeats_data), "MiB"),
-        Row("3 throughput", "ok runs", float(min(r["ok"] for r in repeats_data)), f"of {runs}"),
+        Row("3 throughput", "ok runs", float(min(r["ok"] for r in repeats_data)), f"of {runs}",
+            f"results {repeats_data[0]['results_mib']:.0f} MiB (summary + 0.1-s histories)"),
     ]
     return results, rows
 
