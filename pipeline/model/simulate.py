@@ -6,7 +6,7 @@ import time
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import BDF, DOP853, LSODA, RK45, OdeSolver, Radau
 
 from pipeline.errors import SimulationError
 from pipeline.model.dynamics import DrillStringODE
@@ -17,8 +17,10 @@ from pipeline.model.result import TIMESERIES_NAMES, SimulationResult
 DEFAULT_METHOD = "fast"
 
 
-class _WallClockExceeded(Exception):
-    pass
+#: scipy's reference integrators by ``simulation.method`` name.
+SCIPY_SOLVERS: dict[str, type[OdeSolver]] = {
+    "BDF": BDF, "LSODA": LSODA, "Radau": Radau, "RK45": RK45, "DOP853": DOP853,
+}
 
 
 def output_times(params: ModelParams) -> np.ndarray:
@@ -75,55 +77,53 @@ def failed_result(
 def _simulate_scipy(
     params: ModelParams, method: str, time_limit_s: float | None
 ) -> SimulationResult:
+    """Step scipy's solver by hand: samples are taken from each step's interpolant as the
+    step passes them, so memory stays at the sampled histories (``solve_ivp`` with
+    ``dense_output`` keeps every step's interpolant: gigabytes on fine meshes), and the
+    accepted steps, the divergence limit and the wall clock are checked per step."""
     ode = DrillStringODE(params)
     t_eval = output_times(params)
     limit_rad_s = params.simulation.divergence_rpm * RPM_TO_RAD_S
     lay = ode.layout
     started = time.perf_counter()
-    deadline = None if time_limit_s is None else started + time_limit_s
-    calls = 0
-
-    def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        nonlocal calls
-        calls += 1
-        if deadline is not None and calls % 200 == 0 and time.perf_counter() > deadline:
-            raise _WallClockExceeded
-        return ode.rhs(t, y)
-
-    def diverged(t: float, y: np.ndarray) -> float:
-        speeds = y[lay.twist_rate]
-        return limit_rad_s - max(abs(speeds[0]), abs(speeds[-1]))
-
-    diverged.terminal = True  # type: ignore[attr-defined]
     options: dict[str, object] = {}
     if method in ("BDF", "Radau", "LSODA"):
         # LSODA takes only dense Jacobians; BDF and Radau take the sparse one.
         options["jac"] = ode.jacobian if method != "LSODA" else (
             lambda t, y: ode.jacobian(t, y).toarray()
         )
-    try:
-        solution = solve_ivp(
-            rhs, (0.0, float(t_eval[-1])), ode.initial_state(), method=method, dense_output=True,
-            rtol=params.simulation.rtol, atol=params.simulation.atol, events=diverged, **options,
-        )
-    except _WallClockExceeded:
-        return failed_result(
-            params, f"TimeoutError: run exceeded its {time_limit_s:g} s wall-time limit", method,
-            n_rhs=calls, wall_time_s=time.perf_counter() - started,
-        )
-    wall = time.perf_counter() - started
-    counters: dict[str, Any] = {"n_steps": int(solution.t.size - 1), "n_rhs": int(solution.nfev),
-                                "n_jac": int(solution.njev), "wall_time_s": wall}
-    t_done = t_eval[t_eval <= solution.t[-1]]
-    # dense_output=True: scipy always builds ``sol``.
-    series = ode.outputs(t_done, solution.sol(t_done))
-    if solution.status == 1:
-        return failed_result(
-            params, f"diverged: a rotary speed exceeded {params.simulation.divergence_rpm:g} RPM "
-            f"at t = {solution.t_events[0][0]:.3f} s", method, series, **counters)
-    if solution.status != 0:
-        return failed_result(params, f"solver failed: {solution.message}", method, series,
-                             **counters)
+    solver = SCIPY_SOLVERS[method](
+        ode.rhs, 0.0, ode.initial_state(), float(t_eval[-1]),
+        rtol=params.simulation.rtol, atol=params.simulation.atol, **options,
+    )
+    states = np.empty((ode.layout.size, t_eval.size))
+    states[:, 0] = solver.y
+    done, steps, message = 1, 0, ""
+    while solver.status == "running":
+        if solver.step() is not None or solver.status == "failed":
+            message = f"solver failed: {solver.message}"
+            break
+        steps += 1
+        upto = int(np.searchsorted(t_eval, solver.t, side="right"))
+        if upto > done:
+            states[:, done:upto] = solver.dense_output()(t_eval[done:upto])
+            done = upto
+        speeds = solver.y[lay.twist_rate]
+        if not np.all(np.isfinite(solver.y)):
+            message = "non-finite state"
+        elif max(abs(speeds[0]), abs(speeds[-1])) > limit_rad_s:
+            message = (f"diverged: a rotary speed exceeded {params.simulation.divergence_rpm:g} "
+                       f"RPM at t = {solver.t:.3f} s")
+        elif time_limit_s is not None and time.perf_counter() - started > time_limit_s:
+            message = f"TimeoutError: run exceeded its {time_limit_s:g} s wall-time limit"
+        if message:
+            break
+    counters: dict[str, Any] = {"n_steps": steps, "n_rhs": int(solver.nfev),
+                                "n_jac": int(solver.njev),
+                                "wall_time_s": time.perf_counter() - started}
+    series = ode.outputs(t_eval[:done], states[:, :done])
+    if message:
+        return failed_result(params, message, method, series, **counters)
     if not all(np.all(np.isfinite(values)) for values in series.values()):
         return failed_result(params, "non-finite state", method, series, **counters)
     return SimulationResult(params=params, timeseries=series, method=method, **counters)
