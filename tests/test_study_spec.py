@@ -42,7 +42,7 @@ def test_every_shipped_study_is_tested() -> None:
 
 
 def test_paper_is_the_three_experiments_times_both_rop_laws() -> None:
-    """paper: (A, kd) = (0, 0), (25, 0), (25, 1e4), ω_ex = 0.286 rad/s, linear then regularized law."""
+    """paper: (A, kd) = (0, 0), (25, 0), (25, 1e4) at ω_ex = 0.286 rad/s, each ROP law."""
     spec = load_study("paper", studies_dir=STUDIES_DIR)
     rows = [
         (r.params.rock.rop_law, r.params.excitation.amplitude_kn, r.params.top_drive.kd)
