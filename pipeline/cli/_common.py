@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from pipeline.errors import ParameterError
 
@@ -26,3 +27,10 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
             raise ParameterError(f"--set expects NAME=VALUE, got {item!r}")
         overrides[name.strip()] = value.strip()
     return overrides
+
+
+def add_results_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--results", type=Path, default=Path("results"), metavar="DIR",
+        help="folder holding the studies' results (default: results)",
+    )  # fmt: skip

@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from pipeline.cli._common import add_results_option
+
 HEADER = ("STUDY", "RUNS", "STATE", "FAILED", "LAST RUN")
 
 
@@ -18,10 +20,7 @@ def register(subparsers: Any) -> None:
             "with their state: not run, partial k of n, complete; failed runs; last run time."
         ),
     )
-    parser.add_argument(
-        "--results", type=Path, default=Path("results"), metavar="DIR",
-        help="folder holding the studies' results (default: results)",
-    )  # fmt: skip
+    add_results_option(parser)
     parser.add_argument(
         "--studies", type=Path, default=Path("studies"), metavar="DIR",
         help="folder of the study files (default: studies)",

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
+
+from pipeline.cli._common import add_results_option
 
 #: Rows the table output shows at most (CSV output has no limit).
 MAX_TABLE_ROWS = 1000
@@ -25,10 +26,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("name", help="study name (results/NAME/) or a results directory")
     parser.add_argument("sql", metavar="SQL", help='the query, e.g. "SELECT count(*) FROM runs"')
     parser.add_argument("--csv", action="store_true", help="print CSV instead of a table")
-    parser.add_argument(
-        "--results", type=Path, default=Path("results"), metavar="DIR",
-        help="folder holding the studies' results (default: results)",
-    )  # fmt: skip
+    add_results_option(parser)
     parser.set_defaults(func=run)
 
 

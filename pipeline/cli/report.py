@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
+from pipeline.cli._common import add_results_option
 from pipeline.report import build_report
 
 
@@ -16,13 +16,7 @@ def register(subparsers: Any) -> None:
         description="Build the HTML and PDF report of a study's stored results.",
     )
     parser.add_argument("name", help="study name (results/NAME/) or a results directory")
-    parser.add_argument(
-        "--results",
-        type=Path,
-        default=Path("results"),
-        metavar="DIR",
-        help="folder holding the studies' results (default: results)",
-    )
+    add_results_option(parser)
     parser.set_defaults(func=run)
 
 

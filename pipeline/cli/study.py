@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from pipeline.cli._common import add_results_option
+
 #: Failure messages printed after a study; the rest are in the summary table.
 FAILURES_SHOWN = 5
 
@@ -43,10 +45,7 @@ def register(subparsers: Any) -> None:
         "--max-runs", type=int, default=None, metavar="N",
         help="refuse a study with more runs than this (default: 20000)",
     )  # fmt: skip
-    parser.add_argument(
-        "--results", type=Path, default=Path("results"), metavar="DIR",
-        help="folder holding the studies' results (default: results)",
-    )  # fmt: skip
+    add_results_option(parser)
     parser.add_argument(
         "--studies", type=Path, default=Path("studies"), metavar="DIR",
         help="where bare study names are looked up (default: studies)",

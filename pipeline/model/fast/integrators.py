@@ -77,6 +77,14 @@ def _step_factor(err, order_exp, rejected_before):  # type: ignore[no-untyped-de
 
 
 @njit(cache=True)
+def _rejected_factor(err, order_exp):  # type: ignore[no-untyped-def]
+    # A non-finite error (an overflowing trial step) shrinks the step tenfold.
+    if not np.isfinite(err):
+        return 0.1
+    return max(0.2, 0.9 * err**-order_exp)
+
+
+@njit(cache=True)
 def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps,
            counters, work):  # type: ignore[no-untyped-def]
     """Advance with Dormand–Prince 5(4); ``state = [t, t_end, h, next_output_index]``.
@@ -147,10 +155,8 @@ def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps
                 break
         else:
             counters[REJECTED] += 1
-            h *= max(0.2, 0.9 * err_norm**-0.2)
+            h *= _rejected_factor(err_norm, 0.2)
             rejected_before = True
-            if not np.isfinite(err_norm):
-                h *= 0.1
         if not h >= 1e-14 * max(1.0, abs(t)):  # ``not >=``: a NaN step must end the loop too
             status = STATUS_STEP_TOO_SMALL if np.isfinite(h) else STATUS_NONFINITE
             break
@@ -248,7 +254,7 @@ def rosenbrock(state, y, f0, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_
                 break
         else:
             counters[REJECTED] += 1
-            h *= max(0.2, 0.9 * err_norm ** (-1.0 / 3.0)) if np.isfinite(err_norm) else 0.1
+            h *= _rejected_factor(err_norm, 1.0 / 3.0)
             rejected_before = True
         if not h >= 1e-14 * max(1.0, abs(t)):  # ``not >=``: a NaN step must end the loop too
             status = STATUS_STEP_TOO_SMALL if np.isfinite(h) else STATUS_NONFINITE
