@@ -17,6 +17,7 @@ SHIPPED = {
     "paper": 2 * 3,
     "freq_sweep": 30 * 4,
     "wob_rpm_map": 15 * 17,
+    "stick_slip_map": 15 * 17,
     "gains_map": 13 * 13,
     "feedback_sweep": 10 * 4,
     "mesh_convergence": 14 * 3,
