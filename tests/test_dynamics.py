@@ -11,6 +11,7 @@ from pipeline.model.assembly import assemble, flexible_frequencies
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.parameters import build_params
 from pipeline.model.simulate import simulate
+from tests._states import drilling_state
 
 #: Everything that enters the Jacobian switched on.
 LOADED = {
@@ -19,20 +20,6 @@ LOADED = {
     "top_drive.kd": 1e4,
     "string.damping_ratio": 0.05,
 }
-
-
-def _random_state(ode: DrillStringODE, seed: int) -> np.ndarray:
-    """A drilling state: v ~ 1 mm, v̇ ~ 1 cm/s, φ ~ 1 rad, φ̇ = 5…15 rad/s (bit turning forwards,
-    WOB near 120 kN, so ROP > 0 and no clipping kink nearby)."""
-    rng = np.random.default_rng(seed)
-    lay = ode.layout
-    y = np.zeros(lay.size)
-    y[lay.axial] = rng.normal(0.0, 1e-3, lay.n_axial)
-    y[lay.axial_rate] = rng.normal(0.0, 1e-2, lay.n_axial)
-    y[lay.twist] = rng.normal(0.0, 1.0, lay.n_torsion)
-    y[lay.twist_rate] = rng.uniform(5.0, 15.0, lay.n_torsion)
-    y[lay.penetration] = rng.uniform(0.0, 1.0)
-    return y
 
 
 def _central_differences(ode: DrillStringODE, t: float, y: np.ndarray) -> np.ndarray:
@@ -82,7 +69,7 @@ def test_jacobian_matches_finite_differences(
     ode = DrillStringODE(params)
     lay = ode.layout
     for seed in range(3):
-        y, t = _random_state(ode, seed), 0.5 + 1.7 * seed
+        y, t = drilling_state(ode, seed), 0.5 + 1.7 * seed
         analytic = ode.jacobian(t, y).toarray()
         numeric = _central_differences(ode, t, y)
         error = np.abs(analytic - numeric)

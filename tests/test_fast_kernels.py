@@ -26,6 +26,7 @@ from pipeline.model.fast import kernels as kn
 from pipeline.model.fast.driver import pack_system
 from pipeline.model.parameters import build_params
 from pipeline.model.simulate import simulate
+from tests._states import drilling_state
 
 #: Everything the kernels read switched on: excitation, axial feedback, Rayleigh damping.
 LOADED = {
@@ -148,21 +149,6 @@ def _slope(x: list[float], y: list[float]) -> float:
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
 
 
-def _drilling_state(ode: DrillStringODE, seed: int, bit_rad_s: float | None = None) -> np.ndarray:
-    """v ~ 1 mm, v̇ ~ 1 cm/s, φ ~ 1 rad, φ̇ = 5…15 rad/s (or the bit at ``bit_rad_s``)."""
-    rng = np.random.default_rng(seed)
-    lay = ode.layout
-    y = np.zeros(lay.size)
-    y[lay.axial] = rng.normal(0.0, 1e-3, lay.n_axial)
-    y[lay.axial_rate] = rng.normal(0.0, 1e-2, lay.n_axial)
-    y[lay.twist] = rng.normal(0.0, 1.0, lay.n_torsion)
-    y[lay.twist_rate] = rng.uniform(5.0, 15.0, lay.n_torsion)
-    y[lay.penetration] = rng.uniform(0.0, 1.0)
-    if bit_rad_s is not None:
-        y[lay.twist_rate.stop - 1] = bit_rad_s
-    return y
-
-
 def _kernel_arrays(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
     par, sysmat = pack_system(ode)
     lay = ode.layout
@@ -178,7 +164,7 @@ def test_linear_problem_is_the_model(linear: LinearProblem) -> None:
     omega = ode.params.excitation.frequency_rad_s
     c0, c1, c2 = linear.forcing
     for seed in range(3):
-        y = _drilling_state(ode, seed)
+        y = drilling_state(ode, seed)
         t = 0.7 + seed
         expected = linear.jac @ y + c0 + c1 * t + c2 * np.sin(omega * t)
         got = ode.rhs(t, y)
@@ -267,7 +253,7 @@ def test_rhs_matches_reference(
     lay = ode.layout
     blocks = [lay.axial, lay.twist, lay.axial_rate, lay.twist_rate, slice(lay.penetration, None)]
     for seed, bit in [(0, None), (1, None), (2, -3.0), (3, 0.0), (4, 0.1)]:
-        y = _drilling_state(ode, seed, bit)
+        y = drilling_state(ode, seed, bit)
         t = 1.3 + 2.1 * seed
         out = np.empty(lay.size)
         wob = kn.rhs(t, y, par, sysmat, na, nt, out, work)
@@ -297,7 +283,7 @@ def test_time_derivative_matches_finite_differences(rop_law: str, n_elements: in
     n = lay.size
     delta = 1e-2
     for seed in range(2):
-        y = _drilling_state(ode, seed)
+        y = drilling_state(ode, seed)
         t = 3.7 + seed
         f_t = np.empty(n)
         wob = kn.rhs(t, y, par, sysmat, na, nt, np.empty(n), work)
@@ -338,7 +324,7 @@ def test_solve_shifted_matches_dense_solve(
     ode = DrillStringODE(params)
     par, sysmat, na, nt, work = _kernel_arrays(ode)
     n = ode.layout.size
-    y = _drilling_state(ode, 5)
+    y = drilling_state(ode, 5)
     t = 2.9
     f = np.empty(n)
     wob = kn.rhs(t, y, par, sysmat, na, nt, f, work)
