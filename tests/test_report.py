@@ -22,9 +22,8 @@ from pipeline.cli import main as cli_main
 from pipeline.errors import PipelineError
 from pipeline.report import build_report, load_study_data
 from pipeline.report.analysis import MAX_PANELS, map_pairs, plan_panels, representative_runs
-from pipeline.report.figures import sweep_figures
 from pipeline.report.labels import axis_label, format_number, unit_of
-from pipeline.report.maps import map_figures
+from pipeline.report.plan import figure_sections
 from pipeline.study import parse_study
 
 FIXTURE_YAML = """\
@@ -473,7 +472,8 @@ def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
         ("rock.wob_kn", "top_drive.kp"),
     ]
     # Figures are built but not drawn (drawing is what takes the time).
-    figures = [f for i, (x, y) in enumerate(map_pairs(data)) for f in map_figures(data, x, y, i)]
+    sections = {section.id: section for section in figure_sections(data)}
+    figures = [make() for make in sections["maps"].makers]
     assert len(figures) == 12
     assert [len(f.body.axes) for f in figures[::4]] == [2 + 1, 2 + 1, 1 + 1]  # + colour bar
     assert "One panel per value of Proportional gain k_p" in figures[0].caption
@@ -485,7 +485,7 @@ def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
         {},
         {"excitation.frequency_rad_s": 0.0},
     ]
-    assert len(list(sweep_figures(data))) == 3
+    assert len([make() for make in sections["sweeps"].makers]) == 3
 
 
 def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(

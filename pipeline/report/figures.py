@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -135,14 +134,6 @@ def _axes_below(ax: Any, fig: Any) -> bool:
     return False
 
 
-def sweep_figures(data: StudyData) -> Iterator[ReportFigure]:
-    """One sweep figure per varied numeric axis."""
-    if data.ok.empty:
-        return
-    for index, axis in enumerate(data.numeric_axes()):
-        yield sweep_figure(data, axis, index)
-
-
 _HISTORY_PANELS = (
     ("Speed [RPM]", (("top_rpm", "top drive"), ("bit_rpm", "bit"))),
     ("Torque [kN·m]", (("torque_top_knm", "top-drive torque"), ("tob_knm", "torque on bit"))),
@@ -185,13 +176,3 @@ def history_figure(
     )
     caption = f"Run {pick.run_id}, the {roles}: {metrics}."
     return ReportFigure(f"history-{index}", "histories", title, caption, page)
-
-
-def history_figures(
-    data: StudyData, picks: list[Representative], histories: pd.DataFrame
-) -> Iterator[ReportFigure]:
-    """One figure per representative run with stored history."""
-    for index, pick in enumerate(picks):
-        rows = histories[histories["run_id"] == pick.run_id]
-        if not rows.empty:
-            yield history_figure(data, pick, rows, index)

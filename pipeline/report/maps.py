@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import matplotlib.patheffects as path_effects
@@ -115,12 +115,6 @@ def map_figure(data: StudyData, x_name: str, y_name: str, index: int, metric: st
     has_boundary, has_failed = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
     caption = _caption(metric, plan, grid, has_boundary, has_failed, ref_xy, x, y, ref)
     return ReportFigure(f"map-{index}-{metric}", "maps", title, caption, fig)
-
-
-def map_figures(data: StudyData, x_name: str, y_name: str, index: int) -> Iterator[ReportFigure]:
-    """Every map figure of one axis pair, one per metric of :func:`map_metrics`."""
-    for metric in map_metrics(data):
-        yield map_figure(data, x_name, y_name, index, metric)
 
 
 def _reference_position(ref: dict[str, Any], x: _Axis, y: _Axis) -> tuple[float, float] | None:
