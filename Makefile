@@ -24,8 +24,9 @@ venv: $(STAMP)  ## create .venv and install the package (editable, with dev extr
 test: $(STAMP)  ## run the test suite
 	$(PY) -m pytest -q
 
-check: $(STAMP)  ## ruff and mypy
+check: $(STAMP)  ## ruff (lint and format) and mypy
 	$(PY) -m ruff check pipeline tests bench
+	$(PY) -m ruff format --check pipeline tests bench
 	$(PY) -m mypy pipeline
 
 paper: $(STAMP)  ## the reference study's three experiments -> results/paper/

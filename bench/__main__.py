@@ -22,21 +22,37 @@ Benchmark = Callable[[bool], tuple[dict[str, Any], list[Row]]]
 BENCHMARKS: dict[str, Benchmark] = {
     single_run.NAME: lambda quick: single_run.run(*((3, 3) if quick else ())),
     scaling.NAME: lambda quick: scaling.run(
-        **({"repeats": 3, "elements": (7, 14, 28),
-            "stiff": {**scaling.STIFF, "string.n_elements": 30, "simulation.duration_s": 10.0}}
-           if quick else {})),
+        **(
+            {
+                "repeats": 3,
+                "elements": (7, 14, 28),
+                "stiff": {**scaling.STIFF, "string.n_elements": 30, "simulation.duration_s": 10.0},
+            }
+            if quick
+            else {}
+        )
+    ),
     throughput.NAME: lambda quick: throughput.run(
-        **({"repeats": 1, "n_frequencies": 10, "n_amplitudes": 5} if quick else {})),
+        **({"repeats": 1, "n_frequencies": 10, "n_amplitudes": 5} if quick else {})
+    ),
     startup.NAME: lambda quick: startup.run(**({"repeats": 1} if quick else {})),
 }
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
-    parser.add_argument("--only", nargs="+", choices=list(BENCHMARKS), default=list(BENCHMARKS),
-                        help="benchmarks to run (default all)")
-    parser.add_argument("--quick", action="store_true",
-                        help="small versions: checks the benchmark code, figures not to quote")
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        choices=list(BENCHMARKS),
+        default=list(BENCHMARKS),
+        help="benchmarks to run (default all)",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="small versions: checks the benchmark code, figures not to quote",
+    )
     args = parser.parse_args(argv)
     rows: list[Row] = []
     info = machine()
@@ -45,17 +61,27 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[bench] {name} …", file=sys.stderr, flush=True)
         results, new_rows = BENCHMARKS[name](args.quick)
         elapsed = time.perf_counter() - started
-        save(name, {"benchmark": name, "quick": args.quick, "machine": info,
-                    "elapsed_s": elapsed, "rows": [r.as_dict() for r in new_rows],
-                    "results": results})
+        save(
+            name,
+            {
+                "benchmark": name,
+                "quick": args.quick,
+                "machine": info,
+                "elapsed_s": elapsed,
+                "rows": [r.as_dict() for r in new_rows],
+                "results": results,
+            },
+        )
         print(f"[bench] {name} done in {elapsed:.0f} s", file=sys.stderr, flush=True)
         rows += new_rows
     text = table(rows)
     print(text)
     RESULTS_DIR.mkdir(parents=True, exist_ok=True)
     (RESULTS_DIR / "table.md").write_text(text + "\n")
-    print(f"\n(load average at start {info['load_average_1min']:.2f} on {info['cpu_count']} "
-          f"cores; JSON in {RESULTS_DIR})")
+    print(
+        f"\n(load average at start {info['load_average_1min']:.2f} on {info['cpu_count']} "
+        f"cores; JSON in {RESULTS_DIR})"
+    )
     return 0
 
 

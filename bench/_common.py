@@ -28,8 +28,13 @@ class Row:
     note: str = ""  #: target, counts, side figures
 
     def as_dict(self) -> dict[str, Any]:
-        return {"benchmark": self.benchmark, "quantity": self.quantity, "value": self.value,
-                "unit": self.unit, "note": self.note}
+        return {
+            "benchmark": self.benchmark,
+            "quantity": self.quantity,
+            "value": self.value,
+            "unit": self.unit,
+            "note": self.note,
+        }
 
 
 def median_time(function: Callable[[], object], repeats: int) -> tuple[float, list[float]]:
@@ -56,8 +61,13 @@ def machine() -> dict[str, Any]:
     import scipy
 
     try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO_ROOT,
-                                capture_output=True, text=True, check=False).stdout.strip()
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            cwd=REPO_ROOT,
+            capture_output=True,
+            text=True,
+            check=False,
+        ).stdout.strip()
     except OSError:
         commit = ""
     return {
@@ -94,6 +104,7 @@ def table(rows: list[Row]) -> str:
     """The rows as a Markdown table."""
     lines = ["| benchmark | quantity | value | unit | target, notes |", "|---|---|---:|---|---|"]
     for r in rows:
-        lines.append(f"| {r.benchmark} | {r.quantity} | {format_value(r.value)} | {r.unit} "
-                     f"| {r.note} |")
+        lines.append(
+            f"| {r.benchmark} | {r.quantity} | {format_value(r.value)} | {r.unit} | {r.note} |"
+        )
     return "\n".join(lines)

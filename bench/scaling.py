@@ -31,8 +31,12 @@ from pipeline.model.simulate import simulate
 NAME = "scaling"
 ELEMENTS = (7, 14, 28, 56, 112, 224)
 DURATION_S = 20.0
-STIFF = {"string.damping_model": "stiffness", "string.damping_ratio": 0.02,
-         "string.n_elements": 100, "simulation.duration_s": 100.0}
+STIFF = {
+    "string.damping_model": "stiffness",
+    "string.damping_ratio": 0.02,
+    "string.n_elements": 100,
+    "simulation.duration_s": 100.0,
+}
 #: A reference run longer than this [s] is repeated 3 times instead of 5.
 SLOW_RUN_S = 3.0
 
@@ -70,12 +74,19 @@ def _timed(overrides: dict[str, object], repeats: int) -> dict[str, Any]:
     first_s = time.perf_counter() - started
     count = repeats if first_s < SLOW_RUN_S else max(3, repeats // 2)
     median, times = median_time(lambda: simulate(params), count)
-    return {"method": warm.method, "median_s": median, "times_s": times,
-            "n_steps": warm.n_steps, "n_rhs": warm.n_rhs, "n_jac": warm.n_jac}
+    return {
+        "method": warm.method,
+        "median_s": median,
+        "times_s": times,
+        "n_steps": warm.n_steps,
+        "n_rhs": warm.n_rhs,
+        "n_jac": warm.n_jac,
+    }
 
 
-def run(repeats: int = 5, elements: tuple[int, ...] = ELEMENTS,
-        stiff: dict[str, object] = STIFF) -> tuple[dict[str, Any], list[Row]]:
+def run(
+    repeats: int = 5, elements: tuple[int, ...] = ELEMENTS, stiff: dict[str, object] = STIFF
+) -> tuple[dict[str, Any], list[Row]]:
     """Per-N times of both paths, per-rhs times, fitted exponents; the stiff case."""
     per_n: list[dict[str, Any]] = []
     for n in elements:
@@ -105,44 +116,83 @@ def run(repeats: int = 5, elements: tuple[int, ...] = ELEMENTS,
     }
     tail = [r for r in per_n if r["n_elements"] >= 28]
     if len(tail) >= 2:
-        fits["rhs_time_n_ge_28"] = fit_exponent([float(r["n_elements"]) for r in tail],
-                                                [r["rhs_s"] for r in tail])
+        fits["rhs_time_n_ge_28"] = fit_exponent(
+            [float(r["n_elements"]) for r in tail], [r["rhs_s"] for r in tail]
+        )
     stiff_runs = {
         "fast": _timed(dict(stiff), repeats),
         "fast-rk": _timed({**stiff, "simulation.method": "fast-rk"}, repeats),
         "BDF": _timed({**stiff, "simulation.method": "BDF"}, repeats),
     }
-    results = {"duration_s": DURATION_S, "per_n": per_n, "exponents": fits,
-               "stiff": {"params": stiff, "runs": stiff_runs}}
+    results = {
+        "duration_s": DURATION_S,
+        "per_n": per_n,
+        "exponents": fits,
+        "stiff": {"params": stiff, "runs": stiff_runs},
+    }
     rows = []
     for r in per_n:
         n, fast, bdf = r["n_elements"], r["fast"], r["BDF"]
         rk, ros = r["fast-rk"], r["fast-rosenbrock"]
-        rows.append(Row("2 scaling", f"N={n}, {DURATION_S:g} s: fast ({fast['method']})",
-                        fast["median_s"], "s",
-                        f"{fast['n_steps']} steps ({r['steps_per_element']:.0f}/element); "
-                        f"fast-rk {rk['median_s']:.3g} s, {rk['n_steps']} steps; "
-                        f"fast-rosenbrock {ros['median_s']:.3g} s, {ros['n_steps']} steps"))
-        rows.append(Row("2 scaling", f"N={n}, {DURATION_S:g} s: BDF", bdf["median_s"], "s",
-                        f"{bdf['n_steps']} steps; speed-up "
-                        f"{bdf['median_s'] / fast['median_s']:.0f}x"))
+        rows.append(
+            Row(
+                "2 scaling",
+                f"N={n}, {DURATION_S:g} s: fast ({fast['method']})",
+                fast["median_s"],
+                "s",
+                f"{fast['n_steps']} steps ({r['steps_per_element']:.0f}/element); "
+                f"fast-rk {rk['median_s']:.3g} s, {rk['n_steps']} steps; "
+                f"fast-rosenbrock {ros['median_s']:.3g} s, {ros['n_steps']} steps",
+            )
+        )
+        rows.append(
+            Row(
+                "2 scaling",
+                f"N={n}, {DURATION_S:g} s: BDF",
+                bdf["median_s"],
+                "s",
+                f"{bdf['n_steps']} steps; speed-up {bdf['median_s'] / fast['median_s']:.0f}x",
+            )
+        )
         rows.append(Row("2 scaling", f"N={n}: fast time per rhs", r["rhs_s"] * 1e9, "ns"))
     rows += [
         Row("2 scaling", "exponent vs N: fast time (auto)", fits["fast_time"], ""),
-        Row("2 scaling", "exponent vs N: fast-rk time", fits["fast_rk_time"],
-            "", f"fast-rosenbrock {fits['fast_rosenbrock_time']:.2f}"),
+        Row(
+            "2 scaling",
+            "exponent vs N: fast-rk time",
+            fits["fast_rk_time"],
+            "",
+            f"fast-rosenbrock {fits['fast_rosenbrock_time']:.2f}",
+        ),
         Row("2 scaling", "exponent vs N: BDF time", fits["bdf_time"], ""),
-        Row("2 scaling", "exponent vs N: fast-rk steps", fits["fast_rk_steps"], "",
-            f"BDF {fits['bdf_steps']:.2f}; fast-rosenbrock {fits['fast_rosenbrock_steps']:.2f}"),
-        Row("2 scaling", "exponent vs N: fast time per rhs", fits["rhs_time"], "",
-            "target <= 1.1"),
+        Row(
+            "2 scaling",
+            "exponent vs N: fast-rk steps",
+            fits["fast_rk_steps"],
+            "",
+            f"BDF {fits['bdf_steps']:.2f}; fast-rosenbrock {fits['fast_rosenbrock_steps']:.2f}",
+        ),
+        Row("2 scaling", "exponent vs N: fast time per rhs", fits["rhs_time"], "", "target <= 1.1"),
     ]
     if "rhs_time_n_ge_28" in fits:
-        rows.append(Row("2 scaling", "exponent vs N: time per rhs, N >= 28",
-                        fits["rhs_time_n_ge_28"], "", "target <= 1.1"))
+        rows.append(
+            Row(
+                "2 scaling",
+                "exponent vs N: time per rhs, N >= 28",
+                fits["rhs_time_n_ge_28"],
+                "",
+                "target <= 1.1",
+            )
+        )
     n_stiff = stiff["string.n_elements"]
     for label, data in stiff_runs.items():
-        rows.append(Row("2 stiff", f"{n_stiff} el, {stiff['simulation.duration_s']:g} s: "
-                        f"{label} ({data['method']})", data["median_s"], "s",
-                        f"{data['n_steps']} steps"))
+        rows.append(
+            Row(
+                "2 stiff",
+                f"{n_stiff} el, {stiff['simulation.duration_s']:g} s: {label} ({data['method']})",
+                data["median_s"],
+                "s",
+                f"{data['n_steps']} steps",
+            )
+        )
     return results, rows

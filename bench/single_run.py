@@ -20,21 +20,39 @@ def run(repeats: int = 7, reference_repeats: int = 5) -> tuple[dict[str, Any], l
     """Median wall times [s] of ``simulate`` on both paths and their ratio."""
     fast = build_params(EXPERIMENT_1)
     bdf = fast.with_overrides({"simulation.method": "BDF"})
-    results: dict[str, Any] = {"params": EXPERIMENT_1, "rtol": fast.simulation.rtol,
-                               "atol": fast.simulation.atol}
+    results: dict[str, Any] = {
+        "params": EXPERIMENT_1,
+        "rtol": fast.simulation.rtol,
+        "atol": fast.simulation.atol,
+    }
     for label, params, count in (("fast", fast, repeats), ("BDF", bdf, reference_repeats)):
         warm = simulate(params)  # warm-up: JIT cache load / imports
         median, times = median_time(lambda p=params: simulate(p), count)
-        results[label] = {"method": warm.method, "median_s": median, "times_s": times,
-                          "n_steps": warm.n_steps, "n_rhs": warm.n_rhs}
+        results[label] = {
+            "method": warm.method,
+            "median_s": median,
+            "times_s": times,
+            "n_steps": warm.n_steps,
+            "n_rhs": warm.n_rhs,
+        }
     ratio = results["BDF"]["median_s"] / results["fast"]["median_s"]
     results["speedup"] = ratio
     fast_run, bdf_run = results["fast"], results["BDF"]
     rows = [
-        Row("1 single run", f"fast ({fast_run['method']}), 100 s, 7 el", fast_run["median_s"],
-            "s", f"{fast_run['n_steps']} steps, {fast_run['n_rhs']} rhs"),
-        Row("1 single run", "BDF, same rtol/atol", bdf_run["median_s"], "s",
-            f"{bdf_run['n_steps']} steps, {bdf_run['n_rhs']} rhs"),
+        Row(
+            "1 single run",
+            f"fast ({fast_run['method']}), 100 s, 7 el",
+            fast_run["median_s"],
+            "s",
+            f"{fast_run['n_steps']} steps, {fast_run['n_rhs']} rhs",
+        ),
+        Row(
+            "1 single run",
+            "BDF, same rtol/atol",
+            bdf_run["median_s"],
+            "s",
+            f"{bdf_run['n_steps']} steps, {bdf_run['n_rhs']} rhs",
+        ),
         Row("1 single run", "speed-up BDF / fast", ratio, "x", "target >= 100"),
     ]
     return results, rows

@@ -44,8 +44,14 @@ def _child() -> dict[str, float]:
 
 def _spawn(cache_dir: str) -> dict[str, float]:
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
-    done = subprocess.run([sys.executable, "-m", "bench.startup", "--child"], cwd=REPO_ROOT,
-                          env=env, capture_output=True, text=True, check=False)
+    done = subprocess.run(
+        [sys.executable, "-m", "bench.startup", "--child"],
+        cwd=REPO_ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     if done.returncode != 0:
         raise RuntimeError(f"startup child failed:\n{done.stderr}")
     data: dict[str, float] = json.loads(done.stdout.strip().splitlines()[-1])
@@ -66,14 +72,27 @@ def run(repeats: int = 3) -> tuple[dict[str, Any], list[Row]]:
     results = {"cold": cold, "warm": warm}
     rows = []
     for label, data in (("cold cache", cold), ("warm cache", warm)):
-        rows.append(Row("4 first call", f"{label}: import model + numba", med(data, "import_s"),
-                        "s"))
+        rows.append(
+            Row("4 first call", f"{label}: import model + numba", med(data, "import_s"), "s")
+        )
         for method in METHODS:
-            rows.append(Row("4 first call", f"{label}: {method} first-call overhead",
-                            med(data, f"{method}_overhead_s"), "s"))
+            rows.append(
+                Row(
+                    "4 first call",
+                    f"{label}: {method} first-call overhead",
+                    med(data, f"{method}_overhead_s"),
+                    "s",
+                )
+            )
     for method in METHODS:
-        rows.append(Row("4 first call", f"for scale: a later 100-s run, {method}",
-                        med(warm, f"{method}_second_s") * 1e3, "ms"))
+        rows.append(
+            Row(
+                "4 first call",
+                f"for scale: a later 100-s run, {method}",
+                med(warm, f"{method}_second_s") * 1e3,
+                "ms",
+            )
+        )
     results["medians"] = {row.quantity: row.value for row in rows}
     return results, rows
 

@@ -88,8 +88,11 @@ def _child(results_root: str, n_frequencies: int, n_amplitudes: int) -> dict[str
     from joblib.externals.loky import get_reusable_executor
 
     get_reusable_executor().shutdown(wait=True)
-    workers = {pid: rss for pid, (rss, command) in sampler.peaks.items() if "loky" in command
-               and "resource_tracker" not in command}
+    workers = {
+        pid: rss
+        for pid, (rss, command) in sampler.peaks.items()
+        if "loky" in command and "resource_tracker" not in command
+    }
     size = sum(f.stat().st_size for f in Path(results_root).rglob("*") if f.is_file())
     return {
         "runs": len(spec.runs),
@@ -105,11 +108,19 @@ def _child(results_root: str, n_frequencies: int, n_amplitudes: int) -> dict[str
 
 def _one_repeat(n_frequencies: int, n_amplitudes: int) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="bench-throughput-") as results_root:
-        command = [sys.executable, "-m", "bench.throughput", "--child", results_root,
-                   str(n_frequencies), str(n_amplitudes)]
+        command = [
+            sys.executable,
+            "-m",
+            "bench.throughput",
+            "--child",
+            results_root,
+            str(n_frequencies),
+            str(n_amplitudes),
+        ]
         started = time.perf_counter()
-        done = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True,
-                              check=False, env={**os.environ})
+        done = subprocess.run(
+            command, cwd=REPO_ROOT, capture_output=True, text=True, check=False, env={**os.environ}
+        )
         process_s = time.perf_counter() - started
     if done.returncode != 0:
         raise RuntimeError(f"throughput child failed:\n{done.stderr}")
@@ -118,8 +129,9 @@ def _one_repeat(n_frequencies: int, n_amplitudes: int) -> dict[str, Any]:
     return data
 
 
-def run(repeats: int = 5, n_frequencies: int = 40, n_amplitudes: int = 25
-        ) -> tuple[dict[str, Any], list[Row]]:
+def run(
+    repeats: int = 5, n_frequencies: int = 40, n_amplitudes: int = 25
+) -> tuple[dict[str, Any], list[Row]]:
     """Median wall time and runs per second of the study, and the workers' peak memory."""
     _one_repeat(2, 2)  # warm-up: the JIT cache on disk is current
     repeats_data = [_one_repeat(n_frequencies, n_amplitudes) for _ in range(repeats)]
@@ -128,20 +140,41 @@ def run(repeats: int = 5, n_frequencies: int = 40, n_amplitudes: int = 25
     wall = statistics.median(walls)
     process = statistics.median(r["process_s"] for r in repeats_data)
     worker_peak = max(max(r["worker_peak_rss_mib"], default=float("nan")) for r in repeats_data)
-    results = {"jobs": JOBS, "grid": [n_frequencies, n_amplitudes], "repeats": repeats_data,
-               "median_run_study_s": wall, "median_process_s": process,
-               "runs_per_s": runs / wall, "worker_peak_rss_mib": worker_peak}
+    results = {
+        "jobs": JOBS,
+        "grid": [n_frequencies, n_amplitudes],
+        "repeats": repeats_data,
+        "median_run_study_s": wall,
+        "median_process_s": process,
+        "runs_per_s": runs / wall,
+        "worker_peak_rss_mib": worker_peak,
+    }
     rows = [
-        Row("3 throughput", f"{runs} runs, {JOBS} workers: run_study wall", wall, "s",
-            "target < 20; repeats " + ", ".join(f"{t:.1f}" for t in walls)),
-        Row("3 throughput", "runs per second (incl. Parquet)", runs / wall, "runs/s",
-            "target >= 50"),
+        Row(
+            "3 throughput",
+            f"{runs} runs, {JOBS} workers: run_study wall",
+            wall,
+            "s",
+            "target < 20; repeats " + ", ".join(f"{t:.1f}" for t in walls),
+        ),
+        Row(
+            "3 throughput", "runs per second (incl. Parquet)", runs / wall, "runs/s", "target >= 50"
+        ),
         Row("3 throughput", "whole process (interpreter + imports too)", process, "s"),
         Row("3 throughput", "peak RSS per worker", worker_peak, "MiB"),
-        Row("3 throughput", "peak RSS of the parent",
-            statistics.median(r["parent_peak_rss_mib"] for r in repeats_data), "MiB"),
-        Row("3 throughput", "ok runs", float(min(r["ok"] for r in repeats_data)), f"of {runs}",
-            f"results {repeats_data[0]['results_mib']:.0f} MiB (summary + 0.1-s histories)"),
+        Row(
+            "3 throughput",
+            "peak RSS of the parent",
+            statistics.median(r["parent_peak_rss_mib"] for r in repeats_data),
+            "MiB",
+        ),
+        Row(
+            "3 throughput",
+            "ok runs",
+            float(min(r["ok"] for r in repeats_data)),
+            f"of {runs}",
+            f"results {repeats_data[0]['results_mib']:.0f} MiB (summary + 0.1-s histories)",
+        ),
     ]
     return results, rows
 

@@ -53,7 +53,7 @@ def test_bit_torque_tends_to_the_correlation() -> None:
     w = np.array([20.0, 40.0, 80.0, 160.0, 320.0, 640.0])
     k = -ROCK.a1_m_s + ROCK.a2_m_n_s * WOB_N
     limit = ROCK.a4_n_rad * _unregularized_rop(w, WOB_N) / w + ROCK.a5_n_m
-    c = (2 * k * ROCK.a4_n_rad / w + 1.5 * ROCK.a3_m_rad * ROCK.a4_n_rad + 0.5 * ROCK.a5_n_m)
+    c = 2 * k * ROCK.a4_n_rad / w + 1.5 * ROCK.a3_m_rad * ROCK.a4_n_rad + 0.5 * ROCK.a5_n_m
     c /= limit
     ratio = (ROCK.eps_rad_s / w) ** 2
     error = bit_torque(w, WOB_N, ROCK) / limit - 1.0

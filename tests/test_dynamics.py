@@ -52,8 +52,12 @@ def test_state_layout(n_elements: int) -> None:
 @pytest.mark.parametrize("rop_law", ["linear", "regularized"])
 @pytest.mark.parametrize(
     ("mass_matrix", "damping_model", "n_elements"),
-    [("consistent", "rayleigh", 7), ("lumped", "rayleigh", 7), ("consistent", "stiffness", 7),
-     ("consistent", "rayleigh", 26)],  # 26: the banded inverse mass drops entries beyond 20
+    [
+        ("consistent", "rayleigh", 7),
+        ("lumped", "rayleigh", 7),
+        ("consistent", "stiffness", 7),
+        ("consistent", "rayleigh", 26),
+    ],  # 26: the banded inverse mass drops entries beyond 20
 )
 def test_jacobian_matches_finite_differences(
     rop_law: str, mass_matrix: str, damping_model: str, n_elements: int
@@ -62,10 +66,15 @@ def test_jacobian_matches_finite_differences(
     random drilling states with excitation, kd = 1e4, ζ = 0.05: ‖J − J_fd‖ ≤ 1e-5 ‖J‖ (max
     norm), and entry-wise |J − J_fd| ≤ 1e-6 |J| + 1e-8 (row max), so small entries such as
     ∂ROP/∂w ≈ a3 = 1.4e-4 are checked too (FD agrees to ≈ 1e-10 of the row max)."""
-    params = build_params({
-        **LOADED, "rock.rop_law": rop_law, "string.mass_matrix": mass_matrix,
-        "string.damping_model": damping_model, "string.n_elements": n_elements,
-    })
+    params = build_params(
+        {
+            **LOADED,
+            "rock.rop_law": rop_law,
+            "string.mass_matrix": mass_matrix,
+            "string.damping_model": damping_model,
+            "string.n_elements": n_elements,
+        }
+    )
     ode = DrillStringODE(params)
     lay = ode.layout
     for seed in range(3):
@@ -99,9 +108,15 @@ def test_damping_ratio_is_achieved(model: str) -> None:
     flexible modes (rayleigh) or on the first (stiffness, where mode 2 has ζ ω₂/ω₁ exactly),
     to 1e-10; the coefficients satisfy α/(2ω) + βω/2 = ζ at those modes."""
     zeta = 0.05
-    a = assemble(build_params({
-        "string.n_elements": 10, "string.damping_ratio": zeta, "string.damping_model": model,
-    }))
+    a = assemble(
+        build_params(
+            {
+                "string.n_elements": 10,
+                "string.damping_ratio": zeta,
+                "string.damping_model": model,
+            }
+        )
+    )
     for block, skip_rigid in ((a.axial, False), (a.torsion, True)):
         omega = flexible_frequencies(block.mass, block.stiffness, 3, skip_rigid=skip_rigid)
         ratios, magnitude = _modal_damping_ratios(
@@ -130,14 +145,22 @@ def test_zero_damping_ratio_means_no_damping() -> None:
 def _experiment_1_metrics(rtol: float) -> np.ndarray:
     """Experiment 1 (constant WOB, 7 elements, 100 s, BDF): ROP mean [m/h], bit RPM max, min,
     final penetration [m], computed from the sampled histories."""
-    params = build_params({
-        "simulation.method": "BDF", "simulation.rtol": rtol, "simulation.atol": rtol * 1e-2,
-    })
+    params = build_params(
+        {
+            "simulation.method": "BDF",
+            "simulation.rtol": rtol,
+            "simulation.atol": rtol * 1e-2,
+        }
+    )
     series = simulate(params).timeseries
-    return np.array([
-        series["rop_m_h"].mean(), series["bit_rpm"].max(), series["bit_rpm"].min(),
-        series["penetration_m"][-1],
-    ])
+    return np.array(
+        [
+            series["rop_m_h"].mean(),
+            series["bit_rpm"].max(),
+            series["bit_rpm"].min(),
+            series["penetration_m"][-1],
+        ]
+    )
 
 
 def test_time_integration_converges() -> None:
@@ -172,8 +195,9 @@ def test_load_signs() -> None:
     hook0 = ode.outputs(np.array([0.0]), y0[:, None])["hook_kn"][0]
     out_t = ode.outputs(np.array([t]), y0[:, None])
     assert out_t["hook_kn"][0] == pytest.approx(hook0 + 25.0 * np.sin(t), rel=1e-12)
-    series = simulate(params.with_overrides(
-        {"simulation.duration_s": 1.0, "simulation.output_dt_s": 0.05})).timeseries
+    series = simulate(
+        params.with_overrides({"simulation.duration_s": 1.0, "simulation.output_dt_s": 0.05})
+    ).timeseries
     assert series["wob_kn"][1] < 120.0 and series["hook_kn"][1] > hook0
 
 
@@ -181,16 +205,26 @@ def test_axial_feedback_dissipates() -> None:
     """F_fb = −kd u̇(0): with ζ = 0, no excitation and kd = 1e5 N s/m, the axial energy rate is
     −kd v̇₀² ≤ 0 and the axial energy of a displaced string decays by > 10 % in 10 s, while
     with kd = 0 it is conserved (1e-8)."""
+
     def axial_energy(kd: float) -> np.ndarray:
         ode = DrillStringODE(build_params({"top_drive.kd": kd}))
         lay, a = ode.layout, ode.assembly
         y0 = ode.initial_state()
         y0[lay.axial] = np.linspace(0.0, 1e-2, lay.n_axial)[::-1]  # the top pushed down 1 cm
-        sol = scipy.integrate.solve_ivp(ode.rhs, (0, 10.0), y0, method="DOP853", rtol=1e-10,
-                                        atol=1e-12, t_eval=np.linspace(0, 10, 21))
+        sol = scipy.integrate.solve_ivp(
+            ode.rhs,
+            (0, 10.0),
+            y0,
+            method="DOP853",
+            rtol=1e-10,
+            atol=1e-12,
+            t_eval=np.linspace(0, 10, 21),
+        )
         v, vd = sol.y[lay.axial], sol.y[lay.axial_rate]
-        return 0.5 * (np.einsum("it,it->t", vd, a.axial.mass.matvec(vd))
-                      + np.einsum("it,it->t", v, a.axial.stiffness.matvec(v)))
+        return 0.5 * (
+            np.einsum("it,it->t", vd, a.axial.mass.matvec(vd))
+            + np.einsum("it,it->t", v, a.axial.stiffness.matvec(v))
+        )
 
     damped, free = axial_energy(1e5), axial_energy(0.0)
     assert np.all(np.diff(damped) <= 1e-9 * damped[0]) and damped[-1] < 0.9 * damped[0]

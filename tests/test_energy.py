@@ -43,8 +43,9 @@ def _block_energies(ode: DrillStringODE, y: np.ndarray) -> tuple[float, float]:
 def _energies(ode: DrillStringODE, y0: np.ndarray, duration_s: float) -> np.ndarray:
     """(samples, 3): total, axial and torsional energy along a DOP853 solution at rtol 1e-10."""
     t_eval = np.linspace(0.0, duration_s, 41)
-    sol = solve_ivp(ode.rhs, (0.0, duration_s), y0, method="DOP853", rtol=1e-10, atol=1e-12,
-                    t_eval=t_eval)
+    sol = solve_ivp(
+        ode.rhs, (0.0, duration_s), y0, method="DOP853", rtol=1e-10, atol=1e-12, t_eval=t_eval
+    )
     assert sol.success
     return np.array([(ode.energy_j(y), *_block_energies(ode, y)) for y in sol.y.T])
 
@@ -77,26 +78,35 @@ def test_power_balance_of_the_full_model(mass_matrix: str) -> None:
     """With everything on (ζ = 0.05, friction, PI, kd, excitation) at random states, the energy
     rate ∇E·f(y) equals the power of the external and damping forces:
     F_top,dyn v̇₀ + T_top φ̇₀ − T_bit φ̇_N − v̇ᵀDv̇ − φ̇ᵀDφ̇ (rtol 1e-9 of the largest term)."""
-    params = build_params({
-        "string.mass_matrix": mass_matrix, "string.damping_ratio": 0.05, "top_drive.kd": 1e4,
-        "excitation.amplitude_kn": 25.0, "excitation.frequency_rad_s": 0.9,
-    })
+    params = build_params(
+        {
+            "string.mass_matrix": mass_matrix,
+            "string.damping_ratio": 0.05,
+            "top_drive.kd": 1e4,
+            "excitation.amplitude_kn": 25.0,
+            "excitation.frequency_rad_s": 0.9,
+        }
+    )
     ode = DrillStringODE(params)
     lay, a = ode.layout, ode.assembly
     for seed in range(4):
         y, t = _random_state(ode, seed, spin_rad_s=10.0), 0.37 + seed
         f = ode.rhs(t, y)
         v, vd, phi, phid = y[lay.axial], y[lay.axial_rate], y[lay.twist], y[lay.twist_rate]
-        rate = (a.axial.stiffness.matvec(v) @ f[lay.axial]
-                + a.axial.mass.matvec(vd) @ f[lay.axial_rate]
-                + a.torsion.stiffness.matvec(phi) @ f[lay.twist]
-                + a.torsion.mass.matvec(phid) @ f[lay.twist_rate])
+        rate = (
+            a.axial.stiffness.matvec(v) @ f[lay.axial]
+            + a.axial.mass.matvec(vd) @ f[lay.axial_rate]
+            + a.torsion.stiffness.matvec(phi) @ f[lay.twist]
+            + a.torsion.mass.matvec(phid) @ f[lay.twist_rate]
+        )
         wob = float(ode.wob_n(y, ode.axial_acceleration(t, y)))
-        powers = np.array([
-            float(axial_top_force(t, vd[0], params.top_drive, params.excitation)) * vd[0],
-            float(drive_torque(t, phi[0], phid[0], params.top_drive)) * phid[0],
-            -float(bit_torque(phid[-1], wob, params.rock)) * phid[-1],
-            -vd @ a.axial.damping.matvec(vd),
-            -phid @ a.torsion.damping.matvec(phid),
-        ])
+        powers = np.array(
+            [
+                float(axial_top_force(t, vd[0], params.top_drive, params.excitation)) * vd[0],
+                float(drive_torque(t, phi[0], phid[0], params.top_drive)) * phid[0],
+                -float(bit_torque(phid[-1], wob, params.rock)) * phid[-1],
+                -vd @ a.axial.damping.matvec(vd),
+                -phid @ a.torsion.damping.matvec(phid),
+            ]
+        )
         assert rate == pytest.approx(powers.sum(), rel=1e-9, abs=1e-9 * np.abs(powers).max())

@@ -25,21 +25,27 @@ from pipeline.study import available_studies, load_study
 STUDIES_DIR = Path(__file__).resolve().parents[1] / "studies"
 
 #: The reference path at the gate's tolerance.
-DOP853_REFERENCE = {"simulation.method": "DOP853", "simulation.rtol": 1e-8,
-                    "simulation.atol": 1e-10}
+DOP853_REFERENCE = {
+    "simulation.method": "DOP853",
+    "simulation.rtol": 1e-8,
+    "simulation.atol": 1e-10,
+}
 BDF_REFERENCE = {"simulation.method": "BDF", "simulation.rtol": 1e-8, "simulation.atol": 1e-10}
 
 #: The reference study's experiments (100 s, 7 elements), metrics over the limit cycle (t ≥ 30 s).
 EXPERIMENTS = {
     1: {},
     2: {"excitation.amplitude_kn": 25.0, "excitation.frequency_rad_s": 0.286},
-    3: {"excitation.amplitude_kn": 25.0, "excitation.frequency_rad_s": 0.286,
-        "top_drive.kd": 1e4},
+    3: {"excitation.amplitude_kn": 25.0, "excitation.frequency_rad_s": 0.286, "top_drive.kd": 1e4},
 }
 
 #: Stiffness-proportional damping on 30 elements: `fast` takes the Rosenbrock method.
-STIFF = {"string.damping_model": "stiffness", "string.damping_ratio": 0.02,
-         "string.n_elements": 30, "simulation.duration_s": 30.0}
+STIFF = {
+    "string.damping_model": "stiffness",
+    "string.damping_ratio": 0.02,
+    "string.n_elements": 30,
+    "simulation.duration_s": 30.0,
+}
 
 #: Random shipped-study runs: how many, the seed, and what the reference path can afford.
 RANDOM_RUNS = 6
@@ -69,8 +75,9 @@ def _metrics(params: ModelParams, expected_method: str | None = None) -> dict[st
     return compute_metrics(result)
 
 
-def _assert_gate(params: ModelParams, reference: dict[str, object],
-                 expected_method: str | None = None) -> None:
+def _assert_gate(
+    params: ModelParams, reference: dict[str, object], expected_method: str | None = None
+) -> None:
     fast = _metrics(params, expected_method)
     ref = _metrics(params.with_overrides(reference))
     target_rpm = params.top_drive.target_rpm
@@ -94,8 +101,9 @@ def test_reference_experiments(experiment: int, rop_law: str) -> None:
     7 elements, window from 30 s, both ROP laws: fast (→ fast-rk) passes the gate against
     DOP853 at rtol 1e-8 (e.g. experiment 1: ROP 17.1192 m/h, bit speed 20.61…201.63 RPM,
     period 21.97 s on both paths)."""
-    params = build_params({**EXPERIMENTS[experiment], "rock.rop_law": rop_law,
-                           "metrics.window_start_s": 30.0})
+    params = build_params(
+        {**EXPERIMENTS[experiment], "rock.rop_law": rop_law, "metrics.window_start_s": 30.0}
+    )
     _assert_gate(params, DOP853_REFERENCE, expected_method="fast-rk")
 
 

@@ -48,8 +48,7 @@ LINEAR = {
 }
 
 #: The stiff model of the accuracy gate: stiffness-proportional damping on a fine mesh.
-STIFF = {"string.damping_model": "stiffness", "string.damping_ratio": 0.02,
-         "string.n_elements": 30}
+STIFF = {"string.damping_model": "stiffness", "string.damping_ratio": 0.02, "string.n_elements": 30}
 
 DURATION_S = 2.0
 #: Output samples every 0.0737 s (between steps for every fixed step below), then t = 2 s.
@@ -101,7 +100,12 @@ def linear() -> LinearProblem:
 
 
 def _integrate(
-    prob: LinearProblem, method: str, *, steps: int = 0, rtol: float = 1e6, atol: float = 1e6,
+    prob: LinearProblem,
+    method: str,
+    *,
+    steps: int = 0,
+    rtol: float = 1e6,
+    atol: float = 1e6,
 ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """Run a kernel over ``prob.times``: ``(status, final y, samples (n, m), counters)``.
 
@@ -129,11 +133,39 @@ def _integrate(
             state[2] = h
         chunk = 1 if steps else 10**6
         if method == "rk":
-            status = ig.dopri5(state, y, stages, t_out, y_out, prob.par, prob.sysmat, na, nt,
-                               rtol, atol, chunk, counters, work)
+            status = ig.dopri5(
+                state,
+                y,
+                stages,
+                t_out,
+                y_out,
+                prob.par,
+                prob.sysmat,
+                na,
+                nt,
+                rtol,
+                atol,
+                chunk,
+                counters,
+                work,
+            )
         else:
-            status = ig.rosenbrock(state, y, f0, t_out, y_out, prob.par, prob.sysmat, na, nt,
-                                   rtol, atol, chunk, counters, work)
+            status = ig.rosenbrock(
+                state,
+                y,
+                f0,
+                t_out,
+                y_out,
+                prob.par,
+                prob.sysmat,
+                na,
+                nt,
+                rtol,
+                atol,
+                chunk,
+                counters,
+                work,
+            )
         if status != ig.STATUS_RUNNING:
             break
     return status, y, y_out, counters
@@ -235,8 +267,13 @@ def test_rosenbrock_stable_where_dopri5_is_not() -> None:
 @pytest.mark.parametrize("rop_law", ["linear", "regularized"])
 @pytest.mark.parametrize(
     ("mass_matrix", "damping_model", "n_elements"),
-    [("consistent", "rayleigh", 7), ("lumped", "rayleigh", 7), ("consistent", "stiffness", 7),
-     ("consistent", "rayleigh", 30), ("lumped", "stiffness", 30)],
+    [
+        ("consistent", "rayleigh", 7),
+        ("lumped", "rayleigh", 7),
+        ("consistent", "stiffness", 7),
+        ("consistent", "rayleigh", 30),
+        ("lumped", "stiffness", 30),
+    ],
 )
 def test_rhs_matches_reference(
     rop_law: str, mass_matrix: str, damping_model: str, n_elements: int
@@ -245,9 +282,15 @@ def test_rhs_matches_reference(
     largest entry of each block) and returns its dynamic WOB (relative 1e-13), with
     excitation, kd = 1e4 and ζ = 0.05, at random drilling states and at states with the bit
     turning backwards (−3 rad/s: ROP clipped to 0), at rest, and at 0.1 rad/s."""
-    params = build_params({**LOADED, "rock.rop_law": rop_law, "string.mass_matrix": mass_matrix,
-                           "string.damping_model": damping_model,
-                           "string.n_elements": n_elements})
+    params = build_params(
+        {
+            **LOADED,
+            "rock.rop_law": rop_law,
+            "string.mass_matrix": mass_matrix,
+            "string.damping_model": damping_model,
+            "string.n_elements": n_elements,
+        }
+    )
     ode = DrillStringODE(params)
     par, sysmat, na, nt, work = _kernel_arrays(ode)
     lay = ode.layout
@@ -306,9 +349,13 @@ def test_time_derivative_matches_finite_differences(rop_law: str, n_elements: in
 @pytest.mark.parametrize("s", [1e-3, 1e-2, 5e-2])
 @pytest.mark.parametrize(
     ("mass_matrix", "damping_model", "rop_law", "n_elements"),
-    [("consistent", "rayleigh", "linear", 7), ("lumped", "rayleigh", "regularized", 7),
-     ("consistent", "stiffness", "regularized", 7), ("consistent", "rayleigh", "linear", 30),
-     ("lumped", "stiffness", "linear", 30)],
+    [
+        ("consistent", "rayleigh", "linear", 7),
+        ("lumped", "rayleigh", "regularized", 7),
+        ("consistent", "stiffness", "regularized", 7),
+        ("consistent", "rayleigh", "linear", 30),
+        ("lumped", "stiffness", "linear", 30),
+    ],
 )
 def test_solve_shifted_matches_dense_solve(
     mass_matrix: str, damping_model: str, rop_law: str, n_elements: int, s: float
@@ -318,9 +365,15 @@ def test_solve_shifted_matches_dense_solve(
     drilling state: equal to ``numpy.linalg.solve`` within 1e-10 of max |x| (exact up to
     the 1e-11 band truncation of the inverse mass at 30 elements; measured ≤ 6e-13), with
     excitation, kd = 1e4 and ζ = 0.05, for a random b."""
-    params = build_params({**LOADED, "string.mass_matrix": mass_matrix, "rock.rop_law": rop_law,
-                           "string.damping_model": damping_model,
-                           "string.n_elements": n_elements})
+    params = build_params(
+        {
+            **LOADED,
+            "string.mass_matrix": mass_matrix,
+            "rock.rop_law": rop_law,
+            "string.damping_model": damping_model,
+            "string.n_elements": n_elements,
+        }
+    )
     ode = DrillStringODE(params)
     par, sysmat, na, nt, work = _kernel_arrays(ode)
     n = ode.layout.size
@@ -331,7 +384,7 @@ def test_solve_shifted_matches_dense_solve(
     sens = np.array(kn.bit_sensitivities(y, wob, par, na, nt))
     fac = np.empty((6, nt))
     kn.shifted_factor(sysmat, s, par[kn.PAR_KD], 0.0, 0.0, fac, 0, na)
-    kn.shifted_factor(sysmat[kn.TORSION:], s, par[kn.PAR_KP], sens[0], par[kn.PAR_KI], fac, 3, nt)
+    kn.shifted_factor(sysmat[kn.TORSION :], s, par[kn.PAR_KP], sens[0], par[kn.PAR_KI], fac, 3, nt)
     b = np.random.default_rng(11).normal(size=n)
     x = np.empty(n)
     kn.solve_shifted(b, x, s, par, sysmat, na, nt, sens, fac, work)
@@ -392,8 +445,7 @@ def test_time_limit_is_a_timeout_message(monkeypatch: pytest.MonkeyPatch, method
     """With the budget checked every 10 steps, a 1e-9 s wall-time limit ends the run as failed
     with ``TimeoutError: run exceeded its 1e-09 s wall-time limit``."""
     monkeypatch.setattr(driver, "CHUNK_STEPS", 10)
-    result = simulate(build_params({"simulation.method": method}), throw=False,
-                      time_limit_s=1e-9)
+    result = simulate(build_params({"simulation.method": method}), throw=False, time_limit_s=1e-9)
     assert result.status == "failed"
     assert result.message == "TimeoutError: run exceeded its 1e-09 s wall-time limit"
     assert 0 < result.n_steps <= 10
@@ -405,8 +457,13 @@ def test_non_finite_start_fails_instead_of_hanging(method: str) -> None:
     """An initial speed of 1e300 RPM overflows the first right-hand side (a NaN first step):
     the run ends at once as failed with ``non-finite state`` (it used to loop for ever;
     the 60 s limit only guards the test)."""
-    params = build_params({"simulation.initial_rpm": 1e300, "simulation.divergence_rpm": 1e308,
-                           "simulation.method": method})
+    params = build_params(
+        {
+            "simulation.initial_rpm": 1e300,
+            "simulation.divergence_rpm": 1e308,
+            "simulation.method": method,
+        }
+    )
     result = simulate(params, throw=False, time_limit_s=60.0)
     assert result.status == "failed"
     assert result.message == "non-finite state"
@@ -430,10 +487,38 @@ def test_nan_state_stops_with_a_failure_status(linear: LinearProblem, method: st
     if method == "rk":
         stages = np.empty((7, n))
         stages[0] = f0
-        status = ig.dopri5(state, y, stages, t_out, y_out, linear.par, linear.sysmat, na, nt,
-                           1e-6, 1e-8, 200, counters, work)
+        status = ig.dopri5(
+            state,
+            y,
+            stages,
+            t_out,
+            y_out,
+            linear.par,
+            linear.sysmat,
+            na,
+            nt,
+            1e-6,
+            1e-8,
+            200,
+            counters,
+            work,
+        )
     else:
-        status = ig.rosenbrock(state, y, f0, t_out, y_out, linear.par, linear.sysmat, na, nt,
-                               1e-6, 1e-8, 200, counters, work)
+        status = ig.rosenbrock(
+            state,
+            y,
+            f0,
+            t_out,
+            y_out,
+            linear.par,
+            linear.sysmat,
+            na,
+            nt,
+            1e-6,
+            1e-8,
+            200,
+            counters,
+            work,
+        )
     assert status in (ig.STATUS_STEP_TOO_SMALL, ig.STATUS_NONFINITE)
     assert counters[ig.STEPS] == 0 and counters[ig.REJECTED] > 0

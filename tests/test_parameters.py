@@ -30,14 +30,27 @@ def test_defaults_are_table_1_and_the_operating_point() -> None:
     assert (s.length_m, s.outer_radius_m, s.inner_radius_m) == (3000.0, 0.0635, 0.0543)
     assert s.gravity_m_s2 == 9.81
     assert (top.mass_kg, top.inertia_kg_m2, bit.mass_kg, bit.inertia_kg_m2) == (
-        50_800.0, 500.0, 5_000.0, 394.0)
+        50_800.0,
+        500.0,
+        5_000.0,
+        394.0,
+    )
     assert (top.target_rpm, rock.wob_kn, top.kp, top.ki, rock.eps_rad_s) == (
-        100.0, 120.0, 200.0, 100.0, 2.0)
+        100.0,
+        120.0,
+        200.0,
+        100.0,
+        2.0,
+    )
     assert (s.n_elements, p.simulation.duration_s, p.simulation.initial_rpm) == (7, 100.0, 70.0)
     assert (rock.a1_m_s, rock.a2_m_n_s, rock.a3_m_rad) == (3.429e-3, 5.672e-8, 1.374e-4)
     assert (rock.a4_n_rad, rock.a5_n_m) == (9.537e6, 1.475e3)
     assert (s.damping_ratio, s.mass_matrix, s.damping_model, rock.rop_law) == (
-        0.0, "consistent", "rayleigh", "linear")
+        0.0,
+        "consistent",
+        "rayleigh",
+        "linear",
+    )
     assert (p.excitation.amplitude_kn, top.kd) == (0.0, 0.0)
     assert build_params() == p
 
@@ -108,8 +121,11 @@ def test_every_choice_is_accepted() -> None:
 
 @pytest.mark.parametrize(
     ("name", "suggestion"),
-    [("rock.wob", "rock.wob_kn"), ("string.n_element", "string.n_elements"),
-     ("top_drive.kpp", "top_drive.kp")],
+    [
+        ("rock.wob", "rock.wob_kn"),
+        ("string.n_element", "string.n_elements"),
+        ("top_drive.kpp", "top_drive.kp"),
+    ],
 )
 def test_unknown_name_lists_close_matches(name: str, suggestion: str) -> None:
     """A misspelt dotted name raises ParameterError naming it and suggesting the close match."""
@@ -144,9 +160,15 @@ def test_type_coercion(name: str, raw: object, expected: object) -> None:
 
 @pytest.mark.parametrize(
     ("name", "raw"),
-    [("string.n_elements", "7.5"), ("string.n_elements", 7.5), ("rock.wob_kn", "heavy"),
-     ("rock.wob_kn", True), ("string.mass_matrix", 3), ("rock.wob_kn", None),
-     ("rock.wob_kn", [1, 2])],
+    [
+        ("string.n_elements", "7.5"),
+        ("string.n_elements", 7.5),
+        ("rock.wob_kn", "heavy"),
+        ("rock.wob_kn", True),
+        ("string.mass_matrix", 3),
+        ("rock.wob_kn", None),
+        ("rock.wob_kn", [1, 2]),
+    ],
 )
 def test_bad_types_are_rejected(name: str, raw: object) -> None:
     """Non-integral ints, non-numeric strings, booleans, None and lists raise ParameterError

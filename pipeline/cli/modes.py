@@ -39,12 +39,16 @@ def run(args: argparse.Namespace) -> int:
     modes = compare_modes(parse_overrides(args.overrides), args.count)
     params, fem, exact = modes.params, modes.fem, modes.exact
     if args.json:
-        print(json.dumps({
-            "axial_rad_s": fem.axial_rad_s.tolist(),
-            "axial_exact_rad_s": exact.axial_rad_s.tolist(),
-            "torsional_rad_s": fem.torsional_rad_s.tolist(),
-            "torsional_exact_rad_s": exact.torsional_rad_s.tolist(),
-        }))
+        print(
+            json.dumps(
+                {
+                    "axial_rad_s": fem.axial_rad_s.tolist(),
+                    "axial_exact_rad_s": exact.axial_rad_s.tolist(),
+                    "torsional_rad_s": fem.torsional_rad_s.tolist(),
+                    "torsional_exact_rad_s": exact.torsional_rad_s.tolist(),
+                }
+            )
+        )
         return 0
     s = params.string
     print(f"Natural frequencies: {s.n_elements} elements, {s.mass_matrix} mass")

@@ -82,8 +82,9 @@ def _rop_coefficients(rock: RockParams) -> tuple[float | bool, ...]:
 
 def bit_torque(w: np.ndarray | float, wob: np.ndarray | float, rock: RockParams) -> np.ndarray:
     """:func:`torque_law` with the coefficients of ``rock`` [N m]."""
-    return np.asarray(torque_law(np.asarray(w, float), np.asarray(wob, float),
-                                 *_torque_coefficients(rock)))
+    return np.asarray(
+        torque_law(np.asarray(w, float), np.asarray(wob, float), *_torque_coefficients(rock))
+    )
 
 
 def bit_torque_derivatives(w: float, wob: float, rock: RockParams) -> tuple[float, float]:
@@ -96,13 +97,12 @@ def rate_of_penetration(
     w: np.ndarray | float, wob: np.ndarray | float, rock: RockParams
 ) -> np.ndarray:
     """:func:`rop_law` under ``rock.rop_law`` [m/s]."""
-    return np.asarray(rop_law(np.asarray(w, float), np.asarray(wob, float),
-                              *_rop_coefficients(rock)))
+    return np.asarray(
+        rop_law(np.asarray(w, float), np.asarray(wob, float), *_rop_coefficients(rock))
+    )
 
 
-def rate_of_penetration_derivatives(
-    w: float, wob: float, rock: RockParams
-) -> tuple[float, float]:
+def rate_of_penetration_derivatives(w: float, wob: float, rock: RockParams) -> tuple[float, float]:
     """:func:`rop_law_derivatives` under ``rock.rop_law``."""
     d_w, d_wob = rop_law_derivatives(float(w), float(wob), *_rop_coefficients(rock))
     return float(d_w), float(d_wob)

@@ -31,9 +31,16 @@ def drive_torque(
     top_drive: TopDriveParams,
 ) -> np.ndarray:
     """:func:`pi_torque_law` with the gains of ``top_drive`` [N m]."""
-    return np.asarray(pi_torque_law(np.asarray(t_s), np.asarray(top_angle_rad),
-                                    np.asarray(top_speed_rad_s), top_drive.target_rad_s,
-                                    top_drive.kp, top_drive.ki))
+    return np.asarray(
+        pi_torque_law(
+            np.asarray(t_s),
+            np.asarray(top_angle_rad),
+            np.asarray(top_speed_rad_s),
+            top_drive.target_rad_s,
+            top_drive.kp,
+            top_drive.ki,
+        )
+    )
 
 
 def axial_top_force(
@@ -43,6 +50,12 @@ def axial_top_force(
     excitation: ExcitationParams,
 ) -> np.ndarray:
     """:func:`axial_force_law` with ``excitation`` and the feedback gain of ``top_drive`` [N]."""
-    return np.asarray(axial_force_law(np.asarray(t_s), np.asarray(top_velocity_m_s),
-                                      excitation.amplitude_n, excitation.frequency_rad_s,
-                                      top_drive.kd))
+    return np.asarray(
+        axial_force_law(
+            np.asarray(t_s),
+            np.asarray(top_velocity_m_s),
+            excitation.amplitude_n,
+            excitation.frequency_rad_s,
+            top_drive.kd,
+        )
+    )

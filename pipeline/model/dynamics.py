@@ -191,8 +191,10 @@ class DrillStringODE:
         wob = float(self.wob_n(y, vdd))
         w = float(y[lay.twist_rate.stop - 1])
         # ∂WOB/∂(v, v̇): through v̈_{N−1} (a row of the constant part) and directly.
-        states = np.r_[np.arange(lay.axial.start, lay.axial.stop),
-                       np.arange(lay.axial_rate.start, lay.axial_rate.stop)]
+        states = np.r_[
+            np.arange(lay.axial.start, lay.axial.stop),
+            np.arange(lay.axial_rate.start, lay.axial_rate.stop),
+        ]
         acc_row = constant[lay.axial_rate.stop - 1][:, states].toarray().ravel()
         d_wob = -self._bit_row_mass * acc_row
         d_wob[lay.n_axial - 1] -= self._bit_row_stiffness

@@ -19,7 +19,11 @@ DEFAULT_METHOD = "fast"
 
 #: scipy's reference integrators by ``simulation.method`` name.
 SCIPY_SOLVERS: dict[str, type[OdeSolver]] = {
-    "BDF": BDF, "LSODA": LSODA, "Radau": Radau, "RK45": RK45, "DOP853": DOP853,
+    "BDF": BDF,
+    "LSODA": LSODA,
+    "Radau": Radau,
+    "RK45": RK45,
+    "DOP853": DOP853,
 }
 
 
@@ -63,14 +67,28 @@ def simulate(
 
 
 def failed_result(
-    params: ModelParams, message: str, method: str, partial: dict[str, np.ndarray] | None = None,
-    *, n_steps: int = 0, n_rhs: int = 0, n_jac: int = 0, wall_time_s: float = 0.0,
+    params: ModelParams,
+    message: str,
+    method: str,
+    partial: dict[str, np.ndarray] | None = None,
+    *,
+    n_steps: int = 0,
+    n_rhs: int = 0,
+    n_jac: int = 0,
+    wall_time_s: float = 0.0,
 ) -> SimulationResult:
     """A failed run holding whatever was sampled before the failure."""
     series = partial or {name: np.empty(0) for name in TIMESERIES_NAMES}
     return SimulationResult(
-        params=params, timeseries=series, status="failed", message=message, method=method,
-        n_steps=n_steps, n_rhs=n_rhs, n_jac=n_jac, wall_time_s=wall_time_s,
+        params=params,
+        timeseries=series,
+        status="failed",
+        message=message,
+        method=method,
+        n_steps=n_steps,
+        n_rhs=n_rhs,
+        n_jac=n_jac,
+        wall_time_s=wall_time_s,
     )
 
 
@@ -89,12 +107,17 @@ def _simulate_scipy(
     options: dict[str, object] = {}
     if method in ("BDF", "Radau", "LSODA"):
         # LSODA takes only dense Jacobians; BDF and Radau take the sparse one.
-        options["jac"] = ode.jacobian if method != "LSODA" else (
-            lambda t, y: ode.jacobian(t, y).toarray()
+        options["jac"] = (
+            ode.jacobian if method != "LSODA" else (lambda t, y: ode.jacobian(t, y).toarray())
         )
     solver = SCIPY_SOLVERS[method](
-        ode.rhs, 0.0, ode.initial_state(), float(t_eval[-1]),
-        rtol=params.simulation.rtol, atol=params.simulation.atol, **options,
+        ode.rhs,
+        0.0,
+        ode.initial_state(),
+        float(t_eval[-1]),
+        rtol=params.simulation.rtol,
+        atol=params.simulation.atol,
+        **options,
     )
     states = np.empty((ode.layout.size, t_eval.size))
     states[:, 0] = solver.y
@@ -112,15 +135,20 @@ def _simulate_scipy(
         if not np.all(np.isfinite(solver.y)):
             message = "non-finite state"
         elif max(abs(speeds[0]), abs(speeds[-1])) > limit_rad_s:
-            message = (f"diverged: a rotary speed exceeded {params.simulation.divergence_rpm:g} "
-                       f"RPM at t = {solver.t:.3f} s")
+            message = (
+                f"diverged: a rotary speed exceeded {params.simulation.divergence_rpm:g} "
+                f"RPM at t = {solver.t:.3f} s"
+            )
         elif time_limit_s is not None and time.perf_counter() - started > time_limit_s:
             message = f"TimeoutError: run exceeded its {time_limit_s:g} s wall-time limit"
         if message:
             break
-    counters: dict[str, Any] = {"n_steps": steps, "n_rhs": int(solver.nfev),
-                                "n_jac": int(solver.njev),
-                                "wall_time_s": time.perf_counter() - started}
+    counters: dict[str, Any] = {
+        "n_steps": steps,
+        "n_rhs": int(solver.nfev),
+        "n_jac": int(solver.njev),
+        "wall_time_s": time.perf_counter() - started,
+    }
     series = ode.outputs(t_eval[:done], states[:, :done])
     if message:
         return failed_result(params, message, method, series, **counters)

@@ -22,6 +22,7 @@ from pipeline.study import load_study
 #: Regimes as the metrics name them, mildest first (their order on every map legend).
 REGIMES = ("smooth", "oscillating", "stick-slip")
 
+
 def reference_point() -> dict[str, float | int | str]:
     """The model's default value of every parameter, by dotted name (spec §8's operating point)."""
     return {name: spec.default for name, spec in _study.PARAMETERS.items()}

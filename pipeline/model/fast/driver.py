@@ -47,12 +47,22 @@ def pack_system(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray]:
     sysmat = np.zeros((16, nt))
     for base, blk in ((0, a.axial), (kn.TORSION, a.torsion)):
         n = blk.mass.size
-        for row, values in ((kn.MASS, blk.mass.diag), (kn.MASS_OFF, blk.mass.off),
-                            (kn.STIFF, blk.stiffness.diag), (kn.STIFF_OFF, blk.stiffness.off),
-                            (kn.DAMP, blk.damping.diag), (kn.DAMP_OFF, blk.damping.off)):
+        for row, values in (
+            (kn.MASS, blk.mass.diag),
+            (kn.MASS_OFF, blk.mass.off),
+            (kn.STIFF, blk.stiffness.diag),
+            (kn.STIFF_OFF, blk.stiffness.off),
+            (kn.DAMP, blk.damping.diag),
+            (kn.DAMP_OFF, blk.damping.off),
+        ):
             sysmat[base + row, : values.size] = values
-        kn.tri_factor(sysmat[base + kn.MASS], sysmat[base + kn.MASS_OFF],
-                      sysmat[base + kn.FACTOR], sysmat[base + kn.PIVOT], n)
+        kn.tri_factor(
+            sysmat[base + kn.MASS],
+            sysmat[base + kn.MASS_OFF],
+            sysmat[base + kn.FACTOR],
+            sysmat[base + kn.PIVOT],
+            n,
+        )
     rock = p.rock
     par = np.zeros(kn.PAR_COUNT)
     par[kn.PAR_KP], par[kn.PAR_KI], par[kn.PAR_KD] = p.top_drive.kp, p.top_drive.ki, p.top_drive.kd
@@ -101,8 +111,16 @@ def stiffness_ratio(ode: DrillStringODE) -> float:
     ratio = max(decay / omega for omega, decay in bounds)
     rock = p.rock
     speeds = np.linspace(-10.0, 10.0, 401) * rock.eps_rad_s
-    slope, _ = torque_law_derivatives(speeds, rock.wob_n, rock.eps_rad_s, rock.a1_m_s,
-                                      rock.a2_m_n_s, rock.a3_m_rad, rock.a4_n_rad, rock.a5_n_m)
+    slope, _ = torque_law_derivatives(
+        speeds,
+        rock.wob_n,
+        rock.eps_rad_s,
+        rock.a1_m_s,
+        rock.a2_m_n_s,
+        rock.a3_m_rad,
+        rock.a4_n_rad,
+        rock.a5_n_m,
+    )
     friction_rate = float(np.max(np.abs(slope))) / p.bit.inertia_kg_m2
     return max(ratio, friction_rate / omega_max)
 
@@ -170,29 +188,68 @@ def simulate_fast(
     status = ig.STATUS_RUNNING
     while status == ig.STATUS_RUNNING:
         if chosen == "fast-rk":
-            status = ig.dopri5(state, y, stages, t_out, y_out, par, sysmat, na, nt, sim.rtol,
-                               sim.atol, CHUNK_STEPS, counters, work)
+            status = ig.dopri5(
+                state,
+                y,
+                stages,
+                t_out,
+                y_out,
+                par,
+                sysmat,
+                na,
+                nt,
+                sim.rtol,
+                sim.atol,
+                CHUNK_STEPS,
+                counters,
+                work,
+            )
         else:
-            status = ig.rosenbrock(state, y, f0, t_out, y_out, par, sysmat, na, nt, sim.rtol,
-                                   sim.atol, CHUNK_STEPS, counters, work)
-        if status == ig.STATUS_RUNNING and time_limit_s is not None and (
-            time.perf_counter() - started > time_limit_s
+            status = ig.rosenbrock(
+                state,
+                y,
+                f0,
+                t_out,
+                y_out,
+                par,
+                sysmat,
+                na,
+                nt,
+                sim.rtol,
+                sim.atol,
+                CHUNK_STEPS,
+                counters,
+                work,
+            )
+        if (
+            status == ig.STATUS_RUNNING
+            and time_limit_s is not None
+            and (time.perf_counter() - started > time_limit_s)
         ):
             return failed_result(
-                params, f"TimeoutError: run exceeded its {time_limit_s:g} s wall-time limit",
-                chosen, None, **_counters(counters, started),
+                params,
+                f"TimeoutError: run exceeded its {time_limit_s:g} s wall-time limit",
+                chosen,
+                None,
+                **_counters(counters, started),
             )
     done = int(state[3])
     series = ode.outputs(t_out[:done], y_out[:, :done])
     if status == ig.STATUS_DIVERGED:
         return failed_result(
-            params, f"diverged: a rotary speed exceeded {sim.divergence_rpm:g} RPM at "
-            f"t = {state[0]:.3f} s", chosen, series, **_counters(counters, started))
+            params,
+            f"diverged: a rotary speed exceeded {sim.divergence_rpm:g} RPM at t = {state[0]:.3f} s",
+            chosen,
+            series,
+            **_counters(counters, started),
+        )
     if status != ig.STATUS_DONE:
-        return failed_result(params, _STATUS_MESSAGES[status], chosen, series,
-                             **_counters(counters, started))
-    return SimulationResult(params=params, timeseries=series, method=chosen,
-                            **_counters(counters, started))
+        return failed_result(
+            params, _STATUS_MESSAGES[status], chosen, series, **_counters(counters, started)
+        )
+    return SimulationResult(
+        params=params, timeseries=series, method=chosen, **_counters(counters, started)
+    )
 
 
 def _counters(counters: np.ndarray, started: float) -> dict[str, Any]:

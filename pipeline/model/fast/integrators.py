@@ -85,8 +85,7 @@ def _rejected_factor(err, order_exp):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps,
-           counters, work):  # type: ignore[no-untyped-def]
+def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps, counters, work):  # type: ignore[no-untyped-def]
     """Advance with Dormand–Prince 5(4); ``state = [t, t_end, h, next_output_index]``.
 
     ``k`` (7, n) holds the stages; ``k[0]`` must be ``f(t, y)`` on entry (FSAL).
@@ -140,8 +139,8 @@ def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps
                 theta1 = 1.0 - theta
                 for i in range(n):
                     y_out[i, i_out] = y[i] + theta * (
-                        dense[0, i] + theta1 * (dense[1, i] + theta * (dense[2, i]
-                                                                      + theta1 * dense[3, i]))
+                        dense[0, i]
+                        + theta1 * (dense[1, i] + theta * (dense[2, i] + theta1 * dense[3, i]))
                     )
                 i_out += 1
             t = t_new
@@ -165,8 +164,9 @@ def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps
 
 
 @njit(cache=True)
-def rosenbrock(state, y, f0, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps,
-               counters, work):  # type: ignore[no-untyped-def]
+def rosenbrock(
+    state, y, f0, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps, counters, work
+):  # type: ignore[no-untyped-def]
     """Advance with the L-stable Rosenbrock–W method ROS34PW2 (order 3(2)), exact banded Jacobian.
 
     ``state = [t, t_end, h, next_output_index]``; ``f0`` must be ``f(t, y)`` on entry.
@@ -240,8 +240,9 @@ def rosenbrock(state, y, f0, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_
                 h01 = theta * theta * (3.0 - 2.0 * theta)
                 h11 = theta * theta * (theta - 1.0)
                 for i in range(n):
-                    y_out[i, i_out] = (h00 * y[i] + h10 * h * f0[i] + h01 * y_new[i]
-                                       + h11 * h * f_new[i])
+                    y_out[i, i_out] = (
+                        h00 * y[i] + h10 * h * f0[i] + h01 * y_new[i] + h11 * h * f_new[i]
+                    )
                 i_out += 1
             t = t_new
             y[:] = y_new
@@ -261,4 +262,3 @@ def rosenbrock(state, y, f0, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_
             break
     state[0], state[2], state[3] = t, h, i_out
     return status
-

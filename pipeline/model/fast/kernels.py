@@ -31,9 +31,27 @@ _rop_derivatives = njit(cache=True)(rop_law_derivatives)
 _pi_torque = njit(cache=True)(pi_torque_law)
 _axial_force = njit(cache=True)(axial_force_law)
 
-(PAR_KP, PAR_KI, PAR_KD, PAR_TARGET, PAR_AMPLITUDE, PAR_FREQUENCY, PAR_WOB, PAR_ROW_MASS,
- PAR_ROW_DAMPING, PAR_ROW_STIFFNESS, PAR_EPS, PAR_A1, PAR_A2, PAR_A3, PAR_A4, PAR_A5,
- PAR_REGULARIZED, PAR_DIVERGENCE, PAR_COUNT) = range(19)
+(
+    PAR_KP,
+    PAR_KI,
+    PAR_KD,
+    PAR_TARGET,
+    PAR_AMPLITUDE,
+    PAR_FREQUENCY,
+    PAR_WOB,
+    PAR_ROW_MASS,
+    PAR_ROW_DAMPING,
+    PAR_ROW_STIFFNESS,
+    PAR_EPS,
+    PAR_A1,
+    PAR_A2,
+    PAR_A3,
+    PAR_A4,
+    PAR_A5,
+    PAR_REGULARIZED,
+    PAR_DIVERGENCE,
+    PAR_COUNT,
+) = range(19)
 
 MASS, MASS_OFF, STIFF, STIFF_OFF, DAMP, DAMP_OFF, FACTOR, PIVOT = range(8)
 TORSION = 8
@@ -88,12 +106,21 @@ def _block_force(m, base, x, q, qd, out, n):  # type: ignore[no-untyped-def]
         return
     out[0] = -(m[ks, 0] * x[q] + m[ko, 0] * x[q + 1] + m[ds, 0] * x[qd] + m[do, 0] * x[qd + 1])
     for i in range(1, n - 1):
-        out[i] = -(m[ko, i - 1] * x[q + i - 1] + m[ks, i] * x[q + i] + m[ko, i] * x[q + i + 1]
-                   + m[do, i - 1] * x[qd + i - 1] + m[ds, i] * x[qd + i]
-                   + m[do, i] * x[qd + i + 1])
+        out[i] = -(
+            m[ko, i - 1] * x[q + i - 1]
+            + m[ks, i] * x[q + i]
+            + m[ko, i] * x[q + i + 1]
+            + m[do, i - 1] * x[qd + i - 1]
+            + m[ds, i] * x[qd + i]
+            + m[do, i] * x[qd + i + 1]
+        )
     i = n - 1
-    out[i] = -(m[ko, i - 1] * x[q + i - 1] + m[ks, i] * x[q + i]
-               + m[do, i - 1] * x[qd + i - 1] + m[ds, i] * x[qd + i])
+    out[i] = -(
+        m[ko, i - 1] * x[q + i - 1]
+        + m[ks, i] * x[q + i]
+        + m[do, i - 1] * x[qd + i - 1]
+        + m[ds, i] * x[qd + i]
+    )
 
 
 @njit(cache=True)
@@ -124,15 +151,17 @@ def rhs(t, y, par, sysmat, na, nt, out, work):  # type: ignore[no-untyped-def]
     w = y[ipd + nt - 1]
     _block_force(sysmat, TORSION, y, ip, ipd, work, nt)
     work[0] += _pi_torque(t, y[ip], y[ipd], par[PAR_TARGET], par[PAR_KP], par[PAR_KI])
-    work[nt - 1] -= _torque(w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3],
-                            par[PAR_A4], par[PAR_A5])
+    work[nt - 1] -= _torque(
+        w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3], par[PAR_A4], par[PAR_A5]
+    )
     _mass_solve(sysmat, TORSION, work, out, ipd, nt)
     for i in range(na):
         out[iv + i] = y[ivd + i]
     for i in range(nt):
         out[ip + i] = y[ipd + i]
-    out[2 * (na + nt)] = _rop(w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3],
-                              par[PAR_REGULARIZED] != 0.0)
+    out[2 * (na + nt)] = _rop(
+        w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3], par[PAR_REGULARIZED] != 0.0
+    )
     return wob
 
 
@@ -140,10 +169,12 @@ def rhs(t, y, par, sysmat, na, nt, out, work):  # type: ignore[no-untyped-def]
 def bit_sensitivities(y, wob, par, na, nt):  # type: ignore[no-untyped-def]
     """``(∂T/∂w, ∂T/∂WOB, ∂ROP/∂w, ∂ROP/∂WOB)`` at the bit for state ``y`` and its WOB."""
     w = y[2 * na + 2 * nt - 1]
-    t_w, t_f = _torque_derivatives(w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3],
-                                   par[PAR_A4], par[PAR_A5])
-    r_w, r_f = _rop_derivatives(w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3],
-                                par[PAR_REGULARIZED] != 0.0)
+    t_w, t_f = _torque_derivatives(
+        w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3], par[PAR_A4], par[PAR_A5]
+    )
+    r_w, r_f = _rop_derivatives(
+        w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3], par[PAR_REGULARIZED] != 0.0
+    )
     return t_w, t_f, r_w, r_f
 
 
