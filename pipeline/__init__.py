@@ -1,20 +1,33 @@
 """Drill-string vibration simulator and parametric-study pipeline.
 
-``simulate_point(overrides)`` runs one simulation from dotted parameter names
-and returns its status, metrics and time histories.
+The public entry points live in :mod:`pipeline.api` and are re-exported here:
+``simulate_point(overrides)`` runs one simulation from dotted parameter names and
+returns its status, metrics and time histories; ``load_study``, ``run_study``,
+``build_report``, ``query_study`` and ``study_states`` do what the sub-commands of
+``pipeline`` do.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["PointResult", "simulate_point"]
+__all__ = [
+    "build_report",
+    "compare_modes",
+    "load_study",
+    "query_study",
+    "run_study",
+    "save_history",
+    "simulate_point",
+    "study_states",
+    "write_paper",
+]
 
 
 def __getattr__(name: str) -> Any:
-    # Lazy, so that importing a light sub-package (storage, study) does not load the model.
+    # Lazy, so that importing a light sub-package (storage, study) does not load the others.
     if name in __all__:
-        from pipeline.execution import point
+        from pipeline import api
 
-        return getattr(point, name)
+        return getattr(api, name)
     raise AttributeError(f"module 'pipeline' has no attribute {name!r}")

@@ -16,7 +16,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pipeline"
 
 #: room → the package rooms it may import ("model.parameters" is a single module).
 ALLOWED_ROOMS: dict[str, set[str]] = {
-    "cli": {"cli", "study", "execution", "report"},
+    "cli": {"cli", "api", "study", "execution", "report"},
+    "api": {"api", "study", "execution", "storage", "report", "model"},
     "execution": {"execution", "model", "metrics", "study", "storage"},
     "report": {"report", "storage", "study"},
     "study": {"study", "model.parameters"},

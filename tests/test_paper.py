@@ -10,14 +10,9 @@ import pytest
 
 from pipeline.cli import main
 from pipeline.errors import StudySpecError
-from pipeline.execution.paper import (
-    EXPERIMENT_NAMES,
-    TABLE_METRICS,
-    experiment_of,
-    format_cell,
-    run_paper,
-)
+from pipeline.execution.paper import EXPERIMENT_NAMES, experiment_of, run_paper
 from pipeline.model.parameters import build_params
+from pipeline.report.paper_tables import TABLE_METRICS, format_cell
 from pipeline.report.run_plots import PAPER_FIGURES
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import pytest
 
-from pipeline.execution.point import simulate_point
+from pipeline.api import simulate_point
 
 REL_TOL = 1e-4
 

@@ -29,7 +29,7 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.execution.catalog import study_states
+    from pipeline.api import study_states
 
     states = study_states(args.results, args.studies)
     if not states:

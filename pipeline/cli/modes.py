@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
+from pipeline.api import compare_modes
 from pipeline.cli._common import add_set_option, parse_overrides
 from pipeline.errors import PipelineError
-from pipeline.execution.modes import compare_modes
 
 WIDTHS = (6, 14, 14, 11, 17)  #: table column widths
 

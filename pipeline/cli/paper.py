@@ -29,28 +29,12 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.api import write_paper
     from pipeline.errors import PipelineError
-    from pipeline.execution.paper import (
-        ROP_LAWS,
-        histories,
-        run_paper,
-        write_tables,
-    )
-    from pipeline.report.run_plots import save_paper_figures
 
-    results = run_paper(studies_dir=args.studies)
     out: Path = args.out
-    base = results.run(1, ROP_LAWS[0]).result.params
     try:
-        written = save_paper_figures(
-            out,
-            [(law, histories(results.by_law(law))) for law in ROP_LAWS],
-            [(c.wob_kn, c.speed_rad_s, c.torque_knm) for c in results.curves],
-            window_start_s=results.window_start_s,
-            eps_rad_s=base.rock.eps_rad_s,
-            operating_rpm=base.top_drive.target_rpm,
-        )
-        written += write_tables(results, out)
+        results, written = write_paper(out, studies_dir=args.studies)
     except OSError as error:
         raise PipelineError(f"--out {out}: cannot write: {error.strerror or error}") from None
     failed = [run for run in results.runs if not run.result.ok]

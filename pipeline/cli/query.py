@@ -31,7 +31,7 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.execution.catalog import query_study
+    from pipeline.api import query_study
 
     frame = query_study(args.name, args.sql, results_root=args.results)
     if frame is None:

@@ -39,14 +39,14 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.execution.point import simulate_point
+    from pipeline.api import simulate_point
 
     result = simulate_point(parse_overrides(args.overrides))
     if not result.ok:
         print(f"Simulation failed: {result.message}", file=sys.stderr)
         return 1
     if args.out is not None:
-        from pipeline.execution.single import save_history
+        from pipeline.api import save_history
 
         with _writing("--out", args.out):
             save_history(args.out, result)

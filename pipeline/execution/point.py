@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from pipeline.metrics import compute_metrics, failed_metrics
-from pipeline.model.parameters import ModelParams, build_params
+from pipeline.model.parameters import ModelParams
 from pipeline.model.simulate import simulate
 
 
@@ -52,16 +51,3 @@ def simulate_params(params: ModelParams, *, time_limit_s: float | None = None) -
         n_steps=result.n_steps,
         n_rhs=result.n_rhs,
     )
-
-
-def simulate_point(overrides: Mapping[str, object] | None = None) -> PointResult:
-    """Run one simulation of the reference point with dotted-name ``overrides``.
-
-    Bad parameter names or values raise :class:`pipeline.errors.ParameterError`.
-
-    Examples
-    --------
-    >>> result = simulate_point({"rock.wob_kn": 100, "excitation.amplitude_kn": 25})
-    >>> result.metrics["rop_mean_m_h"]  # doctest: +SKIP
-    """
-    return simulate_params(build_params(overrides or {}))

@@ -1,0 +1,244 @@
+"""The public Python entry points, one function per thing a user does.
+
+Every sub-command of ``pipeline`` is one of these calls; the rooms below do the
+work (``study`` reads YAML, ``execution`` runs, ``storage`` keeps results,
+``report`` draws). Heavy rooms (the compiled model, matplotlib) are imported
+inside the functions that need them, so ``pipeline list`` starts in a blink.
+
+Examples
+--------
+>>> from pipeline.api import simulate_point, load_study, run_study, build_report
+>>> result = simulate_point({"rock.wob_kn": 100})  # doctest: +SKIP
+>>> outcome = run_study(load_study("freq_sweep"), jobs=2)  # doctest: +SKIP
+>>> build_report("freq_sweep")  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from pipeline.errors import PipelineError
+from pipeline.storage import (
+    find_results,
+    part_files,
+    query_results,
+    read_manifest,
+    run_statuses,
+    study_dir,
+)
+from pipeline.study import StudySpec, load_study
+
+if TYPE_CHECKING:
+    from pipeline.execution.paper import PaperResults
+    from pipeline.execution.point import PointResult
+    from pipeline.execution.runner import StudyOutcome
+    from pipeline.model.modal import ModalFrequencies
+    from pipeline.model.parameters import ModelParams
+    from pipeline.report import ReportOutput
+    from pipeline.report.paper_tables import PaperTable
+
+__all__ = [
+    "ModalComparison",
+    "StudyState",
+    "build_report",
+    "compare_modes",
+    "load_study",
+    "paper_table",
+    "query_study",
+    "run_study",
+    "save_history",
+    "simulate_point",
+    "study_states",
+    "write_paper",
+]
+
+
+def simulate_point(overrides: Mapping[str, object] | None = None) -> PointResult:
+    """Run one simulation of the reference point with dotted-name ``overrides``.
+
+    Bad parameter names or values raise :class:`pipeline.errors.ParameterError`.
+
+    Examples
+    --------
+    >>> result = simulate_point({"rock.wob_kn": 100, "excitation.amplitude_kn": 25})
+    >>> result.metrics["rop_mean_m_h"]  # doctest: +SKIP
+    """
+    from pipeline.execution.point import simulate_params
+    from pipeline.model.parameters import build_params
+
+    return simulate_params(build_params(overrides or {}))
+
+
+def save_history(path: Path | str, result: PointResult) -> Path:
+    """Every sample of every stored history of ``result`` as one Parquet file.
+
+    Written atomically (temporary file, then rename); raises ``OSError`` when ``path``
+    cannot be written.
+    """
+    from pipeline.model.result import TIMESERIES_NAMES
+    from pipeline.storage.history import write_history
+
+    return write_history(path, result.timeseries, TIMESERIES_NAMES)
+
+
+@dataclass(frozen=True)
+class ModalComparison:
+    """The first modes of both fields, finite-element and exact, for ``params``."""
+
+    params: ModelParams
+    fem: ModalFrequencies
+    exact: ModalFrequencies
+
+
+def compare_modes(overrides: Mapping[str, object], count: int) -> ModalComparison:
+    """First ``count`` axial and torsional frequencies of the reference point with ``overrides``."""
+    from pipeline.model.modal import exact_frequencies, fem_frequencies
+    from pipeline.model.parameters import build_params
+
+    params = build_params(overrides)
+    return ModalComparison(params, fem_frequencies(params, count), exact_frequencies(params, count))
+
+
+def run_study(spec: StudySpec, **options: Any) -> StudyOutcome:
+    """Run every run of ``spec`` not stored yet; see :func:`pipeline.execution.runner.run_study`."""
+    from pipeline.execution.runner import run_study as run
+
+    return run(spec, **options)
+
+
+def build_report(study: str | Path, results_root: str | Path = "results") -> ReportOutput:
+    """Write the study's ``report.html`` and ``report.pdf`` (see :mod:`pipeline.report`)."""
+    from pipeline.report import build_report as build
+
+    return build(study, results_root=results_root)
+
+
+def query_study(name: str, sql: str, *, results_root: Path = Path("results")) -> Any:
+    """Run ``sql`` (DuckDB) over study ``name``'s views ``runs`` and ``timeseries``.
+
+    ``name`` may also be a results directory (resolved as by :func:`build_report`).
+    Returns a pandas DataFrame, or None for a statement without rows; raises
+    PipelineError for missing results or bad SQL.
+    """
+    return query_results(find_results(name, results_root), sql)
+
+
+@dataclass(frozen=True)
+class StudyState:
+    """A study and how far its results are."""
+
+    name: str
+    runs: int | None  #: runs in the study; None if its file is invalid or missing
+    stored: int  #: runs of the study stored (ok or failed)
+    failed: int
+    #: "not run", "partial k of n", "complete", "invalid: ...", "results only (k stored)"
+    state: str
+    last_run_utc: str | None  #: end of the last invocation (or newest part), ISO UTC
+
+
+def _last_run(directory: Path) -> str | None:
+    from pipeline.execution.provenance import utc_iso
+
+    try:
+        finished = read_manifest(directory).get("finished_utc")
+        if finished:
+            return str(finished)
+    except PipelineError:
+        pass
+    stamps = [p.stat().st_mtime for p in part_files(directory)]
+    return utc_iso(max(stamps)) if stamps else None
+
+
+def _state(name: str, run_ids: list[str] | None, directory: Path) -> StudyState:
+    statuses = run_statuses(directory)
+    ids = list(statuses) if run_ids is None else run_ids
+    stored = [statuses[i] for i in ids if i in statuses]
+    failed = sum(status != "ok" for status in stored)
+    if run_ids is None:
+        state = f"results only ({len(stored)} stored)"
+    elif not stored:
+        state = "not run"
+    elif len(stored) < len(ids):
+        state = f"partial {len(stored)} of {len(ids)}"
+    else:
+        state = "complete"
+    runs = None if run_ids is None else len(ids)
+    return StudyState(name, runs, len(stored), failed, state, _last_run(directory))
+
+
+def study_states(results_root: Path, studies_dir: Path) -> list[StudyState]:
+    """Every study of ``studies_dir/*.yaml``, then every other study with results."""
+    states: list[StudyState] = []
+    seen: set[str] = set()
+    for path in sorted(Path(studies_dir).glob("*.yaml")):
+        try:
+            spec = load_study(path)
+        except PipelineError as error:
+            states.append(StudyState(path.stem, None, 0, 0, f"invalid: {error}", None))
+            seen.add(path.stem)
+            continue
+        seen.add(spec.name)
+        ids = [run.run_id for run in spec.runs]
+        states.append(_state(spec.name, ids, study_dir(results_root, spec.name)))
+    if Path(results_root).is_dir():
+        for directory in sorted(p for p in Path(results_root).iterdir() if p.is_dir()):
+            if directory.name not in seen and part_files(directory):
+                states.append(_state(directory.name, None, directory))
+    return states
+
+
+def paper_table(results: PaperResults) -> PaperTable:
+    """The metrics table of the paper study's runs, in table order."""
+    from pipeline.execution.paper import ROP_LAWS, table_order
+    from pipeline.report.paper_tables import PaperRow, PaperTable
+
+    exp1 = results.run(1, ROP_LAWS[0]).result
+    rows = tuple(
+        PaperRow(
+            experiment=run.experiment,
+            name=run.name,
+            rop_law=run.rop_law,
+            run_id=run.run_id,
+            status=run.result.status,
+            message=run.result.message,
+            overrides=run.overrides,
+            metrics=run.result.metrics,
+        )
+        for run in table_order(results)
+    )
+    return PaperTable(
+        study=results.study.name,
+        excitation_rad_s=results.excitation_rad_s,
+        window_start_s=results.window_start_s,
+        duration_s=exp1.params.simulation.duration_s,
+        rows=rows,
+    )
+
+
+def write_paper(
+    out_dir: Path | str, *, studies_dir: Path = Path("studies")
+) -> tuple[PaperResults, list[Path]]:
+    """Run ``studies/paper.yaml`` and write its figures, ``metrics.md`` and ``metrics.json``.
+
+    Returns the results and the files written; raises ``OSError`` when ``out_dir``
+    cannot be written and StudySpecError for a paper study that lacks an experiment.
+    """
+    from pipeline.execution.paper import ROP_LAWS, histories, run_paper
+    from pipeline.report.paper_tables import write_tables
+    from pipeline.report.run_plots import save_paper_figures
+
+    results = run_paper(studies_dir=studies_dir)
+    base = results.run(1, ROP_LAWS[0]).result.params
+    written = save_paper_figures(
+        out_dir,
+        [(law, histories(results.by_law(law))) for law in ROP_LAWS],
+        [(c.wob_kn, c.speed_rad_s, c.torque_knm) for c in results.curves],
+        window_start_s=results.window_start_s,
+        eps_rad_s=base.rock.eps_rad_s,
+        operating_rpm=base.top_drive.target_rpm,
+    )
+    written += write_tables(paper_table(results), out_dir)
+    return results, written
