@@ -228,7 +228,7 @@ def write_paper(
     """
     from pipeline.execution.paper import ROP_LAWS, histories, run_paper
     from pipeline.report.paper_tables import write_tables
-    from pipeline.report.run_plots import save_paper_figures
+    from pipeline.report.paper_figures import save_paper_figures
 
     results = run_paper(studies_dir=studies_dir)
     base = results.run(1, ROP_LAWS[0]).result.params

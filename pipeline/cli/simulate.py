@@ -51,10 +51,16 @@ def run(args: argparse.Namespace) -> int:
         with _writing("--out", args.out):
             save_history(args.out, result)
     if args.plot is not None:
-        from pipeline.report.run_plots import save_run_figure
+        from pipeline.report.histories import save_run_figure
 
         with _writing("--plot", args.plot):
-            save_run_figure(args.plot, result.timeseries, _title(result.params))
+            save_run_figure(
+                args.plot,
+                result.timeseries,
+                _title(result.params),
+                window_start_s=result.params.metrics.window_start_s,
+                target_rpm=result.params.top_drive.target_rpm,
+            )
     if args.json:
         document = {
             **result.metrics,

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.labels import pretty_name, short_value, symbol
+from pipeline.report.labels import point_label, pretty_name, short_value
 
 #: At most this many panels in one small-multiples map figure.
 MAX_PANELS = 6
@@ -91,9 +91,7 @@ class PanelPlan:
         return frame[mask]
 
     def panel_title(self, combo: tuple[Any, ...]) -> str:
-        return ", ".join(
-            f"{symbol(n)} = {short_value(n, v)}" for n, v in zip(self.multiples, combo, strict=True)
-        )
+        return point_label(self.multiples, combo)
 
 
 def plan_panels(data: StudyData, x: str, y: str) -> PanelPlan:

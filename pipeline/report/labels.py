@@ -6,6 +6,9 @@ project's naming habit, with a short table for the names that carry none.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 #: Suffix → unit, longest suffixes first (``_m_h`` must win over ``_h``, ``_kg_m2`` over ``_m2``).
 _SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
     ("_m2_h2", "m²/h²"),
@@ -19,6 +22,7 @@ _SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
     ("_knm", "kN·m"),
     ("_mpa", "MPa"),
     ("_rpm", "RPM"),
+    ("_rad", "rad"),
     ("_m_h", "m/h"),
     ("_m_s", "m/s"),
     ("_n_m", "N·m"),
@@ -89,6 +93,17 @@ _PRETTY: dict[str, str] = {
     "mse_mpa": "Mechanical specific energy",
     "regime": "Regime",
     "elapsed_s": "Wall time",
+    # time-history columns (pipeline.model.result.TIMESERIES_NAMES)
+    "t_s": "Time",
+    "top_rpm": "Top-drive speed",
+    "bit_rpm": "Bit speed",
+    "top_angle_rad": "Top-drive angle",
+    "bit_angle_rad": "Bit angle",
+    "torque_top_knm": "Drive torque",
+    "tob_knm": "Torque on bit",
+    "wob_kn": "WOB",
+    "hook_kn": "Hook load",
+    "rop_m_h": "ROP",
 }
 
 
@@ -109,6 +124,12 @@ _SYMBOLS: dict[str, str] = {
 def symbol(name: str) -> str:
     """A short symbol for ``name`` (``top_drive.kp`` → ``k_p``), else its pretty name."""
     return _SYMBOLS.get(name, pretty_name(name))
+
+
+def point_label(names: Sequence[str], values: Sequence[Any]) -> str:
+    """Where a run sits on the given axes: ``k_p = 200 N·m·s/rad, k_i = 100 N·m/rad``."""
+    pairs = zip(names, values, strict=True)
+    return ", ".join(f"{symbol(n)} = {short_value(n, v)}" for n, v in pairs)
 
 
 def lower_first(text: str) -> str:

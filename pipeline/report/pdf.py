@@ -11,7 +11,7 @@ from types import TracebackType
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 
-from pipeline.report.style import PAGE_SIZE_IN, ReportFigure, plain_figure
+from pipeline.report.style import ReportFigure, plain_figure
 from pipeline.report.tables import Table
 
 #: Table rows per PDF page (landscape A4 at 8 pt).
@@ -62,7 +62,7 @@ class PdfReport:
     def add_text_page(self, title: str, blocks: Sequence[tuple[str, str]]) -> None:
         """Headed paragraphs (``blocks`` of (heading, text)), on more pages if they need them."""
         for n, page in enumerate(_text_layout(blocks)):
-            fig = Figure(figsize=PAGE_SIZE_IN)
+            fig = plain_figure()
             heading = title if n == 0 else f"{title} (continued)"
             fig.text(0.06, _TOP, heading, fontsize=20, weight="bold", va="top")
             for y, kind, line in page:

@@ -14,10 +14,11 @@ import pandas as pd
 
 from pipeline.report.analysis import Representative, map_pairs, plan_panels, representative_runs
 from pipeline.report.data import StudyData
-from pipeline.report.figures import history_figure, sweep_figure
+from pipeline.report.histories import history_figure
 from pipeline.report.labels import pretty_name
 from pipeline.report.maps import map_figure, map_metrics
 from pipeline.report.style import ReportFigure
+from pipeline.report.sweeps import sweep_figure
 
 Maker = Callable[[], ReportFigure]
 

@@ -1,24 +1,34 @@
-"""Figure style shared by HTML and PDF: Agg backend, page size, colours that survive grey print."""
+"""The one style of every figure the package draws: backend, sizes, DPI, colours, saving.
+
+Report pages (maps, sweeps, histories), the paper's figures and ``simulate --plot``
+all take their look from here, and their labels from :mod:`pipeline.report.labels`.
+"""
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import matplotlib
 
-matplotlib.use("Agg")  # the report never opens a window; set before pyplot loads
+matplotlib.use("Agg")  # never a window; set before anything imports pyplot
 
 from matplotlib.figure import Figure, SubFigure  # noqa: E402
 
-#: Every figure is an A4 landscape page, so the PDF needs no rescaling.
+from pipeline.storage import atomic_write_bytes  # noqa: E402
+
+#: Every report figure is an A4 landscape page, so the PDF needs no rescaling.
 PAGE_SIZE_IN = (11.69, 8.27)
-#: PNG resolution for the HTML: ~1120 px wide, shown at up to 960 px.
+#: Width of a stand-alone figure (paper figures, ``simulate --plot``) [in].
+STANDALONE_WIDTH_IN = 10.0
+#: PNG resolution of every figure: a report page is ~1120 px wide, shown at up to 960 px.
 PNG_DPI = 96
 #: Share of a figure page kept below the plots for the caption (PDF only; cropped in the PNG).
 CAPTION_SHARE = 0.13
 
-#: Regime colours: viridis end and middle points, so light / mid / dark also in grey.
+#: Regime colours, mildest to worst: light to dark in colour and in grey print alike.
 REGIME_COLOURS = {
     "smooth": "#fde725",
     "oscillating": "#21918c",
@@ -34,8 +44,13 @@ METRIC_CMAPS = {
     "rop_cv": "viridis",
 }
 
-#: Line styles cycled with colours so curves stay apart in grey.
-LINE_STYLES = ("-", "--", ":", "-.")
+#: Curves that stand for different runs or quantities: Okabe–Ito colours (safe for
+#: colour-blind readers), cycled with :data:`LINE_STYLES` so they stay apart in grey.
+SERIES_COLOURS = ("#0072b2", "#d55e00", "#009e73", "#cc79a7")
+LINE_STYLES = ("-", "--", "-.", ":")
+#: Reference lines (targets, natural frequencies) and shaded spans.
+REFERENCE_COLOUR = "0.25"
+SHADE_COLOUR = "0.9"
 
 RC_PARAMS: dict[str, Any] = {
     "font.size": 12,
@@ -47,6 +62,14 @@ RC_PARAMS: dict[str, Any] = {
     "axes.grid": False,
     "image.cmap": "viridis",
 }
+
+
+def series_style(k: int) -> dict[str, Any]:
+    """Colour and line style of the ``k``-th curve of a figure."""
+    return {
+        "color": SERIES_COLOURS[k % len(SERIES_COLOURS)],
+        "ls": LINE_STYLES[k % len(LINE_STYLES)],
+    }
 
 
 @dataclass(frozen=True)
@@ -82,3 +105,17 @@ def new_figure() -> tuple[Figure, SubFigure]:
 def plain_figure() -> Figure:
     """A page-sized figure for text and tables."""
     return Figure(figsize=PAGE_SIZE_IN, dpi=PNG_DPI, layout="constrained")
+
+
+def standalone_figure(height_in: float) -> Figure:
+    """A figure outside the report (paper figures, ``simulate --plot``), full width."""
+    return Figure(figsize=(STANDALONE_WIDTH_IN, height_in), dpi=PNG_DPI, layout="constrained")
+
+
+def save_png(fig: Figure, path: Path | str) -> Path:
+    """Write ``fig`` as PNG to ``path`` atomically (a reader never sees half a file)."""
+    buffer = io.BytesIO()
+    with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]  # ticks are made at draw time
+        fig.savefig(buffer, format="png", dpi=PNG_DPI)
+    atomic_write_bytes(path, buffer.getvalue())
+    return Path(path)

@@ -1,119 +1,52 @@
-"""Figures of single runs and of the paper's experiments: time histories and the bit-torque law.
+"""The figures of the reference study's experiments (``pipeline paper``).
 
 Inputs are plain arrays (histories keyed by :data:`pipeline.model.result.TIMESERIES_NAMES`),
-so this module needs nothing from the rooms that compute them. Figures are
-:class:`matplotlib.figure.Figure` objects (no pyplot state) drawn with the Agg
-backend and written atomically as PNG.
+so this module needs nothing from the rooms that compute them. Style and labels
+are the report's (:mod:`pipeline.report.style`, :mod:`pipeline.report.labels`).
 """
 
 from __future__ import annotations
 
-import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # never a window; set before anything imports pyplot
-
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from pipeline.storage import atomic_write_bytes  # noqa: E402
+from pipeline.report.histories import shade_start_up
+from pipeline.report.labels import axis_label
+from pipeline.report.style import (
+    RC_PARAMS,
+    REFERENCE_COLOUR,
+    save_png,
+    series_style,
+    standalone_figure,
+)
 
 #: ``(name, histories)`` of one run, as the figures take them.
 History = tuple[str, Mapping[str, np.ndarray]]
 #: ``(wob_kn, bit speed [rad/s], torque on bit [kN m])`` of one bit-torque curve.
 Curve = tuple[float, np.ndarray, np.ndarray]
 
-PNG_DPI = 110
-WIDTH_IN = 10.0
-#: One colour and line style per experiment, apart in grey print too.
-COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd")
-STYLES = ("-", "--", "-.", ":")
 RPM_PER_RAD_S = 30.0 / np.pi
-
-#: History column → axis label with unit.
-LABELS = {
-    "top_rpm": "Top-drive speed [RPM]",
-    "bit_rpm": "Bit speed [RPM]",
-    "torque_top_knm": "Drive torque [kN·m]",
-    "tob_knm": "Torque on bit [kN·m]",
-    "wob_kn": "WOB [kN]",
-    "rop_m_h": "ROP [m/h]",
-    "penetration_m": "Penetration [m]",
-}
-TIME_LABEL = "Time [s]"
 
 
 def _new_figure(rows: int, height_per_row_in: float = 2.1) -> tuple[Figure, list[Axes]]:
-    fig = Figure(figsize=(WIDTH_IN, 1.0 + height_per_row_in * rows), layout="constrained")
+    fig = standalone_figure(1.0 + height_per_row_in * rows)
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel(TIME_LABEL)
+    axes[-1].set_xlabel(axis_label("t_s"))
     return fig, list(axes)
-
-
-def _shade_transient(ax: Axes, window_start_s: float | None, *, label: bool = False) -> None:
-    """Grey out the start-up the metrics leave out."""
-    if window_start_s:
-        ax.axvspan(
-            0.0, window_start_s, color="0.9", zorder=0,
-            label="start-up, not in metrics" if label else None,
-        )  # fmt: skip
 
 
 def _time_limits(ax: Axes, histories: Sequence[History]) -> None:
     ends = [float(ts["t_s"][-1]) for _, ts in histories if len(ts["t_s"])]
     if ends:
         ax.set_xlim(0.0, max(ends))
-
-
-def save_figure(fig: Figure, path: Path | str) -> Path:
-    """Write ``fig`` as PNG to ``path`` atomically; returns the path."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=PNG_DPI)
-    atomic_write_bytes(path, buffer.getvalue())
-    return Path(path)
-
-
-# ---------------------------------------------------------------- single run
-
-
-def run_figure(timeseries: Mapping[str, np.ndarray], title: str = "") -> Figure:
-    """Speeds, torques, WOB and ROP of one run, four rows on one time axis."""
-    fig, (speed, torque, wob, rop) = _new_figure(4)
-    t = timeseries["t_s"]
-    speed.plot(t, timeseries["top_rpm"], color=COLOURS[0], label="top drive")
-    speed.plot(t, timeseries["bit_rpm"], color=COLOURS[1], ls="--", label="bit")
-    speed.set_ylabel("Speed [RPM]")
-    torque.plot(t, timeseries["torque_top_knm"], color=COLOURS[0], label="drive torque")
-    torque.plot(t, timeseries["tob_knm"], color=COLOURS[1], ls="--", label="torque on bit")
-    torque.set_ylabel("Torque [kN·m]")
-    wob.plot(t, timeseries["wob_kn"], color=COLOURS[2])
-    wob.set_ylabel(LABELS["wob_kn"])
-    rop.plot(t, timeseries["rop_m_h"], color=COLOURS[3])
-    rop.set_ylabel(LABELS["rop_m_h"])
-    for ax in (speed, torque):  # beside the panel: the curves fill every corner
-        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small", frameon=False)
-    if len(t):
-        rop.set_xlim(float(t[0]), float(t[-1]))
-    if title:
-        fig.suptitle(title)
-    return fig
-
-
-def save_run_figure(
-    path: Path | str, timeseries: Mapping[str, np.ndarray], title: str = ""
-) -> Path:
-    """:func:`run_figure` written to ``path`` (PNG)."""
-    return save_figure(run_figure(timeseries, title), path)
-
-
-# ---------------------------------------------------------------- paper
 
 
 def _legend_on_top(fig: Figure, ax: Axes, title: str) -> None:
@@ -137,15 +70,13 @@ def overlay_figure(
     """
     fig, axes = _new_figure(len(columns), 2.8 if len(columns) > 1 else 4.0)
     for ax, column in zip(axes, columns, strict=True):
-        _shade_transient(ax, window_start_s, label=ax is axes[0])
+        shade_start_up(ax, window_start_s, label=ax is axes[0])
         for k, (name, ts) in enumerate(histories):
-            ax.plot(
-                ts["t_s"], ts[column], color=COLOURS[k % 4], ls=STYLES[k % 4], lw=1.3, label=name
-            )
+            ax.plot(ts["t_s"], ts[column], lw=1.3, label=name, **series_style(k))
         if references and column in references:
             value, label = references[column]
-            ax.axhline(value, color="0.3", ls=":", lw=1.2, label=label)
-        ax.set_ylabel(LABELS[column])
+            ax.axhline(value, color=REFERENCE_COLOUR, ls=":", lw=1.2, label=label)
+        ax.set_ylabel(axis_label(column))
     _time_limits(axes[-1], histories)
     _legend_on_top(fig, axes[0], title)
     return fig
@@ -162,9 +93,9 @@ def stacked_figure(
     lows = [float(np.min(ts[column])) for _, ts in histories if len(ts[column])]
     highs = [float(np.max(ts[column])) for _, ts in histories if len(ts[column])]
     for k, (ax, (name, ts)) in enumerate(zip(axes, histories, strict=True)):
-        _shade_transient(ax, window_start_s)
-        ax.plot(ts["t_s"], ts[column], color=COLOURS[k % 4], lw=1.0)
-        ax.set_ylabel(LABELS[column])
+        shade_start_up(ax, window_start_s)
+        ax.plot(ts["t_s"], ts[column], color=series_style(k)["color"], lw=1.0)
+        ax.set_ylabel(axis_label(column))
         ax.set_title(name, loc="left", fontsize="medium")
     if lows:
         pad = 0.05 * max(max(highs) - min(lows), 1e-9)
@@ -185,13 +116,13 @@ def law_comparison_figure(
     n_rows = min(len(histories) for _, histories in laws)
     fig, axes = _new_figure(n_rows, 2.4)
     for k, ax in enumerate(axes):
-        _shade_transient(ax, window_start_s, label=k == 0)
+        shade_start_up(ax, window_start_s, label=k == 0)
         for j, (law, histories) in enumerate(laws):
             name, ts = histories[k]
-            ax.plot(ts["t_s"], ts[column], color=COLOURS[j % 4], ls=STYLES[j % 4], lw=1.4,
+            ax.plot(ts["t_s"], ts[column], lw=1.4, **series_style(j),
                     label=f"{law} ROP law")  # fmt: skip
         ax.set_title(laws[0][1][k][0], loc="left", fontsize="medium")
-        ax.set_ylabel(LABELS[column])
+        ax.set_ylabel(axis_label(column))
     _time_limits(axes[-1], [h for _, hs in laws for h in hs])
     _legend_on_top(fig, axes[0], title)
     return fig
@@ -208,18 +139,13 @@ def penetration_figure(
     fig, (total, diff) = _new_figure(2, 3.0)
     first = histories[0][1]
     for k, (name, ts) in enumerate(histories):
-        style: dict[str, Any] = {
-            "color": COLOURS[k % 4],
-            "ls": STYLES[k % 4],
-            "lw": 1.4,
-            "label": name,
-        }
+        style: dict[str, Any] = {**series_style(k), "lw": 1.4, "label": name}
         total.plot(ts["t_s"], ts["penetration_m"], **style)
         if len(ts["t_s"]) == len(first["t_s"]) and np.allclose(ts["t_s"], first["t_s"]):
             diff.plot(ts["t_s"], 1e3 * (ts["penetration_m"] - first["penetration_m"]), **style)
     for ax in (total, diff):
-        _shade_transient(ax, window_start_s, label=ax is total)
-    total.set_ylabel(LABELS["penetration_m"])
+        shade_start_up(ax, window_start_s, label=ax is total)
+    total.set_ylabel(axis_label("penetration_m"))
     diff.set_ylabel(f"Penetration − {histories[0][0].split(' (')[0]} [mm]")
     _time_limits(diff, histories)
     _legend_on_top(fig, total, title)
@@ -238,20 +164,20 @@ def bit_torque_figure(
     curves: Sequence[Curve], eps_rad_s: float | None = None, operating_rpm: float | None = None
 ) -> Figure:
     """The regularized torque-on-bit law ``T_bit(w)``, one curve per weight on bit."""
-    fig = Figure(figsize=(WIDTH_IN, 5.5), layout="constrained")
+    fig = standalone_figure(5.5)
     ax = fig.subplots()
     ax.grid(True, alpha=0.3)
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.axvline(0.0, color="0.5", lw=0.8)
     for k, (wob_kn, w, torque_knm) in enumerate(curves):
-        ax.plot(w, torque_knm, color=COLOURS[k % 4], ls=STYLES[k % 4], lw=1.6,
+        ax.plot(w, torque_knm, lw=1.6, **series_style(k),
                 label=f"WOB = {wob_kn:g} kN")  # fmt: skip
     if eps_rad_s:
         for sign in (-1, 1):
-            ax.axvline(sign * eps_rad_s, color="0.4", ls=":", lw=1.0,
+            ax.axvline(sign * eps_rad_s, color=REFERENCE_COLOUR, ls=":", lw=1.0,
                        label=f"w = ±ε = ±{eps_rad_s:g} rad/s" if sign > 0 else None)  # fmt: skip
     if operating_rpm:
-        ax.axvline(operating_rpm / RPM_PER_RAD_S, color="0.2", ls="-.", lw=1.0,
+        ax.axvline(operating_rpm / RPM_PER_RAD_S, color=REFERENCE_COLOUR, ls="-.", lw=1.0,
                    label=f"operating point {operating_rpm:g} RPM")  # fmt: skip
     ax.set_xlabel("Bit speed w [rad/s]")
     ax.set_ylabel("Torque on bit T_bit [kN·m]")
@@ -260,7 +186,7 @@ def bit_torque_figure(
     if curves:
         ax.set_xlim(float(curves[0][1][0]), float(curves[0][1][-1]))
     ax.legend(loc="lower right", fontsize="small", framealpha=0.9)
-    fig.suptitle("Regularized bit-torque law (spec §6)")
+    fig.suptitle("Regularized bit-torque law")
     return fig
 
 
@@ -298,17 +224,28 @@ def save_paper_figures(
     window_start_s
         Start of the metrics window [s]; earlier times are shaded.
     """
-    out = Path(out_dir)
+    with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
+        figures = _paper_figures(laws, curves, window_start_s, eps_rad_s, operating_rpm)
+    return [save_png(fig, Path(out_dir) / name) for name, fig in figures.items()]
+
+
+def _paper_figures(
+    laws: Sequence[tuple[str, Sequence[History]]],
+    curves: Sequence[Curve],
+    window_start_s: float | None,
+    eps_rad_s: float | None,
+    operating_rpm: float | None,
+) -> dict[str, Figure]:
     law, runs = laws[0]
     on = f" ({law} ROP law)"
-    figures = {
+    return {
         "bit_torque.png": bit_torque_figure(curves, eps_rad_s, operating_rpm),
         "speeds.png": overlay_figure(
             runs,
             ("top_rpm", "bit_rpm"),
             "Top-drive and bit speed" + on,
             window_start_s,
-            {"top_rpm": (operating_rpm, f"target {operating_rpm:g} RPM")}
+            {c: (operating_rpm, f"target {operating_rpm:g} RPM") for c in ("top_rpm", "bit_rpm")}
             if operating_rpm
             else None,
         ),
@@ -325,4 +262,3 @@ def save_paper_figures(
             laws, "penetration_m", "Accumulated penetration under both ROP laws", window_start_s
         ),
     }
-    return [save_figure(fig, out / name) for name, fig in figures.items()]

@@ -1,38 +1,24 @@
-"""Sweep curves (metric against one axis) and time histories of representative runs."""
+"""Sweep figures: metrics of finished runs against one axis, a line per combination of the rest."""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
-import pandas as pd
 from matplotlib import colormaps
 from matplotlib.ticker import NullFormatter
 
 from pipeline.report.analysis import (
     MAX_LINES,
-    Representative,
     axis_values,
     is_log_spaced,
     reference_distance,
 )
 from pipeline.report.data import StudyData
-from pipeline.report.labels import (
-    axis_label,
-    format_number,
-    lower_first,
-    pretty_name,
-    short_value,
-    symbol,
-)
+from pipeline.report.labels import axis_label, format_number, lower_first, point_label, pretty_name
 from pipeline.report.style import LINE_STYLES, ReportFigure, new_figure
 
 SWEEP_METRICS = ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "wob_std_kn")
-
-
-def _combo_label(names: list[str], combo: tuple[Any, ...]) -> str:
-    pairs = zip(names, combo, strict=True)
-    return ", ".join(f"{symbol(n)} = {short_value(n, v)}" for n, v in pairs)
 
 
 def _pick_lines(combos: list[tuple[Any, ...]], keep: tuple[Any, ...] | None) -> list[int]:
@@ -70,7 +56,7 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
             keep = tuple(nearest[o] for o in others)
         picked = _pick_lines(combos, keep)
         if others:
-            shown = "; ".join(_combo_label(others, combos[i]) for i in picked)
+            shown = "; ".join(point_label(others, combos[i]) for i in picked)
             notes.append(
                 f"Lines: {len(picked)} of {len(combos)} combinations of the other axes ({shown})."
             )
@@ -84,7 +70,7 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
         for n, i in enumerate(picked):
             group = groups[i][1].sort_values(axis)
             agg = group.groupby(axis, sort=True)[metric].mean()
-            label = _combo_label(others, combos[i]) if others else "all runs"
+            label = point_label(others, combos[i]) if others else "all runs"
             ax.plot(
                 agg.index.to_numpy(dtype=float),
                 agg.to_numpy(dtype=float),
@@ -132,47 +118,3 @@ def _axes_below(ax: Any, fig: Any) -> bool:
         if o.colspan.start == spec.colspan.start and o.rowspan.start > spec.rowspan.start:
             return True
     return False
-
-
-_HISTORY_PANELS = (
-    ("Speed [RPM]", (("top_rpm", "top drive"), ("bit_rpm", "bit"))),
-    ("Torque [kN·m]", (("torque_top_knm", "top-drive torque"), ("tob_knm", "torque on bit"))),
-    ("WOB [kN]", (("wob_kn", "weight on bit"),)),
-    ("ROP [m/h]", (("rop_m_h", "rate of penetration"),)),
-)
-_HISTORY_STYLES = (("#440154", "-", 1.4), ("#21918c", "--", 1.4))
-
-
-def history_figure(
-    data: StudyData, pick: Representative, rows: pd.DataFrame, index: int
-) -> ReportFigure:
-    """Speeds, torques, WOB and ROP of one run against time; ``rows`` are its stored samples."""
-    rows = rows.sort_values("t_s")
-    run = data.summary.set_index("run_id").loc[pick.run_id]
-    page, fig = new_figure()
-    roles = ", ".join(pick.roles)
-    title = f"Time history: {roles[:1].upper() + roles[1:]}"
-    fig.suptitle(
-        f"{title}\nrun {pick.run_id} — "
-        + _combo_label(list(data.axes), tuple(run[a] for a in data.axes))
-    )
-    axes = fig.subplots(len(_HISTORY_PANELS), 1, sharex=True)
-    t = rows["t_s"].to_numpy(dtype=float)
-    for ax, (label, series) in zip(axes, _HISTORY_PANELS, strict=True):
-        for (column, name), (colour, style, width) in zip(series, _HISTORY_STYLES, strict=False):
-            if column in rows.columns:
-                values = rows[column].to_numpy(dtype=float)
-                ax.plot(t, values, color=colour, linestyle=style, linewidth=width, label=name)
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-        if len(series) > 1:
-            # Beside the panel, never over the curves.
-            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-    axes[-1].set_xlabel("Time [s]")
-    metrics = ", ".join(
-        f"{lower_first(pretty_name(m))} {short_value(m, run[m])}"
-        for m in ("rop_mean_m_h", "stick_slip_severity", "regime", "oscillation_period_s")
-        if m in run.index
-    )
-    caption = f"Run {pick.run_id}, the {roles}: {metrics}."
-    return ReportFigure(f"history-{index}", "histories", title, caption, page)

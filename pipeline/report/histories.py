@@ -1,0 +1,147 @@
+"""Time histories of one run: speeds, torques, WOB and ROP on one time axis.
+
+One drawing, :func:`draw_history`, serves the report's history pages and the
+stand-alone figure of ``pipeline simulate --plot``. Both shade the start-up the
+metrics leave out (before ``metrics.window_start_s``), so the analysis window is
+the white part, and draw the target speed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure, SubFigure
+
+from pipeline.report.analysis import Representative
+from pipeline.report.data import StudyData
+from pipeline.report.labels import axis_label, lower_first, point_label, pretty_name, short_value
+from pipeline.report.style import (
+    RC_PARAMS,
+    REFERENCE_COLOUR,
+    SHADE_COLOUR,
+    ReportFigure,
+    new_figure,
+    save_png,
+    series_style,
+    standalone_figure,
+)
+
+#: (panel's axis label, ((history column, legend name), ...)) top to bottom.
+HISTORY_PANELS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
+    ("Speed [RPM]", (("top_rpm", "top drive"), ("bit_rpm", "bit"))),
+    ("Torque [kN·m]", (("torque_top_knm", "drive torque"), ("tob_knm", "torque on bit"))),
+    (axis_label("wob_kn"), (("wob_kn", "weight on bit"),)),
+    (axis_label("rop_m_h"), (("rop_m_h", "rate of penetration"),)),
+)
+#: Metrics quoted in a history's caption.
+CAPTION_METRICS = ("rop_mean_m_h", "stick_slip_severity", "regime", "oscillation_period_s")
+
+
+def shade_start_up(ax: Axes, window_start_s: float | None, *, label: bool = False) -> None:
+    """Grey out ``[0, window_start_s)``: the start-up the metrics leave out."""
+    if window_start_s:
+        ax.axvspan(
+            0.0, window_start_s, color=SHADE_COLOUR, zorder=0,
+            label="start-up, not in the metrics" if label else None,
+        )  # fmt: skip
+
+
+def draw_history(
+    fig: Figure | SubFigure,
+    series: Mapping[str, Any],
+    *,
+    window_start_s: float | None = None,
+    target_rpm: float | None = None,
+) -> list[Axes]:
+    """The four panels of :data:`HISTORY_PANELS` in ``fig``; ``series`` maps columns to arrays."""
+    axes = list(fig.subplots(len(HISTORY_PANELS), 1, sharex=True, squeeze=False)[:, 0])
+    t = np.asarray(series["t_s"], dtype=float)
+    for row, (ax, (label, columns)) in enumerate(zip(axes, HISTORY_PANELS, strict=True)):
+        shade_start_up(ax, window_start_s, label=row == 0)
+        for k, (column, name) in enumerate(columns):
+            if column in series:
+                values = np.asarray(series[column], dtype=float)
+                ax.plot(t, values, lw=1.3, label=name, **series_style(k))
+        if row == 0 and target_rpm is not None:
+            target = f"target {short_value('top_drive.target_rpm', target_rpm)}"
+            ax.axhline(target_rpm, color=REFERENCE_COLOUR, ls=":", lw=1.2, label=target)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        if len(ax.get_legend_handles_labels()[1]) > 1:
+            # Beside the panel: the curves fill every corner.
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                      fontsize="small", frameon=False)  # fmt: skip
+    if len(t):
+        axes[-1].set_xlim(float(t[0]), float(t[-1]))
+    axes[-1].set_xlabel(axis_label("t_s"))
+    return axes
+
+
+def _float_or_none(row: Any, name: str) -> float | None:
+    try:
+        number = float(row[name])
+    except (KeyError, TypeError, ValueError):
+        return None
+    return number if np.isfinite(number) else None
+
+
+def history_figure(
+    data: StudyData, pick: Representative, rows: pd.DataFrame, index: int
+) -> ReportFigure:
+    """Report page of one run's history; ``rows`` are its stored samples."""
+    rows = rows.sort_values("t_s")
+    run = data.summary.set_index("run_id").loc[pick.run_id]
+    page, fig = new_figure()
+    roles = ", ".join(pick.roles)
+    title = f"Time history: {roles[:1].upper() + roles[1:]}"
+    where = point_label(list(data.axes), tuple(run[a] for a in data.axes))
+    fig.suptitle(f"{title}\nrun {pick.run_id} — {where}")
+    window = _float_or_none(run, "metrics.window_start_s")
+    target = _float_or_none(run, "top_drive.target_rpm")
+    draw_history(fig, {c: rows[c].to_numpy() for c in rows.columns}, window_start_s=window,
+                 target_rpm=target)  # fmt: skip
+    metrics = ", ".join(
+        f"{lower_first(pretty_name(m))} {short_value(m, run[m])}"
+        for m in CAPTION_METRICS
+        if m in run.index
+    )
+    shaded = (
+        f" The grey span (0–{window:g} s) is the start-up the metrics leave out." if window else ""
+    )
+    caption = f"Run {pick.run_id}, the {roles}: {metrics}.{shaded}"
+    return ReportFigure(f"history-{index}", "histories", title, caption, page)
+
+
+def run_figure(
+    timeseries: Mapping[str, np.ndarray],
+    title: str = "",
+    *,
+    window_start_s: float | None = None,
+    target_rpm: float | None = None,
+) -> Figure:
+    """Stand-alone figure of one run (``pipeline simulate --plot``)."""
+    with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
+        fig = standalone_figure(1.0 + 2.1 * len(HISTORY_PANELS))
+        draw_history(fig, timeseries, window_start_s=window_start_s, target_rpm=target_rpm)
+        if title:
+            fig.suptitle(title)
+    return fig
+
+
+def save_run_figure(
+    path: Path | str,
+    timeseries: Mapping[str, np.ndarray],
+    title: str = "",
+    *,
+    window_start_s: float | None = None,
+    target_rpm: float | None = None,
+) -> Path:
+    """:func:`run_figure` written to ``path`` (PNG)."""
+    figure = run_figure(timeseries, title, window_start_s=window_start_s, target_rpm=target_rpm)
+    return save_png(figure, path)

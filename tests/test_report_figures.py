@@ -1,0 +1,95 @@
+"""The figure family: one style, one label table, one history drawing for every caller."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.patches import Rectangle
+
+from pipeline.report import histories
+from pipeline.report.labels import axis_label
+from pipeline.report.style import PNG_DPI, new_figure, save_png
+
+REPORT = Path(__file__).resolve().parents[1] / "pipeline" / "report"
+
+
+def _series(duration_s: float = 60.0) -> dict[str, np.ndarray]:
+    t = np.linspace(0.0, duration_s, 601)
+    return {
+        "t_s": t,
+        "top_rpm": 100.0 + 5.0 * np.sin(t),
+        "bit_rpm": 100.0 + 80.0 * np.sin(0.3 * t),
+        "torque_top_knm": 6.0 + np.sin(t),
+        "tob_knm": 5.0 + np.cos(t),
+        "wob_kn": 120.0 + 0.0 * t,
+        "rop_m_h": 17.0 + np.sin(t),
+    }
+
+
+def _shaded_spans(ax: object) -> list[tuple[float, float]]:
+    """(start, end) in data x of the vertical spans (axvspan: Rectangle in axes-y)."""
+    spans = []
+    for patch in ax.patches:  # type: ignore[attr-defined]
+        assert isinstance(patch, Rectangle)
+        spans.append((float(patch.get_x()), float(patch.get_x() + patch.get_width())))
+    return spans
+
+
+def test_history_shades_the_start_up_and_draws_the_target_speed() -> None:
+    """Window start 20 s, target 100 RPM: one grey span [0, 20] on every panel, a line at 100."""
+    fig, body = new_figure()
+    axes = histories.draw_history(body, _series(), window_start_s=20.0, target_rpm=100.0)
+    assert len(axes) == len(histories.HISTORY_PANELS)
+    for ax in axes:
+        assert _shaded_spans(ax) == [(0.0, 20.0)]
+    flat = [
+        line for line in axes[0].get_lines() if np.ptp(np.asarray(line.get_ydata(), float)) == 0
+    ]
+    assert [float(line.get_ydata()[0]) for line in flat] == [100.0]  # type: ignore[index]
+    assert axes[-1].get_xlabel() == axis_label("t_s") == "Time [s]"
+    assert axes[0].get_xlim() == (0.0, 60.0)
+
+
+def test_no_window_no_shade() -> None:
+    """Window start 0: nothing is left out, so nothing is shaded."""
+    fig, body = new_figure()
+    axes = histories.draw_history(body, _series(), window_start_s=0.0)
+    assert all(_shaded_spans(ax) == [] for ax in axes)
+
+
+def test_run_figure_is_the_report_history_drawing(tmp_path: Path) -> None:
+    """``simulate --plot`` and the report's history pages have the same panels and labels."""
+    fig = histories.run_figure(_series(), "title", window_start_s=10.0, target_rpm=100.0)
+    labels = [ax.get_ylabel() for ax in fig.axes if ax.get_ylabel()]
+    assert labels == [label for label, _ in histories.HISTORY_PANELS]
+    path = save_png(fig, tmp_path / "run.png")
+    from PIL import Image
+
+    with Image.open(path) as image:
+        assert image.size[0] == pytest.approx(10.0 * PNG_DPI, abs=2)
+
+
+def _calls(tree: ast.AST, name: str) -> list[ast.Call]:
+    return [
+        node
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and (getattr(node.func, "attr", None) == name or getattr(node.func, "id", None) == name)
+    ]
+
+
+@pytest.mark.parametrize("path", sorted(REPORT.glob("*.py")), ids=lambda p: p.name)
+def test_only_style_picks_backend_dpi_and_figure_size(path: Path) -> None:
+    """``matplotlib.use``, ``dpi=`` and ``Figure(figsize=…)`` appear in style.py alone."""
+    if path.name == "style.py":
+        return
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    assert not _calls(tree, "use"), f"{path.name} selects a backend"
+    keywords = {
+        kw.arg for call in ast.walk(tree) if isinstance(call, ast.Call) for kw in call.keywords
+    }
+    assert "dpi" not in keywords, f"{path.name} sets its own DPI"
+    assert not _calls(tree, "Figure"), f"{path.name} makes its own Figure"
