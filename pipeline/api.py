@@ -227,8 +227,8 @@ def write_paper(
     cannot be written and StudySpecError for a paper study that lacks an experiment.
     """
     from pipeline.execution.paper import ROP_LAWS, histories, run_paper
-    from pipeline.report.paper_tables import write_tables
     from pipeline.report.paper_figures import save_paper_figures
+    from pipeline.report.paper_tables import write_tables
 
     results = run_paper(studies_dir=studies_dir)
     base = results.run(1, ROP_LAWS[0]).result.params
