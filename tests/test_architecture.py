@@ -1,8 +1,9 @@
-"""The package's rooms and the one way their imports point (../shared/STYLE.md).
+"""The package's rooms and the one way their imports point (docs/architecture.md).
 
 An ``ast`` walk over every module of ``pipeline/`` (imports inside functions
 included) checks that each room imports only the rooms and third-party
-libraries it is allowed to.
+libraries it is allowed to, except for the constants of :data:`SHARED_NAMES`:
+a room may import a *name* another room owns instead of keeping a copy.
 """
 
 from __future__ import annotations
@@ -25,6 +26,14 @@ ALLOWED_ROOMS: dict[str, set[str]] = {
     "storage": {"storage"},
     "model": {"model"},
     "errors": set(),
+}
+
+#: (importing room, owning module) → the constants it may import across the arrows. Only
+#: names, never functions: one owner per constant, no untested copies.
+SHARED_NAMES: dict[tuple[str, str], set[str]] = {
+    ("report", "pipeline.metrics"): {"REGIMES"},
+    ("report", "pipeline.model.parameters"): {"PARAMETERS"},
+    ("storage", "pipeline.model.result"): {"TIMESERIES_NAMES"},
 }
 
 #: third-party libraries that only some rooms may use.
@@ -54,18 +63,23 @@ def _room(path: Path) -> str | None:
     return None  # pipeline/__init__.py and __main__.py: the package's front door
 
 
-def _imports(path: Path) -> list[str]:
+def _imports_with_names(path: Path) -> list[tuple[str, set[str] | None]]:
+    """``(module, names imported from it)``; None for ``import module`` (the whole module)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    names: list[str] = []
+    found: list[tuple[str, set[str] | None]] = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            names.extend(alias.name for alias in node.names)
+            found.extend((alias.name, None) for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             if node.module == "pipeline":
-                names.extend(f"pipeline.{alias.name}" for alias in node.names)
+                found.extend((f"pipeline.{alias.name}", None) for alias in node.names)
             else:
-                names.append(node.module)
-    return names
+                found.append((node.module, {alias.name for alias in node.names}))
+    return found
+
+
+def _imports(path: Path) -> list[str]:
+    return [module for module, _ in _imports_with_names(path)]
 
 
 def _target_room(module: str) -> str:
@@ -83,8 +97,10 @@ def test_room_imports_point_one_way(path: Path) -> None:
         return
     allowed = ALLOWED_ROOMS[room]
     bad = []
-    for module in _imports(path):
+    for module, names in _imports_with_names(path):
         if not module.startswith("pipeline.") or module == "pipeline.errors":
+            continue
+        if names is not None and names <= SHARED_NAMES.get((room, module), set()):
             continue
         target = _target_room(module)
         if target in allowed or (target == "model" and "model" in allowed):
@@ -107,14 +123,50 @@ def test_libraries_stay_in_their_rooms(path: Path) -> None:
     assert not bad, f"{path.relative_to(PACKAGE)} ({room}) imports {bad}"
 
 
-def test_model_needs_only_numpy_scipy_numba_and_the_standard_library() -> None:
-    """The model room imports nothing outside numpy, scipy, numba, the stdlib and itself."""
+#: The computing rooms' whole third-party world (besides the standard library).
+PURE_ROOMS: dict[str, set[str]] = {
+    "model": {"numpy", "scipy", "numba"},
+    "metrics": {"numpy", "scipy"},
+}
+
+
+@pytest.mark.parametrize("room", sorted(PURE_ROOMS))
+def test_computing_rooms_need_only_numpy_scipy_and_the_standard_library(room: str) -> None:
+    """model imports nothing outside numpy, scipy, numba, the stdlib and the package; metrics
+    nothing outside numpy, scipy and the stdlib."""
     import sys
 
-    stdlib = sys.stdlib_module_names
-    for path in (PACKAGE / "model").rglob("*.py"):
+    allowed = PURE_ROOMS[room] | set(sys.stdlib_module_names) | {"pipeline"}
+    for path in (PACKAGE / room).rglob("*.py"):
         for module in _imports(path):
-            top = module.split(".")[0]
-            assert top in stdlib or top in {"numpy", "scipy", "numba", "pipeline"}, (
-                f"{path.name} imports {module}"
-            )
+            assert module.split(".")[0] in allowed, f"{path.name} imports {module}"
+
+
+def test_shared_names_are_constants_and_used() -> None:
+    """Each name of SHARED_NAMES is a module-level constant (tuple, dict or frozenset, not a
+    callable) of its owner, and some module of the importing room imports it: the
+    exceptions table holds no stale entries."""
+    import importlib
+
+    for (room, module), names in SHARED_NAMES.items():
+        owner = importlib.import_module(module)
+        for name in names:
+            value = getattr(owner, name)
+            assert not callable(value) and isinstance(value, tuple | dict | frozenset), name
+        used: set[str] = set()
+        for path in _modules():
+            if _room(path) == room:
+                for imported, imported_names in _imports_with_names(path):
+                    if imported == module and imported_names:
+                        used |= imported_names
+        assert names <= used, f"{room} no longer imports {names - used} from {module}"
+
+
+def test_a_function_across_the_arrows_is_still_refused(tmp_path: Path) -> None:
+    """The exceptions are names only: ``from pipeline.metrics import compute_metrics`` in the
+    report room is an import the walk reports as not allowed."""
+    module = tmp_path / "fake.py"
+    module.write_text("from pipeline.metrics import REGIMES, compute_metrics\n")
+    (found,) = _imports_with_names(module)
+    assert found == ("pipeline.metrics", {"REGIMES", "compute_metrics"})
+    assert not found[1] <= SHARED_NAMES[("report", "pipeline.metrics")]

@@ -10,23 +10,12 @@ from pipeline.model.bit_rock import bit_torque
 from pipeline.model.control import axial_top_force, drive_torque
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.parameters import build_params
+from tests._states import random_state
 
 #: No friction (the bit torque vanishes identically), no control, no excitation.
 CONSERVATIVE = {f"rock.{name}": 0.0 for name in ("a1_m_s", "a2_m_n_s", "a3_m_rad", "a4_n_rad")}
 CONSERVATIVE |= {"rock.a5_n_m": 0.0, "top_drive.kp": 0.0, "top_drive.ki": 0.0}
 CONSERVATIVE |= {"top_drive.kd": 0.0, "excitation.amplitude_kn": 0.0, "string.n_elements": 7}
-
-
-def _random_state(ode: DrillStringODE, seed: int, spin_rad_s: float = 0.0) -> np.ndarray:
-    """Axial displacements/rates ~ 1 cm, 1 cm/s; twists ~ 1 rad, rates spin ± 1 rad/s."""
-    rng = np.random.default_rng(seed)
-    lay = ode.layout
-    y = np.zeros(lay.size)
-    y[lay.axial] = rng.normal(0.0, 1e-2, lay.n_axial)
-    y[lay.axial_rate] = rng.normal(0.0, 1e-2, lay.n_axial)
-    y[lay.twist] = rng.normal(0.0, 1.0, lay.n_torsion)
-    y[lay.twist_rate] = spin_rad_s + rng.normal(0.0, 1.0, lay.n_torsion)
-    return y
 
 
 def _block_energies(ode: DrillStringODE, y: np.ndarray) -> tuple[float, float]:
@@ -56,7 +45,7 @@ def test_energy_is_conserved_without_damping_friction_and_control(mass_matrix: s
     state, the total energy ½(v̇ᵀMv̇ + vᵀKv + φ̇ᵀJφ̇ + φᵀKφ) stays constant over 8 s to 1e-8
     relative, and so does each block's own (the blocks are uncoupled here)."""
     ode = DrillStringODE(build_params({**CONSERVATIVE, "string.mass_matrix": mass_matrix}))
-    energies = _energies(ode, _random_state(ode, seed=3), 8.0)
+    energies = _energies(ode, random_state(ode, seed=3, spin_rad_s=0.0), 8.0)
     assert np.all(energies[0, 1:] > 0.05 * energies[0, 0])  # both blocks carry energy
     np.testing.assert_allclose(energies, np.broadcast_to(energies[0], energies.shape), rtol=1e-8)
 
@@ -67,7 +56,9 @@ def test_energy_strictly_decreases_with_damping(damping_model: str) -> None:
     strictly decreases; after 8 s it has lost more than 10 % (first axial period ≈ 3.7 s)."""
     overrides = {**CONSERVATIVE, "string.damping_ratio": 0.05}
     ode = DrillStringODE(build_params({**overrides, "string.damping_model": damping_model}))
-    y0 = _random_state(ode, seed=4)  # little rigid spin: `stiffness` leaves it undamped
+    y0 = random_state(
+        ode, seed=4, spin_rad_s=0.0
+    )  # little rigid spin: `stiffness` leaves it undamped
     total = _energies(ode, y0, 8.0)[:, 0]
     assert np.all(np.diff(total) < 0)
     assert total[-1] < 0.9 * total[0]
@@ -90,7 +81,7 @@ def test_power_balance_of_the_full_model(mass_matrix: str) -> None:
     ode = DrillStringODE(params)
     lay, a = ode.layout, ode.assembly
     for seed in range(4):
-        y, t = _random_state(ode, seed, spin_rad_s=10.0), 0.37 + seed
+        y, t = random_state(ode, seed, spin_rad_s=10.0), 0.37 + seed
         f = ode.rhs(t, y)
         v, vd, phi, phid = y[lay.axial], y[lay.axial_rate], y[lay.twist], y[lay.twist_rate]
         rate = (

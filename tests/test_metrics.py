@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import ast
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import pipeline.metrics as metrics_pkg
 from pipeline.metrics import (
     METRIC_NAMES,
     METRICS,
@@ -95,34 +92,6 @@ def test_registry_functions_agree_with_compute_metrics():
         assert value == row[name] or (math.isnan(value) and math.isnan(row[name])), name
         if name != "regime":
             assert type(row[name]) is float, name
-
-
-def test_metrics_room_imports_only_numpy_scipy_stdlib_model_errors():
-    """No module of pipeline/metrics imports another pipeline room or a third-party package."""
-    allowed_pipeline = ("pipeline.model", "pipeline.errors", "pipeline.metrics")
-    root = Path(metrics_pkg.__file__).parent
-    for path in root.glob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Import):
-                names = [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-                names = [node.module]
-            else:
-                continue
-            for name in names:
-                top = name.split(".")[0]
-                if top == "pipeline":
-                    assert name.startswith(allowed_pipeline), f"{path.name} imports {name}"
-                else:
-                    assert top in {"numpy", "scipy", "__future__"} or top in _stdlib(), (
-                        f"{path.name} imports {name}"
-                    )
-
-
-def _stdlib() -> frozenset[str]:
-    import sys
-
-    return frozenset(sys.stdlib_module_names)
 
 
 # --------------------------------------------------------------------------- statistics

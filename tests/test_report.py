@@ -618,14 +618,28 @@ def test_report_of_a_real_study_run(tmp_path: Path) -> None:
     assert str(data.manifest["git_commit"])[:12] in html
 
 
-def test_reference_point_is_the_model_default() -> None:
-    """The report's reference point (it may not import the model) equals the model's
-    defaults: 0 rad/s, 0 kN, 120 kN, 100 RPM, k_p 200, k_i 100, k_d 0, 7 elements."""
-    from pipeline.model.parameters import PARAMETERS
+#: The reference study's operating point (spec §8), written out independently of the code.
+OPERATING_POINT = {
+    "rock.wob_kn": 120.0,
+    "top_drive.target_rpm": 100.0,
+    "top_drive.kp": 200.0,
+    "top_drive.ki": 100.0,
+    "top_drive.kd": 0.0,
+    "excitation.amplitude_kn": 0.0,
+    "excitation.frequency_rad_s": 0.0,
+    "string.n_elements": 7,
+    "string.length_m": 3000.0,
+    "rock.eps_rad_s": 2.0,
+    "rock.rop_law": "linear",
+}
+
+
+def test_reference_point_is_the_operating_point() -> None:
+    """The report's reference point holds every parameter once and, at the operating point
+    of the reference study, the literal values: 120 kN, 100 RPM, k_p 200, k_i 100, k_d 0,
+    no excitation, 7 elements of a 3000 m string, ε = 2 rad/s, the linear ROP law."""
     from pipeline.report import reference_point
 
     ref = reference_point()
-    for name, value in ref.items():
-        assert PARAMETERS[name].default == value, name
-    assert ref["rock.wob_kn"] == 120.0 and ref["string.n_elements"] == 7
-    assert ref["top_drive.kp"] == 200.0 and ref["top_drive.ki"] == 100.0
+    assert {name: ref[name] for name in OPERATING_POINT} == OPERATING_POINT
+    assert all("." in name for name in ref) and len(ref) >= len(OPERATING_POINT)

@@ -13,7 +13,7 @@ import numpy as np
 from pipeline.model.parameters import RockParams
 
 
-def torque_law(w, wob, eps, a1, a2, a3, a4, a5):  # type: ignore[no-untyped-def]
+def torque_law(w, wob, eps, a1, a2, a3, a4, a5):
     """Regularized torque on bit [N m], odd in ``w``; it opposes the rotation.
 
     For ``|w| ≫ ε`` it tends to ``a4 · ROP / w + a5`` with the unregularized ROP.
@@ -24,7 +24,7 @@ def torque_law(w, wob, eps, a1, a2, a3, a4, a5):  # type: ignore[no-untyped-def]
     return (-a1 + a2 * wob) * a4 * w3 / (s * s) + a3 * a4 * w3 / (s * root) + a5 * w / root
 
 
-def torque_law_derivatives(w, wob, eps, a1, a2, a3, a4, a5):  # type: ignore[no-untyped-def]
+def torque_law_derivatives(w, wob, eps, a1, a2, a3, a4, a5):
     """``(∂T/∂w [N m s/rad], ∂T/∂WOB [m])`` of :func:`torque_law`."""
     eps2 = eps * eps
     s = w * w + eps2
@@ -36,7 +36,7 @@ def torque_law_derivatives(w, wob, eps, a1, a2, a3, a4, a5):  # type: ignore[no-
     return d_w, a2 * a4 * w**3 / s**2
 
 
-def rop_law(w, wob, eps, a1, a2, a3, regularized):  # type: ignore[no-untyped-def]
+def rop_law(w, wob, eps, a1, a2, a3, regularized):
     """Rate of penetration [m/s]; zero while the bit turns backwards and never negative.
 
     ``linear`` (``regularized`` false): ``−a1 + a2 · WOB + a3 · w``; ``regularized``:
@@ -53,7 +53,7 @@ def rop_law(w, wob, eps, a1, a2, a3, regularized):  # type: ignore[no-untyped-de
     return 0.5 * (raw + abs(raw)) * (w >= 0.0)
 
 
-def rop_law_derivatives(w, wob, eps, a1, a2, a3, regularized):  # type: ignore[no-untyped-def]
+def rop_law_derivatives(w, wob, eps, a1, a2, a3, regularized):
     """``(∂ROP/∂w [m/rad], ∂ROP/∂WOB [m/(N s)])`` of :func:`rop_law` (zero where clipped)."""
     base = -a1 + a2 * wob
     if regularized:

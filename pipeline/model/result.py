@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,7 +42,6 @@ class SimulationResult:
     n_rhs: int = 0  #: right-hand-side evaluations
     n_jac: int = 0  #: Jacobian evaluations
     wall_time_s: float = 0.0
-    extra: dict[str, float] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:

@@ -15,17 +15,14 @@ import pandas as pd
 import yaml
 
 from pipeline import storage as _storage
-from pipeline import study as _study
 from pipeline.errors import PipelineError, ResultsCorruptedError
+from pipeline.model.parameters import PARAMETERS  # a name the model owns (docs/architecture.md)
 from pipeline.study import load_study
-
-#: Regimes as the metrics name them, mildest first (their order on every map legend).
-REGIMES = ("smooth", "oscillating", "stick-slip")
 
 
 def reference_point() -> dict[str, float | int | str]:
     """The model's default value of every parameter, by dotted name (spec §8's operating point)."""
-    return {name: spec.default for name, spec in _study.PARAMETERS.items()}
+    return {name: spec.default for name, spec in PARAMETERS.items()}
 
 
 @dataclass(frozen=True)

@@ -18,8 +18,9 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 from matplotlib.ticker import NullFormatter, NullLocator
 
+from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.analysis import PanelPlan, axis_values, is_log_spaced, plan_panels
-from pipeline.report.data import REGIMES, StudyData, reference_point
+from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, short_value
 from pipeline.report.style import (
     FAILED_COLOUR,
@@ -31,7 +32,6 @@ from pipeline.report.style import (
 
 #: What every map pair shows, in order.
 MAP_METRICS = ("stick_slip_severity", "rop_mean_m_h", "rop_std_m_h", "regime")
-_STICK = REGIMES.index("stick-slip")
 _OUTLINE = [path_effects.Stroke(linewidth=5.0, foreground="white"), path_effects.Normal()]
 
 
@@ -315,7 +315,7 @@ def _draw_points(
             contour = ax.tricontour(
                 px, py, stick, levels=[0.5], colors="black", linewidths=2.5, zorder=5
             )
-            contour.set_path_effects(_OUTLINE)  # type: ignore[attr-defined]
+            contour.set_path_effects(_OUTLINE)
             drawn = True
         except (ValueError, RuntimeError):  # collinear points: no triangulation
             drawn = False

@@ -17,21 +17,15 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.errors import ResultsCorruptedError
+from pipeline.model.result import TIMESERIES_NAMES  # a name the model owns
 from pipeline.storage.layout import timeseries_dir
 from pipeline.storage.parts import scan_parts
 
-#: Columns of the stored histories (besides ``run_id``), in this order.
-TIMESERIES_COLUMNS = (
-    "t_s",
-    "top_rpm",
-    "bit_rpm",
-    "torque_top_knm",
-    "tob_knm",
-    "wob_kn",
-    "hook_kn",
-    "rop_m_h",
-    "penetration_m",
-)
+#: Histories of a result that studies do not store: the angles grow without bound and
+#: say nothing a map or a history plot shows that the speeds do not.
+UNSTORED_NAMES = ("top_angle_rad", "bit_angle_rad")
+#: Columns of the stored histories (besides ``run_id``), in the model's order.
+TIMESERIES_COLUMNS = tuple(name for name in TIMESERIES_NAMES if name not in UNSTORED_NAMES)
 
 
 def decimation_step(output_dt_s: float, timeseries_dt_s: float) -> int:

@@ -1,6 +1,5 @@
 """Study definitions: strict YAML → validated, expanded runs with stable ids."""
 
-from pipeline.model.parameters import PARAMETERS
 from pipeline.study.expand import AXIS_FORMS, SAMPLERS
 from pipeline.study.hashing import canonical_json, run_id_for
 from pipeline.study.spec import (
@@ -14,7 +13,6 @@ from pipeline.study.types import MapSpec, RunSpec, StudySpec
 
 __all__ = [
     "AXIS_FORMS",
-    "PARAMETERS",
     "DEFAULT_MAX_RUNS",
     "SAMPLERS",
     "MapSpec",

@@ -45,7 +45,7 @@ ROS34PW2_STAGES = int(_RM.size)
 
 
 @njit(cache=True)
-def _error_norm(err, y0, y1, rtol, atol):  # type: ignore[no-untyped-def]
+def _error_norm(err, y0, y1, rtol, atol):
     total = 0.0
     n = y0.size
     for i in range(n):
@@ -55,7 +55,7 @@ def _error_norm(err, y0, y1, rtol, atol):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _state_check(y, par, na, nt):  # type: ignore[no-untyped-def]
+def _state_check(y, par, na, nt):
     for i in range(y.size):
         if not np.isfinite(y[i]):
             return STATUS_NONFINITE
@@ -67,7 +67,7 @@ def _state_check(y, par, na, nt):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _step_factor(err, order_exp, rejected_before):  # type: ignore[no-untyped-def]
+def _step_factor(err, order_exp, rejected_before):
     if err == 0.0:
         return 1.0 if rejected_before else 10.0
     factor = 0.9 * err**-order_exp
@@ -77,7 +77,7 @@ def _step_factor(err, order_exp, rejected_before):  # type: ignore[no-untyped-de
 
 
 @njit(cache=True)
-def _rejected_factor(err, order_exp):  # type: ignore[no-untyped-def]
+def _rejected_factor(err, order_exp):
     # A non-finite error (an overflowing trial step) shrinks the step tenfold.
     if not np.isfinite(err):
         return 0.1
@@ -85,7 +85,7 @@ def _rejected_factor(err, order_exp):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps, counters, work):  # type: ignore[no-untyped-def]
+def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps, counters, work):
     """Advance with Dormand–Prince 5(4); ``state = [t, t_end, h, next_output_index]``.
 
     ``k`` (7, n) holds the stages; ``k[0]`` must be ``f(t, y)`` on entry (FSAL).
@@ -166,7 +166,7 @@ def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps
 @njit(cache=True)
 def rosenbrock(
     state, y, f0, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps, counters, work
-):  # type: ignore[no-untyped-def]
+):
     """Advance with the L-stable Rosenbrock–W method ROS34PW2 (order 3(2)), exact banded Jacobian.
 
     ``state = [t, t_end, h, next_output_index]``; ``f0`` must be ``f(t, y)`` on entry.

@@ -58,7 +58,7 @@ TORSION = 8
 
 
 @njit(cache=True)
-def tri_matvec(diag, off, x, xo, out, oo, n):  # type: ignore[no-untyped-def]
+def tri_matvec(diag, off, x, xo, out, oo, n):
     """``out[oo:oo + n] = A x[xo:xo + n]`` for the symmetric tridiagonal A (diag, off).
 
     Offsets rather than slices: slicing in the innermost kernel costs as much as
@@ -74,7 +74,7 @@ def tri_matvec(diag, off, x, xo, out, oo, n):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def tri_factor(diag, off, factor, pivot, n):  # type: ignore[no-untyped-def]
+def tri_factor(diag, off, factor, pivot, n):
     """Thomas factors: multipliers ``factor`` and inverse pivots ``pivot``."""
     pivot[0] = 1.0 / diag[0]
     for i in range(1, n):
@@ -83,7 +83,7 @@ def tri_factor(diag, off, factor, pivot, n):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def tri_solve(off, factor, pivot, b, bo, x, xo, n):  # type: ignore[no-untyped-def]
+def tri_solve(off, factor, pivot, b, bo, x, xo, n):
     """Solve ``A x[xo:xo + n] = b[bo:bo + n]`` from the Thomas factors of A (x may alias b)."""
     x[xo] = b[bo]
     for i in range(1, n):
@@ -94,7 +94,7 @@ def tri_solve(off, factor, pivot, b, bo, x, xo, n):  # type: ignore[no-untyped-d
 
 
 @njit(cache=True)
-def _block_force(m, base, x, q, qd, out, n):  # type: ignore[no-untyped-def]
+def _block_force(m, base, x, q, qd, out, n):
     """``out[0:n] = −(K x[q:q + n] + D x[qd:qd + n])`` for the block whose rows start at ``base``.
 
     Both products in one pass, reading ``sysmat`` by row index: views of its rows cost
@@ -124,7 +124,7 @@ def _block_force(m, base, x, q, qd, out, n):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _mass_solve(m, base, b, x, xo, n):  # type: ignore[no-untyped-def]
+def _mass_solve(m, base, b, x, xo, n):
     """:func:`tri_solve` with the block's mass factors read by row index; ``b`` from 0."""
     mo, fa, pv = base + MASS_OFF, base + FACTOR, base + PIVOT
     x[xo] = b[0]
@@ -136,7 +136,7 @@ def _mass_solve(m, base, b, x, xo, n):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def rhs(t, y, par, sysmat, na, nt, out, work):  # type: ignore[no-untyped-def]
+def rhs(t, y, par, sysmat, na, nt, out, work):
     """``out = f(t, y)``; returns the dynamic WOB [N]. ``work`` has length ≥ 2 (N + 1)."""
     iv, ip, ivd, ipd = 0, na, na + nt, 2 * na + nt
     # Axial: v̈ = M⁻¹ (−K v − D v̇ + e0 F_top(t)), the force assembled in work[0:na].
@@ -166,7 +166,7 @@ def rhs(t, y, par, sysmat, na, nt, out, work):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def bit_sensitivities(y, wob, par, na, nt):  # type: ignore[no-untyped-def]
+def bit_sensitivities(y, wob, par, na, nt):
     """``(∂T/∂w, ∂T/∂WOB, ∂ROP/∂w, ∂ROP/∂WOB)`` at the bit for state ``y`` and its WOB."""
     w = y[2 * na + 2 * nt - 1]
     t_w, t_f = _torque_derivatives(
@@ -179,7 +179,7 @@ def bit_sensitivities(y, wob, par, na, nt):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def shifted_factor(blk, s, extra_d0, extra_dn, extra_k0, fac, row, n):  # type: ignore[no-untyped-def]
+def shifted_factor(blk, s, extra_d0, extra_dn, extra_k0, fac, row, n):
     """Thomas factors of ``M + s D' + s² K'`` for one block into ``fac[row:row + 3]``.
 
     ``D'`` and ``K'`` add ``extra_d0``/``extra_k0`` at node 0 and ``extra_dn`` at
@@ -202,7 +202,7 @@ def shifted_factor(blk, s, extra_d0, extra_dn, extra_k0, fac, row, n):  # type: 
 
 
 @njit(cache=True)
-def solve_shifted(b_in, x, s, par, sysmat, na, nt, sens, fac, work):  # type: ignore[no-untyped-def]
+def solve_shifted(b_in, x, s, par, sysmat, na, nt, sens, fac, work):
     """Solve ``(I − s J) x = b_in`` with the exact Jacobian J at the step's start, in O(N).
 
     Per block, with positions q and rates w: ``(M + s D' + s² K') x_w = M b_w − s K' b_q``
@@ -243,7 +243,7 @@ def solve_shifted(b_in, x, s, par, sysmat, na, nt, sens, fac, work):  # type: ig
 
 
 @njit(cache=True)
-def time_derivative(t, par, sysmat, na, nt, sens, out, work):  # type: ignore[no-untyped-def]
+def time_derivative(t, par, sysmat, na, nt, sens, out, work):
     """``∂f/∂t`` at fixed state: the excitation, the PI ramp and their effect through the WOB."""
     a = sysmat
     b = sysmat[TORSION:]
