@@ -33,9 +33,6 @@ from pipeline.report.tables import (
     provenance_rows,
 )
 
-HTML_NAME = "report.html"
-PDF_NAME = "report.pdf"
-
 
 @dataclass(frozen=True)
 class ReportOutput:
@@ -48,11 +45,11 @@ class ReportOutput:
 
 
 def resolve_study_dir(study: str | Path, results_root: str | Path = "results") -> Path:
-    """A results directory from a study name (under ``results_root``) or a directory path."""
-    candidate = Path(study)
-    if candidate.is_dir() and (candidate / "summary.parquet").exists():
-        return candidate
-    return _storage.study_dir(results_root, str(study))
+    """A results directory from a study name (under ``results_root``) or a directory path.
+
+    The same resolution as ``pipeline query`` (:func:`pipeline.storage.find_results`).
+    """
+    return _storage.find_results(str(study), Path(results_root))
 
 
 def build_report(study: str | Path, results_root: str | Path = "results") -> ReportOutput:
@@ -142,9 +139,7 @@ def _render(fig: ReportFigure, number: int, pdf: PdfReport) -> HtmlFigure:
 def _build(data: StudyData) -> ReportOutput:
     overview = _overview(data)
     notes = [*overview.pop("state_notes"), *data.notes]
-    html_path = data.directory / HTML_NAME
-    pdf_path = data.directory / PDF_NAME
-    pdf_tmp = pdf_path.with_name(pdf_path.name + ".tmp")
+    html_path, pdf_path = _storage.report_paths(data.directory)
     grid = grid_table(data)
     grid_intro = f"{len(data.axes)} varied axis/axes and {len(data.fixed)} fixed parameter(s)."
     figure_parts = figure_sections(data)
@@ -172,7 +167,7 @@ def _build(data: StudyData) -> ReportOutput:
     contents = _contents(*parts, first_page=n_lead + 1)
     if text_pages(contents) > 1:  # a long contents pushes every page number on
         contents = _contents(*parts, first_page=n_lead + text_pages(contents))
-    with PdfReport(pdf_tmp, overview["title"]) as pdf:
+    with PdfReport(pdf_path, overview["title"]) as pdf:
         pdf.add_text_page(overview["title"], title_blocks)
         pdf.add_text_page("Contents", contents)
         pdf.add_table(grid, "Grid")
@@ -190,7 +185,6 @@ def _build(data: StudyData) -> ReportOutput:
                 pdf.add_table(table, title)
         pdf.add_text_page("Provenance", _provenance_blocks(provenance))
         n_pages = pdf.pages
-    pdf_tmp.replace(pdf_path)
     render_html(
         html_path,
         sections,

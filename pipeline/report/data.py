@@ -89,7 +89,7 @@ def load_study_data(directory: Path | str) -> StudyData:
     for column in ("run_id", "status"):
         if column not in summary.columns:
             raise ResultsCorruptedError(
-                f"{directory / 'summary.parquet'}: column `{column}` is missing"
+                f"{_storage.summary_path(directory)}: column `{column}` is missing"
             )
     description, axes_declared, maps_declared, text, notes = _read_study_file(directory)
     manifest = _read_manifest(directory, notes)
@@ -144,7 +144,7 @@ def _read_study_file(
     directory: Path,
 ) -> tuple[str, dict[str, tuple[Any, ...]], list[tuple[str, str]], str, list[str]]:
     """Description, declared axes, map pairs, text and notes of ``study.yaml``."""
-    path = directory / "study.yaml"
+    path = _storage.study_file_path(directory)
     notes: list[str] = []
     if not path.is_file():
         notes.append("The study file (study.yaml) is missing; axes were taken from the results.")

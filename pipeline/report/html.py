@@ -12,6 +12,7 @@ from typing import Any
 import jinja2
 
 from pipeline.report.tables import Table
+from pipeline.storage import atomic_write_text
 
 _TEMPLATES = Path(__file__).with_name("templates")
 _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
@@ -71,6 +72,4 @@ def render_html(path: Path, sections: Sequence[Section], **context: Any) -> None
     template = env.get_template("report.html.j2")
     n_images = sum(len(s.figures) for s in sections)
     text = template.render(sections=list(sections), n_images=n_images, **context)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
+    atomic_write_text(path, text)

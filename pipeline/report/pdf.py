@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import textwrap
 from collections.abc import Sequence
 from datetime import datetime
@@ -13,6 +14,7 @@ from matplotlib.figure import Figure
 
 from pipeline.report.style import ReportFigure, plain_figure
 from pipeline.report.tables import Table
+from pipeline.storage import atomic_write_bytes
 
 #: Table rows per PDF page (landscape A4 at 8 pt).
 ROWS_PER_PAGE = 24
@@ -21,13 +23,18 @@ MAX_CELL_CHARS = 70
 
 
 class PdfReport:
-    """A PDF written page by page; use as a context manager."""
+    """A PDF written page by page; use as a context manager.
+
+    The pages collect in memory; a clean exit writes ``path`` atomically (storage's
+    writer), an exception leaves the old file as it was.
+    """
 
     def __init__(self, path: Path, title: str) -> None:
         self.path = path
         self.pages = 0
+        self._buffer = io.BytesIO()
         self._pdf = PdfPages(
-            path,
+            self._buffer,
             metadata={
                 "Title": title,
                 "Creator": "pipeline report",
@@ -45,6 +52,8 @@ class PdfReport:
         tb: TracebackType | None,
     ) -> None:
         self._pdf.close()
+        if kind is None:
+            atomic_write_bytes(self.path, self._buffer.getvalue())
 
     def add_figure(self, figure: Figure) -> None:
         self._pdf.savefig(figure)

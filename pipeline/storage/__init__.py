@@ -5,7 +5,9 @@ from pipeline.storage.commit import write_runs
 from pipeline.storage.layout import (
     ResultsNotFoundError,
     part_files,
+    report_paths,
     study_dir,
+    study_file_path,
     summary_path,
     timeseries_files,
 )
@@ -49,9 +51,11 @@ __all__ = [
     "read_summary",
     "read_timeseries",
     "repair",
+    "report_paths",
     "retract",
     "run_statuses",
     "study_dir",
+    "study_file_path",
     "study_lock",
     "summary_path",
     "timeseries_files",

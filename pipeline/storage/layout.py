@@ -9,6 +9,7 @@
         summary.parquet                            compaction of all parts, one row per run id
         manifest.json                              provenance and counts of the last invocation
         study.yaml                                 the study file as run
+        report.html, report.pdf                    the report (pipeline report)
 
 A part file is the only record that a run finished; a timeseries file counts only
 while the part of the same name exists and only for the run ids listed there.
@@ -25,6 +26,8 @@ TIMESERIES_DIR = "timeseries"
 SUMMARY_FILE = "summary.parquet"
 MANIFEST_FILE = "manifest.json"
 STUDY_FILE = "study.yaml"
+REPORT_HTML_FILE = "report.html"
+REPORT_PDF_FILE = "report.pdf"
 LOCK_FILE = ".lock"
 
 #: Glob of committed part files (temporary and quarantined files never match it).
@@ -68,6 +71,11 @@ def manifest_path(directory: Path) -> Path:
 
 def study_file_path(directory: Path) -> Path:
     return Path(directory) / STUDY_FILE
+
+
+def report_paths(directory: Path) -> tuple[Path, Path]:
+    """``(report.html, report.pdf)`` of the study's results directory."""
+    return Path(directory) / REPORT_HTML_FILE, Path(directory) / REPORT_PDF_FILE
 
 
 def part_files(directory: Path) -> list[Path]:

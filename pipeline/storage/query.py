@@ -19,23 +19,43 @@ from pipeline.storage.parts import read_parts
 from pipeline.storage.timeseries import TIMESERIES_COLUMNS
 
 
+def _has_results(directory: Path) -> bool:
+    return summary_path(directory).is_file() or bool(part_files(directory))
+
+
+def studies_with_results(results_root: Path) -> list[str]:
+    """Names of the study directories under ``results_root`` that hold results."""
+    root = Path(results_root)
+    if not root.is_dir():
+        return []
+    return sorted(p.name for p in root.iterdir() if p.is_dir() and _has_results(p))
+
+
 def find_results(name: str, results_root: Path) -> Path:
     """``results_root/NAME``, or NAME itself when it is a directory holding results.
+
+    The one resolution of a study argument, shared by ``pipeline report`` and
+    ``pipeline query``: an existing directory with results wins; a name with a path
+    separator must be such a directory; anything else is a study name.
 
     Raises
     ------
     ResultsNotFoundError
-        If there is neither a summary nor a part there.
+        If there is neither a summary nor a part there (the message lists the studies
+        that have results).
     """
     candidate = Path(name)
-    if candidate.is_dir() and (summary_path(candidate).is_file() or part_files(candidate)):
+    if candidate.is_dir() and _has_results(candidate):
         return candidate
     if "/" in name or "\\" in name:
         raise ResultsNotFoundError(f"{name} holds no study results (no summary.parquet, no parts)")
     directory = study_dir(results_root, name)
-    if not summary_path(directory).is_file() and not part_files(directory):
+    if not _has_results(directory):
+        known = studies_with_results(results_root)
+        hint = f"; studies with results: {', '.join(known)}" if known else ""
         raise ResultsNotFoundError(
-            f"no results for study {name!r} in {results_root}/; run `pipeline study {name}` first"
+            f"no results for study {name!r} in {results_root}/; run `pipeline study {name}` "
+            f"first{hint}"
         )
     return directory
 
