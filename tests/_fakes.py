@@ -10,29 +10,23 @@ every ``simulation.output_dt_s``.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.execution.point import PointResult
 from pipeline.model.parameters import ModelParams, build_params
-from pipeline.model.result import TIMESERIES_NAMES
+from pipeline.model.result import TIMESERIES_NAMES, SimulationResult
 from pipeline.study.hashing import run_id_for
 from pipeline.study.types import RunSpec, StudySpec
 
 
-@dataclass(frozen=True)
-class FakeResult:
-    status: str
-    message: str
-    metrics: dict
-    timeseries: dict
-    params: ModelParams
-    wall_time_s: float
-    n_steps: int
-    n_rhs: int
+def _result(status: str, message: str, metrics: dict, series: dict, params: ModelParams,
+            n_steps: int, n_rhs: int) -> PointResult:  # fmt: skip
+    simulation = SimulationResult(params, series, status, message, n_steps=n_steps, n_rhs=n_rhs)
+    return PointResult(simulation, metrics)
 
 
-def fake_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> FakeResult:
+def fake_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
     wob = params.rock.wob_kn
     if wob == 13:
         raise ValueError("unlucky 13")
@@ -48,25 +42,18 @@ def fake_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> 
         series["bit_rpm"] = series["bit_rpm"] * np.nan
     if wob == 66:
         nan = float("nan")
-        return FakeResult(
-            "failed",
-            "solver diverged",
-            {"rop_mean_m_h": nan, "regime": None},
-            series,
-            params,
-            0.0,
-            5,
-            7,
+        return _result(
+            "failed", "solver diverged", {"rop_mean_m_h": nan, "regime": None}, series, params, 5, 7
         )
     metrics = {
         "rop_mean_m_h": wob / 10,
         "bit_rpm_max": float(series["bit_rpm"].max()),
         "regime": "steady" if wob < 150 else "stick-slip",
     }
-    return FakeResult("ok", "", metrics, series, params, 0.0, len(t), 2 * len(t))
+    return _result("ok", "", metrics, series, params, len(t), 2 * len(t))
 
 
-def no_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> FakeResult:
+def no_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
     raise AssertionError("a resumed study must not simulate anything")
 
 

@@ -4,17 +4,32 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from pipeline.metrics import METRIC_NAMES, failed_metrics
+from pipeline.model.parameters import ModelParams
 from pipeline.storage import decimate
 from pipeline.study.types import RunSpec
 
-#: ``simulate(params, *, time_limit_s) -> PointResult`` (see :mod:`pipeline.execution.point`).
-SimulateFn = Callable[..., Any]
+if TYPE_CHECKING:  # the worker imports the model only when it runs one
+    from pipeline.execution.point import PointResult
+
+
+class SimulateFn(Protocol):
+    """What the runner calls for each run: the model, or a test's stand-in.
+
+    :func:`pipeline.execution.point.simulate_params` is the real one; it must stop
+    by itself once ``time_limit_s`` [s] have passed and report failures in the
+    result rather than raise (an exception is recorded as a failed run all the same).
+    """
+
+    def __call__(
+        self, params: ModelParams, *, time_limit_s: float | None = None
+    ) -> PointResult: ...
 
 
 @dataclass(frozen=True)
@@ -53,24 +68,6 @@ class RunRecord:
         }
 
 
-def metric_names() -> tuple[str, ...] | None:
-    """:data:`pipeline.metrics.METRIC_NAMES`, or None while the metrics room has none."""
-    try:
-        from pipeline.metrics import METRIC_NAMES
-    except ImportError:
-        return None
-    return tuple(METRIC_NAMES)
-
-
-def failed_metrics() -> dict[str, float | str | None]:
-    """The metrics of a failed run (NaN, None for text), or {} if the names are unknown."""
-    try:
-        from pipeline.metrics import failed_metrics as metrics_of_failure
-    except ImportError:
-        return dict.fromkeys(metric_names() or (), None)
-    return dict(metrics_of_failure())
-
-
 def default_simulate() -> SimulateFn:
     """The real simulation, imported only when a run needs it (in the worker)."""
     from pipeline.execution.point import simulate_params
@@ -79,15 +76,14 @@ def default_simulate() -> SimulateFn:
 
 
 def _ordered_metrics(metrics: Mapping[str, Any]) -> dict[str, float | str | None]:
-    names = metric_names() or tuple(metrics)
-    ordered = {name: metrics.get(name) for name in names}
+    ordered = {name: metrics.get(name) for name in METRIC_NAMES}
     ordered.update({k: v for k, v in metrics.items() if k not in ordered})
     return {
         k: (float(v) if isinstance(v, np.floating | np.integer) else v) for k, v in ordered.items()
     }
 
 
-def _non_finite(result: Any) -> str:
+def _non_finite(result: PointResult) -> str:
     """Why an ok result cannot be trusted ("" if it can): NaN/inf histories, infinite metrics."""
     for name, values in result.timeseries.items():
         if not np.all(np.isfinite(np.asarray(values, dtype=float))):
@@ -134,7 +130,7 @@ def run_one(
     time_limit_s
         Wall-clock budget passed to ``simulate`` (which stops itself) and checked after.
     simulate
-        ``simulate(params, *, time_limit_s) -> PointResult``; default the real model.
+        A :class:`SimulateFn`; default the real model.
     keep_timeseries, timeseries_dt_s
         Keep the histories of an ok run, decimated to ``timeseries_dt_s`` [s].
     """

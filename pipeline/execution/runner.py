@@ -181,7 +181,7 @@ def run_study(
     progress
         Report progress on stderr (a bar on a terminal, else a line every ~10 % or 30 s).
     simulate
-        ``simulate(params, *, time_limit_s) -> PointResult``; default the real model.
+        A :class:`~pipeline.execution.records.SimulateFn`; default the real model.
     out
         Where a dry run prints (default stdout).
 
