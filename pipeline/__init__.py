@@ -2,7 +2,8 @@
 
 The public entry points live in :mod:`pipeline.api` and are re-exported here:
 ``simulate_point(overrides)`` runs one simulation from dotted parameter names and
-returns its status, metrics and time histories; ``load_study``, ``run_study``,
+returns its status, metrics and time histories; ``stability_point(overrides)``
+linearizes the same point at its steady state (eigenvalues, critical WOB); ``load_study``, ``run_study``,
 ``build_report``, ``query_study`` and ``study_states`` do what the sub-commands of
 ``pipeline`` do.
 """
@@ -19,6 +20,7 @@ __all__ = [
     "run_study",
     "save_history",
     "simulate_point",
+    "stability_point",
     "study_states",
     "write_paper",
 ]

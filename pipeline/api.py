@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from pipeline.execution.runner import StudyOutcome
     from pipeline.model.modal import ModalFrequencies
     from pipeline.model.parameters import ModelParams
+    from pipeline.model.stability import StabilityResult
     from pipeline.report import ReportOutput
     from pipeline.report.paper_tables import PaperTable
 
@@ -51,6 +52,7 @@ __all__ = [
     "run_study",
     "save_history",
     "simulate_point",
+    "stability_point",
     "study_states",
     "write_paper",
 ]
@@ -70,6 +72,26 @@ def simulate_point(overrides: Mapping[str, object] | None = None) -> PointResult
     from pipeline.model.parameters import build_params
 
     return simulate_params(build_params(overrides or {}))
+
+
+def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityResult:
+    """Linearize the reference point with dotted-name ``overrides`` at its steady state.
+
+    Returns the eigenvalues of the torsional system, the leading one's growth rate,
+    frequency and mode, and the critical WOBs at the same speed and gains (see
+    :mod:`pipeline.model.stability`); ``result.as_dict()`` is the JSON of
+    ``pipeline stability --json``. Bad parameter names or values raise
+    :class:`pipeline.errors.ParameterError`.
+
+    Examples
+    --------
+    >>> result = stability_point({"rock.wob_kn": 100})
+    >>> result.stable, result.critical_wob_kn  # doctest: +SKIP
+    """
+    from pipeline.model.parameters import build_params
+    from pipeline.model.stability import analyze
+
+    return analyze(build_params(overrides or {}))
 
 
 def save_history(path: Path | str, result: PointResult) -> Path:

@@ -24,6 +24,7 @@ from pipeline.model.bit_rock import (
     rate_of_penetration_derivatives,
 )
 from pipeline.model.control import axial_top_force, drive_torque
+from pipeline.model.controllers import controller_gains
 from pipeline.model.parameters import ModelParams
 from pipeline.model.tridiagonal import Tridiagonal
 
@@ -114,6 +115,8 @@ class DrillStringODE:
         self._bit_row_damping = float(a.axial_full.damping.off[-1])
         self._bit_row_stiffness = float(a.axial_full.stiffness.off[-1])
         self._wob_static_n = params.rock.wob_n
+        #: ``(k_p, k_i)`` of ``top_drive.controller``.
+        self.gains = controller_gains(params)
         self._jacobian_constant: sp.csr_matrix | None = None
 
     # ----------------------------------------------------------------- state
@@ -150,7 +153,7 @@ class DrillStringODE:
         phi, phid = y[lay.twist], y[lay.twist_rate]
         w = float(phid[-1])
         torque = -blk.stiffness.matvec(phi) - blk.damping.matvec(phid)
-        torque[0] += float(drive_torque(t, phi[0], phid[0], p.top_drive))
+        torque[0] += float(drive_torque(t, phi[0], phid[0], p.top_drive, self.gains))
         torque[-1] -= float(bit_torque(w, wob, p.rock))
         dydt = np.empty_like(y)
         dydt[lay.axial] = y[lay.axial_rate]
@@ -176,8 +179,8 @@ class DrillStringODE:
             blocks[1][3] = sp.identity(nt)
             blocks[2][0] = -(inv_a @ ax.stiffness.to_sparse())
             blocks[2][2] = -(inv_a @ (ax.damping.to_sparse() + p.top_drive.kd * e0_a))
-            blocks[3][1] = -(inv_t @ (tor.stiffness.to_sparse() + p.top_drive.ki * e0_t))
-            blocks[3][3] = -(inv_t @ (tor.damping.to_sparse() + p.top_drive.kp * e0_t))
+            blocks[3][1] = -(inv_t @ (tor.stiffness.to_sparse() + self.gains[1] * e0_t))
+            blocks[3][3] = -(inv_t @ (tor.damping.to_sparse() + self.gains[0] * e0_t))
             blocks[4][4] = sp.csr_matrix((1, 1))
             self._jacobian_constant = sp.bmat(blocks, format="csr")
             self._inverse_torsion_last_column = inv_t[:, [nt - 1]].toarray().ravel()
@@ -231,7 +234,8 @@ class DrillStringODE:
             "bit_rpm": bit_speed * rad_s_to_rpm,
             "top_angle_rad": top_angle,
             "bit_angle_rad": bit_angle,
-            "torque_top_knm": drive_torque(t_s, top_angle, top_speed, p.top_drive) / 1e3,
+            "torque_top_knm": drive_torque(t_s, top_angle, top_speed, p.top_drive, self.gains)
+            / 1e3,
             "tob_knm": bit_torque(bit_speed, wob, p.rock) / 1e3,
             "wob_kn": wob / 1e3,
             "hook_kn": (self.assembly.static_hook_load_n - top_force) / 1e3,

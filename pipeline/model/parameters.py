@@ -29,6 +29,7 @@ SCIPY_METHODS = ("BDF", "LSODA", "Radau", "RK45", "DOP853")
 CHOICES: dict[str, tuple[str, ...]] = {
     "string.mass_matrix": ("consistent", "lumped"),
     "string.damping_model": ("rayleigh", "stiffness"),
+    "top_drive.controller": ("pi", "impedance", "softspeed"),
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
 }
@@ -122,7 +123,12 @@ class StringParams:
 
 @dataclass(frozen=True)
 class TopDriveParams:
-    """Top drive: a rigid body with a PI speed controller and axial velocity feedback."""
+    """Top drive: a rigid body with a PI speed controller and axial velocity feedback.
+
+    ``controller`` picks the speed controller's gains (``pipeline.model.controllers``):
+    ``pi`` uses ``kp`` and ``ki``; ``impedance`` and ``softspeed`` derive them from
+    the string's properties (``impedance`` keeps ``ki``).
+    """
 
     mass_kg: float = 50_800.0
     inertia_kg_m2: float = 500.0
@@ -130,10 +136,12 @@ class TopDriveParams:
     kp: float = 200.0  #: proportional gain [N m s/rad]
     ki: float = 100.0  #: integral gain [N m/rad]
     kd: float = 0.0  #: axial direct velocity feedback gain [N s/m]
+    controller: str = "pi"  #: pi | impedance | softspeed
 
     def __post_init__(self) -> None:
         _positive("top_drive", self, "mass_kg", "inertia_kg_m2", "target_rpm")
         _non_negative("top_drive", self, "kp", "ki", "kd")
+        _choice("top_drive", self, "controller")
 
     @property
     def target_rad_s(self) -> float:

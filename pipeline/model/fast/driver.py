@@ -65,7 +65,8 @@ def pack_system(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray]:
         )
     rock = p.rock
     par = np.zeros(kn.PAR_COUNT)
-    par[kn.PAR_KP], par[kn.PAR_KI], par[kn.PAR_KD] = p.top_drive.kp, p.top_drive.ki, p.top_drive.kd
+    par[kn.PAR_KP], par[kn.PAR_KI] = ode.gains  # those of top_drive.controller
+    par[kn.PAR_KD] = p.top_drive.kd
     par[kn.PAR_TARGET] = p.top_drive.target_rad_s
     par[kn.PAR_AMPLITUDE] = p.excitation.amplitude_n
     par[kn.PAR_FREQUENCY] = p.excitation.frequency_rad_s
