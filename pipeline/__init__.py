@@ -3,9 +3,9 @@
 The public entry points live in :mod:`pipeline.api` and are re-exported here:
 ``simulate_point(overrides)`` runs one simulation from dotted parameter names and
 returns its status, metrics and time histories; ``stability_point(overrides)``
-linearizes the same point at its steady state (eigenvalues, critical WOB); ``load_study``, ``run_study``,
-``build_report``, ``query_study`` and ``study_states`` do what the sub-commands of
-``pipeline`` do.
+linearizes the same point at its steady state (eigenvalues, critical WOB);
+``load_study``, ``run_study``, ``build_report``, ``query_study`` and
+``study_states`` do what the sub-commands of ``pipeline`` do.
 """
 
 from __future__ import annotations

@@ -10,12 +10,12 @@ import numpy as np
 from pipeline.model.parameters import ExcitationParams, TopDriveParams
 
 
-def pi_torque_law(t, angle, speed, target, kp, ki):  # type: ignore[no-untyped-def]
+def pi_torque_law(t, angle, speed, target, kp, ki):
     """PI torque [N m]: ``k_p (Ω_r − φ̇(0)) + k_i (Ω_r t − φ(0))``."""
     return kp * (target - speed) + ki * (target * t - angle)
 
 
-def axial_force_law(t, velocity, amplitude, frequency, kd):  # type: ignore[no-untyped-def]
+def axial_force_law(t, velocity, amplitude, frequency, kd):
     """Dynamic axial top-drive force [N], positive downward, beyond the static hook load.
 
     ``−A_ex sin(ω_ex t)``: a positive amplitude first raises the hook load (the
