@@ -34,6 +34,7 @@ SHARED_NAMES: dict[tuple[str, str], set[str]] = {
     ("report", "pipeline.metrics"): {"REGIMES"},
     ("report", "pipeline.model.parameters"): {"PARAMETERS"},
     ("storage", "pipeline.model.result"): {"TIMESERIES_NAMES"},
+    ("study", "pipeline.metrics"): {"METRIC_NAMES", "TEXT_METRICS"},
 }
 
 #: third-party libraries that only some rooms may use.

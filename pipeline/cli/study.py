@@ -65,6 +65,9 @@ def run(args: argparse.Namespace) -> int:
     if args.run_timeout < 0:
         raise PipelineError(f"--run-timeout must be >= 0 seconds, got {args.run_timeout:g}")
     spec = load_study(args.study, studies_dir=args.studies, max_runs=max_runs)
+    if spec.optimize is not None:
+        from pipeline.execution.optimize import best_text
+        from pipeline.execution.optimize import run_optimization as run_study
     outcome = run_study(
         spec,
         results_root=args.results,
@@ -84,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
         f"{outcome.pending} pending ({outcome.computed} computed, {outcome.skipped} already "
         f"stored) in {outcome.elapsed_s:.1f} s -> {outcome.directory}"
     )
+    if spec.optimize is not None:
+        print(best_text(spec, outcome.directory))
     for run_id, error in outcome.failures[:FAILURES_SHOWN]:
         print(f"  failed {run_id}: {error.splitlines()[0] if error else ''}")
     if outcome.failed > len(outcome.failures[:FAILURES_SHOWN]):

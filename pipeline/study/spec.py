@@ -11,6 +11,9 @@ A study file (``studies/<name>.yaml``) has the top-level keys
 - ``zip``: axes of equal length that vary together; combined with ``grid`` as a product.
 - ``sample``: a seeded Sobol or Latin-hypercube design (``method``, ``n``, ``seed``,
   ``ranges``); combined with the other points as a product.
+- ``sensitivity``: a Sobol' sensitivity design (:mod:`pipeline.study.sensitivity`); alone.
+- ``optimize``: an optimization (:mod:`pipeline.study.optimize`); grid, zip or sample
+  beside it are its starting points.
 - ``outputs``: ``timeseries`` (bool, default true), ``timeseries_dt_s`` (default 0.1).
 - ``report``: ``maps``, a list of ``{x: axis, y: axis}`` over numeric varied parameters.
 
@@ -24,6 +27,7 @@ Duplicate YAML keys are errors too (``yaml.safe_load`` would keep the last silen
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import re
@@ -50,10 +54,16 @@ from pipeline.study.expand import (
     zip_points,
 )
 from pipeline.study.hashing import run_id_for
+from pipeline.study.metric_names import flag_metrics, numeric_metrics
+from pipeline.study.optimize import parse_optimize
+from pipeline.study.sensitivity import parse_sensitivity
 from pipeline.study.types import MapSpec, RunSpec, StudySpec
 
 #: Valid top-level keys of a study file, in the order they are documented.
-TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "zip", "sample", "outputs", "report")
+TOP_LEVEL_KEYS = (
+    "name", "description", "base", "grid", "zip", "sample", "sensitivity", "optimize", "outputs",
+    "report",
+)  # fmt: skip
 OUTPUT_KEYS = ("timeseries", "timeseries_dt_s")
 REPORT_KEYS = ("maps",)
 MAP_KEYS = ("x", "y")
@@ -229,6 +239,16 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
         for pname in design.ranges:
             places.claim(pname, f"sample.ranges.{pname}")
 
+    sensitivity = None
+    if data.get("sensitivity") is not None:
+        if grid or zipped or design or data.get("optimize") is not None:
+            raise SpecProblem("sensitivity", "stands alone: remove grid, zip, sample and optimize")
+        sensitivity = parse_sensitivity(
+            data["sensitivity"], "sensitivity", max_runs, numeric_metrics()
+        )
+        for pname in sensitivity.ranges:
+            places.claim(pname, f"sensitivity.ranges.{pname}")
+
     sizes = [len(v) for v in grid.values()]
     sizes += [next(iter(lengths.values()))] if zipped else []
     sizes += [design.n] if design else []
@@ -246,14 +266,29 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
         zip_points(zipped) if zipped else None,
         sample_points(design) if design else None,
     )
+    if sensitivity is not None:  # a design row repeated (rare) is one run
+        rows = sensitivity.points()
+        points = list({tuple(p.values()): p for p in rows}.values())
+    optimize = None
+    if data.get("optimize") is not None:
+        points = points if (grid or zipped or design) else []
+        optimize = parse_optimize(
+            data["optimize"], "optimize", base, points, numeric_metrics(), flag_metrics()
+        )
     axes: dict[str, tuple[Value, ...]] = {}
     for pname in places.key_of:
         if pname not in base:
             axes[pname] = tuple(dict.fromkeys(point[pname] for point in points))
+    if optimize is not None:  # the variables vary over their bounds
+        axes = {name: bounds for name, bounds in optimize.variables.items()}
 
     timeseries, timeseries_dt_s = _outputs(data)
     maps = _maps(data, axes)
     runs = _runs(base, points, places.key_of, timeseries_dt_s if timeseries else None)
+    if sensitivity is not None:
+        run_of = {tuple(run.overrides[n] for n in sensitivity.names): run.run_id for run in runs}
+        row_ids = tuple(run_of[tuple(p.values())] for p in rows)
+        sensitivity = dataclasses.replace(sensitivity, row_run_ids=row_ids)
     return StudySpec(
         name=name,
         description=description.strip(),
@@ -265,6 +300,8 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
         timeseries=timeseries,
         timeseries_dt_s=timeseries_dt_s,
         maps=maps,
+        sensitivity=sensitivity,
+        optimize=optimize,
     )
 
 

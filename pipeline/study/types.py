@@ -4,8 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pipeline.model.parameters import ModelParams
+
+if TYPE_CHECKING:
+    from pipeline.study.optimize import OptimizeSpec
+    from pipeline.study.sensitivity import SensitivityDesign
 
 
 @dataclass(frozen=True)
@@ -45,3 +50,5 @@ class StudySpec:
     timeseries: bool = True  #: store decimated time histories of every run
     timeseries_dt_s: float = 0.1
     maps: tuple[MapSpec, ...] = field(default_factory=tuple)
+    sensitivity: SensitivityDesign | None = None  #: a ``sensitivity:`` section, its rows' runs
+    optimize: OptimizeSpec | None = None  #: an ``optimize:`` section (runs: its start design)

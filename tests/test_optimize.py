@@ -1,0 +1,164 @@
+"""Optimization studies: the ask–evaluate–tell loop over stored runs.
+
+The simulation is replaced by a closed-form stand-in of the two variables
+``f = excitation.frequency_rad_s`` and ``a = excitation.amplitude_kn``::
+
+    rop_mean_m_h        = 20 - 4 (f - 1.2)^2 - ((a - 12) / 10)^2
+    stick_slip_severity = a / 40
+
+Maximized subject to severity <= 0.25 (a <= 10), the optimum is f = 1.2, a = 10,
+ROP = 19.96 m/h; without the constraint it is a = 12, ROP = 20.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.execution.optimize import run_optimization
+from pipeline.metrics import failed_metrics
+from pipeline.model.parameters import ModelParams
+from pipeline.model.result import TIMESERIES_NAMES
+from pipeline.storage import read_manifest, read_summary, read_timeseries
+from pipeline.study import parse_study
+from tests._fakes import FakeResult
+
+OPTIMUM = {"excitation.frequency_rad_s": 1.2, "excitation.amplitude_kn": 10.0}
+OPTIMUM_ROP = 19.96
+
+
+def analytic_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> FakeResult:
+    f, a = params.excitation.frequency_rad_s, params.excitation.amplitude_kn
+    t = np.arange(11) * 0.1
+    series = {name: np.full(len(t), f + a) for name in TIMESERIES_NAMES}
+    series["t_s"] = t
+    metrics = dict(failed_metrics())
+    metrics["rop_mean_m_h"] = 20 - 4 * (f - 1.2) ** 2 - ((a - 12) / 10) ** 2
+    metrics["stick_slip_severity"] = a / 40
+    return FakeResult("ok", "", metrics, series, params, 0.0, 10, 20)
+
+
+def never_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> FakeResult:
+    raise AssertionError("every evaluation should have been found stored")
+
+
+def _study(budget: int, *, name: str = "opt", seed: int = 1, extra: str = "") -> str:
+    return f"""\
+name: {name}
+base:
+  simulation.duration_s: 1
+  simulation.output_dt_s: 0.1
+optimize:
+  variables: {{excitation.frequency_rad_s: [0.05, 2.0], excitation.amplitude_kn: [0, 40]}}
+  objective: {{maximize: rop_mean_m_h}}
+  subject_to: {{stick_slip_severity: {{max: 0.25}}}}
+  budget: {budget}
+  seed: {seed}
+{extra}"""
+
+
+def _optimize(text: str, root: Path, simulate=analytic_simulate, **options):  # type: ignore[no-untyped-def]
+    spec = parse_study(text)
+    options.setdefault("jobs", 1)
+    return spec, run_optimization(
+        spec, results_root=root, progress=False, simulate=simulate, **options
+    )
+
+
+def _evaluations(directory: Path) -> list[str]:
+    summary = read_summary(directory)
+    trials = summary[summary["trial"].notna()].sort_values("trial")
+    return trials["run_id"].tolist()
+
+
+def test_finds_the_constrained_optimum(tmp_path: Path) -> None:
+    """120 evaluations: the best feasible point is within 0.02 m/h of 19.96 at a <= 10.
+
+    The reference point (f = 0, outside the bounds) is stored beside the budget.
+    """
+    spec, outcome = _optimize(_study(120), tmp_path, jobs=2)
+    assert spec.optimize is not None and not spec.optimize.reference_in_bounds
+    assert outcome.total == outcome.ok == 121 and outcome.computed == 121
+    block = read_manifest(outcome.directory)["optimization"]
+    assert block["evaluations"] == 120
+    assert OPTIMUM_ROP - block["best_value"] < 0.02, block
+    assert block["best_point"]["excitation.amplitude_kn"] <= 10.0
+    assert abs(block["best_point"]["excitation.frequency_rad_s"] - 1.2) < 0.1
+    summary = read_summary(outcome.directory)
+    assert spec.optimize.reference.run_id in set(summary["run_id"])
+    assert math.isnan(summary.set_index("run_id").loc[spec.optimize.reference.run_id, "trial"])
+
+
+def test_same_seed_same_points_other_seed_other_points(tmp_path: Path) -> None:
+    """Seeded: two runs with seed 1 ask the same 24 points in the same order; seed 2 does not."""
+    _, first = _optimize(_study(24), tmp_path / "a")
+    _, second = _optimize(_study(24), tmp_path / "b")
+    _, other = _optimize(_study(24, seed=2), tmp_path / "c")
+    assert _evaluations(first.directory) == _evaluations(second.directory)
+    assert _evaluations(first.directory) != _evaluations(other.directory)
+
+
+def test_resumes_by_replay_and_a_rerun_costs_nothing(tmp_path: Path) -> None:
+    """A study stopped after 24 of 40 evaluations resumes: the 24 are replayed from storage
+    (same run ids, same order), 16 are computed; a third invocation computes none."""
+    _, short = _optimize(_study(24), tmp_path)
+    assert short.computed == 25
+    _, longer = _optimize(_study(40), tmp_path)
+    assert longer.computed == 16 and longer.skipped == 25
+    _, fresh = _optimize(_study(40), tmp_path / "fresh")
+    assert _evaluations(longer.directory) == _evaluations(fresh.directory)
+    _, again = _optimize(_study(40), tmp_path, simulate=never_simulate)
+    assert again.computed == 0 and again.ok == 41
+
+
+def test_evaluations_stored_by_another_study_are_reused(tmp_path: Path) -> None:
+    """A second study with the same problem under another name computes nothing: its 30
+    evaluations (and the reference) are copied with their histories from the first."""
+    _, first = _optimize(_study(30, name="first"), tmp_path)
+    _, second = _optimize(_study(30, name="second"), tmp_path, simulate=never_simulate)
+    assert second.computed == 0 and second.ok == 31
+    assert read_manifest(second.directory)["optimization"]["reused_from_other_studies"] == 31
+    assert _evaluations(second.directory) == _evaluations(first.directory)
+    histories = read_timeseries(second.directory)
+    assert histories["run_id"].nunique() == 31
+
+
+def test_force_recomputes_and_reuses_nothing(tmp_path: Path) -> None:
+    """--force: every evaluation computed again, none copied from the other study."""
+    _optimize(_study(10, name="first"), tmp_path)
+    _, second = _optimize(_study(10, name="second"), tmp_path, force=True)
+    assert second.computed == 11
+    assert read_manifest(second.directory)["optimization"]["reused_from_other_studies"] == 0
+
+
+def test_reference_inside_the_bounds_is_the_first_evaluation(tmp_path: Path) -> None:
+    """With amplitude bounds [0, 40] and frequency [0, 2], the defaults (0, 0) are trial 0."""
+    text = _study(8).replace("[0.05, 2.0]", "[0.0, 2.0]")
+    spec, outcome = _optimize(text, tmp_path)
+    assert spec.optimize is not None and spec.optimize.reference_in_bounds
+    assert outcome.total == 8
+    assert _evaluations(outcome.directory)[0] == spec.optimize.reference.run_id
+
+
+def test_a_grid_beside_optimize_is_the_starting_design(tmp_path: Path) -> None:
+    """grid over the variables: its 4 points are evaluations 0-3 (after no reference)."""
+    grid = "grid:\n  excitation.frequency_rad_s: [0.5, 1.5]\n  excitation.amplitude_kn: [5, 20]\n"
+    spec, outcome = _optimize(_study(12, extra=grid), tmp_path)
+    summary = read_summary(outcome.directory)
+    first = summary[summary["trial"] < 4].sort_values("trial")
+    pairs = list(zip(first["excitation.frequency_rad_s"], first["excitation.amplitude_kn"],
+                     strict=True))  # fmt: skip
+    assert pairs == [(0.5, 5.0), (0.5, 20.0), (1.5, 5.0), (1.5, 20.0)]
+
+
+@pytest.mark.slow
+def test_dask_backend_gives_the_same_evaluations(tmp_path: Path) -> None:
+    """The same seeded optimization on a local Dask cluster asks and stores the same points."""
+    _, loky = _optimize(_study(16), tmp_path / "loky", jobs=2)
+    _, dask = _optimize(_study(16), tmp_path / "dask", jobs=2, backend="dask")
+    assert _evaluations(loky.directory) == _evaluations(dask.directory)
+    shutil.rmtree(tmp_path)
