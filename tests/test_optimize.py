@@ -20,18 +20,19 @@ import numpy as np
 import pytest
 
 from pipeline.execution.optimize import run_optimization
+from pipeline.execution.point import PointResult
 from pipeline.metrics import failed_metrics
 from pipeline.model.parameters import ModelParams
 from pipeline.model.result import TIMESERIES_NAMES
 from pipeline.storage import read_manifest, read_summary, read_timeseries
 from pipeline.study import parse_study
-from tests._fakes import FakeResult
+from tests._fakes import _result
 
 OPTIMUM = {"excitation.frequency_rad_s": 1.2, "excitation.amplitude_kn": 10.0}
 OPTIMUM_ROP = 19.96
 
 
-def analytic_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> FakeResult:
+def analytic_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
     f, a = params.excitation.frequency_rad_s, params.excitation.amplitude_kn
     t = np.arange(11) * 0.1
     series = {name: np.full(len(t), f + a) for name in TIMESERIES_NAMES}
@@ -39,10 +40,10 @@ def analytic_simulate(params: ModelParams, *, time_limit_s: float | None = None)
     metrics = dict(failed_metrics())
     metrics["rop_mean_m_h"] = 20 - 4 * (f - 1.2) ** 2 - ((a - 12) / 10) ** 2
     metrics["stick_slip_severity"] = a / 40
-    return FakeResult("ok", "", metrics, series, params, 0.0, 10, 20)
+    return _result("ok", "", metrics, series, params, 10, 20)
 
 
-def never_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> FakeResult:
+def never_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
     raise AssertionError("every evaluation should have been found stored")
 
 
