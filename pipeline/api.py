@@ -58,6 +58,10 @@ __all__ = [
 ]
 
 
+#: Natural frequencies per block that reports mark on frequency axes.
+REPORTED_MODES = 4
+
+
 def simulate_point(overrides: Mapping[str, object] | None = None) -> PointResult:
     """Run one simulation of the reference point with dotted-name ``overrides``.
 
@@ -132,10 +136,18 @@ def run_study(spec: StudySpec, **options: Any) -> StudyOutcome:
 
 
 def build_report(study: str | Path, results_root: str | Path = "results") -> ReportOutput:
-    """Write the study's ``report.html`` and ``report.pdf`` (see :mod:`pipeline.report`)."""
+    """Write the study's ``report.html`` and ``report.pdf`` (see :mod:`pipeline.report`).
+
+    Frequency axes mark the reference point's natural frequencies, computed here
+    (the report room computes no physics).
+    """
+    from pipeline.model.modal import exact_frequencies
+    from pipeline.model.parameters import build_params
     from pipeline.report import build_report as build
 
-    return build(study, results_root=results_root)
+    modes = exact_frequencies(build_params({}), REPORTED_MODES)
+    frequencies = {"axial": modes.axial_rad_s.tolist(), "torsional": modes.torsional_rad_s.tolist()}
+    return build(study, results_root=results_root, natural_frequencies=frequencies)
 
 
 def query_study(name: str, sql: str, *, results_root: Path = Path("results")) -> Any:

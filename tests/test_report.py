@@ -403,7 +403,7 @@ def test_run_counts_and_map_captions(built: dict[str, Any]) -> None:
     text = re.sub(r"<[^>]+>", "", counts.group(1))
     assert "20 runs" in text and "18 finished" in text and "2 failed" in text
     assert "The star marks the reference operating point (0 rad/s, 120 kN)" in html
-    assert "separates stick-slip runs from the others" in html
+    assert re.search(r"separate runs of different regime \([^)]*oscillating \| stick-slip", html)
 
 
 def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
@@ -452,7 +452,7 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
 
 
 def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
-    """7 frequencies × 2 WOBs × 2 gains, no named maps: every pair of the 3 numeric axes is
+    """7 frequencies × 3 WOBs × 3 gains, no named maps: every pair of the 3 numeric axes is
     mapped (3 × 4 = 12 maps, 3 sweeps). Over (WOB, k_p) the 7 frequencies exceed
     MAX_PANELS, so frequency is fixed at 0 rad/s (nearest the reference); the other two
     pairs get one panel per value of the third axis."""
@@ -461,9 +461,9 @@ def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
         tmp_path,
         "three",
         named_maps=False,
-        kp_values=(100, 200),
+        kp_values=(100, 200, 400),
         frequencies=(0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0),
-        wobs=(100, 120),
+        wobs=(100, 120, 140),
     )
     data = load_study_data(tmp_path / "three")
     assert map_pairs(data) == [
@@ -475,7 +475,7 @@ def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
     sections = {section.id: section for section in figure_sections(data)}
     figures = [make() for make in sections["maps"].makers]
     assert len(figures) == 12
-    assert [len(f.body.axes) for f in figures[::4]] == [2 + 1, 2 + 1, 1 + 1]  # + colour bar
+    assert [len(f.body.axes) for f in figures[::4]] == [3 + 1, 3 + 1, 1 + 1]  # + colour bar
     assert "One panel per value of Proportional gain k_p" in figures[0].caption
     assert "One panel per value of Target WOB" in figures[4].caption
     fixed = "fixed at Excitation frequency ω_ex = 0 rad/s (nearest the reference point)"
@@ -486,6 +486,46 @@ def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
         {"excitation.frequency_rad_s": 0.0},
     ]
     assert len([make() for make in sections["sweeps"].makers]) == 3
+
+
+def test_axes_of_two_values_get_no_map_but_a_comparison(tmp_path: Path) -> None:
+    """2 frequencies × 2 WOBs: no 2 × 2 "map", no sweep; one runs-compared figure, a bar per run."""
+    make_study(tmp_path, "small", frequencies=(0.0, 1.0), wobs=(100, 120))
+    data = load_study_data(tmp_path / "small")
+    assert map_pairs(data) == []
+    sections = {section.id: section for section in figure_sections(data)}
+    assert sections["maps"].makers == ()
+    (make,) = sections["sweeps"].makers
+    figure = make()
+    assert figure.title == "Runs compared"
+    bars = [len(ax.patches) for ax in figure.body.axes]
+    assert bars == [len(data.ok)] * len(bars)
+
+
+def test_zero_plus_log_spaced_values_get_a_symmetric_log_axis() -> None:
+    """0 then 10^3..10^5 (feedback_sweep's k_d): symlog with the linear part up to 10^3."""
+    from pipeline.report.scales import AxisScale
+
+    values = [0.0, *np.logspace(3, 5, 9)]
+    scale = AxisScale.of(values)
+    assert (scale.kind, scale.linthresh) == ("symlog", 1000.0)
+    edges = scale.edges(values)
+    assert np.all(np.diff(edges) > 0) and edges[0] < 0.0 < edges[1] < 1000.0
+    # Evenly spaced where the axis is drawn: the 9 log-spaced values are one step apart.
+    steps = np.diff(scale.forward(values[1:]))
+    assert np.allclose(steps, steps[0])
+    assert AxisScale.of(np.logspace(0, 3, 13)).kind == "log"
+    assert AxisScale.of(np.linspace(0, 1.5, 30)).kind == "linear"
+
+
+def test_robust_colour_range_ignores_a_few_outliers() -> None:
+    """97 values in [0.9, 1.1] and 3 at 6.7: the scale ends near 1.1 and says it clips the top."""
+    from pipeline.report.maps import robust_range
+
+    values = np.concatenate([np.linspace(0.9, 1.1, 97), [6.7, 6.7, 6.7]])
+    lo, hi, clipped = robust_range(values)
+    assert lo == pytest.approx(0.9) and hi < 1.2 and clipped == "max"
+    assert robust_range(np.linspace(0.0, 1.0, 50))[:2] == (0.0, 1.0)
 
 
 def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
@@ -549,7 +589,7 @@ def test_units_and_number_format() -> None:
 
 def test_log_spacing_detection() -> None:
     """logspace(1, 4, 13) is logarithmic; linspace and a grid with 0 are not."""
-    from pipeline.report.analysis import is_log_spaced
+    from pipeline.report.scales import is_log_spaced
 
     assert is_log_spaced(np.logspace(1, 4, 13))
     assert not is_log_spaced(np.linspace(10, 200, 15))
@@ -589,7 +629,7 @@ grid:
 @pytest.mark.slow
 def test_report_of_a_real_study_run(tmp_path: Path) -> None:
     """End to end: `pipeline study` runs a real 2 × 2 study (5 s each), then `pipeline report`.
-    No map is named, so the one pair of numeric axes is mapped: 4 maps + 2 sweeps + one
+    Two values per axis make no map and no sweep but one runs-compared figure, and one
     history per distinct representative run; the best-runs table matches the summary and
     the failed-runs section says no run failed."""
     study_file = tmp_path / "tiny.yaml"
@@ -605,7 +645,7 @@ def test_report_of_a_real_study_run(tmp_path: Path) -> None:
     data = load_study_data(directory)
     n_histories = len(representative_runs(data)) if len(data.ok) else 0
     page = parse_page(directory / "report.html")
-    assert len(page.images) == 4 + 2 + n_histories
+    assert len(page.images) == 1 + n_histories
     table = page.tables["best-runs-table"]
     by_id = summary.set_index("run_id")
     for row in table["rows"]:

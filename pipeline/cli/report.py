@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from pipeline.api import build_report
 from pipeline.cli._common import add_results_option
-from pipeline.report import build_report
 
 
 def register(subparsers: Any) -> None:

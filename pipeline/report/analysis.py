@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -13,34 +12,34 @@ import pandas as pd
 
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import point_label, pretty_name, short_value
+from pipeline.report.scales import AxisScale
 
 #: At most this many panels in one small-multiples map figure.
 MAX_PANELS = 6
 #: At most this many lines in one sweep panel.
 MAX_LINES = 8
+#: Fewest distinct values an axis needs to be a map axis or a sweep's x axis.
+MIN_MAP_VALUES = 3
+
+
+def mappable(data: StudyData, name: str) -> bool:
+    """Whether axis ``name`` has enough values (:data:`MIN_MAP_VALUES`) to span a map."""
+    return len(axis_values(data, name)) >= MIN_MAP_VALUES
 
 
 def map_pairs(data: StudyData) -> list[tuple[str, str]]:
-    """The study's named maps, else every pair of varied numeric axes (study order)."""
-    if data.maps:
-        return list(data.maps)
-    return list(itertools.combinations(data.numeric_axes(), 2))
+    """The study's named maps, else every pair of varied numeric axes (study order).
 
-
-def is_log_spaced(values: Sequence[float]) -> bool:
-    """True for positive values evenly spaced in log but not linearly (≥ 3 distinct values).
-
-    Values spread over more than two decades count as logarithmic as well.
+    Pairs with an axis of fewer than :data:`MIN_MAP_VALUES` values are left out: two
+    values per axis make a 2 × 2 "map" that a sweep plot shows better.
     """
-    v = np.unique(np.asarray(values, dtype=float))
-    v = v[np.isfinite(v)]
-    if len(v) < 3 or v[0] <= 0:
-        return False
-    diffs = np.diff(v)
-    if np.allclose(diffs, diffs.mean(), rtol=1e-3):
-        return False
-    log_diffs = np.diff(np.log(v))
-    return bool(np.allclose(log_diffs, log_diffs.mean(), rtol=1e-2) or v[-1] / v[0] > 100)
+    pairs = list(data.maps) or list(itertools.combinations(data.numeric_axes(), 2))
+    return [(x, y) for x, y in pairs if mappable(data, x) and mappable(data, y)]
+
+
+def sweep_axes(data: StudyData) -> list[str]:
+    """Numeric axes with at least :data:`MIN_MAP_VALUES` values: each gets a sweep figure."""
+    return [a for a in data.numeric_axes() if mappable(data, a)]
 
 
 def nearest_value(values: Sequence[Any], target: Any) -> Any:
@@ -120,8 +119,9 @@ def plan_panels(data: StudyData, x: str, y: str) -> PanelPlan:
 def reference_distance(data: StudyData, frame: pd.DataFrame) -> np.ndarray:
     """Distance of each row from the reference point in the varied axes, each scaled to [0, 1].
 
-    Numeric axes count their (log for log-spaced axes) difference over the axis
-    range; string axes count 1 when they differ from the default.
+    Numeric axes count their difference over the axis range, measured in the axis'
+    scale (linear, log or symmetric-log); string axes count 1 when they differ from
+    the default.
     """
     ref = reference_point()
     total = np.zeros(len(frame))
@@ -133,11 +133,13 @@ def reference_distance(data: StudyData, frame: pd.DataFrame) -> np.ndarray:
         if isinstance(ref[name], str) or not pd.api.types.is_numeric_dtype(column):
             total += (column.astype(str) != str(ref[name])).to_numpy(dtype=float)
             continue
-        vals = np.asarray(values, dtype=float)
-        col = column.to_numpy(dtype=float)
-        target = float(ref[name])
-        if is_log_spaced(vals.tolist()) and target > 0:
-            vals, col, target = np.log(vals), np.log(col), math.log(target)
+        scale = AxisScale.of(values)
+        vals = scale.forward(values)
+        col = scale.forward(column.to_numpy(dtype=float))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            target = float(scale.forward(float(ref[name])))
+        if not np.isfinite(target):  # a log axis and a reference at or below 0
+            target = float(vals.min())
         span = float(vals.max() - vals.min()) or 1.0
         total += ((col - target) / span) ** 2
     return np.sqrt(total)

@@ -8,7 +8,8 @@ contents (with page numbers), grid, figures by section, tables, provenance.
 from __future__ import annotations
 
 import io
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -52,7 +53,12 @@ def resolve_study_dir(study: str | Path, results_root: str | Path = "results") -
     return _storage.find_results(str(study), Path(results_root))
 
 
-def build_report(study: str | Path, results_root: str | Path = "results") -> ReportOutput:
+def build_report(
+    study: str | Path,
+    results_root: str | Path = "results",
+    *,
+    natural_frequencies: Mapping[str, Sequence[float]] | None = None,
+) -> ReportOutput:
     """Write ``report.html`` and ``report.pdf`` into the study's results directory.
 
     Parameters
@@ -61,6 +67,9 @@ def build_report(study: str | Path, results_root: str | Path = "results") -> Rep
         Study name (its results are ``results_root/<study>/``) or a results directory.
     results_root
         Folder holding every study's results.
+    natural_frequencies
+        ``{"axial": [...], "torsional": [...]}`` [rad/s] of the reference point, marked
+        on frequency axes (:func:`pipeline.api.build_report` passes them).
 
     Raises
     ------
@@ -70,6 +79,9 @@ def build_report(study: str | Path, results_root: str | Path = "results") -> Rep
     directory = resolve_study_dir(study, results_root)
     with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
         data = load_study_data(directory)
+        if natural_frequencies:
+            modes = {k: tuple(float(w) for w in v) for k, v in natural_frequencies.items()}
+            data = replace(data, natural_frequencies=modes)
         return _build(data)
 
 

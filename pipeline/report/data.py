@@ -45,6 +45,9 @@ class StudyData:
     study_text: str
     has_timeseries: bool
     notes: tuple[str, ...] = field(default_factory=tuple)
+    #: Natural frequencies of the reference point by block ("axial", "torsional") [rad/s],
+    #: given by the caller (the report computes no physics); empty when unknown.
+    natural_frequencies: dict[str, tuple[float, ...]] = field(default_factory=dict)
 
     @property
     def ok(self) -> pd.DataFrame:

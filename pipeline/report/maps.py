@@ -1,4 +1,11 @@
-"""Stability maps: heat maps of metrics and regime over two axes, with the stick-slip boundary."""
+"""Stability maps: heat maps of metrics and regime over two axes, with regime boundaries.
+
+Every map draws a boundary line wherever neighbouring runs differ in regime (not
+only at stick-slip), the severity map adds iso-severity contours, colour scales
+ignore the few runs far outside the rest (the colour bar's arrow says so), and
+the regime map has a colour bar of its own, ordered mildest to worst, so every
+map of a pair has the same width.
+"""
 
 from __future__ import annotations
 
@@ -16,23 +23,48 @@ from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
 from matplotlib.figure import SubFigure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
-from matplotlib.ticker import NullFormatter, NullLocator
+from matplotlib.ticker import MaxNLocator
+from matplotlib.tri import Triangulation
 
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
-from pipeline.report.analysis import PanelPlan, axis_values, is_log_spaced, plan_panels
+from pipeline.report.analysis import PanelPlan, axis_values, plan_panels
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, short_value
+from pipeline.report.marks import (
+    MARK_STYLES,
+    draw_marks,
+    frequency_marks,
+    is_frequency_axis,
+    marks_caption,
+)
+from pipeline.report.scales import AxisScale, tick_values
 from pipeline.report.style import (
     FAILED_COLOUR,
+    LINE_COLOUR,
     METRIC_CMAPS,
+    REFERENCE_COLOUR,
     REGIME_COLOURS,
+    REGIME_ORDER,
+    UNKNOWN_REGIME_COLOUR,
     ReportFigure,
     new_figure,
 )
 
 #: What every map pair shows, in order.
 MAP_METRICS = ("stick_slip_severity", "rop_mean_m_h", "rop_std_m_h", "regime")
+#: Colour scales end at Tukey's far fences: this many interquartile ranges beyond the quartiles.
+FENCE_IQR = 3.0
 _OUTLINE = [path_effects.Stroke(linewidth=5.0, foreground="white"), path_effects.Normal()]
+_THIN_OUTLINE = [path_effects.Stroke(linewidth=2.6, foreground="white"), path_effects.Normal()]
+
+
+def regime_order() -> list[str]:
+    """Every regime the metrics name, mildest first (the order of colours and codes)."""
+    return [r for r in REGIME_ORDER if r in REGIMES] + [r for r in REGIMES if r not in REGIME_ORDER]
+
+
+def regime_colour(regime: str) -> str:
+    return REGIME_COLOURS.get(regime, UNKNOWN_REGIME_COLOUR)
 
 
 class _Axis:
@@ -42,7 +74,7 @@ class _Axis:
         self.name = name
         self.values = list(values)
         self.categorical = not all(isinstance(v, int | float | np.number) for v in self.values)
-        self.log = not self.categorical and is_log_spaced(self.values)
+        self.scale = AxisScale("linear") if self.categorical else AxisScale.of(self.values)
         self.centres = (
             np.arange(len(self.values), dtype=float)
             if self.categorical
@@ -56,29 +88,16 @@ class _Axis:
         return column.to_numpy(dtype=float)
 
     def edges(self) -> np.ndarray:
-        c = np.log(self.centres) if self.log else self.centres
-        if len(c) == 1:
-            e = np.array([c[0] - 0.5, c[0] + 0.5]) if not self.log else c[0] + np.array([-0.5, 0.5])
-        else:
-            mid = 0.5 * (c[:-1] + c[1:])
-            e = np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
-        return np.exp(e) if self.log else e
+        return self.scale.edges(self.centres)
 
     def style(self, ax: Axes, which: str, max_ticks: int) -> None:
-        set_scale = ax.set_xscale if which == "x" else ax.set_yscale
         set_ticks = ax.set_xticks if which == "x" else ax.set_yticks
         set_label = ax.set_xlabel if which == "x" else ax.set_ylabel
-        axis = ax.xaxis if which == "x" else ax.yaxis
-        if self.log:
-            set_scale("log")
-        if self.log or self.categorical or len(self.values) <= 12:
-            # Every k-th value, so labels never crowd however small the panel.
-            step = max(1, math.ceil(len(self.values) / max_ticks))
-            picked = list(range(0, len(self.values), step))
+        self.scale.apply(ax, which)
+        if self.scale.nonlinear or self.categorical or len(self.values) <= 12:
+            # Ticks at the run values, every k-th one so labels never crowd.
+            picked = tick_values(self.values, max_ticks)
             set_ticks(self.centres[picked], [_tick_label(self.values[i]) for i in picked])
-            axis.set_minor_formatter(NullFormatter())
-            if self.log:
-                axis.set_minor_locator(NullLocator())
         set_label(axis_label(self.name))
 
 
@@ -112,8 +131,8 @@ def map_figure(data: StudyData, x_name: str, y_name: str, index: int, metric: st
     fig, body = new_figure()
     title = f"{pretty_name(metric)} over {pretty_name(x_name)} and {pretty_name(y_name)}"
     body.suptitle(title)
-    has_boundary, has_failed = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
-    caption = _caption(metric, plan, grid, has_boundary, has_failed, ref_xy, x, y, ref)
+    drawn = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
+    caption = _caption(data, metric, plan, grid, drawn, ref_xy, x, y, ref)
     return ReportFigure(f"map-{index}-{metric}", "maps", title, caption, fig)
 
 
@@ -125,6 +144,18 @@ def _reference_position(ref: dict[str, Any], x: _Axis, y: _Axis) -> tuple[float,
     return (xr, yr) if inside else None
 
 
+class _Drawn:
+    """What the panels of one map ended up showing (for legend and caption)."""
+
+    def __init__(self) -> None:
+        self.transitions: set[tuple[str, str]] = set()
+        self.failed = False
+        self.contour_levels: list[float] = []
+        self.clipped: str = "neither"
+        self.range: tuple[float, float] | None = None
+        self.marks: list[tuple[str, float, str]] = []
+
+
 def _draw_panels(
     fig: SubFigure,
     data: StudyData,
@@ -134,7 +165,7 @@ def _draw_panels(
     y: _Axis,
     grid: bool,
     ref_xy: tuple[float, float] | None,
-) -> tuple[bool, bool]:
+) -> _Drawn:
     n = len(plan.combos)
     ncols = min(3, n)
     nrows = math.ceil(n / ncols)
@@ -142,16 +173,17 @@ def _draw_panels(
     for ax in axes.flat[n:]:
         ax.set_visible(False)
     used = list(axes.flat[:n])
-    cmap, norm = _colours(data, plan, metric)
-    any_boundary = any_failed = False
+    drawn = _Drawn()
+    if is_frequency_axis(x.name) and not x.categorical:
+        drawn.marks = frequency_marks(data, float(x.centres.min()), float(x.centres.max()))
+    cmap, norm, drawn.clipped = _colours(data, plan, metric)
+    if norm is not None and metric != "regime":
+        drawn.range = (float(norm.vmin), float(norm.vmax))
+    levels = _contour_levels(norm) if metric == "stick_slip_severity" and norm else []
     for ax, combo in zip(used, plan.combos, strict=True):
         sub = plan.subset(data.summary, combo)
-        if grid:
-            boundary, failed = _draw_cells(ax, sub, metric, x, y, cmap, norm)
-        else:
-            boundary, failed = _draw_points(ax, sub, metric, x, y, cmap, norm)
-        any_boundary |= boundary
-        any_failed |= failed
+        draw = _draw_cells if grid else _draw_points
+        draw(ax, sub, metric, x, y, cmap, norm, levels, drawn)
         if ref_xy is not None:
             ax.plot(
                 *ref_xy,
@@ -161,10 +193,12 @@ def _draw_panels(
                 markeredgecolor="black",
                 markeredgewidth=1.5,
                 linestyle="none",
-                zorder=6,
+                zorder=7,
             )
         if plan.multiples:
             ax.set_title(plan.panel_title(combo), fontsize=11)
+        if drawn.marks:
+            draw_marks([ax], drawn.marks)
         x.style(ax, "x", 12 if ncols == 1 else 6)
         y.style(ax, "y", 12 if nrows == 1 else 8)
         ax.set_xlim(x.edges()[[0, -1]])
@@ -179,32 +213,81 @@ def _draw_panels(
             ax.tick_params(labelbottom=False)
         else:
             ax.tick_params(labelbottom=True)
-    handles = _legend_handles(metric, any_boundary, any_failed, ref_xy is not None)
-    if metric != "regime" and norm is not None:
-        fig.colorbar(ScalarMappable(norm, cmap), ax=used, label=axis_label(metric), shrink=0.9)
+    if norm is not None:
+        _colour_bar(fig, used, metric, cmap, norm, drawn)
+    handles = _legend_handles(drawn, ref_xy is not None)
     if handles:
         fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 6))
-    return any_boundary, any_failed
+    return drawn
 
 
-def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any]:
-    """Colour map and norm shared by every panel of the figure."""
+def _colour_bar(
+    fig: SubFigure, used: list[Axes], metric: str, cmap: Any, norm: Any, drawn: _Drawn
+) -> None:
     if metric == "regime":
-        cmap = ListedColormap([REGIME_COLOURS[r] for r in REGIMES])
-        return cmap, BoundaryNorm(np.arange(len(REGIMES) + 1) - 0.5, len(REGIMES))
+        regimes = regime_order()
+        bar = fig.colorbar(
+            ScalarMappable(norm, cmap), ax=used, shrink=0.9, ticks=np.arange(len(regimes))
+        )
+        bar.ax.set_yticklabels(regimes)
+        bar.ax.tick_params(length=0)
+        bar.set_label("Regime (mildest at the bottom)")
+        return
+    bar = fig.colorbar(
+        ScalarMappable(norm, cmap), ax=used, label=axis_label(metric), shrink=0.9,
+        extend=drawn.clipped,
+    )  # fmt: skip
+    for level in drawn.contour_levels:
+        bar.ax.axhline(level, color=LINE_COLOUR, lw=1.0)
+
+
+def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, str]:
+    """Colour map, norm shared by every panel, and which end of the scale is clipped."""
+    if metric == "regime":
+        regimes = regime_order()
+        listed = ListedColormap([regime_colour(r) for r in regimes])
+        return listed, BoundaryNorm(np.arange(len(regimes) + 1) - 0.5, len(regimes)), "neither"
     frames = [plan.subset(data.ok, combo) for combo in plan.combos]
     values = pd.to_numeric(pd.concat([f[metric] for f in frames]), errors="coerce").dropna()
+    cmap = METRIC_CMAPS.get(metric, "viridis")
     if values.empty:
-        return METRIC_CMAPS.get(metric, "viridis"), None
-    lo, hi = float(values.min()), float(values.max())
+        return cmap, None, "neither"
+    lo, hi, clipped = robust_range(values.to_numpy(dtype=float))
+    return cmap, Normalize(lo, hi), clipped
+
+
+def robust_range(values: np.ndarray) -> tuple[float, float, str]:
+    """(low, high, clipped end) of a colour scale that a few outliers do not stretch.
+
+    The scale spans the values inside Tukey's far fences (:data:`FENCE_IQR` times
+    the interquartile range beyond the quartiles); runs outside take the end colour.
+    ``clipped`` is matplotlib's colour-bar ``extend`` ("neither", "min", "max", "both").
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    q1, q3 = (float(q) for q in np.quantile(v, (0.25, 0.75)))
+    spread = q3 - q1
+    inside = v[(v >= q1 - FENCE_IQR * spread) & (v <= q3 + FENCE_IQR * spread)]
+    if spread <= 0 or not len(inside):
+        inside = v
+    lo, hi = float(inside.min()), float(inside.max())
+    clip_lo, clip_hi = bool(v.min() < lo), bool(v.max() > hi)
     if hi <= lo:
         lo, hi = lo - 0.5, hi + 0.5
-    return METRIC_CMAPS.get(metric, "viridis"), Normalize(lo, hi)
+    clipped = {(False, False): "neither", (True, False): "min", (False, True): "max"}
+    return lo, hi, clipped.get((clip_lo, clip_hi), "both")
+
+
+def _contour_levels(norm: Normalize) -> list[float]:
+    """Round iso-severity levels strictly inside the colour range."""
+    lo, hi = float(norm.vmin or 0.0), float(norm.vmax or 0.0)
+    levels = MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+    return [float(v) for v in levels if lo < v < hi]
 
 
 def _metric_values(frame: pd.DataFrame, metric: str) -> pd.Series:
     if metric == "regime":
-        codes = frame["regime"].map({r: i for i, r in enumerate(REGIMES)})
+        codes = frame["regime"].map({r: i for i, r in enumerate(regime_order())})
         return pd.to_numeric(codes, errors="coerce")
     return pd.to_numeric(frame[metric], errors="coerce")
 
@@ -231,8 +314,16 @@ def _cell_table(sub: pd.DataFrame, values: pd.Series, x: _Axis, y: _Axis, how: s
 
 
 def _draw_cells(
-    ax: Axes, sub: pd.DataFrame, metric: str, x: _Axis, y: _Axis, cmap: Any, norm: Any
-) -> tuple[bool, bool]:
+    ax: Axes,
+    sub: pd.DataFrame,
+    metric: str,
+    x: _Axis,
+    y: _Axis,
+    cmap: Any,
+    norm: Any,
+    levels: list[float],
+    drawn: _Drawn,
+) -> None:
     ok = sub[sub["status"] == "ok"]
     # Several runs in one cell: numbers average, the regime shows the worst one.
     z = _cell_table(ok, _metric_values(ok, metric), x, y, "max" if metric == "regime" else "mean")
@@ -241,9 +332,8 @@ def _draw_cells(
         ax.pcolormesh(xe, ye, np.ma.masked_invalid(z), cmap=cmap, norm=norm, edgecolors="face")
     failed = sub[sub["status"] != "ok"]
     counts = _cell_table(failed, pd.Series(np.ones(len(failed))), x, y, "sum")
-    has_failed = False
     for iy, ix in zip(*np.nonzero(np.isfinite(counts) & ~np.isfinite(z)), strict=True):
-        has_failed = True
+        drawn.failed = True
         ax.add_patch(
             Rectangle(
                 (xe[ix], ye[iy]),
@@ -256,34 +346,75 @@ def _draw_cells(
                 zorder=2,
             )
         )
-    stick = _cell_table(ok, (ok["regime"] == "stick-slip").astype(float), x, y, "max")
-    return _draw_boundary(ax, stick, xe, ye), has_failed
+    if levels and np.isfinite(z).sum() >= 4 and min(z.shape) >= 2:
+        _iso_lines(ax, x.centres, y.centres, z, levels, drawn)
+    codes = _cell_table(ok, _metric_values(ok, "regime"), x, y, "max")
+    drawn.transitions |= _draw_boundaries(ax, codes, xe, ye)
 
 
-def _draw_boundary(ax: Axes, stick: np.ndarray, xe: np.ndarray, ye: np.ndarray) -> bool:
-    """Cell edges between stick-slip and other finished cells, drawn black on white."""
+def _iso_lines(
+    ax: Axes,
+    xc: np.ndarray,
+    yc: np.ndarray,
+    z: np.ndarray,
+    levels: list[float],
+    drawn: _Drawn,
+) -> None:
+    """Thin iso-severity contours through the cell centres, labelled with their level."""
+    zm = np.ma.masked_invalid(z)
+    try:
+        contour = ax.contour(xc, yc, zm, levels=levels, colors=LINE_COLOUR, linewidths=1.0,
+                             linestyles="--", zorder=4)  # fmt: skip
+    except (ValueError, TypeError):
+        return
+    contour.set_path_effects(_THIN_OUTLINE)
+    ax.clabel(contour, fmt=lambda v: format_number(float(v), 3), fontsize=9, inline=True)
+    drawn.contour_levels = sorted(set(drawn.contour_levels) | set(levels))
+
+
+def _draw_boundaries(
+    ax: Axes, codes: np.ndarray, xe: np.ndarray, ye: np.ndarray
+) -> set[tuple[str, str]]:
+    """Cell edges between finished cells of different regime, drawn black on white.
+
+    Returns the regime pairs (mildest first) that meet along the drawn edges.
+    """
+    names = regime_order()
     segments = []
-    ny, nx = stick.shape
+    pairs: set[tuple[str, str]] = set()
+    ny, nx = codes.shape
+
+    def meet(a: float, b: float) -> bool:
+        if not (np.isfinite(a) and np.isfinite(b)) or a == b:
+            return False
+        pairs.add((names[int(min(a, b))], names[int(max(a, b))]))
+        return True
+
     for iy in range(ny):
         for ix in range(nx):
-            here = stick[iy, ix]
-            if not np.isfinite(here):
-                continue
-            if ix + 1 < nx and np.isfinite(stick[iy, ix + 1]) and stick[iy, ix + 1] != here:
+            here = codes[iy, ix]
+            if ix + 1 < nx and meet(here, codes[iy, ix + 1]):
                 segments.append([(xe[ix + 1], ye[iy]), (xe[ix + 1], ye[iy + 1])])
-            if iy + 1 < ny and np.isfinite(stick[iy + 1, ix]) and stick[iy + 1, ix] != here:
+            if iy + 1 < ny and meet(here, codes[iy + 1, ix]):
                 segments.append([(xe[ix], ye[iy + 1]), (xe[ix + 1], ye[iy + 1])])
-    if not segments:
-        return False
-    lines = LineCollection(segments, colors="black", linewidths=2.5, zorder=5)
-    lines.set_path_effects(_OUTLINE)
-    ax.add_collection(lines)
-    return True
+    if segments:
+        lines = LineCollection(segments, colors=LINE_COLOUR, linewidths=2.5, zorder=5)
+        lines.set_path_effects(_OUTLINE)
+        ax.add_collection(lines)
+    return pairs
 
 
 def _draw_points(
-    ax: Axes, sub: pd.DataFrame, metric: str, x: _Axis, y: _Axis, cmap: Any, norm: Any
-) -> tuple[bool, bool]:
+    ax: Axes,
+    sub: pd.DataFrame,
+    metric: str,
+    x: _Axis,
+    y: _Axis,
+    cmap: Any,
+    norm: Any,
+    levels: list[float],
+    drawn: _Drawn,
+) -> None:
     ok = sub[sub["status"] == "ok"]
     px, py = x.position(ok[x.name]), y.position(ok[y.name])
     if norm is not None and len(ok):
@@ -300,6 +431,7 @@ def _draw_points(
         )
     failed = sub[sub["status"] != "ok"]
     if len(failed):
+        drawn.failed = True
         ax.scatter(
             x.position(failed[x.name]),
             y.position(failed[y.name]),
@@ -308,29 +440,43 @@ def _draw_points(
             s=50,
             zorder=4,
         )
-    stick = (ok["regime"] == "stick-slip").to_numpy(dtype=float)
-    drawn = False
-    if len(ok) >= 3 and 0 < stick.sum() < len(stick):
-        try:
-            contour = ax.tricontour(
-                px, py, stick, levels=[0.5], colors="black", linewidths=2.5, zorder=5
-            )
-            contour.set_path_effects(_OUTLINE)
-            drawn = True
-        except (ValueError, RuntimeError):  # collinear points: no triangulation
-            drawn = False
-    return drawn, bool(len(failed))
+    codes = _metric_values(ok, "regime").to_numpy(dtype=float)
+    present = sorted({int(c) for c in codes[np.isfinite(codes)]})
+    if len(ok) < 3 or len(present) < 2:
+        return
+    names = regime_order()
+    try:
+        # Triangles chosen where the axes are linear, then used in data coordinates.
+        shape = Triangulation(x.scale.forward(px), y.scale.forward(py))
+        triangles = Triangulation(px, py, triangles=shape.triangles)
+    except (ValueError, RuntimeError):  # collinear points: no triangulation
+        return
+    for low, high in zip(present[:-1], present[1:], strict=True):
+        contour = ax.tricontour(
+            triangles, codes, levels=[0.5 * (low + high)], colors=LINE_COLOUR, linewidths=2.5,
+            zorder=5,
+        )  # fmt: skip
+        contour.set_path_effects(_OUTLINE)
+        drawn.transitions.add((names[low], names[high]))
 
 
-def _legend_handles(metric: str, boundary: bool, failed: bool, reference: bool) -> list[Any]:
+def _legend_handles(drawn: _Drawn, reference: bool) -> list[Any]:
     handles: list[Any] = []
-    if metric == "regime":
-        handles += [Patch(facecolor=REGIME_COLOURS[r], edgecolor="black", label=r) for r in REGIMES]
-    if boundary:
-        line = Line2D([], [], color="black", linewidth=2.5, label="stick-slip boundary")
+    if drawn.transitions:
+        line = Line2D([], [], color=LINE_COLOUR, linewidth=2.5, label="regime boundary")
         line.set_path_effects(_OUTLINE)
         handles.append(line)
-    if failed:
+    if drawn.contour_levels:
+        handles.append(
+            Line2D(
+                [], [], color=LINE_COLOUR, linewidth=1.0, linestyle="--", label="iso-severity line"
+            )  # fmt: skip
+        )
+    for kind, _w, label in drawn.marks:
+        handles.append(
+            Line2D([], [], color=REFERENCE_COLOUR, linestyle=MARK_STYLES[kind], label=label)
+        )
+    if drawn.failed:
         handles.append(
             Patch(facecolor=FAILED_COLOUR, edgecolor="black", hatch="xx", label="failed run")
         )
@@ -351,11 +497,11 @@ def _legend_handles(metric: str, boundary: bool, failed: bool, reference: bool) 
 
 
 def _caption(
+    data: StudyData,
     metric: str,
     plan: PanelPlan,
     grid: bool,
-    boundary: bool,
-    failed: bool,
+    drawn: _Drawn,
     ref_xy: tuple[float, float] | None,
     x: _Axis,
     y: _Axis,
@@ -369,11 +515,23 @@ def _caption(
         ]
     else:
         parts = [f"Colour: {what}; each point is one run (the runs do not form a grid)."]
-    if boundary:
-        parts.append("The black-and-white line separates stick-slip runs from the others.")
+    if drawn.range is not None and drawn.clipped != "neither":
+        lo, hi = drawn.range
+        parts.append(
+            f"The colour scale spans {format_number(lo, 3)}–{format_number(hi, 3)}; the few runs "
+            "beyond it (arrow on the colour bar) take the end colour."
+        )
+    if drawn.contour_levels:
+        levels = ", ".join(format_number(v, 3) for v in drawn.contour_levels)
+        parts.append(f"Dashed lines: severity {levels}.")
+    if drawn.transitions:
+        meets = ", ".join(f"{a} | {b}" for a, b in sorted(drawn.transitions, key=_pair_order))
+        parts.append(f"Black-and-white lines separate runs of different regime ({meets}).")
     else:
-        parts.append("No stick-slip boundary lies inside the map.")
-    if failed:
+        parts.append("Every finished run on the map has the same regime, so no boundary is drawn.")
+    if drawn.marks:
+        parts.append(marks_caption(data, drawn.marks, float(x.centres.max())))
+    if drawn.failed:
         parts.append("Hatched grey cells or crosses mark failed runs.")
     if ref_xy is not None:
         parts.append(
@@ -386,9 +544,15 @@ def _caption(
             f"({short_value(x.name, ref[x.name])}, {short_value(y.name, ref[y.name])}) "
             "lies outside the map."
         )
-    if x.log or y.log:
-        parts.append("Logarithmic axes where the values are log-spaced.")
+    for axis in (x, y):
+        if axis.scale.nonlinear:
+            parts.append(f"{pretty_name(axis.name)} axis: {axis.scale.describe()}.")
     described = plan.describe()
     if described:
         parts.append(described)
     return " ".join(parts)
+
+
+def _pair_order(pair: tuple[str, str]) -> tuple[int, int]:
+    order = regime_order()
+    return (order.index(pair[0]), order.index(pair[1]))

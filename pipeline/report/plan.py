@@ -12,13 +12,20 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from pipeline.report.analysis import Representative, map_pairs, plan_panels, representative_runs
+from pipeline.report.analysis import (
+    MIN_MAP_VALUES,
+    Representative,
+    map_pairs,
+    plan_panels,
+    representative_runs,
+    sweep_axes,
+)
 from pipeline.report.data import StudyData
 from pipeline.report.histories import history_figure
 from pipeline.report.labels import pretty_name
 from pipeline.report.maps import map_figure, map_metrics
 from pipeline.report.style import ReportFigure
-from pipeline.report.sweeps import sweep_figure
+from pipeline.report.sweeps import compared_runs_figure, sweep_figure
 
 Maker = Callable[[], ReportFigure]
 
@@ -48,13 +55,16 @@ def _maps(data: StudyData) -> FigureSection:
     if data.ok.empty:
         return FigureSection("maps", title, "No run finished, so there is no stability map.", ())
     if not pairs:
-        intro = "The study varies fewer than two numeric axes, so there is no stability map."
+        intro = (
+            f"The study varies fewer than two numeric axes with {MIN_MAP_VALUES} or more values "
+            "each, so there is no stability map."
+        )
         return FigureSection("maps", title, intro, ())
     source = "named in the study file" if data.maps else "every pair of varied numeric axes"
     words = [
         f"Maps over {len(pairs)} axis pair(s), {source}: stick-slip severity, mean ROP, "
-        "ROP standard deviation and regime. The stick-slip boundary is the edge between "
-        "runs whose regime is stick-slip and the others."
+        "ROP standard deviation and regime. Black-and-white lines are regime boundaries: "
+        "edges between neighbouring runs of different regime."
     ]
     for x, y in pairs:
         described = plan_panels(data, x, y).describe()
@@ -73,11 +83,17 @@ def _sweep_maker(data: StudyData, axis: str, index: int) -> Maker:
 
 
 def _sweeps(data: StudyData) -> FigureSection:
-    axes = data.numeric_axes()
-    if not axes:
-        return FigureSection("sweeps", "Sweeps", "The study varies no numeric axis.", ())
+    axes = sweep_axes(data)
     if data.ok.empty:
         return FigureSection("sweeps", "Sweeps", "No run finished, so there is no sweep.", ())
+    if not axes:
+        intro = (
+            "No varied numeric axis has three or more values, so instead of sweeps and maps "
+            "the finished runs are compared side by side."
+        )
+        return FigureSection(
+            "sweeps", "Runs compared", intro, (lambda: compared_runs_figure(data, 0),)
+        )
     names = ", ".join(pretty_name(a) for a in axes)
     intro = (
         f"Metrics against each varied numeric axis ({names}), one line per combination of "

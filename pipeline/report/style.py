@@ -28,13 +28,22 @@ PNG_DPI = 96
 #: Share of a figure page kept below the plots for the caption (PDF only; cropped in the PNG).
 CAPTION_SHARE = 0.13
 
-#: Regime colours, mildest to worst: light to dark in colour and in grey print alike.
+#: Regimes mildest to worst, and their colours: light to dark, so the order holds in grey
+#: print too. A regime the metrics name but this table lacks is drawn grey, after these.
+REGIME_ORDER = ("smooth", "oscillating", "stick-slip", "bit-bounce", "stalled")
 REGIME_COLOURS = {
     "smooth": "#fde725",
-    "oscillating": "#21918c",
-    "stick-slip": "#440154",
+    "oscillating": "#7ad151",
+    "stick-slip": "#22a884",
+    "bit-bounce": "#2a788e",
+    "stalled": "#440154",
 }
+UNKNOWN_REGIME_COLOUR = "#969696"
 FAILED_COLOUR = "#bdbdbd"
+#: Runs that finished but whose numbers do not hold (invalid, stalled, unsettled).
+INVALID_COLOUR = "#e0e0e0"
+#: Lines drawn over colour maps: black with a white halo, visible on every colour.
+LINE_COLOUR = "black"
 
 #: Colour maps (perceptually uniform) per metric.
 METRIC_CMAPS = {

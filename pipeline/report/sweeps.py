@@ -1,4 +1,9 @@
-"""Sweep figures: metrics of finished runs against one axis, a line per combination of the rest."""
+"""Sweep figures: metrics of finished runs against one axis, a line per combination of the rest.
+
+A study without an axis of three or more values (the paper study: two ROP laws
+times three experiments) gets one figure comparing its runs side by side instead.
+Frequency axes mark the natural frequencies and the stick-slip frequency.
+"""
 
 from __future__ import annotations
 
@@ -6,19 +11,28 @@ from typing import Any
 
 import numpy as np
 from matplotlib import colormaps
-from matplotlib.ticker import NullFormatter
 
-from pipeline.report.analysis import (
-    MAX_LINES,
-    axis_values,
-    is_log_spaced,
-    reference_distance,
-)
+from pipeline.report.analysis import MAX_LINES, axis_values, reference_distance
 from pipeline.report.data import StudyData
-from pipeline.report.labels import axis_label, format_number, lower_first, point_label, pretty_name
-from pipeline.report.style import LINE_STYLES, ReportFigure, new_figure
+from pipeline.report.labels import (
+    axis_label,
+    format_number,
+    lower_first,
+    point_label,
+    pretty_name,
+)
+from pipeline.report.marks import draw_marks, frequency_marks, is_frequency_axis, marks_caption
+from pipeline.report.scales import AxisScale, tick_values
+from pipeline.report.style import (
+    LINE_STYLES,
+    ReportFigure,
+    new_figure,
+    series_style,
+)
 
 SWEEP_METRICS = ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "wob_std_kn")
+#: At most this many runs in the runs-compared figure.
+MAX_COMPARED_RUNS = 36
 
 
 def _pick_lines(combos: list[tuple[Any, ...]], keep: tuple[Any, ...] | None) -> list[int]:
@@ -61,7 +75,8 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
                 f"Lines: {len(picked)} of {len(combos)} combinations of the other axes ({shown})."
             )
     colours = colormaps["viridis"](np.linspace(0.0, 0.85, max(len(picked), 1)))
-    log = is_log_spaced(axis_values(data, axis))
+    values = axis_values(data, axis)
+    scale = AxisScale.of(values)
     for ax, metric in zip(axes, metrics, strict=False):
         if scatter:
             ax.plot(
@@ -80,24 +95,31 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
                 label=label,
             )
         ax.set_ylabel(axis_label(metric))
-        if log:
-            ax.set_xscale("log")
-            ax.xaxis.set_minor_formatter(NullFormatter())
+        scale.apply(ax, "x")
         ax.grid(True, alpha=0.3)
     for ax in list(axes)[len(metrics) :]:
         ax.set_visible(False)
-    values = axis_values(data, axis)
+    marks = frequency_marks(data, min(values), max(values)) if is_frequency_axis(axis) else []
+    draw_marks(list(fig.axes), marks)
     for ax in fig.axes:
-        if len(values) <= 12:
-            ax.set_xticks(values, [format_number(v) for v in values])
+        if scale.nonlinear or len(values) <= 12:
+            picked_ticks = tick_values(values, 6)
+            ax.set_xticks(
+                [values[i] for i in picked_ticks],
+                [format_number(values[i], 3) for i in picked_ticks],
+            )
         spec = ax.get_subplotspec()
         # x is shared: the label goes under the bottom row (and under a lone top panel).
         if spec is not None and (spec.is_last_row() or not _axes_below(ax, fig)):
             ax.set_xlabel(axis_label(axis))
             ax.tick_params(labelbottom=True)
-    if picked and others:
-        handles, labels = fig.axes[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncols=2 if len(picked) > 1 else 1)
+    handles, labels = fig.axes[0].get_legend_handles_labels()
+    if (picked and others) or marks:
+        fig.legend(handles, labels, loc="outside lower center", ncols=2 if len(labels) > 1 else 1)
+    if is_frequency_axis(axis):
+        notes.append(marks_caption(data, marks, max(values)))
+    if scale.nonlinear:
+        notes.append(f"The {lower_first(pretty_name(axis))} axis is {scale.describe()}.")
     n_failed = len(data.failed)
     if n_failed:
         notes.append(f"{n_failed} failed run(s) are left out.")
@@ -118,3 +140,42 @@ def _axes_below(ax: Any, fig: Any) -> bool:
         if o.colspan.start == spec.colspan.start and o.rowspan.start > spec.rowspan.start:
             return True
     return False
+
+
+def compared_runs_figure(data: StudyData, index: int) -> ReportFigure:
+    """Every finished run side by side: one row per run, a panel per metric of the sweeps.
+
+    For studies whose axes have too few values for a sweep or a map (the paper study).
+    """
+    ok = data.ok.head(MAX_COMPARED_RUNS)
+    axes_names = list(data.axes)
+    metrics = [m for m in SWEEP_METRICS if m in ok.columns]
+    page, fig = new_figure()
+    title = "Runs compared"
+    fig.suptitle(title)
+    panels = fig.subplots(1, len(metrics), squeeze=False, sharey=True)[0]
+    labels = [
+        point_label(axes_names, tuple(row[a] for a in axes_names)) for _, row in ok.iterrows()
+    ]
+    rows = np.arange(len(ok))
+    for k, (ax, metric) in enumerate(zip(panels, metrics, strict=True)):
+        values = ok[metric].to_numpy(dtype=float)
+        ax.barh(rows, values, color=series_style(k)["color"], height=0.6)
+        for row, value in zip(rows, values, strict=True):
+            if np.isfinite(value):
+                ax.annotate(format_number(float(value), 3), (value, row), xytext=(3, 0),
+                            textcoords="offset points", va="center", fontsize=9)  # fmt: skip
+        ax.set_xlabel(axis_label(metric))
+        ax.margins(x=0.25)
+        ax.grid(True, axis="x", alpha=0.3)
+    panels[0].set_yticks(rows, labels, fontsize=9)
+    panels[0].invert_yaxis()
+    more = len(data.ok) - len(ok)
+    caption = (
+        f"{len(ok)} finished run(s), one row each (labelled by the study's axes): "
+        + ", ".join(lower_first(pretty_name(m)) for m in metrics)
+        + ". The study's axes have fewer than three values each, so it has no sweep or map."
+        + (f" {more} further runs are not shown." if more > 0 else "")
+        + (f" {len(data.failed)} failed run(s) are left out." if len(data.failed) else "")
+    )
+    return ReportFigure(f"sweep-{index}", "sweeps", title, caption, page)
