@@ -8,10 +8,10 @@ JOBS ?= 2
 SQL ?= SELECT status, count(*) AS runs FROM runs GROUP BY status
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test check paper study report query bench clean
+.PHONY: help venv test test-fast check paper study report query bench clean
 
 help:  ## list the targets
-	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,8 +21,11 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)  ## create .venv and install the package (editable, with dev extras)
 
-test: $(STAMP)  ## run the test suite
+test: $(STAMP)  ## run the whole test suite (what CI runs)
 	$(PY) -m pytest -q
+
+test-fast: $(STAMP)  ## the suite without the slow end-to-end tests (a quick loop)
+	$(PY) -m pytest -q -m "not slow"
 
 check: $(STAMP)  ## ruff (lint and format) and mypy
 	$(PY) -m ruff check pipeline tests bench

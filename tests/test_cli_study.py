@@ -154,6 +154,7 @@ def test_list_states(study: Path, tmp_path: Path, capsys) -> None:
     assert clitest.split()[2:4] == ["complete", "0"] and clitest.endswith("Z")
 
 
+@pytest.mark.slow
 def test_cli_subprocess_one_line_error(tmp_path: Path) -> None:
     """`python -m pipeline study missing.yaml`: exit 2, stderr exactly one 'Error:' line."""
     done = subprocess.run(

@@ -163,6 +163,7 @@ def _experiment_1_metrics(rtol: float) -> np.ndarray:
     )
 
 
+@pytest.mark.slow
 def test_time_integration_converges() -> None:
     """Halving rtol (1e-6 → 5e-7, atol = rtol/100) changes experiment 1's ROP mean and final
     penetration by < 1e-6 relative and its bit-speed extremes by < 0.02 RPM. (Measured: ≈ 1e-8,

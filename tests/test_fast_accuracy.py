@@ -22,6 +22,9 @@ from pipeline.model.parameters import ModelParams, build_params
 from pipeline.model.simulate import simulate
 from pipeline.study import available_studies, load_study
 
+#: Random study runs and the reference experiments, each against the reference path.
+pytestmark = pytest.mark.slow
+
 STUDIES_DIR = Path(__file__).resolve().parents[1] / "studies"
 
 #: The reference path at the gate's tolerance.

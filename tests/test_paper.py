@@ -15,6 +15,8 @@ from pipeline.model.parameters import build_params
 from pipeline.report.paper_figures import PAPER_FIGURES
 from pipeline.report.paper_tables import TABLE_METRICS, format_cell
 
+pytestmark = pytest.mark.slow  # six real runs of the paper study and its figures
+
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 

@@ -451,6 +451,7 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
     assert reader.metadata is not None and reader.metadata.title == "Study report: fixture"
 
 
+@pytest.mark.slow  # builds a whole report
 def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
     """7 frequencies × 3 WOBs × 3 gains, no named maps: every pair of the 3 numeric axes is
     mapped (3 × 4 = 12 maps, 3 sweeps). Over (WOB, k_p) the 7 frequencies exceed
@@ -528,6 +529,7 @@ def test_robust_colour_range_ignores_a_few_outliers() -> None:
     assert robust_range(np.linspace(0.0, 1.0, 50))[:2] == (0.0, 1.0)
 
 
+@pytest.mark.slow  # builds a whole report
 def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -597,6 +599,7 @@ def test_log_spacing_detection() -> None:
     assert not is_log_spaced([1.0, 10.0])
 
 
+@pytest.mark.slow  # builds a whole report
 def test_report_of_frame_with_only_failed_runs(tmp_path: Path) -> None:
     """A study whose every run failed still reports: no figure, the failed table lists all 20."""
     directory = make_study(tmp_path, "allfail", timeseries=False)

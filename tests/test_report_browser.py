@@ -22,6 +22,8 @@ from PIL import Image
 from pipeline.report import build_report
 from tests.test_report import make_study
 
+pytestmark = pytest.mark.slow  # a real study, a browser and the PDF tools
+
 CHROMIUM = next(
     (p for p in (shutil.which("chromium"), shutil.which("chromium-browser")) if p), None
 )

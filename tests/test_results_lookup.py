@@ -41,6 +41,7 @@ def test_missing_results_give_the_same_error(
         assert "studies with results: looked" in report[1]
 
 
+@pytest.mark.slow  # builds a whole report
 def test_name_and_directory_reach_the_same_results(
     results: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -163,6 +163,7 @@ def test_interrupt_keeps_finished_runs(tmp_path: Path) -> None:
     assert completed_run_ids(tmp_path / "fake") == {r.run_id for r in spec.runs[:2]}
 
 
+@pytest.mark.slow
 def test_two_loky_workers_match_one(tmp_path: Path) -> None:
     """40 runs on 2 loky workers (14 chunks of <= 3) give the same summary as on 1 job."""
     spec = make_spec([100.0 + i for i in range(40)])

@@ -12,6 +12,8 @@ from pipeline.execution.runner import run_study
 from pipeline.storage import read_manifest, read_summary, read_timeseries
 from tests._fakes import fake_simulate, make_spec
 
+pytestmark = pytest.mark.slow  # starts dask clusters
+
 distributed = pytest.importorskip("distributed")
 
 
