@@ -171,3 +171,18 @@ def test_a_function_across_the_arrows_is_still_refused(tmp_path: Path) -> None:
     (found,) = _imports_with_names(module)
     assert found == ("pipeline.metrics", {"REGIMES", "compute_metrics"})
     assert not found[1] <= SHARED_NAMES[("report", "pipeline.metrics")]
+
+
+def test_architecture_doc_names_only_modules_that_exist() -> None:
+    """Every module of docs/architecture.md's one-line map is a file of pipeline/, and every
+    SHARED_NAMES constant appears in its table."""
+    import re
+
+    doc = (PACKAGE.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    listed = re.findall(r"^\| `([\w/]+\.py)` \|", doc, flags=re.MULTILINE)
+    assert len(listed) > 50
+    missing = [name for name in listed if not (PACKAGE / name).is_file()]
+    assert not missing, f"docs/architecture.md lists modules that do not exist: {missing}"
+    for names in SHARED_NAMES.values():
+        for name in names:
+            assert f"`{name}`" in doc, name
