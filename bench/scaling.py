@@ -24,7 +24,7 @@ from numba import njit
 from bench._common import Row, fit_exponent, median_time
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.fast import kernels as kn
-from pipeline.model.fast.driver import pack_system
+from pipeline.model.fast.layout import pack
 from pipeline.model.parameters import build_params
 from pipeline.model.simulate import simulate
 
@@ -42,27 +42,26 @@ SLOW_RUN_S = 3.0
 
 
 @njit
-def _rhs_loop(calls, y, par, sysmat, na, nt, out, work):  # type: ignore[no-untyped-def]
+def _rhs_loop(calls, y, out, par, coef, idx):  # type: ignore[no-untyped-def]
     total = 0.0
     for i in range(calls):
-        y[na] += 1e-9  # a changing state, so nothing is hoisted out of the loop
-        total += kn.rhs(1e-3 * i, y, par, sysmat, na, nt, out, work)
+        y[0] += 1e-9  # a changing state, so nothing is hoisted out of the loop
+        total += kn.rhs(1e-3 * i, y, out, par, coef, idx)
     return total
 
 
 def rhs_time_s(n_elements: int, repeats: int = 5) -> float:
     """Median time of one compiled ``kernels.rhs`` call [s] at a drilling state."""
     ode = DrillStringODE(build_params({"string.n_elements": n_elements}))
-    par, sysmat = pack_system(ode)
-    na, nt = ode.layout.n_axial, ode.layout.n_torsion
+    pk = pack(ode)
     y = ode.initial_state()
-    out, work = np.empty_like(y), np.empty(2 * nt)
-    _rhs_loop(10, y, par, sysmat, na, nt, out, work)
+    out = np.empty_like(y)
+    _rhs_loop(10, y, out, pk.par, pk.coef, pk.idx)
     calls = max(20_000, 2_000_000 // n_elements)
     times = []
     for _ in range(repeats):
         started = time.perf_counter()
-        _rhs_loop(calls, y, par, sysmat, na, nt, out, work)
+        _rhs_loop(calls, y, out, pk.par, pk.coef, pk.idx)
         times.append((time.perf_counter() - started) / calls)
     return statistics.median(times)
 

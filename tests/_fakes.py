@@ -1,8 +1,9 @@
 """A fast, deterministic stand-in for the simulation, and studies built on it.
 
 ``fake_simulate`` behaves by ``rock.wob_kn``: 13 raises ValueError, 66 returns a
-failed status, 77 returns NaN histories, 99 sleeps 0.3 s (to overrun a short
-timeout), 3 raises KeyboardInterrupt; any other value succeeds with
+failed status, 77 fails as the model does on a non-finite state, 99 needs 0.3 s (and,
+as the model does, fails with the time-limit message when its budget is shorter),
+3 raises KeyboardInterrupt; any other value succeeds with
 ``rop_mean_m_h = wob / 10`` and histories of ``simulation.duration_s`` sampled
 every ``simulation.output_dt_s``.
 """
@@ -15,7 +16,7 @@ import numpy as np
 
 from pipeline.execution.point import PointResult
 from pipeline.model.parameters import ModelParams, build_params
-from pipeline.model.result import TIMESERIES_NAMES, SimulationResult
+from pipeline.model.result import TIMESERIES_NAMES, Deadline, SimulationResult
 from pipeline.study.hashing import run_id_for
 from pipeline.study.types import RunSpec, StudySpec
 
@@ -32,18 +33,23 @@ def fake_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> 
         raise ValueError("unlucky 13")
     if wob == 3:
         raise KeyboardInterrupt
+    failure = ""
     if wob == 99:
-        time.sleep(0.3)
+        budget = Deadline(time_limit_s)
+        time.sleep(min(0.3, max(budget.remaining_s(), 0.0)))
+        failure = budget.message if budget.expired() else ""
     dt = params.simulation.output_dt_s
     t = np.arange(round(params.simulation.duration_s / dt) + 1) * dt
     series = {name: np.sin(t * (i + 1)) * wob for i, name in enumerate(TIMESERIES_NAMES)}
     series["t_s"] = t
     if wob == 77:
-        series["bit_rpm"] = series["bit_rpm"] * np.nan
+        failure = "non-finite state"
     if wob == 66:
+        failure = "solver diverged"
+    if failure:
         nan = float("nan")
         return _result(
-            "failed", "solver diverged", {"rop_mean_m_h": nan, "regime": None}, series, params, 5, 7
+            "failed", failure, {"rop_mean_m_h": nan, "regime": None}, series, params, 5, 7
         )
     metrics = {
         "rop_mean_m_h": wob / 10,

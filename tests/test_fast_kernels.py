@@ -1,6 +1,6 @@
-"""Compiled kernels (pipeline.model.fast): closed-form checks of both integrators, then the
-right-hand side, time derivative and shifted solves against the reference model, the
-method choice and the failure statuses.
+"""Compiled kernels (pipeline.model.fast): closed-form checks of every compiled integrator,
+then the right-hand side, history samples, time derivative and shifted solves against the
+reference model, the method registry and choice, and the failure statuses.
 
 Closed-form problem: the model itself made linear, with no bit torque (``a4 = a5 = 0``) and
 the linear ROP law while the bit turns forwards, so ``ẏ = J y + c0 + c1 t + c2 sin(ω t)``
@@ -12,6 +12,7 @@ reference right-hand side. Its solution is ``expm(B t) z0`` for the augmented st
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,10 +22,11 @@ import scipy.linalg
 from pipeline.errors import SimulationError
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.fast import choose_method, driver, stiffness_ratio
-from pipeline.model.fast import integrators as ig
 from pipeline.model.fast import kernels as kn
-from pipeline.model.fast.driver import pack_system
+from pipeline.model.fast import layout as lo
+from pipeline.model.methods import FAST_METHODS, INTEGRATORS
 from pipeline.model.parameters import build_params
+from pipeline.model.result import TIMESERIES_NAMES
 from pipeline.model.simulate import simulate
 from tests._states import drilling_state
 
@@ -56,15 +58,20 @@ SAMPLE_TIMES = np.r_[np.arange(28) * 0.0737, DURATION_S]
 FIXED_STEPS = (100, 200, 400, 800)
 
 
+#: The compiled methods, by kernel family, with their registered order.
+COMPILED = [name for name in FAST_METHODS if name != "fast"]
+
+
 @dataclass(frozen=True)
 class LinearProblem:
     ode: DrillStringODE
-    par: np.ndarray
-    sysmat: np.ndarray
+    packed: lo.Packed
     jac: np.ndarray  #: (n, n) the exact, constant Jacobian
     exact: np.ndarray  #: (n, samples) the closed-form states at ``times``
+    exact_out: np.ndarray  #: (outputs, samples) the reported histories of those states
     times: np.ndarray
     scale: np.ndarray  #: (n,) per-component error scale
+    out_scale: np.ndarray  #: (outputs,) per-history error scale
     forcing: tuple[np.ndarray, np.ndarray, np.ndarray]  #: c0, c1, c2
 
     def error(self, y: np.ndarray, column: int) -> float:
@@ -89,9 +96,13 @@ def _linear_problem(overrides: dict[str, object], times: np.ndarray) -> LinearPr
     big[n + 2, n + 3], big[n + 3, n + 2] = omega, -omega
     z0 = np.r_[y0, 1.0, 0.0, 0.0, 1.0]
     exact = np.array([(scipy.linalg.expm(big * t) @ z0)[:n] for t in times]).T
-    par, sysmat = pack_system(ode)
+    series = ode.outputs(times, exact)
+    exact_out = np.array([series[name] for name in TIMESERIES_NAMES])
     scale = np.max(np.abs(exact), axis=1) + 1e-3
-    return LinearProblem(ode, par, sysmat, jac, exact, times, scale, (c0, c1, c2))
+    out_scale = np.max(np.abs(exact_out), axis=1) + 1e-3
+    return LinearProblem(
+        ode, lo.pack(ode), jac, exact, exact_out, times, scale, out_scale, (c0, c1, c2)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -107,84 +118,57 @@ def _integrate(
     rtol: float = 1e6,
     atol: float = 1e6,
 ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
-    """Run a kernel over ``prob.times``: ``(status, final y, samples (n, m), counters)``.
+    """Run a compiled method over ``prob.times``: ``(status, final y, histories, counters)``.
 
     ``steps > 0`` forces ``steps`` equal steps (one per call, the step size reset before
     each, tolerances so loose that every step is accepted); else adaptive from h = 1e-3 s.
     """
-    lay = prob.ode.layout
-    na, nt = lay.n_axial, lay.n_torsion
+    pk = prob.packed
+    kernel, extra = driver.kernel_of(INTEGRATORS[method])
     y = prob.ode.initial_state()
-    n = y.size
     t_out, t_end = prob.times, float(prob.times[-1])
-    work = np.empty(2 * nt)
-    counters = np.zeros(5, dtype=np.int64)
-    y_out = np.full((n, t_out.size), np.nan)
-    y_out[:, 0] = y
-    f0 = np.empty(n)
-    kn.rhs(0.0, y, prob.par, prob.sysmat, na, nt, f0, work)
+    counters = np.zeros(lo.N_COUNTERS, dtype=np.int64)
+    out = np.full((lo.N_OUTPUTS, t_out.size), np.nan)
+    f = np.empty(y.size)
+    kn.rhs(0.0, y, f, pk.par, pk.coef, pk.idx)
+    kn.sample(0.0, y, pk.par, pk.coef, pk.idx, out, 0)
     h = t_end / steps if steps else 1e-3
-    state = np.array([0.0, t_end, h, 1.0])
-    stages = np.empty((7, n))
-    stages[0] = f0
-    status = ig.STATUS_RUNNING
+    state = np.zeros(lo.STATE_SLOTS)
+    state[lo.T_END], state[lo.H], state[lo.NEXT_SAMPLE], state[lo.ERR_OLD] = t_end, h, 1, 1e-4
+    status = lo.STATUS_RUNNING
     for _ in range(steps + 5 if steps else 1):
         if steps:
-            state[2] = h
+            state[lo.H] = h
         chunk = 1 if steps else 10**6
-        if method == "rk":
-            status = ig.dopri5(
-                state,
-                y,
-                stages,
-                t_out,
-                y_out,
-                prob.par,
-                prob.sysmat,
-                na,
-                nt,
-                rtol,
-                atol,
-                chunk,
-                counters,
-                work,
-            )
-        else:
-            status = ig.rosenbrock(
-                state,
-                y,
-                f0,
-                t_out,
-                y_out,
-                prob.par,
-                prob.sysmat,
-                na,
-                nt,
-                rtol,
-                atol,
-                chunk,
-                counters,
-                work,
-            )
-        if status != ig.STATUS_RUNNING:
+        status = kernel(
+            state,
+            y,
+            f,
+            t_out,
+            out,
+            pk.sampled,
+            pk.par,
+            pk.coef,
+            pk.idx,
+            rtol,
+            atol,
+            chunk,
+            counters,
+            *extra,
+        )
+        if status != lo.STATUS_RUNNING:
             break
-    return status, y, y_out, counters
+    return status, y, out, counters
 
 
-def _dense_error(prob: LinearProblem, y_out: np.ndarray) -> float:
-    """Largest scaled error over the samples strictly inside (0, t_end)."""
+def _dense_error(prob: LinearProblem, out: np.ndarray) -> float:
+    """Largest scaled error of the histories over the samples strictly inside (0, t_end)."""
     inner = slice(1, prob.times.size - 1)
-    return float(np.max(np.abs(y_out[:, inner] - prob.exact[:, inner]) / prob.scale[:, None]))
+    return float(np.max(np.abs(out[:, inner] - prob.exact_out[:, inner]) / prob.out_scale[:, None]))
 
 
 def _slope(x: list[float], y: list[float]) -> float:
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
-
-
-def _kernel_arrays(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
-    par, sysmat = pack_system(ode)
-    lay = ode.layout
-    return par, sysmat, lay.n_axial, lay.n_torsion, np.empty(2 * lay.n_torsion)
 
 
 # ------------------------------------------------------------------ closed-form integrator tests
@@ -204,46 +188,52 @@ def test_linear_problem_is_the_model(linear: LinearProblem) -> None:
     assert np.min(linear.exact[ode.layout.twist_rate]) > 7.0
 
 
-@pytest.mark.parametrize(("method", "order", "slack"), [("rk", 5, 0.5), ("rosenbrock", 3, 0.3)])
-def test_fixed_step_order(linear: LinearProblem, method: str, order: int, slack: float) -> None:
-    """Fixed steps h = 2 s / {100, 200, 400, 800}: the global error at t = 2 s falls like h^p,
-    log–log slope p = 5 ± 0.5 for DOPRI5 and 3 ± 0.3 for ROS34PW2 (measured 4.89, 2.97)."""
+@pytest.mark.parametrize("method", COMPILED)
+def test_fixed_step_order(linear: LinearProblem, method: str) -> None:
+    """Fixed steps h = 2 s / {100, 200, 400, 800}: the global error at t = 2 s falls like h^p
+    with p the registered order ± 10 %: 5 for DOPRI5, 4 for RODAS4, 3 for ROS34PW2."""
+    order = INTEGRATORS[method].order
     errors = []
     for n in FIXED_STEPS:
         status, y, _, counters = _integrate(linear, method, steps=n)
-        assert status == ig.STATUS_DONE
-        assert counters[ig.REJECTED] == 0
-        assert n <= counters[ig.STEPS] <= n + 1  # + 1: a round-off remainder at the end
+        assert status == lo.STATUS_DONE
+        assert counters[lo.REJECTED] == 0
+        assert n <= counters[lo.STEPS] <= n + 1  # + 1: a round-off remainder at the end
         errors.append(linear.error(y, -1))
     fitted = _slope([1.0 / n for n in FIXED_STEPS], errors)
-    assert abs(fitted - order) < slack, (errors, fitted)
+    assert abs(fitted - order) < 0.1 * order, (errors, fitted)
 
 
-@pytest.mark.parametrize(("method", "low", "high"), [("rk", 4.0, 5.5), ("rosenbrock", 2.7, 3.3)])
-def test_dense_output_order(linear: LinearProblem, method: str, low: float, high: float) -> None:
-    """Samples between steps (every 0.0737 s) at fixed h = 2 s / {100 … 800}: the largest
-    error against the closed form falls like h^p, p in [4, 5.5] for the DOPRI5 interpolant
-    (order 4, measured 5.1: the step error dominates) and in [2.7, 3.3] for the cubic
-    Hermite interpolant of ROS34PW2 (measured 2.94); the sample at t = 2 s is the final state."""
+@pytest.mark.parametrize("method", COMPILED)
+def test_dense_output_order(linear: LinearProblem, method: str) -> None:
+    """Histories sampled between steps (every 0.0737 s) at fixed h = 2 s / {100 … 800}: the
+    largest error of every reported history against the closed form (``outputs`` of the
+    exact states) falls like h^p, p at least the interpolant's registered order − 0.3 and
+    at most the method's order + 0.5 (DOPRI5's order-4 extension, the Rosenbrock methods'
+    cubic Hermite); the sample at t = 2 s is that of the final state."""
+    info = INTEGRATORS[method]
     errors = []
     for n in FIXED_STEPS:
-        _, y, y_out, _ = _integrate(linear, method, steps=n)
-        np.testing.assert_allclose(y_out[:, -1], y, rtol=1e-12, atol=1e-14)
-        errors.append(_dense_error(linear, y_out))
+        _, y, out, _ = _integrate(linear, method, steps=n)
+        last = np.empty((lo.N_OUTPUTS, 1))
+        pk = linear.packed
+        kn.sample(float(linear.times[-1]), y, pk.par, pk.coef, pk.idx, last, 0)
+        np.testing.assert_allclose(out[:, -1], last[:, 0], rtol=1e-12, atol=1e-14)
+        errors.append(_dense_error(linear, out))
     fitted = _slope([1.0 / n for n in FIXED_STEPS], errors)
-    assert low < fitted < high, (errors, fitted)
+    assert info.dense_order - 0.3 < fitted < info.order + 0.5, (errors, fitted)
 
 
-@pytest.mark.parametrize("method", ["rk", "rosenbrock"])
+@pytest.mark.parametrize("method", COMPILED)
 def test_adaptive_error_proportional_to_tolerance(linear: LinearProblem, method: str) -> None:
-    """Adaptive runs at rtol = 1e-6, 1e-8, 1e-10 (atol = rtol / 100): the error at the
-    samples between steps is below 100 × rtol (measured 18–25 ×: the global error of a
-    local-error control) and falls like rtol^q, q in [0.8, 1.25] (measured ≈ 1.0 for both)."""
+    """Adaptive runs at rtol = 1e-6, 1e-8, 1e-10 (atol = rtol / 100): the error of the
+    histories sampled between steps is below 100 × rtol (the global error of a local-error
+    control) and falls like rtol^q, q in [0.8, 1.25]."""
     tolerances = [1e-6, 1e-8, 1e-10]
     errors = []
     for tol in tolerances:
         status, _, y_out, _ = _integrate(linear, method, rtol=tol, atol=tol / 100)
-        assert status == ig.STATUS_DONE
+        assert status == lo.STATUS_DONE
         errors.append(_dense_error(linear, y_out))
         assert errors[-1] < 100 * tol, (tol, errors[-1])
     assert 0.8 < _slope(tolerances, errors) < 1.25, errors
@@ -252,15 +242,17 @@ def test_adaptive_error_proportional_to_tolerance(linear: LinearProblem, method:
 def test_rosenbrock_stable_where_dopri5_is_not() -> None:
     """Stiff linear model (stiffness damping ζ = 0.02, 30 elements, eigenvalues down to
     ≈ −670 /s), 100 fixed steps of 0.01 s to t = 1 s (h |λ|max ≈ 6.7, beyond DOPRI5's
-    stability limit ≈ 3.3): ROS34PW2 (L-stable) ends within 1e-4 of the closed form (measured 7e-6),
-    DOPRI5 blows up (error > 1e3, or a failure status)."""
+    stability limit ≈ 3.3): RODAS4 and ROS34PW2 (L-stable) end within 1e-4 of the closed
+    form, DOPRI5 blows up (error > 1e3, or a failure status)."""
     prob = _linear_problem(STIFF, np.array([0.0, 1.0]))
     assert np.min(np.linalg.eigvals(prob.jac).real) < -600.0
-    status, y, _, _ = _integrate(prob, "rosenbrock", steps=100)
-    assert status == ig.STATUS_DONE
-    assert prob.error(y, -1) < 1e-4
-    status, y, _, _ = _integrate(prob, "rk", steps=100)
-    assert status != ig.STATUS_DONE or not prob.error(y, -1) <= 1e3
+    for method in ("fast-rosenbrock", "fast-ros34pw2"):
+        assert INTEGRATORS[method].l_stable
+        status, y, _, _ = _integrate(prob, method, steps=100)
+        assert status == lo.STATUS_DONE
+        assert prob.error(y, -1) < 1e-4, method
+    status, y, _, _ = _integrate(prob, "fast-rk", steps=100)
+    assert status != lo.STATUS_DONE or not prob.error(y, -1) <= 1e3
 
 
 # ---------------------------------------------------------------- kernels vs the reference model
@@ -292,14 +284,14 @@ def test_rhs_matches_reference(
         }
     )
     ode = DrillStringODE(params)
-    par, sysmat, na, nt, work = _kernel_arrays(ode)
+    pk = lo.pack(ode)
     lay = ode.layout
     blocks = [lay.axial, lay.twist, lay.axial_rate, lay.twist_rate, slice(lay.penetration, None)]
     for seed, bit in [(0, None), (1, None), (2, -3.0), (3, 0.0), (4, 0.1)]:
         y = drilling_state(ode, seed, bit)
         t = 1.3 + 2.1 * seed
         out = np.empty(lay.size)
-        wob = kn.rhs(t, y, par, sysmat, na, nt, out, work)
+        wob = kn.rhs(t, y, out, pk.par, pk.coef, pk.idx)
         expected = ode.rhs(t, y)
         for block in blocks:
             size = np.max(np.abs(expected[block]))
@@ -308,6 +300,33 @@ def test_rhs_matches_reference(
             assert out[lay.penetration] == 0.0
         wob_ref = float(ode.wob_n(y, ode.axial_acceleration(t, y)))
         assert wob == pytest.approx(wob_ref, rel=1e-13)
+        assert kn.wob_at(t, y, pk.par, pk.coef, pk.idx) == pytest.approx(wob_ref, rel=1e-13)
+
+
+@pytest.mark.parametrize("n_elements", [1, 2, 7, 30])
+@pytest.mark.parametrize("rop_law", ["linear", "regularized"])
+def test_sample_matches_reference_outputs(rop_law: str, n_elements: int) -> None:
+    """``kernels.sample`` writes every reported history of ``DrillStringODE.outputs`` (relative
+    1e-12 of each history's size) at random drilling states and a backward-turning bit,
+    reading only ``layout.sampled_components`` (the other components set to NaN), and the
+    rhs equals the reference on the coarsest meshes too (1 and 2 elements)."""
+    params = build_params({**LOADED, "rock.rop_law": rop_law, "string.n_elements": n_elements})
+    ode = DrillStringODE(params)
+    pk = lo.pack(ode)
+    for seed, bit in [(0, None), (1, None), (2, -3.0)]:
+        y = drilling_state(ode, seed, bit)
+        t = 0.4 + seed
+        partial = np.full_like(y, np.nan)
+        partial[pk.sampled] = y[pk.sampled]
+        out = np.empty((lo.N_OUTPUTS, 1))
+        kn.sample(t, partial, pk.par, pk.coef, pk.idx, out, 0)
+        expected = ode.outputs(np.array([t]), y[:, None])
+        for row, name in enumerate(TIMESERIES_NAMES):
+            size = abs(float(expected[name][0])) + 1e-300
+            assert abs(out[row, 0] - expected[name][0]) <= 1e-12 * max(size, 1e-6), name
+        f = np.empty(y.size)
+        kn.rhs(t, y, f, pk.par, pk.coef, pk.idx)
+        np.testing.assert_allclose(f, ode.rhs(t, y), rtol=1e-11, atol=1e-11 * np.abs(f).max())
 
 
 @pytest.mark.parametrize("n_elements", [7, 30])
@@ -321,7 +340,8 @@ def test_time_derivative_matches_finite_differences(rop_law: str, n_elements: in
     the top excitation barely reaches the bit: ∂ROP/∂t ≈ 1e-22 there, ≈ 1e-8 at 7)."""
     params = build_params({**LOADED, "rock.rop_law": rop_law, "string.n_elements": n_elements})
     ode = DrillStringODE(params)
-    par, sysmat, na, nt, work = _kernel_arrays(ode)
+    pk = lo.pack(ode)
+    par, coef, idx = pk.par, pk.coef, pk.idx
     lay = ode.layout
     n = lay.size
     delta = 1e-2
@@ -329,14 +349,14 @@ def test_time_derivative_matches_finite_differences(rop_law: str, n_elements: in
         y = drilling_state(ode, seed)
         t = 3.7 + seed
         f_t = np.empty(n)
-        wob = kn.rhs(t, y, par, sysmat, na, nt, np.empty(n), work)
-        sens = np.array(kn.bit_sensitivities(y, wob, par, na, nt))
-        kn.time_derivative(t, par, sysmat, na, nt, sens, f_t, work)
+        wob = kn.rhs(t, y, np.empty(n), par, coef, idx)
+        sens = np.array(kn.bit_sensitivities(y, wob, par, idx))
+        kn.time_derivative(t, sens, par, coef, idx, f_t)
         f = {0: np.empty(n)}
-        kn.rhs(t, y, par, sysmat, na, nt, f[0], work)
+        kn.rhs(t, y, f[0], par, coef, idx)
         for k in (-2, -1, 1, 2):
             f[k] = np.empty(n)
-            kn.rhs(t + k * delta, y, par, sysmat, na, nt, f[k], work)
+            kn.rhs(t + k * delta, y, f[k], par, coef, idx)
         fd = (f[-2] - 8 * f[-1] + 8 * f[1] - f[2]) / (12 * delta)
         assert np.all(f_t[: lay.axial_rate.start] == 0.0)
         for block in (lay.axial_rate, lay.twist_rate, slice(lay.penetration, None)):
@@ -355,6 +375,7 @@ def test_time_derivative_matches_finite_differences(rop_law: str, n_elements: in
         ("consistent", "stiffness", "regularized", 7),
         ("consistent", "rayleigh", "linear", 30),
         ("lumped", "stiffness", "linear", 30),
+        ("consistent", "rayleigh", "linear", 1),
     ],
 )
 def test_solve_shifted_matches_dense_solve(
@@ -375,19 +396,18 @@ def test_solve_shifted_matches_dense_solve(
         }
     )
     ode = DrillStringODE(params)
-    par, sysmat, na, nt, work = _kernel_arrays(ode)
+    pk = lo.pack(ode)
     n = ode.layout.size
     y = drilling_state(ode, 5)
     t = 2.9
     f = np.empty(n)
-    wob = kn.rhs(t, y, par, sysmat, na, nt, f, work)
-    sens = np.array(kn.bit_sensitivities(y, wob, par, na, nt))
-    fac = np.empty((6, nt))
-    kn.shifted_factor(sysmat, s, par[kn.PAR_KD], 0.0, 0.0, fac, 0, na)
-    kn.shifted_factor(sysmat[kn.TORSION :], s, par[kn.PAR_KP], sens[0], par[kn.PAR_KI], fac, 3, nt)
+    wob = kn.rhs(t, y, f, pk.par, pk.coef, pk.idx)
+    sens = np.array(kn.bit_sensitivities(y, wob, pk.par, pk.idx))
+    fac = np.empty((ode.layout.n_torsion, lo.N_SHIFTED))
+    kn.shifted_factor(s, sens[0], pk.par, pk.coef, pk.idx, fac)
     b = np.random.default_rng(11).normal(size=n)
     x = np.empty(n)
-    kn.solve_shifted(b, x, s, par, sysmat, na, nt, sens, fac, work)
+    kn.solve_shifted(b, x, s, sens, pk.par, pk.coef, pk.idx, fac)
     expected = np.linalg.solve(np.eye(n) - s * ode.jacobian(t, y).toarray(), b)
     assert np.max(np.abs(x - expected)) <= 1e-10 * np.max(np.abs(expected))
 
@@ -442,13 +462,37 @@ def test_divergence_is_a_failed_result(method: str) -> None:
 
 @pytest.mark.parametrize("method", ["fast-rk", "fast-rosenbrock"])
 def test_time_limit_is_a_timeout_message(monkeypatch: pytest.MonkeyPatch, method: str) -> None:
-    """With the budget checked every 10 steps, a 1e-9 s wall-time limit ends the run as failed
-    with ``TimeoutError: run exceeded its 1e-09 s wall-time limit``."""
-    monkeypatch.setattr(driver, "CHUNK_STEPS", 10)
+    """With a first call of 10 steps, a 1e-9 s wall-time limit ends the run as failed with
+    ``TimeoutError: run exceeded its 1e-09 s wall-time limit`` after those 10 steps, and
+    the result keeps the histories sampled until then."""
+    monkeypatch.setattr(driver, "FIRST_CHUNK_STEPS", 10)
     result = simulate(build_params({"simulation.method": method}), throw=False, time_limit_s=1e-9)
     assert result.status == "failed"
     assert result.message == "TimeoutError: run exceeded its 1e-09 s wall-time limit"
-    assert 0 < result.n_steps <= 10
+    assert result.n_steps == 10
+    t_s = result.timeseries["t_s"]
+    assert t_s.size > 1 and set(result.timeseries) == set(TIMESERIES_NAMES)
+    assert all(values.size == t_s.size for values in result.timeseries.values())
+
+
+@pytest.mark.slow
+def test_time_limit_is_enforced_within_a_second() -> None:
+    """A fine-mesh run that needs far longer (400 elements, 10⁴ s of drilling on DOPRI5)
+    with a 1.5-s limit fails as timed out within 1.5 s + 1 s of wall time."""
+    params = build_params(
+        {
+            "string.n_elements": 400,
+            "simulation.duration_s": 10_000.0,
+            "simulation.method": "fast-rk",
+            "simulation.output_dt_s": 1.0,
+        }
+    )
+    simulate(build_params({"simulation.duration_s": 0.1, "simulation.method": "fast-rk"}))
+    started = time.perf_counter()
+    result = simulate(params, throw=False, time_limit_s=1.5)
+    elapsed = time.perf_counter() - started
+    assert result.message.startswith("TimeoutError")
+    assert 1.5 <= elapsed < 2.5
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
@@ -469,56 +513,69 @@ def test_non_finite_start_fails_instead_of_hanging(method: str) -> None:
     assert result.message == "non-finite state"
 
 
-@pytest.mark.parametrize("method", ["rk", "rosenbrock"])
+@pytest.mark.parametrize("method", COMPILED)
 def test_nan_state_stops_with_a_failure_status(linear: LinearProblem, method: str) -> None:
-    """A NaN in the state mid-run: every step is rejected and the kernel returns a failure
-    status (step size below round-off or non-finite) within 200 steps, not ``running``."""
+    """A NaN in the state mid-run: every step is rejected and the kernel returns the
+    non-finite status within 200 steps, not ``running``; no step is accepted."""
+    pk = linear.packed
     lay = linear.ode.layout
-    na, nt = lay.n_axial, lay.n_torsion
     y = linear.ode.initial_state()
     y[lay.twist_rate.start + 2] = np.nan
-    n = y.size
-    work, counters = np.empty(2 * nt), np.zeros(5, dtype=np.int64)
+    counters = np.zeros(lo.N_COUNTERS, dtype=np.int64)
     t_out = np.array([0.0, 1.0])
-    y_out = np.empty((n, 2))
-    f0 = np.empty(n)
-    kn.rhs(0.0, y, linear.par, linear.sysmat, na, nt, f0, work)
-    state = np.array([0.0, 1.0, 0.01, 1.0])
-    if method == "rk":
-        stages = np.empty((7, n))
-        stages[0] = f0
-        status = ig.dopri5(
-            state,
-            y,
-            stages,
-            t_out,
-            y_out,
-            linear.par,
-            linear.sysmat,
-            na,
-            nt,
-            1e-6,
-            1e-8,
-            200,
-            counters,
-            work,
-        )
-    else:
-        status = ig.rosenbrock(
-            state,
-            y,
-            f0,
-            t_out,
-            y_out,
-            linear.par,
-            linear.sysmat,
-            na,
-            nt,
-            1e-6,
-            1e-8,
-            200,
-            counters,
-            work,
-        )
-    assert status in (ig.STATUS_STEP_TOO_SMALL, ig.STATUS_NONFINITE)
-    assert counters[ig.STEPS] == 0 and counters[ig.REJECTED] > 0
+    out = np.empty((lo.N_OUTPUTS, 2))
+    f = np.empty(y.size)
+    kn.rhs(0.0, y, f, pk.par, pk.coef, pk.idx)
+    state = np.zeros(lo.STATE_SLOTS)
+    state[lo.T_END], state[lo.H], state[lo.NEXT_SAMPLE], state[lo.ERR_OLD] = 1.0, 0.01, 1, 1e-4
+    kernel, extra = driver.kernel_of(INTEGRATORS[method])
+    status = kernel(
+        state,
+        y,
+        f,
+        t_out,
+        out,
+        pk.sampled,
+        pk.par,
+        pk.coef,
+        pk.idx,
+        1e-6,
+        1e-8,
+        200,
+        counters,
+        *extra,
+    )
+    assert status == lo.STATUS_NONFINITE
+    assert counters[lo.STEPS] == 0 and counters[lo.REJECTED] > 0
+
+
+def test_registry_and_layout() -> None:
+    """Every compiled row of the registry has a kernel (and a tableau when it names one)
+    and is a ``simulation.method`` choice; the history rows of the layout are the model's
+    history names, in order; the state slots of ``pack`` are the model's ``StateLayout``."""
+    for name in COMPILED:
+        kernel, _ = driver.kernel_of(INTEGRATORS[name])
+        assert callable(kernel)
+    rows = [
+        lo.OUT_T,
+        lo.OUT_TOP_RPM,
+        lo.OUT_BIT_RPM,
+        lo.OUT_TOP_ANGLE,
+        lo.OUT_BIT_ANGLE,
+        lo.OUT_TOP_TORQUE,
+        lo.OUT_TOB,
+        lo.OUT_WOB,
+        lo.OUT_HOOK,
+        lo.OUT_ROP,
+        lo.OUT_PENETRATION,
+    ]
+    assert rows == list(range(len(TIMESERIES_NAMES))) == list(range(lo.N_OUTPUTS))
+    ode = DrillStringODE(build_params({"string.n_elements": 5}))
+    idx, lay = lo.pack(ode).idx, ode.layout
+    assert (idx[lo.AXIAL], idx[lo.TWIST], idx[lo.AXIAL_RATE], idx[lo.TWIST_RATE]) == (
+        lay.axial.start,
+        lay.twist.start,
+        lay.axial_rate.start,
+        lay.twist_rate.start,
+    )
+    assert (idx[lo.PENETRATION], idx[lo.STATE_SIZE]) == (lay.penetration, lay.size)

@@ -60,15 +60,16 @@ def test_ok_study_stores_rows_timeseries_manifest(tmp_path: Path) -> None:
 
 
 def test_failures_are_rows_and_exit_status_is_1(tmp_path: Path) -> None:
-    """Exception, failed status, NaN histories and timeout each give a failed row; exit 1."""
+    """Exception, failed status, non-finite state and timeout each give a failed row with the
+    simulation's own message; exit 1."""
     spec = make_spec([100.0, 13.0, 66.0, 77.0, 99.0])
     outcome = _run(spec, tmp_path, run_timeout_s=0.1)
     assert (outcome.ok, outcome.failed, outcome.exit_status) == (1, 4, 1)
     summary = read_summary(tmp_path / "fake").set_index("rock.wob_kn")
     assert summary.loc[13.0, "error"] == "ValueError: unlucky 13"
     assert summary.loc[66.0, "error"] == "solver diverged"
-    assert summary.loc[77.0, "error"] == "non-finite values in time series 'bit_rpm'"
-    assert summary.loc[99.0, "error"] == "TimeoutError: run exceeded 0.1 s"
+    assert summary.loc[77.0, "error"] == "non-finite state"
+    assert summary.loc[99.0, "error"] == "TimeoutError: run exceeded its 0.1 s wall-time limit"
     assert (summary.loc[[13.0, 66.0, 77.0, 99.0], "status"] == "failed").all()
     assert summary.loc[[13.0, 66.0, 77.0, 99.0], "rop_mean_m_h"].isna().all()
     assert summary.loc[100.0, "status"] == "ok"

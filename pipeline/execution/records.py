@@ -84,10 +84,10 @@ def _ordered_metrics(metrics: Mapping[str, Any]) -> dict[str, float | str | None
 
 
 def _non_finite(result: PointResult) -> str:
-    """Why an ok result cannot be trusted ("" if it can): NaN/inf histories, infinite metrics."""
-    for name, values in result.timeseries.items():
-        if not np.all(np.isfinite(np.asarray(values, dtype=float))):
-            return f"non-finite values in time series {name!r}"
+    """Why an ok result's metrics cannot be trusted ("" if they can): an infinite metric.
+
+    (Non-finite states and the time limit are the model's to detect: it fails the run.)
+    """
     for name, value in result.metrics.items():
         if isinstance(value, float | np.floating) and math.isinf(value):
             return f"non-finite metric {name!r} = {value}"
@@ -119,16 +119,16 @@ def run_one(
 ) -> RunRecord:
     """Simulate one run and record it; never raises (except KeyboardInterrupt).
 
-    An exception, a solver failure, non-finite histories or metrics, and a run that
-    took longer than ``time_limit_s`` [s] all give a ``failed`` record whose
-    ``error`` says why (``"TimeoutError: run exceeded 600 s"``, ``"ValueError: ..."``).
+    An exception, a failed simulation (its own message: solver failure, non-finite
+    state, time limit) and an infinite metric give a ``failed`` record whose ``error``
+    says why. An ok simulation is never failed afterwards for the time its metrics took.
 
     Parameters
     ----------
     run
         The run to simulate.
     time_limit_s
-        Wall-clock budget passed to ``simulate`` (which stops itself) and checked after.
+        Wall-clock budget [s] passed to ``simulate``, which enforces it.
     simulate
         A :class:`SimulateFn`; default the real model.
     keep_timeseries, timeseries_dt_s
@@ -143,10 +143,6 @@ def run_one(
         if result.status != "ok":
             message = str(result.message) or f"solver status {result.status!r}"
             return _failed(run, message, elapsed_s, n_steps, n_rhs)
-        if time_limit_s is not None and elapsed_s > time_limit_s:
-            return _failed(
-                run, f"TimeoutError: run exceeded {time_limit_s:g} s", elapsed_s, n_steps, n_rhs
-            )
         problem = _non_finite(result)
         if problem:
             return _failed(run, problem, elapsed_s, n_steps, n_rhs)

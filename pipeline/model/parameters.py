@@ -16,15 +16,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from pipeline.errors import ParameterError
+from pipeline.model.methods import FAST_METHODS, SCIPY_METHODS
 
 #: Bumped whenever a change alters simulated numbers; part of every run id.
 MODEL_VERSION = "1"
 
 RPM_TO_RAD_S = math.pi / 30.0
 
-#: Integrators of ``simulation.method``: the fast kernels and scipy's reference ones.
-FAST_METHODS = ("fast", "fast-rk", "fast-rosenbrock")
-SCIPY_METHODS = ("BDF", "LSODA", "Radau", "RK45", "DOP853")
 
 CHOICES: dict[str, tuple[str, ...]] = {
     "string.mass_matrix": ("consistent", "lumped"),
@@ -207,7 +205,7 @@ class SimulationParams:
     duration_s: float = 100.0
     output_dt_s: float = 0.01
     initial_rpm: float = 70.0  #: every node's initial rotary speed [RPM]
-    method: str = "default"  #: default | fast | fast-rk | fast-rosenbrock | a scipy method
+    method: str = "default"  #: default, fast or a name of ``methods.INTEGRATORS``
     rtol: float = 1e-6
     atol: float = 1e-8
     divergence_rpm: float = 5_000.0  #: a bit or top speed beyond this ends the run as failed

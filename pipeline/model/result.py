@@ -1,8 +1,14 @@
-"""The outcome of one time integration: sampled histories plus solver status."""
+"""The outcome of one time integration: sampled histories plus solver status.
+
+The helpers every integration path shares live here too, so each failure is
+detected once, by the path that meets it, and worded once: the output times,
+the wall-clock budget (:class:`Deadline`) and the failed result.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -46,3 +52,59 @@ class SimulationResult:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+
+def output_times(params: ModelParams) -> np.ndarray:
+    """Sample times ``0, dt, 2 dt, …`` up to the duration (included when it lands on the grid)."""
+    sim = params.simulation
+    count = int(np.floor(sim.duration_s / sim.output_dt_s + 1e-9)) + 1
+    return np.arange(count) * sim.output_dt_s
+
+
+@dataclass(frozen=True)
+class Deadline:
+    """A run's wall-clock budget, started when the run starts; ``limit_s = None``: none."""
+
+    limit_s: float | None
+    started: float = field(default_factory=time.perf_counter)
+
+    def elapsed_s(self) -> float:
+        return time.perf_counter() - self.started
+
+    def remaining_s(self) -> float:
+        """Seconds left (infinite without a limit)."""
+        return np.inf if self.limit_s is None else self.limit_s - self.elapsed_s()
+
+    def expired(self) -> bool:
+        return self.remaining_s() < 0.0
+
+    @property
+    def message(self) -> str:
+        """How a run that ran out of time fails (the one wording, whichever path met it)."""
+        return f"TimeoutError: run exceeded its {self.limit_s:g} s wall-time limit"
+
+
+def failed_result(
+    params: ModelParams,
+    message: str,
+    method: str,
+    partial: dict[str, np.ndarray] | None = None,
+    *,
+    n_steps: int = 0,
+    n_rhs: int = 0,
+    n_jac: int = 0,
+    wall_time_s: float = 0.0,
+) -> SimulationResult:
+    """A failed run holding whatever was sampled before the failure."""
+    series = partial or {name: np.empty(0) for name in TIMESERIES_NAMES}
+    return SimulationResult(
+        params=params,
+        timeseries=series,
+        status="failed",
+        message=message,
+        method=method,
+        n_steps=n_steps,
+        n_rhs=n_rhs,
+        n_jac=n_jac,
+        wall_time_s=wall_time_s,
+    )

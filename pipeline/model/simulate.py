@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
@@ -10,28 +9,18 @@ from scipy.integrate import BDF, DOP853, LSODA, RK45, OdeSolver, Radau
 
 from pipeline.errors import SimulationError
 from pipeline.model.dynamics import DrillStringODE
-from pipeline.model.parameters import FAST_METHODS, RPM_TO_RAD_S, SCIPY_METHODS, ModelParams
-from pipeline.model.result import TIMESERIES_NAMES, SimulationResult
+from pipeline.model.methods import FAST_METHODS, INTEGRATORS, SCIPY_METHODS
+from pipeline.model.parameters import RPM_TO_RAD_S, ModelParams
+from pipeline.model.result import Deadline, SimulationResult, failed_result, output_times
 
 #: What ``simulation.method = default`` means.
 DEFAULT_METHOD = "fast"
 
 
-#: scipy's reference integrators by ``simulation.method`` name.
+#: scipy's reference integrators, by the class name their registry row gives.
 SCIPY_SOLVERS: dict[str, type[OdeSolver]] = {
-    "BDF": BDF,
-    "LSODA": LSODA,
-    "Radau": Radau,
-    "RK45": RK45,
-    "DOP853": DOP853,
+    cls.__name__: cls for cls in (BDF, LSODA, Radau, RK45, DOP853)
 }
-
-
-def output_times(params: ModelParams) -> np.ndarray:
-    """Sample times ``0, dt, 2 dt, …`` up to the duration (included when it lands on the grid)."""
-    sim = params.simulation
-    count = int(np.floor(sim.duration_s / sim.output_dt_s + 1e-9)) + 1
-    return np.arange(count) * sim.output_dt_s
 
 
 def resolve_method(params: ModelParams) -> str:
@@ -50,15 +39,18 @@ def simulate(
     params : the model, its solver settings and output sampling.
     throw : raise :class:`SimulationError` on failure; else return a result with
         ``status = "failed"`` and the reason in ``message``.
-    time_limit_s : wall-clock budget [s]; exceeding it fails the run.
+    time_limit_s : wall-clock budget [s]; exceeding it fails the run (its histories so
+        far kept), checked within about a quarter of a second on the compiled path and
+        after every step on scipy's.
     """
+    deadline = Deadline(time_limit_s)
     method = resolve_method(params)
     if method in FAST_METHODS:
-        from pipeline.model.fast import simulate_fast
+        from pipeline.model.fast import simulate_fast  # numba loads only when a run needs it
 
-        result = simulate_fast(params, method=method, time_limit_s=time_limit_s)
+        result = simulate_fast(params, method=method, deadline=deadline)
     elif method in SCIPY_METHODS:
-        result = _simulate_scipy(params, method, time_limit_s)
+        result = _simulate_scipy(params, method, deadline)
     else:  # parameters.CHOICES keeps this unreachable for validated params
         raise SimulationError(f"unknown integrator {method!r}")
     if throw and not result.ok:
@@ -66,35 +58,7 @@ def simulate(
     return result
 
 
-def failed_result(
-    params: ModelParams,
-    message: str,
-    method: str,
-    partial: dict[str, np.ndarray] | None = None,
-    *,
-    n_steps: int = 0,
-    n_rhs: int = 0,
-    n_jac: int = 0,
-    wall_time_s: float = 0.0,
-) -> SimulationResult:
-    """A failed run holding whatever was sampled before the failure."""
-    series = partial or {name: np.empty(0) for name in TIMESERIES_NAMES}
-    return SimulationResult(
-        params=params,
-        timeseries=series,
-        status="failed",
-        message=message,
-        method=method,
-        n_steps=n_steps,
-        n_rhs=n_rhs,
-        n_jac=n_jac,
-        wall_time_s=wall_time_s,
-    )
-
-
-def _simulate_scipy(
-    params: ModelParams, method: str, time_limit_s: float | None
-) -> SimulationResult:
+def _simulate_scipy(params: ModelParams, method: str, deadline: Deadline) -> SimulationResult:
     """Step scipy's solver by hand: samples are taken from each step's interpolant as the
     step passes them, so memory stays at the sampled histories (``solve_ivp`` with
     ``dense_output`` keeps every step's interpolant: gigabytes on fine meshes), and the
@@ -103,14 +67,13 @@ def _simulate_scipy(
     t_eval = output_times(params)
     limit_rad_s = params.simulation.divergence_rpm * RPM_TO_RAD_S
     lay = ode.layout
-    started = time.perf_counter()
     options: dict[str, object] = {}
     if method in ("BDF", "Radau", "LSODA"):
         # LSODA takes only dense Jacobians; BDF and Radau take the sparse one.
         options["jac"] = (
             ode.jacobian if method != "LSODA" else (lambda t, y: ode.jacobian(t, y).toarray())
         )
-    solver = SCIPY_SOLVERS[method](
+    solver = SCIPY_SOLVERS[INTEGRATORS[method].kernel](
         ode.rhs,
         0.0,
         ode.initial_state(),
@@ -139,19 +102,17 @@ def _simulate_scipy(
                 f"diverged: a rotary speed exceeded {params.simulation.divergence_rpm:g} "
                 f"RPM at t = {solver.t:.3f} s"
             )
-        elif time_limit_s is not None and time.perf_counter() - started > time_limit_s:
-            message = f"TimeoutError: run exceeded its {time_limit_s:g} s wall-time limit"
+        elif deadline.expired():
+            message = deadline.message
         if message:
             break
     counters: dict[str, Any] = {
         "n_steps": steps,
         "n_rhs": int(solver.nfev),
         "n_jac": int(solver.njev),
-        "wall_time_s": time.perf_counter() - started,
+        "wall_time_s": deadline.elapsed_s(),
     }
     series = ode.outputs(t_eval[:done], states[:, :done])
     if message:
         return failed_result(params, message, method, series, **counters)
-    if not all(np.all(np.isfinite(values)) for values in series.values()):
-        return failed_result(params, "non-finite state", method, series, **counters)
     return SimulationResult(params=params, timeseries=series, method=method, **counters)

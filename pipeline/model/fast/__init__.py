@@ -1,4 +1,4 @@
-"""Compiled integration path (numba): Dormand–Prince 5(4) and Rosenbrock ROS34PW2."""
+"""Compiled integration path (numba): the kernels of the compiled ``methods.INTEGRATORS``."""
 
 from pipeline.model.fast.driver import choose_method, simulate_fast, stiffness_ratio
 

@@ -1,17 +1,19 @@
 """``simulate_fast``: the compiled integration path of :func:`pipeline.model.simulate.simulate`.
 
 The model is assembled by the same code as the reference path
-(:class:`~pipeline.model.dynamics.DrillStringODE`), packed into flat arrays, and
-integrated by a compiled Dormand–Prince (non-stiff) or Rosenbrock (stiff)
-method in chunks of steps, between which the wall-clock budget is checked. The
-sampled states are turned into reported histories by the model's own
-``DrillStringODE.outputs``.
+(:class:`~pipeline.model.dynamics.DrillStringODE`), packed once
+(:func:`~pipeline.model.fast.layout.pack`) and integrated by the compiled kernel that
+the method's row of :data:`~pipeline.model.methods.INTEGRATORS` names. The kernel
+samples the reported histories itself. With a wall-clock budget it runs in calls
+sized to last about :data:`CHUNK_S` each (or what is left of the budget), and the
+budget is checked between them.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -19,13 +21,27 @@ import numpy as np
 from pipeline.model.assembly import Block
 from pipeline.model.bit_rock import torque_law_derivatives
 from pipeline.model.dynamics import DrillStringODE
-from pipeline.model.fast import integrators as ig
-from pipeline.model.fast import kernels as kn
-from pipeline.model.parameters import RPM_TO_RAD_S, ModelParams
-from pipeline.model.result import SimulationResult
+from pipeline.model.fast import integrators
+from pipeline.model.fast import layout as lo
+from pipeline.model.fast.kernels import rhs, sample
+from pipeline.model.fast.tableaus import rosenbrock_arguments
+from pipeline.model.methods import INTEGRATORS, Integrator
+from pipeline.model.parameters import ModelParams
+from pipeline.model.result import (
+    TIMESERIES_NAMES,
+    Deadline,
+    SimulationResult,
+    failed_result,
+    output_times,
+)
 
-#: Steps per compiled chunk between wall-clock checks.
-CHUNK_STEPS = 20_000
+#: Target length of one compiled call when the run has a wall-clock budget [s]: the
+#: budget is enforced to within about this (or one step, if a step takes longer).
+CHUNK_S = 0.25
+#: Steps of the first call under a budget, before the step rate is known.
+FIRST_CHUNK_STEPS = 2_000
+#: Steps of one call without a budget: the whole run.
+UNLIMITED_STEPS = 2**62
 
 #: ``fast`` takes the Rosenbrock method when the fastest decay rate of the
 #: linearized model exceeds this multiple of its highest natural frequency: an
@@ -35,51 +51,17 @@ STIFFNESS_RATIO_THRESHOLD = 1.0
 #: ``fast`` also takes the Rosenbrock method above this highest natural frequency
 #: (about 150 elements at the reference geometry). The explicit method's steps are
 #: bound by stability to ω_max, so they grow like N, while the L-stable method's
-#: stay near what the stick-slip cycle needs (≈ 400 per simulated second at
-#: rtol 1e-6); measured side by side, the crossover lies at 110–180 elements.
+#: stay near what the stick-slip cycle needs.
 FREQUENCY_SWITCH_RAD_S = 900.0
 
+#: What ``fast`` resolves to.
+EXPLICIT_METHOD = "fast-rk"
+STIFF_METHOD = "fast-rosenbrock"
 
-def pack_system(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray]:
-    """``(par, sysmat)``: the scalars and tridiagonal rows the kernels read (see kernels)."""
-    p, a = ode.params, ode.assembly
-    nt = a.n_torsion
-    sysmat = np.zeros((16, nt))
-    for base, blk in ((0, a.axial), (kn.TORSION, a.torsion)):
-        n = blk.mass.size
-        for row, values in (
-            (kn.MASS, blk.mass.diag),
-            (kn.MASS_OFF, blk.mass.off),
-            (kn.STIFF, blk.stiffness.diag),
-            (kn.STIFF_OFF, blk.stiffness.off),
-            (kn.DAMP, blk.damping.diag),
-            (kn.DAMP_OFF, blk.damping.off),
-        ):
-            sysmat[base + row, : values.size] = values
-        kn.tri_factor(
-            sysmat[base + kn.MASS],
-            sysmat[base + kn.MASS_OFF],
-            sysmat[base + kn.FACTOR],
-            sysmat[base + kn.PIVOT],
-            n,
-        )
-    rock = p.rock
-    par = np.zeros(kn.PAR_COUNT)
-    par[kn.PAR_KP], par[kn.PAR_KI] = ode.gains  # those of top_drive.controller
-    par[kn.PAR_KD] = p.top_drive.kd
-    par[kn.PAR_TARGET] = p.top_drive.target_rad_s
-    par[kn.PAR_AMPLITUDE] = p.excitation.amplitude_n
-    par[kn.PAR_FREQUENCY] = p.excitation.frequency_rad_s
-    par[kn.PAR_WOB] = rock.wob_n
-    par[kn.PAR_ROW_MASS] = a.axial_full.mass.off[-1]
-    par[kn.PAR_ROW_DAMPING] = a.axial_full.damping.off[-1]
-    par[kn.PAR_ROW_STIFFNESS] = a.axial_full.stiffness.off[-1]
-    par[kn.PAR_EPS] = rock.eps_rad_s
-    par[kn.PAR_A1], par[kn.PAR_A2], par[kn.PAR_A3] = rock.a1_m_s, rock.a2_m_n_s, rock.a3_m_rad
-    par[kn.PAR_A4], par[kn.PAR_A5] = rock.a4_n_rad, rock.a5_n_m
-    par[kn.PAR_REGULARIZED] = 1.0 if rock.rop_law == "regularized" else 0.0
-    par[kn.PAR_DIVERGENCE] = p.simulation.divergence_rpm * RPM_TO_RAD_S
-    return par, sysmat
+_STATUS_MESSAGES = {
+    lo.STATUS_STEP_TOO_SMALL: "solver failed: step size fell below round-off",
+    lo.STATUS_NONFINITE: "non-finite state",
+}
 
 
 def highest_frequency_rad_s(ode: DrillStringODE) -> float:
@@ -127,136 +109,110 @@ def stiffness_ratio(ode: DrillStringODE) -> float:
 
 
 def choose_method(ode: DrillStringODE, method: str) -> str:
-    """``fast`` resolved to ``fast-rk`` or ``fast-rosenbrock``.
+    """``fast`` resolved to :data:`EXPLICIT_METHOD` or :data:`STIFF_METHOD`.
 
-    Rosenbrock when the model is stiff (:func:`stiffness_ratio`) or its highest
+    The stiff method when the model is stiff (:func:`stiffness_ratio`) or its highest
     frequency makes the explicit method's stability-bound steps the dearer ones.
     """
     if method != "fast":
         return method
     stiff = stiffness_ratio(ode) > STIFFNESS_RATIO_THRESHOLD
     fine = highest_frequency_rad_s(ode) > FREQUENCY_SWITCH_RAD_S
-    return "fast-rosenbrock" if stiff or fine else "fast-rk"
+    return STIFF_METHOD if stiff or fine else EXPLICIT_METHOD
 
 
-def _initial_step(ode: DrillStringODE, y0: np.ndarray, f0: np.ndarray, order: int) -> float:
-    """Hairer's starting step: ``0.01 ‖y‖/‖f‖`` refined by one explicit Euler probe."""
-    sim = ode.params.simulation
-    scale = sim.atol + sim.rtol * np.abs(y0)
-    d0 = float(np.sqrt(np.mean((y0 / scale) ** 2)))
-    d1 = float(np.sqrt(np.mean((f0 / scale) ** 2)))
-    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
-    y1 = y0 + h0 * f0
-    f1 = ode.rhs(h0, y1)
-    d2 = float(np.sqrt(np.mean(((f1 - f0) / scale) ** 2))) / h0
-    h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1 / (order + 1))
-    return min(100 * h0, h1, sim.duration_s)
-
-
-_STATUS_MESSAGES = {
-    ig.STATUS_STEP_TOO_SMALL: "solver failed: step size fell below round-off",
-    ig.STATUS_NONFINITE: "non-finite state",
-}
+def kernel_of(info: Integrator) -> tuple[Callable[..., int], tuple[Any, ...]]:
+    """The compiled kernel of a registered method and its method-specific trailing arguments."""
+    kernel = getattr(integrators, info.kernel)
+    extra: tuple[Any, ...] = ()
+    if info.tableau:
+        extra = (*rosenbrock_arguments(info.tableau), float(info.error_order))
+    return kernel, extra
 
 
 def simulate_fast(
-    params: ModelParams, *, method: str = "fast", time_limit_s: float | None = None
+    params: ModelParams, *, method: str = "fast", deadline: Deadline | None = None
 ) -> SimulationResult:
-    """Integrate ``params`` on the compiled path: ``fast``, ``fast-rk`` or ``fast-rosenbrock``."""
-    # Local import: simulate imports this module lazily, and its helpers are shared.
-    from pipeline.model.simulate import failed_result, output_times
-
-    started = time.perf_counter()
+    """Integrate ``params`` on the compiled path: ``fast`` or a compiled method's name."""
+    deadline = deadline if deadline is not None else Deadline(None)
     ode = DrillStringODE(params)
     chosen = choose_method(ode, method)
-    par, sysmat = pack_system(ode)
-    lay = ode.layout
-    na, nt = lay.n_axial, lay.n_torsion
-    t_out = output_times(params)
-    y = ode.initial_state()
-    y_out = np.empty((y.size, t_out.size))
-    y_out[:, 0] = y
-    work = np.empty(2 * nt)
-    counters = np.zeros(5, dtype=np.int64)
+    info = INTEGRATORS[chosen]
+    kernel, extra = kernel_of(info)
+    packed = lo.pack(ode)
+    par, coef, idx, sampled = packed.par, packed.coef, packed.idx, packed.sampled
     sim = params.simulation
-    f0 = np.empty_like(y)
-    kn.rhs(0.0, y, par, sysmat, na, nt, f0, work)
-    order = 4 if chosen == "fast-rk" else 2
-    state = np.array([0.0, float(t_out[-1]), _initial_step(ode, y, f0, order), 1.0])
-    if chosen == "fast-rk":
-        stages = np.empty((7, y.size))
-        stages[0] = f0
-    status = ig.STATUS_RUNNING
-    while status == ig.STATUS_RUNNING:
-        if chosen == "fast-rk":
-            status = ig.dopri5(
-                state,
-                y,
-                stages,
-                t_out,
-                y_out,
-                par,
-                sysmat,
-                na,
-                nt,
-                sim.rtol,
-                sim.atol,
-                CHUNK_STEPS,
-                counters,
-                work,
-            )
-        else:
-            status = ig.rosenbrock(
-                state,
-                y,
-                f0,
-                t_out,
-                y_out,
-                par,
-                sysmat,
-                na,
-                nt,
-                sim.rtol,
-                sim.atol,
-                CHUNK_STEPS,
-                counters,
-                work,
-            )
-        if (
-            status == ig.STATUS_RUNNING
-            and time_limit_s is not None
-            and (time.perf_counter() - started > time_limit_s)
-        ):
-            return failed_result(
-                params,
-                f"TimeoutError: run exceeded its {time_limit_s:g} s wall-time limit",
-                chosen,
-                None,
-                **_counters(counters, started),
-            )
-    done = int(state[3])
-    series = ode.outputs(t_out[:done], y_out[:, :done])
-    if status == ig.STATUS_DIVERGED:
-        return failed_result(
-            params,
-            f"diverged: a rotary speed exceeded {sim.divergence_rpm:g} RPM at t = {state[0]:.3f} s",
-            chosen,
-            series,
-            **_counters(counters, started),
-        )
-    if status != ig.STATUS_DONE:
-        return failed_result(
-            params, _STATUS_MESSAGES[status], chosen, series, **_counters(counters, started)
-        )
-    return SimulationResult(
-        params=params, timeseries=series, method=chosen, **_counters(counters, started)
+    t_out = output_times(params)
+    out = np.empty((lo.N_OUTPUTS, t_out.size))
+    y = ode.initial_state()
+    f = np.empty_like(y)
+    rhs(0.0, y, f, par, coef, idx)
+    sample(0.0, y, par, coef, idx, out, 0)
+    state = np.zeros(lo.STATE_SLOTS)
+    state[lo.T_END] = t_out[-1]
+    state[lo.H] = integrators.initial_step(
+        0.0, y, f, t_out[-1], sim.rtol, sim.atol, float(info.startup_order), par, coef, idx
     )
+    state[lo.NEXT_SAMPLE] = 1.0
+    state[lo.ERR_OLD] = 1e-4
+    counters = np.zeros(lo.N_COUNTERS, dtype=np.int64)
+    counters[lo.RHS_EVALS] = 2
+    limited = deadline.limit_s is not None
+    steps = FIRST_CHUNK_STEPS if limited else UNLIMITED_STEPS
+    while True:
+        call_started = time.perf_counter()
+        status = kernel(
+            state,
+            y,
+            f,
+            t_out,
+            out,
+            sampled,
+            par,
+            coef,
+            idx,
+            sim.rtol,
+            sim.atol,
+            steps,
+            counters,
+            *extra,
+        )
+        if status != lo.STATUS_RUNNING:
+            break
+        remaining = deadline.remaining_s()
+        if remaining < 0.0:
+            return _result(params, chosen, out, state, counters, deadline, deadline.message)
+        rate = steps / max(time.perf_counter() - call_started, 1e-6)
+        steps = max(1, int(rate * min(CHUNK_S, remaining)))
+    if status == lo.STATUS_DIVERGED:
+        message = (
+            f"diverged: a rotary speed exceeded {sim.divergence_rpm:g} RPM at "
+            f"t = {state[lo.T]:.3f} s"
+        )
+        return _result(params, chosen, out, state, counters, deadline, message)
+    if status != lo.STATUS_DONE:
+        return _result(params, chosen, out, state, counters, deadline, _STATUS_MESSAGES[status])
+    return _result(params, chosen, out, state, counters, deadline, "")
 
 
-def _counters(counters: np.ndarray, started: float) -> dict[str, Any]:
-    return {
-        "n_steps": int(counters[ig.STEPS]),
-        "n_rhs": int(counters[ig.RHS_EVALS]),
-        "n_jac": int(counters[ig.JAC_EVALS]),
-        "wall_time_s": time.perf_counter() - started,
+def _result(
+    params: ModelParams,
+    method: str,
+    out: np.ndarray,
+    state: np.ndarray,
+    counters: np.ndarray,
+    deadline: Deadline,
+    message: str,
+) -> SimulationResult:
+    """The result of the samples taken so far; failed when ``message`` says why."""
+    done = int(state[lo.NEXT_SAMPLE])
+    series = {name: out[row, :done] for row, name in enumerate(TIMESERIES_NAMES)}
+    work: dict[str, Any] = {
+        "n_steps": int(counters[lo.STEPS]),
+        "n_rhs": int(counters[lo.RHS_EVALS]),
+        "n_jac": int(counters[lo.JAC_EVALS]),
+        "wall_time_s": deadline.elapsed_s(),
     }
+    if message:
+        return failed_result(params, message, method, series, **work)
+    return SimulationResult(params=params, timeseries=series, method=method, **work)

@@ -1,13 +1,17 @@
-"""Compiled adaptive integrators: Dormand–Prince 5(4) and the Rosenbrock–W ROS34PW2.
+"""Compiled adaptive integrators: Dormand–Prince 5(4) and the Rosenbrock methods.
 
-Both advance ``(t, y)`` in place for at most ``max_steps`` steps and return a
-status code, so the Python driver can check its wall-clock budget between
-chunks. Output samples are written as steps pass them: the DOPRI5 interpolant
-(order 4) or, for the Rosenbrock method, a cubic Hermite interpolant from the
-states and slopes at both ends of the step (order 3, the method's own).
+Every kernel advances ``(t, y)`` in place for at most ``max_steps`` steps and returns a
+``layout.STATUS_*`` code, so the driver can check its wall-clock budget between calls;
+its progress (time, step, next sample, step-control memory) lives in ``state``
+(``layout.STATE_SLOTS``), ``f`` holds ``f(t, y)`` on entry and on return. The
+histories are sampled as steps pass the output times, from the step's interpolant
+evaluated on the sampled components only: Hairer's order-4 continuous extension
+for DOPRI5, the cubic Hermite interpolant of both ends for the Rosenbrock methods.
 
-Counters (``counters``): accepted steps, rejected steps, right-hand sides,
-Jacobian (bit sensitivity) evaluations, linear solves.
+Failure is detected here, once: a non-finite error estimate rejects the step (so no
+accepted state is ever non-finite), and a step that then falls below round-off ends
+the run as non-finite; a top or bit speed beyond the divergence limit ends it as
+diverged.
 """
 
 from __future__ import annotations
@@ -16,249 +20,398 @@ import numpy as np
 from numba import njit
 
 from pipeline.model.fast.kernels import (
-    PAR_DIVERGENCE,
-    TORSION,
     bit_sensitivities,
     rhs,
+    sample,
     shifted_factor,
     solve_shifted,
     time_derivative,
+    wob_at,
 )
-from pipeline.model.fast.tableaus import DOPRI5, ROS34PW2
+from pipeline.model.fast.layout import (
+    DIVERGENCE,
+    ERR_OLD,
+    H_OLD,
+    JAC_EVALS,
+    N_SHIFTED,
+    N_TORSION,
+    NEXT_SAMPLE,
+    REJECTED,
+    REJECTED_LAST,
+    RHS_EVALS,
+    SOLVES,
+    STATUS_DIVERGED,
+    STATUS_DONE,
+    STATUS_NONFINITE,
+    STATUS_RUNNING,
+    STATUS_STEP_TOO_SMALL,
+    STEPS,
+    T_END,
+    TWIST_RATE,
+    H,
+    T,
+)
+from pipeline.model.fast.tableaus import DOPRI5
 
-STATUS_RUNNING, STATUS_DONE, STATUS_DIVERGED, STATUS_STEP_TOO_SMALL, STATUS_NONFINITE = range(5)
-STEPS, REJECTED, RHS_EVALS, JAC_EVALS, SOLVES = range(5)
+#: Step-size control: safety factor, and the largest decrease and increase per step.
+SAFETY = 0.9
+MAX_DECREASE = 0.2
+MAX_INCREASE = 10.0
+ROSENBROCK_MAX_DECREASE = 0.2
+ROSENBROCK_MAX_INCREASE = 6.0
+#: Hairer's PI stabilization of DOPRI5's controller (dopri5.f); 0 is the I-controller.
+PI_BETA = 0.04
 
+_C2, _C3, _C4, _C5 = (float(c) for c in DOPRI5["c"][1:5])
 _A = DOPRI5["a"]
-_B = DOPRI5["b"]
-_C = DOPRI5["c"]
+_A21 = float(_A[1, 0])
+_A31, _A32 = float(_A[2, 0]), float(_A[2, 1])
+_A41, _A42, _A43 = float(_A[3, 0]), float(_A[3, 1]), float(_A[3, 2])
+_A51, _A52, _A53, _A54 = (float(_A[4, j]) for j in range(4))
+_A61, _A62, _A63, _A64, _A65 = (float(_A[5, j]) for j in range(5))
+_A71, _A73, _A74, _A75, _A76 = (float(_A[6, j]) for j in (0, 2, 3, 4, 5))
 _E = DOPRI5["e"]
+_E1, _E3, _E4, _E5, _E6, _E7 = (float(_E[j]) for j in (0, 2, 3, 4, 5, 6))
 _D = DOPRI5["dense"]
-_RA = ROS34PW2["a"]
-_RC = ROS34PW2["c"]
-_RALPHA = ROS34PW2["alpha"]
-_RGAMMA_SUM = ROS34PW2["gamma_sum"]
-_RM = ROS34PW2["m"]
-_RE = ROS34PW2["e"]
-_RGAMMA = float(ROS34PW2["gamma"][0])
-ROS34PW2_STAGES = int(_RM.size)
+_D1, _D3, _D4, _D5, _D6, _D7 = (float(_D[j]) for j in (0, 2, 3, 4, 5, 6))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _error_norm(err, y0, y1, rtol, atol):
     total = 0.0
     n = y0.size
     for i in range(n):
-        scale = atol + rtol * max(abs(y0[i]), abs(y1[i]))
-        total += (err[i] / scale) ** 2
+        q = err[i] / (atol + rtol * max(abs(y0[i]), abs(y1[i])))
+        total += q * q
     return np.sqrt(total / n)
 
 
-@njit(cache=True)
-def _state_check(y, par, na, nt):
-    for i in range(y.size):
-        if not np.isfinite(y[i]):
-            return STATUS_NONFINITE
-    limit = par[PAR_DIVERGENCE]
-    ipd = 2 * na + nt
-    if abs(y[ipd]) > limit or abs(y[ipd + nt - 1]) > limit:
+@njit(cache=True, error_model="numpy")
+def _speed_check(y, par, idx):
+    """O(1) per step: the top and bit speeds within the divergence limit."""
+    limit = par[DIVERGENCE]
+    top = y[idx[TWIST_RATE]]
+    bit = y[idx[TWIST_RATE] + idx[N_TORSION] - 1]
+    if not (np.isfinite(top) and np.isfinite(bit)):
+        return STATUS_NONFINITE
+    if abs(top) > limit or abs(bit) > limit:
         return STATUS_DIVERGED
     return STATUS_RUNNING
 
 
-@njit(cache=True)
-def _step_factor(err, order_exp, rejected_before):
-    if err == 0.0:
-        return 1.0 if rejected_before else 10.0
-    factor = 0.9 * err**-order_exp
-    if rejected_before:
-        return min(1.0, factor)
-    return min(10.0, factor)
-
-
-@njit(cache=True)
-def _rejected_factor(err, order_exp):
-    # A non-finite error (an overflowing trial step) shrinks the step tenfold.
-    if not np.isfinite(err):
-        return 0.1
-    return max(0.2, 0.9 * err**-order_exp)
-
-
-@njit(cache=True)
-def dopri5(state, y, k, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps, counters, work):
-    """Advance with Dormand–Prince 5(4); ``state = [t, t_end, h, next_output_index]``.
-
-    ``k`` (7, n) holds the stages; ``k[0]`` must be ``f(t, y)`` on entry (FSAL).
-    """
+@njit(cache=True, error_model="numpy")
+def initial_step(t, y, f, t_end, rtol, atol, startup_order, par, coef, idx):
+    """Hairer's starting step (dopri5.f HINIT, its unscaled sums of squares as norms):
+    ``0.01 ‖y‖/‖f‖`` refined by one explicit Euler probe."""
     n = y.size
-    t, t_end, h = state[0], state[1], state[2]
-    i_out = int(state[3])
+    dnf = 0.0
+    dny = 0.0
+    for i in range(n):
+        scale = atol + rtol * abs(y[i])
+        dnf += (f[i] / scale) ** 2
+        dny += (y[i] / scale) ** 2
+    h_max = t_end - t
+    h = 1e-6 if dnf <= 1e-10 or dny <= 1e-10 else 0.01 * np.sqrt(dny / dnf)
+    h = min(h, h_max)
+    y1 = np.empty(n)
+    f1 = np.empty(n)
+    for i in range(n):
+        y1[i] = y[i] + h * f[i]
+    rhs(t + h, y1, f1, par, coef, idx)
+    der2 = 0.0
+    for i in range(n):
+        der2 += ((f1[i] - f[i]) / (atol + rtol * abs(y[i]))) ** 2
+    der12 = max(np.sqrt(der2) / h, np.sqrt(dnf))
+    h1 = max(1e-6, h * 1e-3) if der12 <= 1e-15 else (0.01 / der12) ** (1.0 / startup_order)
+    return min(100.0 * h, h1, h_max)
+
+
+@njit(cache=True, error_model="numpy")
+def _step_floor(h, t):
+    """``not >=``: a NaN step fails this too."""
+    return not h >= 1e-14 * max(1.0, abs(t))
+
+
+@njit(cache=True, error_model="numpy")
+def dopri5(state, y, f, t_out, out, sampled, par, coef, idx, rtol, atol, max_steps, counters):
+    """Advance with Dormand–Prince 5(4) and Hairer's PI step control (see the module)."""
+    n = y.size
+    t, t_end, h = state[T], state[T_END], state[H]
+    i_out = int(state[NEXT_SAMPLE])
+    err_old = state[ERR_OLD]
+    rejected = state[REJECTED_LAST] != 0.0
+    k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n)
+    k5, k6, k7 = np.empty(n), np.empty(n), np.empty(n)
     y_new = np.empty(n)
     y_stage = np.empty(n)
-    err = np.empty(n)
-    dense = np.empty((4, n))
-    rejected_before = False
+    ys = y.copy()
+    r2, r3, r4, r5 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    exponent = 0.2 - PI_BETA * 0.75
     status = STATUS_RUNNING
+    nonfinite = False
     for _ in range(max_steps):
         if t >= t_end:
             status = STATUS_DONE
             break
-        h = min(h, t_end - t)
-        for s in range(1, 7):
-            for i in range(n):
-                acc = 0.0
-                for j in range(s):
-                    acc += _A[s, j] * k[j, i]
-                y_stage[i] = y[i] + h * acc
-            if s == 6:
-                y_new[:] = y_stage
-            rhs(t + _C[s] * h, y_stage, par, sysmat, na, nt, k[s], work)
-        counters[RHS_EVALS] += 6
+        last = t + 1.01 * h >= t_end
+        if last:
+            h = t_end - t
         for i in range(n):
-            acc = 0.0
-            for j in range(7):
-                acc += _E[j] * k[j, i]
-            err[i] = h * acc
-        err_norm = _error_norm(err, y, y_new, rtol, atol)
-        if err_norm <= 1.0:
-            t_new = t + h
+            y_stage[i] = y[i] + h * _A21 * f[i]
+        rhs(t + _C2 * h, y_stage, k2, par, coef, idx)
+        for i in range(n):
+            y_stage[i] = y[i] + h * (_A31 * f[i] + _A32 * k2[i])
+        rhs(t + _C3 * h, y_stage, k3, par, coef, idx)
+        for i in range(n):
+            y_stage[i] = y[i] + h * (_A41 * f[i] + _A42 * k2[i] + _A43 * k3[i])
+        rhs(t + _C4 * h, y_stage, k4, par, coef, idx)
+        for i in range(n):
+            y_stage[i] = y[i] + h * (_A51 * f[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+        rhs(t + _C5 * h, y_stage, k5, par, coef, idx)
+        for i in range(n):
+            y_stage[i] = y[i] + h * (
+                _A61 * f[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i]
+            )
+        rhs(t + h, y_stage, k6, par, coef, idx)
+        for i in range(n):
+            y_new[i] = y[i] + h * (
+                _A71 * f[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i]
+            )
+        t_new = t_end if last else t + h
+        rhs(t_new, y_new, k7, par, coef, idx)
+        counters[RHS_EVALS] += 6
+        total = 0.0
+        for i in range(n):
+            e = h * (
+                _E1 * f[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i]
+            )
+            q = e / (atol + rtol * max(abs(y[i]), abs(y_new[i])))
+            total += q * q
+        err = np.sqrt(total / n)
+        if not np.isfinite(err):
+            nonfinite = True
+            counters[REJECTED] += 1
+            rejected = True
+            h *= 0.1
+        elif err <= 1.0:
+            nonfinite = False
+            fac11 = err**exponent
+            factor = max(
+                1.0 / MAX_INCREASE, min(1.0 / MAX_DECREASE, fac11 / err_old**PI_BETA / SAFETY)
+            )
+            h_new = h / factor
+            err_old = max(err, 1e-4)
             if i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new:
-                # Dense-output coefficients once per step, then each sample is cheap.
-                for i in range(n):
+                # Continuous-extension coefficients once per step, then each sample is cheap.
+                for q_i in range(sampled.size):
+                    i = sampled[q_i]
                     diff = y_new[i] - y[i]
-                    bspl = h * k[0, i] - diff
-                    acc = 0.0
-                    for j in range(7):
-                        acc += _D[j] * k[j, i]
-                    dense[0, i] = diff
-                    dense[1, i] = bspl
-                    dense[2, i] = diff - h * k[6, i] - bspl
-                    dense[3, i] = h * acc
-            while i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new:
-                theta = (t_out[i_out] - t) / h
-                theta1 = 1.0 - theta
-                for i in range(n):
-                    y_out[i, i_out] = y[i] + theta * (
-                        dense[0, i]
-                        + theta1 * (dense[1, i] + theta * (dense[2, i] + theta1 * dense[3, i]))
+                    bspl = h * f[i] - diff
+                    r2[i] = diff
+                    r3[i] = bspl
+                    r4[i] = diff - h * k7[i] - bspl
+                    r5[i] = h * (
+                        _D1 * f[i]
+                        + _D3 * k3[i]
+                        + _D4 * k4[i]
+                        + _D5 * k5[i]
+                        + _D6 * k6[i]
+                        + _D7 * k7[i]
                     )
-                i_out += 1
+                while i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new:
+                    theta = (t_out[i_out] - t) / h
+                    theta1 = 1.0 - theta
+                    for q_i in range(sampled.size):
+                        i = sampled[q_i]
+                        ys[i] = y[i] + theta * (
+                            r2[i] + theta1 * (r3[i] + theta * (r4[i] + theta1 * r5[i]))
+                        )
+                    sample(t_out[i_out], ys, par, coef, idx, out, i_out)
+                    i_out += 1
+            for i in range(n):
+                y[i] = y_new[i]
+                f[i] = k7[i]
             t = t_new
-            y[:] = y_new
-            k[0, :] = k[6]
             counters[STEPS] += 1
-            h *= _step_factor(err_norm, 0.2, rejected_before)
-            rejected_before = False
-            status = _state_check(y, par, na, nt)
+            if rejected:
+                h_new = min(h_new, h)
+            rejected = False
+            h = h_new
+            status = _speed_check(y, par, idx)
             if status != STATUS_RUNNING:
                 break
         else:
+            nonfinite = False
             counters[REJECTED] += 1
-            h *= _rejected_factor(err_norm, 0.2)
-            rejected_before = True
-        if not h >= 1e-14 * max(1.0, abs(t)):  # ``not >=``: a NaN step must end the loop too
-            status = STATUS_STEP_TOO_SMALL if np.isfinite(h) else STATUS_NONFINITE
+            h /= min(1.0 / MAX_DECREASE, err**exponent / SAFETY)
+            rejected = True
+        if _step_floor(h, t):
+            status = STATUS_NONFINITE if nonfinite or not np.isfinite(h) else STATUS_STEP_TOO_SMALL
             break
-    state[0], state[2], state[3] = t, h, i_out
+    state[T], state[H], state[NEXT_SAMPLE] = t, h, i_out
+    state[ERR_OLD], state[REJECTED_LAST] = err_old, 1.0 if rejected else 0.0
     return status
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rosenbrock(
-    state, y, f0, t_out, y_out, par, sysmat, na, nt, rtol, atol, max_steps, counters, work
+    state,
+    y,
+    f,
+    t_out,
+    out,
+    sampled,
+    par,
+    coef,
+    idx,
+    rtol,
+    atol,
+    max_steps,
+    counters,
+    tab_a,
+    tab_c,
+    tab_alpha,
+    tab_gamma_sum,
+    tab_m,
+    tab_e,
+    gamma,
+    error_order,
 ):
-    """Advance with the L-stable Rosenbrock–W method ROS34PW2 (order 3(2)), exact banded Jacobian.
+    """Advance with the Rosenbrock method of the tableau (``tableaus.rosenbrock_tableau``).
 
-    ``state = [t, t_end, h, next_output_index]``; ``f0`` must be ``f(t, y)`` on entry.
+    Stage ``i``: ``(I − hγ J) u_i = hγ (f(t + α_i h, y + Σ a_ij u_j) + Σ c_ij u_j / h
+    + γ_i h ∂f/∂t)``, with the exact Jacobian J at the step's start solved in O(N)
+    (:func:`kernels.solve_shifted`); ``y_new = y + Σ m_i u_i``, error ``Σ e_i u_i``.
+    Step control: Gustafsson's predictive controller (as Hairer's rodas.f).
     """
     n = y.size
-    nmax = nt
-    t, t_end, h = state[0], state[1], state[2]
-    i_out = int(state[3])
-    stages = ROS34PW2_STAGES
+    stages = tab_m.size
+    t, t_end, h = state[T], state[T_END], state[H]
+    i_out = int(state[NEXT_SAMPLE])
+    err_old, h_old = state[ERR_OLD], state[H_OLD]
+    rejected = state[REJECTED_LAST] != 0.0
+    exponent = 1.0 / (error_order + 1.0)
     u = np.empty((stages, n))
     y_stage = np.empty(n)
     y_new = np.empty(n)
+    f_stage = np.empty(n)
     f_new = np.empty(n)
     f_t = np.empty(n)
-    b_vec = np.empty(n)
-    err = np.empty(n)
-    fac = np.empty((6, nmax))
+    b = np.empty(n)
+    ys = y.copy()
+    fac = np.empty((idx[N_TORSION], N_SHIFTED))
     sens = np.empty(4)
+    wob = wob_at(t, y, par, coef, idx)
     status = STATUS_RUNNING
-    rejected_before = False
-    wob = rhs(t, y, par, sysmat, na, nt, f0, work)
-    counters[RHS_EVALS] += 1
+    nonfinite = False
     for _ in range(max_steps):
         if t >= t_end:
             status = STATUS_DONE
             break
-        h = min(h, t_end - t)
-        t_w, t_f, r_w, r_f = bit_sensitivities(y, wob, par, na, nt)
+        last = t + 1.01 * h >= t_end
+        if last:
+            h = t_end - t
+        t_w, t_f, r_w, r_f = bit_sensitivities(y, wob, par, idx)
         sens[0], sens[1], sens[2], sens[3] = t_w, t_f, r_w, r_f
         counters[JAC_EVALS] += 1
-        time_derivative(t, par, sysmat, na, nt, sens, f_t, work)
-        s_shift = h * _RGAMMA
-        shifted_factor(sysmat, s_shift, par[2], 0.0, 0.0, fac, 0, na)
-        shifted_factor(sysmat[TORSION:], s_shift, par[0], t_w, par[1], fac, 3, nt)
-        for stage in range(stages):
-            if stage == 0:
-                f_stage = f0
-            else:
+        time_derivative(t, sens, par, coef, idx, f_t)
+        s = h * gamma
+        shifted_factor(s, t_w, par, coef, idx, fac)
+        for st in range(stages):
+            if st == 0:
                 for i in range(n):
-                    acc = 0.0
-                    for j in range(stage):
-                        acc += _RA[stage, j] * u[j, i]
-                    y_stage[i] = y[i] + acc
-                f_stage = f_new
-                rhs(t + _RALPHA[stage] * h, y_stage, par, sysmat, na, nt, f_stage, work)
+                    b[i] = s * (f[i] + tab_gamma_sum[0] * h * f_t[i])
+            else:
+                y_stage[:] = y
+                for j in range(st):
+                    a = tab_a[st, j]
+                    if a != 0.0:
+                        for i in range(n):
+                            y_stage[i] += a * u[j, i]
+                rhs(t + tab_alpha[st] * h, y_stage, f_stage, par, coef, idx)
                 counters[RHS_EVALS] += 1
+                g = tab_gamma_sum[st] * h
+                for i in range(n):
+                    b[i] = f_stage[i] + g * f_t[i]
+                for j in range(st):
+                    c = tab_c[st, j] / h
+                    if c != 0.0:
+                        for i in range(n):
+                            b[i] += c * u[j, i]
+                for i in range(n):
+                    b[i] *= s
+            solve_shifted(b, u[st], s, sens, par, coef, idx, fac)
+        counters[SOLVES] += stages
+        y_new[:] = y
+        b[:] = 0.0  # the error estimate
+        for j in range(stages):
+            m, e = tab_m[j], tab_e[j]
             for i in range(n):
-                acc = f_stage[i] + _RGAMMA_SUM[stage] * h * f_t[i]
-                for j in range(stage):
-                    acc += _RC[stage, j] / h * u[j, i]
-                b_vec[i] = s_shift * acc
-            solve_shifted(b_vec, u[stage], s_shift, par, sysmat, na, nt, sens, fac, work)
-            counters[SOLVES] += 1
-        for i in range(n):
-            acc = 0.0
-            acc_err = 0.0
-            for j in range(stages):
-                acc += _RM[j] * u[j, i]
-                acc_err += _RE[j] * u[j, i]
-            y_new[i] = y[i] + acc
-            err[i] = acc_err
-        err_norm = _error_norm(err, y, y_new, rtol, atol)
-        if err_norm <= 1.0:
-            t_new = t + h
-            wob = rhs(t_new, y_new, par, sysmat, na, nt, f_new, work)
+                y_new[i] += m * u[j, i]
+                b[i] += e * u[j, i]
+        err = _error_norm(b, y, y_new, rtol, atol)
+        if not np.isfinite(err):
+            nonfinite = True
+            counters[REJECTED] += 1
+            rejected = True
+            h *= 0.1
+        elif err <= 1.0:
+            nonfinite = False
+            factor = max(
+                1.0 / ROSENBROCK_MAX_INCREASE,
+                min(1.0 / ROSENBROCK_MAX_DECREASE, err**exponent / SAFETY),
+            )
+            if h_old > 0.0:
+                predictive = (h_old / h) * (err * err / err_old) ** exponent / SAFETY
+                factor = max(
+                    factor,
+                    max(
+                        1.0 / ROSENBROCK_MAX_INCREASE,
+                        min(1.0 / ROSENBROCK_MAX_DECREASE, predictive),
+                    ),
+                )
+            h_new = h / factor
+            h_old = h
+            err_old = max(1e-2, err)
+            t_new = t_end if last else t + h
+            wob = rhs(t_new, y_new, f_new, par, coef, idx)
             counters[RHS_EVALS] += 1
             while i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new:
                 theta = (t_out[i_out] - t) / h
                 h00 = (1.0 + 2.0 * theta) * (1.0 - theta) ** 2
-                h10 = theta * (1.0 - theta) ** 2
+                h10 = theta * (1.0 - theta) ** 2 * h
                 h01 = theta * theta * (3.0 - 2.0 * theta)
-                h11 = theta * theta * (theta - 1.0)
-                for i in range(n):
-                    y_out[i, i_out] = (
-                        h00 * y[i] + h10 * h * f0[i] + h01 * y_new[i] + h11 * h * f_new[i]
-                    )
+                h11 = theta * theta * (theta - 1.0) * h
+                for q_i in range(sampled.size):
+                    i = sampled[q_i]
+                    ys[i] = h00 * y[i] + h10 * f[i] + h01 * y_new[i] + h11 * f_new[i]
+                sample(t_out[i_out], ys, par, coef, idx, out, i_out)
                 i_out += 1
+            for i in range(n):
+                y[i] = y_new[i]
+                f[i] = f_new[i]
             t = t_new
-            y[:] = y_new
-            f0[:] = f_new
             counters[STEPS] += 1
-            h *= _step_factor(err_norm, 1.0 / 3.0, rejected_before)
-            rejected_before = False
-            status = _state_check(y, par, na, nt)
+            if rejected:
+                h_new = min(h_new, h)
+            rejected = False
+            h = h_new
+            status = _speed_check(y, par, idx)
             if status != STATUS_RUNNING:
                 break
         else:
+            nonfinite = False
             counters[REJECTED] += 1
-            h *= _rejected_factor(err_norm, 1.0 / 3.0)
-            rejected_before = True
-        if not h >= 1e-14 * max(1.0, abs(t)):  # ``not >=``: a NaN step must end the loop too
-            status = STATUS_STEP_TOO_SMALL if np.isfinite(h) else STATUS_NONFINITE
+            factor = max(
+                1.0 / ROSENBROCK_MAX_INCREASE,
+                min(1.0 / ROSENBROCK_MAX_DECREASE, err**exponent / SAFETY),
+            )
+            h = 0.1 * h if h_old == 0.0 else h / factor
+            rejected = True
+        if _step_floor(h, t):
+            status = STATUS_NONFINITE if nonfinite or not np.isfinite(h) else STATUS_STEP_TOO_SMALL
             break
-    state[0], state[2], state[3] = t, h, i_out
+    state[T], state[H], state[NEXT_SAMPLE] = t, h, i_out
+    state[ERR_OLD], state[H_OLD] = err_old, h_old
+    state[REJECTED_LAST] = 1.0 if rejected else 0.0
     return status

@@ -1,14 +1,13 @@
-"""Compiled right-hand side and linear solves of the drill-string ODE (numba, cached).
+"""Compiled right-hand side, history samples and shifted solves of the drill-string ODE.
 
-Same state layout and physics as :class:`pipeline.model.dynamics.DrillStringODE`;
-the bit and top-drive laws are the model's own functions compiled here, so the
-physics is written once. Every operation is O(N): tridiagonal products and
-Thomas solves, no dense matrix anywhere.
-
-System arrays (``sysmat``, shape (16, N + 1)); rows 0–7 the axial block, 8–15
-the torsional block, each as mass diag/off, stiffness diag/off, damping
-diag/off, then the mass's Thomas factors (multipliers, inverse pivots).
-Scalars (``par``): see ``PAR_*`` indices.
+Same state and physics as :class:`pipeline.model.dynamics.DrillStringODE`; the bit and
+top-drive laws are the model's own functions compiled here, so the physics is written
+once. The arrays are those of :mod:`pipeline.model.fast.layout`. Every operation is
+O(N) and fused: the force of a node is assembled inside the Thomas sweep that solves
+for its acceleration, and the axial and torsional sweeps run interleaved (two
+independent dependency chains, so one's latency hides the other's). The last axial
+pivot row is final after the forward sweep, so the WOB, the bit torque and the
+torsional last row follow it before either back substitution.
 """
 
 from __future__ import annotations
@@ -23,243 +22,393 @@ from pipeline.model.bit_rock import (
     torque_law_derivatives,
 )
 from pipeline.model.control import axial_force_law, pi_torque_law
+from pipeline.model.fast.layout import (
+    A1,
+    A2,
+    A3,
+    A4,
+    A5,
+    AMPLITUDE,
+    AXIAL,
+    AXIAL_BLOCK,
+    AXIAL_RATE,
+    DAMP_DIAG,
+    DAMP_OFF,
+    EPS,
+    FREQUENCY,
+    HOOK_STATIC,
+    KD,
+    KI,
+    KP,
+    MASS_BACK,
+    MASS_DIAG,
+    MASS_INV_PIVOT,
+    MASS_OFF,
+    N_AXIAL,
+    N_TORSION,
+    OUT_BIT_ANGLE,
+    OUT_BIT_RPM,
+    OUT_HOOK,
+    OUT_PENETRATION,
+    OUT_ROP,
+    OUT_T,
+    OUT_TOB,
+    OUT_TOP_ANGLE,
+    OUT_TOP_RPM,
+    OUT_TOP_TORQUE,
+    OUT_WOB,
+    PENETRATION,
+    REGULARIZED,
+    ROW_DAMPING,
+    ROW_MASS,
+    ROW_STIFFNESS,
+    SHIFTED_AXIAL,
+    SHIFTED_BACK,
+    SHIFTED_INV_PIVOT,
+    SHIFTED_OFF,
+    SHIFTED_TORSION,
+    STIFF_DIAG,
+    STIFF_OFF,
+    TARGET,
+    TORSION_BLOCK,
+    TWIST,
+    TWIST_RATE,
+    WOB_STATIC,
+)
 
-_torque = njit(cache=True)(torque_law)
-_torque_derivatives = njit(cache=True)(torque_law_derivatives)
-_rop = njit(cache=True)(rop_law)
-_rop_derivatives = njit(cache=True)(rop_law_derivatives)
-_pi_torque = njit(cache=True)(pi_torque_law)
-_axial_force = njit(cache=True)(axial_force_law)
+# Every kernel is compiled with numpy's error model: no zero-division checks in the loops.
+_torque = njit(cache=True, error_model="numpy")(torque_law)
+_torque_derivatives = njit(cache=True, error_model="numpy")(torque_law_derivatives)
+_rop = njit(cache=True, error_model="numpy")(rop_law)
+_rop_derivatives = njit(cache=True, error_model="numpy")(rop_law_derivatives)
+_pi_torque = njit(cache=True, error_model="numpy")(pi_torque_law)
+_axial_force = njit(cache=True, error_model="numpy")(axial_force_law)
 
-(
-    PAR_KP,
-    PAR_KI,
-    PAR_KD,
-    PAR_TARGET,
-    PAR_AMPLITUDE,
-    PAR_FREQUENCY,
-    PAR_WOB,
-    PAR_ROW_MASS,
-    PAR_ROW_DAMPING,
-    PAR_ROW_STIFFNESS,
-    PAR_EPS,
-    PAR_A1,
-    PAR_A2,
-    PAR_A3,
-    PAR_A4,
-    PAR_A5,
-    PAR_REGULARIZED,
-    PAR_DIVERGENCE,
-    PAR_COUNT,
-) = range(19)
-
-MASS, MASS_OFF, STIFF, STIFF_OFF, DAMP, DAMP_OFF, FACTOR, PIVOT = range(8)
-TORSION = 8
+_RAD_S_TO_RPM = 30.0 / np.pi
 
 
-@njit(cache=True)
-def tri_matvec(diag, off, x, xo, out, oo, n):
-    """``out[oo:oo + n] = A x[xo:xo + n]`` for the symmetric tridiagonal A (diag, off).
+_AK, _AKO = AXIAL_BLOCK + STIFF_DIAG, AXIAL_BLOCK + STIFF_OFF
+_AD, _ADO = AXIAL_BLOCK + DAMP_DIAG, AXIAL_BLOCK + DAMP_OFF
+_AM, _AMO = AXIAL_BLOCK + MASS_DIAG, AXIAL_BLOCK + MASS_OFF
+_AIP, _ABK = AXIAL_BLOCK + MASS_INV_PIVOT, AXIAL_BLOCK + MASS_BACK
+_TK, _TKO = TORSION_BLOCK + STIFF_DIAG, TORSION_BLOCK + STIFF_OFF
+_TD, _TDO = TORSION_BLOCK + DAMP_DIAG, TORSION_BLOCK + DAMP_OFF
+_TM, _TMO = TORSION_BLOCK + MASS_DIAG, TORSION_BLOCK + MASS_OFF
+_TIP, _TBK = TORSION_BLOCK + MASS_INV_PIVOT, TORSION_BLOCK + MASS_BACK
 
-    Offsets rather than slices: slicing in the innermost kernel costs as much as
-    the arithmetic at the element counts used here.
+
+@njit(cache=True, error_model="numpy")
+def rhs(t, y, out, par, coef, idx):
+    """``out = f(t, y)``; returns the dynamic WOB [N].
+
+    Axial rows 0 … na − 1 and torsional rows 0 … nt − 2 share the forward loop (nt =
+    na + 1). A block's off-diagonal entries past its last row are zero in ``coef``, so
+    the axial last row needs no peeling: its right neighbour term vanishes.
     """
-    if n == 1:
-        out[oo] = diag[0] * x[xo]
-        return
-    out[oo] = diag[0] * x[xo] + off[0] * x[xo + 1]
-    for i in range(1, n - 1):
-        out[oo + i] = off[i - 1] * x[xo + i - 1] + diag[i] * x[xo + i] + off[i] * x[xo + i + 1]
-    out[oo + n - 1] = off[n - 2] * x[xo + n - 2] + diag[n - 1] * x[xo + n - 1]
-
-
-@njit(cache=True)
-def tri_factor(diag, off, factor, pivot, n):
-    """Thomas factors: multipliers ``factor`` and inverse pivots ``pivot``."""
-    pivot[0] = 1.0 / diag[0]
-    for i in range(1, n):
-        factor[i - 1] = off[i - 1] * pivot[i - 1]
-        pivot[i] = 1.0 / (diag[i] - factor[i - 1] * off[i - 1])
-
-
-@njit(cache=True)
-def tri_solve(off, factor, pivot, b, bo, x, xo, n):
-    """Solve ``A x[xo:xo + n] = b[bo:bo + n]`` from the Thomas factors of A (x may alias b)."""
-    x[xo] = b[bo]
-    for i in range(1, n):
-        x[xo + i] = b[bo + i] - factor[i - 1] * x[xo + i - 1]
-    x[xo + n - 1] *= pivot[n - 1]
-    for i in range(n - 2, -1, -1):
-        x[xo + i] = (x[xo + i] - off[i] * x[xo + i + 1]) * pivot[i]
-
-
-@njit(cache=True)
-def _block_force(m, base, x, q, qd, out, n):
-    """``out[0:n] = −(K x[q:q + n] + D x[qd:qd + n])`` for the block whose rows start at ``base``.
-
-    Both products in one pass, reading ``sysmat`` by row index: views of its rows cost
-    as much as the arithmetic at 7 elements (rhs ≈ 25 % faster than two ``tri_matvec``).
-    """
-    ks, ko, ds, do = base + STIFF, base + STIFF_OFF, base + DAMP, base + DAMP_OFF
-    if n == 1:
-        out[0] = -(m[ks, 0] * x[q] + m[ds, 0] * x[qd])
-        return
-    out[0] = -(m[ks, 0] * x[q] + m[ko, 0] * x[q + 1] + m[ds, 0] * x[qd] + m[do, 0] * x[qd + 1])
-    for i in range(1, n - 1):
-        out[i] = -(
-            m[ko, i - 1] * x[q + i - 1]
-            + m[ks, i] * x[q + i]
-            + m[ko, i] * x[q + i + 1]
-            + m[do, i - 1] * x[qd + i - 1]
-            + m[ds, i] * x[qd + i]
-            + m[do, i] * x[qd + i + 1]
+    na, nt = idx[N_AXIAL], idx[N_TORSION]
+    v, phi, vd, phid = idx[AXIAL], idx[TWIST], idx[AXIAL_RATE], idx[TWIST_RATE]
+    fa = _axial_force(t, y[vd], par[AMPLITUDE], par[FREQUENCY], par[KD]) - (
+        coef[0, _AK] * y[v]
+        + coef[0, _AD] * y[vd]
+        + coef[0, _AKO] * y[v + 1]
+        + coef[0, _ADO] * y[vd + 1]
+    )
+    ft = _pi_torque(t, y[phi], y[phid], par[TARGET], par[KP], par[KI]) - (
+        coef[0, _TK] * y[phi]
+        + coef[0, _TD] * y[phid]
+        + coef[0, _TKO] * y[phi + 1]
+        + coef[0, _TDO] * y[phid + 1]
+    )
+    xa = fa * coef[0, _AIP]
+    xt = ft * coef[0, _TIP]
+    out[vd] = xa
+    out[phid] = xt
+    for i in range(1, na):
+        fa = -(
+            coef[i, _AK] * y[v + i]
+            + coef[i, _AD] * y[vd + i]
+            + coef[i - 1, _AKO] * y[v + i - 1]
+            + coef[i - 1, _ADO] * y[vd + i - 1]
+            + coef[i, _AKO] * y[v + i + 1]
+            + coef[i, _ADO] * y[vd + i + 1]
         )
-    i = n - 1
-    out[i] = -(
-        m[ko, i - 1] * x[q + i - 1]
-        + m[ks, i] * x[q + i]
-        + m[do, i - 1] * x[qd + i - 1]
-        + m[ds, i] * x[qd + i]
+        ft = -(
+            coef[i, _TK] * y[phi + i]
+            + coef[i, _TD] * y[phid + i]
+            + coef[i - 1, _TKO] * y[phi + i - 1]
+            + coef[i - 1, _TDO] * y[phid + i - 1]
+            + coef[i, _TKO] * y[phi + i + 1]
+            + coef[i, _TDO] * y[phid + i + 1]
+        )
+        xa = (fa - coef[i - 1, _AMO] * xa) * coef[i, _AIP]
+        xt = (ft - coef[i - 1, _TMO] * xt) * coef[i, _TIP]
+        out[vd + i] = xa
+        out[phid + i] = xt
+    # The axial forward sweep is done: its last row is final and gives the WOB.
+    wob = _wob(par, xa, y[vd + na - 1], y[v + na - 1])
+    i = nt - 1
+    w = y[phid + i]
+    ft = -_torque(w, wob, par[EPS], par[A1], par[A2], par[A3], par[A4], par[A5]) - (
+        coef[i, _TK] * y[phi + i]
+        + coef[i, _TD] * y[phid + i]
+        + coef[i - 1, _TKO] * y[phi + i - 1]
+        + coef[i - 1, _TDO] * y[phid + i - 1]
     )
-
-
-@njit(cache=True)
-def _mass_solve(m, base, b, x, xo, n):
-    """:func:`tri_solve` with the block's mass factors read by row index; ``b`` from 0."""
-    mo, fa, pv = base + MASS_OFF, base + FACTOR, base + PIVOT
-    x[xo] = b[0]
-    for i in range(1, n):
-        x[xo + i] = b[i] - m[fa, i - 1] * x[xo + i - 1]
-    x[xo + n - 1] *= m[pv, n - 1]
-    for i in range(n - 2, -1, -1):
-        x[xo + i] = (x[xo + i] - m[mo, i] * x[xo + i + 1]) * m[pv, i]
-
-
-@njit(cache=True)
-def rhs(t, y, par, sysmat, na, nt, out, work):
-    """``out = f(t, y)``; returns the dynamic WOB [N]. ``work`` has length ≥ 2 (N + 1)."""
-    iv, ip, ivd, ipd = 0, na, na + nt, 2 * na + nt
-    # Axial: v̈ = M⁻¹ (−K v − D v̇ + e0 F_top(t)), the force assembled in work[0:na].
-    _block_force(sysmat, 0, y, iv, ivd, work, na)
-    work[0] += _axial_force(t, y[ivd], par[PAR_AMPLITUDE], par[PAR_FREQUENCY], par[PAR_KD])
-    _mass_solve(sysmat, 0, work, out, ivd, na)
-    wob = par[PAR_WOB] - (
-        par[PAR_ROW_MASS] * out[ivd + na - 1]
-        + par[PAR_ROW_DAMPING] * y[ivd + na - 1]
-        + par[PAR_ROW_STIFFNESS] * y[iv + na - 1]
-    )
-    w = y[ipd + nt - 1]
-    _block_force(sysmat, TORSION, y, ip, ipd, work, nt)
-    work[0] += _pi_torque(t, y[ip], y[ipd], par[PAR_TARGET], par[PAR_KP], par[PAR_KI])
-    work[nt - 1] -= _torque(
-        w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3], par[PAR_A4], par[PAR_A5]
-    )
-    _mass_solve(sysmat, TORSION, work, out, ipd, nt)
+    xt = (ft - coef[i - 1, _TMO] * xt) * coef[i, _TIP]
+    out[phid + i] = xt
+    for j in range(na - 1):  # back substitutions, interleaved
+        it = nt - 2 - j
+        ia = na - 2 - j
+        xt = out[phid + it] - coef[it, _TBK] * xt
+        xa = out[vd + ia] - coef[ia, _ABK] * xa
+        out[phid + it] = xt
+        out[vd + ia] = xa
+    out[phid] -= coef[0, _TBK] * xt
     for i in range(na):
-        out[iv + i] = y[ivd + i]
+        out[v + i] = y[vd + i]
     for i in range(nt):
-        out[ip + i] = y[ipd + i]
-    out[2 * (na + nt)] = _rop(
-        w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3], par[PAR_REGULARIZED] != 0.0
+        out[phi + i] = y[phid + i]
+    out[idx[PENETRATION]] = _rop(
+        w, wob, par[EPS], par[A1], par[A2], par[A3], par[REGULARIZED] != 0.0
     )
     return wob
 
 
-@njit(cache=True)
-def bit_sensitivities(y, wob, par, na, nt):
-    """``(∂T/∂w, ∂T/∂WOB, ∂ROP/∂w, ∂ROP/∂WOB)`` at the bit for state ``y`` and its WOB."""
-    w = y[2 * na + 2 * nt - 1]
-    t_w, t_f = _torque_derivatives(
-        w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3], par[PAR_A4], par[PAR_A5]
+@njit(cache=True, error_model="numpy")
+def _wob(par, acc_last, rate_last, disp_last):
+    """Dynamic WOB [N]: the static WOB minus the bit row's reaction (spec §5)."""
+    return par[WOB_STATIC] - (
+        par[ROW_MASS] * acc_last + par[ROW_DAMPING] * rate_last + par[ROW_STIFFNESS] * disp_last
     )
+
+
+@njit(cache=True, error_model="numpy")
+def wob_at(t, y, par, coef, idx):
+    """Dynamic WOB [N] of state ``y``: the axial forward sweep alone gives the bit row."""
+    na = idx[N_AXIAL]
+    v, vd = idx[AXIAL], idx[AXIAL_RATE]
+    fa = _axial_force(t, y[vd], par[AMPLITUDE], par[FREQUENCY], par[KD]) - (
+        coef[0, _AK] * y[v]
+        + coef[0, _AD] * y[vd]
+        + coef[0, _AKO] * y[v + 1]
+        + coef[0, _ADO] * y[vd + 1]
+    )
+    xa = fa * coef[0, _AIP]
+    for i in range(1, na):
+        fa = -(
+            coef[i, _AK] * y[v + i]
+            + coef[i, _AD] * y[vd + i]
+            + coef[i - 1, _AKO] * y[v + i - 1]
+            + coef[i - 1, _ADO] * y[vd + i - 1]
+            + coef[i, _AKO] * y[v + i + 1]
+            + coef[i, _ADO] * y[vd + i + 1]
+        )
+        xa = (fa - coef[i - 1, _AMO] * xa) * coef[i, _AIP]
+    return _wob(par, xa, y[vd + na - 1], y[v + na - 1])
+
+
+@njit(cache=True, error_model="numpy")
+def sample(t, y, par, coef, idx, out, column):
+    """The reported histories (``TIMESERIES_NAMES``, user units) of state ``y`` into
+    ``out[:, column]``; reads only the components of ``layout.sampled_components``."""
+    nt = idx[N_TORSION]
+    phi, phid = idx[TWIST], idx[TWIST_RATE]
+    wob = wob_at(t, y, par, coef, idx)
+    w = y[phid + nt - 1]
+    out[OUT_T, column] = t
+    out[OUT_TOP_RPM, column] = y[phid] * _RAD_S_TO_RPM
+    out[OUT_BIT_RPM, column] = w * _RAD_S_TO_RPM
+    out[OUT_TOP_ANGLE, column] = y[phi]
+    out[OUT_BIT_ANGLE, column] = y[phi + nt - 1]
+    out[OUT_TOP_TORQUE, column] = (
+        _pi_torque(t, y[phi], y[phid], par[TARGET], par[KP], par[KI]) * 1e-3
+    )
+    out[OUT_TOB, column] = (
+        _torque(w, wob, par[EPS], par[A1], par[A2], par[A3], par[A4], par[A5]) * 1e-3
+    )
+    out[OUT_WOB, column] = wob * 1e-3
+    top_force = _axial_force(t, y[idx[AXIAL_RATE]], par[AMPLITUDE], par[FREQUENCY], par[KD])
+    out[OUT_HOOK, column] = (par[HOOK_STATIC] - top_force) * 1e-3
+    out[OUT_ROP, column] = (
+        _rop(w, wob, par[EPS], par[A1], par[A2], par[A3], par[REGULARIZED] != 0.0) * 3600.0
+    )
+    out[OUT_PENETRATION, column] = y[idx[PENETRATION]]
+
+
+@njit(cache=True, error_model="numpy")
+def bit_sensitivities(y, wob, par, idx):
+    """``(∂T/∂w, ∂T/∂WOB, ∂ROP/∂w, ∂ROP/∂WOB)`` at the bit for state ``y`` and its WOB."""
+    w = y[idx[TWIST_RATE] + idx[N_TORSION] - 1]
+    t_w, t_f = _torque_derivatives(w, wob, par[EPS], par[A1], par[A2], par[A3], par[A4], par[A5])
     r_w, r_f = _rop_derivatives(
-        w, wob, par[PAR_EPS], par[PAR_A1], par[PAR_A2], par[PAR_A3], par[PAR_REGULARIZED] != 0.0
+        w, wob, par[EPS], par[A1], par[A2], par[A3], par[REGULARIZED] != 0.0
     )
     return t_w, t_f, r_w, r_f
 
 
-@njit(cache=True)
-def shifted_factor(blk, s, extra_d0, extra_dn, extra_k0, fac, row, n):
-    """Thomas factors of ``M + s D' + s² K'`` for one block into ``fac[row:row + 3]``.
-
-    ``D'`` and ``K'`` add ``extra_d0``/``extra_k0`` at node 0 and ``extra_dn`` at
-    the last node to the block's damping and stiffness: the linearized controller
-    gains and the bit's friction slope. Rows: multipliers, inverse pivots, off-diagonal.
-    """
+@njit(cache=True, error_model="numpy")
+def _shifted_block(coef, base, s, d0, dn, k0, fac, col, n):
+    """Thomas factors of one block's ``M + s D' + s² K'`` into ``fac[:, col + …]``."""
     s2 = s * s
-    factor, pivot, off = fac[row], fac[row + 1], fac[row + 2]
+    m, mo = base + MASS_DIAG, base + MASS_OFF
+    k, ko = base + STIFF_DIAG, base + STIFF_OFF
+    d, do = base + DAMP_DIAG, base + DAMP_OFF
+    off_col, inv_col, back_col = col + SHIFTED_OFF, col + SHIFTED_INV_PIVOT, col + SHIFTED_BACK
+    back = 0.0
+    off = 0.0
     for i in range(n):
-        pivot[i] = blk[MASS][i] + s * blk[DAMP][i] + s2 * blk[STIFF][i]
-    for i in range(n - 1):
-        off[i] = blk[MASS_OFF][i] + s * blk[DAMP_OFF][i] + s2 * blk[STIFF_OFF][i]
-    pivot[0] += s * extra_d0 + s2 * extra_k0
-    pivot[n - 1] += s * extra_dn
-    # pivot[] holds the diagonal until each entry is replaced by its inverse pivot.
-    pivot[0] = 1.0 / pivot[0]
-    for i in range(1, n):
-        factor[i - 1] = off[i - 1] * pivot[i - 1]
-        pivot[i] = 1.0 / (pivot[i] - factor[i - 1] * off[i - 1])
+        pivot = coef[i, m] + s * coef[i, d] + s2 * coef[i, k] - off * back
+        if i == 0:
+            pivot += s * d0 + s2 * k0
+        if i == n - 1:
+            pivot += s * dn
+        inv_pivot = 1.0 / pivot
+        off = coef[i, mo] + s * coef[i, do] + s2 * coef[i, ko]
+        back = off * inv_pivot
+        fac[i, off_col] = off
+        fac[i, inv_col] = inv_pivot
+        fac[i, back_col] = back
 
 
-@njit(cache=True)
-def solve_shifted(b_in, x, s, par, sysmat, na, nt, sens, fac, work):
-    """Solve ``(I − s J) x = b_in`` with the exact Jacobian J at the step's start, in O(N).
+@njit(cache=True, error_model="numpy")
+def shifted_factor(s, t_w, par, coef, idx, fac):
+    """Thomas factors of ``M + s D' + s² K'`` for both blocks into ``fac`` (node-major).
+
+    ``D'`` and ``K'`` add the linearized controller gains at node 0 (``kd`` axially,
+    ``kp`` and ``ki`` in torsion) and the bit's friction slope ``t_w`` at the last
+    torsional node to the blocks' damping and stiffness.
+    """
+    _shifted_block(coef, AXIAL_BLOCK, s, par[KD], 0.0, 0.0, fac, SHIFTED_AXIAL, idx[N_AXIAL])
+    _shifted_block(
+        coef, TORSION_BLOCK, s, par[KP], t_w, par[KI], fac, SHIFTED_TORSION, idx[N_TORSION]
+    )
+
+
+_SAO, _SAI, _SAB = (
+    SHIFTED_AXIAL + SHIFTED_OFF,
+    SHIFTED_AXIAL + SHIFTED_INV_PIVOT,
+    SHIFTED_AXIAL + SHIFTED_BACK,
+)
+_STO, _STI, _STB = (
+    SHIFTED_TORSION + SHIFTED_OFF,
+    SHIFTED_TORSION + SHIFTED_INV_PIVOT,
+    SHIFTED_TORSION + SHIFTED_BACK,
+)
+
+
+@njit(cache=True, error_model="numpy")
+def solve_shifted(b, x, s, sens, par, coef, idx, fac):
+    """Solve ``(I − s J) x = b`` with the exact Jacobian J of the step's start, in O(N).
 
     Per block, with positions q and rates w: ``(M + s D' + s² K') x_w = M b_w − s K' b_q``
-    and ``x_q = b_q + s x_w``; the bit's WOB coupling enters the torsional right-hand
-    side as a known term once the axial block is solved. ``sens`` holds the bit
-    sensitivities, ``fac`` (6, N + 1) the shifted factors from :func:`shifted_factor`.
+    and ``x_q = b_q + s x_w``. The bit's WOB couples the blocks one way: the axial
+    forward sweep gives ``∂WOB · x`` (its last row is final), which enters the last
+    torsional row before the torsional sweep ends. The sweeps are interleaved as in
+    :func:`rhs`. ``sens`` holds the bit sensitivities, ``fac`` the factors of
+    :func:`shifted_factor`.
     """
-    a = sysmat
-    b = sysmat[TORSION:]
-    iv, ip, ivd, ipd = 0, na, na + nt, 2 * na + nt
-    # sens[0] (∂T/∂w) lives in the shifted torsion factors already.
+    na, nt = idx[N_AXIAL], idx[N_TORSION]
+    v, phi, vd, phid = idx[AXIAL], idx[TWIST], idx[AXIAL_RATE], idx[TWIST_RATE]
     t_f, r_w, r_f = sens[1], sens[2], sens[3]
-    tri_matvec(a[MASS], a[MASS_OFF], b_in, ivd, work, 0, na)
-    tri_matvec(a[STIFF], a[STIFF_OFF], b_in, iv, work, nt, na)
-    for i in range(na):
-        work[i] -= s * work[nt + i]
-    tri_solve(fac[2], fac[0], fac[1], work, 0, x, ivd, na)
-    for i in range(na):
-        x[iv + i] = b_in[iv + i] + s * x[ivd + i]
-    last = na - 1
-    # ∂WOB · x_a: the axial acceleration part is (x_w − b_w) / s by the axial rows.
-    d_wob = -(
-        par[PAR_ROW_MASS] * (x[ivd + last] - b_in[ivd + last]) / s
-        + par[PAR_ROW_DAMPING] * x[ivd + last]
-        + par[PAR_ROW_STIFFNESS] * x[iv + last]
+    ra = (
+        coef[0, _AM] * b[vd]
+        + coef[0, _AMO] * b[vd + 1]
+        - s * (coef[0, _AK] * b[v] + coef[0, _AKO] * b[v + 1])
     )
-    tri_matvec(b[MASS], b[MASS_OFF], b_in, ipd, work, 0, nt)
-    tri_matvec(b[STIFF], b[STIFF_OFF], b_in, ip, work, nt, nt)
+    rt = (
+        coef[0, _TM] * b[phid]
+        + coef[0, _TMO] * b[phid + 1]
+        - s * (coef[0, _TK] * b[phi] + coef[0, _TKO] * b[phi + 1] + par[KI] * b[phi])
+    )
+    xa = ra * fac[0, _SAI]
+    xt = rt * fac[0, _STI]
+    x[vd] = xa
+    x[phid] = xt
+    for i in range(1, na):
+        ra = (
+            coef[i, _AM] * b[vd + i]
+            + coef[i - 1, _AMO] * b[vd + i - 1]
+            + coef[i, _AMO] * b[vd + i + 1]
+            - s
+            * (
+                coef[i, _AK] * b[v + i]
+                + coef[i - 1, _AKO] * b[v + i - 1]
+                + coef[i, _AKO] * b[v + i + 1]
+            )
+        )
+        rt = (
+            coef[i, _TM] * b[phid + i]
+            + coef[i - 1, _TMO] * b[phid + i - 1]
+            + coef[i, _TMO] * b[phid + i + 1]
+            - s
+            * (
+                coef[i, _TK] * b[phi + i]
+                + coef[i - 1, _TKO] * b[phi + i - 1]
+                + coef[i, _TKO] * b[phi + i + 1]
+            )
+        )
+        xa = (ra - fac[i - 1, _SAO] * xa) * fac[i, _SAI]
+        xt = (rt - fac[i - 1, _STO] * xt) * fac[i, _STI]
+        x[vd + i] = xa
+        x[phid + i] = xt
+    last = na - 1
+    # ∂WOB · x: the axial acceleration part is (x_w − b_w) / s by the axial rows.
+    d_wob = -(
+        par[ROW_MASS] * (xa - b[vd + last]) / s
+        + par[ROW_DAMPING] * xa
+        + par[ROW_STIFFNESS] * (b[v + last] + s * xa)
+    )
+    i = nt - 1
+    rt = (
+        coef[i, _TM] * b[phid + i]
+        + coef[i - 1, _TMO] * b[phid + i - 1]
+        - s * (coef[i, _TK] * b[phi + i] + coef[i - 1, _TKO] * b[phi + i - 1] + t_f * d_wob)
+    )
+    xt = (rt - fac[i - 1, _STO] * xt) * fac[i, _STI]
+    x[phid + i] = xt
+    for j in range(na - 1):
+        it = nt - 2 - j
+        ia = na - 2 - j
+        xt = x[phid + it] - fac[it, _STB] * xt
+        xa = x[vd + ia] - fac[ia, _SAB] * xa
+        x[phid + it] = xt
+        x[vd + ia] = xa
+    x[phid] -= fac[0, _STB] * xt
+    for i in range(na):
+        x[v + i] = b[v + i] + s * x[vd + i]
     for i in range(nt):
-        work[i] -= s * work[nt + i]
-    work[0] -= s * par[PAR_KI] * b_in[ip]
-    work[nt - 1] -= s * t_f * d_wob
-    tri_solve(fac[5], fac[3], fac[4], work, 0, x, ipd, nt)
-    for i in range(nt):
-        x[ip + i] = b_in[ip + i] + s * x[ipd + i]
-    n = 2 * (na + nt)
-    x[n] = b_in[n] + s * (r_w * x[ipd + nt - 1] + r_f * d_wob)
+        x[phi + i] = b[phi + i] + s * x[phid + i]
+    p = idx[PENETRATION]
+    x[p] = b[p] + s * (r_w * x[phid + nt - 1] + r_f * d_wob)
 
 
-@njit(cache=True)
-def time_derivative(t, par, sysmat, na, nt, sens, out, work):
+@njit(cache=True, error_model="numpy")
+def time_derivative(t, sens, par, coef, idx, out):
     """``∂f/∂t`` at fixed state: the excitation, the PI ramp and their effect through the WOB."""
-    a = sysmat
-    b = sysmat[TORSION:]
-    n = 2 * (na + nt) + 1
-    for i in range(n):
-        out[i] = 0.0
-    for i in range(nt):
-        work[i] = 0.0
-    amplitude, frequency = par[PAR_AMPLITUDE], par[PAR_FREQUENCY]
-    work[0] = -amplitude * frequency * np.cos(frequency * t)
-    ivd, ipd = na + nt, 2 * na + nt
-    tri_solve(a[MASS_OFF], a[FACTOR], a[PIVOT], work, 0, out, ivd, na)
-    wob_t = -par[PAR_ROW_MASS] * out[ivd + na - 1]
-    for i in range(nt):
-        work[i] = 0.0
-    work[0] = par[PAR_KI] * par[PAR_TARGET]
-    work[nt - 1] = -sens[1] * wob_t
-    tri_solve(b[MASS_OFF], b[FACTOR], b[PIVOT], work, 0, out, ipd, nt)
-    out[n - 1] = sens[3] * wob_t
+    na, nt = idx[N_AXIAL], idx[N_TORSION]
+    vd, phid = idx[AXIAL_RATE], idx[TWIST_RATE]
+    out[:] = 0.0
+    # Axial: M⁻¹ e0 dF/dt by the mass's Thomas factors.
+    xa = -par[AMPLITUDE] * par[FREQUENCY] * np.cos(par[FREQUENCY] * t) * coef[0, _AIP]
+    out[vd] = xa
+    for i in range(1, na):
+        xa = -coef[i - 1, _AMO] * xa * coef[i, _AIP]
+        out[vd + i] = xa
+    for j in range(na - 1):
+        i = na - 2 - j
+        xa = out[vd + i] - coef[i, _ABK] * xa
+        out[vd + i] = xa
+    wob_t = -par[ROW_MASS] * out[vd + na - 1]
+    xt = par[KI] * par[TARGET] * coef[0, _TIP]
+    out[phid] = xt
+    for i in range(1, nt - 1):
+        xt = -coef[i - 1, _TMO] * xt * coef[i, _TIP]
+        out[phid + i] = xt
+    i = nt - 1
+    xt = (-sens[1] * wob_t - coef[i - 1, _TMO] * xt) * coef[i, _TIP]
+    out[phid + i] = xt
+    for j in range(nt - 1):
+        i = nt - 2 - j
+        xt = out[phid + i] - coef[i, _TBK] * xt
+        out[phid + i] = xt
+    out[idx[PENETRATION]] = sens[3] * wob_t

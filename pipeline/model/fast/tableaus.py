@@ -6,6 +6,8 @@ L-stable, stiffly accurate Rosenbrock–W method of order 3 with an embedded
 order-2 solution, given in its (α, Γ, b, b̂) form and transformed here to the
 form that needs no Jacobian–vector products (Hairer & Wanner, *Solving ODEs II*,
 §IV.7): ``(1/(hγ) − J) u_i = f(t + α_i h, y + Σ a_ij u_j) + Σ c_ij u_j / h + γ_i h f_t``.
+RODAS4 (Hairer & Wanner, *Solving ODEs II*, §VI.4, the coefficients of rodas.f) is given
+in that form directly.
 """
 
 from __future__ import annotations
@@ -90,3 +92,61 @@ ROS34PW2 = _rosenbrock_transformed(
     ),
     b_hat=np.array([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01]),
 )
+
+
+def _rodas4() -> dict[str, np.ndarray]:
+    """RODAS4 (Hairer & Wanner, rodas.f METH = 1) in the transformed form, 6 stages.
+
+    Stiffly accurate: the last two stages sit at ``t + h`` and build on the previous
+    stage's point, so ``y_new`` is the last stage's point plus its increment and the
+    embedded (order-3) solution the point before: the error is the last increment.
+    """
+    a = np.zeros((6, 6))
+    a[1, 0] = 1.544
+    a[2, :2] = 0.9466785280815826, 0.2557011698983284
+    a[3, :3] = 3.314825187068521, 2.896124015972201, 0.9986419139977817
+    a[4, :4] = 1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950
+    a[5, :4] = a[4, :4]
+    a[5, 4] = 1.0
+    c = np.zeros((6, 6))
+    c[1, 0] = -5.6688
+    c[2, :2] = -2.430093356833875, -0.2063599157091915
+    c[3, :3] = -0.1073529058151375, -9.594562251023355, -20.47028614809616
+    c[4, :4] = 7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160
+    c[5, :5] = (
+        8.083246795921522,
+        -7.981132988064893,
+        -31.52159432874371,
+        16.31930543123136,
+        -6.058818238834054,
+    )
+    m = np.r_[a[4, :4], 1.0, 1.0]
+    return {
+        "gamma": np.array([0.25]),
+        "alpha": np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0]),
+        "gamma_sum": np.array([0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0]),
+        "a": a,
+        "c": c,
+        "m": m,
+        "e": np.r_[np.zeros(5), 1.0],
+    }
+
+
+RODAS4 = _rodas4()
+
+#: The Rosenbrock tableaus by the name ``methods.Integrator.tableau`` gives.
+ROSENBROCK_TABLEAUS: dict[str, dict[str, np.ndarray]] = {"RODAS4": RODAS4, "ROS34PW2": ROS34PW2}
+
+
+def rosenbrock_arguments(name: str) -> tuple[np.ndarray | float, ...]:
+    """The tableau arguments of ``integrators.rosenbrock``: a, c, α, γ_i, m, e, γ."""
+    tab = ROSENBROCK_TABLEAUS[name]
+    return (
+        tab["a"],
+        tab["c"],
+        tab["alpha"],
+        tab["gamma_sum"],
+        tab["m"],
+        tab["e"],
+        float(tab["gamma"][0]),
+    )

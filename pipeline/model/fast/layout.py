@@ -1,0 +1,214 @@
+"""The packed layout of the compiled kernels: every offset they read, defined once.
+
+Four arrays carry one model into the kernels, built by :func:`pack` from the model's
+own assembly (:class:`~pipeline.model.dynamics.DrillStringODE`):
+
+``par`` (``N_SCALARS``,) float
+    Scalars, at the offsets below (``par[KP]``, never ``par[0]``).
+``coef`` (n_torsion, ``N_COEFFICIENTS``) float, node-major
+    Row ``i`` holds every matrix entry the O(N) sweeps read at node ``i``, both blocks
+    side by side: block base (``AXIAL_BLOCK``, ``TORSION_BLOCK``) plus field
+    (``MASS_DIAG`` …). Entries beyond a block's size are zero.
+``idx`` (``N_SLOTS``,) int
+    Where each part of the state vector starts and the block sizes, copied from
+    :class:`~pipeline.model.dynamics.StateLayout`, so no kernel re-derives an offset.
+``fac`` (n_torsion, ``N_SHIFTED``) float, node-major
+    The Rosenbrock methods' Thomas factors of each block's shifted matrix.
+``sampled`` (k,) int
+    The state components the reported histories read (:func:`sampled_components`):
+    only these are interpolated at output times.
+
+The integrators keep their progress in ``state`` (``STATE_SLOTS``) and count their
+work in ``counters`` (``N_COUNTERS``); they return one of the ``STATUS_*`` codes.
+Adding a state or a scalar means adding its slot here and filling it in :func:`pack`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.model.parameters import RPM_TO_RAD_S
+from pipeline.model.result import TIMESERIES_NAMES
+
+if TYPE_CHECKING:
+    from pipeline.model.dynamics import DrillStringODE, StateLayout
+
+# ------------------------------------------------------------------ scalars par[…]
+KP = 0  #: top-drive proportional gain [N m s/rad]
+KI = 1  #: top-drive integral gain [N m/rad]
+KD = 2  #: axial velocity feedback gain [N s/m]
+TARGET = 3  #: target top-drive speed [rad/s]
+AMPLITUDE = 4  #: axial excitation amplitude [N]
+FREQUENCY = 5  #: axial excitation frequency [rad/s]
+WOB_STATIC = 6  #: static weight on bit [N]
+ROW_MASS = 7  #: bit row of the full axial mass, coupling node N − 1 [kg]
+ROW_DAMPING = 8  #: … of the axial damping [N s/m]
+ROW_STIFFNESS = 9  #: … of the axial stiffness [N/m]
+EPS = 10  #: regularization speed of the bit laws [rad/s]
+A1 = 11  #: bit-law coefficients a1 … a5 (spec §6)
+A2 = 12
+A3 = 13
+A4 = 14
+A5 = 15
+REGULARIZED = 16  #: 1.0 for the regularized ROP law, 0.0 for the linear one
+DIVERGENCE = 17  #: top or bit speed that ends a run as diverged [rad/s]
+HOOK_STATIC = 18  #: upward hook load at rest [N]
+N_SCALARS = 19
+
+# ----------------------------------------------------- node-major coefficients coef[i, …]
+MASS_DIAG = 0
+MASS_OFF = 1  #: entry (i, i + 1)
+STIFF_DIAG = 2
+STIFF_OFF = 3
+DAMP_DIAG = 4
+DAMP_OFF = 5
+MASS_INV_PIVOT = 6  #: Thomas factors of the mass: inverse pivots …
+MASS_BACK = 7  #: … and back-substitution multipliers ``off_i / pivot_i``
+BLOCK_WIDTH = 8
+AXIAL_BLOCK = 0
+TORSION_BLOCK = BLOCK_WIDTH
+N_COEFFICIENTS = 2 * BLOCK_WIDTH
+
+# ---------------------- factors of the shifted system M + s D' + s² K', fac[i, …]
+SHIFTED_OFF = 0  #: off-diagonal entry (i, i + 1)
+SHIFTED_INV_PIVOT = 1
+SHIFTED_BACK = 2  #: back-substitution multiplier
+SHIFTED_AXIAL = 0  #: block bases
+SHIFTED_TORSION = 3
+N_SHIFTED = 6
+
+# ----------------------------------------------------------- state slots idx[…]
+AXIAL = 0  #: first axial displacement
+TWIST = 1  #: first twist angle
+AXIAL_RATE = 2  #: first axial velocity
+TWIST_RATE = 3  #: first twist rate (the top drive's speed)
+PENETRATION = 4  #: the penetration
+STATE_SIZE = 5
+N_AXIAL = 6  #: axial nodes (the bit's axial dof locked)
+N_TORSION = 7  #: torsional nodes
+N_SLOTS = 8
+
+# ---------------------------------------------- integrator progress state[…]
+T = 0  #: current time [s]
+T_END = 1  #: final time [s]
+H = 2  #: next step size [s]
+NEXT_SAMPLE = 3  #: index of the next output time
+ERR_OLD = 4  #: error norm of the last accepted step (PI / predictive control)
+H_OLD = 5  #: size of the last accepted step [s]
+REJECTED_LAST = 6  #: 1.0 if the last step was rejected
+STATE_SLOTS = 7
+
+# ------------------------------------------------------------------ counters[…]
+STEPS = 0  #: accepted steps
+REJECTED = 1  #: rejected steps
+RHS_EVALS = 2
+JAC_EVALS = 3  #: Jacobian (bit sensitivity) evaluations
+SOLVES = 4  #: linear solves
+N_COUNTERS = 5
+
+# -------------------------------------------------------------------- statuses
+STATUS_RUNNING = 0  #: the step budget of this call ran out first
+STATUS_DONE = 1
+STATUS_DIVERGED = 2
+STATUS_STEP_TOO_SMALL = 3
+STATUS_NONFINITE = 4
+
+# ------------------------------------------- output rows (the model's history names)
+OUT_T = TIMESERIES_NAMES.index("t_s")
+OUT_TOP_RPM = TIMESERIES_NAMES.index("top_rpm")
+OUT_BIT_RPM = TIMESERIES_NAMES.index("bit_rpm")
+OUT_TOP_ANGLE = TIMESERIES_NAMES.index("top_angle_rad")
+OUT_BIT_ANGLE = TIMESERIES_NAMES.index("bit_angle_rad")
+OUT_TOP_TORQUE = TIMESERIES_NAMES.index("torque_top_knm")
+OUT_TOB = TIMESERIES_NAMES.index("tob_knm")
+OUT_WOB = TIMESERIES_NAMES.index("wob_kn")
+OUT_HOOK = TIMESERIES_NAMES.index("hook_kn")
+OUT_ROP = TIMESERIES_NAMES.index("rop_m_h")
+OUT_PENETRATION = TIMESERIES_NAMES.index("penetration_m")
+N_OUTPUTS = len(TIMESERIES_NAMES)
+
+_BLOCK_FIELDS = (
+    (MASS_DIAG, "mass", "diag"),
+    (MASS_OFF, "mass", "off"),
+    (STIFF_DIAG, "stiffness", "diag"),
+    (STIFF_OFF, "stiffness", "off"),
+    (DAMP_DIAG, "damping", "diag"),
+    (DAMP_OFF, "damping", "off"),
+)
+
+
+@dataclass(frozen=True)
+class Packed:
+    """One model as the kernels read it (see the module docstring)."""
+
+    par: np.ndarray
+    coef: np.ndarray
+    idx: np.ndarray
+    sampled: np.ndarray
+
+
+def pack(ode: DrillStringODE) -> Packed:
+    """The packed arrays of a :class:`~pipeline.model.dynamics.DrillStringODE`."""
+    p, a, lay = ode.params, ode.assembly, ode.layout
+    nt = a.n_torsion
+    coef = np.zeros((nt, N_COEFFICIENTS))
+    for base, blk in ((AXIAL_BLOCK, a.axial), (TORSION_BLOCK, a.torsion)):
+        for column, matrix, part in _BLOCK_FIELDS:
+            values = getattr(getattr(blk, matrix), part)
+            coef[: values.size, base + column] = values
+        n = blk.mass.size
+        inv_pivot, back = _thomas(blk.mass.diag, blk.mass.off)
+        coef[:n, base + MASS_INV_PIVOT] = inv_pivot
+        coef[: n - 1, base + MASS_BACK] = back
+    rock, drive = p.rock, p.top_drive
+    par = np.zeros(N_SCALARS)
+    par[KP], par[KI] = ode.gains  # those of top_drive.controller
+    par[KD], par[TARGET] = drive.kd, drive.target_rad_s
+    par[AMPLITUDE] = p.excitation.amplitude_n
+    par[FREQUENCY] = p.excitation.frequency_rad_s
+    par[WOB_STATIC] = rock.wob_n
+    par[ROW_MASS] = a.axial_full.mass.off[-1]
+    par[ROW_DAMPING] = a.axial_full.damping.off[-1]
+    par[ROW_STIFFNESS] = a.axial_full.stiffness.off[-1]
+    par[EPS] = rock.eps_rad_s
+    par[A1], par[A2], par[A3] = rock.a1_m_s, rock.a2_m_n_s, rock.a3_m_rad
+    par[A4], par[A5] = rock.a4_n_rad, rock.a5_n_m
+    par[REGULARIZED] = 1.0 if rock.rop_law == "regularized" else 0.0
+    par[DIVERGENCE] = p.simulation.divergence_rpm * RPM_TO_RAD_S
+    par[HOOK_STATIC] = a.static_hook_load_n
+    idx = np.zeros(N_SLOTS, dtype=np.int64)
+    idx[AXIAL], idx[TWIST] = lay.axial.start, lay.twist.start
+    idx[AXIAL_RATE], idx[TWIST_RATE] = lay.axial_rate.start, lay.twist_rate.start
+    idx[PENETRATION], idx[STATE_SIZE] = lay.penetration, lay.size
+    idx[N_AXIAL], idx[N_TORSION] = lay.n_axial, lay.n_torsion
+    return Packed(par, coef, idx, sampled_components(lay))
+
+
+def sampled_components(lay: StateLayout) -> np.ndarray:
+    """Indices of the state a history sample reads: the whole axial block (for the WOB),
+    both ends of the twist and its rate, and the penetration."""
+    ends = [lay.twist.start, lay.twist.stop - 1, lay.twist_rate.start, lay.twist_rate.stop - 1]
+    parts = [
+        np.arange(lay.axial.start, lay.axial.stop),
+        np.arange(lay.axial_rate.start, lay.axial_rate.stop),
+        np.array(ends + [lay.penetration]),
+    ]
+    return np.unique(np.concatenate(parts)).astype(np.int64)
+
+
+def _thomas(diag: np.ndarray, off: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse pivots and back-substitution multipliers of a symmetric tridiagonal matrix."""
+    n = diag.size
+    inv_pivot = np.empty(n)
+    back = np.zeros(max(n - 1, 0))
+    pivot = float(diag[0])
+    for i in range(n):
+        if i > 0:
+            pivot = float(diag[i]) - float(off[i - 1]) * back[i - 1]
+        inv_pivot[i] = 1.0 / pivot
+        if i < n - 1:
+            back[i] = float(off[i]) * inv_pivot[i]
+    return inv_pivot, back
