@@ -62,7 +62,15 @@ class PointResult:
         return self.simulation.wall_time_s
 
 
-def simulate_params(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
-    """Simulate ``params`` and reduce it to metrics; solver failures become a failed result."""
-    result = simulate(params, throw=False, time_limit_s=time_limit_s)
+def simulate_params(
+    params: ModelParams,
+    *,
+    time_limit_s: float | None = None,
+    initial_state: np.ndarray | None = None,
+) -> PointResult:
+    """Simulate ``params`` and reduce it to metrics; solver failures become a failed result.
+
+    ``initial_state``: start there instead of the model's initial state (sequential sweeps).
+    """
+    result = simulate(params, throw=False, time_limit_s=time_limit_s, initial_state=initial_state)
     return PointResult(result, compute_metrics(result) if result.ok else failed_metrics())

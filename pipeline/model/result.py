@@ -48,6 +48,9 @@ class SimulationResult:
     n_rhs: int = 0  #: right-hand-side evaluations
     n_jac: int = 0  #: Jacobian evaluations
     wall_time_s: float = 0.0
+    #: state vector at the last sample (``DrillStringODE`` layout), for runs continued
+    #: from where this one ended (sequential sweeps); None for a failed run
+    final_state: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     @property
     def ok(self) -> bool:

@@ -30,7 +30,11 @@ def resolve_method(params: ModelParams) -> str:
 
 
 def simulate(
-    params: ModelParams, *, throw: bool = True, time_limit_s: float | None = None
+    params: ModelParams,
+    *,
+    throw: bool = True,
+    time_limit_s: float | None = None,
+    initial_state: np.ndarray | None = None,
 ) -> SimulationResult:
     """Integrate ``params`` from the initial state over ``simulation.duration_s``.
 
@@ -42,15 +46,21 @@ def simulate(
     time_limit_s : wall-clock budget [s]; exceeding it fails the run (its histories so
         far kept), checked within about a quarter of a second on the compiled path and
         after every step on scipy's.
+    initial_state : state vector at t = 0 (``DrillStringODE`` layout); default the
+        model's initial state (``simulation.initial_rpm``, no twist).
     """
+    if initial_state is not None:
+        _check_initial_state(params, initial_state)
     deadline = Deadline(time_limit_s)
     method = resolve_method(params)
     if method in FAST_METHODS:
         from pipeline.model.fast import simulate_fast  # numba loads only when a run needs it
 
-        result = simulate_fast(params, method=method, deadline=deadline)
+        result = simulate_fast(
+            params, method=method, deadline=deadline, initial_state=initial_state
+        )
     elif method in SCIPY_METHODS:
-        result = _simulate_scipy(params, method, deadline)
+        result = _simulate_scipy(params, method, deadline, initial_state)
     else:  # parameters.CHOICES keeps this unreachable for validated params
         raise SimulationError(f"unknown integrator {method!r}")
     if throw and not result.ok:
@@ -58,7 +68,22 @@ def simulate(
     return result
 
 
-def _simulate_scipy(params: ModelParams, method: str, deadline: Deadline) -> SimulationResult:
+def _check_initial_state(params: ModelParams, state: np.ndarray) -> None:
+    size = 2 * (2 * params.string.n_elements + 1) + 1
+    shape = np.shape(state)
+    if shape != (size,) or not np.all(np.isfinite(state)):
+        raise SimulationError(
+            f"initial_state must hold {size} finite numbers for {params.string.n_elements} "
+            f"elements, got shape {shape}"
+        )
+
+
+def _simulate_scipy(
+    params: ModelParams,
+    method: str,
+    deadline: Deadline,
+    initial_state: np.ndarray | None = None,
+) -> SimulationResult:
     """Step scipy's solver by hand: samples are taken from each step's interpolant as the
     step passes them, so memory stays at the sampled histories (``solve_ivp`` with
     ``dense_output`` keeps every step's interpolant: gigabytes on fine meshes), and the
@@ -76,7 +101,7 @@ def _simulate_scipy(params: ModelParams, method: str, deadline: Deadline) -> Sim
     solver = SCIPY_SOLVERS[INTEGRATORS[method].kernel](
         ode.rhs,
         0.0,
-        ode.initial_state(),
+        ode.initial_state() if initial_state is None else np.array(initial_state, dtype=float),
         float(t_eval[-1]),
         rtol=params.simulation.rtol,
         atol=params.simulation.atol,
@@ -115,4 +140,10 @@ def _simulate_scipy(params: ModelParams, method: str, deadline: Deadline) -> Sim
     series = ode.outputs(t_eval[:done], states[:, :done])
     if message:
         return failed_result(params, message, method, series, **counters)
-    return SimulationResult(params=params, timeseries=series, method=method, **counters)
+    return SimulationResult(
+        params=params,
+        timeseries=series,
+        method=method,
+        final_state=states[:, done - 1].copy(),
+        **counters,
+    )

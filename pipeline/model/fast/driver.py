@@ -131,7 +131,11 @@ def kernel_of(info: Integrator) -> tuple[Callable[..., int], tuple[Any, ...]]:
 
 
 def simulate_fast(
-    params: ModelParams, *, method: str = "fast", deadline: Deadline | None = None
+    params: ModelParams,
+    *,
+    method: str = "fast",
+    deadline: Deadline | None = None,
+    initial_state: np.ndarray | None = None,
 ) -> SimulationResult:
     """Integrate ``params`` on the compiled path: ``fast`` or a compiled method's name."""
     deadline = deadline if deadline is not None else Deadline(None)
@@ -144,7 +148,7 @@ def simulate_fast(
     sim = params.simulation
     t_out = output_times(params)
     out = np.empty((lo.N_OUTPUTS, t_out.size))
-    y = ode.initial_state()
+    y = ode.initial_state() if initial_state is None else np.array(initial_state, dtype=float)
     f = np.empty_like(y)
     rhs(0.0, y, f, par, coef, idx)
     sample(0.0, y, par, coef, idx, out, 0)
@@ -192,7 +196,7 @@ def simulate_fast(
         return _result(params, chosen, out, state, counters, deadline, message)
     if status != lo.STATUS_DONE:
         return _result(params, chosen, out, state, counters, deadline, _STATUS_MESSAGES[status])
-    return _result(params, chosen, out, state, counters, deadline, "")
+    return _result(params, chosen, out, state, counters, deadline, "", final_state=y.copy())
 
 
 def _result(
@@ -203,8 +207,12 @@ def _result(
     counters: np.ndarray,
     deadline: Deadline,
     message: str,
+    final_state: np.ndarray | None = None,
 ) -> SimulationResult:
-    """The result of the samples taken so far; failed when ``message`` says why."""
+    """The result of the samples taken so far; failed when ``message`` says why.
+
+    ``final_state``: the state at the end (the integrator lands on the last sample).
+    """
     done = int(state[lo.NEXT_SAMPLE])
     series = {name: out[row, :done] for row, name in enumerate(TIMESERIES_NAMES)}
     work: dict[str, Any] = {
@@ -215,4 +223,6 @@ def _result(
     }
     if message:
         return failed_result(params, message, method, series, **work)
-    return SimulationResult(params=params, timeseries=series, method=method, **work)
+    return SimulationResult(
+        params=params, timeseries=series, method=method, final_state=final_state, **work
+    )
