@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from bench import scaling, single_run, startup, throughput
+from bench import optimize, scaling, single_run, startup, throughput
 from bench._common import RESULTS_DIR, Row, machine, save, table
 
 Benchmark = Callable[[bool], tuple[dict[str, Any], list[Row]]]
@@ -36,6 +36,9 @@ BENCHMARKS: dict[str, Benchmark] = {
         **({"repeats": 1, "n_frequencies": 10, "n_amplitudes": 5} if quick else {})
     ),
     startup.NAME: lambda quick: startup.run(**({"repeats": 1} if quick else {})),
+    optimize.NAME: lambda quick: optimize.run(
+        **({"n_grid": 8, "budget": 40, "seeds": (1,)} if quick else {})
+    ),
 }
 
 

@@ -24,6 +24,7 @@ from pipeline.report.data import StudyData, load_study_data
 from pipeline.report.html import HtmlFigure, Section, encode_png, render_html
 from pipeline.report.pdf import PdfReport, table_pages, text_pages
 from pipeline.report.plan import figure_sections
+from pipeline.report.study_pages import study_pages
 from pipeline.report.style import RC_PARAMS, ReportFigure
 from pipeline.report.tables import (
     Table,
@@ -152,20 +153,26 @@ def _build(data: StudyData) -> ReportOutput:
     overview = _overview(data)
     notes = [*overview.pop("state_notes"), *data.notes]
     html_path, pdf_path = _storage.report_paths(data.directory)
-    grid = grid_table(data)
+    pages = study_pages(data)  # optimization and sensitivity studies have pages of their own
+    grid = pages.grid if pages else grid_table(data)
     grid_intro = f"{len(data.axes)} varied axis/axes and {len(data.fixed)} fixed parameter(s)."
-    figure_parts = figure_sections(data)
+    grid_intro = pages.grid_intro if pages else grid_intro
+    figure_parts = pages.figures if pages else figure_sections(data)
     failed = failed_runs_table(data)
-    table_parts: list[tuple[str, str, str, list[Table]]] = [
-        ("best-runs", "Best runs", "", [best_runs_table(data)]),
-        (
-            "failed-runs",
-            "Failed runs",
-            "" if failed.rows else "No run failed.",
-            [failed] if failed.rows else [],
-        ),
-        ("axis-stats", "Summary by axis value", "", axis_stats_tables(data)),
-    ]
+    table_parts: list[tuple[str, str, str, list[Table]]] = (
+        pages.tables
+        if pages
+        else [
+            ("best-runs", "Best runs", "", [best_runs_table(data)]),
+            (
+                "failed-runs",
+                "Failed runs",
+                "" if failed.rows else "No run failed.",
+                [failed] if failed.rows else [],
+            ),
+            ("axis-stats", "Summary by axis value", "", axis_stats_tables(data)),
+        ]
+    )
     provenance = provenance_rows(data)
     counts = overview["counts"]
     title_blocks = [

@@ -1,0 +1,83 @@
+"""The pages of studies that are not grids: optimization and global sensitivity.
+
+Their points are continuous (hundreds of distinct values per parameter), so the grid
+report's maps, sweeps and per-value tables do not apply; these pages replace them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pipeline.errors import PipelineError
+from pipeline.report.data import StudyData
+from pipeline.report.labels import format_number, pretty_name, unit_of
+from pipeline.report.optimize_pages import optimize_pages
+from pipeline.report.plan import FigureSection
+from pipeline.report.sensitivity_pages import sensitivity_pages
+from pipeline.report.tables import Table, _cell, failed_runs_table
+from pipeline.study import load_study
+from pipeline.study.types import StudySpec
+
+
+@dataclass(frozen=True)
+class StudyPages:
+    """What replaces the grid report's grid table, figure sections and table parts."""
+
+    grid: Table
+    grid_intro: str
+    figures: list[FigureSection]
+    tables: list[tuple[str, str, str, list[Table]]]
+
+
+def _spec(data: StudyData) -> StudySpec | None:
+    path = data.directory / "study.yaml"
+    if not path.is_file():
+        return None
+    try:
+        return load_study(path)
+    except PipelineError:
+        return None
+
+
+def _grid(ranges: dict[str, tuple[float, float]], data: StudyData, what: str) -> Table:
+    rows = [
+        (name, pretty_name(name), unit_of(name) or "–", what,
+         f"{format_number(low)} – {format_number(high)}")
+        for name, (low, high) in ranges.items()
+    ]  # fmt: skip
+    for name, value in data.fixed.items():
+        if name not in ranges:
+            rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", _cell(value)))
+    return Table(
+        "grid-table",
+        "Parameters",
+        f"Each {what} parameter and its range, then the parameters the study fixes.",
+        ("parameter", "name", "unit", "count", "values"),
+        ("Parameter", "Name", "Unit", "Kind", "Range or value"),
+        tuple(rows),
+    )
+
+
+def study_pages(data: StudyData) -> StudyPages | None:
+    """The pages of an optimization or sensitivity study; None for any other study."""
+    spec = _spec(data)
+    if spec is None or (spec.optimize is None and spec.sensitivity is None):
+        return None
+    failed = failed_runs_table(data)
+    failed_part = ("failed-runs", "Failed runs", "" if failed.rows else "No run failed.",
+                   [failed] if failed.rows else [])  # fmt: skip
+    if spec.optimize is not None:
+        figures, tables = optimize_pages(data, spec.optimize)
+        grid = _grid(spec.optimize.variables, data, "variable")
+        intro = f"{len(spec.optimize.variables)} variable(s) searched within their bounds."
+    else:
+        assert spec.sensitivity is not None
+        figures, tables = sensitivity_pages(data, spec)
+        grid = _grid(spec.sensitivity.ranges, data, "sampled")
+        intro = f"{len(spec.sensitivity.ranges)} parameter(s) sampled over their ranges."
+    return StudyPages(
+        grid=grid,
+        grid_intro=intro,
+        figures=[FigureSection(*part) for part in figures],
+        tables=[*tables, failed_part],
+    )
