@@ -34,7 +34,9 @@ SHARED_NAMES: dict[tuple[str, str], set[str]] = {
     ("report", "pipeline.metrics"): {"REGIMES"},
     ("report", "pipeline.model.parameters"): {"PARAMETERS"},
     ("storage", "pipeline.model.result"): {"TIMESERIES_NAMES"},
-    ("study", "pipeline.metrics"): {"METRIC_NAMES", "TEXT_METRICS"},
+    ("study", "pipeline.metrics"): {
+        "METRIC_NAMES", "TEXT_METRICS", "BOOL_METRICS", "NUMERIC_METRICS", "REGIMES",
+    },
 }
 
 #: third-party libraries that only some rooms may use.
@@ -47,7 +49,7 @@ RESTRICTED_LIBRARIES: dict[str, set[str]] = {
     "numba": {"model"},
     "duckdb": {"storage"},
     "pyarrow": {"storage"},
-    "pandas": {"storage", "report"},
+    "pandas": {"storage", "report", "study"},  # study: objective.feasible/rank on summaries
     "yaml": {"study", "report"},
     "tqdm": {"execution"},
 }

@@ -42,8 +42,9 @@ def test_table_lists_every_metric_with_its_unit(capsys: pytest.CaptureFixture[st
 
 def test_json_has_every_metric_and_run_facts(capsys: pytest.CaptureFixture[str]) -> None:
     """``--json``: one standard JSON object (no NaN token) with every METRIC_NAMES key plus status
-    "ok", message "", wall_time_s >= 0, n_steps and n_rhs > 0; over 5 s the bit has no full
-    oscillation period (~22 s), so oscillation_period_s is NaN, printed as null."""
+    "ok", message "", wall_time_s >= 0, n_steps and n_rhs > 0; without excitation
+    locking_ratio is NaN, printed as null; 5 s hold no settled limit cycle (~22 s), so the
+    run's flags say settled false, valid false (real JSON booleans)."""
     assert main(["simulate", *SHORT, "--json"]) == 0
     out = capsys.readouterr().out
     assert len(out.strip().splitlines()) == 1
@@ -52,7 +53,8 @@ def test_json_has_every_metric_and_run_facts(capsys: pytest.CaptureFixture[str])
     assert set(data) - set(METRIC_NAMES) == {"status", "message", "wall_time_s", "n_steps", "n_rhs"}
     assert data["status"] == "ok" and data["message"] == ""
     assert data["wall_time_s"] >= 0 and data["n_steps"] > 0 and data["n_rhs"] > data["n_steps"]
-    assert data["oscillation_period_s"] is None
+    assert data["locking_ratio"] is None
+    assert data["settled"] is False and data["valid"] is False
     assert data["wob_mean_kn"] == pytest.approx(120.0)
     assert isinstance(data["regime"], str)
 

@@ -24,11 +24,17 @@ DT_S = 0.01
 PERIOD_RTOL = 1e-3
 
 EXPECTED_NAMES = (
-    "rop_mean_m_h, rop_std_m_h, rop_var_m2_h2, rop_cv, penetration_m, bit_rpm_mean, bit_rpm_max, "
-    "bit_rpm_min, top_rpm_mean, top_rpm_max, top_rpm_min, stick_slip_severity, "
-    "stick_time_fraction, oscillation_period_s, tob_max_knm, tob_mean_knm, torque_top_max_knm, "
-    "torque_top_mean_knm, wob_mean_kn, wob_min_kn, wob_max_kn, wob_std_kn, mse_mpa, regime"
+    "rop_mean_m_h, rop_window_mean_m_h, rop_std_m_h, rop_var_m2_h2, rop_cv, penetration_m, "
+    "bit_rpm_mean, bit_rpm_window_mean, bit_rpm_max, bit_rpm_min, top_rpm_mean, top_rpm_max, "
+    "top_rpm_min, stick_slip_severity, stick_time_fraction, oscillation_period_s, "
+    "excitation_locking, locking_ratio, tob_max_knm, tob_mean_knm, torque_top_max_knm, "
+    "torque_top_mean_knm, wob_mean_kn, wob_min_kn, wob_max_kn, wob_std_kn, mse_mpa, "
+    "rock_drives_bit, bit_bounce, wob_negative_fraction, backward_rotation_fraction, "
+    "bit_speed_ratio, stalled, analysis_start_s, cycles_in_window, settle_drift, settled, valid, "
+    "regime"
 ).split(", ")
+FLAGS = ("rock_drives_bit", "bit_bounce", "stalled", "settled", "valid")
+LABELS = ("excitation_locking", "regime")
 
 
 def times(duration_s: float = 100.0, dt_s: float = DT_S) -> np.ndarray:
@@ -39,15 +45,26 @@ def times(duration_s: float = 100.0, dt_s: float = DT_S) -> np.ndarray:
 def make_result(
     t_s: np.ndarray, overrides: dict | None = None, status: str = "ok", **series: np.ndarray
 ) -> SimulationResult:
-    """A result with the given histories; those not given are 100 RPM / zero / linear angle."""
+    """A result with the given histories; those not given are 100 RPM, a WOB of 120 kN, or zero.
+
+    The window starts at ``metrics.window_start_s`` (0 unless overridden): the
+    default start at 30 % of the run is switched off, so the formulas are tested
+    over the whole signal; the default window has tests of its own.
+    """
     duration_s = float(t_s[-1]) if t_s.size else 1.0
     params = build_params(
-        {"simulation.duration_s": duration_s, "simulation.output_dt_s": DT_S, **(overrides or {})}
+        {
+            "simulation.duration_s": duration_s,
+            "simulation.output_dt_s": DT_S,
+            "metrics.window_start_fraction": 0.0,
+            **(overrides or {}),
+        }
     )
     ts = {name: np.zeros_like(t_s) for name in TIMESERIES_NAMES}
     ts["t_s"] = t_s
     ts["bit_rpm"] = np.full_like(t_s, 100.0)
     ts["top_rpm"] = np.full_like(t_s, 100.0)
+    ts["wob_kn"] = np.full_like(t_s, 120.0)
     ts.update(series)
     return SimulationResult(params=params, timeseries=ts, status=status)
 
@@ -72,17 +89,18 @@ def rippled_stick_slip(t_s: np.ndarray, period_s: float, stuck: float = 0.35) ->
 
 
 def test_registry_names_are_the_table_columns():
-    """METRICS, METRIC_NAMES and compute_metrics keys are the brief's 24 names, in order."""
+    """METRICS, METRIC_NAMES and compute_metrics keys are the issues' 39 names, in order."""
     t = times(10.0)
     assert list(METRIC_NAMES) == EXPECTED_NAMES
     assert list(METRICS) == EXPECTED_NAMES
     assert list(compute_metrics(make_result(t))) == EXPECTED_NAMES
     assert list(failed_metrics()) == EXPECTED_NAMES
-    assert REGIMES == ("smooth", "oscillating", "stick-slip")
+    assert REGIMES == ("smooth", "oscillating", "stick-slip", "stalled", "bit-bounce")
 
 
 def test_registry_functions_agree_with_compute_metrics():
-    """METRICS[name](Window.from_result(r)) == compute_metrics(r)[name]; numbers are floats."""
+    """METRICS[name](Window.from_result(r)) == compute_metrics(r)[name]; numbers are floats,
+    flags bools."""
     t = times(50.0)
     result = make_result(t, rop_m_h=20 + 3 * np.sin(t), penetration_m=20 * t / 3600)
     row = compute_metrics(result)
@@ -90,7 +108,9 @@ def test_registry_functions_agree_with_compute_metrics():
     for name, metric in METRICS.items():
         value = metric(window)
         assert value == row[name] or (math.isnan(value) and math.isnan(row[name])), name
-        if name != "regime":
+        if name in FLAGS:
+            assert type(row[name]) is bool, name
+        elif name not in LABELS:
             assert type(row[name]) is float, name
 
 
@@ -135,7 +155,8 @@ def test_sinusoid_statistics():
 
     The M + 1 = 10001 samples hold every peak: max = 130, min = 70, mean = 100,
     variance = A²/2 · M/(M+1) exactly (the closing sample is 0), severity = A/m = 0.3,
-    period = 10 s; the same for ROP, WOB and the drive speed.
+    period = 10 s; the same for ROP, WOB and the drive speed. The whole-cycle means of ROP
+    and bit speed use the estimated period (error ~1e-5), so they hold to 1e-8.
     """
     t = times(100.0)
     m, a, period = 100.0, 30.0, 10.0
@@ -143,8 +164,10 @@ def test_sinusoid_statistics():
     row = compute_metrics(make_result(t, bit_rpm=x, top_rpm=x, rop_m_h=x, wob_kn=x))
     n_intervals = t.size - 1
     var = a**2 / 2 * n_intervals / (n_intervals + 1)
-    for name in ("bit_rpm_mean", "top_rpm_mean", "rop_mean_m_h", "wob_mean_kn"):
+    for name in ("bit_rpm_window_mean", "top_rpm_mean", "rop_window_mean_m_h", "wob_mean_kn"):
         assert row[name] == pytest.approx(m, rel=1e-12), name
+    for name in ("bit_rpm_mean", "rop_mean_m_h"):
+        assert row[name] == pytest.approx(m, rel=1e-8), name
     for name in ("bit_rpm_max", "top_rpm_max", "wob_max_kn"):
         assert row[name] == pytest.approx(m + a, rel=1e-12), name
     for name in ("bit_rpm_min", "top_rpm_min", "wob_min_kn"):
@@ -172,7 +195,8 @@ def test_stick_fraction_of_clipped_sinusoid(mean_rpm, amplitude_rpm):
     """
     t = times(80.0)
     x = np.maximum(0.0, mean_rpm + amplitude_rpm * np.sin(2 * np.pi * t / 10.0))
-    row = compute_metrics(make_result(t, bit_rpm=x))
+    # A 40-RPM target keeps the m = 0 case (mean 80/π RPM) from counting as stalled.
+    row = compute_metrics(make_result(t, {"top_drive.target_rpm": 40.0}, bit_rpm=x))
     expected = math.acos((mean_rpm - 1.0) / amplitude_rpm) / math.pi
     assert row["stick_time_fraction"] == pytest.approx(expected, abs=1e-5)
     assert row["regime"] == "stick-slip"
@@ -363,15 +387,15 @@ def test_undefined_values_are_nan():
     assert math.isnan(row["stick_slip_severity"])
     assert math.isnan(row["mse_mpa"])
     assert row["penetration_m"] == 0.0
-    assert row["regime"] == "stick-slip"  # -5 RPM is below the 1 RPM threshold
+    assert row["regime"] == "stalled"  # -5 RPM: stuck, but stalled takes precedence
 
 
 def test_failed_and_empty_runs_give_the_failed_row():
     """A failed run, and an 'ok' run with no samples, give NaN for every number and None
-    for the regime; failed_metrics() is that row."""
+    for the labels and flags; failed_metrics() is that row."""
     expected = failed_metrics()
-    assert expected["regime"] is None
-    assert all(math.isnan(v) for k, v in expected.items() if k != "regime")
+    assert all(expected[k] is None for k in (*LABELS, *FLAGS))
+    assert all(math.isnan(v) for k, v in expected.items() if k not in (*LABELS, *FLAGS))
     t = times(10.0)
     failed = make_result(t, status="failed")
     empty = SimulationResult(
@@ -380,8 +404,8 @@ def test_failed_and_empty_runs_give_the_failed_row():
     nothing = SimulationResult(params=build_params(), timeseries={}, status="failed")
     for result in (failed, empty, nothing):
         row = compute_metrics(result)
-        assert row["regime"] is None
-        assert all(math.isnan(v) for k, v in row.items() if k != "regime")
+        assert all(row[k] is None for k in (*LABELS, *FLAGS))
+        assert all(math.isnan(v) for k, v in row.items() if k not in (*LABELS, *FLAGS))
 
 
 @pytest.mark.parametrize(

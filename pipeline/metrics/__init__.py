@@ -1,20 +1,21 @@
 """Metrics: a simulation result's time histories reduced to numbers over an analysis window."""
 
-from pipeline.metrics.definitions import REGIMES
-from pipeline.metrics.oscillation import dominant_period_s
-from pipeline.metrics.registry import (
+from pipeline.metrics.names import (
+    BOOL_METRICS,
     METRIC_NAMES,
-    METRICS,
+    NUMERIC_METRICS,
+    REGIMES,
     TEXT_METRICS,
-    MetricValue,
-    compute_metrics,
-    failed_metrics,
 )
+from pipeline.metrics.oscillation import dominant_period_s, visible_period_s
+from pipeline.metrics.registry import METRICS, MetricValue, compute_metrics, failed_metrics
 from pipeline.metrics.window import Window
 
 __all__ = [
+    "BOOL_METRICS",
     "METRICS",
     "METRIC_NAMES",
+    "NUMERIC_METRICS",
     "REGIMES",
     "TEXT_METRICS",
     "MetricValue",
@@ -22,4 +23,5 @@ __all__ = [
     "compute_metrics",
     "dominant_period_s",
     "failed_metrics",
+    "visible_period_s",
 ]

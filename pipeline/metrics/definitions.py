@@ -2,8 +2,9 @@
 
 Samples are uniform in time, so sample statistics are time statistics; spreads
 are population statistics (``ddof=0``). Every function returns NaN (``None``
-for the regime) rather than raising when its value is undefined: an empty
-window, a zero mean, no penetration.
+for a label) rather than raising when its value is undefined: an empty
+window, a zero mean, no penetration. The flags that say whether a run's numbers
+can be believed are in :mod:`pipeline.metrics.validity`.
 """
 
 from __future__ import annotations
@@ -12,12 +13,12 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.oscillation import dominant_period_s
+from pipeline.metrics.cycles import cycle_mean
+from pipeline.metrics.cycles import locking_ratio as _locking_ratio
+from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
+from pipeline.metrics.oscillation import MIN_OVERLAP
 from pipeline.metrics.window import Window
 from pipeline.model.parameters import RPM_TO_RAD_S
-
-#: Drilling regimes, from calm to violent; ``regime`` returns one of them.
-REGIMES = ("smooth", "oscillating", "stick-slip")
 
 _SECONDS_PER_HOUR = 3600.0
 
@@ -43,7 +44,16 @@ def _min(x: np.ndarray) -> float:
 
 
 def rop_mean_m_h(w: Window) -> float:
-    """Mean rate of penetration [m/h]."""
+    """Long-run mean rate of penetration [m/h]: over the window's last whole dominant cycles.
+
+    For a run without oscillation (or with less than one cycle in the window) it
+    is the window mean, :func:`rop_window_mean_m_h`.
+    """
+    return cycle_mean(w.t_s, w.rop_m_h, w.period_s)
+
+
+def rop_window_mean_m_h(w: Window) -> float:
+    """Mean rate of penetration over the whole window [m/h] (depends on the window's phase)."""
     return _mean(w.rop_m_h)
 
 
@@ -73,7 +83,15 @@ def penetration_m(w: Window) -> float:
 
 
 def bit_rpm_mean(w: Window) -> float:
-    """Mean bit speed [RPM]."""
+    """Long-run mean bit speed [RPM]: over the window's last whole dominant cycles.
+
+    For a run without oscillation it is the window mean, :func:`bit_rpm_window_mean`.
+    """
+    return cycle_mean(w.t_s, w.bit_rpm, w.period_s)
+
+
+def bit_rpm_window_mean(w: Window) -> float:
+    """Mean bit speed over the whole window [RPM]."""
     return _mean(w.bit_rpm)
 
 
@@ -103,7 +121,11 @@ def top_rpm_min(w: Window) -> float:
 
 
 def stick_slip_severity(w: Window) -> float:
-    """Bit-speed swing relative to its mean, (max − min) / (2 mean) [-]; NaN if the mean is ≤ 0."""
+    """Bit-speed swing relative to its long-run mean, (max − min) / (2 mean) [-].
+
+    NaN if the mean is ≤ 0. A stalled bit has a small mean, so a small swing
+    reads as a large severity; ``stalled`` flags such runs.
+    """
     mean = bit_rpm_mean(w)
     if not mean > 0:
         return math.nan
@@ -131,12 +153,55 @@ def stick_time_fraction(w: Window) -> float:
 
 
 def oscillation_period_s(w: Window) -> float:
-    """Fundamental period of the bit speed [s]; NaN without oscillation.
+    """Period of the dominant visible oscillation of the bit speed [s]; NaN for smooth runs.
 
-    See :func:`pipeline.metrics.oscillation.dominant_period_s` for the method
-    (YIN difference function) and when it gives NaN.
+    See :func:`pipeline.metrics.oscillation.visible_period_s` for the method. A
+    run is smooth here when it neither sticks nor reaches
+    ``metrics.severity_threshold``.
     """
-    return dominant_period_s(w.bit_rpm, w.dt_s)
+    if is_smooth(w):
+        return math.nan
+    return w.period_s
+
+
+def is_smooth(w: Window) -> bool:
+    """True when the bit neither sticks nor swings by ``metrics.severity_threshold``."""
+    severity = stick_slip_severity(w)
+    stuck = stick_time_fraction(w)
+    threshold = w.params.metrics.severity_threshold
+    return not stuck > 0 and not severity >= threshold
+
+
+def _excitation_period_s(w: Window) -> float:
+    ex = w.params.excitation
+    if ex.amplitude_kn == 0 or ex.frequency_rad_s <= 0:
+        return math.nan
+    return 2.0 * math.pi / ex.frequency_rad_s
+
+
+def locking_ratio(w: Window) -> float:
+    """Excitation periods after which the bit speed repeats [-]: 1 (locked 1:1), n ≥ 2
+    (a sub-harmonic), NaN when not locked or without excitation.
+
+    The bit speed repeats after a lag when ``mean (x(t + lag) − x(t))²`` over the
+    window is at most :data:`pipeline.metrics.cycles.LOCK_THRESHOLD` of ``2 var x``;
+    ``n`` goes up to :data:`~pipeline.metrics.names.MAX_SUBHARMONIC`.
+    """
+    period_ex_s = _excitation_period_s(w)
+    if not math.isfinite(period_ex_s) or w.n_samples < 2:
+        return math.nan
+    return _locking_ratio(w.t_s, w.bit_rpm, period_ex_s, MAX_SUBHARMONIC, MIN_OVERLAP)
+
+
+def excitation_locking(w: Window) -> str | None:
+    """How the bit speed follows the excitation: ``"1:n"`` (locked, see :func:`locking_ratio`),
+    ``"unlocked"``, or ``"off"`` without excitation; None for an empty window."""
+    if w.n_samples < 2:
+        return None
+    if not math.isfinite(_excitation_period_s(w)):
+        return LOCKING_OFF
+    n = locking_ratio(w)
+    return f"1:{int(n)}" if math.isfinite(n) else LOCKING_UNLOCKED
 
 
 def tob_max_knm(w: Window) -> float:
@@ -179,36 +244,31 @@ def wob_std_kn(w: Window) -> float:
     return _std(w.wob_kn)
 
 
-def mse_mpa(w: Window) -> float:
-    """Mechanical specific energy: energy given to the rock per volume drilled [MPa].
+def _bit_power_w(w: Window) -> np.ndarray:
+    """Power the bit gives the rock, rotary plus axial [W], at every sample."""
+    rotary_w = w.tob_knm * 1e3 * (w.bit_rpm * RPM_TO_RAD_S)
+    axial_w = w.wob_kn * 1e3 * (w.rop_m_h / _SECONDS_PER_HOUR)
+    return rotary_w + axial_w
 
-    ``∫ (T_bit ω_bit + WOB · ROP) dt / (π/4 · d² · penetration)`` over the
+
+def mse_mpa(w: Window) -> float:
+    """Mechanical specific energy: energy delivered to the rock per volume drilled [MPa].
+
+    ``∫ max(T_bit ω_bit + WOB · ROP, 0) dt / (π/4 · d² · penetration)`` over the
     window, by the trapezoidal rule, with ``d = bit.diameter_m``; for constant
-    inputs it is Teale's ``WOB/A + T ω / (A · ROP)``. NaN if the penetration is ≤ 0.
+    inputs it is Teale's ``WOB/A + T ω / (A · ROP)``. Only energy delivered to
+    the rock counts: where the rock drives the bit (negative power, e.g. with a
+    negative WOB) nothing is delivered, and :func:`rock_drives_bit` flags the run
+    rather than let its negative power lower the MSE. NaN if the penetration is ≤ 0.
     """
     depth_m = penetration_m(w)
     if not depth_m > 0:
         return math.nan
-    rotary_w = w.tob_knm * 1e3 * (w.bit_rpm * RPM_TO_RAD_S)
-    axial_w = w.wob_kn * 1e3 * (w.rop_m_h / _SECONDS_PER_HOUR)
-    energy_j = float(np.trapezoid(rotary_w + axial_w, w.t_s))
+    energy_j = float(np.trapezoid(np.maximum(_bit_power_w(w), 0.0), w.t_s))
     area_m2 = 0.25 * math.pi * w.params.bit.diameter_m**2
     return energy_j / (area_m2 * depth_m) / 1e6
 
 
-def regime(w: Window) -> str | None:
-    """``"stick-slip"`` if the bit ever sticks, else ``"oscillating"`` or ``"smooth"``.
-
-    Stick-slip when ``stick_time_fraction > 0``; otherwise oscillating when
-    ``stick_slip_severity >= metrics.severity_threshold``, else smooth. ``None``
-    when neither can be computed (empty window, or no sticking and mean ≤ 0).
-    """
-    stuck = stick_time_fraction(w)
-    if math.isnan(stuck):
-        return None
-    if stuck > 0:
-        return "stick-slip"
-    severity = stick_slip_severity(w)
-    if math.isnan(severity):
-        return None
-    return "oscillating" if severity >= w.params.metrics.severity_threshold else "smooth"
+def rock_drives_bit(w: Window) -> bool:
+    """True if at some sample the rock does work on the bit (power to the rock < 0)."""
+    return bool(np.any(_bit_power_w(w) < 0.0))

@@ -1,4 +1,11 @@
-"""Fundamental period of a sampled signal, by the YIN difference function.
+"""Periods of a sampled signal: the repeat period (YIN) and the visible oscillation.
+
+Two periods answer two questions. :func:`dominant_period_s` is the *repeat*
+period, after which the whole signal repeats; for an excited run it is often a
+multiple of the oscillation one sees (a 48-s repeat of a 3.2-s swing).
+:func:`visible_period_s` is the period of the *dominant visible* oscillation:
+the largest peak of the power spectrum, refined to the nearest dip of the
+difference function below.
 
 Choice of method
 ----------------
@@ -160,4 +167,81 @@ def dominant_period_s(x: np.ndarray, dt_s: float) -> float:
         k = _deepest_dip(dn, k_max)
     if k is None:
         return math.nan
+    return _refine(d, k) * dt_s
+
+
+#: The spectral peak is sought at frequencies above this many cycles per window
+#: (lower bins hold the trend of a transient, not an oscillation).
+MIN_SPECTRAL_CYCLES = 1.5
+#: Zero padding of the spectrum, for a finer grid of candidate frequencies.
+_PAD = 8
+#: The dip of ``d`` that refines a spectral period lies within this relative
+#: distance of it, and within this share of the spectral resolution.
+_REFINE_SPAN = 0.3
+_REFINE_RESOLUTION = 0.25
+
+
+def _spectral_period(x: np.ndarray, dt_s: float) -> float:
+    """Period [s] of the largest power-spectrum peak of ``x`` (Hann window), or NaN."""
+    n = x.size
+    n_fft = _PAD * (1 << (n - 1).bit_length())
+    power = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n), n_fft)) ** 2
+    freqs = np.fft.rfftfreq(n_fft, dt_s)
+    admissible = freqs >= MIN_SPECTRAL_CYCLES / (n * dt_s)
+    if not np.any(admissible) or not np.any(power[admissible] > 0):
+        return math.nan
+    i = int(np.flatnonzero(admissible)[np.argmax(power[admissible])])
+    if 0 < i < power.size - 1:
+        # Parabola through the log power of the peak's neighbours: a sub-bin frequency.
+        left, mid, right = np.log(power[i - 1 : i + 2] + 1e-300)
+        curvature = left - 2.0 * mid + right
+        shift = 0.5 * (left - right) / curvature if curvature < 0 else 0.0
+        freq = freqs[i] + float(np.clip(shift, -0.5, 0.5)) * (freqs[1] - freqs[0])
+    else:
+        freq = freqs[i]
+    return 1.0 / freq if freq > 0 else math.nan
+
+
+def visible_period_s(x: np.ndarray, dt_s: float) -> float:
+    """Period of the dominant visible oscillation of a uniformly sampled signal [s].
+
+    The largest peak of the Hann-windowed power spectrum (above
+    :data:`MIN_SPECTRAL_CYCLES` cycles per window) gives the oscillation; its
+    period is then refined to the minimum of the difference function ``d`` near
+    it (within a quarter of the spectral resolution, ``T / window``, and 30 %),
+    which is exact for a periodic signal of any shape. Without such a dip (two
+    beating components pull the dip away) the spectral period is returned. NaN
+    when the signal is not finite, too short or flat (as
+    :func:`dominant_period_s`), or holds less than 4/3 cycles of that oscillation.
+
+    Parameters
+    ----------
+    x : (n,) array
+        Signal (e.g. bit speed [RPM]) sampled every ``dt_s``.
+    dt_s : float
+        Sample spacing [s].
+    """
+    x = np.asarray(x, dtype=float)
+    if x.size < 8 or not math.isfinite(dt_s) or dt_s <= 0 or not np.all(np.isfinite(x)):
+        return math.nan
+    if np.ptp(x) <= PTP_REL_TOL * abs(float(np.mean(x))) + PTP_ABS_TOL:
+        return math.nan
+    guess_s = _spectral_period(x, dt_s)
+    k_max = int((1.0 - MIN_OVERLAP) * (x.size - 1))
+    if not math.isfinite(guess_s) or guess_s / dt_s > k_max:
+        return math.nan
+    d = difference_function(x)
+    # The spectral peak is good to a fraction of its resolution, 1/window in frequency;
+    # a dip of d further away is pulled by another component (two beating swings).
+    span = min(_REFINE_SPAN, _REFINE_RESOLUTION * guess_s / (dt_s * (x.size - 1)))
+    lo = max(2, int((1.0 - span) * guess_s / dt_s))
+    hi = min(k_max, int(math.ceil((1.0 + span) * guess_s / dt_s)))
+    if hi - lo < 2:
+        return guess_s
+    inner = np.arange(lo + 1, hi)
+    is_min = (d[inner] < d[inner - 1]) & (d[inner] <= d[inner + 1])
+    if not np.any(is_min):
+        return guess_s
+    candidates = inner[is_min]
+    k = int(candidates[np.argmin(d[candidates])])
     return _refine(d, k) * dt_s

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from pipeline.metrics.oscillation import visible_period_s
+from pipeline.metrics.transient import transient_end_s
 from pipeline.model.parameters import ModelParams
 from pipeline.model.result import TIMESERIES_NAMES, SimulationResult
 
@@ -16,10 +19,13 @@ _START_TOL = 1e-6
 
 @dataclass(frozen=True)
 class Window:
-    """Read-only views of one run's histories over ``[metrics.window_start_s, end of run]``.
+    """Read-only views of one run's histories over the analysis window, to the end of the run.
 
-    Every array is 1-D with the same length ``n_samples`` (possibly 0) and is
-    sampled uniformly in time; units are those of :data:`TIMESERIES_NAMES`.
+    The window starts at :func:`analysis_start_s` (the later of
+    ``metrics.window_start_s`` and ``metrics.window_start_fraction`` of the run,
+    or where the transient ends with ``metrics.window = "auto"``). Every array
+    is 1-D with the same length ``n_samples`` (possibly 0) and is sampled
+    uniformly in time; units are those of :data:`TIMESERIES_NAMES`.
     """
 
     params: ModelParams
@@ -56,7 +62,7 @@ class Window:
             raise ValueError(
                 f"histories {', '.join(bad)} are not 1-D arrays of the length of t_s ({n})"
             )
-        start_s = result.params.metrics.window_start_s
+        start_s = analysis_start_s(result.params, arrays["t_s"], arrays["bit_rpm"])
         tol_s = _START_TOL * result.params.simulation.output_dt_s
         # Index of the first sample inside the window; t_s is increasing.
         first = int(np.searchsorted(arrays["t_s"], start_s - tol_s, side="left"))
@@ -85,3 +91,33 @@ class Window:
         if self.t_s.size < 2:
             return float("nan")
         return self.duration_s / (self.t_s.size - 1)
+
+    @cached_property
+    def period_s(self) -> float:
+        """Period of the dominant visible bit-speed oscillation [s], NaN if there is none.
+
+        Unlike the ``oscillation_period_s`` metric it is not blanked for smooth
+        runs: whole-cycle means use it whenever the speed oscillates at all.
+        """
+        return visible_period_s(self.bit_rpm, self.dt_s)
+
+
+def analysis_start_s(params: ModelParams, t_s: np.ndarray, bit_rpm: np.ndarray) -> float:
+    """Where the analysis window of a run with these histories starts [s].
+
+    ``metrics.window = "fixed"``: the later of ``metrics.window_start_s`` and
+    ``metrics.window_start_fraction × simulation.duration_s``. ``"auto"``: the
+    end of the start-up transient found by
+    :func:`pipeline.metrics.transient.transient_end_s`, searched from
+    ``metrics.window_start_s`` on.
+    """
+    m = params.metrics
+    if m.window == "auto":
+        tol_s = _START_TOL * params.simulation.output_dt_s
+        first = int(np.searchsorted(t_s, m.window_start_s - tol_s, side="left"))
+        if first >= t_s.size:
+            return m.window_start_s
+        return transient_end_s(
+            t_s[first:], bit_rpm[first:], params.top_drive.target_rpm, m.settle_tolerance
+        )
+    return max(m.window_start_s, m.window_start_fraction * params.simulation.duration_s)

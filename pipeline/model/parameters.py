@@ -30,6 +30,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "top_drive.controller": ("pi", "impedance", "softspeed"),
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
+    "metrics.window": ("fixed", "auto"),
 }
 
 
@@ -230,15 +231,35 @@ class SimulationParams:
 
 @dataclass(frozen=True)
 class MetricsParams:
-    """How time histories are reduced to numbers."""
+    """How time histories are reduced to numbers, and when a run's numbers can be believed.
 
-    window_start_s: float = 0.0  #: start of the analysis window [s]; it ends at the run's end
+    The analysis window ends at the run's end. With ``window = "fixed"`` it starts
+    at the later of ``window_start_s`` and ``window_start_fraction`` of the run, so
+    the start-up transient is left out by default; with ``"auto"`` it starts where
+    the bit speed has reached its long-run behaviour (never before ``window_start_s``).
+    """
+
+    window_start_s: float = 0.0  #: earliest start of the analysis window [s]
+    #: with a fixed window, start no earlier than this share of the run [-]
+    window_start_fraction: float = 0.3
+    window: str = "fixed"  #: fixed | auto (start where the transient ends)
     stick_threshold_rpm: float = 1.0  #: bit speeds below this count as stuck
     severity_threshold: float = 0.2  #: severity at or above this is 'oscillating'
+    stall_ratio: float = 0.5  #: mean bit speed / target speed below this is 'stalled' [-]
+    min_cycles: float = 3.0  #: whole dominant cycles a settled window holds at least [-]
+    settle_tolerance: float = 0.05  #: largest drift between window halves of a settled run [-]
 
     def __post_init__(self) -> None:
-        _non_negative("metrics", self, "window_start_s", "stick_threshold_rpm")
-        _positive("metrics", self, "severity_threshold")
+        g = "metrics"
+        _non_negative(g, self, "window_start_s", "stick_threshold_rpm", "min_cycles")
+        _positive(g, self, "severity_threshold", "stall_ratio", "settle_tolerance")
+        _require(
+            math.isfinite(self.window_start_fraction) and 0 <= self.window_start_fraction < 1,
+            "metrics.window_start_fraction",
+            "a number in [0, 1)",
+            self.window_start_fraction,
+        )
+        _choice(g, self, "window")
 
 
 GROUPS: dict[str, type] = {

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from pipeline.metrics import METRIC_NAMES, TEXT_METRICS
+from pipeline.metrics import BOOL_METRICS, NUMERIC_METRICS
 
 
 def numeric_metrics() -> tuple[str, ...]:
-    """Metrics with a number per run (every metric but the labels, such as ``regime``)."""
-    return tuple(name for name in METRIC_NAMES if name not in TEXT_METRICS)
+    """Metrics with a number per run (not the labels such as ``regime``, nor the flags)."""
+    return tuple(NUMERIC_METRICS)
 
 
 def flag_metrics() -> tuple[str, ...]:
-    """Metrics that are true or false per run (none yet)."""
-    return ()
+    """Metrics that are true or false per run (``valid``, ``settled``, ``stalled``, …)."""
+    return tuple(BOOL_METRICS)

@@ -15,7 +15,8 @@ A study file (``studies/<name>.yaml``) has the top-level keys
 - ``optimize``: an optimization (:mod:`pipeline.study.optimize`); grid, zip or sample
   beside it are its starting points.
 - ``outputs``: ``timeseries`` (bool, default true), ``timeseries_dt_s`` (default 0.1).
-- ``report``: ``maps``, a list of ``{x: axis, y: axis}`` over numeric varied parameters.
+- ``report``: ``maps``, a list of ``{x: axis, y: axis}`` over numeric varied parameters;
+  ``objective``, what "best" means (see :mod:`pipeline.study.objective`).
 
 Runs are ordered grid, then zip, then sample (the sample index varies fastest). A
 parameter may be set in one section only. No axes at all means one run of ``base``.
@@ -57,6 +58,7 @@ from pipeline.study.hashing import run_id_for
 from pipeline.study.metric_names import flag_metrics, numeric_metrics
 from pipeline.study.optimize import parse_optimize
 from pipeline.study.sensitivity import parse_sensitivity
+from pipeline.study.objective import parse_objective
 from pipeline.study.types import MapSpec, RunSpec, StudySpec
 
 #: Valid top-level keys of a study file, in the order they are documented.
@@ -65,7 +67,7 @@ TOP_LEVEL_KEYS = (
     "report",
 )  # fmt: skip
 OUTPUT_KEYS = ("timeseries", "timeseries_dt_s")
-REPORT_KEYS = ("maps",)
+REPORT_KEYS = ("maps", "objective")
 MAP_KEYS = ("x", "y")
 DEFAULT_MAX_RUNS = 20_000
 
@@ -284,6 +286,7 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
 
     timeseries, timeseries_dt_s = _outputs(data)
     maps = _maps(data, axes)
+    objective = parse_objective(mapping(data.get("report"), "report").get("objective"))
     runs = _runs(base, points, places.key_of, timeseries_dt_s if timeseries else None)
     if sensitivity is not None:
         run_of = {tuple(run.overrides[n] for n in sensitivity.names): run.run_id for run in runs}
@@ -302,6 +305,7 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
         maps=maps,
         sensitivity=sensitivity,
         optimize=optimize,
+        objective=objective,
     )
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from pipeline.model.parameters import ModelParams
+from pipeline.study.objective import DEFAULT_OBJECTIVE, Objective
 
 if TYPE_CHECKING:
     from pipeline.study.optimize import OptimizeSpec
@@ -52,3 +53,4 @@ class StudySpec:
     maps: tuple[MapSpec, ...] = field(default_factory=tuple)
     sensitivity: SensitivityDesign | None = None  #: a ``sensitivity:`` section, its rows' runs
     optimize: OptimizeSpec | None = None  #: an ``optimize:`` section (runs: its start design)
+    objective: Objective = DEFAULT_OBJECTIVE  #: what "best" means in the report
