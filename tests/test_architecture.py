@@ -35,7 +35,10 @@ SHARED_NAMES: dict[tuple[str, str], set[str]] = {
     ("report", "pipeline.model.parameters"): {"PARAMETERS"},
     ("storage", "pipeline.model.result"): {"TIMESERIES_NAMES"},
     ("study", "pipeline.metrics"): {
-        "METRIC_NAMES", "TEXT_METRICS", "BOOL_METRICS", "NUMERIC_METRICS", "REGIMES",
+        "TEXT_METRICS",
+        "BOOL_METRICS",
+        "NUMERIC_METRICS",
+        "REGIMES",
     },
 }
 

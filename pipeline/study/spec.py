@@ -56,9 +56,9 @@ from pipeline.study.expand import (
 )
 from pipeline.study.hashing import run_id_for
 from pipeline.study.metric_names import flag_metrics, numeric_metrics
+from pipeline.study.objective import parse_objective
 from pipeline.study.optimize import parse_optimize
 from pipeline.study.sensitivity import parse_sensitivity
-from pipeline.study.objective import parse_objective
 from pipeline.study.types import MapSpec, RunSpec, StudySpec
 
 #: Valid top-level keys of a study file, in the order they are documented.
