@@ -22,6 +22,8 @@ SHIPPED = {
     "feedback_sweep": 10 * 4,
     "mesh_convergence": 14 * 3,
     "smoke": 4,
+    "controllers": 2 * 15 * 17 * 4,
+    "bistability": 2 * 3 * (29 + 28),
 }
 
 

@@ -49,6 +49,8 @@ class RunRecord:
     overrides: dict[str, float | int | str]
     metrics: dict[str, float | str | None]
     timeseries: dict[str, np.ndarray] | None = field(default=None, compare=False)
+    #: columns stored after the run columns (a sequential sweep's place and state)
+    extra: dict[str, object] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -63,6 +65,7 @@ class RunRecord:
             "elapsed_s": self.elapsed_s,
             "n_steps": self.n_steps,
             "n_rhs": self.n_rhs,
+            **self.extra,
             **self.overrides,
             **self.metrics,
         }

@@ -210,10 +210,21 @@ def run_study(
             retract(directory, ids)
         done = completed_run_ids(directory) & set(ids)
         todo = [run for run in spec.runs if run.run_id not in done]
+        if spec.sweep is not None:  # chains resume at their first run not stored as ok
+            from pipeline.execution.sweep import chain_tasks, execute_chains
+
+            chains = chain_tasks(spec, directory)
+            done = set(ids) - {run.run_id for task in chains for run in task.runs}
         bar = Progress(spec.name, len(ids), len(done), enabled=progress)
         computed, state = 0, "interrupted"  # unless the block below ends otherwise
         try:
-            if todo:
+            if spec.sweep is not None:
+                computed = execute_chains(
+                    spec, chains, directory, bar, failures, jobs=jobs, backend=backend,
+                    scheduler=scheduler, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
+                    max_failures=MAX_FAILURES_KEPT,
+                )  # fmt: skip
+            elif todo:
                 computed = _execute(
                     spec, todo, directory, bar, failures, jobs=jobs, backend=backend,
                     scheduler=scheduler, fail_fast=fail_fast, run_timeout_s=run_timeout_s,

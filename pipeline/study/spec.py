@@ -59,13 +59,16 @@ from pipeline.study.metric_names import flag_metrics, numeric_metrics
 from pipeline.study.objective import parse_objective
 from pipeline.study.optimize import parse_optimize
 from pipeline.study.sensitivity import parse_sensitivity
+from pipeline.study.sweep import sweep_runs
 from pipeline.study.types import MapSpec, RunSpec, StudySpec
 
 #: Valid top-level keys of a study file, in the order they are documented.
 TOP_LEVEL_KEYS = (
-    "name", "description", "base", "grid", "zip", "sample", "sensitivity", "optimize", "outputs",
-    "report",
+    "name", "description", "base", "grid", "zip", "sample", "sensitivity", "optimize", "sweep",
+    "analysis", "outputs", "report",
 )  # fmt: skip
+#: ``analysis:`` values: simulate every run, or only linearize it (pipeline.model.stability).
+ANALYSES = ("simulation", "stability")
 OUTPUT_KEYS = ("timeseries", "timeseries_dt_s")
 REPORT_KEYS = ("maps", "objective")
 MAP_KEYS = ("x", "y")
@@ -277,17 +280,29 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
         optimize = parse_optimize(
             data["optimize"], "optimize", base, points, numeric_metrics(), flag_metrics()
         )
+    sweep = None
+    if data.get("sweep") is not None:
+        if sensitivity is not None or optimize is not None:
+            raise SpecProblem("sweep", "cannot be combined with sensitivity or optimize")
+        places.claim(spec_for(mapping(data["sweep"], "sweep").get("axis"), "sweep.axis").name,
+                     "sweep.axis")  # fmt: skip
+    analysis = _analysis(data, sweep_given=data.get("sweep") is not None)
     axes: dict[str, tuple[Value, ...]] = {}
     for pname in places.key_of:
-        if pname not in base:
+        if pname not in base and (not points or pname in points[0]):
             axes[pname] = tuple(dict.fromkeys(point[pname] for point in points))
     if optimize is not None:  # the variables vary over their bounds
         axes = {name: bounds for name, bounds in optimize.variables.items()}
 
     timeseries, timeseries_dt_s = _outputs(data)
-    maps = _maps(data, axes)
     objective = parse_objective(mapping(data.get("report"), "report").get("objective"))
-    runs = _runs(base, points, places.key_of, timeseries_dt_s if timeseries else None)
+    if data.get("sweep") is not None:
+        sweep, runs = sweep_runs(data["sweep"], base, points, max_runs)
+        axes[sweep.axis] = sweep.values
+        maps = _maps(data, axes)
+    else:
+        maps = _maps(data, axes)
+        runs = _runs(base, points, places.key_of, timeseries_dt_s if timeseries else None)
     if sensitivity is not None:
         run_of = {tuple(run.overrides[n] for n in sensitivity.names): run.run_id for run in runs}
         row_ids = tuple(run_of[tuple(p.values())] for p in rows)
@@ -306,7 +321,19 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
         sensitivity=sensitivity,
         optimize=optimize,
         objective=objective,
+        sweep=sweep,
+        analysis=analysis,
     )
+
+
+def _analysis(data: Mapping[object, object], *, sweep_given: bool) -> str:
+    analysis = data.get("analysis", "simulation")
+    if analysis not in ANALYSES:
+        raise SpecProblem("analysis", f"must be one of {', '.join(ANALYSES)}, got {analysis!r}")
+    if analysis == "stability" and (sweep_given or data.get("optimize") is not None):
+        raise SpecProblem("analysis", "stability analyses every point on its own: remove sweep "
+                          "and optimize")  # fmt: skip
+    return str(analysis)
 
 
 def _name(data: Mapping[object, object]) -> str:

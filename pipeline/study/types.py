@@ -12,6 +12,7 @@ from pipeline.study.objective import DEFAULT_OBJECTIVE, Objective
 if TYPE_CHECKING:
     from pipeline.study.optimize import OptimizeSpec
     from pipeline.study.sensitivity import SensitivityDesign
+    from pipeline.study.sweep import SweepSpec
 
 
 @dataclass(frozen=True)
@@ -54,3 +55,5 @@ class StudySpec:
     sensitivity: SensitivityDesign | None = None  #: a ``sensitivity:`` section, its rows' runs
     optimize: OptimizeSpec | None = None  #: an ``optimize:`` section (runs: its start design)
     objective: Objective = DEFAULT_OBJECTIVE  #: what "best" means in the report
+    sweep: SweepSpec | None = None  #: a ``sweep:`` section: runs in chains, state carried over
+    analysis: str = "simulation"  #: ``simulation`` or ``stability`` (linearize, no simulation)
