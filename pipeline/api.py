@@ -15,7 +15,7 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -45,6 +45,7 @@ __all__ = [
     "ModalComparison",
     "StudyState",
     "build_report",
+    "write_study_index",
     "compare_modes",
     "load_study",
     "paper_table",
@@ -135,11 +136,19 @@ def run_study(spec: StudySpec, **options: Any) -> StudyOutcome:
     return run(spec, **options)
 
 
-def build_report(study: str | Path, results_root: str | Path = "results") -> ReportOutput:
-    """Write the study's ``report.html`` and ``report.pdf`` (see :mod:`pipeline.report`).
+def build_report(
+    study: str | Path,
+    results_root: str | Path = "results",
+    *,
+    studies_dir: str | Path = "studies",
+    progress: Callable[[int, int, str], None] | None = None,
+) -> ReportOutput:
+    """Write the study's ``report.html`` and ``report.pdf`` (see :mod:`pipeline.report`),
+    then ``results_root/index.html`` listing every study.
 
     Frequency axes mark the reference point's natural frequencies, computed here
-    (the report room computes no physics).
+    (the report room computes no physics). ``progress(done, total, title)`` is called
+    as each figure is drawn.
     """
     from pipeline.model.modal import exact_frequencies
     from pipeline.model.parameters import build_params
@@ -147,7 +156,24 @@ def build_report(study: str | Path, results_root: str | Path = "results") -> Rep
 
     modes = exact_frequencies(build_params({}), REPORTED_MODES)
     frequencies = {"axial": modes.axial_rad_s.tolist(), "torsional": modes.torsional_rad_s.tolist()}
-    return build(study, results_root=results_root, natural_frequencies=frequencies)
+    output = build(
+        study, results_root=results_root, natural_frequencies=frequencies, progress=progress
+    )
+    write_study_index(results_root, studies_dir)
+    return output
+
+
+def write_study_index(
+    results_root: str | Path = "results", studies_dir: str | Path = "studies"
+) -> Path:
+    """Write ``results_root/index.html``: every study, its state, run counts, report link."""
+    from pipeline.report.index import IndexEntry, write_index
+
+    entries = [
+        IndexEntry(s.name, s.state, s.runs, s.stored, s.failed, s.last_run_utc)
+        for s in study_states(Path(results_root), Path(studies_dir))
+    ]
+    return write_index(results_root, entries, studies_dir)
 
 
 def query_study(name: str, sql: str, *, results_root: Path = Path("results")) -> Any:

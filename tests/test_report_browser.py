@@ -122,7 +122,7 @@ def test_screenshot_is_not_blank(report: Any, tmp_path: Path) -> None:
 @needs_poppler
 def test_pdf_reads_with_poppler(report: Any, tmp_path: Path) -> None:
     """pdfinfo counts the pages build_report reported; pdftotext finds the headings and
-    axis labels with units; pdftoppm renders the first map page with ink on it."""
+    axis labels with units; pdftoppm renders the first sheet of maps with ink on it."""
     info = subprocess.run(
         ["pdfinfo", str(report.pdf)], capture_output=True, text=True, check=True
     ).stdout
@@ -140,7 +140,7 @@ def test_pdf_reads_with_poppler(report: Any, tmp_path: Path) -> None:
         "Provenance",
     ):
         assert expected in text, expected
-    # Page 4 is the first map (after the title, contents and grid pages).
+    # Page 4 holds the first two maps (after the title, contents and grid pages).
     subprocess.run(
         [
             "pdftoppm",
@@ -158,5 +158,5 @@ def test_pdf_reads_with_poppler(report: Any, tmp_path: Path) -> None:
     )
     (png,) = tmp_path.glob("p-*.png")
     pixels = np.asarray(Image.open(png).convert("L"), dtype=float)
-    assert pixels.shape[1] > pixels.shape[0]  # landscape
+    assert pixels.shape[0] > pixels.shape[1]  # portrait: two landscape figures, one above the other
     assert (pixels < 128).mean() > 0.05  # a heat map, not an empty page

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import numpy as np
@@ -93,3 +94,20 @@ def test_only_style_picks_backend_dpi_and_figure_size(path: Path) -> None:
     }
     assert "dpi" not in keywords, f"{path.name} sets its own DPI"
     assert not _calls(tree, "Figure"), f"{path.name} makes its own Figure"
+
+
+def test_every_report_rebuilds_the_study_index(tmp_path: Path) -> None:
+    """`pipeline report` writes results/index.html: each study of studies/ with its state and
+    counts, a link to every report that exists, and none to a study not yet reported."""
+    from pipeline.cli import main as cli_main
+    from tests.test_report import make_study
+
+    results = tmp_path / "results"
+    make_study(results, "fixture")
+    make_study(results, "other")
+    assert cli_main(["report", "fixture", "--results", str(results)]) == 0
+    html = (results / "index.html").read_text(encoding="utf-8")
+    assert 'href="fixture/report.html"' in html and 'href="fixture/report.pdf"' in html
+    assert "other" in html and 'href="other/report.html"' not in html
+    rows = re.findall(r"<tr><td>(\w+)</td><td>([^<]*)</td>", html)
+    assert ("fixture", "results only (20 stored)") in rows

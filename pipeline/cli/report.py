@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable
 from typing import Any
 
 from pipeline.api import build_report
@@ -20,13 +22,28 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
+def _progress() -> Callable[[int, int, str], None]:
+    """Figures drawn so far, on one line of stderr (a line each when it is not a terminal)."""
+    interactive = sys.stderr.isatty()
+
+    def show(done: int, total: int, title: str) -> None:
+        line = f"[report] figure {done}/{total}: {title}"
+        if interactive:
+            end = "\n" if done == total else ""
+            print(f"\r\033[K{line[:120]}", end=end, file=sys.stderr, flush=True)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    return show
+
+
 def run(args: argparse.Namespace) -> int:
     name = str(args.name)
     if name.startswith("NAME="):  # `make report NAME=x` typed as an argument
         name = name.removeprefix("NAME=")
-    output = build_report(name, results_root=args.results)
+    output = build_report(name, results_root=args.results, progress=_progress())
     print(
         f"wrote {output.html} and {output.pdf} ({output.n_figures} figures, "
-        f"{output.n_pdf_pages} PDF pages)"
+        f"{output.n_pdf_pages} PDF pages); updated {args.results}/index.html"
     )
     return 0

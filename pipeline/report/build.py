@@ -1,31 +1,39 @@
 """Build a study's report: ``results/<study>/report.html`` and ``report.pdf`` in one pass.
 
-Each figure is drawn once, saved as PNG for the page and as a PDF page, then
-dropped, so memory stays flat however large the study. The PDF runs: title page,
-contents (with page numbers), grid, figures by section, tables, provenance.
+Figures are drawn in worker processes (:mod:`pipeline.report.render`) while this
+process lays out the text and table pages. The PDF runs: title page, contents
+(with page numbers), grid, figures by section (two to a sheet where they fit),
+tables, provenance.
 """
 
 from __future__ import annotations
 
-import io
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 import matplotlib
-import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from PIL import Image
 
 from pipeline import storage as _storage
 from pipeline.report.data import StudyData, load_study_data
-from pipeline.report.html import HtmlFigure, Section, encode_png, render_html
-from pipeline.report.pdf import PdfReport, table_pages, text_pages
+from pipeline.report.html import Section, encode_png, render_html
+from pipeline.report.pdf import (
+    PageRef,
+    assemble,
+    pair_count,
+    pair_figures,
+    pdf_bytes,
+    table_page,
+    table_pages,
+    text_page,
+    text_pages,
+)
 from pipeline.report.plan import figure_sections
+from pipeline.report.render import FigureRendering
 from pipeline.report.study_pages import study_pages
-from pipeline.report.style import RC_PARAMS, ReportFigure
+from pipeline.report.style import RC_PARAMS
 from pipeline.report.tables import (
     Table,
     axis_stats_tables,
@@ -34,6 +42,9 @@ from pipeline.report.tables import (
     grid_table,
     provenance_rows,
 )
+
+#: ``progress(done, total, title)``: called as each figure is drawn.
+Progress = Callable[[int, int, str], None]
 
 
 @dataclass(frozen=True)
@@ -59,6 +70,8 @@ def build_report(
     results_root: str | Path = "results",
     *,
     natural_frequencies: Mapping[str, Sequence[float]] | None = None,
+    progress: Progress | None = None,
+    workers: int | None = None,
 ) -> ReportOutput:
     """Write ``report.html`` and ``report.pdf`` into the study's results directory.
 
@@ -71,6 +84,10 @@ def build_report(
     natural_frequencies
         ``{"axial": [...], "torsional": [...]}`` [rad/s] of the reference point, marked
         on frequency axes (:func:`pipeline.api.build_report` passes them).
+    progress
+        Called with (figures drawn, figures in all, title) after each figure.
+    workers
+        Processes drawing the figures (default: one per core, at most 4; 1: this one).
 
     Raises
     ------
@@ -83,7 +100,7 @@ def build_report(
         if natural_frequencies:
             modes = {k: tuple(float(w) for w in v) for k, v in natural_frequencies.items()}
             data = replace(data, natural_frequencies=modes)
-        return _build(data)
+        return _build(data, progress, workers)
 
 
 def _meta(manifest: dict[str, Any], *keys: str) -> str:
@@ -128,28 +145,9 @@ def _overview(data: StudyData) -> dict[str, Any]:
     }
 
 
-def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
-    """The figure's plots as PNG, without the (empty) caption strip."""
-    canvas = FigureCanvasAgg(fig.figure)
-    canvas.draw()
-    pixels = np.asarray(canvas.buffer_rgba())
-    # The layout just found holds for the PDF page too (positions are page fractions):
-    # freezing it saves a second constrained-layout pass, the dearest step.
-    fig.figure.set_layout_engine("none")
-    cut = int(round(fig.body.bbox.y0))  # display coordinates count from the bottom
-    pixels = pixels[: pixels.shape[0] - cut]
-    buffer = io.BytesIO()
-    Image.fromarray(pixels).save(buffer, format="png")
-    return buffer.getvalue(), (pixels.shape[1], pixels.shape[0])
-
-
-def _render(fig: ReportFigure, number: int, pdf: PdfReport) -> HtmlFigure:
-    png, size = _png(fig)
-    pdf.add_report_figure(fig, f"Figure {number}. {fig.title}. {fig.caption}")
-    return encode_png(png, number, fig.id, fig.title, fig.caption, size)
-
-
-def _build(data: StudyData) -> ReportOutput:
+def _build(
+    data: StudyData, progress: Progress | None = None, workers: int | None = None
+) -> ReportOutput:
     overview = _overview(data)
     notes = [*overview.pop("state_notes"), *data.notes]
     html_path, pdf_path = _storage.report_paths(data.directory)
@@ -186,24 +184,41 @@ def _build(data: StudyData) -> ReportOutput:
     contents = _contents(*parts, first_page=n_lead + 1)
     if text_pages(contents) > 1:  # a long contents pushes every page number on
         contents = _contents(*parts, first_page=n_lead + text_pages(contents))
-    with PdfReport(pdf_path, overview["title"]) as pdf:
-        pdf.add_text_page(overview["title"], title_blocks)
-        pdf.add_text_page("Contents", contents)
-        pdf.add_table(grid, "Grid")
-        sections = [Section("grid", "Grid", grid_intro, tables=[grid])]
-        number = 0
-        for part in figure_parts:
-            section = Section(part.id, part.title, part.intro)
-            for make in part.makers:
-                number += 1
-                section.figures.append(_render(make(), number, pdf))
-            sections.append(section)
-        for id_, title, intro, tables in table_parts:
-            sections.append(Section(id_, title, intro, tables=tables))
-            for table in tables:
-                pdf.add_table(table, title)
-        pdf.add_text_page("Provenance", _provenance_blocks(provenance))
-        n_pages = pdf.pages
+    makers = [make for part in figure_parts for make in part.makers]
+    rendering = FigureRendering(makers, workers)
+    rendering.start()
+    # Text and table pages are drawn here, into one PDF, while workers draw the figures.
+    lead = [text_page(overview["title"], title_blocks), text_page("Contents", contents)]
+    lead.append(table_page(grid, "Grid"))
+    trail = [table_page(t, title) for _id, title, _intro, tables in table_parts for t in tables]
+    trail.append(text_page("Provenance", _provenance_blocks(provenance)))
+    n_lead = sum(len(pages) for pages in lead)
+    text_pdf = pdf_bytes([page for pages in [*lead, *trail] for page in pages])
+    rendered = rendering.finish(progress)
+    text_doc = len(rendered.pdfs)
+    sheets: list[list[PageRef]] = [[(text_doc, i)] for i in range(n_lead)]
+    sections = [Section("grid", "Grid", grid_intro, tables=[grid])]
+    figures = iter(rendered.figures)
+    number = 0
+    for part in figure_parts:
+        section = Section(part.id, part.title, part.intro)
+        refs: list[PageRef] = []
+        for _make in part.makers:
+            figure = next(figures)
+            number += 1
+            section.figures.append(
+                encode_png(
+                    figure.png, number, figure.id, figure.title, figure.caption, figure.size_px
+                )  # fmt: skip
+            )
+            refs.append((figure.pdf, figure.page))
+        sheets += [[refs[i] for i in group] for group in pair_figures(part.page_flags())]
+        sections.append(section)
+    n_text = sum(len(pages) for pages in trail) + n_lead
+    sheets += [[(text_doc, i)] for i in range(n_lead, n_text)]
+    for id_, title, intro, tables in table_parts:
+        sections.append(Section(id_, title, intro, tables=tables))
+    n_pages = assemble(pdf_path, [*rendered.pdfs, text_pdf], sheets, overview["title"])
     render_html(
         html_path,
         sections,
@@ -235,7 +250,7 @@ def _contents(
 
     entry("Grid", table_pages(grid), grid_intro)
     for part in figure_parts:
-        entry(part.title, len(part.makers), part.intro)
+        entry(part.title, pair_count(part.page_flags()), part.intro)
     for _id, title, intro, tables in table_parts:
         entry(title, sum(table_pages(t) for t in tables), intro)
     entry(

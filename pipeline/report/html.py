@@ -59,8 +59,7 @@ def encode_png(
     )
 
 
-def render_html(path: Path, sections: Sequence[Section], **context: Any) -> None:
-    """Write the report page to ``path`` (via a temporary file, so a reader never sees half)."""
+def _environment() -> jinja2.Environment:
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(_TEMPLATES),
         autoescape=jinja2.select_autoescape(["html", "j2"]),
@@ -69,7 +68,17 @@ def render_html(path: Path, sections: Sequence[Section], **context: Any) -> None
         lstrip_blocks=True,
     )
     env.globals.update(zip=zip, is_num=lambda text: bool(_NUMBER.match(str(text))))
-    template = env.get_template("report.html.j2")
+    return env
+
+
+def render_template(name: str, path: Path, **context: Any) -> None:
+    """Write template ``name`` rendered with ``context`` to ``path`` (atomically)."""
+    atomic_write_text(path, _environment().get_template(name).render(**context))
+
+
+def render_html(path: Path, sections: Sequence[Section], **context: Any) -> None:
+    """Write the report page to ``path`` (via a temporary file, so a reader never sees half)."""
+    template = _environment().get_template("report.html.j2")
     n_images = sum(len(s.figures) for s in sections)
     text = template.render(sections=list(sections), n_images=n_images, **context)
     atomic_write_text(path, text)

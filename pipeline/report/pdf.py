@@ -1,123 +1,68 @@
-"""The PDF: title page, the report's figures one per page, tables paginated as matplotlib tables."""
+"""The PDF, page by page: text pages, tables laid out to fit, figure pages two to a sheet.
+
+Figure pages are drawn by worker processes into PDFs of their own, text and
+table pages here into another; :func:`assemble` joins them: figure pages that
+fit go two to a portrait sheet, each scaled to its width; full-page figures,
+text and tables keep their landscape page.
+"""
 
 from __future__ import annotations
 
 import io
+import re
 import textwrap
 from collections.abc import Sequence
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
-from types import TracebackType
+from typing import Any
 
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Rectangle
 
-from pipeline.report.style import ReportFigure, plain_figure
+from pipeline.report.style import PAGE_SIZE_IN, ReportFigure, plain_figure
 from pipeline.report.tables import Table
 from pipeline.storage import atomic_write_bytes
 
-#: Table rows per PDF page (landscape A4 at 8 pt).
-ROWS_PER_PAGE = 24
-#: Longest cell text in the PDF; longer cells are cut with an ellipsis (the HTML has it all).
-MAX_CELL_CHARS = 70
-
-
-class PdfReport:
-    """A PDF written page by page; use as a context manager.
-
-    The pages collect in memory; a clean exit writes ``path`` atomically (storage's
-    writer), an exception leaves the old file as it was.
-    """
-
-    def __init__(self, path: Path, title: str) -> None:
-        self.path = path
-        self.pages = 0
-        self._buffer = io.BytesIO()
-        self._pdf = PdfPages(
-            self._buffer,
-            metadata={
-                "Title": title,
-                "Creator": "pipeline report",
-                "CreationDate": datetime.now().astimezone(),
-            },
-        )
-
-    def __enter__(self) -> PdfReport:
-        return self
-
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        error: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self._pdf.close()
-        if kind is None:
-            atomic_write_bytes(self.path, self._buffer.getvalue())
-
-    def add_figure(self, figure: Figure) -> None:
-        self._pdf.savefig(figure)
-        self.pages += 1
-
-    def add_report_figure(self, fig: ReportFigure, caption: str) -> None:
-        """A figure page with ``caption`` in the strip below the plots."""
-        lines = _wrap(caption, 170)
-        size = 9.5 if len(lines) <= 6 else 8.0
-        if size < 9.5:
-            lines = _wrap(caption, 205)
-        fig.foot.text(0.02, 0.92, "\n".join(lines), va="top", ha="left", fontsize=size)
-        self.add_figure(fig.figure)
-
-    def add_text_page(self, title: str, blocks: Sequence[tuple[str, str]]) -> None:
-        """Headed paragraphs (``blocks`` of (heading, text)), on more pages if they need them."""
-        for n, page in enumerate(_text_layout(blocks)):
-            fig = plain_figure()
-            heading = title if n == 0 else f"{title} (continued)"
-            fig.text(0.06, _TOP, heading, fontsize=20, weight="bold", va="top")
-            for y, kind, line in page:
-                if kind == "heading":
-                    fig.text(0.06, y, line, fontsize=13, weight="bold", va="top")
-                else:
-                    fig.text(0.06, y, line, fontsize=10, va="top")
-            self.add_figure(fig)
-
-    def add_table(self, table: Table, section: str) -> None:
-        """``table`` on as many pages as its rows need, header repeated."""
-        rows = [tuple(_cut(c) for c in row) for row in table.rows] or [
-            tuple("–" for _ in table.header)
-        ]
-        chunks = [rows[i : i + ROWS_PER_PAGE] for i in range(0, len(rows), ROWS_PER_PAGE)]
-        for n, chunk in enumerate(chunks):
-            fig = plain_figure()
-            more = f" (page {n + 1} of {len(chunks)})" if len(chunks) > 1 else ""
-            heading = table.title if table.title == section else f"{section}: {table.title}"
-            fig.suptitle(heading + more)
-            ax = fig.add_subplot()
-            ax.axis("off")
-            header = ["\n".join(textwrap.wrap(h, 16)) or h for h in table.header]
-            drawn = ax.table(
-                cellText=[list(r) for r in chunk],
-                colLabels=header,
-                loc="upper center",
-                cellLoc="left",
-            )
-            drawn.auto_set_font_size(False)
-            drawn.set_fontsize(8)
-            drawn.auto_set_column_width(list(range(len(header))))
-            for (row, _col), cell in drawn.get_celld().items():
-                if row == 0:
-                    cell.set_height(0.07)
-                    cell.set_text_props(weight="bold")
-                    cell.set_facecolor("#e8e8e8")
-                else:
-                    cell.set_height(0.032)
-            ax.set_title("\n".join(_wrap(table.caption, 150)), fontsize=9, loc="left")
-            self.add_figure(fig)
-
+#: Table text size [pt] and the width of an average glyph of it [pt] (DejaVu Sans digits).
+TABLE_FONT_PT = 8.0
+_CHAR_PT = 0.62 * TABLE_FONT_PT
+_LINE_PT = 1.3 * TABLE_FONT_PT
+_CELL_PAD_PT = 3.0
+#: Page margins [pt] of text and table pages.
+_MARGIN_PT = 40.0
+#: A column never gets narrower than this many characters while others are shrunk.
+_MIN_COLUMN_CHARS = 8
+_NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 _TOP = 0.93
 _BOTTOM = 0.06
 _STEPS = {"heading": 0.04, "line": 0.026}
+
+
+def _pdf_bytes(figures: Sequence[Figure]) -> bytes:
+    buffer = io.BytesIO()
+    with PdfPages(buffer) as pdf:
+        for figure in figures:
+            pdf.savefig(figure)
+    return buffer.getvalue()
+
+
+# ---------------------------------------------------------------- figure pages
+
+
+def caption_figure(fig: ReportFigure, caption: str) -> None:
+    """Write ``caption`` into the strip below the figure's plots (its PDF page)."""
+    lines = _wrap(caption, 170)
+    size = 9.5 if len(lines) <= 6 else 8.0
+    if size < 9.5:
+        lines = _wrap(caption, 205)
+    fig.foot.text(0.02, 0.92, "\n".join(lines), va="top", ha="left", fontsize=size)
+
+
+# ---------------------------------------------------------------- text pages
 
 
 def _text_layout(blocks: Sequence[tuple[str, str]]) -> list[list[tuple[float, str, str]]]:
@@ -139,13 +84,265 @@ def _text_layout(blocks: Sequence[tuple[str, str]]) -> list[list[tuple[float, st
 
 
 def text_pages(blocks: Sequence[tuple[str, str]]) -> int:
-    """How many PDF pages :meth:`PdfReport.add_text_page` gives ``blocks``."""
+    """How many PDF pages :func:`text_page` gives ``blocks``."""
     return len(_text_layout(blocks))
 
 
+def text_page(title: str, blocks: Sequence[tuple[str, str]]) -> list[Figure]:
+    """Headed paragraphs (``blocks`` of (heading, text)), on more pages if they need them."""
+    figures = []
+    for n, page in enumerate(_text_layout(blocks)):
+        fig = plain_figure()
+        fig.set_layout_engine("none")
+        heading = title if n == 0 else f"{title} (continued)"
+        fig.text(0.06, _TOP, heading, fontsize=20, weight="bold", va="top")
+        for y, kind, line in page:
+            if kind == "heading":
+                fig.text(0.06, y, line, fontsize=13, weight="bold", va="top")
+            else:
+                fig.text(0.06, y, line, fontsize=10, va="top")
+        figures.append(fig)
+    return figures
+
+
+# ---------------------------------------------------------------- tables
+
+
+@dataclass(frozen=True)
+class _TableLayout:
+    widths: tuple[int, ...]  #: column widths [characters]
+    header: tuple[tuple[str, ...], ...]  #: header cells, wrapped
+    rows: tuple[tuple[tuple[str, ...], ...], ...]  #: body cells, wrapped
+    numeric: tuple[tuple[bool, ...], ...]
+    pages: tuple[tuple[int, ...], ...]  #: row indices per page
+
+
+_PAGE_W_PT = PAGE_SIZE_IN[0] * 72.0
+_PAGE_H_PT = PAGE_SIZE_IN[1] * 72.0
+#: Room above the table for the page title and the caption [pt].
+_TABLE_HEAD_PT = 95.0
+
+
+def _fit_widths(natural: list[int], available: int) -> list[int]:
+    """Shrink the widest columns until the row fits ``available`` characters."""
+    widths = list(natural)
+    while sum(widths) > available:
+        widest = max(range(len(widths)), key=lambda i: widths[i])
+        if widths[widest] <= _MIN_COLUMN_CHARS:
+            break
+        widths[widest] -= 1
+    return widths
+
+
+def _wrap_cell(text: str, width: int) -> tuple[str, ...]:
+    return tuple(textwrap.wrap(text, width, break_long_words=True)) or ("",)
+
+
+def _table_layout(table: Table) -> _TableLayout:
+    header_text = list(table.header)
+    rows_text = [list(row) for row in table.rows] or [["–" for _ in header_text]]
+    pad_chars = 2 * _CELL_PAD_PT / _CHAR_PT
+    available = int((_PAGE_W_PT - 2 * _MARGIN_PT) / _CHAR_PT - pad_chars * len(header_text))
+    natural = []
+    for col, head in enumerate(header_text):
+        longest_word = max((len(w) for w in head.split()), default=1)
+        cells = [len(" ".join(row[col].split())) for row in rows_text]
+        natural.append(max(longest_word, min(max(len(head), 1), 16), *cells, 1))
+    widths = _fit_widths(natural, available)
+    header = tuple(_wrap_cell(h, w) for h, w in zip(header_text, widths, strict=True))
+    rows = tuple(
+        tuple(_wrap_cell(" ".join(c.split()), w) for c, w in zip(row, widths, strict=True))
+        for row in rows_text
+    )
+    numeric = tuple(tuple(bool(_NUMBER.match(c.strip())) for c in row) for row in rows_text)
+    header_h = max(len(h) for h in header) * _LINE_PT + 2 * _CELL_PAD_PT
+    room = _PAGE_H_PT - 2 * _MARGIN_PT - _TABLE_HEAD_PT - header_h
+    pages: list[list[int]] = [[]]
+    used = 0.0
+    for i, row in enumerate(rows):
+        height = max(len(c) for c in row) * _LINE_PT + 2 * _CELL_PAD_PT
+        if pages[-1] and used + height > room:
+            pages.append([])
+            used = 0.0
+        pages[-1].append(i)
+        used += height
+    return _TableLayout(tuple(widths), header, rows, numeric, tuple(tuple(p) for p in pages))
+
+
 def table_pages(table: Table) -> int:
-    """How many PDF pages :meth:`PdfReport.add_table` gives ``table``."""
-    return max(1, -(-len(table.rows) // ROWS_PER_PAGE))
+    """How many PDF pages :func:`table_page` gives ``table``."""
+    return len(_table_layout(table).pages)
+
+
+def table_heading(table: Table, section: str) -> str:
+    """The page title: the table's own when it already says the section's, else both."""
+    if section.lower() in table.title.lower():
+        return table.title
+    return f"{section}: {table.title}"
+
+
+def table_page(table: Table, section: str) -> list[Figure]:
+    """``table`` on as many pages as its rows need, header repeated, no cell cut off.
+
+    Long cells wrap inside their column; numbers are right-aligned.
+    """
+    layout = _table_layout(table)
+    figures = []
+    for n, rows in enumerate(layout.pages):
+        fig = plain_figure()
+        fig.set_layout_engine("none")
+        more = f" (page {n + 1} of {len(layout.pages)})" if len(layout.pages) > 1 else ""
+        fig.text(_MARGIN_PT / _PAGE_W_PT, 1 - _MARGIN_PT / _PAGE_H_PT,
+                 table_heading(table, section) + more, fontsize=14, weight="bold",
+                 va="top")  # fmt: skip
+        fig.text(_MARGIN_PT / _PAGE_W_PT, 1 - (_MARGIN_PT + 26) / _PAGE_H_PT,
+                 "\n".join(_wrap(table.caption, 150)), fontsize=9, va="top")  # fmt: skip
+        y = _PAGE_H_PT - _MARGIN_PT - _TABLE_HEAD_PT
+        y = _draw_row(fig, layout.widths, layout.header, None, y, header=True)
+        for i in rows:
+            y = _draw_row(fig, layout.widths, layout.rows[i], layout.numeric[i], y)
+        figures.append(fig)
+    return figures
+
+
+def _draw_row(
+    fig: Figure,
+    widths: tuple[int, ...],
+    cells: tuple[tuple[str, ...], ...],
+    numeric: tuple[bool, ...] | None,
+    top_pt: float,
+    *,
+    header: bool = False,
+) -> float:
+    """One table row from ``top_pt`` (points from the page bottom) down; returns its bottom."""
+    height = max(len(c) for c in cells) * _LINE_PT + 2 * _CELL_PAD_PT
+    bottom = top_pt - height
+    left = _MARGIN_PT
+    total = sum(w * _CHAR_PT + 2 * _CELL_PAD_PT for w in widths)
+    if header:
+        fig.add_artist(
+            Rectangle(
+                (left / _PAGE_W_PT, bottom / _PAGE_H_PT),
+                total / _PAGE_W_PT,
+                height / _PAGE_H_PT,
+                transform=fig.transFigure,
+                facecolor="#e8e8e8",
+                edgecolor="none",
+                zorder=0,
+            )  # fmt: skip
+        )
+    x = left
+    for col, (width, lines) in enumerate(zip(widths, cells, strict=True)):
+        cell_w = width * _CHAR_PT + 2 * _CELL_PAD_PT
+        right = bool(numeric and numeric[col])
+        tx = (x + cell_w - _CELL_PAD_PT) if right else (x + _CELL_PAD_PT)
+        fig.text(tx / _PAGE_W_PT, (top_pt - _CELL_PAD_PT) / _PAGE_H_PT, "\n".join(lines),
+                 fontsize=TABLE_FONT_PT, va="top", ha="right" if right else "left",
+                 weight="bold" if header else "normal", linespacing=1.15)  # fmt: skip
+        x += cell_w
+    fig.add_artist(
+        Line2D(
+            [left / _PAGE_W_PT, (left + total) / _PAGE_W_PT],
+            [bottom / _PAGE_H_PT] * 2,
+            transform=fig.transFigure,
+            color="#b0b0b0",
+            lw=0.5,
+        )  # fmt: skip
+    )
+    return bottom
+
+
+# ---------------------------------------------------------------- assembly
+
+
+#: A page of one of the PDFs being joined: (which PDF, page index).
+PageRef = tuple[int, int]
+
+
+def pdf_bytes(figures: Sequence[Figure]) -> bytes:
+    """``figures`` as the pages of one PDF (fonts embedded once for all of them)."""
+    return _pdf_bytes(figures)
+
+
+def pair_count(full_page: Sequence[bool]) -> int:
+    """PDF pages of figures whose ``full_page`` flags are given: fitting neighbours pair up."""
+    return len(pair_figures(full_page))
+
+
+def pair_figures(full_page: Sequence[bool]) -> list[list[int]]:
+    """Indices of the figures on each page: consecutive figures that fit share a sheet."""
+    pages: list[list[int]] = []
+    for i, full in enumerate(full_page):
+        if not full and pages and len(pages[-1]) == 1 and not full_page[pages[-1][0]]:
+            pages[-1].append(i)
+        else:
+            pages.append([i])
+    return pages
+
+
+def assemble(
+    path: Path, pdfs: Sequence[bytes], sheets: Sequence[Sequence[PageRef]], title: str
+) -> int:
+    """Join pages of ``pdfs`` into the PDF at ``path`` (written atomically); returns its pages.
+
+    Each sheet holds one page as it is, or two landscape pages scaled to the width
+    of a portrait sheet, one above the other.
+    """
+    from pypdf import PdfReader, PdfWriter
+    from pypdf.generic import DictionaryObject, NameObject, StreamObject
+
+    readers = [PdfReader(io.BytesIO(data)) if data else None for data in pdfs]
+    writer = PdfWriter()
+    for sheet in sheets:
+        sources = [readers[doc].pages[page] for doc, page in sheet]  # type: ignore[union-attr]
+        if len(sources) == 1:
+            writer.add_page(sources[0])
+            continue
+        width = float(sources[0].mediabox.width)
+        height = float(sources[0].mediabox.height)
+        scale = height / width  # a landscape page's width onto a portrait sheet
+        target = writer.add_blank_page(width=height, height=width)
+        resources = DictionaryObject()
+        xobjects = DictionaryObject()
+        commands = []
+        for k, source in enumerate(sources):
+            name = f"/Half{k}"
+            xobjects[NameObject(name)] = writer._add_object(_form_xobject(writer, source))
+            offset = width - (k + 1) * height * scale
+            commands.append(f"q {scale:.6f} 0 0 {scale:.6f} 0 {offset:.4f} cm {name} Do Q")
+        resources[NameObject("/XObject")] = xobjects
+        target[NameObject("/Resources")] = resources
+        content = StreamObject()
+        content.set_data("\n".join(commands).encode("ascii"))
+        target[NameObject("/Contents")] = writer._add_object(content)
+    writer.add_metadata(
+        {
+            "/Title": title,
+            "/Creator": "pipeline report",
+            "/CreationDate": datetime.now().astimezone().strftime("D:%Y%m%d%H%M%S"),
+        }
+    )
+    buffer = io.BytesIO()
+    writer.write(buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+    return len(writer.pages)
+
+
+def _form_xobject(writer: Any, page: Any) -> Any:
+    """``page`` as a form XObject of ``writer``: its content bytes as they are, not re-parsed.
+
+    (pypdf's ``merge_transformed_page`` parses every drawing operator of the page
+    in Python, slower than drawing the page.)
+    """
+    from pypdf.generic import ArrayObject, FloatObject, NameObject, StreamObject
+
+    form = StreamObject()
+    form.set_data(page._get_contents_as_bytes() or b"")
+    form[NameObject("/Type")] = NameObject("/XObject")
+    form[NameObject("/Subtype")] = NameObject("/Form")
+    form[NameObject("/BBox")] = ArrayObject(FloatObject(v) for v in page.mediabox)
+    form[NameObject("/Resources")] = page["/Resources"].clone(writer)
+    return form
 
 
 def _wrap(text: str, width: int) -> list[str]:
@@ -153,8 +350,3 @@ def _wrap(text: str, width: int) -> list[str]:
     for paragraph in text.splitlines() or [""]:
         lines.extend(textwrap.wrap(paragraph, width) or [""])
     return lines
-
-
-def _cut(text: str) -> str:
-    text = " ".join(text.split())
-    return text if len(text) <= MAX_CELL_CHARS else text[: MAX_CELL_CHARS - 1] + "…"

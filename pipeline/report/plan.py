@@ -38,6 +38,13 @@ class FigureSection:
     title: str
     intro: str
     makers: tuple[Maker, ...]
+    #: Per maker: whether its figure needs a PDF page of its own (small multiples);
+    #: the others go two to a sheet. Empty: none does.
+    full_page: tuple[bool, ...] = ()
+
+    def page_flags(self) -> list[bool]:
+        """:attr:`full_page` for every maker."""
+        return list(self.full_page) or [False] * len(self.makers)
 
 
 def figure_sections(data: StudyData) -> list[FigureSection]:
@@ -70,12 +77,10 @@ def _maps(data: StudyData) -> FigureSection:
         described = plan_panels(data, x, y).describe()
         if described:
             words.append(f"{pretty_name(x)} × {pretty_name(y)}: {described}")
-    makers = tuple(
-        _map_maker(data, x, y, index, metric)
-        for index, (x, y) in enumerate(pairs)
-        for metric in map_metrics(data)
-    )
-    return FigureSection("maps", title, " ".join(words), makers)
+    jobs = [(index, x, y, m) for index, (x, y) in enumerate(pairs) for m in map_metrics(data)]
+    makers = tuple(_map_maker(data, x, y, index, m) for index, x, y, m in jobs)
+    full = tuple(len(plan_panels(data, x, y).combos) > 1 for _i, x, y, _m in jobs)
+    return FigureSection("maps", title, " ".join(words), makers, full)
 
 
 def _sweep_maker(data: StudyData, axis: str, index: int) -> Maker:

@@ -67,7 +67,9 @@ RC_PARAMS: dict[str, Any] = {
     "axes.labelsize": 12,
     "legend.fontsize": 10,
     "figure.titlesize": 14,
-    "pdf.fonttype": 42,  # embed TrueType so PDF text can be searched and extracted
+    # Type 3 fonts keep PDF text searchable and extractable (glyph names map to Unicode)
+    # and embed several times faster than TrueType (Type 42) subsets.
+    "pdf.fonttype": 3,
     "axes.grid": False,
     "image.cmap": "viridis",
 }
