@@ -6,7 +6,8 @@ The simulation is replaced by a closed-form stand-in of the two variables
     rop_mean_m_h        = 20 - 4 (f - 1.2)^2 - ((a - 12) / 10)^2
     stick_slip_severity = a / 40
 
-Maximized subject to severity <= 0.25 (a <= 10), the optimum is f = 1.2, a = 10,
+and every run valid and not stalled. Maximized subject to severity <= 0.25 (a <= 10)
+(and the required valid, not stalled), the optimum is f = 1.2, a = 10,
 ROP = 19.96 m/h; without the constraint it is a = 12, ROP = 20.
 """
 
@@ -40,6 +41,7 @@ def analytic_simulate(params: ModelParams, *, time_limit_s: float | None = None)
     metrics = dict(failed_metrics())
     metrics["rop_mean_m_h"] = 20 - 4 * (f - 1.2) ** 2 - ((a - 12) / 10) ** 2
     metrics["stick_slip_severity"] = a / 40
+    metrics.update(valid=True, stalled=False)  # every feasible run must be believable
     return _result("ok", "", metrics, series, params, 10, 20)
 
 
@@ -163,3 +165,37 @@ def test_dask_backend_gives_the_same_evaluations(tmp_path: Path) -> None:
     _, dask = _optimize(_study(16), tmp_path / "dask", jobs=2, backend="dask")
     assert _evaluations(loky.directory) == _evaluations(dask.directory)
     shutil.rmtree(tmp_path)
+
+
+def test_feasibility_agrees_with_the_objective_module() -> None:
+    """Row by row, the optimizer's feasibility (violations <= 0) is exactly
+    pipeline.study.objective.feasible on the table: 400 random rows with NaN numbers,
+    missing flags, both statuses and every regime label."""
+    import pandas as pd
+
+    from pipeline.study.objective import feasible
+
+    text = _study(10).replace(
+        "{stick_slip_severity: {max: 0.25}}",
+        "{stick_slip_severity: {max: 0.25}, wob_min_kn: {min: 10, max: 90}, settled: true, "
+        "regime: {not_in: [stick-slip]}}",
+    )
+    spec = parse_study(text)
+    assert spec.optimize is not None
+    rng = np.random.default_rng(5)
+    n = 400
+
+    def flags() -> list[object]:
+        return [bool(v) if v < 2 else None for v in rng.integers(0, 3, n)]
+
+    frame = pd.DataFrame({
+        "status": rng.choice(["ok", "failed"], n, p=[0.9, 0.1]),
+        "rop_mean_m_h": np.where(rng.random(n) < 0.1, np.nan, rng.uniform(10, 20, n)),
+        "stick_slip_severity": np.where(rng.random(n) < 0.1, np.nan, rng.uniform(0, 0.5, n)),
+        "wob_min_kn": rng.uniform(0, 100, n),
+        "valid": flags(), "stalled": flags(), "settled": flags(),
+        "regime": rng.choice(["smooth", "oscillating", "stick-slip"], n),
+    })  # fmt: skip
+    mine = [spec.optimize.feasible(r) for r in frame.to_dict("records")]
+    theirs = feasible(frame, spec.optimize.objective).tolist()
+    assert mine == theirs and 0 < sum(mine) < n

@@ -52,13 +52,13 @@ CASES = [
         "{maximize: rop_mean_m_h}",
         "{maximize: rop_best}",
         "optimize.objective.maximize",
-        "not a metric",
+        "not a numeric metric",
     ),
     (
         OPTIMIZE,
         "{maximize: rop_mean_m_h}",
         "{biggest: rop_mean_m_h}",
-        "optimize.objective",
+        "optimize.objective.biggest",
         "maximize",
     ),
     (OPTIMIZE, "budget: 40", "budget: 0", "optimize.budget", ">= 1"),
@@ -68,7 +68,7 @@ CASES = [
         "stick_slip_severity:",
         "stick_severity:",
         "optimize.subject_to.stick_severity",
-        "not a metric",
+        "unknown metric",
     ),
     (
         OPTIMIZE,
@@ -82,9 +82,17 @@ CASES = [
         "{max: 0.5}",
         "{min: 0.6, max: 0.5}",
         "optimize.subject_to.stick_slip_severity",
-        "empty range",
+        "larger than max",
     ),
     (OPTIMIZE, "  budget: 40\n", "", "optimize.budget", "missing"),
+    (OPTIMIZE, "{max: 0.5}}", "{max: 0.5}, valid: 3}", "optimize.subject_to.valid", "flag"),
+    (
+        OPTIMIZE,
+        "{maximize: rop_mean_m_h}",
+        "{maximize: rop_mean_m_h, subject_to: {}}",
+        "optimize.objective.subject_to",
+        "optimize.subject_to",
+    ),
     (OPTIMIZE, "budget: 40", "budget: 40\n  batch: 0", "optimize.batch", ">= 1"),
 ]
 

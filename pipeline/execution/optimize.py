@@ -48,7 +48,7 @@ from pipeline.storage import (
     write_study_file,
     write_summary,
 )
-from pipeline.study.optimize import OptimizeSpec
+from pipeline.study.optimize import OptimizeSpec, better
 from pipeline.study.types import RunSpec, StudySpec
 
 #: Violation told for a constraint whose metric has no value (Optuna needs a finite number).
@@ -132,7 +132,7 @@ def _sampler_study(opt: OptimizeSpec) -> Any:
             multivariate=True,
             constant_liar=True,
         )
-    direction = optuna.study.StudyDirection[opt.objective.direction.upper()]
+    direction = optuna.study.StudyDirection[opt.objective.sense.upper()]
     return optuna.create_study(direction=direction, sampler=sampler, study_name="optimize")
 
 
@@ -145,7 +145,7 @@ def _distributions(opt: OptimizeSpec) -> dict[str, Any]:
 def _tell(study: Any, trial: Any, opt: OptimizeSpec, row: Row | None) -> None:
     from optuna.trial import TrialState
 
-    value = math.nan if row is None or row.get("status") != "ok" else opt.objective.value(row)
+    value = math.nan if row is None or row.get("status") != "ok" else opt.value(row)
     if row is not None:
         for constraint, violation in zip(opt.constraints, opt.violations(row), strict=True):
             trial.set_constraint(constraint.describe(), min(violation, NO_VALUE_VIOLATION))
@@ -261,8 +261,8 @@ def _best(opt: OptimizeSpec, rows: list[Row]) -> Row | None:
     for row in rows:
         if not is_evaluation(row) or not opt.feasible(row):
             continue
-        value = opt.objective.value(row)
-        if best is None or opt.objective.better(value, opt.objective.value(best)):
+        value = opt.value(row)
+        if best is None or better(opt.objective, value, opt.value(best)):
             best = row
     return best
 
@@ -272,7 +272,7 @@ def _dry_run(spec: StudySpec, directory: Path, out: TextIO) -> StudyOutcome:
     assert opt is not None
     stored = run_statuses(directory) if directory.is_dir() else {}
     print(
-        f"[{spec.name}] optimization: {opt.objective.describe()}, budget {opt.budget} "
+        f"[{spec.name}] optimization: {opt.goal}, budget {opt.budget} "
         f"evaluations in batches of {opt.batch}, seed {opt.seed}; {len(stored)} runs stored",
         file=out,
     )
@@ -377,14 +377,14 @@ def run_optimization(
             ok = sum(r["status"] == "ok" for r in rows)
             failed = len(rows) - ok
             optimization = {
-                "objective": opt.objective.describe(),
+                "objective": opt.goal,
                 "constraints": [c.describe() for c in opt.constraints],
                 "evaluations": sum(is_evaluation(r) for r in rows),
                 "feasible": sum(opt.feasible(r) for r in rows if is_evaluation(r)),
                 "reused_from_other_studies": store.reused,
                 "best_run_id": None if best is None else best["run_id"],
                 "best_trial": None if best is None else int(best["trial"]),
-                "best_value": None if best is None else opt.objective.value(best),
+                "best_value": None if best is None else opt.value(best),
                 "best_point": None if best is None else {k: float(best[k]) for k in opt.variables},
                 "reference_run_id": opt.reference.run_id,
             }
@@ -422,7 +422,7 @@ def best_text(spec: StudySpec, directory: Path) -> str:
         return ""
     block = read_manifest(directory).get("optimization") or {}
     if not block.get("best_run_id"):
-        return f"  no feasible evaluation ({opt.objective.describe()})"
+        return f"  no feasible evaluation ({opt.goal})"
     point = ", ".join(f"{k} = {v:.6g}" for k, v in (block.get("best_point") or {}).items())
     return (
         f"  best feasible: {opt.objective.metric} = {block['best_value']:.6g} at {point} "

@@ -41,7 +41,7 @@ def evaluations(data: StudyData, opt: OptimizeSpec) -> pd.DataFrame:
     rows = summary[summary["trial"].notna()].sort_values("trial", kind="stable").copy()
     records = [_record(r) for r in rows.to_dict("records")]
     rows["feasible"] = [opt.feasible(r) for r in records]
-    rows["objective"] = [opt.objective.value(r) for r in records]
+    rows["objective"] = [opt.value(r) for r in records]
     return rows
 
 
@@ -57,9 +57,7 @@ def best_row(rows: pd.DataFrame, opt: OptimizeSpec) -> pd.Series | None:
     if feasible.empty:
         return None
     values = feasible["objective"].to_numpy(dtype=float)
-    position = int(
-        np.argmax(values) if opt.objective.direction == "maximize" else np.argmin(values)
-    )
+    position = int(np.argmax(values) if opt.objective.sense == "maximize" else np.argmin(values))
     return feasible.iloc[position]
 
 
@@ -108,13 +106,13 @@ def convergence_figure(
     ax.scatter(trial[feasible], value[feasible], s=16, color="#0072b2", label="feasible")
     ax.scatter(trial[~feasible], value[~feasible], s=16, facecolors="none",
                edgecolors=FAILED_COLOUR, label="infeasible")  # fmt: skip
-    sign = 1.0 if opt.objective.direction == "maximize" else -1.0
+    sign = 1.0 if opt.objective.sense == "maximize" else -1.0
     running = np.where(feasible, sign * value, -np.inf)
     best = sign * np.maximum.accumulate(running) if len(running) else running
     shown = np.isfinite(best)
     ax.step(trial[shown], best[shown], where="post", color="#d55e00", lw=2,
             label="best feasible so far")  # fmt: skip
-    reference_value = np.nan if reference is None else opt.objective.value(_record(reference))
+    reference_value = np.nan if reference is None else opt.value(_record(reference))
     if np.isfinite(reference_value):
         ax.axhline(reference_value, color=REFERENCE_COLOUR, ls="--", label="reference point")
     ax.set_xlabel("Evaluation")
@@ -228,7 +226,7 @@ def top_table(data: StudyData, opt: OptimizeSpec) -> Table:
     rows = evaluations(data, opt)
     feasible = rows[rows["feasible"]]
     feasible = feasible.sort_values(
-        "objective", ascending=opt.objective.direction == "minimize", kind="stable"
+        "objective", ascending=opt.objective.ascending, kind="stable"
     ).head(TOP_ROWS)
     keys = ["trial", "run_id", *opt.variables, opt.objective.metric]
     keys += [c.metric for c in opt.constraints if c.metric not in keys]
@@ -266,7 +264,7 @@ def optimize_pages(data: StudyData, opt: OptimizeSpec) -> tuple[list[Any], list[
             f"{format_number(best['objective'])} at {point} (evaluation {int(best['trial'])})."
         )
     intro = (
-        f"{opt.objective.describe().capitalize()} over {len(opt.variables)} variable(s), "
+        f"{opt.goal.capitalize()} over {len(opt.variables)} variable(s), "
         f"subject to {'; '.join(c.describe() for c in opt.constraints) or 'no constraint'}; "
         f"{len(rows)} of {opt.budget} evaluations, seed {opt.seed}. {found}"
         + (

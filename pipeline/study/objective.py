@@ -229,6 +229,11 @@ def _numeric_list() -> str:
     return ", ".join(NUMERIC_METRICS)
 
 
+def parse_constraint(name: object, raw: object, key: str) -> Constraint:
+    """One ``subject_to`` entry, ``name: raw`` at key path ``key`` (optimize: uses it too)."""
+    return _constraint(name, raw, key)
+
+
 def _constraint(name: object, raw: object, key: str) -> Constraint:
     metric = str(name)
     if metric in BOOL_METRICS:

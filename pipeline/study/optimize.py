@@ -5,16 +5,18 @@ A study's ``optimize`` section reads::
     optimize:
       variables: {excitation.frequency_rad_s: [0.05, 2.0], excitation.amplitude_kn: [0, 40]}
       objective: {maximize: rop_mean_m_h}          # or {minimize: metric}
-      subject_to: {stick_slip_severity: {max: 0.8}, wob_min_kn: {min: 0}}
+      subject_to: {stick_slip_severity: {max: 0.8}, settled: true}
       budget: 400          # evaluations (stored runs count, computed or not)
       seed: 1              # the sampler's seed: the same seed asks the same points
       batch: 8             # evaluations asked at once and run in parallel (default 8)
 
-A constraint is ``{min: a}``, ``{max: b}``, both, or ``true``/``false`` for a flag
-column (such as ``valid``). Every variable is real-valued with ``low < high``; the
-study's ``base`` sets everything else. ``grid``, ``zip`` or ``sample`` beside
-``optimize`` may vary only the variables, inside their bounds: their points are the
-optimizer's first evaluations (a starting design), counted in the budget.
+The objective and constraints are those of :mod:`pipeline.study.objective` (a
+constraint is ``{min: a}``, ``{max: b}`` or both on a number, ``true``/``false`` on a
+flag, ``{in: [...]}``/``{not_in: [...]}`` on a label); whatever ``subject_to`` says, a
+feasible run is also ``valid`` and not ``stalled``. Every variable is real-valued with
+``low < high``; the study's ``base`` sets everything else. ``grid``, ``zip`` or
+``sample`` beside ``optimize`` may vary only the variables, inside their bounds: their
+points are the optimizer's first evaluations (a starting design), counted in the budget.
 
 The *reference point* is the study's base with every variable at its model default;
 it is always evaluated (as the first evaluation when it lies inside the bounds, else
@@ -23,6 +25,7 @@ beside the budget), so the report can set the optimum against it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -32,76 +35,57 @@ from pipeline.model.parameters import build_params
 from pipeline.study._problem import SpecProblem, check_keys, mapping
 from pipeline.study.expand import Point, Value, count
 from pipeline.study.hashing import run_id_for
-from pipeline.study.sensitivity import check_metric, parse_ranges
+from pipeline.study.objective import Constraint, Objective, parse_constraint, parse_objective
+from pipeline.study.sensitivity import parse_ranges
 from pipeline.study.types import RunSpec
 
 _KEYS = ("variables", "objective", "subject_to", "budget", "seed", "batch")
-DIRECTIONS = ("maximize", "minimize")
-_BOUND_KEYS = ("min", "max")
 DEFAULT_BATCH = 8
 
 
-@dataclass(frozen=True)
-class Objective:
-    """What the optimizer seeks: a metric and a direction."""
-
-    metric: str
-    direction: str  #: "maximize" | "minimize"
-
-    def value(self, row: Mapping[str, object]) -> float:
-        """The objective of a stored row as a float (NaN when missing or not a number)."""
-        return _as_float(row.get(self.metric))
-
-    def better(self, a: float, b: float) -> bool:
-        """True when ``a`` beats ``b`` (NaN never does)."""
-        if math.isnan(a):
-            return False
-        if math.isnan(b):
-            return True
-        return a > b if self.direction == "maximize" else a < b
-
-    def describe(self) -> str:
-        return f"{self.direction} {self.metric}"
+def objective_value(objective: Objective, row: Mapping[str, object]) -> float:
+    """The objective metric of a stored row as a float (NaN when missing or not a number)."""
+    return _as_float(row.get(objective.metric))
 
 
-@dataclass(frozen=True)
-class Constraint:
-    """One ``subject_to`` entry: bounds on a metric, or the required value of a flag."""
+def better(objective: Objective, a: float, b: float) -> bool:
+    """True when ``a`` beats ``b`` for ``objective`` (NaN never does)."""
+    if math.isnan(a):
+        return False
+    if math.isnan(b):
+        return True
+    return a < b if objective.ascending else a > b
 
-    metric: str
-    minimum: float | None = None
-    maximum: float | None = None
-    flag: bool | None = None  #: required value of a boolean column
 
-    def violation(self, row: Mapping[str, object]) -> float:
-        """How far ``row`` is from satisfying this (<= 0: satisfied; inf: no value)."""
-        raw = row.get(self.metric)
-        if self.flag is not None:
-            if raw is None or (isinstance(raw, float) and math.isnan(raw)):
-                return math.inf
-            return 0.0 if bool(raw) == self.flag else 1.0
-        value = _as_float(raw)
-        if math.isnan(value):
+def violation(constraint: Constraint, row: Mapping[str, object]) -> float:
+    """How far ``row`` is from meeting ``constraint``: <= 0 met, > 0 not (1 for flags and
+    labels, the excess for bounds), :data:`math.inf` when the row has no usable value.
+
+    Meets exactly when :meth:`Constraint.holds` does on a table of that row.
+    """
+    raw = row.get(constraint.metric)
+    if constraint.equals is not None:
+        if type(raw).__name__ not in ("bool", "bool_"):
             return math.inf
-        excess = -math.inf
-        if self.minimum is not None:
-            excess = max(excess, self.minimum - value)
-        if self.maximum is not None:
-            excess = max(excess, value - self.maximum)
-        return excess
-
-    def describe(self) -> str:
-        if self.flag is not None:
-            return f"{self.metric} is {str(self.flag).lower()}"
-        if self.minimum is not None and self.maximum is not None:
-            return f"{self.minimum:g} <= {self.metric} <= {self.maximum:g}"
-        if self.minimum is not None:
-            return f"{self.metric} >= {self.minimum:g}"
-        return f"{self.metric} <= {self.maximum:g}"
+        return 0.0 if bool(raw) == constraint.equals else 1.0
+    if constraint.one_of is not None or constraint.none_of is not None:
+        if not isinstance(raw, str):
+            return math.inf
+        allowed = constraint.one_of is None or raw in constraint.one_of
+        return 0.0 if allowed and raw not in (constraint.none_of or ()) else 1.0
+    value = _as_float(raw)
+    if math.isnan(value):
+        return math.inf
+    excess = 0.0
+    if constraint.min is not None:
+        excess = max(excess, constraint.min - value)
+    if constraint.max is not None:
+        excess = max(excess, value - constraint.max)
+    return excess
 
 
 def _as_float(raw: object) -> float:
-    if raw is None or isinstance(raw, str):
+    if raw is None or isinstance(raw, str | bool):
         return math.nan
     try:
         return float(raw)  # type: ignore[arg-type]
@@ -114,8 +98,7 @@ class OptimizeSpec:
     """A validated ``optimize`` section, with the runs it starts from."""
 
     variables: dict[str, tuple[float, float]]  #: name -> (low, high)
-    objective: Objective
-    constraints: tuple[Constraint, ...]
+    objective: Objective  #: its ``subject_to`` holds the section's ``subject_to``
     budget: int
     seed: int
     batch: int
@@ -130,15 +113,32 @@ class OptimizeSpec:
             for name, (low, high) in self.variables.items()
         )
 
+    @property
+    def goal(self) -> str:
+        """``maximize rop_mean_m_h`` (the constraints are :attr:`constraints`)."""
+        return f"{self.objective.sense} {self.objective.metric}"
+
+    @property
+    def constraints(self) -> tuple[Constraint, ...]:
+        """Every condition of a feasible run: valid and not stalled, then ``subject_to``."""
+        return tuple(dict.fromkeys(self.objective.constraints))  # `valid: true` said twice
+
+    def value(self, row: Mapping[str, object]) -> float:
+        """The objective of ``row`` (NaN when it has none)."""
+        return objective_value(self.objective, row)
+
     def feasible(self, row: Mapping[str, object]) -> bool:
-        """True for an ok row that satisfies every constraint and has an objective value."""
-        if row.get("status") != "ok" or math.isnan(self.objective.value(row)):
+        """True for an ok row that meets every constraint and has an objective value.
+
+        The same rows as :func:`pipeline.study.objective.feasible` selects from a table.
+        """
+        if row.get("status") != "ok" or math.isnan(self.value(row)):
             return False
-        return all(c.violation(row) <= 0 for c in self.constraints)
+        return all(v <= 0 for v in self.violations(row))
 
     def violations(self, row: Mapping[str, object]) -> list[float]:
-        """Each constraint's violation (<= 0 satisfied), as Optuna's constraints take them."""
-        return [c.violation(row) for c in self.constraints]
+        """Each constraint's violation (<= 0 met), as Optuna's constraints take them."""
+        return [violation(c, row) for c in self.constraints]
 
     def run_for(self, values: Mapping[str, float]) -> RunSpec:
         """The run of the base with the variables at ``values``.
@@ -153,55 +153,23 @@ class OptimizeSpec:
         return RunSpec(run_id=run_id_for(params), overrides=overrides, params=params)
 
 
-def parse_objective(raw: object, key: str, metric_names: Sequence[str]) -> Objective:
-    """``{maximize: metric}`` or ``{minimize: metric}``."""
-    section = mapping(raw, key, optional=False)
-    if len(section) != 1 or next(iter(section)) not in DIRECTIONS:
+def _objective(raw: object, subject_to: object, key: str) -> Objective:
+    """The section's ``objective`` with its ``subject_to``, parsed by the objective module."""
+    section = mapping(raw, f"{key}.objective", optional=False)
+    if "subject_to" in section:
         raise SpecProblem(
-            key, f"expected {{maximize: metric}} or {{minimize: metric}}, got {dict(section)!r}"
+            f"{key}.objective.subject_to", f"write the constraints at {key}.subject_to"
         )
-    ((direction, metric),) = section.items()
-    check_metric(metric, f"{key}.{direction}", metric_names)
-    return Objective(str(metric), str(direction))
-
-
-def parse_subject_to(
-    raw: object, key: str, metric_names: Sequence[str], flag_names: Sequence[str] = ()
-) -> tuple[Constraint, ...]:
-    """``{metric: {min: a, max: b}, flag: true, ...}`` (an empty section is no constraint)."""
-    constraints: list[Constraint] = []
-    for metric, bound in mapping(raw, key).items():
-        where = f"{key}.{metric}"
-        check_metric(metric, where, [*metric_names, *flag_names])
-        if isinstance(bound, bool):
-            constraints.append(Constraint(str(metric), flag=bound))
-            continue
-        if metric in flag_names:
-            raise SpecProblem(where, f"`{metric}` is a flag: write true or false, got {bound!r}")
-        limits = mapping(bound, where, optional=False)
-        check_keys(limits, _BOUND_KEYS, where)
-        if not limits:
-            raise SpecProblem(where, "expected {min: a}, {max: b} or both")
-        values: dict[str, float] = {}
-        for name, value in limits.items():
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise SpecProblem(f"{where}.{name}", f"expected a number, got {value!r}")
-            if not math.isfinite(value):
-                raise SpecProblem(f"{where}.{name}", f"expected a finite number, got {value!r}")
-            values[str(name)] = float(value)
-        if "min" in values and "max" in values and not values["min"] <= values["max"]:
-            raise SpecProblem(where, f"empty range: min {values['min']:g} > max {values['max']:g}")
-        constraints.append(Constraint(str(metric), values.get("min"), values.get("max")))
-    return tuple(constraints)
+    objective = parse_objective({**section, "subject_to": {}}, f"{key}.objective")
+    constraints = tuple(
+        parse_constraint(name, value, f"{key}.subject_to.{name}")
+        for name, value in mapping(subject_to, f"{key}.subject_to").items()
+    )
+    return dataclasses.replace(objective, subject_to=constraints)
 
 
 def parse_optimize(
-    raw: object,
-    key: str,
-    base: Mapping[str, Value],
-    initial: Sequence[Point],
-    metric_names: Sequence[str],
-    flag_names: Sequence[str] = (),
+    raw: object, key: str, base: Mapping[str, Value], initial: Sequence[Point]
 ) -> OptimizeSpec:
     """Validate an ``optimize`` section against the study's ``base`` and starting points."""
     section = mapping(raw, key, optional=False)
@@ -220,10 +188,7 @@ def parse_optimize(
                 f"{key}.variables.{name}",
                 f"`{name}` is also set in base; a variable takes its values from the optimizer",
             )
-    objective = parse_objective(section["objective"], f"{key}.objective", metric_names)
-    constraints = parse_subject_to(
-        section.get("subject_to"), f"{key}.subject_to", metric_names, flag_names
-    )
+    objective = _objective(section["objective"], section.get("subject_to"), key)
     budget = count(section["budget"], f"{key}.budget", minimum=1)
     seed = count(section.get("seed", 0), f"{key}.seed", minimum=0)
     batch = count(section.get("batch", DEFAULT_BATCH), f"{key}.batch", minimum=1)
@@ -260,7 +225,6 @@ def parse_optimize(
     return OptimizeSpec(
         variables=variables,
         objective=objective,
-        constraints=constraints,
         budget=budget,
         seed=seed,
         batch=batch,

@@ -55,7 +55,7 @@ from pipeline.study.expand import (
     zip_points,
 )
 from pipeline.study.hashing import run_id_for
-from pipeline.study.metric_names import flag_metrics, numeric_metrics
+from pipeline.study.metric_names import numeric_metrics
 from pipeline.study.objective import parse_objective
 from pipeline.study.optimize import parse_optimize
 from pipeline.study.sensitivity import parse_sensitivity
@@ -277,9 +277,7 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
     optimize = None
     if data.get("optimize") is not None:
         points = points if (grid or zipped or design) else []
-        optimize = parse_optimize(
-            data["optimize"], "optimize", base, points, numeric_metrics(), flag_metrics()
-        )
+        optimize = parse_optimize(data["optimize"], "optimize", base, points)
     sweep = None
     if data.get("sweep") is not None:
         if sensitivity is not None or optimize is not None:
