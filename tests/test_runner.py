@@ -52,7 +52,8 @@ def test_ok_study_stores_rows_timeseries_manifest(tmp_path: Path) -> None:
     np.testing.assert_allclose(first["t_s"], np.arange(21) * 0.1, atol=1e-12)
     manifest = read_manifest(directory)
     assert manifest["counts"] == {
-        "total": 6, "ok": 6, "failed": 0, "pending": 0, "skipped": 0, "computed": 6
+        "total": 6, "ok": 6, "failed": 0, "pending": 0, "skipped": 0, "computed": 6,
+        "unsettled": 0,
     }  # fmt: skip
     assert manifest["study"] == "fake" and manifest["backend"] == "loky"
     assert manifest["state"] == "finished" and manifest["started_utc"].endswith("Z")

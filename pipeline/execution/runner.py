@@ -26,6 +26,7 @@ from pipeline.execution.backends import (
 from pipeline.execution.progress import Progress
 from pipeline.execution.provenance import environment, utc_now
 from pipeline.execution.records import RunRecord, SimulateFn, run_chunk, run_one
+from pipeline.execution.settling import count_unsettled, unsettled_warning
 from pipeline.storage import (
     completed_run_ids,
     repair,
@@ -59,6 +60,7 @@ class StudyOutcome:
     elapsed_s: float
     dry_run: bool = False
     failures: tuple[tuple[str, str], ...] = ()  #: (run_id, error) of this invocation
+    unsettled: int = 0  #: stored ok runs whose window did not settle (flagged, not failed)
 
     @property
     def pending(self) -> int:
@@ -260,6 +262,7 @@ def run_study(
             stored = summary[summary["run_id"].isin(set(ids))]
             ok = int((stored["status"] == "ok").sum())
             failed = int((stored["status"] == "failed").sum())
+            unsettled = count_unsettled(stored)[0]
             counts = {
                 "total": len(ids),
                 "ok": ok,
@@ -267,8 +270,12 @@ def run_study(
                 "pending": len(ids) - ok - failed,
                 "skipped": len(done),
                 "computed": computed,
+                "unsettled": unsettled,
             }
             write_manifest(directory, {**provenance, "counts": counts})
+    warning = unsettled_warning(spec.name, stored, spec.runs)
+    if warning is not None:
+        print(warning, file=sys.stderr)
     return StudyOutcome(
         name=spec.name,
         directory=directory,
@@ -279,4 +286,5 @@ def run_study(
         computed=computed,
         elapsed_s=time.perf_counter() - started,
         failures=tuple(failures),
+        unsettled=unsettled,
     )
