@@ -146,9 +146,10 @@ def build_report(
     """Write the study's ``report.html`` and ``report.pdf`` (see :mod:`pipeline.report`),
     then ``results_root/index.html`` listing every study.
 
-    Frequency axes mark the reference point's natural frequencies, computed here
-    (the report room computes no physics). ``progress(done, total, title)`` is called
-    as each figure is drawn.
+    Frequency axes mark the reference point's natural frequencies, and maps over WOB,
+    speed or gains get the linear stability boundary, both computed here (the report
+    room computes no physics). ``progress(done, total, title)`` is called as each
+    figure is drawn.
     """
     from pipeline.model.modal import exact_frequencies
     from pipeline.model.parameters import build_params
@@ -156,8 +157,16 @@ def build_report(
 
     modes = exact_frequencies(build_params({}), REPORTED_MODES)
     frequencies = {"axial": modes.axial_rad_s.tolist(), "torsional": modes.torsional_rad_s.tolist()}
+    from pipeline.execution.linear_maps import linear_overlay
+    from pipeline.report.build import resolve_study_dir
+
+    linear = linear_overlay(resolve_study_dir(study, results_root))
     output = build(
-        study, results_root=results_root, natural_frequencies=frequencies, progress=progress
+        study,
+        results_root=results_root,
+        natural_frequencies=frequencies,
+        progress=progress,
+        linear=linear,
     )
     write_study_index(results_root, studies_dir)
     return output

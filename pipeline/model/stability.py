@@ -197,8 +197,13 @@ def spectrum(system: TorsionalSystem, bit_slope: float) -> Spectrum:
     action (``k_i = 0``) the neutral eigenvalue of a uniform angle shift, which
     no speed sees, is dropped.
     """
+    return spectrum_of(system, system.first_order(bit_slope))
+
+
+def spectrum_of(system: TorsionalSystem, state_matrix: np.ndarray) -> Spectrum:
+    """:func:`spectrum` of a given state matrix (``system`` names the modes)."""
     n = system.size
-    values, vectors = scipy.linalg.eig(system.first_order(bit_slope))
+    values, vectors = scipy.linalg.eig(state_matrix)
     angles = vectors[:n]
     modal = system.modes.T @ system.mass @ angles  # modal coordinates of each eigenvector
     share = np.abs(modal) ** 2

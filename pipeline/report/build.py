@@ -17,6 +17,7 @@ from typing import Any
 import matplotlib
 
 from pipeline import storage as _storage
+from pipeline.report.bifurcation import band_table, is_sweep
 from pipeline.report.data import StudyData, load_study_data
 from pipeline.report.html import Section, encode_png, render_html
 from pipeline.report.pdf import (
@@ -72,6 +73,7 @@ def build_report(
     natural_frequencies: Mapping[str, Sequence[float]] | None = None,
     progress: Progress | None = None,
     workers: int | None = None,
+    linear: Mapping[str, Any] | None = None,
 ) -> ReportOutput:
     """Write ``report.html`` and ``report.pdf`` into the study's results directory.
 
@@ -88,6 +90,9 @@ def build_report(
         Called with (figures drawn, figures in all, title) after each figure.
     workers
         Processes drawing the figures (default: one per core, at most 4; 1: this one).
+    linear
+        The linear stability boundary over the study's maps and each run's growth rate
+        (:func:`pipeline.execution.linear_maps.linear_overlay`), drawn over the runs.
 
     Raises
     ------
@@ -100,6 +105,8 @@ def build_report(
         if natural_frequencies:
             modes = {k: tuple(float(w) for w in v) for k, v in natural_frequencies.items()}
             data = replace(data, natural_frequencies=modes)
+        if linear:
+            data = replace(data, linear=dict(linear))
         return _build(data, progress, workers)
 
 
@@ -171,6 +178,8 @@ def _build(
             ("axis-stats", "Summary by axis value", "", axis_stats_tables(data)),
         ]
     )
+    if is_sweep(data):
+        table_parts.insert(0, ("bands", "Hysteresis bands", "", [band_table(data)]))
     provenance = provenance_rows(data)
     counts = overview["counts"]
     title_blocks = [

@@ -48,6 +48,9 @@ class StudyData:
     #: Natural frequencies of the reference point by block ("axial", "torsional") [rad/s],
     #: given by the caller (the report computes no physics); empty when unknown.
     natural_frequencies: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    #: The linear stability boundary over the maps and each run's growth rate, given by the
+    #: caller (see :mod:`pipeline.report.boundaries`); None when the study has none.
+    linear: dict[str, Any] | None = None
 
     @property
     def ok(self) -> pd.DataFrame:

@@ -20,6 +20,8 @@ from pipeline.report.analysis import (
     representative_runs,
     sweep_axes,
 )
+from pipeline.report.bifurcation import bifurcation_figure, is_sweep
+from pipeline.report.boundaries import boundary_figure, linear_section_parts
 from pipeline.report.data import StudyData
 from pipeline.report.histories import history_figure
 from pipeline.report.labels import pretty_name
@@ -49,7 +51,32 @@ class FigureSection:
 
 def figure_sections(data: StudyData) -> list[FigureSection]:
     """The maps, sweeps and time-history sections of ``data``'s report, in order."""
-    return [_maps(data), _sweeps(data), _histories(data)]
+    extra = [s for s in (_linear(data), _bifurcation(data)) if s is not None]
+    return [_maps(data), *extra, _sweeps(data), _histories(data)]
+
+
+def _linear(data: StudyData) -> FigureSection | None:
+    intro, entries = linear_section_parts(data)
+    if not entries:
+        return None
+    makers = tuple(_boundary_maker(data, entry, i) for i, entry in enumerate(entries))
+    return FigureSection("linear", "Linear stability boundary", intro, makers)
+
+
+def _boundary_maker(data: StudyData, entry: dict[str, object], index: int) -> Maker:
+    return lambda: boundary_figure(data, entry, index)
+
+
+def _bifurcation(data: StudyData) -> FigureSection | None:
+    if not is_sweep(data):
+        return None
+    intro = (
+        "The study sweeps one parameter up and back down, each run starting from the previous "
+        "run's end; where the two branches differ the drilling is bistable."
+    )
+    return FigureSection(
+        "bifurcation", "Bifurcation diagram", intro, (lambda: bifurcation_figure(data, 0),)
+    )
 
 
 def _map_maker(data: StudyData, x: str, y: str, index: int, metric: str) -> Maker:

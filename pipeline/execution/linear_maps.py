@@ -1,0 +1,116 @@
+"""The linear stability boundary over a study's maps, for the report to draw (spec §11).
+
+For every map of a study whose two axes enter the linear analysis cheaply (WOB,
+target speed, ε, the bit-rock coefficients, or the PI gains), and for every
+combination of the study's other varied axes, the controller mode's growth rate
+is computed on a fine grid spanning the map (its zero contour is the linear
+boundary), and at every finished run's own parameters. Runs with axial
+excitation have no steady state and are left out. The result is plain data
+(lists and dicts), since the report room computes no physics.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.errors import PipelineError
+from pipeline.model.parameters import PARAMETERS, build_params
+from pipeline.model.stability import CONTROLLER_MODE, spectrum, steady_state, torsional_system
+from pipeline.model.stability_maps import GAIN_AXES, SLOPE_AXES, growth_map
+from pipeline.storage import read_summary
+from pipeline.study import load_study
+from pipeline.study.types import StudySpec
+
+#: Fine-grid points per axis: slope axes cost one interpolation each, gains one eigenproblem.
+FINE_POINTS = {"slope": 300, "gains": 80}
+
+
+def _cheap_pair(x: str, y: str) -> str | None:
+    if {x, y} <= set(SLOPE_AXES):
+        return "slope"
+    if {x, y} <= set(GAIN_AXES):
+        return "gains"
+    return None
+
+
+def _pairs(spec: StudySpec) -> list[tuple[str, str]]:
+    if spec.maps:
+        return [(m.x, m.y) for m in spec.maps]
+    numeric = [a for a, v in spec.axes.items() if not isinstance(v[0], str) and len(v) >= 3]
+    return list(itertools.combinations(numeric, 2))
+
+
+def _overrides(row: Any) -> dict[str, object]:
+    """The parameters a summary row (a pandas Series) records, as overrides."""
+    values: dict[str, object] = {}
+    for name in PARAMETERS:
+        if name in row.index:
+            value = row[name]
+            if not (isinstance(value, float) and math.isnan(value)):
+                values[name] = value.item() if hasattr(value, "item") else value
+    return values
+
+
+def _excited(overrides: dict[str, object]) -> bool:
+    return float(overrides.get("excitation.amplitude_kn", 0.0) or 0.0) != 0.0  # type: ignore[arg-type]
+
+
+def cell_growth_rates(summary: Any) -> dict[str, float]:
+    """Controller-mode growth rate [1/s] at each finished run's parameters (no excitation)."""
+    rates: dict[str, float] = {}
+    for _, row in summary[summary["status"] == "ok"].iterrows():
+        overrides = _overrides(row)
+        if _excited(overrides):
+            continue
+        params = build_params(overrides)
+        system = torsional_system(params)
+        found = spectrum(system, steady_state(params, system).bit_slope)
+        rates[str(row["run_id"])] = found.growth_rate(CONTROLLER_MODE)
+    return rates
+
+
+def linear_overlay(directory: Path | str) -> dict[str, Any] | None:
+    """Boundaries and per-run growth rates of the study stored in ``directory``; None if none.
+
+    ``{"boundaries": [{"x", "y", "fixed", "x_values", "y_values", "growth"}], "cells":
+    {run_id: growth}, "left_out": [text]}``; ``growth`` rows follow ``y_values``.
+    """
+    directory = Path(directory)
+    try:
+        spec = load_study(directory / "study.yaml")
+        summary = read_summary(directory)
+    except PipelineError:
+        return None
+    if spec.analysis != "simulation" or spec.optimize is not None or spec.sensitivity is not None:
+        return None
+    pairs = [(x, y) for x, y in _pairs(spec) if _cheap_pair(x, y)]
+    if not pairs or summary.empty:
+        return None
+    ok = summary[summary["status"] == "ok"]
+    boundaries: list[dict[str, Any]] = []
+    left_out: list[str] = []
+    for x, y in pairs:
+        others = [a for a in spec.axes if a not in (x, y) and a in ok.columns]
+        combos = [
+            {str(k): v for k, v in record.items()}
+            for record in (ok[others].drop_duplicates().to_dict("records") if others else [{}])
+        ]
+        kind = _cheap_pair(x, y)
+        n = FINE_POINTS[str(kind)]
+        xs = np.linspace(float(ok[x].min()), float(ok[x].max()), n)
+        ys = np.linspace(float(ok[y].min()), float(ok[y].max()), n)
+        for combo in combos:
+            fixed = {k: (v.item() if hasattr(v, "item") else v) for k, v in combo.items()}
+            overrides = {**spec.base, **fixed}
+            if _excited(overrides):
+                left_out.append(", ".join(f"{k} = {v}" for k, v in fixed.items()))
+                continue
+            grid = growth_map(build_params(overrides), x, xs, y, ys)
+            boundaries.append({"x": x, "y": y, "fixed": fixed, "x_values": xs.tolist(),
+                               "y_values": ys.tolist(), "growth": grid.tolist()})  # fmt: skip
+    return {"boundaries": boundaries, "cells": cell_growth_rates(summary), "left_out": left_out}

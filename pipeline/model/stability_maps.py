@@ -1,0 +1,122 @@
+"""Linear growth rates over two parameters: stability maps without simulating (spec §11).
+
+The torsional system depends on WOB, target speed, ε and the bit-rock
+coefficients only through the bit torque's slope ``c``, so over those axes one
+growth-rate curve ``g(c)`` (sampled densely, then interpolated) gives the whole
+map. Gains change only the top node's entries, so a map over ``k_p`` / ``k_i``
+patches one assembled system. Any other axis re-assembles the system per point.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+
+from pipeline.model.parameters import ModelParams
+from pipeline.model.stability import (
+    CONTROLLER_MODE,
+    TorsionalSystem,
+    bit_slope,
+    spectrum,
+    spectrum_of,
+    torsional_system,
+)
+
+#: Axes that enter only through the bit torque's slope c.
+SLOPE_AXES = (
+    "rock.wob_kn", "top_drive.target_rpm", "rock.eps_rad_s", "rock.a1_m_s", "rock.a2_m_n_s",
+    "rock.a3_m_rad", "rock.a4_n_rad", "rock.a5_n_m",
+)  # fmt: skip
+#: Axes that enter only through the top node's gains (with the ``pi`` controller).
+GAIN_AXES = ("top_drive.kp", "top_drive.ki")
+#: Points of the dense ``g(c)`` curve behind maps over slope axes.
+SLOPE_SAMPLES = 2001
+
+
+def growth_rate(system: TorsionalSystem, slope: float, mode: str | None = CONTROLLER_MODE) -> float:
+    """Growth rate [1/s] of ``mode`` (None: the leading one) at bit slope ``slope``."""
+    return spectrum(system, slope).growth_rate(mode)
+
+
+def _slopes(params: ModelParams) -> float:
+    c, _ = bit_slope(params, params.top_drive.target_rad_s)
+    return float(c)
+
+
+def growth_map(
+    params: ModelParams,
+    x_name: str,
+    x_values: Sequence[float] | np.ndarray,
+    y_name: str,
+    y_values: Sequence[float] | np.ndarray,
+    mode: str | None = CONTROLLER_MODE,
+) -> np.ndarray:
+    """Growth rate [1/s] of ``mode`` at every ``(y, x)``: an array of shape (len(y), len(x)).
+
+    ``params`` holds every other parameter. Values are in the parameters' own
+    units (kN, RPM, …), as in a study.
+    """
+    xs = np.asarray(x_values, dtype=float)
+    ys = np.asarray(y_values, dtype=float)
+    names = {x_name, y_name}
+    if names <= set(SLOPE_AXES):
+        return _slope_map(params, x_name, xs, y_name, ys, mode)
+    if names <= set(GAIN_AXES) and params.top_drive.controller == "pi":
+        return _gain_map(params, x_name, xs, y_name, ys, mode)
+    out = np.empty((ys.size, xs.size))
+    for i, y in enumerate(ys):
+        for j, x in enumerate(xs):
+            point = params.with_overrides({x_name: x, y_name: y})
+            out[i, j] = growth_rate(torsional_system(point), _slopes(point), mode)
+    return out
+
+
+def _slope_map(
+    params: ModelParams, x_name: str, xs: np.ndarray, y_name: str, ys: np.ndarray,
+    mode: str | None,
+) -> np.ndarray:  # fmt: skip
+    system = torsional_system(params)
+    grid_x, grid_y = np.meshgrid(xs, ys)
+    slopes = np.empty_like(grid_x)
+    for i in range(ys.size):  # one parameter set per row; the slope law is vectorized in x
+        row = params.with_overrides({y_name: float(ys[i]), x_name: float(xs[0])})
+        if x_name in ("rock.wob_kn", "top_drive.target_rpm"):
+            speed = row.top_drive.target_rad_s
+            wob = row.rock.wob_n
+            if x_name == "rock.wob_kn":
+                slopes[i], _ = bit_slope(row, speed, xs * 1e3)
+            else:
+                slopes[i], _ = bit_slope(row, xs * np.pi / 30.0, wob)
+        else:
+            slopes[i] = [_slopes(row.with_overrides({x_name: float(x)})) for x in xs]
+    low, high = float(np.min(slopes)), float(np.max(slopes))
+    if high - low < 1e-12 * max(1.0, abs(high)):
+        return np.full(slopes.shape, growth_rate(system, low, mode))
+    curve_c = np.linspace(low, high, SLOPE_SAMPLES)
+    curve_g = np.array([growth_rate(system, float(c), mode) for c in curve_c])
+    return np.interp(slopes, curve_c, curve_g)
+
+
+def _gain_map(
+    params: ModelParams, x_name: str, xs: np.ndarray, y_name: str, ys: np.ndarray,
+    mode: str | None,
+) -> np.ndarray:  # fmt: skip
+    bare = torsional_system(params, (0.0, 0.0))
+    slope = _slopes(params)
+    n = bare.size
+    base = bare.first_order(slope)
+    top_column = np.linalg.solve(bare.mass, np.eye(n)[:, 0])  # M⁻¹ e_top
+    out = np.empty((ys.size, xs.size))
+    for i, y in enumerate(ys):
+        for j, x in enumerate(xs):
+            gains = {"top_drive.kp": params.top_drive.kp, "top_drive.ki": params.top_drive.ki,
+                     x_name: float(x), y_name: float(y)}  # fmt: skip
+            kp, ki = gains["top_drive.kp"], gains["top_drive.ki"]
+            a = base.copy()
+            a[n:, n] -= kp * top_column
+            a[n:, 0] -= ki * top_column
+            named = dataclasses.replace(bare, kp=kp, ki=ki)
+            out[i, j] = spectrum_of(named, a).growth_rate(mode)
+    return out

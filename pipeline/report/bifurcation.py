@@ -1,0 +1,156 @@
+"""Bifurcation diagrams of sequential sweeps: bit-speed extremes along both branches.
+
+A sweep (``sweep:`` in the study) steps one parameter up and back down, each
+run from the previous run's end. Where the branches differ the system is
+bistable: going up it stays on steady rotation until that loses stability;
+coming down it stays on the stick-slip cycle until the cycle folds. The band is
+read off the regimes, resolved to the sweep's step: the *jump* is the first
+value going up at which the run oscillates (regime not ``smooth``), the *fold*
+the lowest value coming down at which it still does. Below the fold no
+disturbance leads to stick-slip: it is the safe value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pipeline.report.data import StudyData
+from pipeline.report.labels import axis_label, format_number, point_label, pretty_name, unit_of
+from pipeline.report.style import SERIES_COLOURS, SHADE_COLOUR, ReportFigure, new_figure
+from pipeline.report.tables import Table
+
+SWEEP_COLUMNS = ("sweep_chain", "sweep_step", "sweep_branch")
+
+
+@dataclass(frozen=True)
+class Band:
+    """The hysteresis band of one chain (values of the swept axis; NaN when absent)."""
+
+    jump: float  #: first value going up that oscillates
+    fold: float  #: lowest value coming down that still oscillates
+
+    @property
+    def bistable(self) -> bool:
+        return bool(np.isfinite(self.jump) and np.isfinite(self.fold) and self.fold < self.jump)
+
+
+def is_sweep(data: StudyData) -> bool:
+    """Whether the study's rows come from a sequential sweep."""
+    return all(c in data.summary.columns for c in SWEEP_COLUMNS) and not data.ok.empty
+
+
+def _oscillates(rows: pd.DataFrame) -> pd.Series:
+    return rows["regime"].astype(str) != "smooth"
+
+
+def hysteresis_band(rows: pd.DataFrame, axis: str) -> Band:
+    """The band of one chain's finished rows (see the module notes)."""
+    up = rows[rows["sweep_branch"] == "up"].sort_values("sweep_step")
+    down = rows[rows["sweep_branch"] == "down"].sort_values("sweep_step")
+    up_osc = up[_oscillates(up).to_numpy()]
+    jump = float(up_osc[axis].iloc[0]) if len(up_osc) else float("nan")
+    fold = float("nan")
+    branch = pd.concat([up.tail(1), down])  # the top value belongs to both branches
+    if len(branch):
+        values = branch[axis].to_numpy(dtype=float)
+        osc = _oscillates(branch).to_numpy()
+        run = 0
+        while run < len(osc) and osc[run]:
+            run += 1
+        if run:
+            fold = float(values[run - 1])
+    return Band(jump, fold)
+
+
+def swept_axis(data: StudyData) -> str:
+    """The swept parameter: the varied axis that changes along a chain."""
+    ok = data.ok
+    first = ok[ok["sweep_chain"] == ok["sweep_chain"].iloc[0]]
+    for name in data.axes:
+        if name in first.columns and first[name].nunique() > 1:
+            return name
+    return next(iter(data.axes))
+
+
+def chains(data: StudyData) -> list[tuple[dict[str, Any], pd.DataFrame]]:
+    """``(the chain's other axis values, its finished rows)`` for every chain."""
+    axis = swept_axis(data)
+    others = [a for a in data.axes if a != axis]
+    found = []
+    for _, rows in data.ok.groupby("sweep_chain", sort=True):
+        fixed = {o: rows[o].iloc[0] for o in others if o in rows.columns}
+        found.append((fixed, rows))
+    return found
+
+
+def bifurcation_figure(data: StudyData, index: int) -> ReportFigure:
+    """Bit-speed extremes against the swept axis, both branches, every chain one colour."""
+    axis = swept_axis(data)
+    page, fig = new_figure()
+    title = f"Bifurcation diagram over {pretty_name(axis)}"
+    fig.suptitle(title)
+    ax = fig.subplots()
+    for k, (fixed, rows) in enumerate(chains(data)):
+        colour = SERIES_COLOURS[k % len(SERIES_COLOURS)] if k < 4 else f"C{k % 10}"
+        label = point_label(list(fixed), list(fixed.values())) if fixed else "sweep"
+        for branch, style, fill in (("up", "-", colour), ("down", "--", "white")):
+            part = rows[rows["sweep_branch"] == branch].sort_values("sweep_step")
+            for metric in ("bit_rpm_max", "bit_rpm_min"):
+                named = f"{label}, {branch}" if metric == "bit_rpm_max" else None
+                ax.plot(
+                    part[axis], part[metric], linestyle=style, marker="o", markersize=4,
+                    color=colour, markerfacecolor=fill, label=named,
+                )  # fmt: skip
+        band = hysteresis_band(rows, axis)
+        if band.bistable:
+            ax.axvspan(band.fold, band.jump, color=SHADE_COLOUR, alpha=0.5, zorder=0)
+    ax.set_xlabel(axis_label(axis))
+    ax.set_ylabel("Bit speed, min and max over the window [RPM]")
+    ax.grid(True, alpha=0.3)
+    fig.legend(loc="outside right upper", fontsize="small")
+    caption = (
+        f"Largest and smallest bit speed of each run against {pretty_name(axis)}; solid lines "
+        "and filled markers going up, dashed lines and open markers coming down, each run "
+        "started from the previous one's end. Grey: the bistable band of each chain (from the "
+        "fold of the stick-slip cycle, coming down, to the jump, going up)."
+    )
+    return ReportFigure(f"bifurcation-{index}", "bifurcation", title, caption, page)
+
+
+def band_table(data: StudyData) -> Table:
+    """One row per chain: its other axis values, the jump, the fold and the safe value."""
+    axis = swept_axis(data)
+    rows_out = []
+    for fixed, rows in chains(data):
+        band = hysteresis_band(rows, axis)
+        where = point_label(list(fixed), list(fixed.values())) if fixed else "–"
+        state = (
+            "bistable"
+            if band.bistable
+            else (
+                "no oscillation" if np.isnan(band.jump) and np.isnan(band.fold) else "no hysteresis"
+            )
+        )
+        rows_out.append((where, format_number(band.jump), format_number(band.fold), state,
+                         format_number(band.fold) if np.isfinite(band.fold) else "–"))  # fmt: skip
+    name = pretty_name(axis)
+    return Table(
+        "band-table",
+        "Hysteresis bands",
+        f"For each chain: the first {name} going up whose run oscillates (the jump), the lowest "
+        f"coming down whose run still oscillates (the fold); below the fold, resolved to the "
+        "sweep's step, no disturbance leads to stick-slip.",
+        ("chain", "jump", "fold", "state", "safe"),
+        (
+            "Chain",
+            f"Jump up [{unit_of(axis)}]",
+            f"Fold down [{unit_of(axis)}]",
+            "Band",
+            f"Oscillation-free below [{unit_of(axis)}]",
+        ),
+        tuple(rows_out),
+    )

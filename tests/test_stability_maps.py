@@ -1,0 +1,106 @@
+"""Linear growth-rate maps and the report's boundary overlay, agreement counts and bands."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pipeline.execution.linear_maps import linear_overlay
+from pipeline.execution.runner import run_study
+from pipeline.model import stability as st
+from pipeline.model.parameters import build_params
+from pipeline.model.stability_maps import growth_map
+from pipeline.report.bifurcation import hysteresis_band
+from pipeline.report.boundaries import agreement_counts, classify
+from pipeline.report.data import StudyData
+from pipeline.study.spec import parse_study
+
+
+def _direct(overrides: dict) -> float:
+    return st.analyze(build_params(overrides)).spectrum.growth_rate(st.CONTROLLER_MODE)
+
+
+@pytest.mark.parametrize(
+    ("x", "xs", "y", "ys", "base"),
+    [
+        ("top_drive.target_rpm", [45.0, 100.0, 190.0], "rock.wob_kn", [70.0, 120.0, 200.0], {}),
+        ("rock.eps_rad_s", [0.5, 2.0], "rock.wob_kn", [90.0, 150.0], {"top_drive.target_rpm": 80}),
+        ("top_drive.kp", [100.0, 450.0], "top_drive.ki", [20.0, 300.0], {}),
+        ("bit.inertia_kg_m2", [200.0, 600.0], "rock.wob_kn", [100.0, 130.0], {}),
+    ],
+)
+def test_growth_map_matches_the_analysis_point_by_point(x, xs, y, ys, base) -> None:
+    """Every entry of a map (slope axes interpolated on a dense g(c), gains patched into one
+    system, other axes re-assembled) equals the analysis of that point within 1e-4 1/s."""
+    grid = growth_map(build_params(base), x, xs, y, ys)
+    assert grid.shape == (len(ys), len(xs))
+    for i, yv in enumerate(ys):
+        for j, xv in enumerate(xs):
+            assert grid[i, j] == pytest.approx(_direct({**base, x: xv, y: yv}), abs=1e-4)
+
+
+def _data(summary: pd.DataFrame) -> StudyData:
+    return StudyData(
+        name="t", directory=Path("."), description="", summary=summary, manifest={},
+        provenance={}, axes={}, fixed={}, maps=(), study_text="", has_timeseries=False,
+    )  # fmt: skip
+
+
+def test_cells_are_classified_by_side_regime_and_settling() -> None:
+    """Unstable & oscillating and stable & smooth agree; stable & oscillating is bistable;
+    unstable & smooth disagrees; an unsettled run is not judged; failed runs are left out."""
+    summary = pd.DataFrame({
+        "run_id": list("abcdef"),
+        "status": ["ok"] * 5 + ["failed"],
+        "regime": ["stick-slip", "smooth", "oscillating", "smooth", "stick-slip", None],
+        "settled": [True, True, True, True, False, None],
+    })  # fmt: skip
+    cells = {"a": 0.1, "b": -0.1, "c": -0.2, "d": 0.05, "e": 0.3, "f": 0.1}
+    labels = classify(_data(summary), cells)
+    assert labels.to_dict() == {"a": "unstable, oscillates", "b": "stable, smooth",
+                                "c": "stable, oscillates", "d": "unstable, smooth",
+                                "e": "unsettled"}  # fmt: skip
+    assert sum(agreement_counts(_data(summary), cells).values()) == 5
+
+
+def test_hysteresis_band_from_the_two_branches() -> None:
+    """Up: smooth to 90, oscillating from 100; down: oscillating down to 80, smooth at 70:
+    the jump is 100, the fold 80, bistable in [80, 100)."""
+    up = [(70, "smooth"), (80, "smooth"), (90, "smooth"), (100, "stick-slip"), (110, "stick-slip")]
+    down = [(100, "stick-slip"), (90, "oscillating"), (80, "oscillating"), (70, "smooth")]
+    rows = pd.DataFrame(
+        [{"w": w, "regime": r, "sweep_branch": "up", "sweep_step": i} for i, (w, r) in
+         enumerate(up)]
+        + [{"w": w, "regime": r, "sweep_branch": "down", "sweep_step": 5 + i} for i, (w, r) in
+           enumerate(down)]
+    )  # fmt: skip
+    band = hysteresis_band(rows, "w")
+    assert (band.jump, band.fold, band.bistable) == (100.0, 80.0, True)
+
+
+@pytest.mark.slow
+def test_linear_overlay_of_a_stored_map(tmp_path: Path) -> None:
+    """A 3 × 3 WOB × speed study: one boundary over a 300 × 300 grid whose zero contour the
+    growth rates straddle, and a growth rate for every run equal to the analysis'."""
+    spec = parse_study("""
+name: tiny_map
+base: {simulation.duration_s: 20, metrics.window_start_s: 10}
+grid:
+  rock.wob_kn: [80, 120, 160]
+  top_drive.target_rpm: [60, 100, 140]
+outputs: {timeseries: false}
+report:
+  maps: [{x: top_drive.target_rpm, y: rock.wob_kn}]
+""")
+    run_study(spec, results_root=tmp_path, jobs=1, progress=False)
+    overlay = linear_overlay(tmp_path / "tiny_map")
+    assert overlay is not None and len(overlay["boundaries"]) == 1
+    entry = overlay["boundaries"][0]
+    growth = np.asarray(entry["growth"])
+    assert growth.shape == (300, 300) and growth.min() < 0 < growth.max()
+    assert len(overlay["cells"]) == 9
+    run = spec.runs[5]
+    assert overlay["cells"][run.run_id] == pytest.approx(_direct(run.overrides), abs=1e-12)
