@@ -315,3 +315,17 @@ def test_auto_window_of_a_run_that_never_settles_fails_the_settled_test():
     row = compute_metrics(make_result(t, {"metrics.window": "auto"}, bit_rpm=x))
     assert row["analysis_start_s"] >= 80.0
     assert row["settled"] is False
+
+
+def test_a_slow_trend_has_no_visible_period():
+    """A bit speed creeping up as 100 (1 − e^(−t/150)) over 100 s (a slow controller) has its
+    spectral power at the lowest frequencies: no oscillation, period NaN; it is not smooth
+    (severity ≥ 0.2), so without cycles it cannot be settled."""
+    from pipeline.metrics import visible_period_s
+
+    t = times(100.0)
+    x = 100.0 * (1.0 - np.exp(-t / 150.0)) + 20.0
+    assert math.isnan(visible_period_s(x, 0.01))
+    row = compute_metrics(make_result(t, bit_rpm=x))
+    assert math.isnan(row["oscillation_period_s"])
+    assert row["settled"] is False

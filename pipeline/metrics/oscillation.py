@@ -182,7 +182,11 @@ _REFINE_RESOLUTION = 0.25
 
 
 def _spectral_period(x: np.ndarray, dt_s: float) -> float:
-    """Period [s] of the largest power-spectrum peak of ``x`` (Hann window), or NaN."""
+    """Period [s] of the largest power-spectrum peak of ``x`` (Hann window), or NaN.
+
+    NaN also when the largest admissible power lies on the low-frequency edge of
+    the band with more power below it: the signal is dominated by a slow trend.
+    """
     n = x.size
     n_fft = _PAD * (1 << (n - 1).bit_length())
     power = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n), n_fft)) ** 2
@@ -191,6 +195,8 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     if not np.any(admissible) or not np.any(power[admissible] > 0):
         return math.nan
     i = int(np.flatnonzero(admissible)[np.argmax(power[admissible])])
+    if i > 0 and power[i - 1] > power[i]:
+        return math.nan  # the power still rises towards zero frequency: a trend, not a swing
     if 0 < i < power.size - 1:
         # Parabola through the log power of the peak's neighbours: a sub-bin frequency.
         left, mid, right = np.log(power[i - 1 : i + 2] + 1e-300)
