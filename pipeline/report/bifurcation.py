@@ -88,35 +88,46 @@ def chains(data: StudyData) -> list[tuple[dict[str, Any], pd.DataFrame]]:
 
 
 def bifurcation_figure(data: StudyData, index: int) -> ReportFigure:
-    """Bit-speed extremes against the swept axis, both branches, every chain one colour."""
+    """Bit-speed extremes against the swept axis, both branches; one panel per chain."""
     axis = swept_axis(data)
+    found = chains(data)
     page, fig = new_figure()
     title = f"Bifurcation diagram over {pretty_name(axis)}"
     fig.suptitle(title)
-    ax = fig.subplots()
-    for k, (fixed, rows) in enumerate(chains(data)):
-        colour = SERIES_COLOURS[k % len(SERIES_COLOURS)] if k < 4 else f"C{k % 10}"
-        label = point_label(list(fixed), list(fixed.values())) if fixed else "sweep"
-        for branch, style, fill in (("up", "-", colour), ("down", "--", "white")):
+    ncols = min(3, len(found))
+    nrows = -(-len(found) // ncols)
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True).flat
+    for ax, (fixed, rows) in zip(axes, found, strict=False):
+        for branch, style, colour in (("up", "-", SERIES_COLOURS[0]),
+                                      ("down", "--", SERIES_COLOURS[1])):  # fmt: skip
             part = rows[rows["sweep_branch"] == branch].sort_values("sweep_step")
-            for metric in ("bit_rpm_max", "bit_rpm_min"):
-                named = f"{label}, {branch}" if metric == "bit_rpm_max" else None
+            for metric, fill in (("bit_rpm_max", colour), ("bit_rpm_min", "white")):
+                named = f"{branch}, {'max' if metric == 'bit_rpm_max' else 'min'}"
                 ax.plot(
-                    part[axis], part[metric], linestyle=style, marker="o", markersize=4,
+                    part[axis], part[metric], linestyle=style, marker="o", markersize=3,
                     color=colour, markerfacecolor=fill, label=named,
                 )  # fmt: skip
         band = hysteresis_band(rows, axis)
         if band.bistable:
-            ax.axvspan(band.fold, band.jump, color=SHADE_COLOUR, alpha=0.5, zorder=0)
-    ax.set_xlabel(axis_label(axis))
-    ax.set_ylabel("Bit speed, min and max over the window [RPM]")
-    ax.grid(True, alpha=0.3)
-    fig.legend(loc="outside right upper", fontsize="small")
+            ax.axvspan(band.fold, band.jump, color=SHADE_COLOUR, zorder=0)
+        ax.set_title(point_label(list(fixed), list(fixed.values())) if fixed else "sweep",
+                     fontsize="medium")  # fmt: skip
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes)[len(found) :]:
+        ax.set_visible(False)
+    for ax in fig.axes:
+        spec = ax.get_subplotspec()
+        if spec is not None and spec.is_last_row():
+            ax.set_xlabel(axis_label(axis))
+        if spec is not None and spec.is_first_col():
+            ax.set_ylabel("Bit speed [RPM]")
+    handles, labels = fig.axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=4)
     caption = (
-        f"Largest and smallest bit speed of each run against {pretty_name(axis)}; solid lines "
-        "and filled markers going up, dashed lines and open markers coming down, each run "
-        "started from the previous one's end. Grey: the bistable band of each chain (from the "
-        "fold of the stick-slip cycle, coming down, to the jump, going up)."
+        f"Largest and smallest bit speed of each run against {pretty_name(axis)}, one panel "
+        "per chain; solid lines going up, dashed coming down (filled markers: maximum, open: "
+        "minimum), each run started from the previous one's end. Grey: the bistable band "
+        "(from the fold of the stick-slip cycle, coming down, to the jump, going up)."
     )
     return ReportFigure(f"bifurcation-{index}", "bifurcation", title, caption, page)
 
