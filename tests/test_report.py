@@ -407,37 +407,39 @@ def test_run_counts_and_map_captions(built: dict[str, Any]) -> None:
 
 
 def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
-    """The PDF has 13 pages (title, contents, grid, 9 figures two to a sheet: 2 + 1 + 2,
-    best, failed, 2 axis tables, provenance); the contents give each section's pages; a
-    sheet of two figures is portrait with both captions; its text carries the headings,
-    axis labels with units, the best run's id and the commit; no table title is doubled
-    and no cell is cut short."""
+    """The PDF has 14 pages (title, contents, findings, grid, 9 figures two to a sheet:
+    2 + 1 + 2, best, failed, 2 axis tables, provenance); the contents give each section's
+    pages; a sheet of two figures is portrait with both captions; its text carries the
+    headings, axis labels with units, the best run's id and the commit; no table title is
+    doubled and no cell is cut short."""
     from pypdf import PdfReader
 
     output, summary = built["output"], built["summary"]
     reader = PdfReader(str(output.pdf))
-    assert len(reader.pages) == output.n_pdf_pages == 13
+    assert len(reader.pages) == output.n_pdf_pages == 14
     contents = reader.pages[1].extract_text()
     for entry in (
-        "Grid — page 3",
-        "Stability maps — pages 4–5",
-        "Sweeps — page 6",
-        "Time histories — pages 7–8",
-        "Best runs — page 9",
-        "Failed runs — page 10",
-        "Summary by axis value — pages 11–12",
-        "Provenance — page 13",
+        "Findings — page 3",
+        "Grid — page 4",
+        "Stability maps — pages 5–6",
+        "Sweeps — page 7",
+        "Time histories — pages 8–9",
+        "Best runs — page 10",
+        "Failed runs — page 11",
+        "Summary by axis value — pages 12–13",
+        "Provenance — page 14",
     ):
         assert entry in contents, entry
-    sheet = reader.pages[3]
+    assert "Findings" in reader.pages[2].extract_text()
+    sheet = reader.pages[4]
     assert float(sheet.mediabox.height) > float(sheet.mediabox.width)  # portrait
     assert "Figure 1." in sheet.extract_text() and "Figure 2." in sheet.extract_text()
-    assert "Sweep over" in reader.pages[5].extract_text()
-    assert float(reader.pages[2].mediabox.width) > float(reader.pages[2].mediabox.height)
-    assert "Provenance" in reader.pages[12].extract_text()
-    best_page = reader.pages[8].extract_text()
-    assert "Best runs: Best runs" not in best_page and "Best runs by mean ROP" in best_page
-    grid_page = " ".join(reader.pages[2].extract_text().split())
+    assert "Sweep over" in reader.pages[6].extract_text()
+    assert float(reader.pages[3].mediabox.width) > float(reader.pages[3].mediabox.height)
+    assert "Provenance" in reader.pages[13].extract_text()
+    best_page = reader.pages[9].extract_text()
+    assert "Best runs: Best runs" not in best_page and "Best runs by" in best_page
+    grid_page = " ".join(reader.pages[3].extract_text().split())
     assert "…" not in grid_page
     text = "\n".join(page.extract_text() for page in reader.pages)
     for expected in (

@@ -140,7 +140,11 @@ def test_pdf_reads_with_poppler(report: Any, tmp_path: Path) -> None:
         "Provenance",
     ):
         assert expected in text, expected
-    # Page 4 holds the first two maps (after the title, contents and grid pages).
+    # The first sheet of figures holds the first two maps.
+    from pypdf import PdfReader
+
+    sizes = [(p.mediabox.width, p.mediabox.height) for p in PdfReader(str(report.pdf)).pages]
+    first = str(next(i for i, (w, h) in enumerate(sizes, start=1) if h > w))
     subprocess.run(
         [
             "pdftoppm",
@@ -148,9 +152,9 @@ def test_pdf_reads_with_poppler(report: Any, tmp_path: Path) -> None:
             "40",
             "-png",
             "-f",
-            "4",
+            first,
             "-l",
-            "4",
+            first,
             str(report.pdf),
             str(tmp_path / "p"),
         ],

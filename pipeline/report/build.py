@@ -19,6 +19,7 @@ import matplotlib
 from pipeline import storage as _storage
 from pipeline.report.bifurcation import band_table, is_sweep
 from pipeline.report.data import StudyData, load_study_data
+from pipeline.report.findings import study_findings
 from pipeline.report.html import Section, encode_png, render_html
 from pipeline.report.pdf import (
     PageRef,
@@ -44,6 +45,11 @@ from pipeline.report.tables import (
     provenance_rows,
 )
 
+FINDINGS_INTRO = (
+    "What the runs show, computed from the summary: regime boundaries along each axis "
+    "through the reference point, the reference point itself, the best run under the "
+    "study's objective, and the runs whose numbers cannot be believed."
+)
 #: ``progress(done, total, title)``: called as each figure is drawn.
 Progress = Callable[[int, int, str], None]
 
@@ -181,6 +187,7 @@ def _build(
     if is_sweep(data):
         table_parts.insert(0, ("bands", "Hysteresis bands", "", [band_table(data)]))
     provenance = provenance_rows(data)
+    findings = study_findings(data).sentences() if pages is None else []
     counts = overview["counts"]
     title_blocks = [
         ("", overview["description"]),
@@ -188,7 +195,7 @@ def _build(
         ("Runs", f"{counts['total']} runs: {counts['ok']} finished, {counts['failed']} failed."),
         *(("Note", note) for note in notes),
     ]
-    parts = (grid, grid_intro, figure_parts, table_parts, provenance)
+    parts = (findings, grid, grid_intro, figure_parts, table_parts, provenance)
     n_lead = text_pages(title_blocks) + 1
     contents = _contents(*parts, first_page=n_lead + 1)
     if text_pages(contents) > 1:  # a long contents pushes every page number on
@@ -198,6 +205,8 @@ def _build(
     rendering.start()
     # Text and table pages are drawn here, into one PDF, while workers draw the figures.
     lead = [text_page(overview["title"], title_blocks), text_page("Contents", contents)]
+    if findings:
+        lead.append(text_page("Findings", [("", "• " + item) for item in findings]))
     lead.append(table_page(grid, "Grid"))
     trail = [table_page(t, title) for _id, title, _intro, tables in table_parts for t in tables]
     trail.append(text_page("Provenance", _provenance_blocks(provenance)))
@@ -206,7 +215,8 @@ def _build(
     rendered = rendering.finish(progress)
     text_doc = len(rendered.pdfs)
     sheets: list[list[PageRef]] = [[(text_doc, i)] for i in range(n_lead)]
-    sections = [Section("grid", "Grid", grid_intro, tables=[grid])]
+    sections = [Section("findings", "Findings", FINDINGS_INTRO, items=findings)] if findings else []
+    sections.append(Section("grid", "Grid", grid_intro, tables=[grid]))
     figures = iter(rendered.figures)
     number = 0
     for part in figure_parts:
@@ -240,6 +250,7 @@ def _build(
 
 
 def _contents(
+    findings: list[str],
     grid: Table,
     grid_intro: str,
     figure_parts: list[Any],
@@ -247,7 +258,7 @@ def _contents(
     provenance: list[tuple[str, str]],
     first_page: int,
 ) -> list[tuple[str, str]]:
-    """Contents blocks with the PDF pages of each section, the grid starting at ``first_page``."""
+    """Contents blocks with the PDF pages of each section, the first starting at ``first_page``."""
     blocks: list[tuple[str, str]] = []
     page = first_page
 
@@ -257,6 +268,8 @@ def _contents(
         blocks.append((f"{title} — {where}" if n_pages else title, intro))
         page += n_pages
 
+    if findings:
+        entry("Findings", text_pages([("", "• " + f) for f in findings]), FINDINGS_INTRO)
     entry("Grid", table_pages(grid), grid_intro)
     for part in figure_parts:
         entry(part.title, pair_count(part.page_flags()), part.intro)

@@ -40,6 +40,7 @@ class Section:
     intro: str = ""
     tables: list[Table] = field(default_factory=list)
     figures: list[HtmlFigure] = field(default_factory=list)
+    items: list[str] = field(default_factory=list)  #: a bulleted list after the intro
 
     @property
     def entries(self) -> list[dict[str, str]]:
