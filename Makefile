@@ -17,6 +17,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pipeline.model.fast  # compile the kernels now, not in the first study
 	touch $(STAMP)
 
 venv: $(STAMP)  ## create .venv and install the package (editable, with dev extras)

@@ -12,6 +12,9 @@ reference right-hand side. Its solution is ``expm(B t) z0`` for the augmented st
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 from dataclasses import dataclass
 
@@ -579,3 +582,87 @@ def test_registry_and_layout() -> None:
         lay.twist_rate.start,
     )
     assert (idx[lo.PENETRATION], idx[lo.STATE_SIZE]) == (lay.penetration, lay.size)
+
+
+def test_assembly_key_holds_everything_assemble_reads() -> None:
+    """Runs that share ``driver.assembly_key`` share one assembly: changing any parameter
+    outside the key (each in turn: numbers × 1.3 + 0.1, another choice) leaves every
+    matrix and the static state of ``assemble`` bit for bit unchanged (so every parameter
+    that changes them is in the key)."""
+    from pipeline.errors import ParameterError
+    from pipeline.model.assembly import assemble
+    from pipeline.model.parameters import PARAMETERS
+
+    base = build_params({"string.damping_ratio": 0.02})
+
+    def arrays(params) -> list[np.ndarray]:  # type: ignore[no-untyped-def]
+        a = assemble(params)
+        blocks = (a.axial_full, a.axial, a.torsion)
+        out = [a.static_displacement_m, a.gravity_load_n,
+               np.array([a.static_hook_load_n, a.element_length_m])]  # fmt: skip
+        for blk in blocks:
+            for m in (blk.mass, blk.stiffness, blk.damping):
+                out += [m.diag, m.off]
+        return out
+
+    reference = arrays(base)
+    for name, spec in PARAMETERS.items():
+        if spec.choices:
+            value: object = next(c for c in spec.choices if c != spec.default)
+        elif spec.type is int:
+            value = int(spec.default) + 1
+        else:
+            value = float(spec.default) * 1.3 + 0.1
+        try:
+            changed = base.with_overrides({name: value})
+        except ParameterError:
+            continue
+        same_key = driver.assembly_key(changed) == driver.assembly_key(base)
+        pairs = zip(arrays(changed), reference, strict=True)
+        same_arrays = all(np.array_equal(x, y) for x, y in pairs)
+        assert same_arrays or not same_key, name
+
+
+def test_numba_cache_falls_back_when_nothing_is_writable(
+    monkeypatch: pytest.MonkeyPatch, tmp_path
+) -> None:  # type: ignore[no-untyped-def]
+    """With ``NUMBA_CACHE_DIR`` unset and neither the install's ``__pycache__`` nor the user's
+    cache folder writable (a read-only install, no home), ``cache.configure`` points numba
+    at a folder in the temporary directory; with one of them writable it keeps numba's."""
+    from pipeline.model.fast import cache
+
+    monkeypatch.delenv(cache.CACHE_ENV, raising=False)
+    monkeypatch.setattr(cache.tempfile, "tempdir", str(tmp_path))
+    monkeypatch.setattr(cache, "_usable", lambda directory: False)
+    folder = cache.configure()
+    assert folder == tmp_path / f"pipeline-numba-cache-{os.getuid()}" and folder.is_dir()
+    assert os.environ[cache.CACHE_ENV] == str(folder)
+    monkeypatch.delenv(cache.CACHE_ENV)
+    monkeypatch.setattr(cache, "_usable", lambda directory: True)
+    assert cache.configure() == cache.PACKAGE_DIR / "__pycache__"
+    assert cache.CACHE_ENV not in os.environ
+
+
+@pytest.mark.slow
+def test_simulate_without_a_home(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """``HOME=/nonexistent pipeline simulate`` with no ``NUMBA_CACHE_DIR`` exits 0 and prints
+    its metrics table."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["HOME"] = "/nonexistent"
+    env.pop("XDG_CACHE_HOME", None)
+    done = subprocess.run(
+        [sys.executable, "-m", "pipeline", "simulate", "--set", "simulation.duration_s=5"],
+        env=env, capture_output=True, text=True, check=False, cwd=tmp_path, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "rop_mean_m_h" in done.stdout
+
+
+def test_warm_builds_every_compiled_method() -> None:
+    """``cache.warm`` runs every compiled method of the registry once, and afterwards the
+    cache holds every top-level kernel (``cache_is_built``)."""
+    from pipeline.model.fast import cache
+
+    seconds = cache.warm()
+    assert set(seconds) == set(COMPILED)
+    assert cache.cache_is_built()

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.integrate import BDF, DOP853, LSODA, RK45, OdeSolver, Radau
 
 from pipeline.errors import SimulationError
 from pipeline.model.dynamics import DrillStringODE
@@ -17,10 +16,13 @@ from pipeline.model.result import Deadline, SimulationResult, failed_result, out
 DEFAULT_METHOD = "fast"
 
 
-#: scipy's reference integrators, by the class name their registry row gives.
-SCIPY_SOLVERS: dict[str, type[OdeSolver]] = {
-    cls.__name__: cls for cls in (BDF, LSODA, Radau, RK45, DOP853)
-}
+def scipy_solver(method: str) -> type:
+    """scipy's ``OdeSolver`` class of a registered reference method (imported when first used:
+    a worker running the compiled path never loads scipy.integrate)."""
+    import scipy.integrate
+
+    solver: type = getattr(scipy.integrate, INTEGRATORS[method].kernel)
+    return solver
 
 
 def resolve_method(params: ModelParams) -> str:
@@ -98,7 +100,7 @@ def _simulate_scipy(
         options["jac"] = (
             ode.jacobian if method != "LSODA" else (lambda t, y: ode.jacobian(t, y).toarray())
         )
-    solver = SCIPY_SOLVERS[INTEGRATORS[method].kernel](
+    solver = scipy_solver(method)(
         ode.rhs,
         0.0,
         ode.initial_state() if initial_state is None else np.array(initial_state, dtype=float),

@@ -11,18 +11,20 @@ budget is checked between them.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from typing import Any
 
 import numpy as np
 
-from pipeline.model.assembly import Block
+from pipeline.model.assembly import Block, StringAssembly, assemble
 from pipeline.model.bit_rock import torque_law_derivatives
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.fast import integrators
 from pipeline.model.fast import layout as lo
+from pipeline.model.fast.cache import ensure_compiled
 from pipeline.model.fast.kernels import rhs, sample
 from pipeline.model.fast.tableaus import rosenbrock_arguments
 from pipeline.model.methods import INTEGRATORS, Integrator
@@ -121,6 +123,46 @@ def choose_method(ode: DrillStringODE, method: str) -> str:
     return STIFF_METHOD if stiff or fine else EXPLICIT_METHOD
 
 
+#: How many assemblies (string, end bodies, static WOB) the driver keeps for later runs.
+PREPARED_CACHE_SIZE = 64
+
+
+@dataclasses.dataclass(frozen=True)
+class _Prepared:
+    """What the runs of a study share when only loads, gains or solver settings vary."""
+
+    assembly: StringAssembly
+    coef: np.ndarray
+    idx: np.ndarray
+    sampled: np.ndarray
+
+
+_PREPARED: dict[Hashable, _Prepared] = {}
+_CHOICES: dict[Hashable, str] = {}
+
+
+def assembly_key(params: ModelParams) -> Hashable:
+    """Every parameter :func:`~pipeline.model.assembly.assemble` reads (a test keeps it so)."""
+    drive = params.top_drive
+    return (params.string, params.bit, drive.mass_kg, drive.inertia_kg_m2, params.rock.wob_n)
+
+
+def _prepare(params: ModelParams) -> tuple[DrillStringODE, _Prepared, Hashable]:
+    """The model of ``params``, its assembly and packed structure taken from earlier runs."""
+    key = assembly_key(params)
+    prepared = _PREPARED.get(key)
+    if prepared is None:
+        ode = DrillStringODE(params, assemble(params))
+        prepared = _Prepared(ode.assembly, *lo.pack_structure(ode))
+        if len(_PREPARED) >= PREPARED_CACHE_SIZE:
+            _PREPARED.clear()
+            _CHOICES.clear()
+        _PREPARED[key] = prepared
+        return ode, prepared, key
+    assembly = dataclasses.replace(prepared.assembly, params=params)
+    return DrillStringODE(params, assembly), prepared, key
+
+
 def kernel_of(info: Integrator) -> tuple[Callable[..., int], tuple[Any, ...]]:
     """The compiled kernel of a registered method and its method-specific trailing arguments."""
     kernel = getattr(integrators, info.kernel)
@@ -139,12 +181,14 @@ def simulate_fast(
 ) -> SimulationResult:
     """Integrate ``params`` on the compiled path: ``fast`` or a compiled method's name."""
     deadline = deadline if deadline is not None else Deadline(None)
-    ode = DrillStringODE(params)
-    chosen = choose_method(ode, method)
+    ensure_compiled()
+    ode, prepared, key = _prepare(params)
+    choice_key = (key, params.rock, params.bit.inertia_kg_m2, params.string, method)
+    chosen = _CHOICES.get(choice_key) or _CHOICES.setdefault(
+        choice_key, choose_method(ode, method))  # fmt: skip
     info = INTEGRATORS[chosen]
     kernel, extra = kernel_of(info)
-    packed = lo.pack(ode)
-    par, coef, idx, sampled = packed.par, packed.coef, packed.idx, packed.sampled
+    par, coef, idx, sampled = lo.pack_scalars(ode), prepared.coef, prepared.idx, prepared.sampled
     sim = params.simulation
     t_out = output_times(params)
     out = np.empty((lo.N_OUTPUTS, t_out.size))

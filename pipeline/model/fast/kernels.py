@@ -86,6 +86,11 @@ _axial_force = njit(cache=True, error_model="numpy")(axial_force_law)
 
 _RAD_S_TO_RPM = 30.0 / np.pi
 
+# _NON_NEGATIVE: each kernel returns at once if a state offset read from ``idx`` were
+# negative or the axial block empty. That never happens, but it tells the compiler so,
+# so it drops numba's negative-index wraparound from every ``y[offset + i]``: about 20 %
+# of the right-hand side's time.
+
 
 _AK, _AKO = AXIAL_BLOCK + STIFF_DIAG, AXIAL_BLOCK + STIFF_OFF
 _AD, _ADO = AXIAL_BLOCK + DAMP_DIAG, AXIAL_BLOCK + DAMP_OFF
@@ -107,6 +112,8 @@ def rhs(t, y, out, par, coef, idx):
     """
     na, nt = idx[N_AXIAL], idx[N_TORSION]
     v, phi, vd, phid = idx[AXIAL], idx[TWIST], idx[AXIAL_RATE], idx[TWIST_RATE]
+    if v < 0 or phi < 0 or vd < 0 or phid < 0 or na < 1:  # never: see _NON_NEGATIVE
+        return 0.0
     fa = _axial_force(t, y[vd], par[AMPLITUDE], par[FREQUENCY], par[KD]) - (
         coef[0, _AK] * y[v]
         + coef[0, _AD] * y[vd]
@@ -187,6 +194,8 @@ def wob_at(t, y, par, coef, idx):
     """Dynamic WOB [N] of state ``y``: the axial forward sweep alone gives the bit row."""
     na = idx[N_AXIAL]
     v, vd = idx[AXIAL], idx[AXIAL_RATE]
+    if v < 0 or vd < 0 or na < 1:  # never: see _NON_NEGATIVE
+        return 0.0
     fa = _axial_force(t, y[vd], par[AMPLITUDE], par[FREQUENCY], par[KD]) - (
         coef[0, _AK] * y[v]
         + coef[0, _AD] * y[vd]
@@ -213,6 +222,8 @@ def sample(t, y, par, coef, idx, out, column):
     ``out[:, column]``; reads only the components of ``layout.sampled_components``."""
     nt = idx[N_TORSION]
     phi, phid = idx[TWIST], idx[TWIST_RATE]
+    if phi < 0 or phid < 0:  # never: see _NON_NEGATIVE
+        return
     wob = wob_at(t, y, par, coef, idx)
     w = y[phid + nt - 1]
     out[OUT_T, column] = t
@@ -309,6 +320,8 @@ def solve_shifted(b, x, s, sens, par, coef, idx, fac):
     """
     na, nt = idx[N_AXIAL], idx[N_TORSION]
     v, phi, vd, phid = idx[AXIAL], idx[TWIST], idx[AXIAL_RATE], idx[TWIST_RATE]
+    if v < 0 or phi < 0 or vd < 0 or phid < 0 or na < 1:  # never: see _NON_NEGATIVE
+        return
     t_f, r_w, r_f = sens[1], sens[2], sens[3]
     ra = (
         coef[0, _AM] * b[vd]
@@ -387,6 +400,8 @@ def time_derivative(t, sens, par, coef, idx, out):
     """``∂f/∂t`` at fixed state: the excitation, the PI ramp and their effect through the WOB."""
     na, nt = idx[N_AXIAL], idx[N_TORSION]
     vd, phid = idx[AXIAL_RATE], idx[TWIST_RATE]
+    if vd < 0 or phid < 0 or na < 1:  # never: see _NON_NEGATIVE
+        return
     out[:] = 0.0
     # Axial: M⁻¹ e0 dF/dt by the mass's Thomas factors.
     xa = -par[AMPLITUDE] * par[FREQUENCY] * np.cos(par[FREQUENCY] * t) * coef[0, _AIP]

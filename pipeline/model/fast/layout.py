@@ -152,9 +152,16 @@ class Packed:
 
 def pack(ode: DrillStringODE) -> Packed:
     """The packed arrays of a :class:`~pipeline.model.dynamics.DrillStringODE`."""
-    p, a, lay = ode.params, ode.assembly, ode.layout
-    nt = a.n_torsion
-    coef = np.zeros((nt, N_COEFFICIENTS))
+    coef, idx, sampled = pack_structure(ode)
+    return Packed(pack_scalars(ode), coef, idx, sampled)
+
+
+def pack_structure(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(coef, idx, sampled)``: what depends on the assembly only (runs may share it)."""
+    a, lay = ode.assembly, ode.layout
+    if a.n_torsion != a.n_axial + 1:
+        raise ValueError("the kernels expect one torsional node more than axial ones")
+    coef = np.zeros((a.n_torsion, N_COEFFICIENTS))
     for base, blk in ((AXIAL_BLOCK, a.axial), (TORSION_BLOCK, a.torsion)):
         for column, matrix, part in _BLOCK_FIELDS:
             values = getattr(getattr(blk, matrix), part)
@@ -163,6 +170,17 @@ def pack(ode: DrillStringODE) -> Packed:
         inv_pivot, back = _thomas(blk.mass.diag, blk.mass.off)
         coef[:n, base + MASS_INV_PIVOT] = inv_pivot
         coef[: n - 1, base + MASS_BACK] = back
+    idx = np.zeros(N_SLOTS, dtype=np.int64)
+    idx[AXIAL], idx[TWIST] = lay.axial.start, lay.twist.start
+    idx[AXIAL_RATE], idx[TWIST_RATE] = lay.axial_rate.start, lay.twist_rate.start
+    idx[PENETRATION], idx[STATE_SIZE] = lay.penetration, lay.size
+    idx[N_AXIAL], idx[N_TORSION] = lay.n_axial, lay.n_torsion
+    return coef, idx, sampled_components(lay)
+
+
+def pack_scalars(ode: DrillStringODE) -> np.ndarray:
+    """``par``: the scalars of one run."""
+    p, a = ode.params, ode.assembly
     rock, drive = p.rock, p.top_drive
     par = np.zeros(N_SCALARS)
     par[KP], par[KI] = ode.gains  # those of top_drive.controller
@@ -179,12 +197,7 @@ def pack(ode: DrillStringODE) -> Packed:
     par[REGULARIZED] = 1.0 if rock.rop_law == "regularized" else 0.0
     par[DIVERGENCE] = p.simulation.divergence_rpm * RPM_TO_RAD_S
     par[HOOK_STATIC] = a.static_hook_load_n
-    idx = np.zeros(N_SLOTS, dtype=np.int64)
-    idx[AXIAL], idx[TWIST] = lay.axial.start, lay.twist.start
-    idx[AXIAL_RATE], idx[TWIST_RATE] = lay.axial_rate.start, lay.twist_rate.start
-    idx[PENETRATION], idx[STATE_SIZE] = lay.penetration, lay.size
-    idx[N_AXIAL], idx[N_TORSION] = lay.n_axial, lay.n_torsion
-    return Packed(par, coef, idx, sampled_components(lay))
+    return par
 
 
 def sampled_components(lay: StateLayout) -> np.ndarray:

@@ -1,0 +1,156 @@
+"""Where numba keeps the compiled kernels, and building them before a run needs them.
+
+numba caches each kernel beside its source (``__pycache__``) or in the user's cache
+folder; with neither writable (a read-only install and no home directory) it refuses
+to cache and every kernel fails. :func:`configure` (run when ``pipeline.model.fast`` is
+imported, before any kernel is defined) keeps numba's choice when it works and
+otherwise points ``NUMBA_CACHE_DIR`` at a folder in the temporary directory.
+
+:func:`warm` compiles (or loads) every registered compiled method once: ``make venv``
+runs it (``python -m pipeline.model.fast``), so users never wait for the
+compiler. :func:`ensure_compiled` runs before a process's first compiled run: when the
+cache holds no kernels it says so in the log and compiles under a file lock in the
+cache folder, so the worker processes of one node compile once and the others load.
+This module is the model's one exception to "no file I/O": numba's cache is files.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+LOGGER = logging.getLogger("pipeline.model.fast")
+CACHE_ENV = "NUMBA_CACHE_DIR"
+PACKAGE_DIR = Path(__file__).resolve().parent
+LOCK_NAME = "pipeline-kernels.lock"
+
+
+def _usable(directory: Path) -> bool:
+    """numba's own test of a cache folder: it can be created and written to."""
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=directory).close()
+    except OSError:
+        return False
+    return True
+
+
+def _user_cache_dir() -> Path:
+    from numba.misc.appdirs import AppDirs
+
+    return Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+
+
+def fallback_dir() -> Path:
+    """The cache folder used when neither of numba's own is writable."""
+    return Path(tempfile.gettempdir()) / f"pipeline-numba-cache-{os.getuid()}"
+
+
+def configure() -> Path:
+    """Make sure numba has a writable cache folder; return the folder it will use."""
+    if os.environ.get(CACHE_ENV):
+        return Path(os.environ[CACHE_ENV])
+    for candidate in (PACKAGE_DIR / "__pycache__", _user_cache_dir()):
+        if _usable(candidate):
+            return candidate
+    folder = fallback_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    os.environ[CACHE_ENV] = str(folder)
+    if "numba" in sys.modules:  # numba read its configuration already
+        from numba.core import config
+
+        config.CACHE_DIR = str(folder)  # type: ignore[attr-defined]
+    LOGGER.info("numba cache: neither the install nor the home folder is writable; using %s",
+                folder)  # fmt: skip
+    return folder
+
+
+def _kernels() -> list[object]:
+    """The top-level compiled kernels whose cache entries show whether the cache is built."""
+    from pipeline.model.fast import integrators, kernels
+
+    return [integrators.dopri5, integrators.rosenbrock, integrators.initial_step, kernels.rhs,
+            kernels.sample]  # fmt: skip
+
+
+def cache_is_built() -> bool:
+    """True when numba's cache holds an entry for every top-level kernel."""
+    for kernel in _kernels():
+        cache = getattr(kernel, "_cache", None)
+        index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+        if index is None or not os.path.exists(index):
+            return False
+    return True
+
+
+def cache_folder() -> Path:
+    """The folder numba writes the kernels' cache to."""
+    cache = getattr(_kernels()[0], "_cache", None)
+    return Path(getattr(cache, "_cache_path", fallback_dir()))
+
+
+def warm(methods: tuple[str, ...] | None = None) -> dict[str, float]:
+    """Compile or load every compiled method (a 0.1-s run each); seconds per method."""
+    from pipeline.model.fast.driver import simulate_fast
+    from pipeline.model.methods import INTEGRATORS
+    from pipeline.model.parameters import build_params
+
+    names = methods or tuple(name for name, row in INTEGRATORS.items() if row.compiled)
+    seconds = {}
+    for name in names:
+        started = time.perf_counter()
+        simulate_fast(build_params({"simulation.duration_s": 0.1, "simulation.method": name}),
+                      method=name)  # fmt: skip
+        seconds[name] = time.perf_counter() - started
+    return seconds
+
+
+@contextlib.contextmanager
+def _node_lock(folder: Path) -> Iterator[None]:
+    """An exclusive lock shared by every process that uses ``folder`` (one node's workers)."""
+    import fcntl
+
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / LOCK_NAME, "w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+_READY = False
+
+
+def ensure_compiled() -> None:
+    """Before this process's first compiled run: compile the kernels once per node if needed."""
+    global _READY
+    if _READY:
+        return
+    _READY = True
+    if cache_is_built():
+        return
+    folder = cache_folder()
+    LOGGER.warning("no compiled kernels in the numba cache at %s: compiling them once for "
+                   "this machine (10–60 s; other processes wait, then load them)",
+                   folder)  # fmt: skip
+    try:
+        with _node_lock(folder):
+            if not cache_is_built():  # another process may have built it while we waited
+                seconds = warm()
+                LOGGER.warning("compiled the kernels in %.0f s", sum(seconds.values()))
+    except OSError as error:  # no lock possible: compile in this process all the same
+        LOGGER.warning("could not lock the numba cache (%s); compiling in this process", error)
+
+
+def main() -> None:
+    """``python -m pipeline.model.fast``: build the cache of every compiled method."""
+    folder = configure()
+    for method, took in warm().items():
+        print(f"compiled kernels: {method:<16} {took:6.2f} s  (cache: {folder})")
