@@ -14,12 +14,13 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from bench import optimize, scaling, single_run, startup, throughput
+from bench import optimize, peer, scaling, single_run, startup, throughput
 from bench._common import RESULTS_DIR, Row, machine, save, table
 
 Benchmark = Callable[[bool], tuple[dict[str, Any], list[Row]]]
 
 BENCHMARKS: dict[str, Benchmark] = {
+    peer.NAME: lambda quick: peer.run(*((1, (7, 28)) if quick else ())),
     single_run.NAME: lambda quick: single_run.run(*((3, 3) if quick else ())),
     scaling.NAME: lambda quick: scaling.run(
         **(
@@ -58,11 +59,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     rows: list[Row] = []
+    results_by_name: dict[str, dict[str, Any]] = {}
     info = machine()
     for name in args.only:
         started = time.perf_counter()
         print(f"[bench] {name} …", file=sys.stderr, flush=True)
         results, new_rows = BENCHMARKS[name](args.quick)
+        results_by_name[name] = results
         elapsed = time.perf_counter() - started
         save(
             name,
@@ -78,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[bench] {name} done in {elapsed:.0f} s", file=sys.stderr, flush=True)
         rows += new_rows
     text = table(rows)
+    if peer.NAME in results_by_name:
+        text = peer.race_table(results_by_name[peer.NAME]) + "\n\n" + text
     print(text)
     RESULTS_DIR.mkdir(parents=True, exist_ok=True)
     (RESULTS_DIR / "table.md").write_text(text + "\n")

@@ -1,4 +1,4 @@
-"""Benchmark 5: a race against an independent compiled implementation of the same model.
+"""Benchmark 6: a race against an independent compiled implementation of the same model.
 
 The peer (``floor/fast.py`` of the folder that ``PIPELINE_PEER_BENCH`` names, default
 ``../shared/bench`` beside the repository) integrates the same string with its own
@@ -127,7 +127,7 @@ def run(repeats: int = 5, elements: tuple[int, ...] = ELEMENTS
     if peer is None:
         message = f"skipped: no peer at {peer_dir()} (set {PEER_ENV})"
         print(f"[bench] peer {message}", file=sys.stderr)
-        return {"skipped": message}, [Row("5 peer race", "skipped", float("nan"), "", message)]
+        return {"skipped": message}, [Row("6 peer race", "skipped", float("nan"), "", message)]
     cases = [(f"N={n}", {"string.n_elements": n}) for n in elements]
     cases.append((f"N={STIFF['string.n_elements']}, 2 % stiffness damping", STIFF))
     results: dict[str, Any] = {"peer_dir": str(peer_dir()), "cases": {}}
@@ -138,19 +138,44 @@ def run(repeats: int = 5, elements: tuple[int, ...] = ELEMENTS
         results["cases"][label] = r
         fast, rk, ros = r["project fast"], r["project fast-rk"], r["project fast-rosenbrock"]
         dp, rd = r["peer dopri5"], r["peer rodas4"]
-        rows.append(Row("5 peer race", f"{label}: project fast / best peer",
+        rows.append(Row("6 peer race", f"{label}: project fast / best peer",
                         r["ratio_fast_vs_best_peer"], "",
                         f"fast ({fast['method']}) {fast['cpu_s'] * 1e3:.1f} ms, dev "
                         f"{fast['deviation']:.1e}; peer DOPRI5 {dp['cpu_s'] * 1e3:.1f} ms, dev "
                         f"{dp['deviation']:.1e}; peer RODAS4 {rd['cpu_s'] * 1e3:.1f} ms, dev "
                         f"{rd['deviation']:.1e}"))  # fmt: skip
-        rows.append(Row("5 peer race", f"{label}: DOPRI5 project / peer", r["ratio_fast-rk"], "",
+        rows.append(Row("6 peer race", f"{label}: DOPRI5 project / peer", r["ratio_fast-rk"], "",
                         f"{rk['cpu_s'] * 1e3:.1f} vs {dp['cpu_s'] * 1e3:.1f} ms; steps "
                         f"{rk['steps']} vs {dp['steps']}; dev {rk['deviation']:.1e} vs "
                         f"{dp['deviation']:.1e}"))  # fmt: skip
-        rows.append(Row("5 peer race", f"{label}: RODAS4 project / peer",
+        rows.append(Row("6 peer race", f"{label}: RODAS4 project / peer",
                         r["ratio_fast-rosenbrock"], "",
                         f"{ros['cpu_s'] * 1e3:.1f} vs {rd['cpu_s'] * 1e3:.1f} ms; steps "
                         f"{ros['steps']} vs {rd['steps']}; dev {ros['deviation']:.1e} vs "
                         f"{rd['deviation']:.1e}"))  # fmt: skip
     return results, rows
+
+
+def race_table(results: dict[str, Any]) -> str:
+    """The race as one Markdown table: CPU time, steps and bit-speed deviation per code."""
+    if "cases" not in results:
+        return f"(peer race {results.get('skipped', 'not run')})"
+    head = ("| 100-s run, case 2, rtol 1e-6 | project fast | project DOPRI5 | project RODAS4 "
+            "| peer DOPRI5 | peer RODAS4 | project fast / best peer | DOPRI5 ratio "
+            "| RODAS4 ratio |")  # fmt: skip
+    lines = [head, "|---" + "|---:" * 8 + "|"]
+    for label, r in results["cases"].items():
+        cells = []
+        for code in ("project fast", "project fast-rk", "project fast-rosenbrock",
+                     "peer dopri5", "peer rodas4"):  # fmt: skip
+            c = r[code]
+            cells.append(
+                f"{c['cpu_s'] * 1e3:,.1f} ms, {c['steps']:,} steps, dev {c['deviation']:.1e}"
+            )
+        ratios = [r["ratio_fast_vs_best_peer"], r["ratio_fast-rk"], r["ratio_fast-rosenbrock"]]
+        lines.append(f"| {label} | " + " | ".join(cells) + " | "
+                     + " | ".join(f"**{x:.2f}**" for x in ratios) + " |")  # fmt: skip
+    chosen = ", ".join(r["project fast"]["method"] for r in results["cases"].values())
+    lines.append(f"\nfast chose: {chosen}. dev: largest |bit speed − reference| / target "
+                 "speed. CPU time, medians of interleaved repeats.")  # fmt: skip
+    return "\n".join(lines)

@@ -434,10 +434,10 @@ def test_choose_method() -> None:
 
 def test_choose_method_on_fine_meshes() -> None:
     """Undamped (not stiff), the explicit method's steps follow the highest frequency: past
-    ``FREQUENCY_SWITCH_RAD_S`` (224 elements, bound ≈ 1300 rad/s) ``fast`` takes Rosenbrock,
-    below it (112 elements, ≈ 660 rad/s) DOPRI5."""
-    fine = DrillStringODE(build_params({"string.n_elements": 224}))
-    medium = DrillStringODE(build_params({"string.n_elements": 112}))
+    ``FREQUENCY_SWITCH_RAD_S`` (100 elements, bound ≈ 590 rad/s) ``fast`` takes Rosenbrock,
+    below it (80 elements, ≈ 470 rad/s) DOPRI5."""
+    fine = DrillStringODE(build_params({"string.n_elements": 100}))
+    medium = DrillStringODE(build_params({"string.n_elements": 80}))
     assert stiffness_ratio(fine) < driver.STIFFNESS_RATIO_THRESHOLD
     assert driver.highest_frequency_rad_s(fine) > driver.FREQUENCY_SWITCH_RAD_S
     assert driver.highest_frequency_rad_s(medium) < driver.FREQUENCY_SWITCH_RAD_S

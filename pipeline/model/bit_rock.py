@@ -19,7 +19,7 @@ def torque_law(w, wob, eps, a1, a2, a3, a4, a5):
     For ``|w| ≫ ε`` it tends to ``a4 · ROP / w + a5`` with the unregularized ROP.
     """
     s = w * w + eps * eps
-    root = s**0.5  # one root for all three powers: this law runs in the innermost loop
+    root = np.sqrt(s)  # one root for all three powers: this law runs in the innermost loop
     w3 = w * w * w
     return (-a1 + a2 * wob) * a4 * w3 / (s * s) + a3 * a4 * w3 / (s * root) + a5 * w / root
 
@@ -47,7 +47,7 @@ def rop_law(w, wob, eps, a1, a2, a3, regularized):
     if regularized:
         s = w * w + eps * eps
         w4 = w**4
-        raw = base * w4 / (s * s) + a3 * w4 / s**1.5
+        raw = base * w4 / (s * s) + a3 * w4 / (s * np.sqrt(s))
     else:
         raw = base + a3 * w
     return 0.5 * (raw + abs(raw)) * (w >= 0.0)

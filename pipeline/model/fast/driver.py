@@ -51,10 +51,12 @@ UNLIMITED_STEPS = 2**62
 STIFFNESS_RATIO_THRESHOLD = 1.0
 
 #: ``fast`` also takes the Rosenbrock method above this highest natural frequency
-#: (about 150 elements at the reference geometry). The explicit method's steps are
+#: (about 90 elements at the reference geometry). The explicit method's steps are
 #: bound by stability to ω_max, so they grow like N, while the L-stable method's
-#: stay near what the stick-slip cycle needs.
-FREQUENCY_SWITCH_RAD_S = 900.0
+#: stay near what the stick-slip cycle needs. Measured on 100-s runs at rtol 1e-6
+#: (CPU time): DOPRI5 240 ms / RODAS4 271 ms at 80 elements (ω bound 470 rad/s),
+#: 398 / 355 ms at 100 (587 rad/s), 524 / 435 ms at 120 (704 rad/s).
+FREQUENCY_SWITCH_RAD_S = 530.0
 
 #: What ``fast`` resolves to.
 EXPLICIT_METHOD = "fast-rk"

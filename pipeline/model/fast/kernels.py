@@ -192,11 +192,17 @@ def _wob(par, acc_last, rate_last, disp_last):
 @njit(cache=True, error_model="numpy")
 def wob_at(t, y, par, coef, idx):
     """Dynamic WOB [N] of state ``y``: the axial forward sweep alone gives the bit row."""
+    top_force = _axial_force(t, y[idx[AXIAL_RATE]], par[AMPLITUDE], par[FREQUENCY], par[KD])
+    return _wob_with_force(top_force, y, par, coef, idx)
+
+
+@njit(cache=True, error_model="numpy")
+def _wob_with_force(top_force, y, par, coef, idx):
     na = idx[N_AXIAL]
     v, vd = idx[AXIAL], idx[AXIAL_RATE]
     if v < 0 or vd < 0 or na < 1:  # never: see _NON_NEGATIVE
         return 0.0
-    fa = _axial_force(t, y[vd], par[AMPLITUDE], par[FREQUENCY], par[KD]) - (
+    fa = top_force - (
         coef[0, _AK] * y[v]
         + coef[0, _AD] * y[vd]
         + coef[0, _AKO] * y[v + 1]
@@ -224,7 +230,8 @@ def sample(t, y, par, coef, idx, out, column):
     phi, phid = idx[TWIST], idx[TWIST_RATE]
     if phi < 0 or phid < 0:  # never: see _NON_NEGATIVE
         return
-    wob = wob_at(t, y, par, coef, idx)
+    top_force = _axial_force(t, y[idx[AXIAL_RATE]], par[AMPLITUDE], par[FREQUENCY], par[KD])
+    wob = _wob_with_force(top_force, y, par, coef, idx)
     w = y[phid + nt - 1]
     out[OUT_T, column] = t
     out[OUT_TOP_RPM, column] = y[phid] * _RAD_S_TO_RPM
@@ -238,7 +245,6 @@ def sample(t, y, par, coef, idx, out, column):
         _torque(w, wob, par[EPS], par[A1], par[A2], par[A3], par[A4], par[A5]) * 1e-3
     )
     out[OUT_WOB, column] = wob * 1e-3
-    top_force = _axial_force(t, y[idx[AXIAL_RATE]], par[AMPLITUDE], par[FREQUENCY], par[KD])
     out[OUT_HOOK, column] = (par[HOOK_STATIC] - top_force) * 1e-3
     out[OUT_ROP, column] = (
         _rop(w, wob, par[EPS], par[A1], par[A2], par[A3], par[REGULARIZED] != 0.0) * 3600.0
