@@ -104,3 +104,38 @@ report:
     assert len(overlay["cells"]) == 9
     run = spec.runs[5]
     assert overlay["cells"][run.run_id] == pytest.approx(_direct(run.overrides), abs=1e-12)
+
+
+def test_stability_study_linearizes_every_point_without_simulating(tmp_path: Path) -> None:
+    """``analysis: stability``: every point is a row with the analysis' numbers (no steps),
+    the critical WOBs equal the point analysis at each speed, and a rerun computes nothing."""
+    spec = parse_study("""
+name: tiny_linear
+analysis: stability
+grid:
+  rock.wob_kn: [80, 120]
+  top_drive.target_rpm: [60, 100, 140]
+""")
+    outcome = run_study(spec, results_root=tmp_path, jobs=1, progress=False)
+    assert (outcome.ok, outcome.failed) == (6, 0)
+    from pipeline.storage import read_summary
+
+    rows = read_summary(tmp_path / "tiny_linear").set_index("run_id")
+    assert (rows["n_steps"] == 0).all()
+    for run in spec.runs:
+        expected = st.analyze(run.params)
+        row = rows.loc[run.run_id]
+        assert row["growth_rate_1_s"] == pytest.approx(expected.growth_rate_1_s, abs=1e-12)
+        assert row["mode"] == expected.mode and bool(row["stable"]) == expected.stable
+        assert row["critical_wob_kn"] == pytest.approx(expected.critical_wob_kn, rel=1e-9)
+        assert row["critical_wob_any_kn"] == pytest.approx(expected.critical_wob_any_kn, rel=1e-9)
+    again = run_study(spec, results_root=tmp_path, jobs=1, progress=False)
+    assert again.computed == 0
+
+
+def test_analysis_key_is_checked() -> None:
+    """An unknown analysis names the allowed ones; stability refuses a sweep."""
+    with pytest.raises(Exception, match="analysis: must be one of simulation, stability"):
+        parse_study("name: x\nanalysis: modal\n")
+    with pytest.raises(Exception, match="remove sweep"):
+        parse_study("name: x\nanalysis: stability\nsweep: {axis: rock.wob_kn, values: [1, 2]}\n")

@@ -24,6 +24,7 @@ SHIPPED = {
     "smoke": 4,
     "controllers": 2 * 15 * 17 * 4,
     "bistability": 2 * 3 * (29 + 28),
+    "stability_map": 2 * 99 * 97,
 }
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -114,3 +115,78 @@ def linear_overlay(directory: Path | str) -> dict[str, Any] | None:
             boundaries.append({"x": x, "y": y, "fixed": fixed, "x_values": xs.tolist(),
                                "y_values": ys.tolist(), "growth": grid.tolist()})  # fmt: skip
     return {"boundaries": boundaries, "cells": cell_growth_rates(summary), "left_out": left_out}
+
+
+#: Columns of a ``analysis: stability`` study's rows, after the run columns and parameters.
+STABILITY_COLUMNS = (
+    "growth_rate_1_s", "frequency_rad_s", "mode", "stable", "controller_growth_rate_1_s",
+    "bit_slope_n_m_s", "critical_wob_kn", "critical_wob_any_kn",
+)  # fmt: skip
+#: Rows committed per part by :func:`execute_stability`.
+STABILITY_CHUNK = 2000
+
+
+def _critical_key(params: Any) -> Any:
+    """The parameters with every slope axis at its default: what c* depends on."""
+    return params.with_overrides({name: PARAMETERS[name].default for name in SLOPE_AXES})
+
+
+def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
+    """The linear analysis of one run as a stored record.
+
+    ``cache`` keeps the torsional system and its critical slopes per set of the
+    parameters they depend on (everything but the slope axes).
+    """
+    from pipeline.execution.records import RunRecord
+    from pipeline.model.stability import critical_slope, critical_wob_n
+
+    started = time.perf_counter()
+    params = run.params
+    try:
+        key = _critical_key(params)
+        if key not in cache:
+            shared = torsional_system(params)
+            cache[key] = (shared, critical_slope(shared), critical_slope(shared, None))
+        system, *slopes = cache[key]
+        steady = steady_state(params, system)
+        found = spectrum(system, steady.bit_slope)
+        wobs = [float(critical_wob_n(params, c, steady.speed_rad_s)) / 1e3
+                if math.isfinite(c) else math.nan for c in slopes]  # fmt: skip
+        lam = complex(found.eigenvalues[0])
+        metrics: dict[str, float | str | None] = {
+            "growth_rate_1_s": lam.real,
+            "frequency_rad_s": abs(lam.imag),
+            "mode": found.modes[0],
+            "stable": bool(lam.real < 0.0),
+            "controller_growth_rate_1_s": found.growth_rate(CONTROLLER_MODE),
+            "bit_slope_n_m_s": steady.bit_slope,
+            "critical_wob_kn": wobs[0],
+            "critical_wob_any_kn": wobs[1],
+        }
+        status, error = "ok", ""
+    except Exception as exc:  # a failed point is a row, not a crash
+        metrics = {name: None for name in STABILITY_COLUMNS}
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+    return RunRecord(
+        run_id=run.run_id, status=status, error=error,
+        elapsed_s=time.perf_counter() - started, n_steps=0, n_rhs=0,
+        overrides=dict(run.overrides), metrics=metrics,
+    )  # fmt: skip
+
+
+def execute_stability(todo: list[Any], directory: Path, bar: Any) -> int:
+    """Linearize every run of an ``analysis: stability`` study in this process; commit in parts.
+
+    No simulation: each point costs one small eigenproblem (plus a critical-slope search
+    per distinct set of gains and mesh), so a 300 × 300 map takes seconds.
+    """
+    from pipeline.storage import write_runs
+
+    cache: dict[Any, Any] = {}
+    done = 0
+    for start in range(0, len(todo), STABILITY_CHUNK):
+        records = [stability_record(run, cache) for run in todo[start : start + STABILITY_CHUNK]]
+        write_runs(directory, [r.row() for r in records])
+        done += len(records)
+        bar.update(len(records), sum(not r.ok for r in records))
+    return done

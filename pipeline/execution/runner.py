@@ -220,7 +220,11 @@ def run_study(
         bar = Progress(spec.name, len(ids), len(done), enabled=progress)
         computed, state = 0, "interrupted"  # unless the block below ends otherwise
         try:
-            if spec.sweep is not None:
+            if spec.analysis == "stability":  # linearized only: no simulation, no workers
+                from pipeline.execution.linear_maps import execute_stability
+
+                computed = execute_stability(todo, directory, bar)
+            elif spec.sweep is not None:
                 computed = execute_chains(
                     spec, chains, directory, bar, failures, jobs=jobs, backend=backend,
                     scheduler=scheduler, fail_fast=fail_fast, run_timeout_s=run_timeout_s,

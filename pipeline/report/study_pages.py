@@ -14,6 +14,7 @@ from pipeline.report.labels import format_number, pretty_name, unit_of
 from pipeline.report.optimize_pages import optimize_pages
 from pipeline.report.plan import FigureSection
 from pipeline.report.sensitivity_pages import sensitivity_pages
+from pipeline.report.stability_pages import stability_pages
 from pipeline.report.tables import Table, _cell, failed_runs_table
 from pipeline.study import load_study
 from pipeline.study.types import StudySpec
@@ -59,14 +60,24 @@ def _grid(ranges: dict[str, tuple[float, float]], data: StudyData, what: str) ->
 
 
 def study_pages(data: StudyData) -> StudyPages | None:
-    """The pages of an optimization or sensitivity study; None for any other study."""
+    """The pages of an optimization, sensitivity or stability study; None for any other."""
     spec = _spec(data)
-    if spec is None or (spec.optimize is None and spec.sensitivity is None):
+    stability = spec is not None and spec.analysis == "stability"
+    if spec is None or (spec.optimize is None and spec.sensitivity is None and not stability):
         return None
     failed = failed_runs_table(data)
     failed_part = ("failed-runs", "Failed runs", "" if failed.rows else "No run failed.",
                    [failed] if failed.rows else [])  # fmt: skip
-    if spec.optimize is not None:
+    if stability:
+        figures, tables = stability_pages(data, spec)
+        ranges = {
+            a: (float(min(v)), float(max(v)))
+            for a, v in spec.axes.items()
+            if not isinstance(v[0], str)
+        }
+        grid = _grid(ranges, data, "varied")
+        intro = f"{len(ranges)} parameter(s) varied; every point linearized, none simulated."
+    elif spec.optimize is not None:
         figures, tables = optimize_pages(data, spec.optimize)
         grid = _grid(spec.optimize.variables, data, "variable")
         intro = f"{len(spec.optimize.variables)} variable(s) searched within their bounds."
