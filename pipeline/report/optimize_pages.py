@@ -186,6 +186,15 @@ def points_figure(data: StudyData, opt: OptimizeSpec, x: str, y: str) -> ReportF
     return ReportFigure("optimize-points", "optimize", title, caption, page)
 
 
+def _is_flag(value: object) -> bool:
+    return type(value).__name__ in ("bool", "bool_")
+
+
+def _shown(value: object) -> str:
+    """A table cell; flags as true/false rather than 1/0."""
+    return str(bool(value)).lower() if _is_flag(value) else _cell(value)
+
+
 def comparison_table(data: StudyData, opt: OptimizeSpec) -> Table:
     """The best feasible point beside the reference: variables, objective, constraints, metrics."""
     rows = evaluations(data, opt)
@@ -199,12 +208,12 @@ def comparison_table(data: StudyData, opt: OptimizeSpec) -> Table:
         ref = reference[name] if reference is not None and name in reference.index else None
         got = best[name] if best is not None and name in best.index else None
         change = "–"
-        if isinstance(ref, int | float) and isinstance(got, int | float) and ref == ref:
-            change = format_number(float(got) - float(ref))
+        if all(isinstance(v, int | float) and not _is_flag(v) for v in (ref, got)) and ref == ref:
+            change = format_number(float(got) - float(ref))  # type: ignore[arg-type]
         role = "variable" if name in opt.variables else (
             "objective" if name == opt.objective.metric else "constraint" if any(
                 c.metric == name for c in opt.constraints) else "")  # fmt: skip
-        table_rows.append((axis_label(name), role, _cell(ref), _cell(got), change))
+        table_rows.append((axis_label(name), role, _shown(ref), _shown(got), change))
     ref_id = opt.reference.run_id
     best_id = "none" if best is None else str(best["run_id"])
     caption = (
