@@ -130,7 +130,15 @@ def compare_modes(overrides: Mapping[str, object], count: int) -> ModalCompariso
 
 
 def run_study(spec: StudySpec, **options: Any) -> StudyOutcome:
-    """Run every run of ``spec`` not stored yet; see :func:`pipeline.execution.runner.run_study`."""
+    """Run every run of ``spec`` not stored yet; see :func:`pipeline.execution.runner.run_study`.
+
+    An optimization study runs its evaluations instead
+    (:func:`pipeline.execution.optimize.run_optimization`, same options).
+    """
+    if spec.optimize is not None:
+        from pipeline.execution.optimize import run_optimization
+
+        return run_optimization(spec, **options)
     from pipeline.execution.runner import run_study as run
 
     return run(spec, **options)
@@ -238,6 +246,30 @@ def _state(name: str, run_ids: list[str] | None, directory: Path) -> StudyState:
     return StudyState(name, runs, len(stored), failed, state, _last_run(directory))
 
 
+def _optimization_state(spec: StudySpec, directory: Path) -> StudyState:
+    """An optimization's runs are asked as it goes: its budget (and an out-of-bounds
+    reference point) is the count, its last manifest says whether it finished."""
+    opt = spec.optimize
+    assert opt is not None
+    total = opt.budget + (0 if opt.reference_in_bounds else 1)
+    statuses = run_statuses(directory)
+    failed = sum(status != "ok" for status in statuses.values())
+    try:
+        manifest = read_manifest(directory)
+    except PipelineError:
+        manifest = {}
+    counts = manifest.get("counts") or {}
+    finished = manifest.get("state") == "finished" and counts.get("total") == total
+    finished = finished and not counts.get("pending")
+    if not statuses:
+        state = "not run"
+    elif finished:
+        state = "complete"
+    else:
+        state = f"partial {min(len(statuses), total)} of {total}"
+    return StudyState(spec.name, total, len(statuses), failed, state, _last_run(directory))
+
+
 def study_states(results_root: Path, studies_dir: Path) -> list[StudyState]:
     """Every study of ``studies_dir/*.yaml``, then every other study with results."""
     states: list[StudyState] = []
@@ -250,6 +282,9 @@ def study_states(results_root: Path, studies_dir: Path) -> list[StudyState]:
             seen.add(path.stem)
             continue
         seen.add(spec.name)
+        if spec.optimize is not None:
+            states.append(_optimization_state(spec, study_dir(results_root, spec.name)))
+            continue
         ids = [run.run_id for run in spec.runs]
         states.append(_state(spec.name, ids, study_dir(results_root, spec.name)))
     if Path(results_root).is_dir():

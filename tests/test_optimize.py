@@ -199,3 +199,23 @@ def test_feasibility_agrees_with_the_objective_module() -> None:
     mine = [spec.optimize.feasible(r) for r in frame.to_dict("records")]
     theirs = feasible(frame, spec.optimize.objective).tolist()
     assert mine == theirs and 0 < sum(mine) < n
+
+
+def test_listing_counts_the_budget(tmp_path: Path) -> None:
+    """`pipeline list`: an optimization of budget 12 (reference outside the bounds) has
+    13 runs; 'not run' before, 'partial 7 of 13' after a budget-6 start, then 'complete'."""
+    from pipeline.api import study_states
+
+    studies, results = tmp_path / "studies", tmp_path / "results"
+    studies.mkdir()
+    (studies / "opt.yaml").write_text(_study(12))
+
+    def state() -> tuple[int | None, str]:
+        (entry,) = [s for s in study_states(results, studies) if s.name == "opt"]
+        return entry.runs, entry.state
+
+    assert state() == (13, "not run")
+    _optimize(_study(6), results)
+    assert state() == (13, "partial 7 of 13")
+    _optimize(_study(12), results)
+    assert state() == (13, "complete")
