@@ -2,12 +2,13 @@
 
 Variables: excitation frequency (0.05–2 rad/s) and amplitude (0–40 kN); 150-s runs of
 7 elements, metrics over 50–150 s; feasible when the WOB stays above 10 kN (no bit
-bounce). Two objectives on the same runs: maximize mean ROP (the shipped study's) and
-minimize the ROP standard deviation (smoother drilling). The reference is the best
-feasible point of a 40 × 40 grid (1 600 runs); each optimization (Optuna TPE through
-``run_optimization``, batches of 8 on 2 workers, every evaluation a stored run) has a
-budget of 400 and is repeated for several seeds. Reported: the evaluations each needed
-to come within 1 % of the grid's optimum, and the final gap.
+bounce) and the run is valid and not stalled. Two objectives on the same runs: maximize
+mean ROP (the shipped study's) and minimize the ROP standard deviation (smoother
+drilling). The reference is the best feasible point of a 40 × 40 grid (1 600 runs);
+each optimization (Optuna TPE through ``run_optimization``, batches of 8 on 2 workers,
+every evaluation a stored run) has a budget of 400 and is repeated for several seeds.
+Reported: the evaluations each needed to come within 1 % of the grid's optimum, and the
+final gap.
 """
 
 from __future__ import annotations
@@ -117,7 +118,8 @@ def run(
             rows += [
                 Row("5 optimize", f"{label}: {n_grid}x{n_grid} grid optimum", optimum,
                     "m/h",
-                    f"{len(feasible)} of {n_grid**2} grid points feasible ({CONSTRAINT})"),
+                    f"{len(feasible)} of {n_grid**2} grid points feasible (valid, not stalled, "
+                    f"{CONSTRAINT})"),
                 Row("5 optimize", f"{label}: evaluations to within 1 % (worst of {len(seeds)} "
                     "seeds)", float(worst), "evaluations",
                     f"target <= {n_grid**2 // 4}; {n_ok}/{len(seeds)} seeds reached it; each: "

@@ -138,6 +138,13 @@ def sensitivity_pages(data: StudyData, spec: StudySpec) -> tuple[list[Any], list
         f"ranges of the study, {design.confidence:.0%} intervals from {design.resamples} "
         f"bootstrap resamples. Ranking by total index: {ranking_text(results)}"
     )
+    if "valid" in ok.columns:
+        invalid = int((ok["valid"] != True).sum())  # noqa: E712 - a missing flag counts too
+        if invalid:
+            intro += (
+                f" {invalid} of {len(ok)} finished runs are not valid (bit bounce or an "
+                "analysis window not settled); their values enter the indices as they are."
+            )
     figures = [
         ("sensitivity", "Global sensitivity", intro, tuple(makers)),
         ("sensitivity-scatter", "Outputs against each parameter", "", tuple(scatter)),
