@@ -2,7 +2,7 @@ name: optimize_excitation
 description: >
   The reference study's question asked directly: which axial excitation frequency,
   amplitude and axial velocity-feedback gain k_d give the highest mean ROP while the
-  stick-slip severity stays below 0.8 (the unexcited string reads 0.95)? Only valid
+  stick-slip severity stays below 0.8 (the unexcited string reads 0.90)? Only valid
   runs count (no bit bounce, which the locked-bit model cannot represent, and a
   settled analysis window) that are not stalled.
 base:

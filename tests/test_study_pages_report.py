@@ -33,7 +33,9 @@ def test_optimization_report(tmp_path: Path) -> None:
     (outcome.directory / "study.yaml").write_text(text)
     output = build_report("opt", results_root=tmp_path)
     html = output.html.read_text()
-    assert _sections(html) == ["grid", "optimize", "optimum-histories", "optimum", "failed-runs"]
+    assert _sections(html) == [
+        "findings", "grid", "optimize", "optimum-histories", "optimum", "failed-runs",
+    ]  # fmt: skip
     assert output.n_figures == 4
     for anchor in ("optimize-convergence", "optimize-points", "optimum-table",
                    "top-evaluations-table"):  # fmt: skip
@@ -46,6 +48,9 @@ def test_optimization_report(tmp_path: Path) -> None:
     assert best["run_id"] == read_manifest(outcome.directory)["optimization"]["best_run_id"]
     assert best["excitation.amplitude_kn"] <= 10.0 and bool(rows["feasible"].any())
     assert f"run {best['run_id']}" in html and f"run {spec.optimize.reference.run_id}" in html
+    trial = read_manifest(outcome.directory)["optimization"]["best_trial"]
+    assert f"Best feasible mean ROP: {best['rop_mean_m_h']:.4g} m/h at " in html
+    assert f"(evaluation {trial})" in html and "are feasible; 0 are not valid" in html
 
 
 def test_importance_ranks_the_variable_that_matters() -> None:
@@ -89,7 +94,8 @@ def test_sensitivity_report(tmp_path: Path) -> None:
                         simulate=analytic_simulate)  # fmt: skip
     output = build_report("sens", results_root=tmp_path)
     html = output.html.read_text()
-    assert _sections(html)[:3] == ["grid", "sensitivity", "sensitivity-scatter"]
+    assert _sections(html)[:4] == ["findings", "grid", "sensitivity", "sensitivity-scatter"]
+    assert "target WOB do not matter (S_T &lt; 0.01)" in html
     assert output.n_figures == 4
     assert 'id="sobol-table-0"' in html and 'id="sobol-table-1"' in html
     data = load_study_data(outcome.directory)

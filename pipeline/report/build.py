@@ -187,7 +187,7 @@ def _build(
     if is_sweep(data):
         table_parts.insert(0, ("bands", "Hysteresis bands", "", [band_table(data)]))
     provenance = provenance_rows(data)
-    findings = study_findings(data).sentences() if pages is None else []
+    findings = study_findings(data).sentences() if pages is None else pages.findings
     counts = overview["counts"]
     title_blocks = [
         ("", overview["description"]),

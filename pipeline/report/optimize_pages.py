@@ -17,7 +17,14 @@ import pandas as pd
 from pipeline.report.analysis import Representative
 from pipeline.report.data import StudyData
 from pipeline.report.histories import history_figure
-from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name
+from pipeline.report.labels import (
+    axis_label,
+    format_number,
+    lower_first,
+    point_label,
+    pretty_name,
+    unit_of,
+)
 from pipeline.report.style import FAILED_COLOUR, REFERENCE_COLOUR, ReportFigure, new_figure
 from pipeline.report.tables import ROUNDING_NOTE, Table, _cell
 from pipeline.study.optimize import OptimizeSpec
@@ -309,3 +316,51 @@ def optimize_pages(data: StudyData, opt: OptimizeSpec) -> tuple[list[Any], list[
          [comparison_table(data, opt), top_table(data, opt)]),
     ]  # fmt: skip
     return figures, tables
+
+
+def optimize_findings(data: StudyData, opt: OptimizeSpec) -> list[str]:
+    """The optimum against the reference, feasibility counts, when the optimum was found."""
+    rows = evaluations(data, opt)
+    if rows.empty:
+        return ["No evaluation is stored yet."]
+    best = best_row(rows, opt)
+    reference = _reference_row(data, opt)
+    metric = lower_first(pretty_name(opt.objective.metric))
+    unit = unit_of(opt.objective.metric)
+    unit = f" {unit}" if unit and unit != "–" else ""
+    found: list[str] = []
+    if best is None:
+        conditions = "; ".join(c.describe() for c in opt.constraints)
+        found.append(f"No evaluation of {len(rows)} is feasible ({conditions}).")
+    else:
+        point = point_label(list(opt.variables), [best[k] for k in opt.variables])
+        text = (
+            f"Best feasible {metric}: {format_number(best['objective'])}{unit} at {point} "
+            f"(evaluation {int(best['trial'])})"
+        )
+        ref_value = np.nan if reference is None else opt.value(_record(reference))
+        if np.isfinite(ref_value) and ref_value != 0:
+            change = 100 * (float(best["objective"]) - ref_value) / abs(ref_value)
+            text += (
+                f", against {format_number(ref_value)}{unit} at the reference point "
+                f"({change:+.1f} %)"
+            )
+        found.append(text + ".")
+        values = rows["objective"].where(rows["feasible"]).to_numpy(dtype=float)
+        sign = 1.0 if opt.objective.sense == "maximize" else -1.0
+        running = np.maximum.accumulate(np.where(np.isfinite(values), sign * values, -np.inf))
+        final = sign * float(best["objective"])
+        near = np.flatnonzero(running >= final - 0.01 * abs(final))
+        if len(near):
+            found.append(
+                f"The best feasible value came within 1 % of its final value after "
+                f"{int(near[0]) + 1} of {len(rows)} evaluations."
+            )
+    n_feasible = int(rows["feasible"].sum())
+    invalid = int((rows["valid"] != True).sum()) if "valid" in rows.columns else 0  # noqa: E712
+    failed = int((rows["status"] != "ok").sum())
+    found.append(
+        f"{n_feasible} of {len(rows)} evaluations are feasible; {invalid} are not valid "
+        f"and {failed} failed."
+    )
+    return found

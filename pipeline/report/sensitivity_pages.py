@@ -163,3 +163,32 @@ def range_rows(design: SensitivityDesign) -> list[tuple[str, ...]]:
          f"{format_number(low)} – {format_number(high)}")
         for name, (low, high) in design.ranges.items()
     ]  # fmt: skip
+
+
+#: Below this total index a parameter "does not matter" in the findings.
+NEGLIGIBLE_TOTAL = 0.01
+
+
+def sensitivity_findings(data: StudyData, spec: StudySpec) -> list[str]:
+    """Per output: the ranking by total index and the parameters that do not matter."""
+    results = indices_from_summary(spec, data.summary)
+    found = []
+    for r in results:
+        order = r.ranking()
+        top = ", ".join(
+            f"{lower_first(pretty_name(n))} (S_T {format_number(r.total[r.names.index(n)], 2)} "
+            f"± {format_number(r.total_conf[r.names.index(n)], 1)})"
+            for n in order
+            if r.total[r.names.index(n)] >= NEGLIGIBLE_TOTAL
+        )
+        idle = [lower_first(pretty_name(n)) for n in order
+                if not r.total[r.names.index(n)] >= NEGLIGIBLE_TOTAL]  # fmt: skip
+        text = f"{pretty_name(r.output)} is driven by {top or 'no parameter'}"
+        if idle:
+            text += f"; {', '.join(idle)} do not matter (S_T < {NEGLIGIBLE_TOTAL:g})"
+        found.append(text + f" [{r.n_used} of {r.n_total} base samples].")
+    ok = data.summary[data.summary["status"] == "ok"]
+    if "valid" in ok.columns:
+        invalid = int((ok["valid"] != True).sum())  # noqa: E712
+        found.append(f"{len(ok)} of {len(data.summary)} runs finished; {invalid} are not valid.")
+    return found

@@ -6,14 +6,14 @@ report's maps, sweeps and per-value tables do not apply; these pages replace the
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from pipeline.errors import PipelineError
 from pipeline.report.data import StudyData
 from pipeline.report.labels import format_number, pretty_name, unit_of
-from pipeline.report.optimize_pages import optimize_pages
+from pipeline.report.optimize_pages import optimize_findings, optimize_pages
 from pipeline.report.plan import FigureSection
-from pipeline.report.sensitivity_pages import sensitivity_pages
+from pipeline.report.sensitivity_pages import sensitivity_findings, sensitivity_pages
 from pipeline.report.stability_pages import stability_pages
 from pipeline.report.tables import Table, _cell, failed_runs_table
 from pipeline.study import load_study
@@ -28,6 +28,7 @@ class StudyPages:
     grid_intro: str
     figures: list[FigureSection]
     tables: list[tuple[str, str, str, list[Table]]]
+    findings: list[str] = field(default_factory=list)  #: sentences for the Findings page
 
 
 def _spec(data: StudyData) -> StudySpec | None:
@@ -68,6 +69,7 @@ def study_pages(data: StudyData) -> StudyPages | None:
     failed = failed_runs_table(data)
     failed_part = ("failed-runs", "Failed runs", "" if failed.rows else "No run failed.",
                    [failed] if failed.rows else [])  # fmt: skip
+    findings: list[str] = []
     if stability:
         figures, tables = stability_pages(data, spec)
         ranges = {
@@ -79,11 +81,13 @@ def study_pages(data: StudyData) -> StudyPages | None:
         intro = f"{len(ranges)} parameter(s) varied; every point linearized, none simulated."
     elif spec.optimize is not None:
         figures, tables = optimize_pages(data, spec.optimize)
+        findings = optimize_findings(data, spec.optimize)
         grid = _grid(spec.optimize.variables, data, "variable")
         intro = f"{len(spec.optimize.variables)} variable(s) searched within their bounds."
     else:
         assert spec.sensitivity is not None
         figures, tables = sensitivity_pages(data, spec)
+        findings = sensitivity_findings(data, spec)
         grid = _grid(spec.sensitivity.ranges, data, "sampled")
         intro = f"{len(spec.sensitivity.ranges)} parameter(s) sampled over their ranges."
     return StudyPages(
@@ -91,4 +95,5 @@ def study_pages(data: StudyData) -> StudyPages | None:
         grid_intro=intro,
         figures=[FigureSection(*part) for part in figures],
         tables=[*tables, failed_part],
+        findings=findings,
     )
