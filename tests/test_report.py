@@ -317,13 +317,14 @@ def test_page_has_every_section_and_a_contents_entry_for_each(built: dict[str, A
 
 
 def test_figure_count_is_what_the_study_implies(built: dict[str, Any]) -> None:
-    """One named map pair × 4 metrics + 2 sweeps + 3 distinct representative runs = 9 images,
+    """One named map pair × 4 metrics + the trade-off + 2 sweeps + 3 distinct representative
+    runs = 10 images,
     each an inline PNG, with an anchor in the contents."""
     page, output = built["page"], built["output"]
     data = load_study_data(built["dir"])
     picks = representative_runs(data)
     assert len(picks) == 3  # the baseline (0 rad/s, 120 kN) also has the highest severity
-    assert len(page.images) == 4 + 2 + 3 == output.n_figures
+    assert len(page.images) == 4 + 1 + 2 + 3 == output.n_figures
     import base64
 
     for image in page.images:
@@ -331,8 +332,8 @@ def test_figure_count_is_what_the_study_implies(built: dict[str, Any]) -> None:
         assert image["src"].startswith(prefix)
         assert base64.b64decode(image["src"][len(prefix) :])[:8] == b"\x89PNG\r\n\x1a\n"
         assert image["alt"]
-    figure_ids = [i for i in page.ids if re.fullmatch(r"(map|sweep|history)-[\w-]+", i)]
-    assert len(figure_ids) == 9
+    figure_ids = [i for i in page.ids if re.fullmatch(r"(map|tradeoff|sweep|history)-[\w-]+", i)]
+    assert len(figure_ids) == 10
 
 
 def test_best_runs_table_matches_summary(built: dict[str, Any]) -> None:
@@ -407,8 +408,9 @@ def test_run_counts_and_map_captions(built: dict[str, Any]) -> None:
 
 
 def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
-    """The PDF has 14 pages (title, contents, findings, grid, 9 figures two to a sheet:
-    2 + 1 + 2, best, failed, 2 axis tables, provenance); the contents give each section's
+    """The PDF has 16 pages (title, 2 of contents, findings, grid, 10 figures two to a sheet
+    within a section: 2 + 1 + 1 + 2, best, failed, 2 axis tables, provenance); the contents
+    give each section's
     pages; a sheet of two figures is portrait with both captions; its text carries the
     headings, axis labels with units, the best run's id and the commit; no table title is
     doubled and no cell is cut short."""
@@ -416,30 +418,31 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
 
     output, summary = built["output"], built["summary"]
     reader = PdfReader(str(output.pdf))
-    assert len(reader.pages) == output.n_pdf_pages == 14
-    contents = reader.pages[1].extract_text()
+    assert len(reader.pages) == output.n_pdf_pages == 16
+    contents = reader.pages[1].extract_text() + reader.pages[2].extract_text()
     for entry in (
-        "Findings — page 3",
-        "Grid — page 4",
-        "Stability maps — pages 5–6",
-        "Sweeps — page 7",
-        "Time histories — pages 8–9",
-        "Best runs — page 10",
-        "Failed runs — page 11",
-        "Summary by axis value — pages 12–13",
-        "Provenance — page 14",
+        "Findings — page 4",
+        "Grid — page 5",
+        "Stability maps — pages 6–7",
+        "Trade-off: ROP against severity — page 8",
+        "Sweeps — page 9",
+        "Time histories — pages 10–11",
+        "Best runs — page 12",
+        "Failed runs — page 13",
+        "Summary by axis value — pages 14–15",
+        "Provenance — page 16",
     ):
         assert entry in contents, entry
-    assert "Findings" in reader.pages[2].extract_text()
-    sheet = reader.pages[4]
+    assert "Findings" in reader.pages[3].extract_text()
+    sheet = reader.pages[5]
     assert float(sheet.mediabox.height) > float(sheet.mediabox.width)  # portrait
     assert "Figure 1." in sheet.extract_text() and "Figure 2." in sheet.extract_text()
-    assert "Sweep over" in reader.pages[6].extract_text()
-    assert float(reader.pages[3].mediabox.width) > float(reader.pages[3].mediabox.height)
-    assert "Provenance" in reader.pages[13].extract_text()
-    best_page = reader.pages[9].extract_text()
+    assert "Sweep over" in reader.pages[8].extract_text()
+    assert float(reader.pages[4].mediabox.width) > float(reader.pages[4].mediabox.height)
+    assert "Provenance" in reader.pages[15].extract_text()
+    best_page = reader.pages[11].extract_text()
     assert "Best runs: Best runs" not in best_page and "Best runs by" in best_page
-    grid_page = " ".join(reader.pages[3].extract_text().split())
+    grid_page = " ".join(reader.pages[4].extract_text().split())
     assert "…" not in grid_page
     text = "\n".join(page.extract_text() for page in reader.pages)
     for expected in (
@@ -546,9 +549,9 @@ def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """`pipeline report NAME --results DIR` exits 0 and names both files; with time series
-    off there is no history figure (4 maps + 2 sweeps = 6 images) and the section says the
-    study stored none. An unknown study exits 2 with one `Error:` line naming the study and
-    the ones that exist."""
+    off there is no history figure (4 maps + trade-off + 2 sweeps = 7 images) and the
+    section says the study stored none. An unknown study exits 2 with one `Error:` line
+    naming the study and the ones that exist."""
     make_study(tmp_path, "nots", timeseries=False)
     assert cli_main(["report", "nots", "--results", str(tmp_path)]) == 0
     out = capsys.readouterr().out
@@ -556,7 +559,7 @@ def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
     html_path = tmp_path / "nots" / "report.html"
     assert (tmp_path / "nots" / "report.pdf").stat().st_size > 0
     page = parse_page(html_path)
-    assert len(page.images) == 6
+    assert len(page.images) == 7
     assert "stored no time series" in html_path.read_text(encoding="utf-8")
     assert cli_main(["report", "nosuch", "--results", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -644,7 +647,8 @@ grid:
 @pytest.mark.slow
 def test_report_of_a_real_study_run(tmp_path: Path) -> None:
     """End to end: `pipeline study` runs a real 2 × 2 study (5 s each), then `pipeline report`.
-    Two values per axis make no map and no sweep but one runs-compared figure, and one
+    Two values per axis make no map and no sweep but one runs-compared figure, the
+    trade-off, and one
     history per distinct representative run; the best-runs table matches the summary and
     the failed-runs section says no run failed."""
     study_file = tmp_path / "tiny.yaml"
@@ -660,7 +664,7 @@ def test_report_of_a_real_study_run(tmp_path: Path) -> None:
     data = load_study_data(directory)
     n_histories = len(representative_runs(data)) if len(data.ok) else 0
     page = parse_page(directory / "report.html")
-    assert len(page.images) == 1 + n_histories
+    assert len(page.images) == 1 + 1 + n_histories  # runs compared, trade-off, histories
     table = page.tables["best-runs-table"]
     by_id = summary.set_index("run_id")
     for row in table["rows"]:

@@ -111,3 +111,43 @@ def test_every_report_rebuilds_the_study_index(tmp_path: Path) -> None:
     assert "other" in html and 'href="other/report.html"' not in html
     rows = re.findall(r"<tr><td>(\w+)</td><td>([^<]*)</td>", html)
     assert ("fixture", "results only (20 stored)") in rows
+
+
+def test_regime_colours_follow_the_metrics_order_light_to_dark() -> None:
+    """Every regime the metrics name has a colour, and luminance falls along their order."""
+    from matplotlib.colors import to_rgb
+
+    from pipeline.metrics import REGIMES
+    from pipeline.report.style import REGIME_COLOURS
+
+    assert set(REGIMES) <= set(REGIME_COLOURS)
+    luminance = [np.dot(to_rgb(REGIME_COLOURS[r]), (0.2126, 0.7152, 0.0722)) for r in REGIMES]
+    assert all(a > b for a, b in zip(luminance, luminance[1:], strict=False))
+
+
+def test_doubtful_runs_are_hatched_with_a_legend(tmp_path: Path) -> None:
+    """A run not settled and one stalled: their cells are hatched, the legend and the caption
+    name both, and the best-runs table leaves them out."""
+    from dataclasses import replace
+
+    from pipeline.report import load_study_data
+    from pipeline.report.maps import DOUBTS, map_figure
+    from pipeline.report.tables import best_runs_table
+    from tests.test_report import make_study
+
+    data = load_study_data(make_study(tmp_path))
+    summary = data.summary.assign(valid=True, settled=True, stalled=False, bit_bounce=False)
+    best = summary[summary["status"] == "ok"].sort_values("rop_mean_m_h").iloc[-1]["run_id"]
+    at = summary.index[summary["run_id"] == best][0]
+    summary.loc[at, ["settled", "valid"]] = False
+    summary.loc[0, "stalled"] = True
+    data = replace(data, summary=summary)
+    figure = map_figure(data, "excitation.frequency_rad_s", "rock.wob_kn", 0, "rop_mean_m_h")
+    hatched = [p for ax in figure.body.axes for p in ax.patches if p.get_hatch()]
+    hatches = {p.get_hatch() for p in hatched}
+    assert DOUBTS[1][2] in hatches and any(set(h) == {chr(92)} for h in hatches)
+    labels = [t.get_text() for legend in figure.body.legends for t in legend.get_texts()]
+    assert "not settled (not valid)" in labels and "stalled" in labels
+    assert "not settled (not valid), stalled" in figure.caption
+    table = best_runs_table(data)
+    assert best not in [row[0] for row in table.rows]

@@ -20,6 +20,7 @@ from pipeline.metrics import REGIMES  # a name the metrics own (docs/architectur
 from pipeline.report.analysis import reference_distance, sweep_axes
 from pipeline.report.data import StudyData
 from pipeline.report.labels import format_number, lower_first, point_label, pretty_name, short_value
+from pipeline.report.tables import ranking_frame
 from pipeline.study.objective import rank
 
 #: Distinct failure messages quoted at most.
@@ -249,7 +250,7 @@ def study_findings(data: StudyData) -> Findings:
     """The findings of ``data`` under its objective."""
     summary, ok = data.summary, data.ok
     objective = data.objective
-    ranked = rank(summary, objective)
+    ranked = rank(ranking_frame(data)[0], objective)
     reference: RunPoint | None = None
     anchor: pd.Series | None = None
     if len(ok) and data.axes:

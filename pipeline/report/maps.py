@@ -39,12 +39,12 @@ from pipeline.report.marks import (
 )
 from pipeline.report.scales import AxisScale, tick_values
 from pipeline.report.style import (
+    DOUBT_COLOUR,
     FAILED_COLOUR,
     LINE_COLOUR,
     METRIC_CMAPS,
     REFERENCE_COLOUR,
     REGIME_COLOURS,
-    REGIME_ORDER,
     UNKNOWN_REGIME_COLOUR,
     ReportFigure,
     new_figure,
@@ -59,8 +59,8 @@ _THIN_OUTLINE = [path_effects.Stroke(linewidth=2.6, foreground="white"), path_ef
 
 
 def regime_order() -> list[str]:
-    """Every regime the metrics name, mildest first (the order of colours and codes)."""
-    return [r for r in REGIME_ORDER if r in REGIMES] + [r for r in REGIMES if r not in REGIME_ORDER]
+    """Every regime the metrics name, in their order (the order of colours and codes)."""
+    return list(REGIMES)
 
 
 def regime_colour(regime: str) -> str:
@@ -154,6 +154,7 @@ class _Drawn:
         self.clipped: str = "neither"
         self.range: tuple[float, float] | None = None
         self.marks: list[tuple[str, float, str]] = []
+        self.doubts: set[int] = set()
 
 
 def _draw_panels(
@@ -346,10 +347,53 @@ def _draw_cells(
                 zorder=2,
             )
         )
+    _hatch_doubtful(ax, ok, x, y, xe, ye, drawn)
     if levels and np.isfinite(z).sum() >= 4 and min(z.shape) >= 2:
         _iso_lines(ax, x.centres, y.centres, z, levels, drawn)
     codes = _cell_table(ok, _metric_values(ok, "regime"), x, y, "max")
     drawn.transitions |= _draw_boundaries(ax, codes, xe, ye)
+
+
+#: Finished runs whose numbers are in doubt, hatched over their cell: (flag column, value
+#: that marks doubt, hatch, legend label), first match wins.
+DOUBTS = (
+    ("bit_bounce", True, "////", "bit bounce (not valid)"),
+    ("settled", False, "....", "not settled (not valid)"),
+    ("stalled", True, "\\\\\\\\", "stalled"),
+)
+
+
+def _doubt_of(row: pd.Series) -> int | None:
+    for k, (column, value, _hatch, _label) in enumerate(DOUBTS):
+        flag = row.get(column)
+        if flag is not None and not pd.isna(flag) and bool(flag) == value:
+            return k
+    return None
+
+
+def _hatch_doubtful(
+    ax: Axes, ok: pd.DataFrame, x: _Axis, y: _Axis, xe: np.ndarray, ye: np.ndarray, drawn: _Drawn
+) -> None:
+    """Hatch the cells holding a run that bounced, did not settle or stalled."""
+    if not any(column in ok.columns for column, *_ in DOUBTS) or ok.empty:
+        return
+    doubts = pd.Series([_doubt_of(row) for _, row in ok.iterrows()], index=ok.index, dtype=float)
+    table = _cell_table(ok, doubts, x, y, "min")
+    for iy, ix in zip(*np.nonzero(np.isfinite(table)), strict=True):
+        k = int(table[iy, ix])
+        drawn.doubts.add(k)
+        ax.add_patch(
+            Rectangle(
+                (xe[ix], ye[iy]),
+                xe[ix + 1] - xe[ix],
+                ye[iy + 1] - ye[iy],
+                fill=False,
+                hatch=DOUBTS[k][2],
+                edgecolor=DOUBT_COLOUR,
+                linewidth=0.0,
+                zorder=3,
+            )  # fmt: skip
+        )
 
 
 def _iso_lines(
@@ -476,6 +520,10 @@ def _legend_handles(drawn: _Drawn, reference: bool) -> list[Any]:
         handles.append(
             Line2D([], [], color=REFERENCE_COLOUR, linestyle=MARK_STYLES[kind], label=label)
         )
+    for k in sorted(drawn.doubts):
+        handles.append(
+            Patch(facecolor="white", edgecolor=DOUBT_COLOUR, hatch=DOUBTS[k][2], label=DOUBTS[k][3])
+        )
     if drawn.failed:
         handles.append(
             Patch(facecolor=FAILED_COLOUR, edgecolor="black", hatch="xx", label="failed run")
@@ -531,6 +579,12 @@ def _caption(
         parts.append("Every finished run on the map has the same regime, so no boundary is drawn.")
     if drawn.marks:
         parts.append(marks_caption(data, drawn.marks, float(x.centres.max())))
+    if drawn.doubts:
+        kinds = ", ".join(DOUBTS[k][3] for k in sorted(drawn.doubts))
+        parts.append(
+            f"Hatched cells hold finished runs whose numbers are in doubt ({kinds}); "
+            "they are drawn but never ranked best."
+        )
     if drawn.failed:
         parts.append("Hatched grey cells or crosses mark failed runs.")
     if ref_xy is not None:

@@ -28,6 +28,7 @@ from pipeline.report.labels import pretty_name
 from pipeline.report.maps import map_figure, map_metrics
 from pipeline.report.style import ReportFigure
 from pipeline.report.sweeps import compared_runs_figure, sweep_figure
+from pipeline.report.tradeoff import has_tradeoff, tradeoff_figure
 
 Maker = Callable[[], ReportFigure]
 
@@ -50,9 +51,21 @@ class FigureSection:
 
 
 def figure_sections(data: StudyData) -> list[FigureSection]:
-    """The maps, sweeps and time-history sections of ``data``'s report, in order."""
+    """The maps, trade-off, stability, sweeps and time-history sections, in order."""
     extra = [s for s in (_linear(data), _bifurcation(data)) if s is not None]
-    return [_maps(data), *extra, _sweeps(data), _histories(data)]
+    return [_maps(data), _tradeoff(data), *extra, _sweeps(data), _histories(data)]
+
+
+def _tradeoff(data: StudyData) -> FigureSection:
+    title = "Trade-off: ROP against severity"
+    if not has_tradeoff(data):
+        intro = "Fewer than three finished runs have both mean ROP and severity: no trade-off."
+        return FigureSection("tradeoff", title, intro, ())
+    intro = (
+        "Every finished run by its stick-slip severity and mean ROP; the Pareto front joins "
+        "the believable runs that no other beats on both."
+    )
+    return FigureSection("tradeoff", title, intro, (lambda: tradeoff_figure(data),))
 
 
 def _linear(data: StudyData) -> FigureSection | None:

@@ -28,20 +28,19 @@ PNG_DPI = 96
 #: Share of a figure page kept below the plots for the caption (PDF only; cropped in the PNG).
 CAPTION_SHARE = 0.13
 
-#: Regimes mildest to worst, and their colours: light to dark, so the order holds in grey
-#: print too. A regime the metrics name but this table lacks is drawn grey, after these.
-REGIME_ORDER = ("smooth", "oscillating", "stick-slip", "bit-bounce", "stalled")
+#: Regime colours in the metrics' order (calm to violent, then stalled and bit bounce):
+#: light to dark, so the order holds in grey print too. A regime this table lacks is grey.
 REGIME_COLOURS = {
     "smooth": "#fde725",
     "oscillating": "#7ad151",
     "stick-slip": "#22a884",
-    "bit-bounce": "#2a788e",
-    "stalled": "#440154",
+    "stalled": "#2a788e",
+    "bit-bounce": "#440154",
 }
 UNKNOWN_REGIME_COLOUR = "#969696"
 FAILED_COLOUR = "#bdbdbd"
-#: Runs that finished but whose numbers do not hold (invalid, stalled, unsettled).
-INVALID_COLOUR = "#e0e0e0"
+#: Hatch over cells of runs that finished but whose numbers are in doubt.
+DOUBT_COLOUR = "#808080"
 #: Lines drawn over colour maps: black with a white halo, visible on every colour.
 LINE_COLOUR = "black"
 

@@ -14,6 +14,7 @@ import pandas as pd
 from pipeline.report.analysis import axis_values
 from pipeline.report.data import StudyData
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, unit_of
+from pipeline.study.objective import rank
 
 ROUNDING_NOTE = "Numbers are rounded to 4 significant figures."
 #: Rows at most in the failed-runs table (the rest are counted).
@@ -84,27 +85,44 @@ def grid_table(data: StudyData) -> Table:
     )
 
 
+def ranking_frame(data: StudyData) -> tuple[pd.DataFrame, str]:
+    """The summary as the objective ranks it, and a note when it had to fill in flags.
+
+    Results stored before runs carried ``valid`` and ``stalled`` count every finished
+    run as valid and not stalled (the note says so) rather than ranking none.
+    """
+    summary = data.summary
+    missing = [c for c in ("valid", "stalled") if c not in summary.columns]
+    if not missing:
+        return summary, ""
+    ok = summary["status"] == "ok"
+    filled = summary.assign(**{c: ok.map(lambda v, c=c: (c == "valid") if v else None)
+                               for c in missing})  # fmt: skip
+    note = (
+        f"These results predate the {' and '.join(missing)} flag(s): every finished run "
+        "counts as valid and not stalled."
+    )
+    return filled, note
+
+
 def best_runs_table(data: StudyData) -> Table:
-    """The finished runs without stick-slip with the highest mean ROP."""
-    ok = data.ok
-    if "regime" in ok.columns:
-        ok = ok[ok["regime"] != "stick-slip"]
-    if "rop_mean_m_h" in ok.columns:
-        ok = ok.sort_values("rop_mean_m_h", ascending=False, kind="stable")
-    best = ok.head(BEST_ROWS)
-    metrics = [
-        m
-        for m in ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "mse_mpa", "regime")
-        if m in best.columns
-    ]
+    """The best runs under the study's objective (valid, not stalled, its constraints)."""
+    objective = data.objective
+    frame, note = ranking_frame(data)
+    ranked = rank(frame, objective)
+    best = ranked.head(BEST_ROWS)
+    shown = ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "mse_mpa", "regime")
+    metrics = [objective.metric, *(m for m in shown if m != objective.metric)]
+    metrics = [m for m in metrics if m in best.columns]
     keys = ["run_id", *data.axes, *metrics]
+    order = "highest" if objective.sense == "maximize" else "lowest"
     caption = (
-        f"Up to {BEST_ROWS} finished runs whose regime is not stick-slip, by mean ROP "
-        f"(highest first); {len(ok)} such runs in all. {ROUNDING_NOTE}"
+        f"Up to {BEST_ROWS} runs that meet the study's objective, {order} "
+        f"{lower_first(pretty_name(objective.metric))} first: {objective.describe()}; "
+        f"{len(ranked)} such runs in all. {note + ' ' if note else ''}{ROUNDING_NOTE}"
     )
-    return _frame_table(
-        "best-runs-table", "Best runs by mean ROP without stick-slip", caption, best, keys
-    )
+    title = f"Best runs by {lower_first(pretty_name(objective.metric))}"
+    return _frame_table("best-runs-table", title, caption, best, keys)
 
 
 def failed_runs_table(data: StudyData) -> Table:
