@@ -345,4 +345,17 @@ def write_paper(
         operating_rpm=base.top_drive.target_rpm,
     )
     written += write_tables(paper_table(results), out_dir)
+    written.append(write_validation(out_dir))
     return results, written
+
+
+def write_validation(out_dir: Path | str) -> Path:
+    """Run the validation cases and write ``out_dir/validation.html`` (see docs/model.md)."""
+    from dataclasses import asdict
+
+    from pipeline.execution.validation import run_validation
+    from pipeline.report.validation import write_validation_page
+
+    found = run_validation()
+    runs = {name: asdict(run) for name, run in found.runs.items()}
+    return write_validation_page(out_dir, runs, found.target_rop_m_h)

@@ -33,9 +33,9 @@ def _table_rows(markdown: str) -> list[list[str]]:
 
 
 def test_every_file_is_written(paper_dir: Path) -> None:
-    """The out dir holds the 8 figures of PAPER_FIGURES (PNG files of > 10 kB each), metrics.md
-    and metrics.json, and no temporary file."""
-    expected = {*PAPER_FIGURES, "metrics.md", "metrics.json"}
+    """The out dir holds the 8 figures of PAPER_FIGURES (PNG files of > 10 kB each), metrics.md,
+    metrics.json and validation.html, and no temporary file."""
+    expected = {*PAPER_FIGURES, "metrics.md", "metrics.json", "validation.html"}
     assert {p.name for p in paper_dir.iterdir()} == expected
     for name in PAPER_FIGURES:
         data = (paper_dir / name).read_bytes()
