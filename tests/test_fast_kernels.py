@@ -666,3 +666,32 @@ def test_warm_builds_every_compiled_method() -> None:
     seconds = cache.warm()
     assert set(seconds) == set(COMPILED)
     assert cache.cache_is_built()
+
+
+def test_missing_cache_is_logged_and_built_once_under_the_lock(
+    monkeypatch: pytest.MonkeyPatch, tmp_path, caplog: pytest.LogCaptureFixture
+) -> None:  # type: ignore[no-untyped-def]
+    """A process that finds no compiled kernels says so in the log, takes the cache folder's
+    lock and builds them; one that finds them built by another process while it waited
+    for the lock builds nothing (so a node's workers compile once between them)."""
+    import logging
+
+    from pipeline.model.fast import cache
+
+    built: list[int] = []
+    states = iter([False, False])  # before the lock, and again under it: build
+    monkeypatch.setattr(cache, "_READY", False)
+    monkeypatch.setattr(cache, "cache_is_built", lambda: next(states))
+    monkeypatch.setattr(cache, "cache_folder", lambda: tmp_path)
+    monkeypatch.setattr(cache, "warm", lambda: built.append(1) or {"fast-rk": 1.0})
+    with caplog.at_level(logging.WARNING, logger="pipeline.model.fast"):
+        cache.ensure_compiled()
+        cache.ensure_compiled()  # once per process
+    assert built == [1]
+    assert "no compiled kernels in the numba cache" in caplog.text
+    assert (tmp_path / cache.LOCK_NAME).exists()
+    states = iter([False, True])  # another process built them while this one waited
+    monkeypatch.setattr(cache, "_READY", False)
+    monkeypatch.setattr(cache, "cache_is_built", lambda: next(states))
+    cache.ensure_compiled()
+    assert built == [1]
