@@ -26,11 +26,11 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.report import resolve_study_dir
     from pipeline.report.compare import write_comparison
-    from pipeline.storage import find_results
 
-    a_dir = find_results(str(args.a), Path(args.results))
-    b_dir = find_results(str(args.b), Path(args.results))
+    a_dir = resolve_study_dir(str(args.a), Path(args.results))
+    b_dir = resolve_study_dir(str(args.b), Path(args.results))
     out = args.out or Path(args.results) / "compare" / f"{b_dir.name}-vs-{a_dir.name}.html"
     out.parent.mkdir(parents=True, exist_ok=True)
     print(f"wrote {write_comparison(a_dir, b_dir, out)}")
