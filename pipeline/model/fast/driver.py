@@ -185,7 +185,7 @@ def simulate_fast(
     deadline = deadline if deadline is not None else Deadline(None)
     ensure_compiled()
     ode, prepared, key = _prepare(params)
-    choice_key = (key, params.rock, params.bit.inertia_kg_m2, params.string, method)
+    choice_key = (key, params.rock, method)  # what stiffness_ratio reads beyond the key
     chosen = _CHOICES.get(choice_key) or _CHOICES.setdefault(
         choice_key, choose_method(ode, method))  # fmt: skip
     info = INTEGRATORS[chosen]
