@@ -6,6 +6,8 @@ STAMP := $(VENV)/.installed
 NAME ?= smoke
 JOBS ?= 2
 SQL ?= SELECT status, count(*) AS runs FROM runs GROUP BY status
+# Passed through the environment, so quotes in it (dotted column names) reach the query intact.
+export SQL
 
 .DEFAULT_GOAL := help
 .PHONY: help venv test test-fast check paper study report query bench clean
@@ -43,8 +45,8 @@ study: $(STAMP)  ## run studies/$(NAME).yaml and build its report
 report: $(STAMP)  ## build results/$(NAME)/report.html and report.pdf
 	$(PY) -m pipeline report $(NAME)
 
-query: $(STAMP)  ## SQL over a study's tables: make query NAME=freq_sweep SQL="..."
-	$(PY) -m pipeline query $(NAME) "$(SQL)"
+query: $(STAMP)  ## SQL over a study's tables: make query NAME=freq_sweep SQL='...'
+	$(PY) -m pipeline query $(NAME) "$$SQL"
 
 bench: $(STAMP)  ## benchmarks -> bench/results/*.json
 	$(PY) -m bench

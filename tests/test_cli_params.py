@@ -36,3 +36,19 @@ def test_table_and_filter(capsys: pytest.CaptureFixture[str]) -> None:
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split()[:3] == ["parameter", "default", "unit"]
     assert lines[1:] and all(line.startswith("top_drive.") for line in lines[1:])
+
+
+def test_a_closed_pipe_ends_quietly(tmp_path: object) -> None:
+    """`pipeline params | head -1`: the writer gets a broken pipe and exits 0 with no traceback."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        f"{sys.executable} -m pipeline params | head -1",
+        shell=True,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.stdout.startswith("parameter")
+    assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr

@@ -41,8 +41,9 @@ def test_shipped_study_loads_with_unique_run_ids(name: str) -> None:
 
 
 def test_every_shipped_study_is_tested() -> None:
-    """The studies folder holds exactly the studies listed here."""
-    assert set(available_studies(STUDIES_DIR)) == set(SHIPPED)
+    """Every study listed here is in the studies folder (a user's own study may sit beside
+    them: it is not ours to test)."""
+    assert set(SHIPPED) <= set(available_studies(STUDIES_DIR))
 
 
 def test_paper_is_the_three_experiments_times_both_rop_laws() -> None:
