@@ -137,9 +137,9 @@ def ensure_compiled() -> None:
     if cache_is_built():
         return
     folder = cache_folder()
-    LOGGER.warning("no compiled kernels in the numba cache at %s: compiling them once for "
-                   "this machine (10–60 s; other processes wait, then load them)",
-                   folder)  # fmt: skip
+    LOGGER.warning("no compiled kernels in the numba cache at %s: building them once for "
+                   "this machine (10–60 s; while another process builds them, this one "
+                   "waits, then loads them)", folder)  # fmt: skip
     try:
         with _node_lock(folder):
             if not cache_is_built():  # another process may have built it while we waited
