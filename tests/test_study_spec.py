@@ -25,6 +25,8 @@ SHIPPED = {
     "controllers": 2 * 15 * 17 * 4,
     "bistability": 2 * 3 * (29 + 28),
     "stability_map": 2 * 99 * 97,
+    "optimize_excitation": 0,  # an optimization plans its evaluations as it goes
+    "sensitivity": 2560,  # the Saltelli design's rows
 }
 
 
