@@ -1,4 +1,4 @@
-"""Bit–rock law (spec §6): regularized torque on bit and the two rate-of-penetration laws."""
+"""Bit–rock law (model.md §6): regularized torque on bit and the two rate-of-penetration laws."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""State-space form (spec §4–7): layout, analytic Jacobian, damping ratios, time convergence."""
+"""State-space form (model.md §4–7): layout, analytic Jacobian, damping ratios, time convergence."""
 
 from __future__ import annotations
 

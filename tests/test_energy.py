@@ -1,4 +1,4 @@
-"""Energy (spec §9): conserved without damping, friction and control; otherwise a power balance."""
+"""Energy (model.md §9): conserved without damping, friction, control; else a power balance."""
 
 from __future__ import annotations
 

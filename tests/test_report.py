@@ -677,7 +677,7 @@ def test_report_of_a_real_study_run(tmp_path: Path) -> None:
     assert str(data.manifest["git_commit"])[:12] in html
 
 
-#: The reference study's operating point (spec §8), written out independently of the code.
+#: The reference study's operating point (docs/model.md §8), written out independently of the code.
 OPERATING_POINT = {
     "rock.wob_kn": 120.0,
     "top_drive.target_rpm": 100.0,

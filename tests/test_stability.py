@@ -1,4 +1,4 @@
-"""Linear stability of steady drilling (spec §11) against independent computations.
+"""Linear stability of steady drilling (docs/model.md §11) against independent computations.
 
 The eigenvalues of :mod:`pipeline.model.stability` are checked against the
 finite-difference Jacobian of the full nonlinear right-hand side at the steady

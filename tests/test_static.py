@@ -1,4 +1,4 @@
-"""Static configuration (spec §5) against the closed-form hanging bar with a bit reaction."""
+"""Static configuration (model.md §5) against the closed-form hanging bar with a bit reaction."""
 
 from __future__ import annotations
 

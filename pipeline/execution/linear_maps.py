@@ -1,4 +1,4 @@
-"""The linear stability boundary over a study's maps, for the report to draw (spec §11).
+"""The linear stability boundary over a study's maps, for the report to draw (docs/model.md §11).
 
 For every map of a study whose two axes enter the linear analysis cheaply (WOB,
 target speed, ε, the bit-rock coefficients, or the PI gains), and for every

@@ -1,4 +1,4 @@
-"""The reference study's three experiments under both ROP laws (spec §8), run in-process.
+"""The reference study's three experiments under both ROP laws (docs/model.md §8), run in-process.
 
 The experiment definitions live in ``studies/paper.yaml`` only: this module loads
 that study, names each run after its experiment from the run's overrides and runs it
@@ -92,7 +92,7 @@ class PaperResults:
 
 
 def experiment_of(params: ModelParams, where: str = "paper study") -> int:
-    """Which of spec §8's experiments ``params`` is: 1 (``A_ex = 0``, ``k_d = 0``), 2 or 3.
+    """Which of docs/model.md §8's experiments ``params`` is: 1 (``A_ex = 0``, ``k_d = 0``), 2 or 3.
 
     Raises
     ------
@@ -118,7 +118,7 @@ def bit_torque_curves(
     speed_rad_s: float = CURVE_SPEED_RAD_S,
     n_points: int = 801,
 ) -> tuple[BitTorqueCurve, ...]:
-    """``T_bit(w)`` of spec §6 for ``w`` in ±``speed_rad_s`` at each weight on bit."""
+    """``T_bit(w)`` of docs/model.md §6 for ``w`` in ±``speed_rad_s`` at each weight on bit."""
     w = np.linspace(-speed_rad_s, speed_rad_s, n_points)
     return tuple(
         BitTorqueCurve(float(wob), w, bit_torque(w, wob * 1e3, rock) / 1e3) for wob in wob_kn

@@ -2,7 +2,7 @@
 
 Axial and torsional fields are uncoupled inside the tube, so each is its own
 tridiagonal block on nodes ``0 … N`` (node 0 the top drive, node N the bit).
-The axial block is reduced by locking the bit's axial dof (spec §5), leaving
+The axial block is reduced by locking the bit's axial dof (docs/model.md §5), leaving
 ``N`` axial and ``N + 1`` torsional dofs: ``2(N + 1) − 1`` in all.
 """
 
@@ -121,7 +121,7 @@ def _block(mass: Tridiagonal, stiffness: Tridiagonal, alpha: float, beta: float)
 
 
 def assemble(params: ModelParams) -> StringAssembly:
-    """Assemble both fields for ``params`` and solve the static configuration (spec §4–5)."""
+    """Assemble both fields for ``params`` and solve the static configuration (model.md §4–5)."""
     s = params.string
     n = s.n_elements
     h = s.length_m / n

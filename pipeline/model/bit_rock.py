@@ -1,4 +1,4 @@
-"""Bit–rock interaction: Tucker & Wang's correlation, regularized at zero bit speed (spec §6).
+"""Bit–rock interaction: Tucker & Wang's correlation, regularized at zero bit speed (model.md §6).
 
 The laws are written in plain arithmetic on ``w`` (bit speed [rad/s]) and
 ``wob`` (dynamic weight on bit [N]) so that one definition serves numpy arrays

@@ -1,4 +1,4 @@
-"""Top-drive laws: PI speed control and the axial force (spec §7).
+"""Top-drive laws: PI speed control and the axial force (docs/model.md §7).
 
 Plain arithmetic on numbers or arrays, so the compiled kernel reuses them.
 """

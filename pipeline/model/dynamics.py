@@ -4,7 +4,7 @@ State ``y = [v, φ, v̇, φ̇, p]``: axial displacements around the static
 configuration at nodes ``0 … N−1`` (the bit's axial dof is locked), twist
 angles at nodes ``0 … N``, their rates, and the penetration ``p`` [m].
 The axial block is linear and driven only by the top-drive force; it feeds the
-torsional block through the dynamic WOB (the bit-row reaction force, spec §5).
+torsional block through the dynamic WOB (the bit-row reaction force, docs/model.md §5).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Natural frequencies of the linear drill string: finite elements and the continuous bar (spec §9).
+"""Natural frequencies of the linear string: finite elements and the continuous bar (model.md §9).
 
 The linear model has no friction and no control. Its axial block is the string
 with the top drive free and the bit's axial dof locked; its torsional block is

@@ -1,4 +1,4 @@
-"""Linear stability of steady drilling: the torsional eigenproblem at the steady state (spec §11).
+"""Linear stability of steady drilling: the torsional eigenproblem at steady state (model.md §11).
 
 At constant WOB the model has a steady state in which every node turns at the
 target speed ``Ω_r``, the string is twisted so that the drive torque balances the

@@ -1,4 +1,4 @@
-"""Linear growth rates over two parameters: stability maps without simulating (spec §11).
+"""Linear growth rates over two parameters: stability maps without simulating (docs/model.md §11).
 
 The torsional system depends on WOB, target speed, ε and the bit-rock
 coefficients only through the bit torque's slope ``c``, so over those axes one

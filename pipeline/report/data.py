@@ -22,7 +22,7 @@ from pipeline.study.objective import DEFAULT_OBJECTIVE, Objective
 
 
 def reference_point() -> dict[str, float | int | str]:
-    """The model's default value of every parameter, by dotted name (spec §8's operating point)."""
+    """The model's default of every parameter by dotted name (model.md §8, the operating point)."""
     return {name: spec.default for name, spec in PARAMETERS.items()}
 
 

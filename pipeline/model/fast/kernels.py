@@ -183,7 +183,7 @@ def rhs(t, y, out, par, coef, idx):
 
 @njit(cache=True, error_model="numpy")
 def _wob(par, acc_last, rate_last, disp_last):
-    """Dynamic WOB [N]: the static WOB minus the bit row's reaction (spec §5)."""
+    """Dynamic WOB [N]: the static WOB minus the bit row's reaction (docs/model.md §5)."""
     return par[WOB_STATIC] - (
         par[ROW_MASS] * acc_last + par[ROW_DAMPING] * rate_last + par[ROW_STIFFNESS] * disp_last
     )
