@@ -219,3 +219,25 @@ def test_listing_counts_the_budget(tmp_path: Path) -> None:
     assert state() == (13, "partial 7 of 13")
     _optimize(_study(12), results)
     assert state() == (13, "complete")
+
+
+def test_shipped_optimize_excitation() -> None:
+    """studies/optimize_excitation.yaml: frequency, amplitude and k_d; max mean ROP with
+    severity <= 0.8 among valid, not stalled runs; budget 400 in batches of 8, seed 1;
+    300-s runs; the reference (no excitation) lies outside the frequency bounds."""
+    from pipeline.study import load_study
+
+    spec = load_study("optimize_excitation", studies_dir=Path(__file__).parents[1] / "studies")
+    opt = spec.optimize
+    assert opt is not None
+    assert opt.variables == {
+        "excitation.frequency_rad_s": (0.05, 2.0),
+        "excitation.amplitude_kn": (0.0, 40.0),
+        "top_drive.kd": (0.0, 1e5),
+    }
+    assert opt.goal == "maximize rop_mean_m_h"
+    described = [c.describe() for c in opt.constraints]
+    assert described == ["valid is true", "stalled is false", "stick_slip_severity <= 0.8"]
+    assert (opt.budget, opt.batch, opt.seed) == (400, 8, 1)
+    assert opt.reference.params.simulation.duration_s == 300.0
+    assert not opt.reference_in_bounds

@@ -130,3 +130,19 @@ def test_real_study_gives_a_parameter_without_effect_a_zero_total_index(tmp_path
     speed = dict(zip(results["bit_rpm_mean"].names, results["bit_rpm_mean"].total, strict=True))
     assert rop["rock.wob_kn"] > 0.3 and speed["top_drive.target_rpm"] > 0.3
     assert results["rop_mean_m_h"].ranking()[-1] == "excitation.frequency_rad_s"
+
+
+def test_shipped_sensitivity_study() -> None:
+    """studies/sensitivity.yaml: the eight settings of the issue, mean ROP and severity,
+    N = 256 (2 560 runs), every design row mapped to a run."""
+    from pipeline.study import load_study
+
+    spec = load_study("sensitivity", studies_dir=Path(__file__).parents[1] / "studies")
+    design = spec.sensitivity
+    assert design is not None
+    assert set(design.names) == {
+        "rock.wob_kn", "top_drive.target_rpm", "top_drive.kp", "top_drive.ki", "rock.eps_rad_s",
+        "excitation.frequency_rad_s", "excitation.amplitude_kn", "top_drive.kd",
+    }  # fmt: skip
+    assert design.outputs == ("rop_mean_m_h", "stick_slip_severity")
+    assert design.n == 256 and len(design.row_run_ids) == len(spec.runs) == 2560
