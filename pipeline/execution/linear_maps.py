@@ -31,6 +31,15 @@ from pipeline.study.types import StudySpec
 FINE_POINTS = {"slope": 300, "gains": 80}
 
 
+def _fine(values: Any, n: int) -> tuple[np.ndarray, str]:
+    """``n`` points over the range of a study axis: geometric when the axis spans more than
+    a decade of positive values (a log-spaced axis), else even; and the scale's name."""
+    low, high = float(values.min()), float(values.max())
+    if low > 0.0 and high / low >= 20.0:
+        return np.geomspace(low, high, n), "log"
+    return np.linspace(low, high, n), "linear"
+
+
 def _cheap_pair(x: str, y: str) -> str | None:
     if {x, y} <= set(SLOPE_AXES):
         return "slope"
@@ -103,8 +112,8 @@ def linear_overlay(directory: Path | str) -> dict[str, Any] | None:
         ]
         kind = _cheap_pair(x, y)
         n = FINE_POINTS[str(kind)]
-        xs = np.linspace(float(ok[x].min()), float(ok[x].max()), n)
-        ys = np.linspace(float(ok[y].min()), float(ok[y].max()), n)
+        xs, x_scale = _fine(ok[x], n)
+        ys, y_scale = _fine(ok[y], n)
         for combo in combos:
             fixed = {k: (v.item() if hasattr(v, "item") else v) for k, v in combo.items()}
             overrides = {**spec.base, **fixed}
@@ -113,7 +122,8 @@ def linear_overlay(directory: Path | str) -> dict[str, Any] | None:
                 continue
             grid = growth_map(build_params(overrides), x, xs, y, ys)
             boundaries.append({"x": x, "y": y, "fixed": fixed, "x_values": xs.tolist(),
-                               "y_values": ys.tolist(), "growth": grid.tolist()})  # fmt: skip
+                               "y_values": ys.tolist(), "growth": grid.tolist(),
+                               "x_scale": x_scale, "y_scale": y_scale})  # fmt: skip
     return {"boundaries": boundaries, "cells": cell_growth_rates(summary), "left_out": left_out}
 
 

@@ -108,13 +108,16 @@ def boundary_figure(data: StudyData, entry: dict[str, Any], index: int) -> Repor
                        label=f"{name} ({len(chosen)})", **_STYLE[name])  # fmt: skip
     ax.set_xlabel(axis_label(x))
     ax.set_ylabel(axis_label(y))
+    ax.set_xscale(entry.get("x_scale", "linear"))
+    ax.set_yscale(entry.get("y_scale", "linear"))
     ax.set_xlim(xs[0], xs[-1])
     ax.set_ylim(ys[0], ys[-1])
     fig.legend(loc="outside right upper", title="simulated cells")
     counts = Counter(panel.tolist())
     caption = (
         "Grey: where steady drilling is linearly unstable in the controller mode (growth rate "
-        f"> 0 on a {xs.size} × {ys.size} grid); black line: the boundary. Markers: the "
+        f"> 0 on a {xs.size} × {ys.size} grid, geometric along log axes); black line: the "
+        "boundary. Markers: the "
         "simulated runs of this panel by class: "
         + ", ".join(f"{k} {counts.get(k, 0)}" for k in CLASSES)
         + ". Bistable cells lie on the stable side yet oscillate."
