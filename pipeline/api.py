@@ -259,14 +259,18 @@ def write_study_index(
     return write_index(results_root, entries, studies_dir)
 
 
-def query_study(name: str, sql: str, *, results_root: Path = Path("results")) -> Any:
+def query_study(
+    name: str, sql: str, *, results_root: Path = Path("results"), sandbox: bool = True
+) -> Any:
     """Run ``sql`` (DuckDB) over study ``name``'s views ``runs`` and ``timeseries``.
 
     ``name`` may also be a results directory (resolved as by :func:`build_report`).
     Returns a pandas DataFrame, or None for a statement without rows; raises
-    PipelineError for missing results or bad SQL.
+    PipelineError for missing results or bad SQL. With ``sandbox`` (default) the
+    SQL may only read, and only the study's files (see
+    :func:`pipeline.storage.query_results`).
     """
-    return query_results(find_results(name, results_root), sql)
+    return query_results(find_results(name, results_root), sql, sandbox=sandbox)
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,8 @@ every ``simulation.output_dt_s``.
 
 from __future__ import annotations
 
+import os
+import signal
 import time
 
 import numpy as np
@@ -27,11 +29,19 @@ def _result(status: str, message: str, metrics: dict, series: dict, params: Mode
     return PointResult(simulation, metrics)
 
 
+#: The pid of the process the tests run studies from (a worker's parent).
+STUDY_PID = [os.getpid()]
+
+
 def fake_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
     wob = params.rock.wob_kn
     if wob == 13:
         raise ValueError("unlucky 13")
-    if wob == 3:
+    if wob == 3:  # Ctrl-C: SIGINT reaches the study's process (a worker ignores it)
+        if os.getppid() == STUDY_PID[0]:
+            time.sleep(0.5)  # the runs before this one are committed by then
+            os.kill(os.getppid(), signal.SIGINT)
+            time.sleep(5.0)
         raise KeyboardInterrupt
     failure = ""
     if wob == 99:

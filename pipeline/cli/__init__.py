@@ -3,7 +3,11 @@
 Each sub-command lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` to a callable
 ``(args) -> int`` (the exit status). User errors print ``Error: ...`` on one line
-and exit with status 2; ``--debug`` shows the traceback instead.
+and exit with status 2 (so do file-system errors: a read-only or missing folder, a name
+too long); ``--debug`` shows the traceback instead. Warnings print as one
+``Warning: ...`` line each. An interrupt (Ctrl-C, or SIGTERM from ``timeout``, systemd
+or a batch scheduler) exits with 128 + the signal number after the command has stored
+what it finished.
 """
 
 from __future__ import annotations
@@ -12,8 +16,11 @@ import argparse
 import importlib
 import os
 import pkgutil
+import signal
 import sys
+import warnings
 from collections.abc import Sequence
+from typing import Any
 
 from pipeline.errors import PipelineError
 
@@ -32,9 +39,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _warning_line(message: Any, category: Any, *args: Any, **kwargs: Any) -> None:
+    print(f"Warning: {message}", file=sys.stderr)
+
+
+def _os_error_line(error: OSError) -> str:
+    where = f"{error.filename}: " if error.filename else ""
+    return f"{where}{error.strerror or error}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if not args.debug:
+        warnings.showwarning = _warning_line
     try:
         return int(args.func(args))
     except PipelineError as error:
@@ -42,12 +60,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"Error: {error}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("Interrupted.", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as interrupt:
+        signum = int(getattr(interrupt, "signum", signal.SIGINT))
+        print(f"Interrupted ({signal.Signals(signum).name}).", file=sys.stderr)
+        return 128 + signum
     except BrokenPipeError:
         # The reader went away (`pipeline study x --dry-run | head`): stop quietly, and
         # point stdout at /dev/null so Python's own flush at exit does not complain.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except OSError as error:  # the file system refused: a user's folder, not a bug
+        if args.debug:
+            raise
+        print(f"Error: {_os_error_line(error)}", file=sys.stderr)
+        return 2

@@ -25,7 +25,13 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise ParameterError(f"--set expects NAME=VALUE, got {item!r}")
-        overrides[name.strip()] = value.strip()
+        key = name.strip()
+        if key in overrides:
+            raise ParameterError(
+                f"--set {key} is given twice ({overrides[key]!r} and {value.strip()!r}); "
+                "give each parameter once"
+            )
+        overrides[key] = value.strip()
     return overrides
 
 

@@ -26,6 +26,11 @@ def register(subparsers: Any) -> None:
     parser.add_argument("name", help="study name (results/NAME/) or a results directory")
     parser.add_argument("sql", metavar="SQL", help='the query, e.g. "SELECT count(*) FROM runs"')
     parser.add_argument("--csv", action="store_true", help="print CSV instead of a table")
+    parser.add_argument(
+        "--unsafe-sql", action="store_true",
+        help="lift the sandbox: let the SQL write files, read files outside the study, "
+        "attach databases and install extensions (default: read the study's views only)",
+    )  # fmt: skip
     add_results_option(parser)
     parser.set_defaults(func=run)
 
@@ -33,7 +38,7 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.api import query_study
 
-    frame = query_study(args.name, args.sql, results_root=args.results)
+    frame = query_study(args.name, args.sql, results_root=args.results, sandbox=not args.unsafe_sql)
     if frame is None:
         return 0
     if args.csv:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,10 @@ def register(subparsers: Any) -> None:
     )  # fmt: skip
     parser.add_argument("--force", action="store_true", help="recompute runs already stored")
     parser.add_argument(
+        "--retry-failed", action="store_true",
+        help="recompute the stored failed runs (the ok ones stay)",
+    )  # fmt: skip
+    parser.add_argument(
         "--dry-run", action="store_true", help="print the runs and what is done; run nothing"
     )
     parser.add_argument("--fail-fast", action="store_true", help="stop at the first failed run")
@@ -44,6 +49,10 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--max-runs", type=int, default=None, metavar="N",
         help="refuse a study with more runs than this (default: 20000)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--max-run-memory", type=float, default=None, metavar="GIB",
+        help="refuse runs whose outputs would need more memory than this (default: 2)",
     )  # fmt: skip
     add_results_option(parser)
     parser.add_argument(
@@ -58,17 +67,29 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.errors import PipelineError
     from pipeline.execution.runner import run_study
     from pipeline.study import DEFAULT_MAX_RUNS, load_study
+    from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB
 
     max_runs = DEFAULT_MAX_RUNS if args.max_runs is None else args.max_runs
     if max_runs < 1:
         raise PipelineError(f"--max-runs must be an integer >= 1, got {max_runs}")
     if args.run_timeout < 0:
         raise PipelineError(f"--run-timeout must be >= 0 seconds, got {args.run_timeout:g}")
-    spec = load_study(args.study, studies_dir=args.studies, max_runs=max_runs)
+    memory_gib = DEFAULT_RUN_MEMORY_GIB if args.max_run_memory is None else args.max_run_memory
+    if not memory_gib > 0:
+        raise PipelineError(f"--max-run-memory must be a number of GiB > 0, got {memory_gib:g}")
+    spec = load_study(
+        args.study, studies_dir=args.studies, max_runs=max_runs, max_run_memory_gib=memory_gib
+    )
+    extra: dict[str, Any] = {}
+    if args.retry_failed:
+        if spec.optimize is not None:
+            raise PipelineError("--retry-failed does not apply to an optimization study")
+        extra["retry_failed"] = True
+    execute: Any = run_study
     if spec.optimize is not None:
         from pipeline.execution.optimize import best_text
-        from pipeline.execution.optimize import run_optimization as run_study
-    outcome = run_study(
+        from pipeline.execution.optimize import run_optimization as execute
+    outcome = execute(
         spec,
         results_root=args.results,
         jobs=args.jobs,
@@ -79,7 +100,10 @@ def run(args: argparse.Namespace) -> int:
         fail_fast=args.fail_fast,
         run_timeout_s=args.run_timeout or None,
         progress=not args.quiet,
+        **extra,
     )
+    for note in outcome.notes:
+        print(f"Note: {note}", file=sys.stderr)
     if outcome.dry_run:
         return 0
     print(
@@ -89,6 +113,12 @@ def run(args: argparse.Namespace) -> int:
     )
     if spec.optimize is not None:
         print(best_text(spec, outcome.directory))
+    if outcome.set_aside:
+        print(
+            f"  set aside {outcome.set_aside} stored runs that are no longer in the study (its "
+            f"file, the model version or the stored histories changed) to "
+            f"{outcome.set_aside_dir}; delete that folder to prune them"
+        )
     for run_id, error in outcome.failures[:FAILURES_SHOWN]:
         print(f"  failed {run_id}: {error.splitlines()[0] if error else ''}")
     if outcome.failed > len(outcome.failures[:FAILURES_SHOWN]):

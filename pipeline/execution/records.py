@@ -169,6 +169,11 @@ def run_one(
         return _failed(run, message, time.perf_counter() - started)
 
 
+def failed_record(run: RunSpec, message: str) -> RunRecord:
+    """The record of a run that could not even report its own failure (its worker died)."""
+    return _failed(run, message, 0.0)
+
+
 def run_chunk(
     runs: list[RunSpec],
     time_limit_s: float | None,
@@ -176,11 +181,17 @@ def run_chunk(
     keep_timeseries: bool,
     timeseries_dt_s: float,
     stop_on_failure: bool = False,
+    parent_pid: int | None = None,
 ) -> list[RunRecord]:
     """Run several runs in one worker task (amortizes the task overhead of fast runs).
 
-    With ``stop_on_failure`` the chunk ends after its first failed run.
+    With ``stop_on_failure`` the chunk ends after its first failed run. In a worker
+    process, ``parent_pid`` (the study's process) makes the worker exit when it dies.
     """
+    if parent_pid is not None:
+        from pipeline.execution.supervise import exit_with_parent
+
+        exit_with_parent(parent_pid)
     function = simulate
     if function is None:
         try:

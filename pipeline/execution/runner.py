@@ -9,6 +9,7 @@ compacted into ``summary.parquet`` and ``manifest.json`` says what ran.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -25,19 +26,31 @@ from pipeline.execution.backends import (
 )
 from pipeline.execution.progress import Progress
 from pipeline.execution.provenance import environment, utc_now
-from pipeline.execution.records import RunRecord, SimulateFn, run_chunk, run_one
+from pipeline.execution.records import (
+    RunRecord,
+    SimulateFn,
+    failed_record,
+    run_chunk,
+    run_one,
+)
 from pipeline.execution.settling import count_unsettled, unsettled_warning
+from pipeline.execution.supervise import supervised_chunks, terminate_as_interrupt
 from pipeline.storage import (
     completed_run_ids,
+    read_manifest,
     repair,
     retract,
+    run_statuses,
+    set_aside_stale,
     study_dir,
+    study_file_path,
     study_lock,
     write_manifest,
     write_runs,
     write_study_file,
     write_summary,
 )
+from pipeline.study.budget import run_memory_bytes
 from pipeline.study.types import RunSpec, StudySpec
 
 __all__ = ["RunRecord", "StudyOutcome", "run_one", "run_study"]
@@ -61,6 +74,9 @@ class StudyOutcome:
     dry_run: bool = False
     failures: tuple[tuple[str, str], ...] = ()  #: (run_id, error) of this invocation
     unsettled: int = 0  #: stored ok runs whose window did not settle (flagged, not failed)
+    set_aside: int = 0  #: stored runs moved out because they no longer belong to the study
+    set_aside_dir: Path | None = None  #: where they went (``<study>/stale/<UTC time>/``)
+    notes: tuple[str, ...] = ()  #: things the user should know (shared folder, --jobs capped)
 
     @property
     def pending(self) -> int:
@@ -102,9 +118,12 @@ def _dry_run(spec: StudySpec, directory: Path, force: bool, out: TextIO) -> Stud
     return StudyOutcome(spec.name, directory, len(ids), 0, 0, done, 0, 0.0, dry_run=True)
 
 
-def _commit(directory: Path, records: list[RunRecord]) -> None:
+def _commit(directory: Path, records: list[RunRecord], timeseries_dt_s: float) -> None:
+    """Store a finished chunk; ``timeseries_dt_s`` 0 records that histories were not kept."""
     histories = {r.run_id: r.timeseries for r in records if r.timeseries is not None}
-    write_runs(directory, [r.row() for r in records], histories or None)
+    write_runs(
+        directory, [r.row() for r in records], histories or None, timeseries_dt_s=timeseries_dt_s
+    )
 
 
 def _execute(
@@ -123,16 +142,22 @@ def _execute(
 ) -> int:
     """Run ``todo`` and commit each finished chunk; returns how many runs were computed."""
     computed = 0
+
+    def arguments(runs: list[RunSpec]) -> tuple[Any, ...]:
+        keep = spec.timeseries
+        return (runs, run_timeout_s, simulate, keep, spec.timeseries_dt_s, fail_fast, os.getpid())
+
     with execution_context(backend, jobs, scheduler) as workers:
-        size = chunk_size(len(todo), workers)
-        tasks = [
-            (chunk, run_timeout_s, simulate, spec.timeseries, spec.timeseries_dt_s, fail_fast)
-            for chunk in chunks(todo, size)
-        ]
-        results = run_unordered(run_chunk, tasks, workers)
+        parts = chunks(todo, chunk_size(len(todo), workers))
+        if backend == "loky":  # our own supervision: a dead worker costs retries, not the study
+            results = supervised_chunks(
+                parts, workers, run_chunk, arguments, failed_record, ahead=1 if fail_fast else 2
+            )
+        else:  # dask retries a task whose worker died on other workers by itself
+            results = run_unordered(run_chunk, [arguments(part) for part in parts], workers)
         try:
             for records in results:
-                _commit(directory, records)
+                _commit(directory, records, spec.timeseries_dt_s if spec.timeseries else 0.0)
                 computed += len(records)
                 failed = [(r.run_id, r.error) for r in records if not r.ok]
                 failures.extend(failed[: max(0, MAX_FAILURES_KEPT - len(failures))])
@@ -152,6 +177,7 @@ def run_study(
     backend: str = "loky",
     scheduler: str | None = None,
     force: bool = False,
+    retry_failed: bool = False,
     dry_run: bool = False,
     fail_fast: bool = False,
     run_timeout_s: float | None = 600.0,
@@ -174,6 +200,8 @@ def run_study(
         ``LocalCluster`` started and closed for this call).
     force
         Forget the stored results of the study's runs and recompute them.
+    retry_failed
+        Forget the study's stored failed runs only, and recompute them.
     dry_run
         Print the runs, how many are done and the axes to ``out``; run and write nothing.
     fail_fast
@@ -205,11 +233,25 @@ def run_study(
     ids = [run.run_id for run in spec.runs]
     started_utc, started = utc_now(), time.perf_counter()
     failures: list[tuple[str, str]] = []
-    with study_lock(directory):
+    if directory.is_dir() and not os.access(directory, os.W_OK | os.X_OK):
+        return _read_only(spec, directory, force or retry_failed)
+    notes: list[str] = []
+    if backend == "loky":
+        jobs = _fit_jobs(spec, jobs, notes)
+    shared = _shared_folder(spec, directory)
+    if shared:
+        notes.append(shared)
+    with terminate_as_interrupt(), study_lock(directory):
         repair(directory)
         write_study_file(directory, spec.source_text)
+        stale = set_aside_stale(
+            directory, set(ids), spec.timeseries_dt_s if spec.timeseries else None
+        )
         if force:
             retract(directory, ids)
+        elif retry_failed:
+            statuses = run_statuses(directory)
+            retract(directory, [i for i in ids if statuses.get(i, "ok") != "ok"])
         done = completed_run_ids(directory) & set(ids)
         todo = [run for run in spec.runs if run.run_id not in done]
         if spec.sweep is not None:  # chains resume at their first run not stored as ok
@@ -291,4 +333,67 @@ def run_study(
         elapsed_s=time.perf_counter() - started,
         failures=tuple(failures),
         unsettled=unsettled,
+        set_aside=stale.runs,
+        set_aside_dir=stale.directory,
+        notes=tuple(notes),
+    )
+
+
+def _read_only(spec: StudySpec, directory: Path, recompute: bool) -> StudyOutcome:
+    """A study in a folder this process may not write: fine if complete, else an error."""
+    statuses = run_statuses(directory)
+    ids = [run.run_id for run in spec.runs]
+    stored = [statuses[i] for i in ids if i in statuses]
+    if recompute or len(stored) < len(ids):
+        todo = "recompute what was asked" if recompute else f"{len(ids) - len(stored)} runs"
+        raise PipelineError(
+            f"{directory} is not writable, and the study still has {todo} to store; "
+            "give --results a folder you can write"
+        )
+    ok = sum(status == "ok" for status in stored)
+    note = f"{directory} is read-only; the study is complete there, nothing was written"
+    return StudyOutcome(
+        spec.name, directory, len(ids), ok, len(ids) - ok, len(ids), 0, 0.0, notes=(note,)
+    )
+
+
+#: Memory of one idle worker process with the model loaded [bytes] (measured: ~330 MB).
+WORKER_BASE_BYTES = 400 * 1024**2
+
+
+def _fit_jobs(spec: StudySpec, jobs: int, notes: list[str]) -> int:
+    """``jobs`` capped at what the available memory holds; notes when capped or above CPUs."""
+    import psutil
+
+    per_worker = WORKER_BASE_BYTES + max((run_memory_bytes(r.params) for r in spec.runs), default=0)
+    room = max(1, int(psutil.virtual_memory().available // per_worker))
+    cpus = os.cpu_count() or 1
+    if jobs > room:
+        notes.append(
+            f"--jobs {jobs}: the available memory holds {room} workers of about "
+            f"{per_worker / 1024**3:.1f} GiB each; using {room}"
+        )
+        jobs = room
+    if jobs > cpus:
+        notes.append(f"--jobs {jobs} is more than the {cpus} CPUs; the runs will share them")
+    return jobs
+
+
+def _shared_folder(spec: StudySpec, directory: Path) -> str:
+    """A note when the folder last ran a different study file of the same name ("" if not)."""
+    try:
+        previous = read_manifest(directory).get("study_file")
+    except PipelineError:
+        return ""
+    if not previous or spec.path is None:
+        return ""
+    if Path(previous).resolve() == Path(spec.path).resolve():
+        return ""
+    stored = study_file_path(directory)
+    if stored.is_file() and stored.read_text(encoding="utf-8") == spec.source_text:
+        return ""
+    return (
+        f"{directory} last held the study of {previous}, a different file with the same "
+        f"name ({spec.path}); their runs do not mix: those not in {spec.path} are set aside. "
+        "Give one of the two files another `name:`"
     )

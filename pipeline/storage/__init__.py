@@ -21,6 +21,7 @@ from pipeline.storage.parts import (
     run_statuses,
 )
 from pipeline.storage.query import connect, find_results, query_results
+from pipeline.storage.stale import SetAside, set_aside_stale
 from pipeline.storage.summary import PROVENANCE_KEY, read_provenance, read_summary, write_summary
 from pipeline.storage.timeseries import (
     TIMESERIES_COLUMNS,
@@ -35,6 +36,7 @@ __all__ = [
     "TIMESERIES_COLUMNS",
     "CorruptPartWarning",
     "ResultsNotFoundError",
+    "SetAside",
     "atomic_write_bytes",
     "atomic_write_table",
     "atomic_write_text",
@@ -54,6 +56,7 @@ __all__ = [
     "report_paths",
     "retract",
     "run_statuses",
+    "set_aside_stale",
     "study_dir",
     "study_file_path",
     "study_lock",

@@ -8,6 +8,7 @@ one file system); the directory is fsynced so the rename survives a power cut.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import secrets
 from collections.abc import Iterator
@@ -71,22 +72,51 @@ def atomic_write_text(path: Path | str, text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def atomic_write_table(path: Path | str, table: pa.Table) -> None:
-    """Write ``table`` as a Parquet file (zstd) to ``path`` atomically.
+def atomic_write_table(path: Path | str, table: pa.Table) -> str:
+    """Write ``table`` as a Parquet file (zstd, CRC32 per page) to ``path`` atomically.
 
     Float columns are stored byte-stream-split, not dictionary-encoded: dictionaries
-    of nearly unique doubles cost ten times the write time and compress worse.
+    of nearly unique doubles cost ten times the write time and compress worse. Every
+    data page carries a checksum that :func:`read_verified` checks.
+
+    Returns
+    -------
+    str
+        The SHA-256 (hex) of the bytes written, for a record that must vouch for the file.
     """
     floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
     others = [f.name for f in table.schema if not pa.types.is_floating(f.type)]
-    with atomic_open(path) as handle:
-        pq.write_table(
-            table,
-            handle,
-            compression="zstd",
-            use_dictionary=others,
-            use_byte_stream_split=floats or False,
-        )
+    sink = pa.BufferOutputStream()
+    pq.write_table(
+        table,
+        sink,
+        compression="zstd",
+        use_dictionary=others,
+        use_byte_stream_split=floats or False,
+        write_page_checksum=True,
+    )
+    data = sink.getvalue().to_pybytes()
+    atomic_write_bytes(path, data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def read_verified(path: Path | str, columns: list[str] | None = None) -> pa.Table:
+    """Read a whole Parquet file, checking every page's checksum, then keep ``columns``.
+
+    Reading every column (not only the ones asked for) is what finds a damaged page
+    anywhere in the file. Raises ``OSError``, ``pyarrow.ArrowException`` or ``ValueError``.
+    """
+    table = pq.read_table(path, page_checksum_verification=True)
+    return table.select(columns) if columns else table
+
+
+def file_sha256(path: Path | str) -> str:
+    """SHA-256 (hex) of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def remove_temp_files(directory: Path) -> list[Path]:

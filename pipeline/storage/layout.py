@@ -10,6 +10,8 @@
         manifest.json                              provenance and counts of the last invocation
         study.yaml                                 the study file as run
         report.html, report.pdf                    the report (pipeline report)
+        stale/<UTC time>/parts/, timeseries/       runs that no longer belong to the study,
+                                                   set aside (delete the folder to prune)
 
 A part file is the only record that a run finished; a timeseries file counts only
 while the part of the same name exists and only for the run ids listed there.
@@ -29,6 +31,7 @@ STUDY_FILE = "study.yaml"
 REPORT_HTML_FILE = "report.html"
 REPORT_PDF_FILE = "report.pdf"
 LOCK_FILE = ".lock"
+STALE_DIR = "stale"
 
 #: Glob of committed part files (temporary and quarantined files never match it).
 PART_GLOB = "part-*.parquet"

@@ -10,16 +10,20 @@ from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.compute as pc
-import pyarrow.parquet as pq
 
 from pipeline.errors import PipelineError
-from pipeline.storage.atomic import atomic_write_table, remove_temp_files
+from pipeline.storage.atomic import (
+    atomic_write_table,
+    file_sha256,
+    read_verified,
+    remove_temp_files,
+)
+from pipeline.storage.commit import part_meta, with_part_meta
 from pipeline.storage.layout import (
     CORRUPT_SUFFIX,
     LOCK_FILE,
     PART_GLOB,
     part_files,
-    parts_dir,
     timeseries_dir,
 )
 from pipeline.storage.parts import CorruptPartWarning
@@ -69,53 +73,103 @@ def _quarantine(path: Path, why: str) -> None:
         os.replace(path, path.with_name(path.name + CORRUPT_SUFFIX))
 
 
-def _run_ids(path: Path) -> set[str] | None:
+def verified_table(path: Path) -> pa.Table | None:
+    """The whole table of ``path`` with every page checksum checked, or None if damaged."""
     try:
-        return set(pq.read_table(path, columns=["run_id"]).column("run_id").to_pylist())
-    except (OSError, pa.ArrowException, ValueError, KeyError):
+        table = read_verified(path)
+    except (OSError, pa.ArrowException, ValueError):
         return None
+    return table if "run_id" in table.column_names else None
 
 
-def _keep_rows(path: Path, keep: set[str]) -> None:
-    """Rewrite ``path`` with only the rows whose run id is in ``keep`` (delete it if none)."""
-    table = pq.read_table(path)
+def run_ids_of(table: pa.Table) -> set[str]:
+    return set(table.column("run_id").to_pylist())
+
+
+def filter_runs(table: pa.Table, keep: set[str]) -> pa.Table:
     mask = pc.is_in(table.column("run_id"), value_set=pa.array(sorted(keep), type=pa.string()))
-    kept = table.filter(mask)
+    return table.filter(mask)
+
+
+def rewrite_part(path: Path, table: pa.Table, keep: set[str]) -> None:
+    """Rewrite part ``path`` with only the rows of ``keep`` (delete it if none), atomically."""
+    kept = filter_runs(table, keep)
     if kept.num_rows == table.num_rows:
         return
     if kept.num_rows == 0:
         path.unlink()
-    else:
-        atomic_write_table(path, kept)
+        return
+    meta = part_meta(table)
+    if meta is not None:  # the histories file is trimmed to match by repair()
+        meta = {**meta, "timeseries_runs": sorted(set(meta["timeseries_runs"]) & keep)}
+    atomic_write_table(path, with_part_meta(kept, meta))
+
+
+def _check_histories(directory: Path, part: Path, table: pa.Table) -> str:
+    """Why the histories ``part`` vouches for cannot be trusted ("" if they can).
+
+    Trims the timeseries file to the runs the part lists (re-recording its checksum).
+    """
+    path = timeseries_dir(directory) / part.name
+    meta = part_meta(table)
+    expected = set(meta["timeseries_runs"]) if meta else None
+    if not path.is_file():
+        return "its timeseries file is missing" if expected else ""
+    if meta is not None and meta.get("timeseries_sha256"):
+        if file_sha256(path) != meta["timeseries_sha256"]:
+            return "its timeseries file does not match the checksum the part recorded"
+    stored_table = verified_table(path)
+    if stored_table is None:
+        return "its timeseries file is unreadable"
+    stored = run_ids_of(stored_table)
+    listed = run_ids_of(table) if expected is None else expected
+    if expected is not None and not expected <= stored:
+        return f"its timeseries file lacks {len(expected - stored)} of the runs' histories"
+    if not stored <= listed:
+        digest = atomic_write_table(path, filter_runs(stored_table, listed))
+        if meta is not None:
+            atomic_write_table(part, with_part_meta(table, {**meta, "timeseries_sha256": digest}))
+    return ""
 
 
 def repair(directory: Path) -> None:
     """Bring a study directory a killed or broken writer left back to a consistent state.
 
-    Removes temporary files; moves aside (``*.corrupt``) unreadable parts, and
-    unreadable timeseries files together with their parts, so those runs are
-    recomputed; deletes timeseries files without a part and timeseries rows of run
-    ids their part does not list. Call it only while holding :func:`study_lock`.
+    Removes temporary files. Reads every part whole, checking its page checksums, and
+    the timeseries file it vouches for against the SHA-256 it recorded; a damaged or
+    missing file moves aside (``*.corrupt``) with its part, so those runs are
+    recomputed. A run id stored in two parts is kept in the newest only. Deletes
+    timeseries files without a part and timeseries rows of run ids their part does
+    not list. Call it only while holding :func:`study_lock`.
     """
     remove_temp_files(directory)
-    listed: dict[str, set[str]] = {}
+    tables: dict[Path, pa.Table] = {}
     for part in part_files(directory):
-        ids = _run_ids(part)
-        if ids is None:
-            _quarantine(part, "unreadable")
+        table = verified_table(part)
+        if table is None:
+            _quarantine(part, "unreadable or damaged")
         else:
-            listed[part.name] = ids
+            tables[part] = table
+    newer: set[str] = set()
+    for part in sorted(tables, reverse=True):  # newest first: a duplicated run id stays there
+        ids = run_ids_of(tables[part])
+        if ids & newer:
+            rewrite_part(part, tables[part], ids - newer)
+            table = verified_table(part) if part.is_file() else None
+            if table is None:
+                del tables[part]
+                continue
+            tables[part] = table
+        newer |= ids
+    for part, table in tables.items():
+        why = _check_histories(directory, part, table)
+        if why:
+            _quarantine(timeseries_dir(directory) / part.name, why)
+            _quarantine(part, why)
+    names = {p.name for p in part_files(directory)}
     for path in sorted(timeseries_dir(directory).glob(PART_GLOB)):
-        ids = listed.get(path.name)
-        if ids is None:
+        if path.name not in names:
             path.unlink()
-            continue
-        stored = _run_ids(path)
-        if stored is None:
-            _quarantine(path, "unreadable timeseries")
-            _quarantine(parts_dir(directory) / path.name, "its timeseries are unreadable")
-        elif not stored <= ids:
-            _keep_rows(path, ids)
 
 
 def retract(directory: Path, run_ids: Iterable[str]) -> int:
@@ -127,10 +181,12 @@ def retract(directory: Path, run_ids: Iterable[str]) -> int:
     drop = set(run_ids)
     removed = 0
     for part in part_files(directory):
-        ids = _run_ids(part)
-        if ids is None or not ids & drop:
+        table = verified_table(part)
+        if table is None:
             continue
-        removed += len(ids & drop)
-        _keep_rows(part, ids - drop)
+        ids = run_ids_of(table)
+        if ids & drop:
+            removed += len(ids & drop)
+            rewrite_part(part, table, ids - drop)
     repair(directory)
     return removed

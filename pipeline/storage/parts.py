@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 
+from pipeline.storage.atomic import read_verified
 from pipeline.storage.layout import part_files
 
 #: The columns every part starts with, in this order.
@@ -48,7 +48,7 @@ def rows_table(rows: Sequence[Mapping[str, object]]) -> pa.Table:
 
 def _read_table(path: Path, columns: Sequence[str] | None) -> pa.Table | None:
     try:
-        table = pq.read_table(path, columns=list(columns) if columns else None)
+        table = read_verified(path)  # whole, checksums checked: a damaged page anywhere counts
     except (OSError, pa.ArrowException, ValueError) as error:
         warnings.warn(
             f"ignoring unreadable part {path}: {error}; its runs count as not done",
@@ -61,7 +61,7 @@ def _read_table(path: Path, columns: Sequence[str] | None) -> pa.Table | None:
             f"ignoring part {path}: it has no run_id column", CorruptPartWarning, stacklevel=3
         )
         return None
-    return table
+    return table.select(list(columns)) if columns else table
 
 
 def scan_parts(

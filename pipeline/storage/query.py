@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from pipeline.errors import PipelineError
 from pipeline.storage.layout import (
@@ -13,9 +16,10 @@ from pipeline.storage.layout import (
     part_files,
     study_dir,
     summary_path,
+    timeseries_dir,
     timeseries_files,
 )
-from pipeline.storage.parts import read_parts
+from pipeline.storage.parts import CorruptPartWarning, read_parts, scan_parts
 from pipeline.storage.timeseries import TIMESERIES_COLUMNS
 
 
@@ -65,32 +69,71 @@ def _sql_list(paths: list[Path]) -> str:
     return f"[{quoted}]"
 
 
-def connect(directory: Path) -> Any:
+#: Statement kinds a sandboxed query may run: reading only.
+READ_ONLY_STATEMENTS = ("SELECT", "EXPLAIN")
+
+
+def _readable(path: Path) -> bool:
+    """Whether a Parquet file's footer can be read; warns naming it when not."""
+    try:
+        pq.read_metadata(path)
+    except (OSError, pa.ArrowException, ValueError) as error:
+        warnings.warn(f"skipping unreadable file {path}: {error}", CorruptPartWarning, stacklevel=3)
+        return False
+    return True
+
+
+def _sandbox(con: Any, directory: Path) -> None:
+    """Let DuckDB read only inside ``directory``: no other file, no extension, no settings."""
+    con.execute(f"SET allowed_directories = {_sql_list([directory.resolve()])}")
+    con.execute("SET enable_external_access = false")
+    con.execute("SET autoinstall_known_extensions = false")
+    con.execute("SET autoload_known_extensions = false")
+
+
+def connect(directory: Path, *, sandbox: bool = True) -> Any:
     """An in-memory DuckDB connection with the views ``runs`` and ``timeseries``.
 
-    ``runs`` reads ``summary.parquet`` when it is at least as new as every part,
-    else the parts themselves, deduplicated (a study running or interrupted).
-    ``timeseries`` reads the timeseries files whose part exists.
+    ``runs`` reads ``summary.parquet`` when it is readable and at least as new as
+    every part, else the parts themselves, deduplicated (a study running or
+    interrupted). ``timeseries`` reads each stored run's histories from the file of
+    the newest part that lists it (a copied part adds no rows); a file that cannot be
+    read is skipped with a :class:`CorruptPartWarning` naming it. With ``sandbox``
+    DuckDB may read files under ``directory`` only, load no extension and change no
+    setting afterwards.
     """
     import duckdb
 
+    directory = Path(directory)
     con = duckdb.connect(":memory:")
+    if sandbox:
+        _sandbox(con, directory)
     summary = summary_path(directory)
     newest_part = max((p.stat().st_mtime for p in part_files(directory)), default=0.0)
-    if summary.is_file() and summary.stat().st_mtime >= newest_part:
+    if summary.is_file() and summary.stat().st_mtime >= newest_part and _readable(summary):
         con.execute(f"CREATE VIEW runs AS SELECT * FROM read_parquet({_sql_list([summary])})")
     else:
         con.register("_parts", read_parts(directory))
         con.execute("CREATE VIEW runs AS SELECT * FROM _parts")
-    files = timeseries_files(directory)
+    owners: dict[str, str] = {}  # run id -> timeseries file of the newest part listing it
+    for part, table in scan_parts(directory, columns=["run_id"]):
+        for run_id in table.column("run_id").to_pylist():
+            owners[run_id] = str(timeseries_dir(directory) / part.name)
+    files = [p for p in timeseries_files(directory) if _readable(p)]
     if files:
+        con.register(
+            "_owners", pd.DataFrame({"file": list(owners.values()), "run_id": list(owners)})
+        )
         con.execute(
-            "CREATE VIEW timeseries AS SELECT * FROM "
-            f"read_parquet({_sql_list(files)}, union_by_name = true)"
+            "CREATE VIEW timeseries AS SELECT t.* EXCLUDE (filename) FROM "
+            f"read_parquet({_sql_list(files)}, union_by_name = true, filename = true) AS t "
+            "SEMI JOIN _owners AS o ON t.filename = o.file AND t.run_id = o.run_id"
         )
     else:
         columns = ", ".join(f'NULL::DOUBLE AS "{c}"' for c in TIMESERIES_COLUMNS)
         con.execute(f"CREATE VIEW timeseries AS SELECT NULL::VARCHAR AS run_id, {columns} LIMIT 0")
+    if sandbox:
+        con.execute("SET lock_configuration = true")
     return con
 
 
@@ -99,18 +142,39 @@ def _one_line(error: Exception) -> str:
     return " ".join(line for line in lines if line and set(line) != {"^"})
 
 
-def query_results(directory: Path, sql: str) -> pd.DataFrame | None:
+def query_results(directory: Path, sql: str, *, sandbox: bool = True) -> pd.DataFrame | None:
     """Run ``sql`` over the study's views; None for a statement that returns no rows.
+
+    With ``sandbox`` (the default) only reading statements (SELECT, WITH, DESCRIBE,
+    SHOW, SUMMARIZE, EXPLAIN) run, and only files of the study can be read; without
+    it DuckDB may read and write any file the user can, attach databases and
+    install extensions.
 
     Raises
     ------
     PipelineError
-        ``SQL: <DuckDB's message on one line>`` for an invalid query.
+        ``SQL: <DuckDB's message on one line>`` for an invalid query, an empty one or,
+        sandboxed, a statement that would write or reach outside the study.
     """
     import duckdb
 
-    con = connect(directory)
+    if not sql.strip():
+        raise PipelineError(
+            'SQL: the query is empty; give one statement, e.g. "SELECT count(*) FROM runs"'
+        )
+    con = connect(directory, sandbox=sandbox)
     try:
+        statements = con.extract_statements(sql)
+        if not statements:
+            raise PipelineError("SQL: the query holds no statement (only comments?)")
+        if sandbox:
+            for statement in statements:
+                kind = statement.type.name
+                if kind not in READ_ONLY_STATEMENTS:
+                    raise PipelineError(
+                        f"SQL: {kind} statements are not allowed; queries only read the "
+                        "study's views (pass --unsafe-sql to lift the sandbox)"
+                    )
         relation = con.sql(sql)
         return None if relation is None else relation.df()
     except duckdb.Error as error:

@@ -41,6 +41,7 @@ import yaml
 from pipeline.errors import ParameterError, StudySpecError
 from pipeline.model.parameters import GROUPS, ParameterSpec, build_params
 from pipeline.study._problem import SpecProblem, check_keys, mapping
+from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB, over_budget
 from pipeline.study.expand import (
     Point,
     Value,
@@ -73,8 +74,12 @@ OUTPUT_KEYS = ("timeseries", "timeseries_dt_s")
 REPORT_KEYS = ("maps", "objective")
 MAP_KEYS = ("x", "y")
 DEFAULT_MAX_RUNS = 20_000
+#: Longest error message; longer ones (a huge value quoted) are cut with an ellipsis.
+MAX_MESSAGE_CHARS = 500
+#: Values (YAML nodes) a study file may expand to once its aliases are replaced.
+MAX_EXPANDED_NODES = 100_000
 
-_SLUG = re.compile(r"[a-z0-9_-]+")
+_SLUG = re.compile(r"[a-z0-9_][a-z0-9_-]*")  # no leading "-": it would read as an option
 _DOTTED = re.compile(r"[a-z_]+\.[a-z0-9_]+")
 
 
@@ -109,6 +114,7 @@ def load_study(
     *,
     studies_dir: Path = Path("studies"),
     max_runs: int = DEFAULT_MAX_RUNS,
+    max_run_memory_gib: float = DEFAULT_RUN_MEMORY_GIB,
 ) -> StudySpec:
     """Read, validate and expand a study file.
 
@@ -120,6 +126,8 @@ def load_study(
         Where bare names are looked up.
     max_runs
         A study with more runs is refused (the CLI's ``--max-runs``).
+    max_run_memory_gib
+        A run whose outputs would need more memory is refused (``--max-run-memory``).
 
     Raises
     ------
@@ -131,11 +139,15 @@ def load_study(
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise StudySpecError(f"{path}: cannot read the study file: {error}") from None
-    return parse_study(text, path=path, max_runs=max_runs)
+    return parse_study(text, path=path, max_runs=max_runs, max_run_memory_gib=max_run_memory_gib)
 
 
 def parse_study(
-    text: str, *, path: Path | None = None, max_runs: int = DEFAULT_MAX_RUNS
+    text: str,
+    *,
+    path: Path | None = None,
+    max_runs: int = DEFAULT_MAX_RUNS,
+    max_run_memory_gib: float = DEFAULT_RUN_MEMORY_GIB,
 ) -> StudySpec:
     """Validate and expand the YAML ``text`` of a study (``path`` only labels messages)."""
     label = str(path) if path is not None else "<study>"
@@ -152,21 +164,59 @@ def parse_study(
     except yaml.YAMLError as error:
         raise _one_line(f"{label}: invalid YAML: {error}") from None
     try:
-        return _build(data, text, path, max_runs)
+        return _build(data, text, path, max_runs, max_run_memory_gib)
     except SpecProblem as problem:
         raise _one_line(f"{label}: {problem.key}: {problem.detail}") from None
 
 
 def _one_line(message: str) -> StudySpecError:
-    return StudySpecError(" ".join(message.split()))
+    text = " ".join(message.split())
+    if len(text) > MAX_MESSAGE_CHARS:  # a value pasted into a message stays readable
+        text = text[: MAX_MESSAGE_CHARS - 1] + "…"
+    return StudySpecError(text)
+
+
+def _expanded_size(node: yaml.Node, sizes: dict[int, int]) -> int:
+    """Nodes ``node`` stands for once every alias is expanded (memoized: linear time)."""
+    known = sizes.get(id(node))
+    if known is not None:
+        return known
+    sizes[id(node)] = MAX_EXPANDED_NODES + 1  # a node that contains itself expands forever
+    size = 1
+    if isinstance(node, yaml.SequenceNode):
+        size += sum(_expanded_size(child, sizes) for child in node.value)
+    elif isinstance(node, yaml.MappingNode):
+        size += sum(_expanded_size(k, sizes) + _expanded_size(v, sizes) for k, v in node.value)
+    sizes[id(node)] = min(size, MAX_EXPANDED_NODES + 1)
+    return sizes[id(node)]
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses a key repeated in one mapping."""
+    """``yaml.SafeLoader`` that refuses repeated keys, merge keys and alias bombs."""
+
+    def compose_document(self) -> Any:
+        node = super().compose_document()
+        if node is not None and _expanded_size(node, {}) > MAX_EXPANDED_NODES:
+            raise yaml.constructor.ConstructorError(
+                None,
+                None,
+                f"the document expands to more than {MAX_EXPANDED_NODES} values once its "
+                "aliases (*name) are replaced; a study needs far fewer, so write them out",
+                node.start_mark,
+            )
+        return node
 
     def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
         seen: set[object] = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    "merge keys (<<) are not supported in study files: write the keys out "
+                    "(base: applies to every run already)",
+                    key_node.start_mark,
+                )
             key = self.construct_object(key_node, deep=deep)
             try:
                 duplicate = key in seen
@@ -203,7 +253,9 @@ class _Places:
         self.key_of[name] = key
 
 
-def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySpec:
+def _build(
+    data: object, text: str, path: Path | None, max_runs: int, max_run_memory_gib: float
+) -> StudySpec:
     if not isinstance(data, Mapping):
         raise SpecProblem(
             "top level", f"a study is a mapping with the keys {', '.join(TOP_LEVEL_KEYS)}"
@@ -300,7 +352,13 @@ def _build(data: object, text: str, path: Path | None, max_runs: int) -> StudySp
         maps = _maps(data, axes)
     else:
         maps = _maps(data, axes)
-        runs = _runs(base, points, places.key_of, timeseries_dt_s if timeseries else None)
+        runs = _runs(
+            base,
+            points,
+            places.key_of,
+            timeseries_dt_s if timeseries else None,
+            max_run_memory_gib,
+        )
     if sensitivity is not None:
         run_of = {tuple(run.overrides[n] for n in sensitivity.names): run.run_id for run in runs}
         row_ids = tuple(run_of[tuple(p.values())] for p in rows)
@@ -339,7 +397,9 @@ def _name(data: Mapping[object, object]) -> str:
         raise SpecProblem("name", "missing; every study needs a name (a slug [a-z0-9_-]+)")
     name = data["name"]
     if not isinstance(name, str) or not _SLUG.fullmatch(name):
-        raise SpecProblem("name", f"must be a slug of a-z, 0-9, _ and -, got {name!r}")
+        raise SpecProblem(
+            "name", f"must be a slug of a-z, 0-9, _ and - not starting with -, got {name!r}"
+        )
     return name
 
 
@@ -401,6 +461,7 @@ def _runs(
     points: list[Point],
     key_of: Mapping[str, str],
     timeseries_dt_s: float | None,
+    max_run_memory_gib: float = DEFAULT_RUN_MEMORY_GIB,
 ) -> tuple[RunSpec, ...]:
     runs: list[RunSpec] = []
     index_of: dict[str, int] = {}
@@ -412,6 +473,12 @@ def _runs(
             raise SpecProblem(
                 _blamed_key(str(error), key_of), f"{error} ({_describe(i, len(points), point)})"
             ) from None
+        too_big = over_budget(params, max_run_memory_gib)
+        if too_big:
+            blamed = key_of.get("simulation.duration_s") or key_of.get(
+                "simulation.output_dt_s", "base.simulation.duration_s"
+            )
+            raise SpecProblem(blamed, f"{too_big} ({_describe(i, len(points), point)})")
         if timeseries_dt_s is not None and timeseries_dt_s < params.simulation.output_dt_s:
             raise SpecProblem(
                 "outputs.timeseries_dt_s",

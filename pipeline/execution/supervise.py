@@ -1,0 +1,219 @@
+"""Worker processes that may die: a run that kills its worker becomes a failed row.
+
+When the OOM killer, a crash in compiled code or a signal ends a loky worker, every
+chunk in flight is lost and the executor is rebuilt. The runs of those chunks are
+retried in steps that narrow down the culprit:
+
+1. ``chunk``: the normal tasks, many runs each, up to 2 per worker in flight;
+2. ``single``: after a death, each run of the lost chunks alone in a task, one per
+   worker in flight;
+3. ``alone``: after a death among singles, each of the runs in flight then runs with
+   nothing else in flight. A run that kills its worker there :data:`MAX_DEATHS_ALONE`
+   times is recorded as failed, ``"worker died: ..."``, and the study goes on.
+
+Innocent runs that were in flight beside the culprit are simply recomputed. Each
+worker also asks the kernel to kill it when its parent dies (Linux
+``PR_SET_PDEATHSIG``), so a killed study leaves no worker computing for nobody.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import ctypes
+import os
+import re
+import signal
+import sys
+import threading
+from collections.abc import Callable, Generator, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from pipeline.execution.backends import SINGLE_THREAD_ENV
+from pipeline.study.types import RunSpec
+
+#: Deaths of a worker running one run alone after which that run is a failed row.
+MAX_DEATHS_ALONE = 2
+#: Seconds an idle worker waits for work before it exits (the executor restarts it).
+IDLE_WORKER_TIMEOUT_S = 300
+
+_RANK = {"alone": 0, "single": 1, "chunk": 2}
+_PR_SET_PDEATHSIG = 1
+_guarded_parent: int | None = None
+
+
+def exit_with_parent(parent_pid: int) -> None:
+    """In a worker: be killed by the kernel when the parent process ends (Linux; once).
+
+    Also ignores SIGINT: Ctrl-C reaches the whole process group, and it is the parent
+    that stops the study (storing what finished) and then ends its workers. Does
+    nothing in the parent itself (a run executed in-process); off Linux only SIGINT
+    is ignored. Exits at once if the parent is already gone.
+    """
+    global _guarded_parent
+    if os.getpid() == parent_pid or _guarded_parent == parent_pid:
+        return
+    _guarded_parent = parent_pid
+    if threading.current_thread() is threading.main_thread():  # not in a dask worker thread
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent_pid:  # orphaned before the guard was set
+        os._exit(1)
+
+
+@dataclass
+class _Task:
+    runs: list[RunSpec]
+    mode: str  #: "chunk" | "single" | "alone"
+    deaths_alone: int = 0
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP arrived: the study stops as on Ctrl-C (``signum`` says which)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt() -> Iterator[None]:
+    """Within the block, SIGTERM and SIGHUP raise :class:`Terminated` (once).
+
+    ``timeout``, systemd and batch schedulers stop a job with SIGTERM; handled like
+    Ctrl-C, the study stores what finished, marks itself interrupted and ends its
+    workers. A second signal while that happens is ignored. Only in the main thread.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired: list[int] = []
+
+    def handler(signum: int, frame: object) -> None:
+        if not fired:
+            fired.append(signum)
+            raise Terminated(signum)
+
+    caught = (signal.SIGTERM, signal.SIGHUP)
+    previous = {number: signal.signal(number, handler) for number in caught}
+    try:
+        yield
+    finally:
+        for number, old in previous.items():
+            signal.signal(number, old)
+
+
+def death_reason(error: BaseException) -> str:
+    """A short reason from loky's error: exit codes, and what they usually mean."""
+    text = str(error)
+    codes = re.search(r"exit codes? of the workers? (?:are|is) \{([^}]*)\}", text)
+    if not codes:
+        return f"worker died: {type(error).__name__}"
+    detail = codes.group(1)
+    if "SIGKILL" in detail:
+        detail += ": killed, often by the out-of-memory killer"
+    elif "SIGSEGV" in detail or "SIGBUS" in detail:
+        detail += ": crashed"
+    return f"worker died (exit {detail})"
+
+
+def _is_death(error: BaseException) -> bool:
+    from joblib.externals.loky.process_executor import BrokenProcessPool, TerminatedWorkerError
+
+    return isinstance(error, TerminatedWorkerError | BrokenProcessPool)
+
+
+def _executor(workers: int) -> Any:
+    from joblib.externals.loky import get_reusable_executor
+
+    return get_reusable_executor(
+        max_workers=workers, timeout=IDLE_WORKER_TIMEOUT_S, env=SINGLE_THREAD_ENV
+    )
+
+
+def supervised_chunks(
+    chunks: Sequence[list[RunSpec]],
+    workers: int,
+    function: Callable[..., list[Any]],
+    arguments: Callable[[list[RunSpec]], tuple[Any, ...]],
+    failed: Callable[[RunSpec, str], Any],
+    *,
+    ahead: int = 2,
+) -> Generator[list[Any], None, None]:
+    """Run ``function(*arguments(chunk))`` for every chunk in loky workers; yield as they end.
+
+    Parameters
+    ----------
+    chunks
+        The runs, cut into tasks.
+    workers
+        Worker processes (at least 1: even one run goes to a worker, never in-process).
+    function, arguments
+        The task and how its arguments are made from a list of runs.
+    failed
+        ``failed(run, reason)`` makes the record of a run that killed its worker.
+    ahead
+        Normal tasks in flight per worker (1 keeps results in study order on one worker,
+        which fail-fast needs).
+
+    Yields
+    ------
+    list
+        The records of one finished task (or of one run that killed its worker).
+    """
+    queue = [_Task(list(chunk), "chunk") for chunk in chunks if chunk]
+    in_flight: dict[cf.Future[Any], _Task] = {}  # in submission order
+    executor = _executor(workers)
+    try:
+        while queue or in_flight:
+            queue.sort(key=lambda task: _RANK[task.mode])  # stable: order kept within a mode
+            while queue and _may_start(queue[0], in_flight, workers, ahead):
+                task = queue.pop(0)
+                in_flight[executor.submit(function, *arguments(task.runs))] = task
+            done, _ = cf.wait(list(in_flight), return_when=cf.FIRST_COMPLETED)
+            lost: list[_Task] = []
+            reason = ""
+            for future in [f for f in in_flight if f in done]:
+                task = in_flight.pop(future)
+                error = future.exception()
+                if error is None:
+                    yield future.result()
+                elif _is_death(error):
+                    lost.append(task)
+                    reason = death_reason(error)
+                else:
+                    raise error
+            if lost:  # the executor is broken: every task still in flight is lost too
+                lost += list(in_flight.values())
+                in_flight.clear()
+                executor = _executor(workers)
+                for task in lost:
+                    if task.mode == "chunk":
+                        queue += [_Task([run], "single") for run in task.runs]
+                    elif task.mode == "single":
+                        queue.append(_Task(task.runs, "alone"))
+                    else:
+                        task.deaths_alone += 1
+                        if task.deaths_alone >= MAX_DEATHS_ALONE:
+                            note = f"{reason}; it did {task.deaths_alone} times running alone"
+                            yield [failed(run, note) for run in task.runs]
+                        else:
+                            queue.append(task)
+    except BaseException:  # interrupt, fail-fast's early close, an error: end the workers
+        with contextlib.suppress(Exception):
+            executor.shutdown(wait=True, kill_workers=True)
+        raise
+
+
+def _may_start(
+    task: _Task, in_flight: dict[cf.Future[Any], _Task], workers: int, ahead: int
+) -> bool:
+    """A task starts when all in flight share its mode and there is room for it."""
+    if any(other.mode != task.mode for other in in_flight.values()):
+        return False
+    room = {"alone": 1, "single": workers, "chunk": ahead * workers}[task.mode]
+    return len(in_flight) < room
