@@ -128,11 +128,11 @@ def _is_death(error: BaseException) -> bool:
 
 
 def _executor(workers: int) -> Any:
-    from joblib.externals.loky import get_reusable_executor
+    # joblib's own flavour of loky's reusable executor: the process-wide singleton that
+    # joblib.Parallel (optimization, sweeps) reuses too, so both must be of its kind.
+    from joblib.executor import get_memmapping_executor
 
-    return get_reusable_executor(
-        max_workers=workers, timeout=IDLE_WORKER_TIMEOUT_S, env=SINGLE_THREAD_ENV
-    )
+    return get_memmapping_executor(workers, timeout=IDLE_WORKER_TIMEOUT_S, env=SINGLE_THREAD_ENV)
 
 
 def supervised_chunks(
@@ -203,7 +203,11 @@ def supervised_chunks(
                             yield [failed(run, note) for run in task.runs]
                         else:
                             queue.append(task)
-    except BaseException:  # interrupt, fail-fast's early close, an error: end the workers
+    except GeneratorExit:  # fail-fast stopped reading: what has not started never starts
+        for future in in_flight:
+            future.cancel()
+        raise
+    except BaseException:  # an interrupt or an error: end the workers now
         with contextlib.suppress(Exception):
             executor.shutdown(wait=True, kill_workers=True)
         raise
