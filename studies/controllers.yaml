@@ -6,8 +6,8 @@ description: >
   (k_p = J √(G ρ), k_i = J_top ω_s²), and the reference PI with the reference
   study's axial excitation (25 kN at 0.286 rad/s, the stick-slip frequency).
 base:
-  simulation.duration_s: 150
-  metrics.window_start_s: 50            # skip the spin-up transient
+  simulation.duration_s: 900            # stick-slip periods reach ~200 s at low speed with eps = 0.5
+  metrics.window_start_s: 270            # 30 % of the run: the start-up transient is left out
   excitation.frequency_rad_s: 0.286     # only felt where the amplitude is not zero
 grid:
   rock.eps_rad_s: [2.0, 0.5]

@@ -3,7 +3,8 @@ description: >
   Element-count convergence of the three reference experiments (linear ROP law):
   how many elements the stick-slip and WOB results need.
 base:
-  simulation.duration_s: 100
+  simulation.duration_s: 200            # the excited runs lock onto the excitation after ~60 s
+  metrics.window_start_s: 60            # 30 % of the run: the start-up transient is left out
   rock.rop_law: linear
 grid:
   string.n_elements: [3, 4, 5, 7, 10, 14, 20, 28, 40, 56, 80, 112, 160, 200]

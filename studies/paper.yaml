@@ -2,11 +2,12 @@ name: paper
 description: >
   The reference study's three experiments (constant WOB; varying WOB at the
   bit-speed oscillation frequency; varying WOB with axial velocity feedback),
-  each with both ROP laws, at the reference operating point (7 elements, 100 s).
+  each with both ROP laws, at the reference operating point (7 elements; 200 s,
+  twice the reference study's 100 s, so that the excited runs settle).
 base:
-  simulation.duration_s: 100
+  simulation.duration_s: 200            # the excited runs lock onto the excitation after ~60 s
   string.n_elements: 7
-  metrics.window_start_s: 30            # metrics over the limit cycle, after the start-up transient
+  metrics.window_start_s: 60            # 30 % of the run: the start-up transient is left out
 grid:
   rock.rop_law: [linear, regularized]
 zip:                                    # experiment 1, 2, 3

@@ -67,12 +67,13 @@ def test_metrics_md_has_six_rows_equal_to_the_json(paper_dir: Path) -> None:
 
 def test_caption_states_the_excitation_frequency(paper_dir: Path) -> None:
     """The caption gives ω_ex = 0.286 rad/s and experiment 1's measured bit-speed period over
-    30–100 s, 21.97 s (2π/21.97 = 0.286); the JSON keeps the period at full precision."""
+    its 60–200 s window, 21.97 s (2π/21.97 = 0.286); the JSON keeps the period at full
+    precision."""
     markdown = (paper_dir / "metrics.md").read_text()
     document = json.loads((paper_dir / "metrics.json").read_text())
     assert "ω_ex = 0.286 rad/s" in markdown and "T₁ = 21.97 s" in markdown
-    assert "30–100 s" in markdown
-    assert document["excitation_rad_s"] == 0.286 and document["window_start_s"] == 30.0
+    assert "60–200 s" in markdown
+    assert document["excitation_rad_s"] == 0.286 and document["window_start_s"] == 60.0
     assert document["exp1_bit_period_s"] == pytest.approx(21.97, abs=0.005)
     assert 2 * math.pi / document["exp1_bit_period_s"] == pytest.approx(0.286, abs=5e-4)
 

@@ -61,10 +61,11 @@ def test_paper_is_the_three_experiments_times_both_rop_laws() -> None:
 
 
 def test_freq_sweep_settings() -> None:
-    """freq_sweep: 150 s runs, window from 50 s, frequencies 0.05..1.5 rad/s, one map."""
+    """freq_sweep: 1000 s runs (all of them settle), window from 300 s, frequencies
+    0.05..1.5 rad/s, one map."""
     spec = load_study("freq_sweep", studies_dir=STUDIES_DIR)
-    assert {r.params.simulation.duration_s for r in spec.runs} == {150.0}
-    assert {r.params.metrics.window_start_s for r in spec.runs} == {50.0}
+    assert {r.params.simulation.duration_s for r in spec.runs} == {1000.0}
+    assert {r.params.metrics.window_start_s for r in spec.runs} == {300.0}
     freqs = spec.axes["excitation.frequency_rad_s"]
     assert freqs[0] == 0.05 and freqs[-1] == 1.5 and len(freqs) == 30
     assert spec.timeseries and spec.timeseries_dt_s == 0.1
