@@ -281,6 +281,16 @@ def test_cli_table_and_bad_parameter(capsys: pytest.CaptureFixture[str]) -> None
     assert "top_drive.controller" in err and "softspeed" in err
 
 
+def test_cli_notes_that_excitation_is_left_out(capsys: pytest.CaptureFixture[str]) -> None:
+    """With axial excitation set, the answer is that of constant WOB, and stderr says so."""
+    assert main(["stability", "--json", "--set", "excitation.amplitude_kn=25"]) == 0
+    captured = capsys.readouterr()
+    assert "excitation is left out" in captured.err
+    assert json.loads(captured.out)["critical_wob_kn"] == pytest.approx(
+        st.analyze(build_params({})).critical_wob_kn
+    )
+
+
 def test_stability_point_is_public() -> None:
     """``pipeline.stability_point`` is the library call behind the CLI."""
     import pipeline

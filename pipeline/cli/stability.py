@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from typing import Any
 
 from pipeline.cli._common import add_set_option, parse_overrides
@@ -30,6 +31,12 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.api import stability_point
 
     result = stability_point(parse_overrides(args.overrides))
+    if result.params.excitation.amplitude_kn != 0.0:
+        print(
+            "Note: the axial excitation is left out; the analysis is about steady drilling at "
+            "constant WOB, which excited runs never reach.",
+            file=sys.stderr,
+        )
     document = result.as_dict()
     if args.json:
         print(json.dumps(document, allow_nan=False))
