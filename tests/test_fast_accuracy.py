@@ -124,3 +124,43 @@ def test_stiff_case_through_rosenbrock() -> None:
     the gate against BDF (sparse Jacobian) at rtol 1e-8 (ROP 16.1585 m/h, bit speed
     9.237…188.84 RPM on both paths; the 30 s window holds no two periods: NaN on both)."""
     _assert_gate(build_params(STIFF), BDF_REFERENCE, expected_method="fast-rosenbrock")
+
+
+#: Bouncing runs under unilateral contact (100 s, window from 30 s): near the first axial
+#: mode, below it at the largest amplitude, above it, and with the axial feedback.
+BOUNCING = {
+    "resonant": {"excitation.amplitude_kn": 40.0, "excitation.frequency_rad_s": 1.7},
+    "below the mode": {"excitation.amplitude_kn": 60.0, "excitation.frequency_rad_s": 1.0},
+    "above the mode": {"excitation.amplitude_kn": 60.0, "excitation.frequency_rad_s": 2.5},
+    "with feedback": {
+        "excitation.amplitude_kn": 60.0,
+        "excitation.frequency_rad_s": 1.7,
+        "top_drive.kd": 1e4,
+    },
+}
+
+
+@pytest.mark.parametrize("method", ["fast", "fast-rosenbrock"])
+@pytest.mark.parametrize("case", sorted(BOUNCING))
+def test_bouncing_runs(case: str, method: str) -> None:
+    """Unilateral contact, the bit bouncing: the fast path (DOPRI5 by default, and RODAS4)
+    passes the gate against DOP853 at rtol 1e-8, with the impact count in the window
+    within 2 % (at least 1: a grazing contact, the WOB barely touching zero, makes a hop of
+    a few ms whose existence hangs on the solver's tolerance), the time off bottom within
+    1e-3 of the window and the largest impact speed within 1 %."""
+    params = build_params(
+        {
+            **BOUNCING[case],
+            "bit.contact": "unilateral",
+            "metrics.window_start_s": 30.0,
+            "simulation.method": method,
+        }
+    )
+    _assert_gate(params, DOP853_REFERENCE)
+    fast = _metrics(params)
+    ref = _metrics(params.with_overrides(DOP853_REFERENCE))
+    count, want_count = float(fast["impact_count"]), float(ref["impact_count"])  # type: ignore[arg-type]
+    assert want_count > 0 and abs(count - want_count) <= max(1.0, 0.02 * want_count)
+    assert abs(fast["off_bottom_fraction"] - ref["off_bottom_fraction"]) <= 1e-3  # type: ignore[operator]
+    speed, want = float(fast["impact_speed_max_m_s"]), float(ref["impact_speed_max_m_s"])  # type: ignore[arg-type]
+    assert abs(speed - want) <= 1e-2 * want, (speed, want)

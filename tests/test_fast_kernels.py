@@ -157,6 +157,7 @@ def _integrate(
             atol,
             chunk,
             counters,
+            np.empty((lo.MAX_EVENTS, lo.N_EVENT_COLUMNS)),
             *extra,
         )
         if status != lo.STATUS_RUNNING:
@@ -546,6 +547,7 @@ def test_nan_state_stops_with_a_failure_status(linear: LinearProblem, method: st
         1e-8,
         200,
         counters,
+        np.empty((lo.MAX_EVENTS, lo.N_EVENT_COLUMNS)),
         *extra,
     )
     assert status == lo.STATUS_NONFINITE
@@ -571,6 +573,7 @@ def test_registry_and_layout() -> None:
         lo.OUT_HOOK,
         lo.OUT_ROP,
         lo.OUT_PENETRATION,
+        lo.OUT_BIT_LIFT,
     ]
     assert rows == list(range(len(TIMESERIES_NAMES))) == list(range(lo.N_OUTPUTS))
     ode = DrillStringODE(build_params({"string.n_elements": 5}))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from pipeline.metrics import contact as _c
 from pipeline.metrics import definitions as _d
 from pipeline.metrics import validity as _v
 from pipeline.metrics.names import BOOL_METRICS, METRIC_NAMES, TEXT_METRICS
@@ -47,6 +48,10 @@ METRICS: dict[str, Callable[[Window], MetricValue]] = {
     "rock_drives_bit": _d.rock_drives_bit,
     "bit_bounce": _v.bit_bounce,
     "wob_negative_fraction": _v.wob_negative_fraction,
+    "off_bottom_fraction": _c.off_bottom_fraction,
+    "bit_lift_max_mm": _c.bit_lift_max_mm,
+    "impact_count": _c.impact_count,
+    "impact_speed_max_m_s": _c.impact_speed_max_m_s,
     "backward_rotation_fraction": _v.backward_rotation_fraction,
     "bit_speed_ratio": _v.bit_speed_ratio,
     "stalled": _v.stalled,

@@ -5,7 +5,8 @@ A finished run can still be outside what its numbers claim:
 - *bit bounce*: the WOB reaches zero. The locked-bit model (the default
   ``bit.contact``) keeps the bit on the rock with any force, pulling included,
   so such a run has left the model's domain; its ROP and torques are not a
-  drilling answer;
+  drilling answer. Under ``unilateral`` contact the bit really leaves the rock:
+  the flag says it did, and the run stays valid;
 - *stalled*: the bit averages less than ``metrics.stall_ratio`` of the target
   speed. Severity is measured against the run's own mean, so a nearly stopped
   bit with a small swing reads as mild; the run is flagged instead;
@@ -22,6 +23,7 @@ import math
 
 import numpy as np
 
+from pipeline.metrics import contact as _c
 from pipeline.metrics import definitions as _d
 from pipeline.metrics.cycles import settle_drift as _settle_drift
 from pipeline.metrics.window import Window
@@ -45,8 +47,9 @@ def _time_fraction_below(w: Window, x: np.ndarray, level: float) -> float:
 
 
 def bit_bounce(w: Window) -> bool:
-    """True if the weight on bit is ≤ 0 at any sample of the window."""
-    return bool(np.any(w.wob_kn <= 0.0))
+    """True if the weight on bit is ≤ 0 at any sample of the window, or (unilateral
+    contact) the bit was off bottom at any time of it."""
+    return bool(np.any(w.wob_kn <= 0.0)) or (not _bit_locked(w) and _c.left_the_rock(w))
 
 
 def wob_negative_fraction(w: Window) -> float:
@@ -105,8 +108,7 @@ def settled(w: Window) -> bool:
 
 
 def _bit_locked(w: Window) -> bool:
-    # bit.contact (locked | unilateral) may not exist in this model version: then locked.
-    return getattr(w.params.bit, "contact", "locked") == "locked"
+    return w.params.bit.contact == "locked"
 
 
 def valid(w: Window) -> bool:
@@ -118,7 +120,9 @@ def valid(w: Window) -> bool:
 def regime(w: Window) -> str | None:
     """The run's drilling regime (:data:`~pipeline.metrics.names.REGIMES`): the first that applies.
 
-    ``"bit-bounce"`` if the WOB reaches 0 (:func:`bit_bounce`);
+    ``"bit-bounce"`` if the WOB reaches 0 (:func:`bit_bounce`) with a locked bit, or a
+    unilateral bit is off bottom for more than
+    :data:`~pipeline.metrics.contact.BOUNCE_REGIME_SHARE` of the window;
     ``"stalled"`` if the bit turns slower than ``metrics.stall_ratio`` of the target
     (:func:`stalled`); ``"stick-slip"`` if the bit ever
     sticks (``stick_time_fraction > 0``); ``"oscillating"`` if
@@ -127,7 +131,9 @@ def regime(w: Window) -> str | None:
     """
     if w.n_samples == 0:
         return None
-    if bit_bounce(w):
+    if _bit_locked(w) and bit_bounce(w):
+        return "bit-bounce"
+    if not _bit_locked(w) and _c.off_bottom_fraction(w) > _c.BOUNCE_REGIME_SHARE:
         return "bit-bounce"
     if stalled(w):
         return "stalled"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -10,7 +10,7 @@ import numpy as np
 from pipeline.metrics.oscillation import visible_period_s
 from pipeline.metrics.transient import transient_end_s
 from pipeline.model.parameters import ModelParams
-from pipeline.model.result import TIMESERIES_NAMES, SimulationResult
+from pipeline.model.result import TIMESERIES_NAMES, SimulationResult, no_contact_events
 
 #: A sample belongs to the window when ``t >= window_start_s - _START_TOL * output_dt_s``,
 #: so a start that falls on a sample time keeps that sample despite rounding in ``t_s``.
@@ -40,6 +40,10 @@ class Window:
     hook_kn: np.ndarray
     rop_m_h: np.ndarray
     penetration_m: np.ndarray
+    bit_lift_mm: np.ndarray
+    #: all the run's contact events, the window's and those before it, which give the
+    #: phase at its start (``result.CONTACT_EVENT_COLUMNS``)
+    contact_events: np.ndarray = field(default_factory=no_contact_events)
 
     @classmethod
     def from_result(cls, result: SimulationResult) -> Window:
@@ -51,7 +55,9 @@ class Window:
             If a history of :data:`TIMESERIES_NAMES` is missing, not 1-D, or of
             another length than ``t_s`` (a broken result, not a user error).
         """
-        series = result.timeseries
+        series = dict(result.timeseries)
+        if "bit_lift_mm" not in series and "t_s" in series:  # histories from before lift-off
+            series["bit_lift_mm"] = np.zeros_like(np.asarray(series["t_s"], dtype=float))
         missing = [name for name in TIMESERIES_NAMES if name not in series]
         if missing:
             raise ValueError(f"simulation result lacks the histories {', '.join(missing)}")
@@ -71,7 +77,8 @@ class Window:
             view = a[first:]
             view.flags.writeable = False  # metrics must not alter the result they read
             views[name] = view
-        return cls(params=result.params, **views)
+        events = np.asarray(result.contact_events, dtype=float)
+        return cls(params=result.params, contact_events=events, **views)
 
     @property
     def n_samples(self) -> int:

@@ -5,6 +5,14 @@ configuration at nodes ``0 … N−1`` (the bit's axial dof is locked), twist
 angles at nodes ``0 … N``, their rates, and the penetration ``p`` [m].
 The axial block is linear and driven only by the top-drive force; it feeds the
 torsional block through the dynamic WOB (the bit-row reaction force, docs/model.md §5).
+
+Under ``bit.contact = "unilateral"`` three entries follow: the bit's axial
+displacement ``u_b`` and velocity (around the hole bottom, so ``u_b < 0`` is
+above it) and the contact phase, 1.0 on bottom and 0.0 in flight. The phase is
+constant between events (its rate is 0); the events that switch it are located
+by the integrators (:mod:`pipeline.model.contact`, docs/model.md §10). On bottom ``u_b = u̇_b = 0``
+and the equations are those of the locked bit; in flight the bit row joins the
+axial block with no rock force, and the bit neither cuts nor feels torque.
 """
 
 from __future__ import annotations
@@ -72,10 +80,11 @@ class StateLayout:
 
     n_axial: int
     n_torsion: int
+    contact: bool = False  #: the bit's axial dof and contact phase follow (unilateral)
 
     @property
     def size(self) -> int:
-        return 2 * (self.n_axial + self.n_torsion) + 1
+        return self.penetration + 1 + (3 if self.contact else 0)
 
     @property
     def axial(self) -> slice:
@@ -97,7 +106,22 @@ class StateLayout:
 
     @property
     def penetration(self) -> int:
-        return self.size - 1
+        return 2 * (self.n_axial + self.n_torsion)
+
+    @property
+    def bit_axial(self) -> int:
+        """Index of the bit's axial displacement (unilateral contact; then its velocity, the
+        phase); -1 for a locked bit."""
+        return self.penetration + 1 if self.contact else -1
+
+    @property
+    def bit_axial_rate(self) -> int:
+        return self.bit_axial + 1 if self.contact else -1
+
+    @property
+    def phase(self) -> int:
+        """Index of the contact phase: 1.0 on bottom, 0.0 in flight."""
+        return self.bit_axial + 2 if self.contact else -1
 
 
 class DrillStringODE:
@@ -107,8 +131,9 @@ class DrillStringODE:
         self.params = params
         self.assembly = assembly if assembly is not None else assemble(params)
         a = self.assembly
-        self.layout = StateLayout(a.n_axial, a.n_torsion)
+        self.layout = StateLayout(a.n_axial, a.n_torsion, params.bit.unilateral)
         self._axial_mass = _MassSolver(a.axial.mass)
+        self._axial_full_mass = _MassSolver(a.axial_full.mass)
         self._torsion_mass = _MassSolver(a.torsion.mass)
         # Bit row of the full axial equations, coupling node N − 1 to the locked bit dof.
         self._bit_row_mass = float(a.axial_full.mass.off[-1])
@@ -124,6 +149,8 @@ class DrillStringODE:
         """Static configuration, no twist, every node turning at ``simulation.initial_rpm``."""
         y0 = np.zeros(self.layout.size)
         y0[self.layout.twist_rate] = self.params.simulation.initial_rad_s
+        if self.layout.contact:
+            y0[self.layout.phase] = 1.0
         return y0
 
     def wob_n(self, y: np.ndarray, axial_acceleration: np.ndarray) -> np.ndarray:
@@ -145,22 +172,63 @@ class DrillStringODE:
         force[0] += axial_top_force(t, vd[0], self.params.top_drive, self.params.excitation)
         return self._axial_mass.solve(force)
 
+    def on_bottom(self, y: np.ndarray) -> bool | np.ndarray:
+        """True where the bit is on the rock (always, for a locked bit)."""
+        if not self.layout.contact:
+            return True if y.ndim == 1 else np.ones(y.shape[1], dtype=bool)
+        return y[self.layout.phase] >= 0.5
+
+    def flight_acceleration(self, t: np.ndarray | float, y: np.ndarray) -> np.ndarray:
+        """Axial accelerations of nodes ``0 … N`` with the bit off bottom (no rock force):
+        the full axial block, loaded at the bit by the static WOB the rock no longer carries."""
+        lay, blk = self.layout, self.assembly.axial_full
+        u = np.concatenate([y[lay.axial], y[lay.bit_axial : lay.bit_axial + 1]])
+        ud = np.concatenate([y[lay.axial_rate], y[lay.bit_axial_rate : lay.bit_axial_rate + 1]])
+        force = -blk.stiffness.matvec(u) - blk.damping.matvec(ud)
+        force[0] += axial_top_force(t, ud[0], self.params.top_drive, self.params.excitation)
+        force[-1] += self._wob_static_n
+        return self._axial_full_mass.solve(force)
+
+    def contact_force_n(self, t: float, y: np.ndarray) -> float:
+        """The rock's force on the bit [N], compression positive; 0 in flight."""
+        if not bool(self.on_bottom(y)):
+            return 0.0
+        return float(self.wob_n(y, self.axial_acceleration(t, y)))
+
+    def impact_response(self) -> np.ndarray:
+        """``M⁻¹ e_b`` of the full axial mass (nodes ``0 … N``): the velocity change per unit
+        impulse on the bit dof [1/kg]; its last entry is ``e_bᵀ M⁻¹ e_b``."""
+        unit = np.zeros(self.layout.n_axial + 1)
+        unit[-1] = 1.0
+        return np.asarray(self._axial_full_mass.solve(unit))
+
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``ẏ`` at time ``t`` [s]."""
         p, lay, blk = self.params, self.layout, self.assembly.torsion
-        vdd = self.axial_acceleration(t, y)
-        wob = float(self.wob_n(y, vdd))
+        dydt = np.empty_like(y)
+        flying = not bool(self.on_bottom(y))
+        if flying:
+            acc = self.flight_acceleration(t, y)
+            vdd = acc[:-1]
+            wob = 0.0
+        else:
+            vdd = self.axial_acceleration(t, y)
+            wob = float(self.wob_n(y, vdd))
         phi, phid = y[lay.twist], y[lay.twist_rate]
         w = float(phid[-1])
         torque = -blk.stiffness.matvec(phi) - blk.damping.matvec(phid)
         torque[0] += float(drive_torque(t, phi[0], phid[0], p.top_drive, self.gains))
-        torque[-1] -= float(bit_torque(w, wob, p.rock))
-        dydt = np.empty_like(y)
+        if not flying:
+            torque[-1] -= float(bit_torque(w, wob, p.rock))
         dydt[lay.axial] = y[lay.axial_rate]
         dydt[lay.twist] = phid
         dydt[lay.axial_rate] = vdd
         dydt[lay.twist_rate] = self._torsion_mass.solve(torque)
-        dydt[lay.penetration] = float(rate_of_penetration(w, wob, p.rock))
+        dydt[lay.penetration] = 0.0 if flying else float(rate_of_penetration(w, wob, p.rock))
+        if lay.contact:
+            dydt[lay.bit_axial] = y[lay.bit_axial_rate]
+            dydt[lay.bit_axial_rate] = acc[-1] if flying else 0.0
+            dydt[lay.phase] = 0.0
         return dydt
 
     # --------------------------------------------------------------- jacobian
@@ -224,7 +292,13 @@ class DrillStringODE:
         p, lay = self.params, self.layout
         rad_s_to_rpm = 30.0 / np.pi
         vdd = self.axial_acceleration(t_s, states)
-        wob = self.wob_n(states, vdd)
+        on_bottom = self.on_bottom(states)
+        wob = np.where(on_bottom, self.wob_n(states, vdd), 0.0)
+        lift_mm = (
+            np.where(on_bottom, 0.0, np.maximum(-states[lay.bit_axial], 0.0)) * 1e3
+            if lay.contact
+            else np.zeros(np.shape(t_s))
+        )
         top_angle, top_speed = states[lay.twist.start], states[lay.twist_rate.start]
         bit_angle, bit_speed = states[lay.twist.stop - 1], states[lay.twist_rate.stop - 1]
         top_force = axial_top_force(t_s, states[lay.axial_rate.start], p.top_drive, p.excitation)
@@ -236,18 +310,36 @@ class DrillStringODE:
             "bit_angle_rad": bit_angle,
             "torque_top_knm": drive_torque(t_s, top_angle, top_speed, p.top_drive, self.gains)
             / 1e3,
-            "tob_knm": bit_torque(bit_speed, wob, p.rock) / 1e3,
+            "tob_knm": np.where(on_bottom, bit_torque(bit_speed, wob, p.rock), 0.0) / 1e3,
             "wob_kn": wob / 1e3,
             "hook_kn": (self.assembly.static_hook_load_n - top_force) / 1e3,
-            "rop_m_h": rate_of_penetration(bit_speed, wob, p.rock) * 3600.0,
+            "rop_m_h": np.where(on_bottom, rate_of_penetration(bit_speed, wob, p.rock), 0.0)
+            * 3600.0,
             "penetration_m": states[lay.penetration],
+            "bit_lift_mm": lift_mm,
         }
 
     def energy_j(self, y: np.ndarray) -> float:
-        """Kinetic plus strain energy of both blocks around the static configuration [J]."""
+        """Kinetic plus strain energy of both blocks around the static configuration [J].
+
+        Under unilateral contact the bit's axial dof joins the axial block, with the
+        potential ``−WOB u_b`` of the static WOB that the rock carries only on bottom
+        (``u_b = 0`` there): conserved through flights without damping, friction or
+        control, and changed only by impacts.
+        """
         lay, a = self.layout, self.assembly
         v, vd = y[lay.axial], y[lay.axial_rate]
         phi, phid = y[lay.twist], y[lay.twist_rate]
+        if lay.contact:
+            u = np.r_[v, y[lay.bit_axial]]
+            ud = np.r_[vd, y[lay.bit_axial_rate]]
+            full = a.axial_full
+            return 0.5 * float(
+                ud @ full.mass.matvec(ud)
+                + u @ full.stiffness.matvec(u)
+                + phid @ a.torsion.mass.matvec(phid)
+                + phi @ a.torsion.stiffness.matvec(phi)
+            ) - self._wob_static_n * float(y[lay.bit_axial])
         return 0.5 * float(
             vd @ a.axial.mass.matvec(vd)
             + v @ a.axial.stiffness.matvec(v)

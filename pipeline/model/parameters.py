@@ -28,6 +28,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "string.mass_matrix": ("consistent", "lumped"),
     "string.damping_model": ("rayleigh", "stiffness"),
     "top_drive.controller": ("pi", "impedance", "softspeed"),
+    "bit.contact": ("locked", "unilateral"),
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
     "metrics.window": ("fixed", "auto"),
@@ -154,9 +155,26 @@ class BitParams:
     mass_kg: float = 5_000.0
     inertia_kg_m2: float = 394.0
     diameter_m: float = 0.2159  #: hole diameter, for the mechanical specific energy
+    #: bit–rock contact: ``locked`` (the bit's axial dof held, it may pull on the rock)
+    #: or ``unilateral`` (the bit lifts off when the contact force falls to 0)
+    contact: str = "locked"
+    #: coefficient of restitution at touch-down under ``unilateral`` (0: plastic) [-]
+    restitution: float = 0.0
 
     def __post_init__(self) -> None:
         _positive("bit", self, "mass_kg", "inertia_kg_m2", "diameter_m")
+        _choice("bit", self, "contact")
+        _require(
+            math.isfinite(self.restitution) and 0.0 <= self.restitution <= 1.0,
+            "bit.restitution",
+            "a number in [0, 1]",
+            self.restitution,
+        )
+
+    @property
+    def unilateral(self) -> bool:
+        """True when the bit may leave the rock (``contact = "unilateral"``)."""
+        return self.contact == "unilateral"
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,18 @@ TIMESERIES_NAMES = (
     "hook_kn",
     "rop_m_h",
     "penetration_m",
+    "bit_lift_mm",  # the bit's height above the hole bottom (0 on bottom, always for a locked bit)
 )
+
+#: Columns of :attr:`SimulationResult.contact_events`, one row per lift-off or touch-down.
+CONTACT_EVENT_COLUMNS = ("t_s", "kind", "bit_speed_m_s", "impulse_n_s")
+#: ``kind`` of a lift-off and of a touch-down (an impact) in ``contact_events``.
+LIFT_OFF, TOUCH_DOWN = -1.0, 1.0
+
+
+def no_contact_events() -> np.ndarray:
+    """An empty ``contact_events`` table."""
+    return np.empty((0, len(CONTACT_EVENT_COLUMNS)))
 
 
 @dataclass(frozen=True)
@@ -51,6 +62,11 @@ class SimulationResult:
     #: state vector at the last sample (``DrillStringODE`` layout), for runs continued
     #: from where this one ended (sequential sweeps); None for a failed run
     final_state: np.ndarray | None = field(default=None, compare=False, repr=False)
+    #: bit lift-offs and touch-downs under ``bit.contact = unilateral``, one row each
+    #: (:data:`CONTACT_EVENT_COLUMNS`): time [s], kind (:data:`LIFT_OFF` or
+    #: :data:`TOUCH_DOWN`), the bit's downward speed just before [m/s] and the impulse
+    #: on the bit [N s] (upward impulses negative; 0 at a lift-off)
+    contact_events: np.ndarray = field(default_factory=no_contact_events, compare=False, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -97,6 +113,7 @@ def failed_result(
     n_rhs: int = 0,
     n_jac: int = 0,
     wall_time_s: float = 0.0,
+    contact_events: np.ndarray | None = None,
 ) -> SimulationResult:
     """A failed run holding whatever was sampled before the failure."""
     series = partial or {name: np.empty(0) for name in TIMESERIES_NAMES}
@@ -110,4 +127,5 @@ def failed_result(
         n_rhs=n_rhs,
         n_jac=n_jac,
         wall_time_s=wall_time_s,
+        contact_events=no_contact_events() if contact_events is None else contact_events,
     )

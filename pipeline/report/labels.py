@@ -25,6 +25,7 @@ _SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
     ("_rad", "rad"),
     ("_m_h", "m/h"),
     ("_m_s", "m/s"),
+    ("_mm", "mm"),
     ("_n_m", "N·m"),
     ("_kn", "kN"),
     ("_pa", "Pa"),
@@ -53,6 +54,9 @@ _NAME_UNITS: dict[str, str] = {
     "stick_time_fraction": "–",
     "n_steps": "–",
     "n_rhs": "–",
+    "off_bottom_fraction": "–",
+    "impact_count": "–",
+    "bit.restitution": "–",
 }
 
 #: Short human names; anything else is derived from the dotted name.
@@ -91,6 +95,11 @@ _PRETTY: dict[str, str] = {
     "wob_max_kn": "Max WOB",
     "wob_std_kn": "WOB std. dev.",
     "mse_mpa": "Mechanical specific energy",
+    "off_bottom_fraction": "Time off bottom",
+    "bit_lift_max_mm": "Max bit lift",
+    "impact_count": "Bit impacts",
+    "impact_speed_max_m_s": "Max impact speed",
+    "bit.restitution": "Restitution e",
     "regime": "Regime",
     "elapsed_s": "Wall time",
     # time-history columns (pipeline.model.result.TIMESERIES_NAMES)
@@ -104,6 +113,7 @@ _PRETTY: dict[str, str] = {
     "wob_kn": "WOB",
     "hook_kn": "Hook load",
     "rop_m_h": "ROP",
+    "bit_lift_mm": "Bit lift",
 }
 
 

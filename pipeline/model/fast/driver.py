@@ -21,6 +21,7 @@ import numpy as np
 
 from pipeline.model.assembly import Block, StringAssembly, assemble
 from pipeline.model.bit_rock import torque_law_derivatives
+from pipeline.model.contact import lift_off, off_bottom
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.fast import integrators
 from pipeline.model.fast import layout as lo
@@ -34,6 +35,7 @@ from pipeline.model.result import (
     Deadline,
     SimulationResult,
     failed_result,
+    no_contact_events,
     output_times,
 )
 
@@ -195,6 +197,9 @@ def simulate_fast(
     t_out = output_times(params)
     out = np.empty((lo.N_OUTPUTS, t_out.size))
     y = ode.initial_state() if initial_state is None else np.array(initial_state, dtype=float)
+    lay = ode.layout
+    if lay.contact and not off_bottom(y, lay.phase) and ode.contact_force_n(0.0, y) <= 0.0:
+        lift_off(y, lay.bit_axial)  # a start pulled off the rock starts in flight
     f = np.empty_like(y)
     rhs(0.0, y, f, par, coef, idx)
     sample(0.0, y, par, coef, idx, out, 0)
@@ -207,6 +212,8 @@ def simulate_fast(
     state[lo.ERR_OLD] = 1e-4
     counters = np.zeros(lo.N_COUNTERS, dtype=np.int64)
     counters[lo.RHS_EVALS] = 2
+    events = np.empty((lo.MAX_EVENTS, lo.N_EVENT_COLUMNS))
+    logged: list[np.ndarray] = []
     limited = deadline.limit_s is not None
     steps = FIRST_CHUNK_STEPS if limited else UNLIMITED_STEPS
     while True:
@@ -225,13 +232,18 @@ def simulate_fast(
             sim.atol,
             steps,
             counters,
+            events,
             *extra,
         )
+        logged.append(events[: int(state[lo.N_EVENTS])].copy())
+        state[lo.N_EVENTS] = 0.0
+        if status == lo.STATUS_EVENTS_FULL:
+            continue
         if status != lo.STATUS_RUNNING:
             break
         remaining = deadline.remaining_s()
         if remaining < 0.0:
-            return _result(params, chosen, out, state, counters, deadline, deadline.message)
+            return _result(params, chosen, out, state, counters, logged, deadline, deadline.message)
         rate = steps / max(time.perf_counter() - call_started, 1e-6)
         steps = max(1, int(rate * min(CHUNK_S, remaining)))
     if status == lo.STATUS_DIVERGED:
@@ -239,10 +251,12 @@ def simulate_fast(
             f"diverged: a rotary speed exceeded {sim.divergence_rpm:g} RPM at "
             f"t = {state[lo.T]:.3f} s"
         )
-        return _result(params, chosen, out, state, counters, deadline, message)
+        return _result(params, chosen, out, state, counters, logged, deadline, message)
     if status != lo.STATUS_DONE:
-        return _result(params, chosen, out, state, counters, deadline, _STATUS_MESSAGES[status])
-    return _result(params, chosen, out, state, counters, deadline, "", final_state=y.copy())
+        return _result(
+            params, chosen, out, state, counters, logged, deadline, _STATUS_MESSAGES[status]
+        )
+    return _result(params, chosen, out, state, counters, logged, deadline, "", final_state=y.copy())
 
 
 def _result(
@@ -251,6 +265,7 @@ def _result(
     out: np.ndarray,
     state: np.ndarray,
     counters: np.ndarray,
+    logged: list[np.ndarray],
     deadline: Deadline,
     message: str,
     final_state: np.ndarray | None = None,
@@ -266,6 +281,7 @@ def _result(
         "n_rhs": int(counters[lo.RHS_EVALS]),
         "n_jac": int(counters[lo.JAC_EVALS]),
         "wall_time_s": deadline.elapsed_s(),
+        "contact_events": np.concatenate(logged) if logged else no_contact_events(),
     }
     if message:
         return failed_result(params, message, method, series, **work)

@@ -8,6 +8,12 @@ histories are sampled as steps pass the output times, from the step's interpolan
 evaluated on the sampled components only: Hairer's order-4 continuous extension
 for DOPRI5, the cubic Hermite interpolant of both ends for the Rosenbrock methods.
 
+Under unilateral contact every accepted step is searched for a contact event on its
+interpolant (:mod:`pipeline.model.fast.events`); the step is cut at the event, the
+samples up to it taken, the state jumped and the integration restarted from there
+(``f`` re-evaluated, the step-control memory kept but not the Rosenbrock
+predictor's). A kernel whose events buffer is full returns ``STATUS_EVENTS_FULL``.
+
 Failure is detected here, once: a non-finite error estimate rejects the step (so no
 accepted state is ever non-finite), and a step that then falls below round-off ends
 the run as non-finite; a top or bit speed beyond the divergence limit ends it as
@@ -19,20 +25,26 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pipeline.model.fast.events import apply_event, dense_at, locate_event
+from pipeline.model.fast.flight import flying, solve_shifted_flight, time_derivative_flight
 from pipeline.model.fast.kernels import (
     bit_sensitivities,
     rhs,
     sample,
     shifted_factor,
+    shifted_factor_flight,
     solve_shifted,
     time_derivative,
     wob_at,
 )
 from pipeline.model.fast.layout import (
+    BIT_AXIAL,
     DIVERGENCE,
     ERR_OLD,
     H_OLD,
     JAC_EVALS,
+    MAX_EVENTS,
+    N_EVENTS,
     N_SHIFTED,
     N_TORSION,
     NEXT_SAMPLE,
@@ -42,6 +54,7 @@ from pipeline.model.fast.layout import (
     SOLVES,
     STATUS_DIVERGED,
     STATUS_DONE,
+    STATUS_EVENTS_FULL,
     STATUS_NONFINITE,
     STATUS_RUNNING,
     STATUS_STEP_TOO_SMALL,
@@ -133,7 +146,24 @@ def _step_floor(h, t):
 
 
 @njit(cache=True, error_model="numpy")
-def dopri5(state, y, f, t_out, out, sampled, par, coef, idx, rtol, atol, max_steps, counters):
+def _dopri_dense(comps, h, y, y_new, f, k3, k4, k5, k6, k7, r2, r3, r4, r5):
+    """Hairer's continuous-extension coefficients of a DOPRI5 step for components ``comps``."""
+    for q_i in range(comps.size):
+        i = comps[q_i]
+        diff = y_new[i] - y[i]
+        bspl = h * f[i] - diff
+        r2[i] = diff
+        r3[i] = bspl
+        r4[i] = diff - h * k7[i] - bspl
+        r5[i] = h * (
+            _D1 * f[i] + _D3 * k3[i] + _D4 * k4[i] + _D5 * k5[i] + _D6 * k6[i] + _D7 * k7[i]
+        )
+
+
+@njit(cache=True, error_model="numpy")
+def dopri5(
+    state, y, f, t_out, out, sampled, par, coef, idx, rtol, atol, max_steps, counters, events
+):
     """Advance with Dormand–Prince 5(4) and Hairer's PI step control (see the module)."""
     n = y.size
     t, t_end, h = state[T], state[T_END], state[H]
@@ -146,6 +176,8 @@ def dopri5(state, y, f, t_out, out, sampled, par, coef, idx, rtol, atol, max_ste
     y_stage = np.empty(n)
     ys = y.copy()
     r2, r3, r4, r5 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    every = np.arange(n)
+    contact = idx[BIT_AXIAL] >= 0
     exponent = 0.2 - PI_BETA * 0.75
     status = STATUS_RUNNING
     nonfinite = False
@@ -201,33 +233,38 @@ def dopri5(state, y, f, t_out, out, sampled, par, coef, idx, rtol, atol, max_ste
             )
             h_new = h / factor
             err_old = max(err, 1e-4)
-            if i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new:
+            due = i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new
+            if due or contact:
                 # Continuous-extension coefficients once per step, then each sample is cheap.
-                for q_i in range(sampled.size):
-                    i = sampled[q_i]
-                    diff = y_new[i] - y[i]
-                    bspl = h * f[i] - diff
-                    r2[i] = diff
-                    r3[i] = bspl
-                    r4[i] = diff - h * k7[i] - bspl
-                    r5[i] = h * (
-                        _D1 * f[i]
-                        + _D3 * k3[i]
-                        + _D4 * k4[i]
-                        + _D5 * k5[i]
-                        + _D6 * k6[i]
-                        + _D7 * k7[i]
-                    )
-                while i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new:
-                    theta = (t_out[i_out] - t) / h
-                    theta1 = 1.0 - theta
-                    for q_i in range(sampled.size):
-                        i = sampled[q_i]
-                        ys[i] = y[i] + theta * (
-                            r2[i] + theta1 * (r3[i] + theta * (r4[i] + theta1 * r5[i]))
-                        )
-                    sample(t_out[i_out], ys, par, coef, idx, out, i_out)
-                    i_out += 1
+                _dopri_dense(sampled, h, y, y_new, f, k3, k4, k5, k6, k7, r2, r3, r4, r5)
+            theta_event = -1.0
+            if contact:
+                theta_event = locate_event(
+                    t, h, y, y_new, r2, r3, r4, r5, sampled, ys, par, coef, idx
+                )
+            t_reach = t_new if theta_event < 0.0 else t + theta_event * h
+            while i_out < t_out.size and t_out[i_out] <= t_reach + 1e-12 * t_reach:
+                dense_at((t_out[i_out] - t) / h, y, r2, r3, r4, r5, sampled, ys)
+                sample(t_out[i_out], ys, par, coef, idx, out, i_out)
+                i_out += 1
+            if theta_event >= 0.0:
+                if theta_event < 1.0:
+                    _dopri_dense(every, h, y, y_new, f, k3, k4, k5, k6, k7, r2, r3, r4, r5)
+                    dense_at(theta_event, y, r2, r3, r4, r5, every, y_stage)
+                    y[:] = y_stage
+                else:
+                    y[:] = y_new
+                t = t_reach
+                apply_event(t, y, par, coef, idx, events, state)
+                rhs(t, y, f, par, coef, idx)
+                counters[RHS_EVALS] += 1
+                counters[STEPS] += 1
+                rejected = False
+                h = min(h, h_new)
+                if state[N_EVENTS] > MAX_EVENTS - 3:
+                    status = STATUS_EVENTS_FULL
+                    break
+                continue
             for i in range(n):
                 y[i] = y_new[i]
                 f[i] = k7[i]
@@ -254,6 +291,19 @@ def dopri5(state, y, f, t_out, out, sampled, par, coef, idx, rtol, atol, max_ste
 
 
 @njit(cache=True, error_model="numpy")
+def _hermite(comps, h, y, y_new, f, f_new, r2, r3, r4):
+    """The cubic Hermite interpolant of a step in the form of :func:`events.dense_at`
+    (with ``r5 = 0``): ``r2 = Δy``, ``r3 = h f₀ − Δy``, ``r4 = Δy − r3 − h f₁``."""
+    for q_i in range(comps.size):
+        i = comps[q_i]
+        diff = y_new[i] - y[i]
+        bspl = h * f[i] - diff
+        r2[i] = diff
+        r3[i] = bspl
+        r4[i] = diff - h * f_new[i] - bspl
+
+
+@njit(cache=True, error_model="numpy")
 def rosenbrock(
     state,
     y,
@@ -268,6 +318,7 @@ def rosenbrock(
     atol,
     max_steps,
     counters,
+    events,
     tab_a,
     tab_c,
     tab_alpha,
@@ -301,6 +352,9 @@ def rosenbrock(
     ys = y.copy()
     fac = np.empty((idx[N_TORSION], N_SHIFTED))
     sens = np.empty(4)
+    r2, r3, r4, r5 = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
+    every = np.arange(n)
+    contact = idx[BIT_AXIAL] >= 0
     wob = wob_at(t, y, par, coef, idx)
     status = STATUS_RUNNING
     nonfinite = False
@@ -314,9 +368,14 @@ def rosenbrock(
         t_w, t_f, r_w, r_f = bit_sensitivities(y, wob, par, idx)
         sens[0], sens[1], sens[2], sens[3] = t_w, t_f, r_w, r_f
         counters[JAC_EVALS] += 1
-        time_derivative(t, sens, par, coef, idx, f_t)
+        in_flight = flying(y, idx)  # the phase is constant over a step
         s = h * gamma
-        shifted_factor(s, t_w, par, coef, idx, fac)
+        if in_flight:
+            time_derivative_flight(t, par, coef, idx, f_t)
+            shifted_factor_flight(s, par, coef, idx, fac)
+        else:
+            time_derivative(t, sens, par, coef, idx, f_t)
+            shifted_factor(s, t_w, par, coef, idx, fac)
         for st in range(stages):
             if st == 0:
                 for i in range(n):
@@ -340,7 +399,10 @@ def rosenbrock(
                             b[i] += c * u[j, i]
                 for i in range(n):
                     b[i] *= s
-            solve_shifted(b, u[st], s, sens, par, coef, idx, fac)
+            if in_flight:
+                solve_shifted_flight(b, u[st], s, par, coef, idx, fac)
+            else:
+                solve_shifted(b, u[st], s, sens, par, coef, idx, fac)
         counters[SOLVES] += stages
         y_new[:] = y
         b[:] = 0.0  # the error estimate
@@ -376,7 +438,14 @@ def rosenbrock(
             t_new = t_end if last else t + h
             wob = rhs(t_new, y_new, f_new, par, coef, idx)
             counters[RHS_EVALS] += 1
-            while i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new:
+            theta_event = -1.0
+            if contact:
+                _hermite(sampled, h, y, y_new, f, f_new, r2, r3, r4)
+                theta_event = locate_event(
+                    t, h, y, y_new, r2, r3, r4, r5, sampled, ys, par, coef, idx
+                )
+            t_reach = t_new if theta_event < 0.0 else t + theta_event * h
+            while i_out < t_out.size and t_out[i_out] <= t_reach + 1e-12 * t_reach:
                 theta = (t_out[i_out] - t) / h
                 h00 = (1.0 + 2.0 * theta) * (1.0 - theta) ** 2
                 h10 = theta * (1.0 - theta) ** 2 * h
@@ -387,6 +456,25 @@ def rosenbrock(
                     ys[i] = h00 * y[i] + h10 * f[i] + h01 * y_new[i] + h11 * f_new[i]
                 sample(t_out[i_out], ys, par, coef, idx, out, i_out)
                 i_out += 1
+            if theta_event >= 0.0:
+                if theta_event < 1.0:
+                    _hermite(every, h, y, y_new, f, f_new, r2, r3, r4)
+                    dense_at(theta_event, y, r2, r3, r4, r5, every, y_stage)
+                    y[:] = y_stage
+                else:
+                    y[:] = y_new
+                t = t_reach
+                apply_event(t, y, par, coef, idx, events, state)
+                wob = rhs(t, y, f, par, coef, idx)
+                counters[RHS_EVALS] += 1
+                counters[STEPS] += 1
+                rejected = False
+                h = min(h, h_new)
+                h_old = 0.0  # no predictive step control across the jump
+                if state[N_EVENTS] > MAX_EVENTS - 3:
+                    status = STATUS_EVENTS_FULL
+                    break
+                continue
             for i in range(n):
                 y[i] = y_new[i]
                 f[i] = f_new[i]

@@ -8,6 +8,10 @@ for its acceleration, and the axial and torsional sweeps run interleaved (two
 independent dependency chains, so one's latency hides the other's). The last axial
 pivot row is final after the forward sweep, so the WOB, the bit torque and the
 torsional last row follow it before either back substitution.
+
+Under unilateral contact the state carries the bit's axial dof and the contact phase
+(``idx[BIT_AXIAL]``); on bottom these kernels run as for the locked bit, in flight
+:func:`rhs` hands over to :mod:`pipeline.model.fast.flight`.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from pipeline.model.bit_rock import (
     torque_law_derivatives,
 )
 from pipeline.model.control import axial_force_law, pi_torque_law
+from pipeline.model.fast.flight import flying, rhs_flight
 from pipeline.model.fast.layout import (
     A1,
     A2,
@@ -32,9 +37,11 @@ from pipeline.model.fast.layout import (
     AXIAL,
     AXIAL_BLOCK,
     AXIAL_RATE,
+    BIT_AXIAL,
     DAMP_DIAG,
     DAMP_OFF,
     EPS,
+    FLIGHT_BLOCK,
     FREQUENCY,
     HOOK_STATIC,
     KD,
@@ -47,6 +54,7 @@ from pipeline.model.fast.layout import (
     N_AXIAL,
     N_TORSION,
     OUT_BIT_ANGLE,
+    OUT_BIT_LIFT,
     OUT_BIT_RPM,
     OUT_HOOK,
     OUT_PENETRATION,
@@ -110,6 +118,8 @@ def rhs(t, y, out, par, coef, idx):
     na + 1). A block's off-diagonal entries past its last row are zero in ``coef``, so
     the axial last row needs no peeling: its right neighbour term vanishes.
     """
+    if flying(y, idx):
+        return rhs_flight(t, y, out, par, coef, idx)
     na, nt = idx[N_AXIAL], idx[N_TORSION]
     v, phi, vd, phid = idx[AXIAL], idx[TWIST], idx[AXIAL_RATE], idx[TWIST_RATE]
     if v < 0 or phi < 0 or vd < 0 or phid < 0 or na < 1:  # never: see _NON_NEGATIVE
@@ -178,6 +188,11 @@ def rhs(t, y, out, par, coef, idx):
     out[idx[PENETRATION]] = _rop(
         w, wob, par[EPS], par[A1], par[A2], par[A3], par[REGULARIZED] != 0.0
     )
+    b = idx[BIT_AXIAL]
+    if b >= 0:  # on bottom: the bit held at the bottom, the phase constant
+        out[b] = y[b + 1]
+        out[b + 1] = 0.0
+        out[b + 2] = 0.0
     return wob
 
 
@@ -191,13 +206,17 @@ def _wob(par, acc_last, rate_last, disp_last):
 
 @njit(cache=True, error_model="numpy")
 def wob_at(t, y, par, coef, idx):
-    """Dynamic WOB [N] of state ``y``: the axial forward sweep alone gives the bit row."""
+    """Dynamic WOB [N] of state ``y``: the axial forward sweep alone gives the bit row
+    (0 in flight)."""
     top_force = _axial_force(t, y[idx[AXIAL_RATE]], par[AMPLITUDE], par[FREQUENCY], par[KD])
     return _wob_with_force(top_force, y, par, coef, idx)
 
 
 @njit(cache=True, error_model="numpy")
 def _wob_with_force(top_force, y, par, coef, idx):
+    """:func:`wob_at` with the top drive's axial force given (0 in flight)."""
+    if flying(y, idx):
+        return 0.0
     na = idx[N_AXIAL]
     v, vd = idx[AXIAL], idx[AXIAL_RATE]
     if v < 0 or vd < 0 or na < 1:  # never: see _NON_NEGATIVE
@@ -250,6 +269,11 @@ def sample(t, y, par, coef, idx, out, column):
         _rop(w, wob, par[EPS], par[A1], par[A2], par[A3], par[REGULARIZED] != 0.0) * 3600.0
     )
     out[OUT_PENETRATION, column] = y[idx[PENETRATION]]
+    out[OUT_BIT_LIFT, column] = 0.0
+    if flying(y, idx):  # no rock force: no torque, no cutting
+        out[OUT_TOB, column] = 0.0
+        out[OUT_ROP, column] = 0.0
+        out[OUT_BIT_LIFT, column] = max(-y[idx[BIT_AXIAL]], 0.0) * 1e3
 
 
 @njit(cache=True, error_model="numpy")
@@ -298,6 +322,16 @@ def shifted_factor(s, t_w, par, coef, idx, fac):
     _shifted_block(coef, AXIAL_BLOCK, s, par[KD], 0.0, 0.0, fac, SHIFTED_AXIAL, idx[N_AXIAL])
     _shifted_block(
         coef, TORSION_BLOCK, s, par[KP], t_w, par[KI], fac, SHIFTED_TORSION, idx[N_TORSION]
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def shifted_factor_flight(s, par, coef, idx, fac):
+    """Thomas factors of ``M + s D' + s² K'`` in flight: the flight block and the torsion
+    block without the bit's friction slope."""
+    _shifted_block(coef, FLIGHT_BLOCK, s, par[KD], 0.0, 0.0, fac, SHIFTED_AXIAL, idx[N_AXIAL] + 1)
+    _shifted_block(
+        coef, TORSION_BLOCK, s, par[KP], 0.0, par[KI], fac, SHIFTED_TORSION, idx[N_TORSION]
     )
 
 
@@ -399,6 +433,10 @@ def solve_shifted(b, x, s, sens, par, coef, idx, fac):
         x[phi + i] = b[phi + i] + s * x[phid + i]
     p = idx[PENETRATION]
     x[p] = b[p] + s * (r_w * x[phid + nt - 1] + r_f * d_wob)
+    bit = idx[BIT_AXIAL]
+    if bit >= 0:  # on bottom the bit's rows of J are zero
+        for i in range(bit, bit + 3):
+            x[i] = b[i]
 
 
 @njit(cache=True, error_model="numpy")

@@ -16,7 +16,10 @@ own assembly (:class:`~pipeline.model.dynamics.DrillStringODE`):
     The Rosenbrock methods' Thomas factors of each block's shifted matrix.
 ``sampled`` (k,) int
     The state components the reported histories read (:func:`sampled_components`):
-    only these are interpolated at output times.
+    only these are interpolated at output times (and, under unilateral contact, at the
+    probes of the contact events, which read the same components).
+``events`` (``MAX_EVENTS``, ``N_EVENT_COLUMNS``) float
+    The contact events a kernel located, ``state[N_EVENTS]`` rows of them.
 
 The integrators keep their progress in ``state`` (``STATE_SLOTS``) and count their
 work in ``counters`` (``N_COUNTERS``); they return one of the ``STATUS_*`` codes.
@@ -30,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pipeline.model.contact import REST_SPEED_M_S
 from pipeline.model.parameters import RPM_TO_RAD_S
 from pipeline.model.result import TIMESERIES_NAMES
 
@@ -56,7 +60,9 @@ A5 = 15
 REGULARIZED = 16  #: 1.0 for the regularized ROP law, 0.0 for the linear one
 DIVERGENCE = 17  #: top or bit speed that ends a run as diverged [rad/s]
 HOOK_STATIC = 18  #: upward hook load at rest [N]
-N_SCALARS = 19
+RESTITUTION = 19  #: coefficient of restitution of a touch-down [-]
+REST_SPEED = 20  #: a rebound slower than this ends in contact [m/s]
+N_SCALARS = 21
 
 # ----------------------------------------------------- node-major coefficients coef[i, …]
 MASS_DIAG = 0
@@ -70,7 +76,12 @@ MASS_BACK = 7  #: … and back-substitution multipliers ``off_i / pivot_i``
 BLOCK_WIDTH = 8
 AXIAL_BLOCK = 0
 TORSION_BLOCK = BLOCK_WIDTH
-N_COEFFICIENTS = 2 * BLOCK_WIDTH
+#: The axial block with the bit row (n_axial + 1 rows): the string in flight (unilateral
+#: contact); zero for a locked bit.
+FLIGHT_BLOCK = 2 * BLOCK_WIDTH
+#: ``M⁻¹ e_b`` of the flight block: velocity change per unit impulse on the bit [1/kg]
+IMPACT_RESPONSE = 3 * BLOCK_WIDTH
+N_COEFFICIENTS = 3 * BLOCK_WIDTH + 1
 
 # ---------------------- factors of the shifted system M + s D' + s² K', fac[i, …]
 SHIFTED_OFF = 0  #: off-diagonal entry (i, i + 1)
@@ -89,7 +100,10 @@ PENETRATION = 4  #: the penetration
 STATE_SIZE = 5
 N_AXIAL = 6  #: axial nodes (the bit's axial dof locked)
 N_TORSION = 7  #: torsional nodes
-N_SLOTS = 8
+#: the bit's axial displacement under unilateral contact (its velocity and the contact
+#: phase follow: 1.0 on bottom, 0.0 in flight); -1 for a locked bit
+BIT_AXIAL = 8
+N_SLOTS = 9
 
 # ---------------------------------------------- integrator progress state[…]
 T = 0  #: current time [s]
@@ -99,7 +113,15 @@ NEXT_SAMPLE = 3  #: index of the next output time
 ERR_OLD = 4  #: error norm of the last accepted step (PI / predictive control)
 H_OLD = 5  #: size of the last accepted step [s]
 REJECTED_LAST = 6  #: 1.0 if the last step was rejected
-STATE_SLOTS = 7
+N_EVENTS = 7  #: contact events written to ``events`` so far
+STATE_SLOTS = 8
+
+# ------------------------------------------ contact events events[k, …] (unilateral)
+#: one row per lift-off or touch-down, the columns of ``result.CONTACT_EVENT_COLUMNS``
+EVENT_T, EVENT_KIND, EVENT_SPEED, EVENT_IMPULSE = 0, 1, 2, 3
+N_EVENT_COLUMNS = 4
+#: rows of the events buffer; a kernel that fills it returns ``STATUS_EVENTS_FULL``
+MAX_EVENTS = 4096
 
 # ------------------------------------------------------------------ counters[…]
 STEPS = 0  #: accepted steps
@@ -115,6 +137,7 @@ STATUS_DONE = 1
 STATUS_DIVERGED = 2
 STATUS_STEP_TOO_SMALL = 3
 STATUS_NONFINITE = 4
+STATUS_EVENTS_FULL = 5  #: the events buffer is full: the driver empties it and calls again
 
 # ------------------------------------------- output rows (the model's history names)
 OUT_T = TIMESERIES_NAMES.index("t_s")
@@ -128,6 +151,7 @@ OUT_WOB = TIMESERIES_NAMES.index("wob_kn")
 OUT_HOOK = TIMESERIES_NAMES.index("hook_kn")
 OUT_ROP = TIMESERIES_NAMES.index("rop_m_h")
 OUT_PENETRATION = TIMESERIES_NAMES.index("penetration_m")
+OUT_BIT_LIFT = TIMESERIES_NAMES.index("bit_lift_mm")
 N_OUTPUTS = len(TIMESERIES_NAMES)
 
 _BLOCK_FIELDS = (
@@ -162,7 +186,11 @@ def pack_structure(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray, np.ndar
     if a.n_torsion != a.n_axial + 1:
         raise ValueError("the kernels expect one torsional node more than axial ones")
     coef = np.zeros((a.n_torsion, N_COEFFICIENTS))
-    for base, blk in ((AXIAL_BLOCK, a.axial), (TORSION_BLOCK, a.torsion)):
+    blocks = [(AXIAL_BLOCK, a.axial), (TORSION_BLOCK, a.torsion)]
+    if lay.contact:
+        blocks.append((FLIGHT_BLOCK, a.axial_full))
+        coef[:, IMPACT_RESPONSE] = ode.impact_response()
+    for base, blk in blocks:
         for column, matrix, part in _BLOCK_FIELDS:
             values = getattr(getattr(blk, matrix), part)
             coef[: values.size, base + column] = values
@@ -175,6 +203,7 @@ def pack_structure(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray, np.ndar
     idx[AXIAL_RATE], idx[TWIST_RATE] = lay.axial_rate.start, lay.twist_rate.start
     idx[PENETRATION], idx[STATE_SIZE] = lay.penetration, lay.size
     idx[N_AXIAL], idx[N_TORSION] = lay.n_axial, lay.n_torsion
+    idx[BIT_AXIAL] = lay.bit_axial
     return coef, idx, sampled_components(lay)
 
 
@@ -197,6 +226,8 @@ def pack_scalars(ode: DrillStringODE) -> np.ndarray:
     par[REGULARIZED] = 1.0 if rock.rop_law == "regularized" else 0.0
     par[DIVERGENCE] = p.simulation.divergence_rpm * RPM_TO_RAD_S
     par[HOOK_STATIC] = a.static_hook_load_n
+    par[RESTITUTION] = p.bit.restitution
+    par[REST_SPEED] = REST_SPEED_M_S
     return par
 
 
@@ -209,6 +240,8 @@ def sampled_components(lay: StateLayout) -> np.ndarray:
         np.arange(lay.axial_rate.start, lay.axial_rate.stop),
         np.array(ends + [lay.penetration]),
     ]
+    if lay.contact:
+        parts.append(np.arange(lay.bit_axial, lay.size))
     return np.unique(np.concatenate(parts)).astype(np.int64)
 
 

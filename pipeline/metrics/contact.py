@@ -1,0 +1,89 @@
+"""Bit lift-off metrics: how long, how high and how hard the bit bounces (``bit.contact``).
+
+Under ``unilateral`` contact the simulation logs every lift-off and touch-down
+(``result.contact_events``); the time off bottom is read from those event times, so
+that flights shorter than the output step still count. A locked bit never leaves
+the rock: its off-bottom share, lift and impact count are 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pipeline.metrics.window import Window
+from pipeline.model.contact import REST_SPEED_M_S
+from pipeline.model.result import LIFT_OFF, TOUCH_DOWN
+
+#: A unilateral run whose bit is off bottom for more than this share of the window
+#: has the regime ``bit-bounce``: 1 %, so that a single short hop (a few tens of
+#: milliseconds in a 50 s window) leaves the drilling regime readable, while a bit
+#: that bounces once per excitation cycle is well above it.
+BOUNCE_REGIME_SHARE = 0.01
+
+
+def _flight_intervals(w: Window) -> np.ndarray:
+    """(k, 2) start and end times [s] of the flights, cut to the window."""
+    if w.n_samples == 0:
+        return np.empty((0, 2))
+    t0, t1 = float(w.t_s[0]), float(w.t_s[-1])
+    events = w.contact_events
+    kinds, times, speeds = events[:, 1], events[:, 0], events[:, 2]
+    restitution = w.params.bit.restitution
+    flying = bool(kinds.size and kinds[0] == TOUCH_DOWN)  # a run that started in flight
+    start = -math.inf
+    intervals = []
+    for k in range(kinds.size):
+        if kinds[k] == LIFT_OFF:
+            flying_after = True
+        elif k + 1 < kinds.size:  # in flight after a touch-down only if it bounced back
+            flying_after = kinds[k + 1] == TOUCH_DOWN
+        else:
+            flying_after = restitution * speeds[k] >= REST_SPEED_M_S
+        if flying and not flying_after:
+            intervals.append((start, times[k]))
+        elif flying_after and not flying:
+            start = times[k]
+        flying = flying_after
+    if flying:
+        intervals.append((start, math.inf))
+    cut = np.clip(np.array(intervals, dtype=float).reshape(-1, 2), t0, t1)
+    return cut[cut[:, 1] > cut[:, 0]]
+
+
+def off_bottom_fraction(w: Window) -> float:
+    """Share of the window's duration with the bit off bottom [-] (event times, not samples)."""
+    if not w.duration_s > 0:
+        return math.nan
+    flights = _flight_intervals(w)
+    return float(np.sum(flights[:, 1] - flights[:, 0]) / w.duration_s)
+
+
+def bit_lift_max_mm(w: Window) -> float:
+    """Largest sampled height of the bit above the hole bottom in the window [mm]."""
+    return float(np.max(w.bit_lift_mm)) if w.n_samples else math.nan
+
+
+def _impacts(w: Window) -> np.ndarray:
+    if w.n_samples == 0:
+        return np.empty(0)
+    events = w.contact_events
+    inside = (events[:, 1] == TOUCH_DOWN) & (events[:, 0] >= w.t_s[0])
+    return events[inside, 2]
+
+
+def impact_count(w: Window) -> float:
+    """Number of touch-downs in the window [-]."""
+    return float(_impacts(w).size)
+
+
+def impact_speed_max_m_s(w: Window) -> float:
+    """Largest downward speed of the bit at a touch-down in the window [m/s]; 0 without one."""
+    speeds = _impacts(w)
+    return float(np.max(speeds)) if speeds.size else 0.0
+
+
+def left_the_rock(w: Window) -> bool:
+    """True if the bit was off bottom at some time of the window (unilateral contact)."""
+    return bool(_flight_intervals(w).size) or bool(_impacts(w).size)
