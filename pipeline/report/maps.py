@@ -115,9 +115,20 @@ def _is_grid(frame: pd.DataFrame, x: _Axis, y: _Axis) -> bool:
     return len(x.values) * len(y.values) <= max(4 * n_points, 16)
 
 
+#: Mapped too, before the regime, when some run's bit left the rock (unilateral contact).
+BOUNCE_MAP_METRIC = "off_bottom_fraction"
+
+
 def map_metrics(data: StudyData) -> list[str]:
-    """The metrics of :data:`MAP_METRICS` the summary has."""
-    return [m for m in MAP_METRICS if m in data.summary.columns]
+    """The metrics of :data:`MAP_METRICS` the summary has, and the time off bottom when
+    some run's bit was off bottom."""
+    names = [m for m in MAP_METRICS if m in data.summary.columns]
+    summary = data.summary
+    if BOUNCE_MAP_METRIC in summary.columns:
+        share = pd.to_numeric(summary[BOUNCE_MAP_METRIC], errors="coerce")
+        if bool((share > 0).any()):
+            names.insert(len(names) - ("regime" in names), BOUNCE_MAP_METRIC)
+    return names
 
 
 def map_figure(data: StudyData, x_name: str, y_name: str, index: int, metric: str) -> ReportFigure:

@@ -50,6 +50,7 @@ METRIC_CMAPS = {
     "rop_mean_m_h": "viridis",
     "rop_std_m_h": "viridis",
     "rop_cv": "viridis",
+    "off_bottom_fraction": "magma",
 }
 
 #: Curves that stand for different runs or quantities: Okabe–Ito colours (safe for
