@@ -231,3 +231,51 @@ def test_restitution_must_be_between_zero_and_one() -> None:
         build_params({"bit.restitution": 1.5})
     with pytest.raises(ParameterError, match="bit.contact.*locked, unilateral"):
         build_params({"bit.contact": "sticky"})
+
+
+def _hop_result(flight_s: float, restitution: float = 0.0):
+    """A steady 100-s run (100 RPM, 120 kN) with one logged flight from 60 s on, the WOB 0
+    and the lift 1 mm at the samples inside it; the window is the last 70 s."""
+    from pipeline.model.result import TIMESERIES_NAMES as NAMES
+    from pipeline.model.result import SimulationResult
+
+    t = np.arange(0.0, 100.0 + 1e-9, 0.01)
+    params = build_params(
+        {
+            "bit.contact": "unilateral",
+            "bit.restitution": restitution,
+            "metrics.window_start_s": 30.0,
+        }
+    )
+    series = {name: np.zeros_like(t) for name in NAMES}
+    series.update(t_s=t, bit_rpm=np.full_like(t, 100.0), top_rpm=np.full_like(t, 100.0))
+    flying = (t > 60.0) & (t < 60.0 + flight_s)
+    series["wob_kn"] = np.where(flying, 0.0, 120.0)
+    series["bit_lift_mm"] = np.where(flying, 1.0, 0.0)
+    events = np.array([[60.0, LIFT_OFF, 0.0, 0.0], [60.0 + flight_s, TOUCH_DOWN, 0.2, -1e3]])
+    return SimulationResult(params=params, timeseries=series, contact_events=events)
+
+
+@pytest.mark.parametrize(
+    ("flight_s", "regime"), [(0.35, "smooth"), (0.71, "bit-bounce"), (5.0, "bit-bounce")]
+)
+def test_regime_bit_bounce_above_one_percent_off_bottom(flight_s: float, regime: str) -> None:
+    """A 70-s window with one flight of 0.35 s (0.5 % off bottom) keeps its drilling regime
+    (smooth) and stays valid while bit_bounce says the bit left the rock; 0.71 s (1.01 %)
+    and 5 s (7.1 %) are bit-bounce. One impact at 0.2 m/s, lift 1 mm."""
+    row = compute_metrics(_hop_result(flight_s))
+    assert row["off_bottom_fraction"] == pytest.approx(flight_s / 70.0, rel=1e-9)
+    assert row["bit_bounce"] is True and row["valid"] is True
+    assert row["regime"] == regime
+    assert (row["impact_count"], row["impact_speed_max_m_s"], row["bit_lift_max_mm"]) == (
+        1.0,
+        0.2,
+        1.0,
+    )
+
+
+def test_a_rebound_at_the_end_of_the_run_counts_as_off_bottom() -> None:
+    """With e = 0.5 the last touch-down at 0.2 m/s rebounds (0.1 m/s ≥ 1 mm/s) and no event
+    follows: the bit is in flight from 60 s to the end of the run, 40 s of the 70-s window."""
+    row = compute_metrics(_hop_result(0.5, restitution=0.5))
+    assert row["off_bottom_fraction"] == pytest.approx(40.0 / 70.0, rel=1e-9)

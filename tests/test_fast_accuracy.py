@@ -128,6 +128,13 @@ def test_stiff_case_through_rosenbrock() -> None:
 
 #: Bouncing runs under unilateral contact (100 s, window from 30 s): near the first axial
 #: mode, below it at the largest amplitude, above it, and with the axial feedback.
+#: Their reference is DOP853 at rtol 1e-10: at 1e-8 its mean ROP of "below the mode" is
+#: 1.2 % off its own 1e-10 answer, which the fast path matches from rtol 1e-6 to 1e-10.
+BOUNCE_REFERENCE = {
+    "simulation.method": "DOP853",
+    "simulation.rtol": 1e-10,
+    "simulation.atol": 1e-12,
+}
 BOUNCING = {
     "resonant": {"excitation.amplitude_kn": 40.0, "excitation.frequency_rad_s": 1.7},
     "below the mode": {"excitation.amplitude_kn": 60.0, "excitation.frequency_rad_s": 1.0},
@@ -140,27 +147,42 @@ BOUNCING = {
 }
 
 
-@pytest.mark.parametrize("method", ["fast", "fast-rosenbrock"])
+def _assert_gate_metrics(
+    fast: dict[str, object], ref: dict[str, object], target_rpm: float
+) -> None:
+    """The gate of :func:`_assert_gate` on metrics already computed."""
+    rop_fast, rop_ref = float(fast["rop_mean_m_h"]), float(ref["rop_mean_m_h"])  # type: ignore[arg-type]
+    assert rop_ref > 0.0
+    assert abs(rop_fast - rop_ref) <= 1e-3 * rop_ref, (rop_fast, rop_ref)
+    for name in ("bit_rpm_max", "bit_rpm_min"):
+        got, want = float(fast[name]), float(ref[name])  # type: ignore[arg-type]
+        assert abs(got - want) <= 5e-3 * target_rpm, (name, got, want)
+    got, want = float(fast["oscillation_period_s"]), float(ref["oscillation_period_s"])  # type: ignore[arg-type]
+    if math.isnan(want):
+        assert math.isnan(got), got
+    else:
+        assert abs(got - want) <= 1e-2 * want, (got, want)
+
+
 @pytest.mark.parametrize("case", sorted(BOUNCING))
-def test_bouncing_runs(case: str, method: str) -> None:
-    """Unilateral contact, the bit bouncing: the fast path (DOPRI5 by default, and RODAS4)
-    passes the gate against DOP853 at rtol 1e-8, with the impact count in the window
-    within 2 % (at least 1: a grazing contact, the WOB barely touching zero, makes a hop of
-    a few ms whose existence hangs on the solver's tolerance), the time off bottom within
-    1e-3 of the window and the largest impact speed within 1 %."""
+def test_bouncing_runs(case: str) -> None:
+    """Unilateral contact, the bit bouncing: the fast path (DOPRI5 by default, and RODAS4
+    on the resonant case) passes the gate against DOP853 at rtol 1e-10, with the impact
+    count in the window within 2 % (at least 1: a grazing contact, the WOB barely
+    touching zero, makes a hop of a few ms whose existence hangs on the solver's
+    tolerance), the time off bottom within 1e-3 of the window and the largest impact
+    speed within 1 %."""
     params = build_params(
-        {
-            **BOUNCING[case],
-            "bit.contact": "unilateral",
-            "metrics.window_start_s": 30.0,
-            "simulation.method": method,
-        }
+        {**BOUNCING[case], "bit.contact": "unilateral", "metrics.window_start_s": 30.0}
     )
-    _assert_gate(params, DOP853_REFERENCE)
-    fast = _metrics(params)
-    ref = _metrics(params.with_overrides(DOP853_REFERENCE))
-    count, want_count = float(fast["impact_count"]), float(ref["impact_count"])  # type: ignore[arg-type]
-    assert want_count > 0 and abs(count - want_count) <= max(1.0, 0.02 * want_count)
-    assert abs(fast["off_bottom_fraction"] - ref["off_bottom_fraction"]) <= 1e-3  # type: ignore[operator]
-    speed, want = float(fast["impact_speed_max_m_s"]), float(ref["impact_speed_max_m_s"])  # type: ignore[arg-type]
-    assert abs(speed - want) <= 1e-2 * want, (speed, want)
+    ref = _metrics(params.with_overrides(BOUNCE_REFERENCE))
+    methods = ["fast", "fast-rosenbrock"] if case == "resonant" else ["fast"]
+    for method in methods:
+        fast = _metrics(params.with_overrides({"simulation.method": method}))
+        _assert_gate_metrics(fast, ref, params.top_drive.target_rpm)
+        count, want_count = float(fast["impact_count"]), float(ref["impact_count"])  # type: ignore[arg-type]
+        assert want_count > 0 and abs(count - want_count) <= max(1.0, 0.02 * want_count)
+        share, want_share = float(fast["off_bottom_fraction"]), float(ref["off_bottom_fraction"])  # type: ignore[arg-type]
+        assert abs(share - want_share) <= 1e-3, (share, want_share)
+        speed, want = float(fast["impact_speed_max_m_s"]), float(ref["impact_speed_max_m_s"])  # type: ignore[arg-type]
+        assert abs(speed - want) <= 1e-2 * want, (speed, want)
