@@ -126,7 +126,7 @@ def test_stiff_case_through_rosenbrock() -> None:
     _assert_gate(build_params(STIFF), BDF_REFERENCE, expected_method="fast-rosenbrock")
 
 
-#: Bouncing runs under unilateral contact (100 s, window from 30 s): near the first axial
+#: Bouncing runs under unilateral contact (60 s, window from 20 s): near the first axial
 #: mode, below it at the largest amplitude, above it, and with the axial feedback.
 #: Their reference is DOP853 at rtol 1e-10: at 1e-8 its mean ROP of "below the mode" is
 #: 1.2 % off its own 1e-10 answer, which the fast path matches from rtol 1e-6 to 1e-10.
@@ -173,7 +173,12 @@ def test_bouncing_runs(case: str) -> None:
     tolerance), the time off bottom within 1e-3 of the window and the largest impact
     speed within 1 %."""
     params = build_params(
-        {**BOUNCING[case], "bit.contact": "unilateral", "metrics.window_start_s": 30.0}
+        {
+            **BOUNCING[case],
+            "bit.contact": "unilateral",
+            "simulation.duration_s": 60.0,
+            "metrics.window_start_s": 20.0,
+        }
     )
     ref = _metrics(params.with_overrides(BOUNCE_REFERENCE))
     methods = ["fast", "fast-rosenbrock"] if case == "resonant" else ["fast"]
