@@ -252,11 +252,36 @@ def write_study_index(
     """Write ``results_root/index.html``: every study, its state, run counts, report link."""
     from pipeline.report.index import IndexEntry, write_index
 
-    entries = [
-        IndexEntry(s.name, s.state, s.runs, s.stored, s.failed, s.last_run_utc)
-        for s in study_states(Path(results_root), Path(studies_dir))
-    ]
-    return write_index(results_root, entries, studies_dir)
+    root, entries, seen = Path(results_root), [], set()
+    if root.is_dir():
+        # From what each study stored (its manifest's counts), not by expanding every
+        # study file again: the index is rebuilt by every report and must stay cheap.
+        for directory in sorted(p for p in root.iterdir() if p.is_dir()):
+            if not part_files(directory):
+                continue
+            seen.add(directory.name)
+            statuses = run_statuses(directory)
+            failed = sum(status != "ok" for status in statuses.values())
+            try:
+                manifest = read_manifest(directory)
+            except PipelineError:
+                manifest = {}
+            total = (manifest.get("counts") or {}).get("total")
+            runs = int(total) if isinstance(total, int) else None
+            if runs is None:
+                state = f"results only ({len(statuses)} stored)"
+            elif len(statuses) < runs:
+                state = f"partial {len(statuses)} of {runs}"
+            else:
+                state = "complete"
+            last = manifest.get("finished_utc") or _last_run(directory)
+            entries.append(
+                IndexEntry(directory.name, state, runs, len(statuses), failed, last and str(last))
+            )
+    for path in sorted(Path(studies_dir).glob("*.yaml")):
+        if path.stem not in seen:
+            entries.append(IndexEntry(path.stem, "not run", None, 0, 0, None))
+    return write_index(results_root, sorted(entries, key=lambda e: e.name), studies_dir)
 
 
 def query_study(

@@ -110,7 +110,7 @@ def test_every_report_rebuilds_the_study_index(tmp_path: Path) -> None:
     assert 'href="fixture/report.html"' in html and 'href="fixture/report.pdf"' in html
     assert "other" in html and 'href="other/report.html"' not in html
     rows = re.findall(r"<tr><td>(\w+)</td><td>([^<]*)</td>", html)
-    assert ("fixture", "results only (20 stored)") in rows
+    assert ("fixture", "complete") in rows and ("other", "complete") in rows
 
 
 def test_regime_colours_follow_the_metrics_order_light_to_dark() -> None:
