@@ -50,3 +50,19 @@ def test_wrong_initial_state_is_a_clear_error() -> None:
     """A state of the wrong size names the size it needs."""
     with pytest.raises(SimulationError, match="31 finite numbers for 7 elements"):
         simulate(build_params({}), initial_state=np.zeros(5))
+
+
+def test_unilateral_contact_state_is_carried() -> None:
+    """Under ``bit.contact = unilateral`` the state holds the bit's axial dof and contact phase
+    too (three more numbers): the steady start is on bottom, and two 30-s halves end where one
+    60-s run ends. (An excitation would restart its phase with each run's clock.)"""
+    common = {"bit.contact": "unilateral", "simulation.output_dt_s": 0.05}
+    half = build_params({**common, "simulation.duration_s": 30.0})
+    steady = start_state(half, "steady")
+    assert steady.size == 2 * (2 * 7 + 1) + 1 + 3 and steady[-1] == 1.0
+    whole = simulate(build_params({**common, "simulation.duration_s": 60.0}))
+    first = simulate(half)
+    second = simulate(half, initial_state=carried_state(first))
+    np.testing.assert_allclose(
+        second.timeseries["bit_rpm"][-100:], whole.timeseries["bit_rpm"][-100:], atol=1e-3
+    )

@@ -8,7 +8,8 @@ absolute angle ``Ω_r t − φ(0)``: the carried twist is shifted by ``−Ω_r t
 a rigid rotation that leaves the string's strain and the controller's integral
 state as they were. The axial deviation from the static configuration and all
 speeds are carried unchanged (a step in WOB then acts as a sudden load change);
-the penetration restarts at zero.
+the penetration restarts at zero. A time-dependent forcing (the axial excitation)
+restarts its phase with each run's clock.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ STARTS = ("steady", "default")
 
 def _layout(params: ModelParams) -> StateLayout:
     n = params.string.n_elements
-    return StateLayout(n, n + 1)
+    return StateLayout(n, n + 1, params.bit.unilateral)
 
 
 def start_state(params: ModelParams, start: str = "steady") -> np.ndarray:
@@ -40,8 +41,11 @@ def start_state(params: ModelParams, start: str = "steady") -> np.ndarray:
 
         return steady_drilling_state(params)
     if start == "default":
-        y = np.zeros(_layout(params).size)
-        y[_layout(params).twist_rate] = params.simulation.initial_rad_s
+        layout = _layout(params)
+        y = np.zeros(layout.size)
+        y[layout.twist_rate] = params.simulation.initial_rad_s
+        if layout.contact:
+            y[layout.phase] = 1.0  # on bottom
         return y
     raise ValueError(f"unknown start {start!r}; expected one of {', '.join(STARTS)}")
 

@@ -81,12 +81,15 @@ def simulate(
 
 
 def _check_initial_state(params: ModelParams, state: np.ndarray) -> None:
-    size = 2 * (2 * params.string.n_elements + 1) + 1 + (3 if params.bit.unilateral else 0)
+    from pipeline.model.dynamics import StateLayout
+
+    n = params.string.n_elements
+    size = StateLayout(n, n + 1, params.bit.unilateral).size
     shape = np.shape(state)
     if shape != (size,) or not np.all(np.isfinite(state)):
         raise SimulationError(
-            f"initial_state must hold {size} finite numbers for {params.string.n_elements} "
-            f"elements, got shape {shape}"
+            f"initial_state must hold {size} finite numbers for {n} elements"
+            f"{' with unilateral contact' if params.bit.unilateral else ''}, got shape {shape}"
         )
 
 

@@ -383,8 +383,10 @@ def steady_drilling_state(params: ModelParams) -> np.ndarray:
 
     steady = steady_state(params)
     n = params.string.n_elements
-    layout = StateLayout(n, n + 1)
+    layout = StateLayout(n, n + 1, params.bit.unilateral)
     y = np.zeros(layout.size)
     y[layout.twist] = steady.twist_rad
     y[layout.twist_rate] = steady.speed_rad_s
+    if layout.contact:
+        y[layout.phase] = 1.0  # on bottom, at the static WOB
     return y
