@@ -163,6 +163,8 @@ def parse_study(
         raise _one_line(f"{label}: {where}invalid YAML: {problem}") from None
     except yaml.YAMLError as error:
         raise _one_line(f"{label}: invalid YAML: {error}") from None
+    except (ValueError, RecursionError) as error:  # e.g. an integer of 10^5 digits
+        raise _one_line(f"{label}: invalid YAML: {type(error).__name__}: {error}") from None
     try:
         return _build(data, text, path, max_runs, max_run_memory_gib)
     except SpecProblem as problem:

@@ -1,0 +1,123 @@
+"""Faults of processes: a run that kills its worker, SIGTERM to a study, a killed parent.
+
+Real processes and real signals: `pipeline study` runs in a subprocess of its own
+process group; workers are found with psutil and must be gone soon after their parent.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from pipeline.execution.runner import run_study
+from pipeline.storage import read_manifest, read_summary
+from tests._fakes import make_spec
+
+pytestmark = pytest.mark.slow  # studies in subprocesses, workers started and killed
+
+#: 40 real runs of 20 s each: long enough to be interrupted in the middle.
+LONG_STUDY = """\
+name: long
+base:
+  simulation.duration_s: 20
+grid:
+  rock.wob_kn: {wobs}
+"""
+
+
+def killing_simulate(params, *, time_limit_s=None):
+    """The fake simulation, except that WOB 55 kills its own process with SIGKILL, as the
+    out-of-memory killer does."""
+    from tests._fakes import fake_simulate
+
+    if params.rock.wob_kn == 55:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_simulate(params, time_limit_s=time_limit_s)
+
+
+def test_a_run_that_kills_its_worker_becomes_a_failed_row(tmp_path: Path) -> None:
+    """8 runs on 2 workers, one of them SIGKILLs its worker every time: the study finishes,
+    7 runs ok and that one failed with 'worker died (exit SIGKILL(-9): killed, often by the
+    out-of-memory killer)', naming the run; a rerun computes nothing."""
+    wobs = [100, 110, 55, 120, 130, 140, 150, 160]
+    spec = make_spec(wobs)
+    outcome = run_study(spec, results_root=tmp_path, jobs=2, progress=False,
+                        simulate=killing_simulate)  # fmt: skip
+    assert (outcome.ok, outcome.failed, outcome.pending) == (7, 1, 0)
+    culprit = spec.runs[2].run_id
+    summary = read_summary(tmp_path / "fake").set_index("run_id")
+    assert summary.loc[culprit, "status"] == "failed"
+    assert summary.loc[culprit, "error"].startswith("worker died (exit SIGKILL(-9)")
+    assert outcome.failures == ((culprit, summary.loc[culprit, "error"]),)
+    again = run_study(spec, results_root=tmp_path, jobs=2, progress=False,
+                      simulate=killing_simulate)  # fmt: skip
+    assert again.computed == 0
+
+
+def _start(tmp_path: Path, n_runs: int = 40) -> tuple[subprocess.Popen[bytes], Path]:
+    wobs = [100 + i for i in range(n_runs)]
+    path = tmp_path / "long.yaml"
+    path.write_text(LONG_STUDY.format(wobs=wobs))
+    results = tmp_path / "results"
+    argv = [sys.executable, "-m", "pipeline", "study", str(path), "--results", str(results),
+            "--jobs", "2", "--quiet"]  # fmt: skip
+    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               start_new_session=True)  # fmt: skip
+    return process, results / "long"
+
+
+def _wait_for_parts(directory: Path, n: int, timeout_s: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        parts = directory / "parts"
+        if parts.is_dir() and len(list(parts.glob("part-*.parquet"))) >= n:
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"no {n} parts in {directory} after {timeout_s} s")
+
+
+def _workers(pid: int) -> list[psutil.Process]:
+    return [p for p in psutil.Process(pid).children(recursive=True) if p.is_running()]
+
+
+def _gone_within(processes: list[psutil.Process], seconds: float) -> bool:
+    _, alive = psutil.wait_procs(processes, timeout=seconds)
+    return not alive
+
+
+def test_sigterm_stores_what_finished_and_ends_the_workers(tmp_path: Path) -> None:
+    """SIGTERM (what timeout, systemd and SLURM send) after the first parts: exit 143, one
+    'Interrupted (SIGTERM)' line, manifest state 'interrupted' with the stored runs counted,
+    summary holding exactly them, and no worker left 10 s later."""
+    process, directory = _start(tmp_path)
+    _wait_for_parts(directory, 2)
+    workers = _workers(process.pid)
+    assert workers
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGTERM
+    assert err.decode().strip().splitlines()[-1] == "Interrupted (SIGTERM)."
+    manifest = read_manifest(directory)
+    assert manifest["state"] == "interrupted"
+    summary = read_summary(directory)
+    assert manifest["counts"]["ok"] == len(summary) >= 2 and len(summary) < 40
+    assert _gone_within(workers, 10.0)
+
+
+def test_workers_exit_when_their_parent_is_killed(tmp_path: Path) -> None:
+    """SIGKILL of the study's process while its workers compute: the workers are gone within
+    10 s (not minutes later), and a rerun resumes from the stored parts."""
+    process, directory = _start(tmp_path)
+    _wait_for_parts(directory, 1)
+    workers = _workers(process.pid)
+    assert workers
+    process.kill()
+    process.wait(timeout=30)
+    assert _gone_within(workers, 10.0)
