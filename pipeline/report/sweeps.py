@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib import colormaps
+from matplotlib.axes import Axes
 
 from pipeline.report.analysis import MAX_LINES, axis_values, reference_distance
 from pipeline.report.data import StudyData
@@ -21,6 +22,7 @@ from pipeline.report.labels import (
     point_label,
     pretty_name,
 )
+from pipeline.report.maps import robust_range
 from pipeline.report.marks import draw_marks, frequency_marks, is_frequency_axis, marks_caption
 from pipeline.report.scales import AxisScale, tick_values
 from pipeline.report.style import (
@@ -95,6 +97,12 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
                 label=label,
             )
         ax.set_ylabel(axis_label(metric))
+        clipped = _robust_limits(ax, ok[metric])
+        if clipped:
+            notes.append(
+                f"{pretty_name(metric)}: {clipped} run(s) far above the rest lie beyond the "
+                "top of the panel."
+            )
         scale.apply(ax, "x")
         ax.grid(True, alpha=0.3)
     for ax in list(axes)[len(metrics) :]:
@@ -128,6 +136,20 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
         f"of the finished runs against {lower_first(pretty_name(axis))}. " + " ".join(notes)
     )
     return ReportFigure(f"sweep-{index}", "sweeps", title, caption, page)
+
+
+def _robust_limits(ax: Axes, values: Any) -> int:
+    """Fit the y axis to the values inside Tukey's far fences; return how many lie beyond."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if len(v) < 4:
+        return 0
+    lo, hi, clipped = robust_range(v)
+    if clipped == "neither":
+        return 0
+    pad = 0.05 * (hi - lo)
+    ax.set_ylim(lo - pad, hi + pad)
+    return int(((v > hi) | (v < lo)).sum())
 
 
 def _axes_below(ax: Any, fig: Any) -> bool:

@@ -14,6 +14,7 @@ from pipeline.metrics import REGIMES  # a name the metrics own (docs/architectur
 from pipeline.report.analysis import reference_distance
 from pipeline.report.data import StudyData
 from pipeline.report.labels import axis_label, format_number, point_label
+from pipeline.report.maps import robust_range
 from pipeline.report.style import (
     DOUBT_COLOUR,
     LINE_COLOUR,
@@ -86,6 +87,17 @@ def tradeoff_figure(data: StudyData, index: int = 0) -> ReportFigure:
         words.append(
             f"The diamond is the best run under the objective, {best['run_id']} ({where})."
         )
+    severity = ok[X].to_numpy(dtype=float)
+    severity = severity[np.isfinite(severity)]
+    if len(severity) >= 4:
+        lo, hi, clipped = robust_range(severity)
+        if clipped != "neither":
+            ax.set_xlim(min(0.0, lo), hi * 1.05)
+            beyond = int((severity > hi).sum())
+            words.append(
+                f"{beyond} run(s) with severity above {format_number(hi, 3)} lie beyond the "
+                "right edge."
+            )
     ax.set_xlabel(axis_label(X))
     ax.set_ylabel(axis_label(Y))
     ax.grid(True, alpha=0.3)
