@@ -19,7 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure, SubFigure
 
 from pipeline.report.analysis import Representative
-from pipeline.report.data import StudyData
+from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import axis_label, lower_first, point_label, pretty_name, short_value
 from pipeline.report.style import (
     RC_PARAMS,
@@ -102,8 +102,13 @@ def history_figure(
     title = f"Time history: {roles[:1].upper() + roles[1:]}"
     where = point_label(list(data.axes), tuple(run[a] for a in data.axes))
     fig.suptitle(f"{title}\nrun {pick.run_id} — {where}")
-    window = _float_or_none(run, "metrics.window_start_s")
+    # Where the metrics really start (a window may start later than asked), else as asked.
+    window = _float_or_none(run, "analysis_start_s") or _float_or_none(
+        run, "metrics.window_start_s"
+    )
     target = _float_or_none(run, "top_drive.target_rpm")
+    if target is None:  # not stored when the study leaves it at the default
+        target = float(reference_point()["top_drive.target_rpm"])
     draw_history(fig, {c: rows[c].to_numpy() for c in rows.columns}, window_start_s=window,
                  target_rpm=target)  # fmt: skip
     metrics = ", ".join(

@@ -97,11 +97,11 @@ class _Axis:
         if self.scale.nonlinear or self.categorical or len(self.values) <= 12:
             # Ticks at the run values, every k-th one so labels never crowd.
             picked = tick_values(self.values, max_ticks)
-            set_ticks(self.centres[picked], [_tick_label(self.values[i]) for i in picked])
+            set_ticks(self.centres[picked], [tick_label(self.values[i]) for i in picked])
         set_label(axis_label(self.name))
 
 
-def _tick_label(value: Any) -> str:
+def tick_label(value: Any) -> str:
     """Three significant figures, without an exponent below a million (3162 → 3160)."""
     text = format_number(value, 3)
     if "e+" in text and abs(float(value)) < 1e6:

@@ -22,7 +22,7 @@ from pipeline.report.labels import (
     point_label,
     pretty_name,
 )
-from pipeline.report.maps import robust_range
+from pipeline.report.maps import robust_range, tick_label
 from pipeline.report.marks import draw_marks, frequency_marks, is_frequency_axis, marks_caption
 from pipeline.report.scales import AxisScale, tick_values
 from pipeline.report.style import (
@@ -114,7 +114,7 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
             picked_ticks = tick_values(values, 6)
             ax.set_xticks(
                 [values[i] for i in picked_ticks],
-                [format_number(values[i], 3) for i in picked_ticks],
+                [tick_label(values[i]) for i in picked_ticks],
             )
         spec = ax.get_subplotspec()
         # x is shared: the label goes under the bottom row (and under a lone top panel).
