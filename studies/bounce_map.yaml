@@ -9,8 +9,8 @@ description: >
   Compare ROP std. dev. with the unexcited row (0 kN) for smoothing; the regime
   map shows stick-slip and bit bounce, the time-off-bottom map how much.
 base:
-  simulation.duration_s: 150
-  metrics.window_start_s: 50            # skip the spin-up transient
+  simulation.duration_s: 1000           # every run settles (40 sampled: 78 % at 150 s, 95 % at 400 s)
+  metrics.window_start_s: 300           # 30 % of the run: the start-up transient is left out
   bit.contact: unilateral
   bit.restitution: 0.0
 grid:
