@@ -57,6 +57,13 @@ _NAME_UNITS: dict[str, str] = {
     "off_bottom_fraction": "–",
     "impact_count": "–",
     "bit.restitution": "–",
+    "bit_rpm_window_mean": "RPM",
+    "wob_negative_fraction": "–",
+    "backward_rotation_fraction": "–",
+    "bit_speed_ratio": "–",
+    "cycles_in_window": "–",
+    "settle_drift": "–",
+    "locking_ratio": "–",
 }
 
 #: Short human names; anything else is derived from the dotted name.
@@ -101,6 +108,16 @@ _PRETTY: dict[str, str] = {
     "impact_speed_max_m_s": "Max impact speed",
     "bit.restitution": "Restitution e",
     "regime": "Regime",
+    "rop_window_mean_m_h": "Window-mean ROP",
+    "bit_rpm_window_mean": "Window-mean bit speed",
+    "wob_negative_fraction": "Time with negative WOB",
+    "backward_rotation_fraction": "Time turning backwards",
+    "bit_speed_ratio": "Bit speed / target",
+    "cycles_in_window": "Cycles in the window",
+    "settle_drift": "Drift between window halves",
+    "locking_ratio": "Excitation periods per repeat",
+    "excitation_locking": "Locking to the excitation",
+    "analysis_start_s": "Window start",
     "elapsed_s": "Wall time",
     # time-history columns (pipeline.model.result.TIMESERIES_NAMES)
     "t_s": "Time",
