@@ -246,6 +246,13 @@ def build_report(
     return output
 
 
+def study_run_counts(spec: StudySpec, results_root: Path | str = "results") -> tuple[int, int]:
+    """(runs of ``spec`` stored, of which failed) under ``results_root``."""
+    statuses = run_statuses(study_dir(results_root, spec.name))
+    stored = [statuses[run.run_id] for run in spec.runs if run.run_id in statuses]
+    return len(stored), sum(status != "ok" for status in stored)
+
+
 def write_study_index(
     results_root: str | Path = "results", studies_dir: str | Path = "studies"
 ) -> Path:

@@ -103,7 +103,8 @@ def test_sigterm_stores_what_finished_and_ends_the_workers(tmp_path: Path) -> No
     process.send_signal(signal.SIGTERM)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 128 + signal.SIGTERM
-    assert err.decode().strip().splitlines()[-1] == "Interrupted (SIGTERM)."
+    last = err.decode().strip().splitlines()[-1]
+    assert last.startswith("Interrupted (SIGTERM). ") and "runs are stored" in last
     manifest = read_manifest(directory)
     assert manifest["state"] == "interrupted"
     summary = read_summary(directory)

@@ -62,7 +62,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt as interrupt:
         signum = int(getattr(interrupt, "signum", signal.SIGINT))
-        print(f"Interrupted ({signal.Signals(signum).name}).", file=sys.stderr)
+        kept = getattr(interrupt, "kept", "")  # how many runs a study kept, when it says
+        print(f"Interrupted ({signal.Signals(signum).name}).{' ' + kept if kept else ''}",
+              file=sys.stderr)  # fmt: skip
         return 128 + signum
     except BrokenPipeError:
         # The reader went away (`pipeline study x --dry-run | head`): stop quietly, and

@@ -63,6 +63,22 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
+def _kept(spec: Any, results: Any) -> str:
+    """How many of the study's runs are stored after an interruption (read back from disk)."""
+    from pathlib import Path
+
+    from pipeline.api import study_run_counts
+
+    try:
+        stored, failed = study_run_counts(spec, Path(results))
+    except Exception:  # the message must come out whatever the state of the disk
+        return "The finished runs are stored; rerun to resume."
+    return (
+        f"{stored} of {len(spec.runs)} runs are stored ({failed} failed); "
+        "rerun the same command to resume."
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     from pipeline.errors import PipelineError
     from pipeline.execution.runner import run_study
@@ -89,19 +105,23 @@ def run(args: argparse.Namespace) -> int:
     if spec.optimize is not None:
         from pipeline.execution.optimize import best_text
         from pipeline.execution.optimize import run_optimization as execute
-    outcome = execute(
-        spec,
-        results_root=args.results,
-        jobs=args.jobs,
-        backend=args.backend,
-        scheduler=args.scheduler,
-        force=args.force,
-        dry_run=args.dry_run,
-        fail_fast=args.fail_fast,
-        run_timeout_s=args.run_timeout or None,
-        progress=not args.quiet,
-        **extra,
-    )
+    try:
+        outcome = execute(
+            spec,
+            results_root=args.results,
+            jobs=args.jobs,
+            backend=args.backend,
+            scheduler=args.scheduler,
+            force=args.force,
+            dry_run=args.dry_run,
+            fail_fast=args.fail_fast,
+            run_timeout_s=args.run_timeout or None,
+            progress=not args.quiet,
+            **extra,
+        )
+    except KeyboardInterrupt as interrupt:
+        interrupt.kept = _kept(spec, args.results)  # type: ignore[attr-defined]  # main prints it
+        raise
     for note in outcome.notes:
         print(f"Note: {note}", file=sys.stderr)
     if outcome.dry_run:
