@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.window import Window
+from pipeline.metrics.window import Window, per_window
 from pipeline.model.contact import REST_SPEED_M_S
 from pipeline.model.result import LIFT_OFF, TOUCH_DOWN
 
@@ -23,6 +23,7 @@ from pipeline.model.result import LIFT_OFF, TOUCH_DOWN
 BOUNCE_REGIME_SHARE = 0.01
 
 
+@per_window
 def _flight_intervals(w: Window) -> np.ndarray:
     """(k, 2) start and end times [s] of the flights, cut to the window."""
     if w.n_samples == 0:
@@ -65,6 +66,7 @@ def bit_lift_max_mm(w: Window) -> float:
     return float(np.max(w.bit_lift_mm)) if w.n_samples else math.nan
 
 
+@per_window
 def _impacts(w: Window) -> np.ndarray:
     if w.n_samples == 0:
         return np.empty(0)

@@ -17,7 +17,7 @@ from pipeline.metrics.cycles import cycle_mean
 from pipeline.metrics.cycles import locking_ratio as _locking_ratio
 from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
 from pipeline.metrics.oscillation import MIN_OVERLAP
-from pipeline.metrics.window import Window
+from pipeline.metrics.window import Window, per_window
 from pipeline.model.parameters import RPM_TO_RAD_S
 
 _SECONDS_PER_HOUR = 3600.0
@@ -43,6 +43,7 @@ def _min(x: np.ndarray) -> float:
     return float(np.min(x)) if x.size else math.nan
 
 
+@per_window
 def rop_mean_m_h(w: Window) -> float:
     """Long-run mean rate of penetration [m/h]: over the window's last whole dominant cycles.
 
@@ -75,6 +76,7 @@ def rop_cv(w: Window) -> float:
     return rop_std_m_h(w) / mean
 
 
+@per_window
 def penetration_m(w: Window) -> float:
     """Depth drilled within the window, last minus first sample of the penetration [m]."""
     if w.n_samples == 0:
@@ -82,6 +84,7 @@ def penetration_m(w: Window) -> float:
     return float(w.penetration_m[-1] - w.penetration_m[0])
 
 
+@per_window
 def bit_rpm_mean(w: Window) -> float:
     """Long-run mean bit speed [RPM]: over the window's last whole dominant cycles.
 
@@ -120,6 +123,7 @@ def top_rpm_min(w: Window) -> float:
     return _min(w.top_rpm)
 
 
+@per_window
 def stick_slip_severity(w: Window) -> float:
     """Bit-speed swing relative to its long-run mean, (max − min) / (2 mean) [-].
 
@@ -132,6 +136,7 @@ def stick_slip_severity(w: Window) -> float:
     return (bit_rpm_max(w) - bit_rpm_min(w)) / (2.0 * mean)
 
 
+@per_window
 def stick_time_fraction(w: Window) -> float:
     """Share of the window's duration with the bit slower than ``metrics.stick_threshold_rpm`` [-].
 
@@ -152,6 +157,7 @@ def stick_time_fraction(w: Window) -> float:
     return float(np.sum(share * np.diff(w.t_s)) / duration_s)
 
 
+@per_window
 def oscillation_period_s(w: Window) -> float:
     """Period of the dominant visible oscillation of the bit speed [s]; NaN for smooth runs.
 
@@ -164,6 +170,7 @@ def oscillation_period_s(w: Window) -> float:
     return w.period_s
 
 
+@per_window
 def is_smooth(w: Window) -> bool:
     """True when the bit neither sticks nor swings by ``metrics.severity_threshold``."""
     severity = stick_slip_severity(w)
@@ -179,6 +186,7 @@ def _excitation_period_s(w: Window) -> float:
     return 2.0 * math.pi / ex.frequency_rad_s
 
 
+@per_window
 def locking_ratio(w: Window) -> float:
     """Excitation periods after which the bit speed repeats [-]: 1 (locked 1:1), n ≥ 2
     (a sub-harmonic), NaN when not locked or without excitation.
@@ -244,6 +252,7 @@ def wob_std_kn(w: Window) -> float:
     return _std(w.wob_kn)
 
 
+@per_window
 def _bit_power_w(w: Window) -> np.ndarray:
     """Power the bit gives the rock, rotary plus axial [W], at every sample."""
     rotary_w = w.tob_knm * 1e3 * (w.bit_rpm * RPM_TO_RAD_S)

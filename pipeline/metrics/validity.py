@@ -26,7 +26,7 @@ import numpy as np
 from pipeline.metrics import contact as _c
 from pipeline.metrics import definitions as _d
 from pipeline.metrics.cycles import settle_drift as _settle_drift
-from pipeline.metrics.window import Window
+from pipeline.metrics.window import Window, per_window
 
 
 def _time_fraction_below(w: Window, x: np.ndarray, level: float) -> float:
@@ -46,6 +46,7 @@ def _time_fraction_below(w: Window, x: np.ndarray, level: float) -> float:
     return float(np.sum(share * np.diff(w.t_s)) / duration_s)
 
 
+@per_window
 def bit_bounce(w: Window) -> bool:
     """True if the weight on bit is ≤ 0 at any sample of the window, or (unilateral
     contact) the bit was off bottom at any time of it."""
@@ -63,11 +64,13 @@ def backward_rotation_fraction(w: Window) -> float:
     return _time_fraction_below(w, w.bit_rpm, -w.params.metrics.stick_threshold_rpm)
 
 
+@per_window
 def bit_speed_ratio(w: Window) -> float:
     """Long-run mean bit speed over the target, ``bit_rpm_mean / top_drive.target_rpm`` [-]."""
     return _d.bit_rpm_mean(w) / w.params.top_drive.target_rpm
 
 
+@per_window
 def stalled(w: Window) -> bool:
     """True if ``bit_speed_ratio < metrics.stall_ratio`` (or the ratio is undefined)."""
     return not bit_speed_ratio(w) >= w.params.metrics.stall_ratio
@@ -78,11 +81,13 @@ def analysis_start_s(w: Window) -> float:
     return float(w.t_s[0]) if w.n_samples else math.nan
 
 
+@per_window
 def cycles_in_window(w: Window) -> float:
     """Window length over the oscillation period [-]; NaN for smooth runs."""
     return w.duration_s / _d.oscillation_period_s(w)
 
 
+@per_window
 def settle_drift(w: Window) -> float:
     """Drift of the bit speed between the window's halves, the settled test's measure [-].
 
@@ -94,6 +99,7 @@ def settle_drift(w: Window) -> float:
     )
 
 
+@per_window
 def settled(w: Window) -> bool:
     """True if the window shows the run's long-run behaviour (see :mod:`pipeline.metrics.cycles`).
 

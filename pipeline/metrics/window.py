@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, wraps
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -44,6 +46,10 @@ class Window:
     #: all the run's contact events, the window's and those before it, which give the
     #: phase at its start (``result.CONTACT_EVENT_COLUMNS``)
     contact_events: np.ndarray = field(default_factory=no_contact_events)
+    #: values of :func:`per_window` functions already computed on this window
+    _memo: dict[Callable[..., Any], Any] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     @classmethod
     def from_result(cls, result: SimulationResult) -> Window:
@@ -107,6 +113,29 @@ class Window:
         runs: whole-cycle means use it whenever the speed oscillates at all.
         """
         return visible_period_s(self.bit_rpm, self.dt_s)
+
+
+_R = TypeVar("_R")
+
+
+def per_window(function: Callable[[Window], _R]) -> Callable[[Window], _R]:
+    """Compute ``function(window)`` once per window and return that value afterwards.
+
+    Metrics call one another (the severity needs the long-run mean, the regime the
+    severity, the stick fraction and the stall test, ...): each shared value is
+    computed once per row, not once per metric that needs it. The window is
+    read-only, so a remembered value cannot go stale.
+    """
+
+    @wraps(function)
+    def remembered(w: Window) -> _R:
+        memo = w._memo
+        if function in memo:
+            return memo[function]  # type: ignore[no-any-return]
+        value = memo[function] = function(w)
+        return value
+
+    return remembered
 
 
 def analysis_start_s(params: ModelParams, t_s: np.ndarray, bit_rpm: np.ndarray) -> float:
