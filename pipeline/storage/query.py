@@ -11,6 +11,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.errors import PipelineError
+from pipeline.storage.decimation import TIMESERIES_COLUMNS
 from pipeline.storage.layout import (
     ResultsNotFoundError,
     part_files,
@@ -20,7 +21,6 @@ from pipeline.storage.layout import (
     timeseries_files,
 )
 from pipeline.storage.parts import CorruptPartWarning, read_parts, scan_parts
-from pipeline.storage.timeseries import TIMESERIES_COLUMNS
 
 
 def _has_results(directory: Path) -> bool:
