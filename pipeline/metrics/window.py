@@ -130,9 +130,9 @@ def per_window(function: Callable[[Window], _R]) -> Callable[[Window], _R]:
     @wraps(function)
     def remembered(w: Window) -> _R:
         memo = w._memo
-        if function in memo:
-            return memo[function]  # type: ignore[no-any-return]
-        value = memo[function] = function(w)
+        if function not in memo:
+            memo[function] = function(w)
+        value: _R = memo[function]
         return value
 
     return remembered
