@@ -26,6 +26,7 @@ import re
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -172,8 +173,18 @@ def supervised_chunks(
         while queue or in_flight:
             queue.sort(key=lambda task: _RANK[task.mode])  # stable: order kept within a mode
             while queue and _may_start(queue[0], in_flight, workers, ahead):
-                task = queue.pop(0)
-                in_flight[executor.submit(function, *arguments(task.runs))] = task
+                try:
+                    future = executor.submit(function, *arguments(queue[0].runs))
+                except Exception as refused:  # a worker died since the last look
+                    if not _is_death(refused):
+                        raise
+                    if not in_flight:  # nothing to collect: take a fresh executor
+                        time.sleep(0.1)
+                        executor = _executor(workers)
+                    break
+                in_flight[future] = queue.pop(0)
+            if not in_flight:
+                continue
             done, _ = cf.wait(list(in_flight), return_when=cf.FIRST_COMPLETED)
             lost: list[_Task] = []
             reason = ""
