@@ -5,8 +5,8 @@ description: >
   target speed, PI gains k_p and k_i, the bit-rock regularization speed ε, the
   axial excitation's frequency and amplitude, and the axial feedback gain k_d.
 base:
-  simulation.duration_s: 200
-  metrics.window_start_s: 80            # 5 or more stick-slip cycles after the start-up
+  simulation.duration_s: 500            # 96 % settle (82 % at 200 s)
+  metrics.window_start_s: 150           # 30 % of the run: the start-up transient is left out
 sensitivity:
   method: sobol
   n: 256                                # 256 x (8 + 2) = 2560 runs
