@@ -279,3 +279,23 @@ def test_a_rebound_at_the_end_of_the_run_counts_as_off_bottom() -> None:
     follows: the bit is in flight from 60 s to the end of the run, 40 s of the 70-s window."""
     row = compute_metrics(_hop_result(0.5, restitution=0.5))
     assert row["off_bottom_fraction"] == pytest.approx(40.0 / 70.0, rel=1e-9)
+
+
+def test_report_hatches_bit_bounce_only_for_a_held_bit() -> None:
+    """Maps hatch a bounced run as not valid only when its bit is locked; the findings count
+    bit bounce among the reasons for invalid runs only for locked runs too."""
+    import pandas as pd
+
+    from pipeline.report.findings import _flag_count, _locked
+    from pipeline.report.maps import _doubt_of
+
+    rows = pd.DataFrame(
+        {
+            "bit.contact": ["locked", "unilateral", "unilateral"],
+            "bit_bounce": [True, True, False],
+            "settled": [True, True, False],
+            "stalled": [False, False, False],
+        }
+    )
+    assert [_doubt_of(row) for _, row in rows.iterrows()] == [0, None, 1]
+    assert _flag_count(_locked(rows), "bit_bounce", True) == 1

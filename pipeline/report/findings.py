@@ -186,6 +186,13 @@ def _along_sentence(along: AxisRegimes) -> str:
     return text
 
 
+def _locked(ok: pd.DataFrame) -> pd.DataFrame:
+    """The runs whose bit is held on the rock: only there does bit bounce void a run."""
+    if "bit.contact" not in ok.columns:
+        return ok
+    return ok[ok["bit.contact"] != "unilateral"]
+
+
 def _flag_count(ok: pd.DataFrame, column: str, value: bool) -> int:
     if column not in ok.columns:
         return 0
@@ -276,7 +283,7 @@ def study_findings(data: StudyData) -> Findings:
         n_invalid=_flag_count(ok, "valid", False),
         n_stalled=_flag_count(ok, "stalled", True),
         n_unsettled=_flag_count(ok, "settled", False),
-        n_bit_bounce=_flag_count(ok, "bit_bounce", True),
+        n_bit_bounce=_flag_count(_locked(ok), "bit_bounce", True),
         failure_reasons=_reasons(data.failed),
         regime_counts=regime_counts,
         along=tuple(along),

@@ -264,6 +264,8 @@ def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, s
     cmap = METRIC_CMAPS.get(metric, "viridis")
     if values.empty:
         return cmap, None, "neither"
+    if metric == BOUNCE_MAP_METRIC:  # mostly zeros: fences would clip every bouncing run
+        return cmap, Normalize(0.0, max(float(values.max()), 1e-6)), "neither"
     lo, hi, clipped = robust_range(values.to_numpy(dtype=float))
     return cmap, Normalize(lo, hi), clipped
 
@@ -376,6 +378,8 @@ DOUBTS = (
 
 def _doubt_of(row: pd.Series) -> int | None:
     for k, (column, value, _hatch, _label) in enumerate(DOUBTS):
+        if column == "bit_bounce" and row.get("bit.contact") == "unilateral":
+            continue  # a bit that may leave the rock bounces within the model: still valid
         flag = row.get(column)
         if flag is not None and not pd.isna(flag) and bool(flag) == value:
             return k
