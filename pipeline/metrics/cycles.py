@@ -53,6 +53,31 @@ def _cumulative(t_s: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.concatenate(([0.0], np.cumsum(steps)))
 
 
+class RunningIntegrals:
+    """Trapezoidal running integrals of ``x`` and ``x²`` over ``t_s``, computed once.
+
+    Means and spreads over many intervals of one signal (the settled test's halves,
+    the transient search's blocks) then cost two interpolations each, not two
+    passes over the whole signal.
+    """
+
+    def __init__(self, t_s: np.ndarray, x: np.ndarray) -> None:
+        self.t_s = t_s
+        self.first = _cumulative(t_s, x)
+        self.second = _cumulative(t_s, x * x)
+
+    def moments(self, start_s: float, end_s: float) -> tuple[float, float]:
+        """Time mean and standard deviation over ``[start_s, end_s]``; NaN if empty."""
+        length = end_s - start_s
+        if self.t_s.size < 2 or not length > 0:
+            return math.nan, math.nan
+        first = np.interp([start_s, end_s], self.t_s, self.first)
+        second = np.interp([start_s, end_s], self.t_s, self.second)
+        mean = float(first[1] - first[0]) / length
+        variance = float(second[1] - second[0]) / length - mean * mean
+        return mean, math.sqrt(max(variance, 0.0))
+
+
 def interval_moments(
     t_s: np.ndarray, x: np.ndarray, start_s: float, end_s: float
 ) -> tuple[float, float]:
@@ -60,14 +85,18 @@ def interval_moments(
 
     The ends may fall between samples; the running integrals are interpolated there.
     """
+    if t_s.size < 2 or not end_s - start_s > 0:
+        return math.nan, math.nan
+    return RunningIntegrals(t_s, x).moments(start_s, end_s)
+
+
+def interval_mean(t_s: np.ndarray, x: np.ndarray, start_s: float, end_s: float) -> float:
+    """The mean of :func:`interval_moments` alone (without the running integral of ``x²``)."""
     length = end_s - start_s
     if t_s.size < 2 or not length > 0:
-        return math.nan, math.nan
+        return math.nan
     first = np.interp([start_s, end_s], t_s, _cumulative(t_s, x))
-    second = np.interp([start_s, end_s], t_s, _cumulative(t_s, x * x))
-    mean = float(first[1] - first[0]) / length
-    variance = float(second[1] - second[0]) / length - mean * mean
-    return mean, math.sqrt(max(variance, 0.0))
+    return float(first[1] - first[0]) / length
 
 
 def cycle_mean(t_s: np.ndarray, x: np.ndarray, period_s: float) -> float:
@@ -82,7 +111,7 @@ def cycle_mean(t_s: np.ndarray, x: np.ndarray, period_s: float) -> float:
     if n == 0:
         return float(np.mean(x))
     end_s = float(t_s[-1])
-    return interval_moments(t_s, x, _span_start(t_s, n, period_s), end_s)[0]
+    return interval_mean(t_s, x, _span_start(t_s, n, period_s), end_s)
 
 
 def _span_start(t_s: np.ndarray, n: int, period_s: float) -> float:
@@ -105,13 +134,15 @@ def settle_drift(t_s: np.ndarray, bit_rpm: np.ndarray, period_s: float, target_r
         if half == 0:
             return math.nan
         start_s = float(t_s[0])
-        mean_a, std_a = interval_moments(t_s, bit_rpm, start_s, start_s + half * period_s)
-        mean_b, std_b = interval_moments(t_s, bit_rpm, end_s - half * period_s, end_s)
+        integrals = RunningIntegrals(t_s, bit_rpm)
+        mean_a, std_a = integrals.moments(start_s, start_s + half * period_s)
+        mean_b, std_b = integrals.moments(end_s - half * period_s, end_s)
         swing_scale = max(std_a, std_b)
     else:
         middle = 0.5 * (float(t_s[0]) + end_s)
-        mean_a, std_a = interval_moments(t_s, bit_rpm, float(t_s[0]), middle)
-        mean_b, std_b = interval_moments(t_s, bit_rpm, middle, end_s)
+        integrals = RunningIntegrals(t_s, bit_rpm)
+        mean_a, std_a = integrals.moments(float(t_s[0]), middle)
+        mean_b, std_b = integrals.moments(middle, end_s)
         swing_scale = target_rpm
     mean_drift = abs(mean_a - mean_b) / target_rpm
     swing_drift = abs(std_a - std_b) / swing_scale if swing_scale > 0 else 0.0
@@ -123,14 +154,18 @@ def settle_drift(t_s: np.ndarray, bit_rpm: np.ndarray, period_s: float, target_r
 LOCK_THRESHOLD = 0.01
 
 
-def repeat_error(t_s: np.ndarray, x: np.ndarray, lag_s: float) -> float:
+def repeat_error(
+    t_s: np.ndarray, x: np.ndarray, lag_s: float, variance: float | None = None
+) -> float:
     """``mean (x(t + lag) − x(t))² / (2 var x)`` over the overlap [-]; NaN if undefined.
 
     0 for a signal that repeats after ``lag_s``, about 1 for one unrelated to its
-    past; ``x(t + lag)`` is interpolated between samples.
+    past; ``x(t + lag)`` is interpolated between samples. ``variance``: ``var x`` if
+    already known (a caller trying many lags).
     """
     inside = t_s + lag_s <= t_s[-1] if t_s.size else np.zeros(0, dtype=bool)
-    variance = float(np.var(x)) if x.size else 0.0
+    if variance is None:
+        variance = float(np.var(x)) if x.size else 0.0
     if np.count_nonzero(inside) < 2 or not variance > 0:
         return math.nan
     shifted = np.interp(t_s[inside] + lag_s, t_s, x)
@@ -145,10 +180,11 @@ def locking_ratio(
     Only lags leaving at least ``min_overlap`` of the window to compare are tried.
     """
     duration_s = float(t_s[-1] - t_s[0]) if t_s.size > 1 else 0.0
+    variance = float(np.var(x)) if x.size else 0.0
     for n in range(1, max_ratio + 1):
         lag_s = n * excitation_period_s
         if lag_s > (1.0 - min_overlap) * duration_s:
             break
-        if repeat_error(t_s, x, lag_s) <= LOCK_THRESHOLD:
+        if repeat_error(t_s, x, lag_s, variance) <= LOCK_THRESHOLD:
             return float(n)
     return math.nan

@@ -42,6 +42,7 @@ cumulative sums, O(n log n).
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -181,6 +182,14 @@ _REFINE_SPAN = 0.3
 _REFINE_RESOLUTION = 0.25
 
 
+@lru_cache(maxsize=8)
+def _hann(n: int) -> np.ndarray:
+    """``np.hanning(n)``, read-only: a study's runs share a handful of window lengths."""
+    taper = np.hanning(n)
+    taper.flags.writeable = False
+    return taper
+
+
 def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     """Period [s] of the largest power-spectrum peak of ``x`` (Hann window), or NaN.
 
@@ -189,7 +198,8 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     """
     n = x.size
     n_fft = _PAD * (1 << (n - 1).bit_length())
-    power = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n), n_fft)) ** 2
+    spectrum = np.fft.rfft((x - x.mean()) * _hann(n), n_fft)
+    power = spectrum.real**2 + spectrum.imag**2
     freqs = np.fft.rfftfreq(n_fft, dt_s)
     admissible = freqs >= MIN_SPECTRAL_CYCLES / (n * dt_s)
     if not np.any(admissible) or not np.any(power[admissible] > 0):

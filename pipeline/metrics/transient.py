@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.cycles import interval_moments
+from pipeline.metrics.cycles import RunningIntegrals
 from pipeline.metrics.oscillation import visible_period_s
 
 #: Blocks of a smooth run: the searched span is cut into this many.
@@ -60,10 +60,11 @@ def transient_end_s(
     n_blocks = int(math.floor(span_s / block_s + 1e-9))
     if n_blocks < 2:
         return float(t_s[0])
-    ref_mean, ref_std = interval_moments(t_s, bit_rpm, end_s - block_s, end_s)
+    integrals = RunningIntegrals(t_s, bit_rpm)
+    ref_mean, ref_std = integrals.moments(end_s - block_s, end_s)
     agreeing = 1
     for k in range(1, n_blocks):
-        mean, std = interval_moments(t_s, bit_rpm, end_s - (k + 1) * block_s, end_s - k * block_s)
+        mean, std = integrals.moments(end_s - (k + 1) * block_s, end_s - k * block_s)
         swing_scale = target_rpm if smooth else max(std, ref_std)
         if abs(mean - ref_mean) > tolerance * target_rpm:
             break
