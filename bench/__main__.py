@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from bench import bounce, optimize, peer, scaling, single_run, startup, throughput
+from bench import bounce, optimize, overhead, peer, scaling, single_run, startup, throughput
 from bench._common import RESULTS_DIR, Row, machine, save, table
 
 Benchmark = Callable[[bool], tuple[dict[str, Any], list[Row]]]
@@ -41,6 +41,7 @@ BENCHMARKS: dict[str, Benchmark] = {
         **({"n_grid": 8, "budget": 40, "seeds": (1,)} if quick else {})
     ),
     bounce.NAME: lambda quick: bounce.run(*((2, 1) if quick else ())),
+    overhead.NAME: lambda quick: overhead.run(*((1, 8) if quick else ())),
 }
 
 

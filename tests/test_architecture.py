@@ -191,3 +191,19 @@ def test_architecture_doc_names_only_modules_that_exist() -> None:
     for names in SHARED_NAMES.values():
         for name in names:
             assert f"`{name}`" in doc, name
+
+
+def test_a_study_worker_loads_neither_pandas_nor_pyarrow() -> None:
+    """What a worker imports to run a chunk stays light (pandas and pyarrow: ~0.5 s a start)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, pipeline.execution.records, pipeline.execution.point;"
+        "from pipeline.storage import decimate;"
+        "print(sorted(m for m in ('pandas', 'pyarrow') if m in sys.modules))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert done.stdout.strip() == "[]"

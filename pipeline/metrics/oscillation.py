@@ -201,10 +201,13 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     spectrum = np.fft.rfft((x - x.mean()) * _hann(n), n_fft)
     power = spectrum.real**2 + spectrum.imag**2
     freqs = np.fft.rfftfreq(n_fft, dt_s)
-    admissible = freqs >= MIN_SPECTRAL_CYCLES / (n * dt_s)
-    if not np.any(admissible) or not np.any(power[admissible] > 0):
+    # freqs increase: the admissible bins are those from the first one on.
+    first = int(np.searchsorted(freqs, MIN_SPECTRAL_CYCLES / (n * dt_s), side="left"))
+    if first >= freqs.size:
         return math.nan
-    i = int(np.flatnonzero(admissible)[np.argmax(power[admissible])])
+    i = first + int(np.argmax(power[first:]))
+    if not power[i] > 0:
+        return math.nan
     if i > 0 and power[i - 1] > power[i]:
         return math.nan  # the power still rises towards zero frequency: a trend, not a swing
     if 0 < i < power.size - 1:
@@ -216,6 +219,26 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     else:
         freq = freqs[i]
     return 1.0 / freq if freq > 0 else math.nan
+
+
+#: Up to this many lags, ``d`` is summed directly rather than by FFT autocorrelation.
+_DIRECT_LAGS = 48
+
+
+def _difference_near(x: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """:func:`difference_function` of ``x``, valid at the lags ``lo..hi`` (NaN elsewhere).
+
+    A handful of lags (the refinement's band) is cheaper summed directly, O(n) each,
+    than the O(n log n) FFT of every lag; the two agree to round-off.
+    """
+    if hi - lo + 1 > _DIRECT_LAGS:
+        return difference_function(x)
+    x = x - x.mean()  # as difference_function does, to limit round-off
+    d = np.full(x.size, np.nan)
+    for k in range(lo, hi + 1):
+        step = x[k:] - x[:-k]
+        d[k] = float(np.dot(step, step)) / (x.size - k)
+    return d
 
 
 def visible_period_s(x: np.ndarray, dt_s: float) -> float:
@@ -246,7 +269,6 @@ def visible_period_s(x: np.ndarray, dt_s: float) -> float:
     k_max = int((1.0 - MIN_OVERLAP) * (x.size - 1))
     if not math.isfinite(guess_s) or guess_s / dt_s > k_max:
         return math.nan
-    d = difference_function(x)
     # The spectral peak is good to a fraction of its resolution, 1/window in frequency;
     # a dip of d further away is pulled by another component (two beating swings).
     span = min(_REFINE_SPAN, _REFINE_RESOLUTION * guess_s / (dt_s * (x.size - 1)))
@@ -254,6 +276,7 @@ def visible_period_s(x: np.ndarray, dt_s: float) -> float:
     hi = min(k_max, int(math.ceil((1.0 + span) * guess_s / dt_s)))
     if hi - lo < 2:
         return guess_s
+    d = _difference_near(x, lo, hi)
     inner = np.arange(lo + 1, hi)
     is_min = (d[inner] < d[inner - 1]) & (d[inner] <= d[inner + 1])
     if not np.any(is_min):
