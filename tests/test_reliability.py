@@ -52,6 +52,7 @@ def done(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> tuple[Path, Path
     return path, results
 
 
+@pytest.mark.slow  # runs a real study
 def test_a_changed_study_sets_its_old_runs_aside(done, capsys) -> None:
     """A changed base value changes every run id: the rerun says it set the 3 old runs aside
     (in stale/), and summary, `runs` and `timeseries` hold only the 3 new ones, once each."""
@@ -69,6 +70,7 @@ def test_a_changed_study_sets_its_old_runs_aside(done, capsys) -> None:
     assert sum(pq.read_table(p).num_rows for p in stale) == 3
 
 
+@pytest.mark.slow  # runs a real study
 def test_a_changed_timeseries_step_recomputes_instead_of_mixing(tmp_path, capsys) -> None:
     """One run stored with histories every 0.1 s; the study then grows to 2 runs at 0.5 s:
     the stored run is set aside and recomputed, and every stored history steps by 0.5 s."""
@@ -83,6 +85,7 @@ def test_a_changed_timeseries_step_recomputes_instead_of_mixing(tmp_path, capsys
         assert np.allclose(np.diff(run["t_s"]), 0.5)
 
 
+@pytest.mark.slow  # runs a real study
 def test_two_files_of_one_name_are_noted(done, capsys) -> None:
     """A second file with the same `name:` and another base: the rerun notes the other file
     on stderr, and the first file's runs are set aside, not mixed in."""
@@ -105,6 +108,7 @@ def _damage_a_metric_page(part: Path) -> None:
     part.write_bytes(bytes(data))
 
 
+@pytest.mark.slow  # runs a real study
 def test_a_damaged_part_is_recomputed_not_trusted(done, capsys) -> None:
     """A part whose run_id column reads but whose metric page is damaged: list no longer says
     complete, the rerun recomputes its run (1 computed), --force works, summary has 3 rows."""
@@ -120,6 +124,7 @@ def test_a_damaged_part_is_recomputed_not_trusted(done, capsys) -> None:
     assert len(read_summary(results / "rel")) == 3
 
 
+@pytest.mark.slow  # runs a real study
 def test_a_deleted_timeseries_file_is_noticed(done, capsys) -> None:
     """Histories are part of a stored run: delete one timeseries file and the rerun
     recomputes that run; all 3 runs have histories again."""
@@ -130,6 +135,7 @@ def test_a_deleted_timeseries_file_is_noticed(done, capsys) -> None:
     assert read_timeseries(results / "rel")["run_id"].nunique() == 3
 
 
+@pytest.mark.slow  # runs a real study
 def test_a_copied_part_adds_no_rows_and_a_broken_file_is_skipped(done, capsys) -> None:
     """A part and its histories copied under a newer name: the timeseries view still has one
     history per run. Then an unreadable timeseries file: `SELECT count(*) FROM runs` still
@@ -149,6 +155,7 @@ def test_a_copied_part_adds_no_rows_and_a_broken_file_is_skipped(done, capsys) -
     assert f"Warning: skipping unreadable file {broken}" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # runs a real study
 @pytest.mark.parametrize(
     "sql",
     [
@@ -171,6 +178,7 @@ def test_query_is_sandboxed_by_default(done, tmp_path, capsys, sql: str) -> None
     assert not list(tmp_path.glob("outside*"))
 
 
+@pytest.mark.slow  # runs a real study
 def test_unsafe_sql_lifts_the_sandbox_and_empty_sql_is_refused(done, tmp_path, capsys) -> None:
     """--unsafe-sql lets COPY write a file; an empty or comment-only query exits 2."""
     _, results = done
@@ -243,6 +251,7 @@ def test_small_input_rules(tmp_path, capsys) -> None:
     assert main(["study", str(path), "--dry-run", "--max-run-memory", "64"]) == 0
 
 
+@pytest.mark.slow  # runs a real study
 def test_file_system_errors_exit_2_with_one_line(done, tmp_path, capsys) -> None:
     """--results that is a file, and a study name too long for the file system: exit 2 and
     one `Error:` line (not a traceback and exit 1)."""
@@ -277,6 +286,7 @@ def test_a_read_only_complete_study_is_read_reported_and_queried(done, tmp_path,
                 p.chmod(stat.S_IRWXU)
 
 
+@pytest.mark.slow  # runs a real study
 def test_retry_failed_recomputes_only_the_failed_runs(tmp_path, capsys) -> None:
     """A divergence limit fails every run; with the limit lifted, --retry-failed recomputes
     exactly the failed runs (3 computed) and a plain rerun computes none."""
