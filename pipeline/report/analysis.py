@@ -13,6 +13,7 @@ import pandas as pd
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import point_label, pretty_name, short_value
 from pipeline.report.scales import AxisScale
+from pipeline.study.objective import rank
 
 #: At most this many panels in one small-multiples map figure.
 MAX_PANELS = 6
@@ -145,6 +146,53 @@ def reference_distance(data: StudyData, frame: pd.DataFrame) -> np.ndarray:
     return np.sqrt(total)
 
 
+def ranking_frame(data: StudyData) -> tuple[pd.DataFrame, str]:
+    """The summary as the objective ranks it, and a note when it had to fill in flags.
+
+    Results stored before runs carried ``valid`` and ``stalled`` count every finished
+    run as valid and not stalled (the note says so) rather than ranking none.
+    """
+    summary = data.summary
+    missing = [c for c in ("valid", "stalled") if c not in summary.columns]
+    if not missing:
+        return summary, ""
+    ok = summary["status"] == "ok"
+    filled = summary.assign(**{c: ok.map(lambda v, c=c: (c == "valid") if v else None)
+                               for c in missing})  # fmt: skip
+    note = (
+        f"These results predate the {' and '.join(missing)} flag(s): every finished run "
+        "counts as valid and not stalled."
+    )
+    return filled, note
+
+
+def _is_true(value: Any) -> bool:
+    return value is not None and not pd.isna(value) and bool(value)
+
+
+def valid_mask(frame: pd.DataFrame) -> pd.Series:
+    """Finished runs whose numbers can be believed: ``valid`` and not ``stalled``.
+
+    The objective's own first two constraints; results stored before the flags
+    existed count every finished run as valid (as :func:`ranking_frame` does).
+    """
+    mask = frame["status"] == "ok"
+    if "valid" in frame.columns:
+        mask &= frame["valid"].map(_is_true)
+    if "stalled" in frame.columns:
+        mask &= ~frame["stalled"].map(_is_true)
+    return mask.astype(bool)
+
+
+def invalid_reason(row: pd.Series) -> str:
+    """Why a finished run is not valid, in the words its history's title uses."""
+    if _is_true(row.get("stalled")):
+        return "stalled (the bit stopped drilling)"
+    if _is_true(row.get("bit_bounce")):
+        return "bit bounce (WOB reaches 0)"
+    return "numbers in doubt"
+
+
 @dataclass(frozen=True)
 class Representative:
     """A run whose time history the report shows, and why."""
@@ -154,9 +202,15 @@ class Representative:
 
 
 def representative_runs(data: StudyData) -> list[Representative]:
-    """Baseline (nearest the reference), best mean ROP, lowest and highest severity.
+    """Baseline, the objective's best, lowest and highest severity, and one invalid run.
 
-    Only finished runs qualify; a run chosen for several roles appears once.
+    The baseline is the finished run nearest the reference; "best" is the first
+    run :func:`~pipeline.study.objective.rank` gives under the study's objective
+    (as in the best-runs table and the findings); lowest and highest severity are
+    taken among valid runs only. When some finished runs are not valid, the one of
+    them that the objective's metric would have put first is shown too, labelled
+    as not valid, so it never poses as a best. A run chosen for several roles
+    appears once.
     """
     ok = data.ok
     if ok.empty:
@@ -165,19 +219,36 @@ def representative_runs(data: StudyData) -> list[Representative]:
     distance = reference_distance(data, ok)
     nearest = ok["run_id"].iloc[int(np.argmin(distance))]
     picks.append(("baseline (nearest the reference point)", nearest))
+    objective = data.objective
+    ranked = rank(ranking_frame(data)[0], objective)
+    if len(ranked):
+        picks.append((f"best under the objective ({objective.describe()})",
+                      str(ranked["run_id"].iloc[0])))  # fmt: skip
+    valid = ok[valid_mask(ok)]
     for role, column, largest in (
-        ("best mean ROP", "rop_mean_m_h", True),
-        ("lowest stick-slip severity", "stick_slip_severity", False),
-        ("highest stick-slip severity", "stick_slip_severity", True),
+        ("lowest stick-slip severity among valid runs", "stick_slip_severity", False),
+        ("highest stick-slip severity among valid runs", "stick_slip_severity", True),
     ):
-        if column not in ok.columns:
-            continue
-        values = pd.to_numeric(ok[column], errors="coerce")
-        if values.notna().any():
-            array = values.to_numpy(dtype=float)
-            position = int(np.nanargmax(array) if largest else np.nanargmin(array))
-            picks.append((role, str(ok["run_id"].iloc[position])))
+        position = _extreme(valid, column, largest)
+        if position is not None:
+            picks.append((role, str(valid["run_id"].iloc[position])))
+    invalid = ok[~valid_mask(ok)]
+    if len(invalid):
+        position = _extreme(invalid, objective.metric, not objective.ascending)
+        row = invalid.iloc[0 if position is None else position]
+        picks.append((f"not valid: {invalid_reason(row)} — not ranked", str(row["run_id"])))
     roles: dict[str, list[str]] = {}
     for role, run_id in picks:
         roles.setdefault(str(run_id), []).append(role)
     return [Representative(run_id, tuple(r)) for run_id, r in roles.items()]
+
+
+def _extreme(frame: pd.DataFrame, column: str, largest: bool) -> int | None:
+    """Position of the largest (or smallest) finite ``column`` in ``frame``, or None."""
+    if column not in frame.columns or frame.empty:
+        return None
+    values = pd.to_numeric(frame[column], errors="coerce")
+    if not values.notna().any():
+        return None
+    array = values.to_numpy(dtype=float)
+    return int(np.nanargmax(array) if largest else np.nanargmin(array))

@@ -17,10 +17,9 @@ import numpy as np
 import pandas as pd
 
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
-from pipeline.report.analysis import reference_distance, sweep_axes
+from pipeline.report.analysis import ranking_frame, reference_distance, sweep_axes
 from pipeline.report.data import StudyData
 from pipeline.report.labels import format_number, lower_first, point_label, pretty_name, short_value
-from pipeline.report.tables import ranking_frame
 from pipeline.study.objective import rank
 
 #: Distinct failure messages quoted at most.

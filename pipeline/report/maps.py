@@ -607,6 +607,8 @@ def _caption(
             "The star marks the reference operating point "
             f"({short_value(x.name, ref_xy[0])}, {short_value(y.name, ref_xy[1])})."
         )
+    elif (row := _unexcited_reference(x, y, ref)) is not None:
+        parts.append(row)
     elif x.name in ref and y.name in ref:
         parts.append(
             "The reference operating point "
@@ -625,3 +627,28 @@ def _caption(
 def _pair_order(pair: tuple[str, str]) -> tuple[int, int]:
     order = regime_order()
     return (order.index(pair[0]), order.index(pair[1]))
+
+
+#: The excitation's amplitude and frequency axes: at zero amplitude the frequency plays no part.
+AMPLITUDE_AXIS = "excitation.amplitude_kn"
+FREQUENCY_AXIS = "excitation.frequency_rad_s"
+
+
+def _unexcited_reference(x: _Axis, y: _Axis, ref: dict[str, Any]) -> str | None:
+    """Caption words when the map's zero-amplitude row (or column) is the reference itself.
+
+    The reference runs without excitation; on an amplitude × frequency map every cell
+    at zero amplitude is that same operating point, whatever its frequency.
+    """
+    names = {x.name: x, y.name: y}
+    if set(names) != {AMPLITUDE_AXIS, FREQUENCY_AXIS} or ref.get(AMPLITUDE_AXIS) != 0:
+        return None
+    amplitude = names[AMPLITUDE_AXIS]
+    if amplitude.categorical or not any(float(v) == 0.0 for v in amplitude.values):
+        return None
+    line = "row" if amplitude is y else "column"
+    zero = short_value(AMPLITUDE_AXIS, 0.0)
+    return (
+        f"The {pretty_name(AMPLITUDE_AXIS)} = {zero} {line} is the reference operating point: "
+        "without excitation the frequency plays no part."
+    )

@@ -11,7 +11,7 @@ from typing import Any
 
 import pandas as pd
 
-from pipeline.report.analysis import axis_values
+from pipeline.report.analysis import axis_values, ranking_frame, valid_mask
 from pipeline.report.data import StudyData
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, unit_of
 from pipeline.study.objective import rank
@@ -85,26 +85,6 @@ def grid_table(data: StudyData) -> Table:
     )
 
 
-def ranking_frame(data: StudyData) -> tuple[pd.DataFrame, str]:
-    """The summary as the objective ranks it, and a note when it had to fill in flags.
-
-    Results stored before runs carried ``valid`` and ``stalled`` count every finished
-    run as valid and not stalled (the note says so) rather than ranking none.
-    """
-    summary = data.summary
-    missing = [c for c in ("valid", "stalled") if c not in summary.columns]
-    if not missing:
-        return summary, ""
-    ok = summary["status"] == "ok"
-    filled = summary.assign(**{c: ok.map(lambda v, c=c: (c == "valid") if v else None)
-                               for c in missing})  # fmt: skip
-    note = (
-        f"These results predate the {' and '.join(missing)} flag(s): every finished run "
-        "counts as valid and not stalled."
-    )
-    return filled, note
-
-
 def best_runs_table(data: StudyData) -> Table:
     """The best runs under the study's objective (valid, not stalled, its constraints)."""
     objective = data.objective
@@ -138,7 +118,11 @@ def failed_runs_table(data: StudyData) -> Table:
 
 
 def axis_stats_tables(data: StudyData) -> list[Table]:
-    """Per axis: counts and the mean of key metrics over finished runs at each value."""
+    """Per axis: counts and the mean of key metrics over the valid runs at each value.
+
+    Finished runs that are not valid (bit bounce, stalled) are counted in their own
+    column and left out of the means, never averaged in with the valid ones.
+    """
     tables = []
     metrics = [m for m in STAT_METRICS if m in data.summary.columns]
     for index, axis in enumerate(data.axes):
@@ -146,13 +130,17 @@ def axis_stats_tables(data: StudyData) -> list[Table]:
         for value in axis_values(data, axis):
             at = data.summary[data.summary[axis] == value]
             ok = at[at["status"] == "ok"]
-            record: dict[str, Any] = {axis: value, "runs": len(at), "ok": len(ok)}
-            if "regime" in ok.columns:
+            valid = ok[valid_mask(ok)]
+            record: dict[str, Any] = {
+                axis: value, "runs": len(at), "ok": len(ok),
+                "valid_runs": len(valid), "invalid_runs": len(ok) - len(valid),
+            }  # fmt: skip
+            if "regime" in valid.columns:
                 record["stick_slip_share"] = (
-                    float((ok["regime"] == "stick-slip").mean()) if len(ok) else float("nan")
+                    float((valid["regime"] == "stick-slip").mean()) if len(valid) else float("nan")
                 )
             for m in metrics:
-                col = pd.to_numeric(ok[m], errors="coerce")
+                col = pd.to_numeric(valid[m], errors="coerce")
                 record[m] = float(col.mean()) if col.notna().any() else float("nan")
             records.append(record)
         frame = pd.DataFrame.from_records(records)
@@ -161,11 +149,17 @@ def axis_stats_tables(data: StudyData) -> list[Table]:
             axis_label(axis),
             "Runs",
             "Finished",
+            "Valid",
+            "Not valid",
             *(["Stick-slip share"] if "stick_slip_share" in keys else []),
             *(f"Mean of {lower_first(pretty_name(m))} [{unit_of(m)}]" for m in metrics),
         ]
         words = lower_first(pretty_name(axis))
-        caption = f"Runs at each value of {words}; means over the finished runs there. "
+        caption = (
+            f"Runs at each value of {words}. The stick-slip share and the means are over the "
+            "valid runs there; finished runs that are not valid (bit bounce, stalled) are "
+            'counted under "Not valid" and left out of them. '
+        )
         caption += ROUNDING_NOTE
         tables.append(
             _frame_table(f"axis-stats-{index}", f"By {words}", caption, frame, keys, header)

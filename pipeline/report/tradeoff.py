@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
-from pipeline.report.analysis import reference_distance
+from pipeline.report.analysis import ranking_frame, reference_distance
 from pipeline.report.data import StudyData
 from pipeline.report.labels import axis_label, format_number, point_label
 from pipeline.report.maps import robust_range
@@ -23,7 +23,6 @@ from pipeline.report.style import (
     ReportFigure,
     new_figure,
 )
-from pipeline.report.tables import ranking_frame
 from pipeline.study.objective import Constraint, Objective, feasible, pareto_front, rank
 
 X, Y = "stick_slip_severity", "rop_mean_m_h"
