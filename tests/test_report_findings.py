@@ -132,3 +132,16 @@ def test_no_feasible_run_is_said_plainly(data: object) -> None:
     found = study_findings(replace(data, summary=summary))  # type: ignore[type-var]
     assert found.best is None and found.n_feasible == 0
     assert any(s.startswith("No run meets the objective") for s in found.sentences())
+
+
+def test_a_slice_off_the_reference_says_why_it_sits_there(tmp_path: Path) -> None:
+    """Without 0 rad/s in the grid, the WOB slice runs at 0.5 rad/s, the frequency nearest
+    the reference's 0 rad/s, and says so; the frequency slice at 120 kN (the reference's
+    own WOB) needs no such note."""
+    data = load_study_data(make_study(tmp_path, frequencies=(0.5, 1.0, 1.5, 2.0)))
+    words = study_findings(data).sentences()
+    wob = next(w for w in words if w.startswith("Along target WOB"))
+    assert f"(ω_ex = {short_value(FREQ, 0.5)}, the swept value nearest the reference's " in wob
+    assert short_value(FREQ, 0.0) in wob
+    freq = next(w for w in words if w.startswith("Along excitation frequency"))
+    assert "nearest the reference" not in freq

@@ -18,7 +18,7 @@ import pandas as pd
 
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.analysis import ranking_frame, reference_distance, sweep_axes
-from pipeline.report.data import StudyData
+from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import format_number, lower_first, point_label, pretty_name, short_value
 from pipeline.study.objective import rank
 
@@ -166,7 +166,7 @@ class Findings:
 def _along_sentence(along: AxisRegimes) -> str:
     axis = along.axis
     held = point_label(list(along.held), tuple(along.held.values()))
-    at = f" ({held})" if held else ""
+    at = f" ({held}{_off_reference(along.held)})" if held else ""
     parts = [
         f"{s.regime} at {short_value(axis, s.low)}"
         if s.low == s.high
@@ -183,6 +183,21 @@ def _along_sentence(along: AxisRegimes) -> str:
     else:
         text += " No regime boundary along this axis."
     return text
+
+
+def _off_reference(held: dict[str, Any]) -> str:
+    """Why the slice sits where it does, when the reference's own value was not swept."""
+    ref = reference_point()
+    missed = [
+        f"{short_value(name, ref[name])}"
+        for name, value in held.items()
+        if name in ref and not isinstance(value, str) and not isinstance(ref[name], str)
+        and float(value) != float(ref[name])
+    ]  # fmt: skip
+    if not missed:
+        return ""
+    noun = "value" if len(missed) == 1 else "values"
+    return f", the swept {noun} nearest the reference's {', '.join(missed)}"
 
 
 def _locked(ok: pd.DataFrame) -> pd.DataFrame:
