@@ -60,7 +60,7 @@ def test_best_history_is_the_objectives_best_and_extremes_are_valid_runs(data: S
     lowest = valid.loc[severity.idxmin(), "run_id"]
     highest = valid.loc[severity.idxmax(), "run_id"]
     roles = _roles(data)
-    assert any(r.startswith("best under the objective") for r in roles[best])
+    assert any(r == "best under the study's objective" for r in roles[best])
     assert "lowest stick-slip severity among valid runs" in roles[lowest]
     assert "highest stick-slip severity among valid runs" in roles[highest]
     bounce = summary.loc[BOUNCE, "run_id"]

@@ -193,6 +193,10 @@ def invalid_reason(row: pd.Series) -> str:
     return "numbers in doubt"
 
 
+#: Role of the run the objective ranks first (its caption says what the objective is).
+BEST_ROLE = "best under the study's objective"
+
+
 @dataclass(frozen=True)
 class Representative:
     """A run whose time history the report shows, and why."""
@@ -222,8 +226,7 @@ def representative_runs(data: StudyData) -> list[Representative]:
     objective = data.objective
     ranked = rank(ranking_frame(data)[0], objective)
     if len(ranked):
-        picks.append((f"best under the objective ({objective.describe()})",
-                      str(ranked["run_id"].iloc[0])))  # fmt: skip
+        picks.append((BEST_ROLE, str(ranked["run_id"].iloc[0])))
     valid = ok[valid_mask(ok)]
     for role, column, largest in (
         ("lowest stick-slip severity among valid runs", "stick_slip_severity", False),

@@ -18,7 +18,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure, SubFigure
 
-from pipeline.report.analysis import Representative
+from pipeline.report.analysis import BEST_ROLE, Representative
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import axis_label, lower_first, point_label, pretty_name, short_value
 from pipeline.report.style import (
@@ -119,7 +119,12 @@ def history_figure(
     shaded = (
         f" The grey span (0–{window:g} s) is the start-up the metrics leave out." if window else ""
     )
-    caption = f"Run {pick.run_id}, the {roles}: {metrics}.{shaded}"
+    why = (
+        f" The objective: {data.objective.describe()}; the best-runs table lists the runs after it."
+        if BEST_ROLE in pick.roles
+        else ""
+    )
+    caption = f"Run {pick.run_id} — {roles}: {metrics}.{why}{shaded}"
     return ReportFigure(f"history-{index}", "histories", title, caption, page)
 
 
