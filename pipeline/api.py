@@ -316,6 +316,7 @@ class StudyState:
     #: "not run", "partial k of n", "complete", "invalid: ...", "results only (k stored)"
     state: str
     last_run_utc: str | None  #: end of the last invocation (or newest part), ISO UTC
+    sessions: int = 0  #: invocations recorded in the manifest (the first plus resumptions)
 
 
 def _last_run(directory: Path) -> str | None:
@@ -329,6 +330,14 @@ def _last_run(directory: Path) -> str | None:
         pass
     stamps = [p.stat().st_mtime for p in part_files(directory)]
     return utc_iso(max(stamps)) if stamps else None
+
+
+def _sessions(directory: Path) -> int:
+    try:
+        sessions = read_manifest(directory).get("sessions")
+    except PipelineError:
+        return 0
+    return len(sessions) if isinstance(sessions, list) else 0
 
 
 def _state(name: str, run_ids: list[str] | None, directory: Path) -> StudyState:
@@ -345,7 +354,9 @@ def _state(name: str, run_ids: list[str] | None, directory: Path) -> StudyState:
     else:
         state = "complete"
     runs = None if run_ids is None else len(ids)
-    return StudyState(name, runs, len(stored), failed, state, _last_run(directory))
+    return StudyState(
+        name, runs, len(stored), failed, state, _last_run(directory), _sessions(directory)
+    )
 
 
 def _optimization_state(spec: StudySpec, directory: Path) -> StudyState:
@@ -369,7 +380,9 @@ def _optimization_state(spec: StudySpec, directory: Path) -> StudyState:
         state = "complete"
     else:
         state = f"partial {min(len(statuses), total)} of {total}"
-    return StudyState(spec.name, total, len(statuses), failed, state, _last_run(directory))
+    return StudyState(
+        spec.name, total, len(statuses), failed, state, _last_run(directory), _sessions(directory)
+    )
 
 
 def study_states(results_root: Path, studies_dir: Path) -> list[StudyState]:

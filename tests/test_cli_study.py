@@ -151,7 +151,7 @@ def test_list_states(study: Path, tmp_path: Path, capsys) -> None:
     capsys.readouterr()
     main(["list", "--results", str(results), "--studies", str(study.parent)])
     clitest = next(line for line in capsys.readouterr().out.splitlines() if "clitest" in line)
-    assert clitest.split()[2:4] == ["complete", "0"] and clitest.endswith("Z")
+    assert clitest.split()[2:4] == ["complete", "0"] and clitest.endswith("Z (2 sessions)")
 
 
 @pytest.mark.slow

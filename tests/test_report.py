@@ -702,3 +702,28 @@ def test_reference_point_is_the_operating_point() -> None:
     ref = reference_point()
     assert {name: ref[name] for name in OPERATING_POINT} == OPERATING_POINT
     assert all("." in name for name in ref) and len(ref) >= len(OPERATING_POINT)
+
+
+def test_resumed_study_shows_each_session_in_the_provenance() -> None:
+    """Two sessions in the manifest: one provenance row each (times, runs computed, state),
+    and the 'Ran' line says the study ran in 2 sessions from the first start to the last end."""
+    from types import SimpleNamespace
+
+    from pipeline.report.build import _overview
+    from pipeline.report.tables import provenance_rows
+
+    sessions = [
+        {"started_utc": "T0", "finished_utc": "T1", "computed": 5, "state": "interrupted",
+         "force": False},
+        {"started_utc": "T2", "finished_utc": "T3", "computed": 7, "state": "finished",
+         "force": False},
+    ]  # fmt: skip
+    manifest = {"started_utc": "T0", "finished_utc": "T3", "state": "finished",
+                "sessions": sessions}  # fmt: skip
+    data = SimpleNamespace(manifest=manifest, provenance={}, name="s", description="",
+                           summary=pd.DataFrame({"status": ["ok"] * 12}))  # fmt: skip
+    rows = dict(provenance_rows(data))  # type: ignore[arg-type]
+    assert rows["sessions.1"] == "T0 to T1, 5 runs computed, interrupted"
+    assert rows["sessions.2"] == "T2 to T3, 7 runs computed, finished"
+    ran = _overview(data)["ran"]  # type: ignore[arg-type]
+    assert ran.startswith("from T0 to T3 ") and "in 2 sessions" in ran

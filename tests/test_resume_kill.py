@@ -40,8 +40,10 @@ def _command(study: Path, results: Path) -> list[str]:
             "--jobs", "2"]  # fmt: skip
 
 
-def _kill_after_parts(study: Path, results: Path, parts: int) -> None:
-    """Start the study and SIGKILL its whole process group once ``parts`` parts exist."""
+def _kill_after_parts(
+    study: Path, results: Path, parts: int, signal_number: int = signal.SIGKILL
+) -> None:
+    """Start the study and signal its whole process group once ``parts`` parts exist."""
     process = subprocess.Popen(
         _command(study, results),
         stdout=subprocess.DEVNULL,
@@ -58,7 +60,7 @@ def _kill_after_parts(study: Path, results: Path, parts: int) -> None:
         assert process.poll() is None, "the study ended before it could be killed"
     finally:
         with_group = os.getpgid(process.pid)
-        os.killpg(with_group, signal.SIGKILL)
+        os.killpg(with_group, signal_number)
         process.wait(timeout=30)
 
 
@@ -90,3 +92,35 @@ def test_kill_and_resume(tmp_path: Path) -> None:
     assert not [p for p in directory.rglob("*") if p.name.endswith((".tmp", ".corrupt"))]
     for path in directory.rglob("*.parquet"):
         pq.read_metadata(path)
+
+
+def test_resumed_study_keeps_the_first_sessions_times(tmp_path: Path) -> None:
+    """Interrupted by SIGTERM after >= 2 parts, then resumed to the end: the manifest keeps
+    the first invocation (its start, end, runs computed, state 'interrupted') and adds the
+    resumption's; the study's start stays the first one's, its end is the resumption's,
+    the computed runs of the two sessions add up to the 12 runs, and `pipeline list` says
+    how many sessions there were."""
+    study = tmp_path / "killme.yaml"
+    study.write_text(STUDY)
+    results = tmp_path / "results"
+    directory = results / "killme"
+    _kill_after_parts(study, results, 2, signal.SIGTERM)
+    first = read_manifest(directory)
+    assert first["state"] == "interrupted" and len(first["sessions"]) == 1
+    done = subprocess.run(_command(study, results), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    manifest = read_manifest(directory)
+    one, two = manifest["sessions"]
+    assert one == first["sessions"][0]
+    assert (one["state"], two["state"]) == ("interrupted", "finished")
+    assert one["computed"] >= 2 and one["computed"] + two["computed"] == 12
+    assert manifest["started_utc"] == one["started_utc"] == first["started_utc"]
+    assert manifest["finished_utc"] == two["finished_utc"] >= two["started_utc"]
+    assert two["started_utc"] >= one["finished_utc"]
+    listing = subprocess.run(
+        [sys.executable, "-m", "pipeline", "list", "--results", str(results),
+         "--studies", str(tmp_path)],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    row = next(line for line in listing.stdout.splitlines() if line.startswith("killme"))
+    assert "complete" in row and row.endswith(f"{two['finished_utc']} (2 sessions)")

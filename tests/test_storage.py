@@ -295,3 +295,28 @@ def test_query_views_over_parts_and_summary(tmp_path: Path) -> None:
     assert "\n" not in str(error.value)
     with pytest.raises(ResultsNotFoundError):
         find_results("missing", tmp_path)
+
+
+def test_sessions_keep_the_first_invocation_and_add_each_resumption() -> None:
+    """A manifest from before sessions existed becomes the first session; each later
+    invocation is appended; the start stays the first one's, the end is the latest."""
+    from pipeline.storage import with_sessions
+
+    legacy = {"started_utc": "A0", "finished_utc": "A1", "state": "interrupted",
+              "force": False, "counts": {"computed": 3}}  # fmt: skip
+    second = with_sessions(legacy, {"started_utc": "B0", "finished_utc": "B1",
+                                    "state": "finished", "force": False,
+                                    "counts": {"computed": 4}})  # fmt: skip
+    assert second["started_utc"] == "A0" and second["finished_utc"] == "B1"
+    assert [(s["started_utc"], s["computed"], s["state"]) for s in second["sessions"]] == [
+        ("A0", 3, "interrupted"),
+        ("B0", 4, "finished"),
+    ]
+    third = with_sessions(second, {"started_utc": "C0", "finished_utc": "C1", "state": "error",
+                                   "force": True, "counts": {"computed": 0}})  # fmt: skip
+    assert [s["started_utc"] for s in third["sessions"]] == ["A0", "B0", "C0"]
+    assert third["started_utc"] == "A0" and third["sessions"][2]["force"] is True
+    assert (
+        with_sessions(None, {"started_utc": "D0", "counts": {}})["sessions"][0]["started_utc"]
+        == "D0"
+    )

@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
             "?" if s.runs is None else str(s.runs),
             s.state,
             str(s.failed) if s.stored else "-",
-            s.last_run_utc or "-",
+            (s.last_run_utc or "-") + (f" ({s.sessions} sessions)" if s.sessions > 1 else ""),
         )
         for s in states
     ]

@@ -45,6 +45,7 @@ from pipeline.storage import (
     study_dir,
     study_file_path,
     study_lock,
+    with_sessions,
     write_manifest,
     write_runs,
     write_study_file,
@@ -243,6 +244,7 @@ def run_study(
         notes.append(shared)
     with terminate_as_interrupt(), study_lock(directory):
         repair(directory)
+        previous = _previous_manifest(directory)
         write_study_file(directory, spec.source_text)
         stale = set_aside_stale(
             directory, set(ids), spec.timeseries_dt_s if spec.timeseries else None
@@ -309,6 +311,8 @@ def run_study(
             ok = int((stored["status"] == "ok").sum())
             failed = int((stored["status"] == "failed").sum())
             unsettled = count_unsettled(stored)[0]
+            if state != "finished":  # stopped inside the loop: count what it did store
+                computed = max(computed, ok + failed - len(done))
             counts = {
                 "total": len(ids),
                 "ok": ok,
@@ -318,7 +322,7 @@ def run_study(
                 "computed": computed,
                 "unsettled": unsettled,
             }
-            write_manifest(directory, {**provenance, "counts": counts})
+            write_manifest(directory, with_sessions(previous, {**provenance, "counts": counts}))
     warning = unsettled_warning(spec.name, stored, spec.runs)
     if warning is not None:
         print(warning, file=sys.stderr)
@@ -377,6 +381,14 @@ def _fit_jobs(spec: StudySpec, jobs: int, notes: list[str]) -> int:
     if jobs > cpus:
         notes.append(f"--jobs {jobs} is more than the {cpus} CPUs; the runs will share them")
     return jobs
+
+
+def _previous_manifest(directory: Path) -> dict[str, Any] | None:
+    """The manifest of the study's earlier invocations, None if none (or unreadable)."""
+    try:
+        return read_manifest(directory)
+    except PipelineError:
+        return None
 
 
 def _shared_folder(spec: StudySpec, directory: Path) -> str:

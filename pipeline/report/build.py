@@ -136,6 +136,9 @@ def _overview(data: StudyData) -> dict[str, Any]:
     if m.get("git_dirty"):
         commit += ", with uncommitted changes"
     ran = f"from {started} to {finished} with pipeline {version} (git {commit})"
+    sessions = m.get("sessions")
+    if isinstance(sessions, list) and len(sessions) > 1:
+        ran += f", in {len(sessions)} sessions (the first, then {len(sessions) - 1} resumed)"
     state = m.get("state")
     notes = []
     if state not in (None, "finished"):

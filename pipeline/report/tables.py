@@ -167,7 +167,19 @@ def axis_stats_tables(data: StudyData) -> list[Table]:
     return tables
 
 
+def session_line(session: dict[str, Any]) -> str:
+    """One invocation of a study in words: when, how many runs it computed, how it ended."""
+    line = f"{session.get('started_utc', '?')} to {session.get('finished_utc', '?')}"
+    line += f", {session.get('computed', '?')} runs computed, {session.get('state', '?')}"
+    return line + (", forced" if session.get("force") else "")
+
+
 def _flatten(prefix: str, value: Any, rows: list[tuple[str, str]]) -> None:
+    if prefix == "sessions" and isinstance(value, list):
+        for number, session in enumerate(value, start=1):
+            if isinstance(session, dict):
+                rows.append((f"sessions.{number}", session_line(session)))
+        return
     if isinstance(value, dict):
         for k, v in value.items():
             _flatten(f"{prefix}.{k}" if prefix else str(k), v, rows)

@@ -24,7 +24,12 @@ if TYPE_CHECKING:
         timeseries_files,
     )
     from pipeline.storage.maintenance import repair, retract, study_lock
-    from pipeline.storage.manifest import read_manifest, write_manifest, write_study_file
+    from pipeline.storage.manifest import (
+        read_manifest,
+        with_sessions,
+        write_manifest,
+        write_study_file,
+    )
     from pipeline.storage.parts import (
         RUN_COLUMNS,
         CorruptPartWarning,
@@ -75,6 +80,7 @@ _HOME = {
     "study_lock": "maintenance",
     "summary_path": "layout",
     "timeseries_files": "layout",
+    "with_sessions": "manifest",
     "write_manifest": "manifest",
     "write_runs": "commit",
     "write_study_file": "manifest",
@@ -113,6 +119,7 @@ __all__ = [
     "study_lock",
     "summary_path",
     "timeseries_files",
+    "with_sessions",
     "write_manifest",
     "write_runs",
     "write_study_file",
