@@ -3,6 +3,9 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# The compiled kernels inline every model module: any edit there compiles them again.
+KERNELS := $(VENV)/.kernels
+MODEL_SOURCES := $(shell find pipeline/model -name '*.py' 2>/dev/null)
 NAME ?= smoke
 JOBS ?= 2
 SQL ?= SELECT status, count(*) AS runs FROM runs GROUP BY status
@@ -19,15 +22,18 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
-	$(PY) -m pipeline.model.fast  # compile the kernels now, not in the first study
 	touch $(STAMP)
 
-venv: $(STAMP)  ## create .venv and install the package (editable, with dev extras)
+$(KERNELS): $(STAMP) $(MODEL_SOURCES)
+	$(PY) -m pipeline.model.fast  # compile the kernels now, not in the first study
+	touch $(KERNELS)
 
-test: $(STAMP)  ## run the whole test suite (what CI runs)
+venv: $(KERNELS)  ## create .venv, install the package (editable, dev extras), compile kernels
+
+test: $(KERNELS)  ## run the whole test suite (what CI runs)
 	$(PY) -m pytest -q
 
-test-fast: $(STAMP)  ## the suite without the slow end-to-end tests (a quick loop)
+test-fast: $(KERNELS)  ## the suite without the slow end-to-end tests (a quick loop)
 	$(PY) -m pytest -q -m "not slow"
 
 check: $(STAMP)  ## ruff (lint and format) and mypy
@@ -35,20 +41,20 @@ check: $(STAMP)  ## ruff (lint and format) and mypy
 	$(PY) -m ruff format --check pipeline tests bench
 	$(PY) -m mypy pipeline
 
-paper: $(STAMP)  ## the reference study's three experiments -> results/paper/
+paper: $(KERNELS)  ## the reference study's three experiments -> results/paper/
 	$(PY) -m pipeline paper --out results/paper
 
-study: $(STAMP)  ## run studies/$(NAME).yaml and build its report
+study: $(KERNELS)  ## run studies/$(NAME).yaml and build its report
 	$(PY) -m pipeline study $(NAME) --jobs $(JOBS)
 	$(PY) -m pipeline report $(NAME)
 
-report: $(STAMP)  ## build results/$(NAME)/report.html and report.pdf
+report: $(KERNELS)  ## build results/$(NAME)/report.html and report.pdf
 	$(PY) -m pipeline report $(NAME)
 
-query: $(STAMP)  ## SQL over a study's tables: make query NAME=freq_sweep SQL='...'
+query: $(KERNELS)  ## SQL over a study's tables: make query NAME=freq_sweep SQL='...'
 	$(PY) -m pipeline query $(NAME) "$$SQL"
 
-bench: $(STAMP)  ## benchmarks -> bench/results/*.json
+bench: $(KERNELS)  ## benchmarks -> bench/results/*.json
 	$(PY) -m bench
 
 clean:  ## remove the virtual environment and caches

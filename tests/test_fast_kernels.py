@@ -631,19 +631,42 @@ def test_numba_cache_falls_back_when_nothing_is_writable(
 ) -> None:  # type: ignore[no-untyped-def]
     """With ``NUMBA_CACHE_DIR`` unset and neither the install's ``__pycache__`` nor the user's
     cache folder writable (a read-only install, no home), ``cache.configure`` points numba
-    at a folder in the temporary directory; with one of them writable it keeps numba's."""
+    at a folder in the temporary directory; with one of them writable it keeps numba's.
+    Either way the kernels sit in the sub-folder of the model's source digest."""
     from pipeline.model.fast import cache
 
+    digest_folder = cache.DIGEST_PREFIX + cache.source_digest()
     monkeypatch.delenv(cache.CACHE_ENV, raising=False)
     monkeypatch.setattr(cache.tempfile, "tempdir", str(tmp_path))
     monkeypatch.setattr(cache, "_usable", lambda directory: False)
     folder = cache.configure()
-    assert folder == tmp_path / f"pipeline-numba-cache-{os.getuid()}" and folder.is_dir()
-    assert os.environ[cache.CACHE_ENV] == str(folder)
+    assert folder == tmp_path / f"pipeline-numba-cache-{os.getuid()}" / digest_folder
+    assert folder.is_dir() and os.environ[cache.CACHE_ENV] == str(folder)
     monkeypatch.delenv(cache.CACHE_ENV)
     monkeypatch.setattr(cache, "_usable", lambda directory: True)
-    assert cache.configure() == cache.PACKAGE_DIR / "__pycache__"
-    assert cache.CACHE_ENV not in os.environ
+    assert cache.configure() == cache.PACKAGE_DIR / "__pycache__" / digest_folder
+    assert cache.configure() == cache.PACKAGE_DIR / "__pycache__" / digest_folder  # a worker
+
+
+def test_numba_cache_folder_changes_with_any_model_source(
+    monkeypatch: pytest.MonkeyPatch, tmp_path
+) -> None:  # type: ignore[no-untyped-def]
+    """numba checks a kernel only against its own file; an edit to an inlined callee in
+    another model module (here a copy of the model tree with one byte added to
+    ``contact.py``) must give another digest, so stale kernels are never loaded; the
+    digest is a pure function of the sources."""
+    import shutil
+
+    from pipeline.model.fast import cache
+
+    copy = tmp_path / "model"
+    shutil.copytree(cache.MODEL_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(cache, "MODEL_DIR", copy)
+    before = cache.source_digest()
+    assert cache.source_digest() == before
+    with open(copy / "contact.py", "a") as handle:
+        handle.write("\n")
+    assert cache.source_digest() != before
 
 
 @pytest.mark.slow

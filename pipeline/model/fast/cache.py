@@ -11,14 +11,23 @@ runs it (``python -m pipeline.model.fast``), so users never wait for the
 compiler. :func:`ensure_compiled` runs before a process's first compiled run: when the
 cache holds no kernels it says so in the log and compiles under a file lock in the
 cache folder, so the worker processes of one node compile once and the others load.
+
+numba checks a cached kernel against its own source file only: a kernel whose inlined
+callee in another module changed (``events.py`` under ``integrators.py``, the bit-rock
+law under the rhs) would load stale machine code after an update. :func:`configure`
+therefore keeps the kernels in a sub-folder named by a digest of every source file of
+``pipeline.model``, so that any change to the model compiles afresh, and removes the
+sub-folders of other digests beside it.
 This module is the model's one exception to "no file I/O": numba's cache is files.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import logging
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -28,7 +37,9 @@ from pathlib import Path
 LOGGER = logging.getLogger("pipeline.model.fast")
 CACHE_ENV = "NUMBA_CACHE_DIR"
 PACKAGE_DIR = Path(__file__).resolve().parent
+MODEL_DIR = PACKAGE_DIR.parent
 LOCK_NAME = "pipeline-kernels.lock"
+DIGEST_PREFIX = "pipeline-kernels-"
 
 
 def _usable(directory: Path) -> bool:
@@ -52,22 +63,57 @@ def fallback_dir() -> Path:
     return Path(tempfile.gettempdir()) / f"pipeline-numba-cache-{os.getuid()}"
 
 
-def configure() -> Path:
-    """Make sure numba has a writable cache folder; return the folder it will use."""
+def source_digest() -> str:
+    """A digest of every source file of ``pipeline.model``, which the kernels inline."""
+    digest = hashlib.sha256()
+    for path in sorted(MODEL_DIR.rglob("*.py")):
+        digest.update(path.relative_to(MODEL_DIR).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _base_dir() -> Path:
+    """The first writable of the user's ``NUMBA_CACHE_DIR``, the install, home, temp."""
     if os.environ.get(CACHE_ENV):
-        return Path(os.environ[CACHE_ENV])
+        user = Path(os.environ[CACHE_ENV])
+        # a worker inherits its parent's choice, which already ends in a digest folder
+        return user.parent if user.name.startswith(DIGEST_PREFIX) else user
     for candidate in (PACKAGE_DIR / "__pycache__", _user_cache_dir()):
         if _usable(candidate):
             return candidate
-    folder = fallback_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    LOGGER.info("numba cache: neither the install nor the home folder is writable; "
+                "using the temporary directory")  # fmt: skip
+    return fallback_dir()
+
+
+def _remove_other_digests(base: Path, keep: Path) -> None:
+    """Delete the kernels compiled from other versions of this checkout (best effort).
+
+    Only in the install's own ``__pycache__``: a shared folder may serve other installs.
+    """
+    if base != PACKAGE_DIR / "__pycache__":
+        return
+    with contextlib.suppress(OSError):
+        for folder in base.glob(DIGEST_PREFIX + "*"):
+            if folder != keep and folder.is_dir():
+                shutil.rmtree(folder, ignore_errors=True)
+        for stale in (*base.glob("*.nbi"), *base.glob("*.nbc")):  # from before the digests
+            stale.unlink()
+
+
+def configure() -> Path:
+    """Point numba at a writable cache folder of this model version; return it."""
+    base = _base_dir()
+    folder = base / f"{DIGEST_PREFIX}{source_digest()}"
+    if os.environ.get(CACHE_ENV) != str(folder):
+        with contextlib.suppress(OSError):
+            folder.mkdir(parents=True, exist_ok=True)
+            _remove_other_digests(base, folder)
     os.environ[CACHE_ENV] = str(folder)
     if "numba" in sys.modules:  # numba read its configuration already
         from numba.core import config
 
         config.CACHE_DIR = str(folder)  # type: ignore[attr-defined]
-    LOGGER.info("numba cache: neither the install nor the home folder is writable; using %s",
-                folder)  # fmt: skip
     return folder
 
 
