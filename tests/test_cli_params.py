@@ -38,6 +38,7 @@ def test_table_and_filter(capsys: pytest.CaptureFixture[str]) -> None:
     assert lines[1:] and all(line.startswith("top_drive.") for line in lines[1:])
 
 
+@pytest.mark.slow
 def test_a_closed_pipe_ends_quietly(tmp_path: object) -> None:
     """`pipeline params | head -1`: the writer gets a broken pipe and exits 0 with no traceback."""
     import subprocess

@@ -54,6 +54,7 @@ def _run_to(params_overrides: dict, t_end: float, y0: np.ndarray | None = None):
 
 
 @pytest.mark.parametrize("method", METHODS)
+@pytest.mark.slow
 def test_energy_is_conserved_through_flights_and_elastic_impacts(method: str) -> None:
     """ζ = 0, no friction, no control, e = 1: from a start that pulls the bit off the rock,
     E = ½u̇ᵀMu̇ + ½uᵀKu − WOB·u_b (full axial block) + torsion stays constant through every
@@ -69,6 +70,7 @@ def test_energy_is_conserved_through_flights_and_elastic_impacts(method: str) ->
 
 @pytest.mark.parametrize("restitution", [0.0, 0.5])
 @pytest.mark.parametrize("method", METHODS)
+@pytest.mark.slow
 def test_energy_lost_at_each_impact(method: str, restitution: float) -> None:
     """Same system with e < 1: energy is conserved in flight and on bottom and each impact
     removes ½ P² (e_bᵀM⁻¹e_b)(1 − e)/(1 + e), P its logged impulse, so the final energy is
@@ -98,6 +100,7 @@ def test_energy_lost_at_each_impact(method: str, restitution: float) -> None:
 
 
 @pytest.mark.parametrize("method", METHODS)
+@pytest.mark.slow
 def test_momentum_change_over_a_flight_is_the_external_impulse(method: str) -> None:
     """In flight, with ζ = 0 and k_d = 0, the total axial momentum 1ᵀM u̇ (bit included)
     changes only by the impulse of gravity and hook load, ∫ (W − F_hook) dt =
@@ -124,6 +127,7 @@ def test_momentum_change_over_a_flight_is_the_external_impulse(method: str) -> N
 
 
 @pytest.mark.parametrize("experiment", [1, 2, 3])
+@pytest.mark.slow
 def test_unilateral_equals_locked_while_the_bit_stays_on_the_rock(experiment: int) -> None:
     """The reference study's experiments keep WOB > 0: under unilateral contact no event
     happens and every history equals the locked model's to the solver's tolerance
@@ -151,6 +155,7 @@ def test_unilateral_equals_locked_while_the_bit_stays_on_the_rock(experiment: in
             np.testing.assert_allclose(free.timeseries[name], history, atol=1e-4 * scale, rtol=0)
 
 
+@pytest.mark.slow
 def test_event_times_converge_as_the_tolerance_tightens() -> None:
     """The first six event times of a bouncing run on the fast path approach DOP853's at
     rtol 1e-11: the error falls with the tolerance and is below 1e-6 s at rtol 1e-9."""
@@ -175,6 +180,7 @@ def test_event_times_converge_as_the_tolerance_tightens() -> None:
 
 
 @pytest.mark.parametrize("method", METHODS)
+@pytest.mark.slow
 def test_wob_never_negative_and_penetration_never_decreases(method: str) -> None:
     """A strongly bouncing run (40 kN near the first axial mode): WOB ≥ 0 and torque on
     bit and ROP are 0 whenever the bit is off bottom, the lift is ≥ 0 and non-zero only

@@ -12,6 +12,7 @@ from pipeline.model.simulate import simulate
 
 
 @pytest.mark.parametrize("method", ["fast", "DOP853"])
+@pytest.mark.slow
 def test_two_halves_equal_one_run(method: str) -> None:
     """60 s from the default start, then 60 s from its carried state, ends where one 120-s
     run ends: same bit and top speeds and drive torque (the shift −Ω_r t_end keeps the PI

@@ -78,6 +78,7 @@ def _evaluations(directory: Path) -> list[str]:
     return trials["run_id"].tolist()
 
 
+@pytest.mark.slow
 def test_finds_the_constrained_optimum(tmp_path: Path) -> None:
     """120 evaluations: the best feasible point is within 0.02 m/h of 19.96 at a <= 10.
 
@@ -96,6 +97,7 @@ def test_finds_the_constrained_optimum(tmp_path: Path) -> None:
     assert math.isnan(summary.set_index("run_id").loc[spec.optimize.reference.run_id, "trial"])
 
 
+@pytest.mark.slow
 def test_same_seed_same_points_other_seed_other_points(tmp_path: Path) -> None:
     """Seeded: two runs with seed 1 ask the same 24 points in the same order; seed 2 does not."""
     _, first = _optimize(_study(24), tmp_path / "a")
@@ -105,6 +107,7 @@ def test_same_seed_same_points_other_seed_other_points(tmp_path: Path) -> None:
     assert _evaluations(first.directory) != _evaluations(other.directory)
 
 
+@pytest.mark.slow
 def test_resumes_by_replay_and_a_rerun_costs_nothing(tmp_path: Path) -> None:
     """A study stopped after 24 of 40 evaluations resumes: the 24 are replayed from storage
     (same run ids, same order), 16 are computed; a third invocation computes none."""
@@ -118,6 +121,7 @@ def test_resumes_by_replay_and_a_rerun_costs_nothing(tmp_path: Path) -> None:
     assert again.computed == 0 and again.ok == 41
 
 
+@pytest.mark.slow
 def test_evaluations_stored_by_another_study_are_reused(tmp_path: Path) -> None:
     """A second study with the same problem under another name computes nothing: its 30
     evaluations (and the reference) are copied with their histories from the first."""

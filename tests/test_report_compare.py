@@ -13,6 +13,7 @@ from pipeline.report.compare import compare_studies
 from tests.test_report import make_study
 
 
+@pytest.mark.slow
 def test_matched_points_and_differences(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """B is A with every mean ROP 1 m/h higher: 18 matched points (both finished), each
     difference exactly 1, severity unchanged; `pipeline compare` writes a page with 4

@@ -96,6 +96,7 @@ def test_only_style_picks_backend_dpi_and_figure_size(path: Path) -> None:
     assert not _calls(tree, "Figure"), f"{path.name} makes its own Figure"
 
 
+@pytest.mark.slow
 def test_every_report_rebuilds_the_study_index(tmp_path: Path) -> None:
     """`pipeline report` writes results/index.html: each study of studies/ with its state and
     counts, a link to every report that exists, and none to a study not yet reported."""

@@ -22,6 +22,7 @@ def _sections(html: str) -> list[str]:
     return re.findall(r'<section id="([^"]+)">', html)
 
 
+@pytest.mark.slow
 def test_optimization_report(tmp_path: Path) -> None:
     """Sections: optimization (convergence + points over the two variables), histories of the
     best feasible and the reference point, the optimum tables and failed runs; the best
