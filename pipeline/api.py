@@ -385,6 +385,37 @@ def _optimization_state(spec: StudySpec, directory: Path) -> StudyState:
     )
 
 
+#: The row of ``pipeline list`` for what ``pipeline paper`` (``make paper``) wrote.
+PAPER_OUTPUT_ROW = "paper (make paper)"
+
+
+def _paper_output(results_root: Path) -> list[StudyState]:
+    """What ``pipeline paper`` wrote into ``results/paper/`` (beside the study's own
+    results, under other file names): its experiments, figures and validation page."""
+    import json
+
+    from pipeline.execution.provenance import utc_iso
+
+    out = Path(results_root) / "paper"
+    metrics = out / "metrics.json"
+    if not metrics.is_file():
+        return [StudyState(PAPER_OUTPUT_ROW, None, 0, 0, "not run", None)]
+    try:
+        runs = json.loads(metrics.read_text(encoding="utf-8")).get("runs") or []
+    except (OSError, ValueError, AttributeError):
+        runs = []
+    failed = sum(isinstance(r, dict) and r.get("status") not in (None, "ok") for r in runs)
+    figures = len(list(out.glob("*.png")))
+    made = [f"{figures} figures", "metrics.md/json"]
+    if (out / "validation.html").is_file():
+        made.append("validation.html")
+    state = "written: " + ", ".join(made)
+    return [
+        StudyState(PAPER_OUTPUT_ROW, len(runs), len(runs), failed, state,
+                   utc_iso(metrics.stat().st_mtime))
+    ]  # fmt: skip
+
+
 def study_states(results_root: Path, studies_dir: Path) -> list[StudyState]:
     """Every study of ``studies_dir/*.yaml``, then every other study with results."""
     states: list[StudyState] = []
@@ -402,6 +433,8 @@ def study_states(results_root: Path, studies_dir: Path) -> list[StudyState]:
             continue
         ids = [run.run_id for run in spec.runs]
         states.append(_state(spec.name, ids, study_dir(results_root, spec.name)))
+        if spec.name == "paper":
+            states.extend(_paper_output(results_root))
     if Path(results_root).is_dir():
         for directory in sorted(p for p in Path(results_root).iterdir() if p.is_dir()):
             if directory.name not in seen and part_files(directory):

@@ -110,3 +110,43 @@ def test_a_study_without_both_laws_is_refused(tmp_path: Path) -> None:
     (tmp_path / "paper.yaml").write_text(text)
     with pytest.raises(StudySpecError, match=r"missing 1 \(regularized\), 2 \(regularized\)"):
         run_paper(studies_dir=tmp_path)
+
+
+def _hashes(directory: Path, names: set[str] | None = None) -> dict[str, str]:
+    import hashlib
+
+    return {
+        str(p.relative_to(directory)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(directory.rglob("*"))
+        if p.is_file() and (names is None or p.name in names)
+    }
+
+
+def test_make_paper_and_the_paper_study_leave_each_others_files_alone(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`pipeline study paper`, then `pipeline paper` into the same results/paper/, then the
+    study again with --force: neither changes a byte of the other's files, and `pipeline
+    list` shows the study (complete, 6 runs) and the paper output (6 runs, 8 figures,
+    the validation page) as two rows."""
+    results = tmp_path / "results"
+    out = results / "paper"
+    study = ["study", str(STUDIES / "paper.yaml"), "--results", str(results), "--jobs", "1"]
+    study.append("--quiet")
+    assert main(study) == 0
+    study_files = _hashes(out)
+    assert "summary.parquet" in study_files and "manifest.json" in study_files
+    assert main(["paper", "--out", str(out), "--studies", str(STUDIES)]) == 0
+    paper_names = {*PAPER_FIGURES, "metrics.md", "metrics.json", "validation.html"}
+    paper_files = _hashes(out, paper_names)
+    assert set(paper_files) == paper_names
+    assert {k: v for k, v in _hashes(out).items() if k not in paper_names} == study_files
+    assert main([*study, "--force"]) == 0
+    assert _hashes(out, paper_names) == paper_files
+    capsys.readouterr()
+    assert main(["list", "--results", str(results), "--studies", str(STUDIES)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    row = next(line for line in lines if line.startswith("paper "))
+    assert row.split()[1:3] == ["6", "complete"]
+    made = next(line for line in lines if line.startswith("paper (make paper)"))
+    assert "8 figures" in made and "validation.html" in made and " 6 " in made
