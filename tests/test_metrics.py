@@ -424,3 +424,19 @@ def test_regime(amplitude_rpm, overrides, expected):
     t = times(50.0)
     x = 100.0 + amplitude_rpm * np.sin(2 * np.pi * t / 10.0)
     assert compute_metrics(make_result(t, overrides, bit_rpm=x))["regime"] == expected
+
+
+@pytest.mark.parametrize("period_s", [1.3, 3.2, 7.5, 17.0])
+def test_spectral_search_on_block_means_matches_every_sample(period_s, monkeypatch):
+    """Averaging blocks before the spectral search moves no period beyond round-off of d."""
+    from pipeline.metrics import oscillation, visible_period_s
+
+    t = np.arange(0.0, 70.0 + DT_S / 2, DT_S)
+    x = rippled_stick_slip(t, period_s)
+    blocked = oscillation._spectral_period(x, DT_S), visible_period_s(x, DT_S)
+    monkeypatch.setattr(oscillation, "_SPECTRAL_DT_S", 0.0)
+    every = oscillation._spectral_period(x, DT_S), visible_period_s(x, DT_S)
+    # The spectral guess moves by a small share of a bin (1 / (8 window) in frequency).
+    bin_share = abs(1.0 / blocked[0] - 1.0 / every[0]) * 8 * 70.0
+    assert bin_share < 1e-3
+    assert blocked[1] == pytest.approx(every[1], rel=1e-12)

@@ -182,6 +182,12 @@ _REFINE_SPAN = 0.3
 _REFINE_RESOLUTION = 0.25
 
 
+#: The spectral search samples the signal about this often [s] (block means).
+_SPECTRAL_DT_S = 0.04
+#: ... and keeps at least this many samples of the window.
+_MIN_SPECTRAL_SAMPLES = 512
+
+
 @lru_cache(maxsize=8)
 def _hann(n: int) -> np.ndarray:
     """``np.hanning(n)``, read-only: a study's runs share a handful of window lengths."""
@@ -195,14 +201,26 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
 
     NaN also when the largest admissible power lies on the low-frequency edge of
     the band with more power below it: the signal is dominated by a slow trend.
+    The spectrum is that of block means about ``_SPECTRAL_DT_S`` apart: a quarter
+    of the FFT at 0.01-s samples. On stick-slip signals the peak moves by under
+    0.1 % of a padded frequency bin, and :func:`visible_period_s` refines it on
+    every sample anyway.
     """
-    n = x.size
+    window_s = x.size * dt_s
+    # Periods of interest span hundreds of samples: average blocks of samples first
+    # (a far smaller FFT on the same frequency grid; the spectrum differs only
+    # above the new Nyquist frequency and by the blocks' gentle low-pass).
+    block = max(1, min(int(_SPECTRAL_DT_S / dt_s + 1e-6), x.size // _MIN_SPECTRAL_SAMPLES))
+    n = x.size // block
+    if block > 1:
+        x = x[: n * block].reshape(n, block).mean(axis=1)
+        dt_s *= block
     n_fft = _PAD * (1 << (n - 1).bit_length())
     spectrum = np.fft.rfft((x - x.mean()) * _hann(n), n_fft)
     power = spectrum.real**2 + spectrum.imag**2
     freqs = np.fft.rfftfreq(n_fft, dt_s)
     # freqs increase: the admissible bins are those from the first one on.
-    first = int(np.searchsorted(freqs, MIN_SPECTRAL_CYCLES / (n * dt_s), side="left"))
+    first = int(np.searchsorted(freqs, MIN_SPECTRAL_CYCLES / window_s, side="left"))
     if first >= freqs.size:
         return math.nan
     i = first + int(np.argmax(power[first:]))
