@@ -536,7 +536,7 @@ def test_zero_plus_log_spaced_values_get_a_symmetric_log_axis() -> None:
 
 def test_robust_colour_range_ignores_a_few_outliers() -> None:
     """97 values in [0.9, 1.1] and 3 at 6.7: the scale ends near 1.1 and says it clips the top."""
-    from pipeline.report.maps import robust_range
+    from pipeline.report.colour_scales import robust_range
 
     values = np.concatenate([np.linspace(0.9, 1.1, 97), [6.7, 6.7, 6.7]])
     lo, hi, clipped = robust_range(values)

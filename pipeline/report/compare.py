@@ -24,10 +24,11 @@ from matplotlib.colors import TwoSlopeNorm
 
 from pipeline.errors import PipelineError
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
+from pipeline.report.colour_scales import robust_range
 from pipeline.report.data import StudyData, load_study_data
 from pipeline.report.html import render_template
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name
-from pipeline.report.maps import _Axis, _cell_table, robust_range
+from pipeline.report.maps import _Axis, _cell_table
 from pipeline.report.style import RC_PARAMS, new_figure
 
 #: Metrics compared, in order.

@@ -23,11 +23,11 @@ from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
 from matplotlib.figure import SubFigure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
-from matplotlib.ticker import MaxNLocator
 from matplotlib.tri import Triangulation
 
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.analysis import PanelPlan, axis_values, plan_panels
+from pipeline.report.colour_scales import contour_levels, robust_range
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, short_value
 from pipeline.report.marks import (
@@ -52,8 +52,6 @@ from pipeline.report.style import (
 
 #: What every map pair shows, in order.
 MAP_METRICS = ("stick_slip_severity", "rop_mean_m_h", "rop_std_m_h", "regime")
-#: Colour scales end at Tukey's far fences: this many interquartile ranges beyond the quartiles.
-FENCE_IQR = 3.0
 _OUTLINE = [path_effects.Stroke(linewidth=5.0, foreground="white"), path_effects.Normal()]
 _THIN_OUTLINE = [path_effects.Stroke(linewidth=2.6, foreground="white"), path_effects.Normal()]
 
@@ -191,7 +189,7 @@ def _draw_panels(
     cmap, norm, drawn.clipped = _colours(data, plan, metric)
     if norm is not None and metric != "regime":
         drawn.range = (float(norm.vmin), float(norm.vmax))
-    levels = _contour_levels(norm) if metric == "stick_slip_severity" and norm else []
+    levels = contour_levels(norm) if metric == "stick_slip_severity" and norm else []
     for ax, combo in zip(used, plan.combos, strict=True):
         sub = plan.subset(data.summary, combo)
         draw = _draw_cells if grid else _draw_points
@@ -268,35 +266,6 @@ def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, s
         return cmap, Normalize(0.0, max(float(values.max()), 1e-6)), "neither"
     lo, hi, clipped = robust_range(values.to_numpy(dtype=float))
     return cmap, Normalize(lo, hi), clipped
-
-
-def robust_range(values: np.ndarray) -> tuple[float, float, str]:
-    """(low, high, clipped end) of a colour scale that a few outliers do not stretch.
-
-    The scale spans the values inside Tukey's far fences (:data:`FENCE_IQR` times
-    the interquartile range beyond the quartiles); runs outside take the end colour.
-    ``clipped`` is matplotlib's colour-bar ``extend`` ("neither", "min", "max", "both").
-    """
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    q1, q3 = (float(q) for q in np.quantile(v, (0.25, 0.75)))
-    spread = q3 - q1
-    inside = v[(v >= q1 - FENCE_IQR * spread) & (v <= q3 + FENCE_IQR * spread)]
-    if spread <= 0 or not len(inside):
-        inside = v
-    lo, hi = float(inside.min()), float(inside.max())
-    clip_lo, clip_hi = bool(v.min() < lo), bool(v.max() > hi)
-    if hi <= lo:
-        lo, hi = lo - 0.5, hi + 0.5
-    clipped = {(False, False): "neither", (True, False): "min", (False, True): "max"}
-    return lo, hi, clipped.get((clip_lo, clip_hi), "both")
-
-
-def _contour_levels(norm: Normalize) -> list[float]:
-    """Round iso-severity levels strictly inside the colour range."""
-    lo, hi = float(norm.vmin or 0.0), float(norm.vmax or 0.0)
-    levels = MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
-    return [float(v) for v in levels if lo < v < hi]
 
 
 def _metric_values(frame: pd.DataFrame, metric: str) -> pd.Series:

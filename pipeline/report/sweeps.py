@@ -14,6 +14,7 @@ from matplotlib import colormaps
 from matplotlib.axes import Axes
 
 from pipeline.report.analysis import MAX_LINES, axis_values, reference_distance
+from pipeline.report.colour_scales import robust_range
 from pipeline.report.data import StudyData
 from pipeline.report.labels import (
     axis_label,
@@ -22,7 +23,7 @@ from pipeline.report.labels import (
     point_label,
     pretty_name,
 )
-from pipeline.report.maps import robust_range, tick_label
+from pipeline.report.maps import tick_label
 from pipeline.report.marks import draw_marks, frequency_marks, is_frequency_axis, marks_caption
 from pipeline.report.scales import AxisScale, tick_values
 from pipeline.report.style import (

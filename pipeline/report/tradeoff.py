@@ -12,9 +12,9 @@ import pandas as pd
 
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.analysis import ranking_frame, reference_distance
+from pipeline.report.colour_scales import robust_range
 from pipeline.report.data import StudyData
 from pipeline.report.labels import axis_label, format_number, point_label
-from pipeline.report.maps import robust_range
 from pipeline.report.style import (
     DOUBT_COLOUR,
     LINE_COLOUR,
