@@ -26,7 +26,7 @@ pytestmark = pytest.mark.slow  # studies in subprocesses, workers started and ki
 LONG_STUDY = """\
 name: long
 base:
-  simulation.duration_s: 20
+  simulation.duration_s: 2000
 grid:
   rock.wob_kn: {wobs}
 """

@@ -101,7 +101,8 @@ def test_resumed_study_keeps_the_first_sessions_times(tmp_path: Path) -> None:
     the computed runs of the two sessions add up to the 12 runs, and `pipeline list` says
     how many sessions there were."""
     study = tmp_path / "killme.yaml"
-    study.write_text(STUDY)
+    # runs long enough that the signal lands while runs remain, not after the last one
+    study.write_text(STUDY.replace("simulation.duration_s: 20", "simulation.duration_s: 1000"))
     results = tmp_path / "results"
     directory = results / "killme"
     _kill_after_parts(study, results, 2, signal.SIGTERM)
