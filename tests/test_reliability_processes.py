@@ -122,3 +122,29 @@ def test_workers_exit_when_their_parent_is_killed(tmp_path: Path) -> None:
     process.kill()
     process.wait(timeout=30)
     assert _gone_within(workers, 10.0)
+
+
+def test_a_signal_during_the_final_writes_waits_for_them() -> None:
+    """SIGTERM inside ``shielded`` (the summary and manifest writes) does not cut the block:
+    the block runs to its end, then the study stops with ``Terminated`` (SIGTERM); outside
+    a shield the same signal stops the block at once."""
+    import os
+
+    from pipeline.execution.supervise import Terminated, shielded, terminate_as_interrupt
+
+    steps: list[str] = []
+    with pytest.raises(Terminated) as stopped:
+        with terminate_as_interrupt():
+            with shielded():
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.05)  # the handler has run by now
+                steps.append("written")
+            steps.append("after the writes")
+    assert stopped.value.signum == signal.SIGTERM
+    assert steps == ["written", "after the writes"]
+    with pytest.raises(Terminated):
+        with terminate_as_interrupt():
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.05)
+            steps.append("never")
+    assert "never" not in steps

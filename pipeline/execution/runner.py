@@ -34,7 +34,7 @@ from pipeline.execution.records import (
     run_one,
 )
 from pipeline.execution.settling import count_unsettled, unsettled_warning
-from pipeline.execution.supervise import supervised_chunks, terminate_as_interrupt
+from pipeline.execution.supervise import shielded, supervised_chunks, terminate_as_interrupt
 from pipeline.storage import (
     completed_run_ids,
     read_manifest,
@@ -291,38 +291,39 @@ def run_study(
                 "are stored, rerun to resume"
             ) from error
         finally:
-            bar.close()
-            provenance: dict[str, Any] = {
-                "study": spec.name,
-                "study_file": None if spec.path is None else str(spec.path),
-                "started_utc": started_utc,
-                "finished_utc": utc_now(),
-                "backend": backend,
-                "scheduler": scheduler,
-                "jobs": jobs,
-                "force": force,
-                "fail_fast": fail_fast,
-                "run_timeout_s": run_timeout_s,
-                "state": state,
-                **environment(),
-            }
-            summary = write_summary(directory, provenance, order=ids)
-            stored = summary[summary["run_id"].isin(set(ids))]
-            ok = int((stored["status"] == "ok").sum())
-            failed = int((stored["status"] == "failed").sum())
-            unsettled = count_unsettled(stored)[0]
-            if state != "finished":  # stopped inside the loop: count what it did store
-                computed = max(computed, ok + failed - len(done))
-            counts = {
-                "total": len(ids),
-                "ok": ok,
-                "failed": failed,
-                "pending": len(ids) - ok - failed,
-                "skipped": len(done),
-                "computed": computed,
-                "unsettled": unsettled,
-            }
-            write_manifest(directory, with_sessions(previous, {**provenance, "counts": counts}))
+            with shielded():  # a signal now would leave no manifest: it waits for the writes
+                bar.close()
+                provenance: dict[str, Any] = {
+                    "study": spec.name,
+                    "study_file": None if spec.path is None else str(spec.path),
+                    "started_utc": started_utc,
+                    "finished_utc": utc_now(),
+                    "backend": backend,
+                    "scheduler": scheduler,
+                    "jobs": jobs,
+                    "force": force,
+                    "fail_fast": fail_fast,
+                    "run_timeout_s": run_timeout_s,
+                    "state": state,
+                    **environment(),
+                }
+                summary = write_summary(directory, provenance, order=ids)
+                stored = summary[summary["run_id"].isin(set(ids))]
+                ok = int((stored["status"] == "ok").sum())
+                failed = int((stored["status"] == "failed").sum())
+                unsettled = count_unsettled(stored)[0]
+                if state != "finished":  # stopped inside the loop: count what it did store
+                    computed = max(computed, ok + failed - len(done))
+                counts = {
+                    "total": len(ids),
+                    "ok": ok,
+                    "failed": failed,
+                    "pending": len(ids) - ok - failed,
+                    "skipped": len(done),
+                    "computed": computed,
+                    "unsettled": unsettled,
+                }
+                write_manifest(directory, with_sessions(previous, {**provenance, "counts": counts}))
     warning = unsettled_warning(spec.name, stored, spec.runs)
     if warning is not None:
         print(warning, file=sys.stderr)

@@ -81,13 +81,18 @@ class Terminated(KeyboardInterrupt):
         self.signum = signum
 
 
+_SHIELD: list[bool] = []  #: true while the current study's bookkeeping must not be cut
+
+
 @contextlib.contextmanager
 def terminate_as_interrupt() -> Iterator[None]:
     """Within the block, SIGTERM and SIGHUP raise :class:`Terminated` (once).
 
     ``timeout``, systemd and batch schedulers stop a job with SIGTERM; handled like
     Ctrl-C, the study stores what finished, marks itself interrupted and ends its
-    workers. A second signal while that happens is ignored. Only in the main thread.
+    workers. A second signal while that happens is ignored. A signal that arrives
+    inside :func:`shielded` (the summary and manifest writes) is raised when that block
+    ends, so those files are never left half-done. Only in the main thread.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -97,15 +102,33 @@ def terminate_as_interrupt() -> Iterator[None]:
     def handler(signum: int, frame: object) -> None:
         if not fired:
             fired.append(signum)
-            raise Terminated(signum)
+            if not (_SHIELD and _SHIELD[-1]):
+                raise Terminated(signum)
 
     caught = (signal.SIGTERM, signal.SIGHUP)
     previous = {number: signal.signal(number, handler) for number in caught}
+    _SHIELD.append(False)
     try:
         yield
     finally:
+        _SHIELD.pop()
         for number, old in previous.items():
             signal.signal(number, old)
+        if fired and sys.exc_info()[0] is None:  # arrived while shielded: stop now
+            raise Terminated(fired[0])
+
+
+@contextlib.contextmanager
+def shielded() -> Iterator[None]:
+    """Within :func:`terminate_as_interrupt`, hold SIGTERM/SIGHUP until the block ends."""
+    if not _SHIELD:
+        yield
+        return
+    _SHIELD[-1] = True
+    try:
+        yield
+    finally:
+        _SHIELD[-1] = False
 
 
 def death_reason(error: BaseException) -> str:
