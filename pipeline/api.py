@@ -216,33 +216,46 @@ def build_report(
     *,
     studies_dir: str | Path = "studies",
     progress: Callable[[int, int, str], None] | None = None,
+    out_dir: str | Path | None = None,
 ) -> ReportOutput:
     """Write the study's ``report.html`` and ``report.pdf`` (see :mod:`pipeline.report`),
     then ``results_root/index.html`` listing every study.
+
+    With ``out_dir`` the report goes there instead and nothing under ``results_root``
+    is written (not the index either): a study in a folder you may only read can be
+    reported. Without it, a study folder that is not writable is an error that says so.
 
     Frequency axes mark the reference point's natural frequencies, and maps over WOB,
     speed or gains get the linear stability boundary, both computed here (the report
     room computes no physics). ``progress(done, total, title)`` is called as each
     figure is drawn.
     """
+    import os
+
+    from pipeline.execution.linear_maps import linear_overlay
     from pipeline.model.modal import exact_frequencies
     from pipeline.model.parameters import build_params
     from pipeline.report import build_report as build
-
-    modes = exact_frequencies(build_params({}), REPORTED_MODES)
-    frequencies = {"axial": modes.axial_rad_s.tolist(), "torsional": modes.torsional_rad_s.tolist()}
-    from pipeline.execution.linear_maps import linear_overlay
     from pipeline.report.build import resolve_study_dir
 
-    linear = linear_overlay(resolve_study_dir(study, results_root))
+    directory = resolve_study_dir(study, results_root)
+    if out_dir is None and not os.access(directory, os.W_OK | os.X_OK):
+        raise PipelineError(
+            f"{directory} is not writable, so the report cannot be written there; "
+            "give --out DIR to write report.html and report.pdf into another folder"
+        )
+    modes = exact_frequencies(build_params({}), REPORTED_MODES)
+    frequencies = {"axial": modes.axial_rad_s.tolist(), "torsional": modes.torsional_rad_s.tolist()}
     output = build(
-        study,
+        directory,
         results_root=results_root,
         natural_frequencies=frequencies,
         progress=progress,
-        linear=linear,
+        linear=linear_overlay(directory),
+        out_dir=out_dir,
     )
-    write_study_index(results_root, studies_dir)
+    if out_dir is None:
+        write_study_index(results_root, studies_dir)
     return output
 
 

@@ -3,10 +3,13 @@ input refused. Real studies (2-s simulations) through the command line, real fil
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import stat
+import subprocess
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -268,22 +271,80 @@ def test_file_system_errors_exit_2_with_one_line(done, tmp_path, capsys) -> None
     assert len(err) == 1 and "too long" in err[0].lower()
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+@contextlib.contextmanager
+def _unwritable(directory: Path) -> Iterator[None]:
+    """``directory`` and everything in it made unwritable for this process, then restored.
+
+    A user loses write permission (chmod); root ignores permissions, so for root every
+    file and folder is made immutable (``chattr +i``: even root gets EPERM). Skips, with
+    the reason, when neither can be done here.
+    """
+    paths = [directory, *directory.rglob("*")]
+    if os.geteuid() != 0:
+        for p in paths:
+            if p.is_dir():
+                p.chmod(stat.S_IRUSR | stat.S_IXUSR)
+        try:
+            yield
+        finally:
+            for p in paths:
+                if p.is_dir():
+                    p.chmod(stat.S_IRWXU)
+        return
+    chattr = shutil.which("chattr")
+    if chattr is None:
+        pytest.skip("running as root and no chattr to make a folder immutable")
+    made = subprocess.run([chattr, "-R", "+i", str(directory)], capture_output=True, text=True)
+    try:
+        if made.returncode != 0:
+            pytest.skip(f"running as root and chattr +i refused: {made.stderr.strip()}")
+        probe = directory / "probe"
+        try:
+            probe.write_text("x")
+        except PermissionError:
+            pass
+        else:
+            probe.unlink()
+            pytest.skip("running as root and chattr +i left the folder writable")
+        yield
+    finally:
+        subprocess.run([chattr, "-R", "-i", str(directory)], capture_output=True, check=False)
+
+
+def _listing(directory: Path) -> dict[str, tuple[int, int]]:
+    return {str(p.relative_to(directory)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in directory.rglob("*")}  # fmt: skip
+
+
+@pytest.mark.slow  # runs a real study and builds its report
 def test_a_read_only_complete_study_is_read_reported_and_queried(done, tmp_path, capsys) -> None:
-    """chmod a complete study read-only: study exits 0 writing nothing, query answers, the
-    report goes to --out; a read-only --results for a new study exits 2."""
+    """A complete study in a folder this process cannot write (chmod, or chattr +i when run
+    as root): the rerun exits 0 writing nothing, the query answers, `report` without --out
+    exits 2 with one line naming the folder and --out, `report --out DIR` writes both files
+    to DIR and nothing in the results; a new study under an unwritable --results exits 2."""
     path, results = done
     directory = results / "rel"
-    for p in [directory, *directory.rglob("*")]:
-        if p.is_dir():
-            p.chmod(stat.S_IRUSR | stat.S_IXUSR)
-    try:
+    before = _listing(results)
+    out = tmp_path / "elsewhere" / "report"
+    with _unwritable(directory):
         assert _study(path, results) == 0
+        assert "nothing was written" in "".join(capsys.readouterr())
         assert _query(results, "SELECT count(*) AS n FROM runs", capsys) == ["n", "3"]
-    finally:
-        for p in [directory, *directory.rglob("*")]:
-            if p.is_dir():
-                p.chmod(stat.S_IRWXU)
+        assert main(["report", "rel", "--results", str(results)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("Error:"), err
+        assert str(directory) in err[0] and "not writable" in err[0] and "--out" in err[0]
+        assert main(["report", "rel", "--results", str(results), "--out", str(out)]) == 0
+        said = capsys.readouterr().out
+        assert f"wrote {out / 'report.html'} and {out / 'report.pdf'}" in said
+        assert "index.html" not in said
+        assert (out / "report.html").stat().st_size > 10_000
+        assert (out / "report.pdf").read_bytes().startswith(b"%PDF")
+        assert _listing(results) == before  # nothing written, the index included
+    other = _write(tmp_path / "other" / "rel.yaml")
+    with _unwritable(results):
+        assert _study(other, results / "new") == 2  # a folder it cannot create
+        assert capsys.readouterr().err.startswith("Error:")
 
 
 @pytest.mark.slow  # runs a real study

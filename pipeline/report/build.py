@@ -80,6 +80,7 @@ def build_report(
     progress: Progress | None = None,
     workers: int | None = None,
     linear: Mapping[str, Any] | None = None,
+    out_dir: str | Path | None = None,
 ) -> ReportOutput:
     """Write ``report.html`` and ``report.pdf`` into the study's results directory.
 
@@ -99,6 +100,9 @@ def build_report(
     linear
         The linear stability boundary over the study's maps and each run's growth rate
         (:func:`pipeline.execution.linear_maps.linear_overlay`), drawn over the runs.
+    out_dir
+        Folder to write the report into instead of the results directory (created if
+        needed; the results directory is then only read).
 
     Raises
     ------
@@ -113,7 +117,7 @@ def build_report(
             data = replace(data, natural_frequencies=modes)
         if linear:
             data = replace(data, linear=dict(linear))
-        return _build(data, progress, workers)
+        return _build(data, progress, workers, None if out_dir is None else Path(out_dir))
 
 
 def _meta(manifest: dict[str, Any], *keys: str) -> str:
@@ -162,11 +166,16 @@ def _overview(data: StudyData) -> dict[str, Any]:
 
 
 def _build(
-    data: StudyData, progress: Progress | None = None, workers: int | None = None
+    data: StudyData,
+    progress: Progress | None = None,
+    workers: int | None = None,
+    out_dir: Path | None = None,
 ) -> ReportOutput:
     overview = _overview(data)
     notes = [*overview.pop("state_notes"), *data.notes]
-    html_path, pdf_path = _storage.report_paths(data.directory)
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    html_path, pdf_path = _storage.report_paths(data.directory if out_dir is None else out_dir)
     pages = study_pages(data)  # optimization and sensitivity studies have pages of their own
     grid = pages.grid if pages else grid_table(data)
     grid_intro = f"{len(data.axes)} varied axis/axes and {len(data.fixed)} fixed parameter(s)."
