@@ -121,6 +121,29 @@ def test_resumes_by_replay_and_a_rerun_costs_nothing(tmp_path: Path) -> None:
     assert again.computed == 0 and again.ok == 41
 
 
+def test_resumed_optimization_keeps_each_sessions_times(tmp_path: Path) -> None:
+    """Budget 6 (7 runs with the reference), then 10, then 10 again: the manifest lists
+    three sessions, oldest first, each with its own start and end and the runs it computed
+    (7, 4, 0), the study's start stays the first session's and its end is the last one's."""
+    _, first = _optimize(_study(6), tmp_path)
+    one = read_manifest(first.directory)
+    assert len(one["sessions"]) == 1
+    _optimize(_study(10), tmp_path)
+    _, last = _optimize(_study(10), tmp_path, simulate=never_simulate)
+    manifest = read_manifest(last.directory)
+    sessions = manifest["sessions"]
+    assert sessions[0] == one["sessions"][0]
+    assert [s["computed"] for s in sessions] == [7, 4, 0]
+    assert [s["state"] for s in sessions] == ["finished"] * 3
+    starts = [s["started_utc"] for s in sessions]
+    ends = [s["finished_utc"] for s in sessions]
+    assert all(a <= b for a, b in zip(starts, ends, strict=True))
+    assert all(end <= start for end, start in zip(ends[:-1], starts[1:], strict=True))
+    assert manifest["started_utc"] == one["started_utc"] == starts[0]
+    assert manifest["finished_utc"] == ends[-1]
+    assert manifest["optimization"]["evaluations"] == 10
+
+
 @pytest.mark.slow
 def test_evaluations_stored_by_another_study_are_reused(tmp_path: Path) -> None:
     """A second study with the same problem under another name computes nothing: its 30

@@ -8,7 +8,9 @@ evaluation's index), its history to the timeseries.
 
 Resumption is replay: the sampler is deterministic for a seed and a sequence of told
 values, so a rerun asks the same points in the same order, finds them stored and
-tells the stored values; only evaluations never stored are computed. An evaluation
+tells the stored values; only evaluations never stored are computed. The manifest
+lists every invocation under ``sessions`` (start, end, evaluations computed, how it
+ended), as a resumed study's does. An evaluation
 stored as an ok run by another study under the same results root (same run id, so
 the same parameters and model version) is copied into this study instead of
 computed. The batch size is a key of the study, not ``--jobs``, so the points asked
@@ -36,6 +38,7 @@ from pipeline.model.parameters import PARAMETERS
 from pipeline.storage import (
     RUN_COLUMNS,
     TIMESERIES_COLUMNS,
+    read_manifest,
     read_parts,
     read_timeseries,
     repair,
@@ -43,6 +46,7 @@ from pipeline.storage import (
     run_statuses,
     study_dir,
     study_lock,
+    with_sessions,
     write_manifest,
     write_runs,
     write_study_file,
@@ -332,6 +336,7 @@ def run_optimization(
     total = opt.budget + (0 if opt.reference_in_bounds else 1)
     with study_lock(directory):
         repair(directory)
+        previous = _previous_manifest(directory)
         write_study_file(directory, spec.source_text)
         if force:
             retract(directory, list(run_statuses(directory)))
@@ -396,10 +401,8 @@ def run_optimization(
                 "skipped": len(rows) - counts.computed,
                 "computed": counts.computed,
             }
-            write_manifest(
-                directory,
-                {**provenance, "counts": counts_block, "optimization": optimization},
-            )
+            this = {**provenance, "counts": counts_block, "optimization": optimization}
+            write_manifest(directory, with_sessions(previous, this))
     return StudyOutcome(
         name=spec.name,
         directory=directory,
@@ -413,10 +416,16 @@ def run_optimization(
     )
 
 
+def _previous_manifest(directory: Path) -> dict[str, Any] | None:
+    """The manifest of the optimization's earlier invocations (their sessions), or None."""
+    try:
+        return read_manifest(directory)
+    except PipelineError:
+        return None
+
+
 def best_text(spec: StudySpec, directory: Path) -> str:
     """One line on the best feasible evaluation stored for ``spec`` (for the command line)."""
-    from pipeline.storage import read_manifest
-
     opt = spec.optimize
     if opt is None:
         return ""
