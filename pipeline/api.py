@@ -295,12 +295,22 @@ def write_study_index(
             else:
                 state = "complete"
             last = manifest.get("finished_utc") or _last_run(directory)
+            sessions = manifest.get("sessions")
             entries.append(
-                IndexEntry(directory.name, state, runs, len(statuses), failed, last and str(last))
-            )
+                IndexEntry(directory.name, state, runs, len(statuses), failed, last and str(last),
+                           sessions=len(sessions) if isinstance(sessions, list) else 0)
+            )  # fmt: skip
     for path in sorted(Path(studies_dir).glob("*.yaml")):
         if path.stem not in seen:
             entries.append(IndexEntry(path.stem, "not run", None, 0, 0, None))
+    if "paper" in {e.name for e in entries} or (root / "paper" / "metrics.json").is_file():
+        paper = _paper_output(root)[0]
+        files = (("validation.html", "validation page"), ("metrics.md", "metrics table"))
+        entries.append(
+            IndexEntry(paper.name, paper.state, paper.runs, paper.stored, paper.failed,
+                       paper.last_run_utc, links=tuple((f"paper/{name}", label)
+                       for name, label in files if (root / "paper" / name).is_file()))
+        )  # fmt: skip
     return write_index(results_root, sorted(entries, key=lambda e: e.name), studies_dir)
 
 

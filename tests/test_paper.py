@@ -137,6 +137,9 @@ def test_make_paper_and_the_paper_study_leave_each_others_files_alone(
     study_files = _hashes(out)
     assert "summary.parquet" in study_files and "manifest.json" in study_files
     assert main(["paper", "--out", str(out), "--studies", str(STUDIES)]) == 0
+    index = (results / "index.html").read_text(encoding="utf-8")  # rebuilt by `paper`
+    assert 'href="paper/validation.html"' in index and 'href="paper/metrics.md"' in index
+    assert "<td>paper (make paper)</td>" in index and "<td>paper</td>" in index
     paper_names = {*PAPER_FIGURES, "metrics.md", "metrics.json", "validation.html"}
     paper_files = _hashes(out, paper_names)
     assert set(paper_files) == paper_names

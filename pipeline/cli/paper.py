@@ -13,7 +13,9 @@ def register(subparsers: Any) -> None:
         help="run the reference study's three experiments -> figures and metrics table",
         description=(
             "Run studies/paper.yaml (experiments 1-3 of the reference study under both ROP laws) "
-            "in this process and write the figures (PNG), metrics.md and metrics.json to --out. "
+            "in this process and write the figures (PNG), metrics.md, metrics.json and "
+            "validation.html to --out; an --out named paper (results/paper) also rebuilds the "
+            "results folder's index.html, where it is a row. "
             "Exit status 0 when every run succeeded, 1 when one failed, 2 on a user error."
         ),
     )
@@ -29,7 +31,7 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.api import write_paper
+    from pipeline.api import write_paper, write_study_index
     from pipeline.errors import PipelineError
 
     out: Path = args.out
@@ -42,4 +44,6 @@ def run(args: argparse.Namespace) -> int:
         state = "ok" if run.result.ok else f"FAILED: {run.result.message}"
         print(f"  {run.name:<32} {run.rop_law:<12} {state}")
     print(f"wrote {len(written)} files to {out}")
+    if out.name == "paper":  # results/paper: the index of results/ lists what it wrote
+        print(f"updated {write_study_index(out.parent, args.studies)}")
     return 1 if failed else 0

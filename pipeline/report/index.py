@@ -26,12 +26,19 @@ class IndexEntry:
     last_run_utc: str | None
     report_href: str | None = None  #: relative link to its report.html, when there is one
     pdf_href: str | None = None
+    sessions: int = 0  #: invocations recorded in its manifest (the first plus resumptions)
+    #: (relative link, label) of what it wrote, for an entry that is not a study's results
+    #: (``make paper``'s validation page and metrics table); its report links stay None
+    links: tuple[tuple[str, str], ...] = ()
 
 
 def with_links(entries: Sequence[IndexEntry], results_root: Path) -> list[IndexEntry]:
     """``entries`` with links to the reports that exist under ``results_root``."""
     linked = []
     for entry in entries:
+        if entry.links:
+            linked.append(entry)
+            continue
         try:
             html, pdf = _storage.report_paths(_storage.study_dir(results_root, entry.name))
         except PipelineError:
