@@ -26,7 +26,7 @@ BOUNCE_REGIME_SHARE = 0.01
 @per_window
 def _flight_intervals(w: Window) -> np.ndarray:
     """(k, 2) start and end times [s] of the flights, cut to the window."""
-    if w.n_samples == 0:
+    if w.n_samples == 0 or w.contact_events.shape[0] == 0:
         return np.empty((0, 2))
     t0, t1 = float(w.t_s[0]), float(w.t_s[-1])
     events = w.contact_events
@@ -68,7 +68,7 @@ def bit_lift_max_mm(w: Window) -> float:
 
 @per_window
 def _impacts(w: Window) -> np.ndarray:
-    if w.n_samples == 0:
+    if w.n_samples == 0 or w.contact_events.shape[0] == 0:
         return np.empty(0)
     events = w.contact_events
     inside = (events[:, 1] == TOUCH_DOWN) & (events[:, 0] >= w.t_s[0])

@@ -47,10 +47,27 @@ def whole_cycles(t_s: np.ndarray, period_s: float) -> int:
     return int(math.floor((t_s[-1] - t_s[0]) / period_s + _COUNT_SLACK))
 
 
-def _cumulative(t_s: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Trapezoidal running integral of ``x`` over ``t_s``, starting at 0."""
-    steps = 0.5 * (x[1:] + x[:-1]) * np.diff(t_s)
-    return np.concatenate(([0.0], np.cumsum(steps)))
+def half_steps(t_s: np.ndarray) -> np.ndarray:
+    """Half of each sample interval, ``0.5 * np.diff(t_s)`` [s]: the trapezoidal weights."""
+    half = np.diff(t_s)
+    half *= 0.5
+    return half
+
+
+def _cumulative(t_s: np.ndarray, x: np.ndarray, half_s: np.ndarray | None = None) -> np.ndarray:
+    """Trapezoidal running integral of ``x`` over ``t_s``, starting at 0.
+
+    ``half_s``: :func:`half_steps` of ``t_s`` if the caller has them (a window shares
+    them). Halving is exact, so each step is the value of ``0.5 * (x[i + 1] + x[i]) * dt``.
+    """
+    if x.size < 2:
+        return np.zeros(1)
+    area = x[1:] + x[:-1]
+    area *= half_steps(t_s) if half_s is None else half_s
+    out = np.empty(x.size)
+    out[0] = 0.0
+    np.cumsum(area, out=out[1:])
+    return out
 
 
 class RunningIntegrals:
@@ -58,13 +75,44 @@ class RunningIntegrals:
 
     Means and spreads over many intervals of one signal (the settled test's halves,
     the transient search's blocks) then cost two interpolations each, not two
-    passes over the whole signal.
+    passes over the whole signal. ``half_s``: :func:`half_steps` of ``t_s`` if known. Each
+    integral is computed when first needed (a mean needs no integral of ``x²``).
     """
 
-    def __init__(self, t_s: np.ndarray, x: np.ndarray) -> None:
+    def __init__(self, t_s: np.ndarray, x: np.ndarray, half_s: np.ndarray | None = None) -> None:
         self.t_s = t_s
-        self.first = _cumulative(t_s, x)
-        self.second = _cumulative(t_s, x * x)
+        self._x = x
+        self._half_s = half_s
+        self._first: np.ndarray | None = None
+        self._second: np.ndarray | None = None
+
+    @property
+    def first(self) -> np.ndarray:
+        """Running integral of ``x``, from 0 at the first sample."""
+        if self._first is None:
+            self._first = _cumulative(self.t_s, self._x, self._half)
+        return self._first
+
+    @property
+    def second(self) -> np.ndarray:
+        """Running integral of ``x²``, from 0 at the first sample."""
+        if self._second is None:
+            self._second = _cumulative(self.t_s, self._x * self._x, self._half)
+        return self._second
+
+    @property
+    def _half(self) -> np.ndarray | None:
+        if self._half_s is None and self.t_s.size > 1:
+            self._half_s = half_steps(self.t_s)
+        return self._half_s
+
+    def mean(self, start_s: float, end_s: float) -> float:
+        """Time mean over ``[start_s, end_s]``; NaN if empty."""
+        length = end_s - start_s
+        if self.t_s.size < 2 or not length > 0:
+            return math.nan
+        first = np.interp([start_s, end_s], self.t_s, self.first)
+        return float(first[1] - first[0]) / length
 
     def moments(self, start_s: float, end_s: float) -> tuple[float, float]:
         """Time mean and standard deviation over ``[start_s, end_s]``; NaN if empty."""
@@ -99,19 +147,23 @@ def interval_mean(t_s: np.ndarray, x: np.ndarray, start_s: float, end_s: float) 
     return float(first[1] - first[0]) / length
 
 
-def cycle_mean(t_s: np.ndarray, x: np.ndarray, period_s: float) -> float:
+def cycle_mean(
+    t_s: np.ndarray, x: np.ndarray, period_s: float, integrals: RunningIntegrals | None = None
+) -> float:
     """Mean of ``x`` over the last whole number of periods of the window.
 
     Without a period, or when the window is shorter than one period, it is the
-    plain sample mean of the window. NaN for an empty window.
+    plain sample mean of the window. NaN for an empty window. ``integrals``: the
+    :class:`RunningIntegrals` of ``x`` over ``t_s`` if the caller has them.
     """
     if x.size == 0:
         return math.nan
     n = whole_cycles(t_s, period_s)
     if n == 0:
         return float(np.mean(x))
-    end_s = float(t_s[-1])
-    return interval_mean(t_s, x, _span_start(t_s, n, period_s), end_s)
+    if integrals is None:
+        integrals = RunningIntegrals(t_s, x)
+    return integrals.mean(_span_start(t_s, n, period_s), float(t_s[-1]))
 
 
 def _span_start(t_s: np.ndarray, n: int, period_s: float) -> float:
@@ -119,11 +171,18 @@ def _span_start(t_s: np.ndarray, n: int, period_s: float) -> float:
     return max(float(t_s[0]), float(t_s[-1]) - n * period_s)
 
 
-def settle_drift(t_s: np.ndarray, bit_rpm: np.ndarray, period_s: float, target_rpm: float) -> float:
+def settle_drift(
+    t_s: np.ndarray,
+    bit_rpm: np.ndarray,
+    period_s: float,
+    target_rpm: float,
+    integrals: RunningIntegrals | None = None,
+) -> float:
     """The settled test's drift between the window's halves [-] (see the module docstring).
 
     NaN when the window has fewer than two whole cycles of an oscillation, or fewer
-    than two samples.
+    than two samples. ``integrals``: the :class:`RunningIntegrals` of ``bit_rpm``
+    if the caller has them.
     """
     if t_s.size < 2:
         return math.nan
@@ -134,13 +193,13 @@ def settle_drift(t_s: np.ndarray, bit_rpm: np.ndarray, period_s: float, target_r
         if half == 0:
             return math.nan
         start_s = float(t_s[0])
-        integrals = RunningIntegrals(t_s, bit_rpm)
+        integrals = integrals if integrals is not None else RunningIntegrals(t_s, bit_rpm)
         mean_a, std_a = integrals.moments(start_s, start_s + half * period_s)
         mean_b, std_b = integrals.moments(end_s - half * period_s, end_s)
         swing_scale = max(std_a, std_b)
     else:
         middle = 0.5 * (float(t_s[0]) + end_s)
-        integrals = RunningIntegrals(t_s, bit_rpm)
+        integrals = integrals if integrals is not None else RunningIntegrals(t_s, bit_rpm)
         mean_a, std_a = integrals.moments(float(t_s[0]), middle)
         mean_b, std_b = integrals.moments(middle, end_s)
         swing_scale = target_rpm
@@ -154,22 +213,57 @@ def settle_drift(t_s: np.ndarray, bit_rpm: np.ndarray, period_s: float, target_r
 LOCK_THRESHOLD = 0.01
 
 
+def _overlap(t_s: np.ndarray, lag_s: float) -> int:
+    """How many samples ``t`` have ``t + lag_s <= t_s[-1]`` (a prefix: ``t_s`` increases).
+
+    The same comparison, sample by sample, as the mask ``t_s + lag_s <= t_s[-1]``;
+    a binary search guesses the boundary and the comparison settles it.
+    """
+    n = t_s.size
+    end_s = t_s[-1]
+    k = int(np.searchsorted(t_s, end_s - lag_s, side="right"))
+    while k < n and t_s[k] + lag_s <= end_s:
+        k += 1
+    while k > 0 and not t_s[k - 1] + lag_s <= end_s:
+        k -= 1
+    return k
+
+
+def _repeat_error(
+    t_s: np.ndarray, x: np.ndarray, rise: np.ndarray, lag_s: float, variance: float
+) -> float:
+    """:func:`repeat_error` with ``rise = np.diff(x)`` and ``var x`` given (many lags, one x)."""
+    n = x.size
+    count = _overlap(t_s, lag_s) if n else 0
+    if count < 2 or not variance > 0:
+        return math.nan
+    # Uniform samples: x(t_i + lag) lies a fixed ``frac`` of the way from x[i + m] to
+    # x[i + m + 1] for every i, the linear interpolation np.interp would make.
+    position = lag_s * (n - 1) / float(t_s[-1] - t_s[0])
+    m = int(math.floor(position))
+    frac = position - m
+    if m < 0 or m + count > n:  # round-off at the window's end: interpolate sample by sample
+        shifted = np.interp(t_s[:count] + lag_s, t_s, x)
+        return float(np.mean((shifted - x[:count]) ** 2) / (2.0 * variance))
+    change = x[m : m + count] - x[:count]
+    # The last sample may sit on the window's end (frac ≈ 0): no rise after it.
+    inner = min(count, n - 1 - m)
+    change[:inner] += frac * rise[m : m + inner]
+    return float(np.dot(change, change)) / count / (2.0 * variance)
+
+
 def repeat_error(
     t_s: np.ndarray, x: np.ndarray, lag_s: float, variance: float | None = None
 ) -> float:
     """``mean (x(t + lag) − x(t))² / (2 var x)`` over the overlap [-]; NaN if undefined.
 
     0 for a signal that repeats after ``lag_s``, about 1 for one unrelated to its
-    past; ``x(t + lag)`` is interpolated between samples. ``variance``: ``var x`` if
-    already known (a caller trying many lags).
+    past; ``x(t + lag)`` is interpolated linearly between the uniformly spaced
+    samples. ``variance``: ``var x`` if already known (a caller trying many lags).
     """
-    inside = t_s + lag_s <= t_s[-1] if t_s.size else np.zeros(0, dtype=bool)
     if variance is None:
         variance = float(np.var(x)) if x.size else 0.0
-    if np.count_nonzero(inside) < 2 or not variance > 0:
-        return math.nan
-    shifted = np.interp(t_s[inside] + lag_s, t_s, x)
-    return float(np.mean((shifted - x[inside]) ** 2) / (2.0 * variance))
+    return _repeat_error(t_s, x, np.diff(x), lag_s, variance)
 
 
 def locking_ratio(
@@ -180,11 +274,16 @@ def locking_ratio(
     Only lags leaving at least ``min_overlap`` of the window to compare are tried.
     """
     duration_s = float(t_s[-1] - t_s[0]) if t_s.size > 1 else 0.0
-    variance = float(np.var(x)) if x.size else 0.0
+    if not x.size:
+        return math.nan
+    deviation = x - float(x.sum()) / x.size  # np.var(x), without its wrappers
+    deviation *= deviation
+    variance = float(deviation.sum()) / x.size
+    rise = np.diff(x)
     for n in range(1, max_ratio + 1):
         lag_s = n * excitation_period_s
         if lag_s > (1.0 - min_overlap) * duration_s:
             break
-        if repeat_error(t_s, x, lag_s, variance) <= LOCK_THRESHOLD:
+        if _repeat_error(t_s, x, rise, lag_s, variance) <= LOCK_THRESHOLD:
             return float(n)
     return math.nan

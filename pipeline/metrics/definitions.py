@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.cycles import cycle_mean
+from pipeline.metrics.cycles import RunningIntegrals, cycle_mean
 from pipeline.metrics.cycles import locking_ratio as _locking_ratio
 from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
 from pipeline.metrics.oscillation import MIN_OVERLAP
@@ -23,24 +23,84 @@ from pipeline.model.parameters import RPM_TO_RAD_S
 _SECONDS_PER_HOUR = 3600.0
 
 
+# The array methods, not np.mean and friends: the same values (the sum over the count),
+# without the wrappers' cost at every one of a row's dozens of calls.
 def _mean(x: np.ndarray) -> float:
-    return float(np.mean(x)) if x.size else math.nan
-
-
-def _std(x: np.ndarray) -> float:
-    return float(np.std(x)) if x.size else math.nan
-
-
-def _var(x: np.ndarray) -> float:
-    return float(np.var(x)) if x.size else math.nan
+    return float(x.sum()) / x.size if x.size else math.nan
 
 
 def _max(x: np.ndarray) -> float:
-    return float(np.max(x)) if x.size else math.nan
+    return float(x.max()) if x.size else math.nan
 
 
 def _min(x: np.ndarray) -> float:
-    return float(np.min(x)) if x.size else math.nan
+    return float(x.min()) if x.size else math.nan
+
+
+def _moments(x: np.ndarray) -> tuple[float, float]:
+    """``(np.mean(x), np.var(x))`` in one pass for the mean and one for the spread.
+
+    The same operations as numpy's, so the same values: the sum over the count, then
+    the mean of the squared deviations.
+    """
+    if not x.size:
+        return math.nan, math.nan
+    mean = float(x.sum()) / x.size
+    deviation = x - mean
+    deviation *= deviation
+    return mean, float(deviation.sum()) / x.size
+
+
+@per_window
+def _rop_moments(w: Window) -> tuple[float, float]:
+    return _moments(w.rop_m_h)
+
+
+@per_window
+def _wob_moments(w: Window) -> tuple[float, float]:
+    return _moments(w.wob_kn)
+
+
+@per_window
+def bit_rpm_range(w: Window) -> tuple[float, float]:
+    """Smallest and largest bit speed [RPM] (NaN for an empty window; NaN if one is NaN)."""
+    return (_min(w.bit_rpm), _max(w.bit_rpm))
+
+
+@per_window
+def wob_range(w: Window) -> tuple[float, float]:
+    """Smallest and largest weight on bit [kN], as :func:`bit_rpm_range`."""
+    return (_min(w.wob_kn), _max(w.wob_kn))
+
+
+def time_fraction_below(
+    w: Window, x: np.ndarray, level: float, x_range: tuple[float, float]
+) -> float:
+    """Share of the window's duration with ``x`` below ``level`` [-], linear between samples.
+
+    ``x_range``: the smallest and largest value of ``x``; all are finite exactly when
+    both are (NaN propagates to them), and ``x`` never goes below ``level`` when the
+    smallest does not, which most runs' signals show without a pass over the samples.
+    The time spent below the level in an interval that crosses it is interpolated
+    rather than rounded to whole samples. NaN for a window shorter than two samples
+    or with non-finite values.
+    """
+    duration_s = w.duration_s
+    lowest, highest = x_range
+    if not duration_s > 0 or not (math.isfinite(lowest) and math.isfinite(highest)):
+        return math.nan
+    if lowest >= level:
+        return 0.0
+    y = x - level  # negative means below
+    a, b = y[:-1], y[1:]
+    a_below, b_below = a < 0, b < 0
+    share = (a_below & b_below).astype(float)  # share of each interval spent below
+    crossing = np.flatnonzero(a_below != b_below)
+    a_cross, b_cross = a[crossing], b[crossing]
+    # y is 0 at a fraction a / (a - b) of a crossing interval (a != b there).
+    zero_at = a_cross / (a_cross - b_cross)
+    share[crossing] = np.where(a_cross < 0, zero_at, 1.0 - zero_at)
+    return float(np.sum(share * np.diff(w.t_s)) / duration_s)
 
 
 @per_window
@@ -50,22 +110,23 @@ def rop_mean_m_h(w: Window) -> float:
     For a run without oscillation (or with less than one cycle in the window) it
     is the window mean, :func:`rop_window_mean_m_h`.
     """
-    return cycle_mean(w.t_s, w.rop_m_h, w.period_s)
+    integrals = RunningIntegrals(w.t_s, w.rop_m_h, w.half_steps_s)
+    return cycle_mean(w.t_s, w.rop_m_h, w.period_s, integrals)
 
 
 def rop_window_mean_m_h(w: Window) -> float:
     """Mean rate of penetration over the whole window [m/h] (depends on the window's phase)."""
-    return _mean(w.rop_m_h)
+    return _rop_moments(w)[0]
 
 
 def rop_std_m_h(w: Window) -> float:
     """Standard deviation of the rate of penetration [m/h]."""
-    return _std(w.rop_m_h)
+    return math.sqrt(_rop_moments(w)[1])
 
 
 def rop_var_m2_h2(w: Window) -> float:
     """Variance of the rate of penetration [(m/h)²]."""
-    return _var(w.rop_m_h)
+    return _rop_moments(w)[1]
 
 
 def rop_cv(w: Window) -> float:
@@ -90,7 +151,7 @@ def bit_rpm_mean(w: Window) -> float:
 
     For a run without oscillation it is the window mean, :func:`bit_rpm_window_mean`.
     """
-    return cycle_mean(w.t_s, w.bit_rpm, w.period_s)
+    return cycle_mean(w.t_s, w.bit_rpm, w.period_s, w.bit_rpm_integrals)
 
 
 def bit_rpm_window_mean(w: Window) -> float:
@@ -100,12 +161,12 @@ def bit_rpm_window_mean(w: Window) -> float:
 
 def bit_rpm_max(w: Window) -> float:
     """Largest bit speed [RPM]."""
-    return _max(w.bit_rpm)
+    return bit_rpm_range(w)[1]
 
 
 def bit_rpm_min(w: Window) -> float:
     """Smallest bit speed [RPM]."""
-    return _min(w.bit_rpm)
+    return bit_rpm_range(w)[0]
 
 
 def top_rpm_mean(w: Window) -> float:
@@ -144,17 +205,8 @@ def stick_time_fraction(w: Window) -> float:
     the threshold in an interval that crosses it is interpolated rather than
     rounded to whole samples. NaN for a window shorter than two samples.
     """
-    duration_s = w.duration_s
-    if not duration_s > 0 or not np.all(np.isfinite(w.bit_rpm)):
-        return math.nan
-    x = w.bit_rpm - w.params.metrics.stick_threshold_rpm  # negative means stuck
-    a, b = x[:-1], x[1:]
-    share = ((a < 0) & (b < 0)).astype(float)  # share of each interval spent stuck
-    crossing = (a < 0) != (b < 0)
-    # x is 0 at a fraction a / (a - b) of a crossing interval (a != b there).
-    zero_at = a[crossing] / (a[crossing] - b[crossing])
-    share[crossing] = np.where(a[crossing] < 0, zero_at, 1.0 - zero_at)
-    return float(np.sum(share * np.diff(w.t_s)) / duration_s)
+    threshold = w.params.metrics.stick_threshold_rpm
+    return time_fraction_below(w, w.bit_rpm, threshold, bit_rpm_range(w))
 
 
 @per_window
@@ -234,22 +286,22 @@ def torque_top_mean_knm(w: Window) -> float:
 
 def wob_mean_kn(w: Window) -> float:
     """Mean weight on bit [kN]."""
-    return _mean(w.wob_kn)
+    return _wob_moments(w)[0]
 
 
 def wob_min_kn(w: Window) -> float:
     """Smallest weight on bit [kN]."""
-    return _min(w.wob_kn)
+    return wob_range(w)[0]
 
 
 def wob_max_kn(w: Window) -> float:
     """Largest weight on bit [kN]."""
-    return _max(w.wob_kn)
+    return wob_range(w)[1]
 
 
 def wob_std_kn(w: Window) -> float:
     """Standard deviation of the weight on bit [kN]."""
-    return _std(w.wob_kn)
+    return math.sqrt(_wob_moments(w)[1])
 
 
 @per_window
@@ -258,6 +310,12 @@ def _bit_power_w(w: Window) -> np.ndarray:
     rotary_w = w.tob_knm * 1e3 * (w.bit_rpm * RPM_TO_RAD_S)
     axial_w = w.wob_kn * 1e3 * (w.rop_m_h / _SECONDS_PER_HOUR)
     return rotary_w + axial_w
+
+
+@per_window
+def _bit_power_min_w(w: Window) -> float:
+    """Least power the bit gives the rock [W] (NaN if one sample is NaN)."""
+    return _min(_bit_power_w(w))
 
 
 def mse_mpa(w: Window) -> float:
@@ -273,11 +331,18 @@ def mse_mpa(w: Window) -> float:
     depth_m = penetration_m(w)
     if not depth_m > 0:
         return math.nan
-    energy_j = float(np.trapezoid(np.maximum(_bit_power_w(w), 0.0), w.t_s))
+    power_w = _bit_power_w(w)
+    if not _bit_power_min_w(w) >= 0.0:  # (np.maximum(p, 0) is p itself when it holds)
+        power_w = np.maximum(power_w, 0.0)
+    # np.trapezoid(power_w, w.t_s), with the window's shared weights
+    energy_j = float(np.dot(w.half_steps_s, power_w[1:] + power_w[:-1]))
     area_m2 = 0.25 * math.pi * w.params.bit.diameter_m**2
     return energy_j / (area_m2 * depth_m) / 1e6
 
 
 def rock_drives_bit(w: Window) -> bool:
     """True if at some sample the rock does work on the bit (power to the rock < 0)."""
-    return bool(np.any(_bit_power_w(w) < 0.0))
+    lowest_w = _bit_power_min_w(w)
+    if math.isnan(lowest_w):  # some sample is NaN: whether another is negative
+        return bool(np.any(_bit_power_w(w) < 0.0))
+    return lowest_w < 0.0

@@ -36,7 +36,8 @@ rhythm: to measure a limit cycle, start the analysis window after it has set in
 (``metrics.window_start_s``).
 
 The difference function of every lag comes from one FFT autocorrelation and
-cumulative sums, O(n log n).
+cumulative sums, O(n log n); :func:`visible_period_s` needs it only at the lags
+near its spectral guess, and computes just those (the same values to round-off).
 """
 
 from __future__ import annotations
@@ -127,12 +128,18 @@ def _refine(d: np.ndarray, k: int) -> float:
         k = k - 1 if d[k - 1] < d[k + 1] else k + 1
     if not 1 <= k <= d.size - 2:
         return float(k)
-    left, mid, right = d[k - 1], d[k], d[k + 1]
+    left, mid, right = d[k - 1 : k + 2].tolist()
+    return k + _vertex_shift(left, mid, right)
+
+
+def _vertex_shift(left: float, mid: float, right: float) -> float:
+    """Where the parabola through three equally spaced values is least, from the middle one
+    [samples], within ±0.5; 0 if it is not convex."""
     curvature = left - 2.0 * mid + right
     if curvature <= 0.0:
-        return float(k)
+        return 0.0
     shift = 0.5 * (left - right) / curvature
-    return k + float(np.clip(shift, -0.5, 0.5))
+    return min(max(shift, -0.5), 0.5)
 
 
 def dominant_period_s(x: np.ndarray, dt_s: float) -> float:
@@ -213,15 +220,15 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     block = max(1, min(int(_SPECTRAL_DT_S / dt_s + 1e-6), x.size // _MIN_SPECTRAL_SAMPLES))
     n = x.size // block
     if block > 1:
-        x = x[: n * block].reshape(n, block).mean(axis=1)
+        x = x[: n * block].reshape(n, block).sum(axis=1) / block  # = .mean(axis=1)
         dt_s *= block
     n_fft = _PAD * (1 << (n - 1).bit_length())
     spectrum = np.fft.rfft((x - x.mean()) * _hann(n), n_fft)
     power = spectrum.real**2 + spectrum.imag**2
-    freqs = np.fft.rfftfreq(n_fft, dt_s)
-    # freqs increase: the admissible bins are those from the first one on.
-    first = int(np.searchsorted(freqs, MIN_SPECTRAL_CYCLES / window_s, side="left"))
-    if first >= freqs.size:
+    # Bin i is at the frequency i * bin_hz, as np.fft.rfftfreq(n_fft, dt_s) has it.
+    bin_hz = 1.0 / (n_fft * dt_s)
+    first = _first_bin(MIN_SPECTRAL_CYCLES / window_s, bin_hz, power.size)
+    if first >= power.size:
         return math.nan
     i = first + int(np.argmax(power[first:]))
     if not power[i] > 0:
@@ -233,30 +240,75 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
         left, mid, right = np.log(power[i - 1 : i + 2] + 1e-300)
         curvature = left - 2.0 * mid + right
         shift = 0.5 * (left - right) / curvature if curvature < 0 else 0.0
-        freq = freqs[i] + float(np.clip(shift, -0.5, 0.5)) * (freqs[1] - freqs[0])
+        freq = i * bin_hz + float(np.clip(shift, -0.5, 0.5)) * bin_hz
     else:
-        freq = freqs[i]
+        freq = i * bin_hz
     return 1.0 / freq if freq > 0 else math.nan
 
 
-#: Up to this many lags, ``d`` is summed directly rather than by FFT autocorrelation.
+def _first_bin(freq_hz: float, bin_hz: float, n_bins: int) -> int:
+    """The first of ``n_bins`` bins ``i`` with ``i * bin_hz >= freq_hz``, or ``n_bins``.
+
+    (``np.searchsorted(np.fft.rfftfreq(...), freq_hz)``, without the grid.)
+    """
+    i = min(n_bins, max(0, math.ceil(freq_hz / bin_hz)))
+    while i > 0 and (i - 1) * bin_hz >= freq_hz:
+        i -= 1
+    while i < n_bins and i * bin_hz < freq_hz:
+        i += 1
+    return i
+
+
+#: Up to this many lags, ``d`` is summed directly rather than by FFT correlation.
 _DIRECT_LAGS = 48
 
 
-def _difference_near(x: np.ndarray, lo: int, hi: int) -> np.ndarray:
-    """:func:`difference_function` of ``x``, valid at the lags ``lo..hi`` (NaN elsewhere).
+@lru_cache(maxsize=64)
+def _fft_size(n: int) -> int:
+    """Smallest ``2^a 3^b 5^c >= n``: a length numpy's FFT transforms fast."""
+    best = 1 << max(0, (n - 1).bit_length())
+    five = 1
+    while five < best:
+        three = five
+        while three < best:
+            two = three
+            while two < n:
+                two *= 2
+            best = min(best, two)
+            three *= 3
+        five *= 5
+    return best
 
-    A handful of lags (the refinement's band) is cheaper summed directly, O(n) each,
-    than the O(n log n) FFT of every lag; the two agree to round-off.
+
+def _difference_band(x: np.ndarray, lo: int, hi: int, mean: float | None = None) -> np.ndarray:
+    """:func:`difference_function` of ``x`` at the lags ``lo..hi`` alone: ``d[lo : hi + 1]``.
+
+    Only the correlations at those lags are computed, as :func:`difference_function`
+    combines them with running energies: a handful as dot products, O(n) each; a wider
+    band as one FFT cross-correlation of ``x[lo:]`` with ``x[:n − lo]`` zero-padded to
+    ``n − lo + (hi − lo)`` samples (no wrap-around at the lags kept), rather than the
+    autocorrelation of every lag on ``2n`` samples. Either agrees with
+    :func:`difference_function` to round-off. ``mean``: ``x.mean()`` if known.
     """
-    if hi - lo + 1 > _DIRECT_LAGS:
-        return difference_function(x)
-    x = x - x.mean()  # as difference_function does, to limit round-off
-    d = np.full(x.size, np.nan)
-    for k in range(lo, hi + 1):
-        step = x[k:] - x[:-k]
-        d[k] = float(np.dot(step, step)) / (x.size - k)
-    return d
+    x = x - (x.mean() if mean is None else mean)  # as difference_function, to limit round-off
+    n = x.size
+    n_lags = hi - lo + 1
+    if n_lags <= _DIRECT_LAGS:
+        acf = np.array([np.dot(x[k:], x[:-k]) for k in range(lo, hi + 1)])
+    else:
+        m = n - lo
+        size = _fft_size(m + n_lags - 1)
+        late = np.fft.rfft(x[lo:], size)
+        early = np.fft.rfft(x[:m], size)
+        # acf[j] = sum_i x[i] x[i + lo + j] over the overlap of lag lo + j
+        acf = np.fft.irfft(late * np.conj(early), size)[:n_lags]
+    energy = np.empty(n + 1)
+    energy[0] = 0.0
+    np.cumsum(x * x, out=energy[1:])
+    lags = np.arange(lo, hi + 1)
+    overlap = n - lags
+    total = energy[overlap] + (energy[n] - energy[lags]) - 2.0 * acf
+    return np.maximum(total, 0.0) / overlap
 
 
 def visible_period_s(x: np.ndarray, dt_s: float) -> float:
@@ -279,9 +331,14 @@ def visible_period_s(x: np.ndarray, dt_s: float) -> float:
         Sample spacing [s].
     """
     x = np.asarray(x, dtype=float)
-    if x.size < 8 or not math.isfinite(dt_s) or dt_s <= 0 or not np.all(np.isfinite(x)):
+    if x.size < 8 or not math.isfinite(dt_s) or dt_s <= 0:
         return math.nan
-    if np.ptp(x) <= PTP_REL_TOL * abs(float(np.mean(x))) + PTP_ABS_TOL:
+    # Every sample is finite exactly when the extremes are (NaN propagates to them).
+    lowest, highest = float(x.min()), float(x.max())
+    if not (math.isfinite(lowest) and math.isfinite(highest)):
+        return math.nan
+    mean = float(np.mean(x))
+    if highest - lowest <= PTP_REL_TOL * abs(mean) + PTP_ABS_TOL:  # np.ptp(x)
         return math.nan
     guess_s = _spectral_period(x, dt_s)
     k_max = int((1.0 - MIN_OVERLAP) * (x.size - 1))
@@ -294,11 +351,13 @@ def visible_period_s(x: np.ndarray, dt_s: float) -> float:
     hi = min(k_max, int(math.ceil((1.0 + span) * guess_s / dt_s)))
     if hi - lo < 2:
         return guess_s
-    d = _difference_near(x, lo, hi)
-    inner = np.arange(lo + 1, hi)
-    is_min = (d[inner] < d[inner - 1]) & (d[inner] <= d[inner + 1])
-    if not np.any(is_min):
+    d = _difference_band(x, lo, hi, mean)  # d[j] is the lag lo + j
+    inner = d[1:-1]
+    candidates = np.flatnonzero((inner < d[:-2]) & (inner <= d[2:]))
+    if candidates.size == 0:
         return guess_s
-    candidates = inner[is_min]
-    k = int(candidates[np.argmin(d[candidates])])
-    return _refine(d, k) * dt_s
+    j = int(candidates[np.argmin(inner[candidates])]) + 1
+    # As _refine: a minimum of d in the band's interior, so the parabola through its
+    # neighbours (all in the band) places it between samples.
+    left, mid, right = d[j - 1 : j + 2].tolist()
+    return (lo + j + _vertex_shift(left, mid, right)) * dt_s

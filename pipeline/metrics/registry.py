@@ -75,6 +75,9 @@ def failed_metrics() -> dict[str, MetricValue]:
     }
 
 
+_FLAGS = frozenset(BOOL_METRICS)
+
+
 def compute_metrics(result: SimulationResult) -> dict[str, MetricValue]:
     """Every metric of ``result`` over its analysis window, keyed and ordered as METRIC_NAMES.
 
@@ -89,7 +92,7 @@ def compute_metrics(result: SimulationResult) -> dict[str, MetricValue]:
     row: dict[str, MetricValue] = {}
     for name, metric in METRICS.items():
         value = metric(window)
-        if name in BOOL_METRICS:
+        if name in _FLAGS:
             row[name] = None if value is None else bool(value)
         else:
             row[name] = value if value is None or isinstance(value, str) else float(value)

@@ -29,39 +29,28 @@ from pipeline.metrics.cycles import settle_drift as _settle_drift
 from pipeline.metrics.window import Window, per_window
 
 
-def _time_fraction_below(w: Window, x: np.ndarray, level: float) -> float:
-    """Share of the window's duration with ``x`` below ``level`` [-], linear between samples.
-
-    NaN for a window shorter than two samples or with non-finite values.
-    """
-    duration_s = w.duration_s
-    if not duration_s > 0 or not np.all(np.isfinite(x)):
-        return math.nan
-    y = x - level  # negative means below
-    a, b = y[:-1], y[1:]
-    share = ((a < 0) & (b < 0)).astype(float)
-    crossing = (a < 0) != (b < 0)
-    zero_at = a[crossing] / (a[crossing] - b[crossing])
-    share[crossing] = np.where(a[crossing] < 0, zero_at, 1.0 - zero_at)
-    return float(np.sum(share * np.diff(w.t_s)) / duration_s)
-
-
 @per_window
 def bit_bounce(w: Window) -> bool:
     """True if the weight on bit is ≤ 0 at any sample of the window, or (unilateral
     contact) the bit was off bottom at any time of it."""
-    return bool(np.any(w.wob_kn <= 0.0)) or (not _bit_locked(w) and _c.left_the_rock(w))
+    lowest_kn = _d.wob_range(w)[0]
+    if math.isnan(lowest_kn):  # some sample is NaN: whether another is <= 0
+        pulled = bool(np.any(w.wob_kn <= 0.0))
+    else:
+        pulled = lowest_kn <= 0.0
+    return pulled or (not _bit_locked(w) and _c.left_the_rock(w))
 
 
 def wob_negative_fraction(w: Window) -> float:
     """Share of the window's duration with a negative weight on bit (bit pulled) [-]."""
-    return _time_fraction_below(w, w.wob_kn, 0.0)
+    return _d.time_fraction_below(w, w.wob_kn, 0.0, _d.wob_range(w))
 
 
 def backward_rotation_fraction(w: Window) -> float:
     """Share of the window's duration with the bit turning backwards faster than
     ``metrics.stick_threshold_rpm`` (bit speed below minus that threshold) [-]."""
-    return _time_fraction_below(w, w.bit_rpm, -w.params.metrics.stick_threshold_rpm)
+    level = -w.params.metrics.stick_threshold_rpm
+    return _d.time_fraction_below(w, w.bit_rpm, level, _d.bit_rpm_range(w))
 
 
 @per_window
@@ -95,7 +84,11 @@ def settle_drift(w: Window) -> float:
     holds fewer than two whole cycles.
     """
     return _settle_drift(
-        w.t_s, w.bit_rpm, _d.oscillation_period_s(w), w.params.top_drive.target_rpm
+        w.t_s,
+        w.bit_rpm,
+        _d.oscillation_period_s(w),
+        w.params.top_drive.target_rpm,
+        w.bit_rpm_integrals,
     )
 
 

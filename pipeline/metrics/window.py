@@ -9,6 +9,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from pipeline.metrics.cycles import RunningIntegrals, half_steps
 from pipeline.metrics.oscillation import visible_period_s
 from pipeline.metrics.transient import transient_end_s
 from pipeline.model.parameters import ModelParams
@@ -113,6 +114,20 @@ class Window:
         runs: whole-cycle means use it whenever the speed oscillates at all.
         """
         return visible_period_s(self.bit_rpm, self.dt_s)
+
+    @cached_property
+    def half_steps_s(self) -> np.ndarray:
+        """Half of each sample interval [s] (:func:`~pipeline.metrics.cycles.half_steps`):
+        the trapezoidal weights every integral over the window shares."""
+        half = half_steps(self.t_s)
+        half.flags.writeable = False
+        return half
+
+    @cached_property
+    def bit_rpm_integrals(self) -> RunningIntegrals:
+        """Running integrals of the bit speed and its square, shared by whole-cycle means
+        and the settled test."""
+        return RunningIntegrals(self.t_s, self.bit_rpm, self.half_steps_s)
 
 
 _R = TypeVar("_R")

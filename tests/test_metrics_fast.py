@@ -1,0 +1,201 @@
+"""The metrics' cheaper algorithms against the direct ones they replace, to round-off.
+
+Each shortcut (the difference function at the refinement's lags alone, the repeat
+error by a fixed fractional shift, the spectral grid without its frequency array,
+the shared running integrals and moments, the time-below shortcut) is compared with
+the direct computation written out here, on closed-form signals: sines of known
+period, sawtooth stick-slip, a noisy sine.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.metrics import cycles, oscillation, visible_period_s
+from pipeline.metrics.definitions import _moments
+from tests.test_metrics import DT_S, make_result, sawtooth_stick_slip, times
+
+#: Relative agreement asked of two computations that differ only by round-off.
+ROUND_OFF = 1e-12
+
+
+def _signals() -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
+    """name → (t [s], x [RPM], period [s]) over a 70-s window sampled every 0.01 s."""
+    t = times(70.0)
+    rng = np.random.default_rng(7)
+    return {
+        "sine 4.3 s": (t, 100.0 + 60.0 * np.sin(2 * np.pi * t / 4.3), 4.3),
+        "sine 22 s": (t, 100.0 + 60.0 * np.sin(2 * np.pi * t / 22.0), 22.0),
+        "sawtooth 6.1 s": (t, sawtooth_stick_slip(t, 6.1), 6.1),
+        "sawtooth 21.97 s": (t, sawtooth_stick_slip(t, 21.97), 21.97),
+        "noisy sine 9.5 s": (
+            t,
+            100.0 + 50.0 * np.sin(2 * np.pi * t / 9.5) + rng.normal(0.0, 5.0, t.size),
+            9.5,
+        ),
+    }
+
+
+SIGNALS = _signals()
+
+
+# --------------------------------------------------------------------------- periods
+
+
+@pytest.mark.parametrize("name", list(SIGNALS))
+@pytest.mark.parametrize("width", [3, 20, 48, 49, 400])
+def test_difference_band_is_the_difference_function_at_those_lags(name, width):
+    """d at lags lo..hi alone (dot products up to 48 lags, a band FFT beyond) equals the
+    full FFT difference function there, to round-off of its largest value."""
+    _, x, period_s = SIGNALS[name]
+    lo = int(0.9 * period_s / DT_S)
+    hi = lo + width - 1
+    full = oscillation.difference_function(x)[lo : hi + 1]
+    band = oscillation._difference_band(x, lo, hi)
+    assert band.shape == full.shape
+    np.testing.assert_allclose(band, full, rtol=0, atol=ROUND_OFF * float(full.max()))
+
+
+@pytest.mark.parametrize("name", list(SIGNALS))
+def test_visible_period_same_as_with_the_full_difference_function(name, monkeypatch):
+    """The period refined on d at the band's lags alone is the one refined on the full FFT
+    difference function, to round-off, and the signal's own period to 0.1 %."""
+    _, x, period_s = SIGNALS[name]
+    windowed = visible_period_s(x, DT_S)
+
+    def full_band(x, lo, hi, mean=None):
+        return oscillation.difference_function(x)[lo : hi + 1]
+
+    monkeypatch.setattr(oscillation, "_difference_band", full_band)
+    full = visible_period_s(x, DT_S)
+    assert windowed == pytest.approx(full, rel=ROUND_OFF)
+    assert windowed == pytest.approx(period_s, rel=1e-3)
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 8, 97, 1000, 5322, 16385])
+def test_fft_size_is_the_next_5_smooth_length(n):
+    """The FFT length is the least m >= n whose only prime factors are 2, 3 and 5."""
+
+    def smooth(m: int) -> bool:
+        for p in (2, 3, 5):
+            while m % p == 0:
+                m //= p
+        return m == 1
+
+    size = oscillation._fft_size(n)
+    assert size >= n and smooth(size)
+    assert not any(smooth(m) for m in range(n, size))
+
+
+@pytest.mark.parametrize("n_fft, dt_s", [(16384, 0.04), (4096, 0.01), (8000, 0.03)])
+def test_first_bin_is_searchsorted_on_rfftfreq(n_fft, dt_s):
+    """The first bin at or above a frequency is np.searchsorted on np.fft.rfftfreq, including
+    frequencies that fall exactly on a bin."""
+    freqs = np.fft.rfftfreq(n_fft, dt_s)
+    bin_hz = 1.0 / (n_fft * dt_s)
+    for f in [0.0, 1e-6, *freqs[[1, 2, 17, 300]], freqs[17] * (1 + 1e-15), 1.5 / 70.0, 1e6]:
+        expected = int(np.searchsorted(freqs, f, side="left"))
+        assert oscillation._first_bin(float(f), bin_hz, freqs.size) == expected
+
+
+# --------------------------------------------------------------------------- repeat error
+
+
+def _repeat_error_by_interp(t: np.ndarray, x: np.ndarray, lag_s: float) -> float:
+    """The direct definition: x(t + lag) by np.interp at every sample inside the overlap."""
+    inside = t + lag_s <= t[-1]
+    if np.count_nonzero(inside) < 2 or not np.var(x) > 0:
+        return math.nan
+    shifted = np.interp(t[inside] + lag_s, t, x)
+    return float(np.mean((shifted - x[inside]) ** 2) / (2.0 * np.var(x)))
+
+
+@pytest.mark.parametrize("name", list(SIGNALS))
+def test_repeat_error_is_the_interpolated_definition(name):
+    """At whole-sample lags (the overlap ending on the last sample), fractional ones and the
+    signal's own period, the shifted-sample repeat error equals np.interp's, to round-off."""
+    t, x, period_s = SIGNALS[name]
+    for lag_s in (0.01, 0.5, 3.0, 3.004, period_s, 2 * period_s, 48.0, 52.5, 69.98, 70.0):
+        expected = _repeat_error_by_interp(t, x, lag_s)
+        actual = cycles.repeat_error(t, x, lag_s)
+        if math.isnan(expected):
+            assert math.isnan(actual), lag_s
+        else:
+            assert actual == pytest.approx(expected, rel=1e-10, abs=1e-14), lag_s
+
+
+def test_overlap_counts_as_the_mask_does():
+    """The overlap's length is np.count_nonzero(t + lag <= t[-1]), also where t + lag lands
+    on t[-1] up to rounding (whole multiples of the sample step)."""
+    t = np.arange(7001) * 0.01 + 30.0
+    for k in range(0, 7001, 7):
+        for lag_s in (k * 0.01, k * 0.01 * (1 + 1e-15), k * 0.01 * (1 - 1e-15), k * 0.01 + 0.005):
+            assert cycles._overlap(t, lag_s) == np.count_nonzero(t + lag_s <= t[-1])
+
+
+# --------------------------------------------------------------------------- integrals
+
+
+def test_running_integral_is_the_trapezoidal_rule():
+    """The running integral with shared half steps is, bit for bit, the cumulative sum of
+    0.5 (x[i] + x[i+1]) dt, and a sine's integral over whole periods is 0 to round-off."""
+    t, x, _ = SIGNALS["noisy sine 9.5 s"]
+    expected = np.concatenate(([0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * np.diff(t))))
+    np.testing.assert_array_equal(cycles._cumulative(t, x), expected)
+    integrals = cycles.RunningIntegrals(t, x, cycles.half_steps(t))
+    np.testing.assert_array_equal(integrals.first, expected)
+    s = np.sin(2 * np.pi * t / 7.0)
+    assert cycles.RunningIntegrals(t, s).mean(0.0, 63.0) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_moments_are_numpys():
+    """Mean and variance in one helper equal np.mean and np.var exactly."""
+    _, x, _ = SIGNALS["noisy sine 9.5 s"]
+    assert _moments(x) == (float(np.mean(x)), float(np.var(x)))
+    assert all(math.isnan(v) for v in _moments(np.zeros(0)))
+
+
+# --------------------------------------------------------------------------- shortcuts
+
+
+def _time_below(t: np.ndarray, x: np.ndarray, level: float) -> float:
+    """The direct share of time below ``level``, linear between samples."""
+    y = x - level
+    a, b = y[:-1], y[1:]
+    share = ((a < 0) & (b < 0)).astype(float)
+    crossing = (a < 0) != (b < 0)
+    zero_at = a[crossing] / (a[crossing] - b[crossing])
+    share[crossing] = np.where(a[crossing] < 0, zero_at, 1.0 - zero_at)
+    return float(np.sum(share * np.diff(t)) / (t[-1] - t[0]))
+
+
+@pytest.mark.parametrize("low_rpm", [5.0, 1.0, 0.5, -3.0])
+def test_time_fractions_are_the_direct_ones(low_rpm):
+    """Bit speed 50 + (50 − low) cos: the stick and backward shares equal the direct
+    computation, 0 exactly where the speed stays above the level (touching it included)."""
+    t = times(50.0)
+    x = 50.0 + (50.0 - low_rpm) * np.cos(2 * np.pi * t / 10.0)
+    from pipeline.metrics import compute_metrics
+
+    row = compute_metrics(make_result(t, bit_rpm=x))
+    assert row["stick_time_fraction"] == pytest.approx(_time_below(t, x, 1.0), rel=ROUND_OFF)
+    assert row["backward_rotation_fraction"] == _time_below(t, x, -1.0)
+    if low_rpm >= 1.0:
+        assert row["stick_time_fraction"] == 0.0
+
+
+def test_a_nan_sample_still_lets_a_pull_count():
+    """A WOB history with one NaN and one pulled sample: bit bounce, as np.any(wob <= 0) says;
+    the NaN makes the negative-WOB share NaN, and the minimum NaN."""
+    t = times(20.0)
+    wob = np.full_like(t, 120.0)
+    wob[100], wob[500] = np.nan, -5.0
+    from pipeline.metrics import compute_metrics
+
+    row = compute_metrics(make_result(t, wob_kn=wob))
+    assert row["bit_bounce"] is True
+    assert math.isnan(row["wob_negative_fraction"])
+    assert math.isnan(row["wob_min_kn"])
