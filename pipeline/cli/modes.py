@@ -8,7 +8,6 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.api import compare_modes
 from pipeline.cli._common import add_set_option, parse_overrides
 from pipeline.errors import PipelineError
 
@@ -36,6 +35,8 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.count < 1:
         raise PipelineError(f"--count must be an integer >= 1, got {args.count}")
+    from pipeline.api import compare_modes
+
     modes = compare_modes(parse_overrides(args.overrides), args.count)
     params, fem, exact = modes.params, modes.fem, modes.exact
     if args.json:

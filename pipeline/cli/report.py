@@ -8,7 +8,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from pipeline.api import build_report
 from pipeline.cli._common import add_results_option
 
 
@@ -52,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
     name = str(args.name)
     if name.startswith("NAME="):  # `make report NAME=x` typed as an argument
         name = name.removeprefix("NAME=")
+    from pipeline.api import build_report
+
     output = build_report(name, results_root=args.results, progress=_progress(), out_dir=args.out)
     index = "" if args.out is not None else f"; updated {args.results}/index.html"
     print(

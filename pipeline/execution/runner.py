@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+from pipeline import storage  # its modules (pyarrow) load when first used
 from pipeline.errors import PipelineError, SimulationError
 from pipeline.execution.backends import (
     check_backend,
@@ -35,22 +36,6 @@ from pipeline.execution.records import (
 )
 from pipeline.execution.settling import count_unsettled, unsettled_warning
 from pipeline.execution.supervise import shielded, supervised_chunks, terminate_as_interrupt
-from pipeline.storage import (
-    completed_run_ids,
-    read_manifest,
-    repair,
-    retract,
-    run_statuses,
-    set_aside_stale,
-    study_dir,
-    study_file_path,
-    study_lock,
-    with_sessions,
-    write_manifest,
-    write_runs,
-    write_study_file,
-    write_summary,
-)
 from pipeline.study.budget import run_memory_bytes
 from pipeline.study.types import RunSpec, StudySpec
 
@@ -107,7 +92,7 @@ def _values_text(values: tuple[Any, ...]) -> str:
 
 def _dry_run(spec: StudySpec, directory: Path, force: bool, out: TextIO) -> StudyOutcome:
     ids = {run.run_id for run in spec.runs}
-    done = 0 if force else len(completed_run_ids(directory) & ids)
+    done = 0 if force else len(storage.completed_run_ids(directory) & ids)
     print(f"[{spec.name}] {len(ids)} runs: {done} already done, {len(ids) - done} to run", file=out)
     if spec.axes:
         print("axes:", file=out)
@@ -122,7 +107,7 @@ def _dry_run(spec: StudySpec, directory: Path, force: bool, out: TextIO) -> Stud
 def _commit(directory: Path, records: list[RunRecord], timeseries_dt_s: float) -> None:
     """Store a finished chunk; ``timeseries_dt_s`` 0 records that histories were not kept."""
     histories = {r.run_id: r.timeseries for r in records if r.timeseries is not None}
-    write_runs(
+    storage.write_runs(
         directory, [r.row() for r in records], histories or None, timeseries_dt_s=timeseries_dt_s
     )
 
@@ -228,7 +213,7 @@ def run_study(
         lost (:class:`SimulationError`; what finished is stored, a rerun resumes).
     """
     _check_options(jobs, backend, scheduler, run_timeout_s)
-    directory = study_dir(results_root, spec.name)
+    directory = storage.study_dir(results_root, spec.name)
     if dry_run:
         return _dry_run(spec, directory, force, out if out is not None else sys.stdout)
     ids = [run.run_id for run in spec.runs]
@@ -242,19 +227,19 @@ def run_study(
     shared = _shared_folder(spec, directory)
     if shared:
         notes.append(shared)
-    with terminate_as_interrupt(), study_lock(directory):
-        repair(directory)
+    with terminate_as_interrupt(), storage.study_lock(directory):
+        storage.repair(directory)
         previous = _previous_manifest(directory)
-        write_study_file(directory, spec.source_text)
-        stale = set_aside_stale(
+        storage.write_study_file(directory, spec.source_text)
+        stale = storage.set_aside_stale(
             directory, set(ids), spec.timeseries_dt_s if spec.timeseries else None
         )
         if force:
-            retract(directory, ids)
+            storage.retract(directory, ids)
         elif retry_failed:
-            statuses = run_statuses(directory)
-            retract(directory, [i for i in ids if statuses.get(i, "ok") != "ok"])
-        done = completed_run_ids(directory) & set(ids)
+            statuses = storage.run_statuses(directory)
+            storage.retract(directory, [i for i in ids if statuses.get(i, "ok") != "ok"])
+        done = storage.completed_run_ids(directory) & set(ids)
         todo = [run for run in spec.runs if run.run_id not in done]
         if spec.sweep is not None:  # chains resume at their first run not stored as ok
             from pipeline.execution.sweep import chain_tasks, execute_chains
@@ -307,10 +292,11 @@ def run_study(
                     "state": state,
                     **environment(),
                 }
-                summary = write_summary(directory, provenance, order=ids)
-                stored = summary[summary["run_id"].isin(set(ids))]
-                ok = int((stored["status"] == "ok").sum())
-                failed = int((stored["status"] == "failed").sum())
+                stored = _stored_runs(
+                    storage.write_summary_table(directory, provenance, order=ids), ids
+                )
+                ok = sum(status == "ok" for status, _ in stored)
+                failed = sum(status == "failed" for status, _ in stored)
                 unsettled = count_unsettled(stored)[0]
                 if state != "finished":  # stopped inside the loop: count what it did store
                     computed = max(computed, ok + failed - len(done))
@@ -323,7 +309,9 @@ def run_study(
                     "computed": computed,
                     "unsettled": unsettled,
                 }
-                write_manifest(directory, with_sessions(previous, {**provenance, "counts": counts}))
+                storage.write_manifest(
+                    directory, storage.with_sessions(previous, {**provenance, "counts": counts})
+                )
     warning = unsettled_warning(spec.name, stored, spec.runs)
     if warning is not None:
         print(warning, file=sys.stderr)
@@ -344,9 +332,25 @@ def run_study(
     )
 
 
+def _stored_runs(summary: Any, ids: list[str]) -> list[tuple[str, object]]:
+    """``(status, settled)`` of each of ``ids`` in the summary table (settled None if absent)."""
+    wanted = set(ids)
+    run_ids, statuses = summary.column("run_id").to_pylist(), summary.column("status").to_pylist()
+    settled = (
+        summary.column("settled").to_pylist()
+        if "settled" in summary.column_names
+        else [None] * len(run_ids)
+    )
+    return [
+        (status, flag)
+        for run_id, status, flag in zip(run_ids, statuses, settled, strict=True)
+        if run_id in wanted
+    ]
+
+
 def _read_only(spec: StudySpec, directory: Path, recompute: bool) -> StudyOutcome:
     """A study in a folder this process may not write: fine if complete, else an error."""
-    statuses = run_statuses(directory)
+    statuses = storage.run_statuses(directory)
     ids = [run.run_id for run in spec.runs]
     stored = [statuses[i] for i in ids if i in statuses]
     if recompute or len(stored) < len(ids):
@@ -387,7 +391,7 @@ def _fit_jobs(spec: StudySpec, jobs: int, notes: list[str]) -> int:
 def _previous_manifest(directory: Path) -> dict[str, Any] | None:
     """The manifest of the study's earlier invocations, None if none (or unreadable)."""
     try:
-        return read_manifest(directory)
+        return storage.read_manifest(directory)
     except PipelineError:
         return None
 
@@ -395,14 +399,14 @@ def _previous_manifest(directory: Path) -> dict[str, Any] | None:
 def _shared_folder(spec: StudySpec, directory: Path) -> str:
     """A note when the folder last ran a different study file of the same name ("" if not)."""
     try:
-        previous = read_manifest(directory).get("study_file")
+        previous = storage.read_manifest(directory).get("study_file")
     except PipelineError:
         return ""
     if not previous or spec.path is None:
         return ""
     if Path(previous).resolve() == Path(spec.path).resolve():
         return ""
-    stored = study_file_path(directory)
+    stored = storage.study_file_path(directory)
     if stored.is_file() and stored.read_text(encoding="utf-8") == spec.source_text:
         return ""
     return (

@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
-
-import numpy as np
 
 from pipeline.study.types import RunSpec
 
@@ -13,20 +10,19 @@ from pipeline.study.types import RunSpec
 MAX_UNSETTLED_SHARE = 0.10
 
 
-def count_unsettled(stored: Any) -> tuple[int, int]:
-    """``(unsettled, finished)`` among the ok rows of a summary table (pandas DataFrame).
+def count_unsettled(stored: Sequence[tuple[str, object]]) -> tuple[int, int]:
+    """``(unsettled, finished)`` among stored runs given as ``(status, settled)`` pairs.
 
-    A run counts as unsettled when its ``settled`` flag is false; a row without the
-    flag (a stand-in simulation that does not compute it) does not count.
+    A finished (``ok``) run counts as unsettled when its ``settled`` flag is false; a
+    run without the flag (None: a stand-in simulation that does not compute it) does not.
     """
-    ok = stored[stored["status"] == "ok"]
-    if "settled" not in ok.columns:
-        return 0, len(ok)
-    unsettled = int(sum(1 for value in ok["settled"] if value is False or value is np.False_))
-    return unsettled, len(ok)
+    ok = [settled for status, settled in stored if status == "ok"]
+    return sum(1 for settled in ok if settled is False), len(ok)
 
 
-def unsettled_warning(name: str, stored: Any, runs: Sequence[RunSpec]) -> str | None:
+def unsettled_warning(
+    name: str, stored: Sequence[tuple[str, object]], runs: Sequence[RunSpec]
+) -> str | None:
     """The warning for a study whose share of unsettled runs exceeds :data:`MAX_UNSETTLED_SHARE`.
 
     It names the fix: a longer ``simulation.duration_s`` (twice the longest of

@@ -44,6 +44,7 @@ if TYPE_CHECKING:
         read_provenance,
         read_summary,
         write_summary,
+        write_summary_table,
     )
     from pipeline.storage.timeseries import read_timeseries
 
@@ -85,6 +86,7 @@ _HOME = {
     "write_runs": "commit",
     "write_study_file": "manifest",
     "write_summary": "summary",
+    "write_summary_table": "summary",
 }
 
 __all__ = [
@@ -124,6 +126,7 @@ __all__ = [
     "write_runs",
     "write_study_file",
     "write_summary",
+    "write_summary_table",
 ]
 
 

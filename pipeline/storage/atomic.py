@@ -13,10 +13,10 @@ import os
 import secrets
 from collections.abc import Iterator
 from pathlib import Path
-from typing import BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
-import pyarrow as pa
-import pyarrow.parquet as pq
+if TYPE_CHECKING:  # pyarrow loads at the first table written or read, not with the module
+    import pyarrow as pa
 
 TEMP_SUFFIX = ".tmp"
 
@@ -84,6 +84,9 @@ def atomic_write_table(path: Path | str, table: pa.Table) -> str:
     str
         The SHA-256 (hex) of the bytes written, for a record that must vouch for the file.
     """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
     others = [f.name for f in table.schema if not pa.types.is_floating(f.type)]
     sink = pa.BufferOutputStream()
@@ -106,7 +109,12 @@ def read_verified(path: Path | str, columns: list[str] | None = None) -> pa.Tabl
     Reading every column (not only the ones asked for) is what finds a damaged page
     anywhere in the file. Raises ``OSError``, ``pyarrow.ArrowException`` or ``ValueError``.
     """
-    table = pq.read_table(path, page_checksum_verification=True)
+    import pyarrow.parquet as pq
+
+    # ParquetFile, not read_table: read_table goes through pyarrow.dataset, which
+    # imports pandas (half a second) into a study's parent that needs none.
+    with pq.ParquetFile(path, page_checksum_verification=True) as parquet:
+        table = parquet.read()
     return table.select(columns) if columns else table
 
 

@@ -9,7 +9,6 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.compute as pc
 
 from pipeline.errors import PipelineError
 from pipeline.storage.atomic import (
@@ -87,6 +86,8 @@ def run_ids_of(table: pa.Table) -> set[str]:
 
 
 def filter_runs(table: pa.Table, keep: set[str]) -> pa.Table:
+    import pyarrow.compute as pc  # 0.1 s to import, and only a rewrite needs it
+
     mask = pc.is_in(table.column("run_id"), value_set=pa.array(sorted(keep), type=pa.string()))
     return table.filter(mask)
 

@@ -14,12 +14,15 @@ import time
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
 import pyarrow as pa
 
 from pipeline.storage.atomic import read_verified
 from pipeline.storage.layout import part_files
+
+if TYPE_CHECKING:  # pandas only for the readers that return a DataFrame (not the runner)
+    import pandas as pd
 
 #: The columns every part starts with, in this order.
 RUN_COLUMNS = ("run_id", "status", "error", "elapsed_s", "n_steps", "n_rhs")
@@ -81,21 +84,39 @@ def concat_tables(tables: Iterable[pa.Table]) -> pa.Table:
     return pa.concat_tables(list(tables), promote_options="permissive")
 
 
+def compacted_parts(directory: Path, order: Sequence[str] | None = None) -> pa.Table:
+    """All run rows from the readable parts, one per run id (the newest part wins).
+
+    Rows come in ``order`` (run ids, e.g. the study's) first, then any other stored
+    run ids sorted. Integer columns with nulls become float (NaN), as pandas stores them.
+    """
+    tables = [table for _, table in scan_parts(directory)]
+    if not tables:
+        return pa.table({c: pa.array([], type=pa.null()) for c in RUN_COLUMNS})
+    table = concat_tables(tables).replace_schema_metadata(None)
+    ids = table.column("run_id").to_pylist()
+    newest = {run_id: i for i, run_id in enumerate(ids)}  # the last row of an id wins
+    rank = {run_id: i for i, run_id in enumerate(order or ())}
+    rows = sorted(newest.values(), key=lambda i: (rank.get(ids[i], len(rank)), ids[i]))
+    table = table.take(pa.array(rows, type=pa.int64()))
+    for i, column in enumerate(table.columns):
+        if pa.types.is_integer(column.type) and column.null_count:
+            table = table.set_column(i, table.field(i).name, column.cast(pa.float64()))
+    return table
+
+
 def read_parts(directory: Path, order: Sequence[str] | None = None) -> pd.DataFrame:
     """All run rows from the readable parts, one per run id (the newest part wins).
 
     Rows come in ``order`` (run ids, e.g. the study's) first, then any other stored
     run ids sorted.
     """
-    tables = [table for _, table in scan_parts(directory)]
-    if not tables:
+    import pandas as pd
+
+    table = compacted_parts(directory, order)
+    if table.num_rows == 0:
         return pd.DataFrame({c: pd.Series(dtype=object) for c in RUN_COLUMNS})
-    frame = concat_tables(tables).to_pandas()
-    frame = frame.drop_duplicates(subset="run_id", keep="last")
-    rank = {run_id: i for i, run_id in enumerate(order or ())}
-    frame["_rank"] = frame["run_id"].map(lambda r: rank.get(r, len(rank)))
-    frame = frame.sort_values(["_rank", "run_id"], kind="stable").drop(columns="_rank")
-    return frame.reset_index(drop=True)
+    return table.to_pandas()
 
 
 def completed_run_ids(directory: Path) -> set[str]:

@@ -5,36 +5,44 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.errors import ResultsCorruptedError
 from pipeline.storage.atomic import atomic_write_table
 from pipeline.storage.layout import ResultsNotFoundError, summary_path
-from pipeline.storage.parts import read_parts
+from pipeline.storage.parts import compacted_parts
+
+if TYPE_CHECKING:  # the readers return DataFrames; writing the summary needs no pandas
+    import pandas as pd
 
 #: Key of the provenance JSON in the summary's Parquet key-value metadata.
 PROVENANCE_KEY = b"pipeline.provenance"
 
 
-def write_summary(
+def write_summary_table(
     directory: Path, provenance: Mapping[str, Any], order: Sequence[str] | None = None
-) -> pd.DataFrame:
-    """Compact the parts into ``summary.parquet`` (atomically) and return its rows.
+) -> pa.Table:
+    """Compact the parts into ``summary.parquet`` (atomically) and return its table.
 
     Rows are deduplicated and ordered as by :func:`~pipeline.storage.parts.read_parts`;
     ``provenance`` is stored as JSON under :data:`PROVENANCE_KEY` in the file's
     key-value metadata.
     """
-    table = pa.Table.from_pandas(read_parts(directory, order), preserve_index=False)
-    metadata = dict(table.schema.metadata or {})
-    metadata[PROVENANCE_KEY] = json.dumps(provenance, default=str).encode("utf-8")
+    table = compacted_parts(directory, order)
+    metadata = {PROVENANCE_KEY: json.dumps(provenance, default=str).encode("utf-8")}
     table = table.replace_schema_metadata(metadata)
     atomic_write_table(summary_path(directory), table)
-    return table.to_pandas()
+    return table
+
+
+def write_summary(
+    directory: Path, provenance: Mapping[str, Any], order: Sequence[str] | None = None
+) -> pd.DataFrame:
+    """:func:`write_summary_table`, its rows returned as a DataFrame."""
+    return write_summary_table(directory, provenance, order).to_pandas()
 
 
 def _summary_file(directory: Path) -> Path:

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -21,6 +21,9 @@ from pipeline.errors import ResultsCorruptedError
 from pipeline.storage.decimation import TIMESERIES_COLUMNS
 from pipeline.storage.layout import timeseries_dir
 from pipeline.storage.parts import scan_parts
+
+if TYPE_CHECKING:  # pandas only for the reader (the runner writes without it)
+    import pandas as pd
 
 
 def timeseries_table(histories: Mapping[str, Mapping[str, np.ndarray]]) -> pa.Table:
@@ -35,7 +38,8 @@ def timeseries_table(histories: Mapping[str, Mapping[str, np.ndarray]]) -> pa.Ta
         length = len(next(iter(series.values()))) if series else 0
         lengths.append(length)
         for name in TIMESERIES_COLUMNS:
-            values = np.asarray(series.get(name, np.full(length, np.nan)), dtype=np.float64)
+            given = series.get(name)
+            values = np.full(length, np.nan) if given is None else np.asarray(given, np.float64)
             if len(values) != length:
                 raise ValueError(f"run {run_id}: {name} has {len(values)} samples, not {length}")
             columns[name].append(values)
@@ -75,6 +79,8 @@ def read_timeseries(directory: Path, run_ids: Sequence[str] | None = None) -> pd
             raise ResultsCorruptedError(f"cannot read timeseries file {path}: {error}") from error
     tables.reverse()
     if not tables:
+        import pandas as pd
+
         empty = {"run_id": pd.Series(dtype=str)}
         empty.update({c: pd.Series(dtype=float) for c in TIMESERIES_COLUMNS})
         return pd.DataFrame(empty)
