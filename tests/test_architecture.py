@@ -201,6 +201,7 @@ def test_a_study_worker_loads_neither_pandas_nor_pyarrow() -> None:
     code = (
         "import sys, pipeline.execution.records, pipeline.execution.point;"
         "from pipeline.storage import decimate;"
+        "from pipeline.execution.pool import prepare_worker; prepare_worker();"
         "print(sorted(m for m in ('pandas', 'pyarrow') if m in sys.modules))"
     )
     done = subprocess.run(

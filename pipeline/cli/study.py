@@ -81,6 +81,7 @@ def _kept(spec: Any, results: Any) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.errors import PipelineError
+    from pipeline.execution.pool import end_workers_at_exit
     from pipeline.execution.runner import run_study
     from pipeline.study import DEFAULT_MAX_RUNS, load_study
     from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB
@@ -122,6 +123,8 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt as interrupt:
         interrupt.kept = _kept(spec, args.results)  # type: ignore[attr-defined]  # main prints it
         raise
+    finally:
+        end_workers_at_exit()  # this process ends soon: its idle workers need not linger
     for note in outcome.notes:
         print(f"Note: {note}", file=sys.stderr)
     if outcome.dry_run:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from pipeline import storage  # its modules (pyarrow) load when first used
+from pipeline import storage  # its modules (pyarrow) load when first used, after the workers start
 from pipeline.errors import PipelineError, SimulationError
 from pipeline.execution.backends import (
     check_backend,
@@ -25,6 +25,7 @@ from pipeline.execution.backends import (
     execution_context,
     run_unordered,
 )
+from pipeline.execution.pool import WORKER_BASE_BYTES, start_workers
 from pipeline.execution.progress import Progress
 from pipeline.execution.provenance import environment, utc_now
 from pipeline.execution.records import (
@@ -224,6 +225,8 @@ def run_study(
     notes: list[str] = []
     if backend == "loky":
         jobs = _fit_jobs(spec, jobs, notes)
+        if simulate is None and _expects_runs(spec, directory, force, retry_failed):
+            start_workers(jobs)  # they start while this process checks and repairs the folder
     shared = _shared_folder(spec, directory)
     if shared:
         notes.append(shared)
@@ -366,10 +369,6 @@ def _read_only(spec: StudySpec, directory: Path, recompute: bool) -> StudyOutcom
     )
 
 
-#: Memory of one idle worker process with the model loaded [bytes] (measured: ~330 MB).
-WORKER_BASE_BYTES = 400 * 1024**2
-
-
 def _fit_jobs(spec: StudySpec, jobs: int, notes: list[str]) -> int:
     """``jobs`` capped at what the available memory holds; notes when capped or above CPUs."""
     import psutil
@@ -386,6 +385,29 @@ def _fit_jobs(spec: StudySpec, jobs: int, notes: list[str]) -> int:
     if jobs > cpus:
         notes.append(f"--jobs {jobs} is more than the {cpus} CPUs; the runs will share them")
     return jobs
+
+
+def _expects_runs(spec: StudySpec, directory: Path, force: bool, retry_failed: bool) -> bool:
+    """Whether this invocation will likely run chunks in loky workers (start them early).
+
+    Judged from the last invocation's manifest: there is none, it left runs pending,
+    it ran another study file, or ``force`` (``retry_failed`` with failed runs). A wrong
+    guess costs only time: workers started for nothing, or started when first needed.
+    """
+    if spec.sweep is not None or spec.analysis == "stability":
+        return False
+    if force:
+        return True
+    try:
+        counts = storage.read_manifest(directory).get("counts")
+    except PipelineError:
+        return True
+    if not isinstance(counts, dict) or counts.get("total") != len(spec.runs):
+        return True
+    if counts.get("pending") or (retry_failed and counts.get("failed")):
+        return True
+    stored = storage.study_file_path(directory)
+    return not stored.is_file() or stored.read_text(encoding="utf-8") != spec.source_text
 
 
 def _previous_manifest(directory: Path) -> dict[str, Any] | None:

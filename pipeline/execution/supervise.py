@@ -159,6 +159,19 @@ def _executor(workers: int) -> Any:
     return get_memmapping_executor(workers, timeout=IDLE_WORKER_TIMEOUT_S, env=SINGLE_THREAD_ENV)
 
 
+def start_workers(workers: int, task: Callable[..., Any], *args: Any) -> Any:
+    """Start ``workers`` loky processes now, each given ``task(*args)`` (a warm-up); no waiting.
+
+    Returns the executor, the one :func:`supervised_chunks` then uses. A warm-up that
+    fails is forgotten; one that kills its worker leaves a broken executor, which the
+    study's first submission replaces.
+    """
+    executor = _executor(workers)
+    for _ in range(workers):
+        executor.submit(task, *args)
+    return executor
+
+
 def supervised_chunks(
     chunks: Sequence[list[RunSpec]],
     workers: int,

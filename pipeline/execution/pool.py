@@ -1,0 +1,76 @@
+"""The study's loky workers started before they are needed, and ended at once at exit.
+
+A loky worker spends about a second of CPU starting: the interpreter, joblib, the
+model, scipy, numba and the metrics. :func:`start_workers` starts them while the
+parent still checks the study's folder, each with :func:`prepare_worker` as its first
+task, so that this overlaps the parent's own work; the first chunk of runs then
+finds them ready. (The compiled kernels load at a worker's first run, which alone
+knows the methods it needs.)
+
+At exit, Python waits for idle loky workers to shut down by themselves (each tears
+down its interpreter: a few tenths of a second). :func:`end_workers_at_exit` (the
+``pipeline study`` command) kills them instead, once their results are in.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+from typing import Any
+
+#: Memory of one idle worker process with the model loaded [bytes] (measured: ~330 MB).
+WORKER_BASE_BYTES = 400 * 1024**2
+
+_started: list[Any] = []  #: the executor :func:`start_workers` started, if any
+
+
+def prepare_worker(parent_pid: int | None = None) -> None:
+    """In a new worker: import what its runs will need (the model, numba, the metrics).
+
+    With ``parent_pid`` the worker is first tied to the study's process, as its chunks
+    tie it (:func:`~pipeline.execution.supervise.exit_with_parent`): it ignores Ctrl-C
+    and dies with the parent.
+    """
+    if parent_pid is not None:
+        from pipeline.execution.supervise import exit_with_parent
+
+        exit_with_parent(parent_pid)
+    import pipeline.execution.point  # noqa: F401  (model, scipy, metrics)
+    import pipeline.execution.records  # noqa: F401  (what every chunk calls)
+    import pipeline.model.fast  # noqa: F401  (numba and the kernels' dispatchers)
+
+
+def start_workers(jobs: int) -> int:
+    """Start up to ``jobs`` loky workers now, each importing the model; returns how many.
+
+    Capped at the CPUs and at what the available memory holds of idle workers (the
+    study may cap them further for its runs' memory, and resizes the pool to that).
+    """
+    import psutil
+
+    from pipeline.execution.supervise import start_workers as start
+
+    room = max(1, int(psutil.virtual_memory().available // WORKER_BASE_BYTES))
+    workers = max(1, min(jobs, os.cpu_count() or 1, room))
+    _started[:] = [start(workers, prepare_worker, os.getpid())]
+    return workers
+
+
+def _kill_started() -> None:
+    for executor in _started:
+        with contextlib.suppress(Exception):
+            executor.shutdown(wait=False, kill_workers=True)
+    _started.clear()
+
+
+def end_workers_at_exit() -> None:
+    """At this process's exit, kill the workers :func:`start_workers` started (once).
+
+    Runs before Python joins its threads (where loky would wait for each worker to
+    exit by itself); without CPython's hook for that, the workers exit as before.
+    """
+    register = getattr(threading, "_register_atexit", None)
+    if register is not None and not getattr(end_workers_at_exit, "registered", False):
+        register(_kill_started)
+        end_workers_at_exit.registered = True  # type: ignore[attr-defined]
