@@ -11,8 +11,13 @@ import pytest
 
 from pipeline.metrics import REGIMES
 from pipeline.report import load_study_data
+from pipeline.report import regions as regions_module
+from pipeline.report.analysis import axis_values
 from pipeline.report.findings import study_findings
 from pipeline.report.labels import format_number, short_value
+from pipeline.report.objective_words import constraint_words, objective_words
+from pipeline.report.regions import RegimeRegion
+from pipeline.study.objective import DEFAULT_OBJECTIVE, Constraint, parse_objective
 from tests.test_report import make_study
 
 WOB = "rock.wob_kn"
@@ -99,7 +104,7 @@ def test_reference_best_and_improvement_match_the_summary(data: object) -> None:
     assert short_value("rop_mean_m_h", float(best["rop_mean_m_h"])) in text
     assert f"+{short_value('rop_mean_m_h', abs(gain))}" in text
     assert f"{format_number(abs(100 * gain / ref['rop_mean_m_h']), 3)} %" in text
-    assert f"Best of {len(pool)} run(s)" in text
+    assert f"The highest mean ROP among the {len(pool)} finished runs that are valid" in text
 
 
 def test_regime_boundaries_along_each_axis_through_the_reference(data: object) -> None:
@@ -131,7 +136,8 @@ def test_no_feasible_run_is_said_plainly(data: object) -> None:
     summary = data.summary.assign(valid=False)  # type: ignore[attr-defined]
     found = study_findings(replace(data, summary=summary))  # type: ignore[type-var]
     assert found.best is None and found.n_feasible == 0
-    assert any(s.startswith("No run meets the objective") for s in found.sentences())
+    assert any(s.startswith("No run qualifies for the objective, the highest mean ROP")
+               for s in found.sentences())  # fmt: skip
 
 
 def test_a_slice_off_the_reference_says_why_it_sits_there(tmp_path: Path) -> None:
@@ -145,3 +151,136 @@ def test_a_slice_off_the_reference_says_why_it_sits_there(tmp_path: Path) -> Non
     assert short_value(FREQ, 0.0) in wob
     freq = next(w for w in words if w.startswith("Along excitation frequency"))
     assert "nearest the reference" not in freq
+
+
+def _claimed(region: RegimeRegion, data: object) -> set[tuple[float, float]]:
+    """The (frequency, WOB) cells a region's rows say hold its regime, rebuilt from the
+    rows' first and last values over the axis values of the summary."""
+    assert region.span_axis is not None and region.row_axis is not None
+    spans_of = axis_values(data, region.span_axis)  # type: ignore[arg-type]
+    rows_of = axis_values(data, region.row_axis)  # type: ignore[arg-type]
+    cells = set()
+    for row in region.rows:
+        for y in rows_of[rows_of.index(row.low) : rows_of.index(row.high) + 1]:
+            for lo, hi in row.spans:
+                for x in spans_of[spans_of.index(lo) : spans_of.index(hi) + 1]:
+                    point = {region.span_axis: x, region.row_axis: y}
+                    cells.add((float(point[FREQ]), float(point[WOB])))
+    return cells
+
+
+def _cells(summary: pd.DataFrame, regime: str) -> set[tuple[float, float]]:
+    runs = summary[(summary["status"] == "ok") & (summary["regime"] == regime)]
+    return {(float(f), float(w)) for f, w in zip(runs[FREQ], runs[WOB], strict=True)}
+
+
+def _with_corner(data: object) -> object:
+    """The fixture with bit bounce at 1.5–2 rad/s and 140 kN: a corner that neither slice
+    through the reference (0 rad/s, 120 kN) crosses."""
+    summary = data.summary.copy()  # type: ignore[attr-defined]
+    corner = (summary["status"] == "ok") & (summary[FREQ] >= 1.5) & (summary[WOB] == 140)
+    summary.loc[corner, "regime"] = "bit-bounce"
+    return replace(data, summary=summary)  # type: ignore[type-var]
+
+
+def test_every_regime_is_placed_over_the_whole_map(data: object) -> None:
+    """Each regime but the commonest: the cells its rows name are exactly the finished runs
+    of that regime in the summary; the commonest holds in every other finished run; the
+    sentences give each row's values and the run counts."""
+    data = _with_corner(data)
+    summary = data.summary  # type: ignore[attr-defined]
+    found = study_findings(data)  # type: ignore[arg-type]
+    ok = summary[summary["status"] == "ok"]
+    counts = ok["regime"].value_counts()
+    assert [r.regime for r in found.regions][-1] == counts.idxmax()
+    assert {r.regime for r in found.regions} == set(counts.index)
+    text = " ".join(found.sentences())
+    for region in found.regions:
+        assert region.n_runs == counts[region.regime]
+        if region.rest:
+            others = sum(r.n_runs for r in found.regions if not r.rest)
+            assert region.n_runs == len(ok) - others
+            assert f"{region.regime.capitalize()} ({region.n_runs} runs) in every other" in text
+            continue
+        assert _claimed(region, data) == _cells(summary, region.regime)
+        sentence = region.sentence()
+        assert sentence in text and sentence.startswith(
+            f"{region.regime.capitalize()} ({region.n_runs} run"
+        )
+        for row in region.rows:
+            assert short_value(region.row_axis, row.high) in sentence  # type: ignore[arg-type]
+            for lo, hi in row.spans:
+                assert short_value(region.span_axis, hi) in sentence  # type: ignore[arg-type]
+                assert format_number(lo) in sentence
+
+
+def test_a_regime_away_from_the_reference_slices_is_still_said(data: object) -> None:
+    """The bit-bounce corner (1.5–2 rad/s at 140 kN) and the fixture's bouncing run (1 rad/s,
+    80 kN) lie on neither slice through the reference (0 rad/s, 120 kN), so no sentence
+    along an axis names them; the regions say where they are."""
+    found = study_findings(_with_corner(data))  # type: ignore[arg-type]
+    along = [s for s in found.sentences() if s.startswith("Along")]
+    assert along and not any("bit-bounce" in s for s in along)
+    bounce = next(r for r in found.regions if r.regime == "bit-bounce")
+    assert bounce.sentence() == (
+        "Bit-bounce (3 runs): ω_ex = 1 rad/s at WOB = 80 kN; 1.5–2 rad/s at WOB = 140 kN."
+    )
+
+
+def test_a_region_too_ragged_for_rows_gets_its_extent(data: object, monkeypatch) -> None:
+    """With no rows allowed (MAX_ROWS = 0), and for a design with two runs in one cell,
+    each regime is given as the lowest and highest value of each axis where it occurs."""
+    monkeypatch.setattr(regions_module, "MAX_ROWS", 0)
+    summary = data.summary  # type: ignore[attr-defined]
+    found = study_findings(data)  # type: ignore[arg-type]
+    doubled = pd.concat([summary, summary.iloc[[0]].assign(run_id="copy")], ignore_index=True)
+    monkeypatch.setattr(regions_module, "MAX_ROWS", 6)
+    twice = study_findings(replace(data, summary=doubled))  # type: ignore[type-var]
+    for regions, frame in ((found.regions, summary), (twice.regions, doubled)):
+        ok = frame[frame["status"] == "ok"]
+        for region in (r for r in regions if not r.rest):
+            assert region.span_axis is None and not region.rows
+            runs = ok[ok["regime"] == region.regime]
+            for axis in (FREQ, WOB):
+                low, high = runs[axis].min(), runs[axis].max()
+                assert region.extent[axis] == (low, high)
+            assert " only within " in region.sentence()
+            assert short_value(WOB, runs[WOB].max()) in region.sentence()
+
+
+def test_one_regime_or_one_axis_needs_no_regions(tmp_path: Path) -> None:
+    """Every run oscillating: no region sentence (the counts say it); a study of one swept
+    axis is said in full by its sentence along that axis."""
+    data = load_study_data(make_study(tmp_path / "a"))
+    same = replace(data, summary=data.summary.assign(regime="oscillating"))
+    assert study_findings(same).regions == ()
+    single = load_study_data(make_study(tmp_path / "b", wobs=(120,)))
+    assert study_findings(single).regions == ()
+
+
+def test_the_objective_is_worded_for_an_engineer(data: object) -> None:
+    """No column name or `is true` in the findings: the default objective reads as the
+    highest mean ROP among the runs that are valid, do not stall and are not stick-slip;
+    bounds carry their units."""
+    text = " ".join(study_findings(data).sentences())  # type: ignore[arg-type]
+    for raw in ("rop_mean_m_h", "is true", "is false", "not in {", "maximize"):
+        assert raw not in text
+    assert objective_words(DEFAULT_OBJECTIVE) == (
+        "the highest mean ROP among the finished runs that are valid (settled, and the WOB "
+        "never zero on a locked bit), do not stall and are not in the stick-slip regime"
+    )
+    assert constraint_words(Constraint("stick_slip_severity", max=0.8)) == (
+        "have a stick-slip severity of at most 0.8"
+    )
+    assert constraint_words(Constraint("rop_mean_m_h", min=15, max=20)) == (
+        "have a mean ROP of 15–20 m/h"
+    )
+    assert constraint_words(Constraint("oscillation_period_s", min=5)).endswith("at least 5 s")
+    assert constraint_words(Constraint("regime", one_of=("smooth", "oscillating"))) == (
+        "are in the smooth or oscillating regime"
+    )
+    minimize = parse_objective({"minimize": "stick_slip_severity", "subject_to": {}})
+    assert objective_words(minimize, 7) == (
+        "the lowest stick-slip severity among the 7 finished runs that are valid (settled, "
+        "and the WOB never zero on a locked bit) and do not stall"
+    )

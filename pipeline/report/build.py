@@ -47,8 +47,9 @@ from pipeline.report.tables import (
 
 FINDINGS_INTRO = (
     "What the runs show, computed from the summary: regime boundaries along each axis "
-    "through the reference point, the reference point itself, the best run under the "
-    "study's objective, and the runs whose numbers cannot be believed."
+    "through the reference point, where each regime occurs over the whole map, the "
+    "reference point itself, the best run under the study's objective, and the runs whose "
+    "numbers cannot be believed."
 )
 #: ``progress(done, total, title)``: called as each figure is drawn.
 Progress = Callable[[int, int, str], None]

@@ -1,8 +1,10 @@
 """The findings that open a report, computed from the summary before any figure is drawn.
 
-What a reader wants first: where the regime changes along each swept axis, where
-the reference point sits, the best run under the study's objective and how much
-better it is than the reference, and how many runs cannot be believed and why.
+What a reader wants first: where the regime changes along each swept axis through the
+reference point, where each regime occurs over the whole map (:mod:`.regions`: also
+away from that slice), where the reference point sits, the best run under the study's
+objective (in words, :mod:`.objective_words`) and how much better it is than the
+reference, and how many runs cannot be believed and why.
 :class:`Findings` holds the numbers; :meth:`Findings.sentences` words them. Every
 number in the words comes from a field here, and the tests check the fields
 against the summary.
@@ -20,10 +22,14 @@ from pipeline.metrics import REGIMES  # a name the metrics own (docs/architectur
 from pipeline.report.analysis import ranking_frame, reference_distance, sweep_axes
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import format_number, lower_first, point_label, pretty_name, short_value
+from pipeline.report.objective_words import objective_words
+from pipeline.report.regions import RegimeRegion, regime_regions
 from pipeline.study.objective import rank
 
 #: Distinct failure messages quoted at most.
 MAX_REASONS = 3
+#: A best run closer than this to the reference [%] is said to bring no real gain.
+NO_GAIN_PERCENT = 0.1
 
 
 @dataclass(frozen=True)
@@ -72,10 +78,12 @@ class Findings:
     failure_reasons: tuple[tuple[str, int], ...]  #: (first line of the error, runs)
     regime_counts: tuple[tuple[str, int], ...]  #: finished runs per regime, mildest first
     along: tuple[AxisRegimes, ...]
+    regions: tuple[RegimeRegion, ...]  #: where each regime occurs over the swept axes
     reference: RunPoint | None
     best: RunPoint | None
     n_feasible: int  #: runs that meet the objective's constraints
-    objective_text: str
+    objective_text: str  #: the objective in words (:func:`.objective_words`)
+    best_text: str  #: the same, counting the runs that qualify
     metric: str
     sense: str
 
@@ -99,6 +107,7 @@ class Findings:
         """The findings in words, most important first."""
         words = [self._runs_sentence()]
         words += [_along_sentence(a) for a in self.along]
+        words += [region.sentence() for region in self.regions]
         if self.reference is not None:
             words.append(self._reference_sentence())
         words.append(self._best_sentence())
@@ -113,7 +122,7 @@ class Findings:
         if self.n_invalid:
             why = []
             if self.n_bit_bounce:
-                why.append(f"{self.n_bit_bounce} with bit bounce (the WOB reaches 0)")
+                why.append(f"{self.n_bit_bounce} with bit bounce, the WOB reaching 0")
             if self.n_unsettled:
                 why.append(f"{self.n_unsettled} not settled in the analysis window")
             reason = f" ({'; '.join(why)})" if why else ""
@@ -142,13 +151,13 @@ class Findings:
 
     def _best_sentence(self) -> str:
         if self.best is None:
-            return f"No run meets the objective ({self.objective_text})."
+            return f"No run qualifies for the objective, {self.objective_text}."
         best = self.best
         values = point_label(list(best.values), tuple(best.values.values()))
         text = (
-            f"Best of {self.n_feasible} run(s) that meet the objective ({self.objective_text}): "
-            f"run {best.run_id} ({values}), {best.regime}, "
-            f"{lower_first(pretty_name(self.metric))} {short_value(self.metric, best.metric)}"
+            f"{self.best_text[:1].upper()}{self.best_text[1:]}: run {best.run_id} ({values}), "
+            f"{best.regime}, {lower_first(pretty_name(self.metric))} "
+            f"{short_value(self.metric, best.metric)}"
         )
         change, percent = self.improvement, self.improvement_percent
         if change is not None and self.reference is not None:
@@ -160,6 +169,8 @@ class Findings:
                 text += (
                     f", {sign}{short_value(self.metric, abs(change))}{pct} against the reference"
                 )
+                if percent is not None and abs(percent) < NO_GAIN_PERCENT:
+                    text += f" (within {format_number(NO_GAIN_PERCENT)} %: no real gain)"
         return text + "."
 
 
@@ -301,10 +312,12 @@ def study_findings(data: StudyData) -> Findings:
         failure_reasons=_reasons(data.failed),
         regime_counts=regime_counts,
         along=tuple(along),
+        regions=regime_regions(data),
         reference=reference,
         best=_point(data, ranked.iloc[0], objective.metric) if len(ranked) else None,
         n_feasible=len(ranked),
-        objective_text=objective.describe(),
+        objective_text=objective_words(objective),
+        best_text=objective_words(objective, len(ranked)),
         metric=objective.metric,
         sense=objective.sense,
     )

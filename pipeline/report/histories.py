@@ -21,6 +21,7 @@ from matplotlib.figure import Figure, SubFigure
 from pipeline.report.analysis import BEST_ROLE, Representative
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import axis_label, lower_first, point_label, pretty_name, short_value
+from pipeline.report.objective_words import objective_words
 from pipeline.report.style import (
     RC_PARAMS,
     REFERENCE_COLOUR,
@@ -120,7 +121,8 @@ def history_figure(
         f" The grey span (0–{window:g} s) is the start-up the metrics leave out." if window else ""
     )
     why = (
-        f" The objective: {data.objective.describe()}; the best-runs table lists the runs after it."
+        f" The objective: {objective_words(data.objective)}; the best-runs table lists the runs "
+        "after it."
         if BEST_ROLE in pick.roles
         else ""
     )

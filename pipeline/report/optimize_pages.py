@@ -25,6 +25,7 @@ from pipeline.report.labels import (
     pretty_name,
     unit_of,
 )
+from pipeline.report.objective_words import conditions_words, objective_words
 from pipeline.report.style import FAILED_COLOUR, REFERENCE_COLOUR, ReportFigure, new_figure
 from pipeline.report.tables import ROUNDING_NOTE, Table, _cell
 from pipeline.study.optimize import OptimizeSpec
@@ -129,7 +130,7 @@ def convergence_figure(
     n_feasible = int(feasible.sum())
     caption = (
         f"{len(rows)} evaluations of the budget of {opt.budget}, {n_feasible} feasible "
-        f"({'; '.join(c.describe() for c in opt.constraints) or 'no constraint'}). The "
+        f"({conditions_words(opt.constraints)}). The "
         f"line is the best feasible {lower_first(pretty_name(opt.objective.metric))} found "
         "up to each evaluation; hollow points violate a constraint or failed to give a value."
     )
@@ -280,8 +281,7 @@ def optimize_pages(data: StudyData, opt: OptimizeSpec) -> tuple[list[Any], list[
             f"{format_number(best['objective'])} at {point} (evaluation {int(best['trial'])})."
         )
     intro = (
-        f"{opt.goal.capitalize()} over {len(opt.variables)} variable(s), "
-        f"subject to {'; '.join(c.describe() for c in opt.constraints) or 'no constraint'}; "
+        f"Sought over {len(opt.variables)} variable(s): {objective_words(opt.objective)}; "
         f"{len(rows)} of {opt.budget} evaluations, seed {opt.seed}. {found}"
         + (
             f" Share of the objective's variance explained by each variable alone: {share_text}."
@@ -330,8 +330,8 @@ def optimize_findings(data: StudyData, opt: OptimizeSpec) -> list[str]:
     unit = f" {unit}" if unit and unit != "–" else ""
     found: list[str] = []
     if best is None:
-        conditions = "; ".join(c.describe() for c in opt.constraints)
-        found.append(f"No evaluation of {len(rows)} is feasible ({conditions}).")
+        conditions = conditions_words(opt.constraints)
+        found.append(f"No evaluation of {len(rows)} is feasible (feasible: {conditions}).")
     else:
         point = point_label(list(opt.variables), [best[k] for k in opt.variables])
         text = (

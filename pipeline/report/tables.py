@@ -14,6 +14,7 @@ import pandas as pd
 from pipeline.report.analysis import axis_values, ranking_frame, valid_mask
 from pipeline.report.data import StudyData
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, unit_of
+from pipeline.report.objective_words import objective_words
 from pipeline.study.objective import rank
 
 ROUNDING_NOTE = "Numbers are rounded to 4 significant figures."
@@ -98,7 +99,7 @@ def best_runs_table(data: StudyData) -> Table:
     order = "highest" if objective.sense == "maximize" else "lowest"
     caption = (
         f"Up to {BEST_ROWS} runs that meet the study's objective, {order} "
-        f"{lower_first(pretty_name(objective.metric))} first: {objective.describe()}; "
+        f"{lower_first(pretty_name(objective.metric))} first ({objective_words(objective)}); "
         f"{len(ranked)} such runs in all. {note + ' ' if note else ''}{ROUNDING_NOTE}"
     )
     title = f"Best runs by {lower_first(pretty_name(objective.metric))}"

@@ -124,7 +124,11 @@ class Objective:
         return self.sense == "minimize"
 
     def describe(self) -> str:
-        """One line: ``maximize rop_mean_m_h among finished runs with valid is true, …``."""
+        """One line: ``maximize rop_mean_m_h among finished runs with valid is true, …``.
+
+        Column names, as queries and the optimizer's manifest need them; the report's
+        prose words it for an engineer (``pipeline.report.objective_words``).
+        """
         conditions = ", ".join(c.describe() for c in self.constraints)
         return f"{self.sense} {self.metric} among finished runs with {conditions}"
 
