@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.metrics import cycles, oscillation, visible_period_s
+from pipeline.metrics import cycles, integrals, oscillation, visible_period_s
 from pipeline.metrics.definitions import _moments
 from tests.test_metrics import DT_S, make_result, sawtooth_stick_slip, times
 
@@ -90,6 +90,15 @@ def test_fft_size_is_the_next_5_smooth_length(n):
     assert not any(smooth(m) for m in range(n, size))
 
 
+@pytest.mark.parametrize("block", [2, 3, 4, 7, 8, 16, 40])
+def test_block_means_are_reshaped_means(block):
+    """The spectral search's block means equal x.reshape(n, block).mean(axis=1) bit for bit."""
+    x = SIGNALS["noisy sine 9.5 s"][1]
+    n = x.size // block
+    expected = x[: n * block].reshape(n, block).mean(axis=1)
+    np.testing.assert_array_equal(oscillation._block_means(x, n, block), expected)
+
+
 @pytest.mark.parametrize("n_fft, dt_s", [(16384, 0.04), (4096, 0.01), (8000, 0.03)])
 def test_first_bin_is_searchsorted_on_rfftfreq(n_fft, dt_s):
     """The first bin at or above a frequency is np.searchsorted on np.fft.rfftfreq, including
@@ -144,11 +153,36 @@ def test_running_integral_is_the_trapezoidal_rule():
     0.5 (x[i] + x[i+1]) dt, and a sine's integral over whole periods is 0 to round-off."""
     t, x, _ = SIGNALS["noisy sine 9.5 s"]
     expected = np.concatenate(([0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * np.diff(t))))
-    np.testing.assert_array_equal(cycles._cumulative(t, x), expected)
-    integrals = cycles.RunningIntegrals(t, x, cycles.half_steps(t))
-    np.testing.assert_array_equal(integrals.first, expected)
+    np.testing.assert_array_equal(integrals._cumulative(t, x), expected)
+    running = integrals.RunningIntegrals(t, x, integrals.half_steps(t))
+    np.testing.assert_array_equal(running.first, expected)
     s = np.sin(2 * np.pi * t / 7.0)
-    assert cycles.RunningIntegrals(t, s).mean(0.0, 63.0) == pytest.approx(0.0, abs=1e-12)
+    assert integrals.IntervalIntegrals(t, s).mean(0.0, 63.0) == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", list(SIGNALS))
+def test_interval_sums_are_the_interpolated_running_integrals(name):
+    """Means and spreads summed over each interval equal np.interp of the running integrals,
+    with ends on samples, between them, before the first and after the last: the integrals
+    to round-off of the window's (the running ones lose that much on a short interval);
+    a sine's spread over whole periods is its amplitude / √2."""
+    t, x, period_s = SIGNALS[name]
+    direct = integrals.IntervalIntegrals(t, x)
+    running = integrals.RunningIntegrals(t, x)
+    scale = float(np.sum(np.abs(x))) * DT_S  # the size of the running integral
+    spans = [(0.0, 70.0), (3.0, 47.0), (0.005, 69.995), (12.3456, 12.3457), (12.341, 12.349),
+             (-5.0, 20.0), (40.0, 90.0), (70.0 - 3 * period_s, 70.0)]  # fmt: skip
+    for start_s, end_s in spans:
+        length = min(end_s, 70.0) - max(start_s, 0.0)
+        difference = direct.mean(start_s, end_s) - running.mean(start_s, end_s)
+        assert abs(difference) * length <= ROUND_OFF * scale, (start_s, end_s)
+        if length > 1.0:
+            mean, std = direct.moments(start_s, end_s)
+            assert (mean, std) == pytest.approx(running.moments(start_s, end_s), rel=1e-10)
+    assert all(math.isnan(v) for v in (direct.mean(5.0, 5.0), *direct.moments(6.0, 5.0)))
+    s = 3.0 * np.sin(2 * np.pi * t / 7.0)
+    std = integrals.IntervalIntegrals(t, s).moments(0.0, 63.0)[1]
+    assert std == pytest.approx(3.0 / math.sqrt(2.0), rel=1e-5)
 
 
 def test_moments_are_numpys():

@@ -35,6 +35,8 @@ import math
 
 import numpy as np
 
+from pipeline.metrics.integrals import IntervalIntegrals
+
 #: A window short of a whole number of periods by less than this share of a
 #: period counts as holding it (the period estimate's own error is ~1e-5).
 _COUNT_SLACK = 1e-3
@@ -47,114 +49,15 @@ def whole_cycles(t_s: np.ndarray, period_s: float) -> int:
     return int(math.floor((t_s[-1] - t_s[0]) / period_s + _COUNT_SLACK))
 
 
-def half_steps(t_s: np.ndarray) -> np.ndarray:
-    """Half of each sample interval, ``0.5 * np.diff(t_s)`` [s]: the trapezoidal weights."""
-    half = np.diff(t_s)
-    half *= 0.5
-    return half
-
-
-def _cumulative(t_s: np.ndarray, x: np.ndarray, half_s: np.ndarray | None = None) -> np.ndarray:
-    """Trapezoidal running integral of ``x`` over ``t_s``, starting at 0.
-
-    ``half_s``: :func:`half_steps` of ``t_s`` if the caller has them (a window shares
-    them). Halving is exact, so each step is the value of ``0.5 * (x[i + 1] + x[i]) * dt``.
-    """
-    if x.size < 2:
-        return np.zeros(1)
-    area = x[1:] + x[:-1]
-    area *= half_steps(t_s) if half_s is None else half_s
-    out = np.empty(x.size)
-    out[0] = 0.0
-    np.cumsum(area, out=out[1:])
-    return out
-
-
-class RunningIntegrals:
-    """Trapezoidal running integrals of ``x`` and ``x²`` over ``t_s``, computed once.
-
-    Means and spreads over many intervals of one signal (the settled test's halves,
-    the transient search's blocks) then cost two interpolations each, not two
-    passes over the whole signal. ``half_s``: :func:`half_steps` of ``t_s`` if known. Each
-    integral is computed when first needed (a mean needs no integral of ``x²``).
-    """
-
-    def __init__(self, t_s: np.ndarray, x: np.ndarray, half_s: np.ndarray | None = None) -> None:
-        self.t_s = t_s
-        self._x = x
-        self._half_s = half_s
-        self._first: np.ndarray | None = None
-        self._second: np.ndarray | None = None
-
-    @property
-    def first(self) -> np.ndarray:
-        """Running integral of ``x``, from 0 at the first sample."""
-        if self._first is None:
-            self._first = _cumulative(self.t_s, self._x, self._half)
-        return self._first
-
-    @property
-    def second(self) -> np.ndarray:
-        """Running integral of ``x²``, from 0 at the first sample."""
-        if self._second is None:
-            self._second = _cumulative(self.t_s, self._x * self._x, self._half)
-        return self._second
-
-    @property
-    def _half(self) -> np.ndarray | None:
-        if self._half_s is None and self.t_s.size > 1:
-            self._half_s = half_steps(self.t_s)
-        return self._half_s
-
-    def mean(self, start_s: float, end_s: float) -> float:
-        """Time mean over ``[start_s, end_s]``; NaN if empty."""
-        length = end_s - start_s
-        if self.t_s.size < 2 or not length > 0:
-            return math.nan
-        first = np.interp([start_s, end_s], self.t_s, self.first)
-        return float(first[1] - first[0]) / length
-
-    def moments(self, start_s: float, end_s: float) -> tuple[float, float]:
-        """Time mean and standard deviation over ``[start_s, end_s]``; NaN if empty."""
-        length = end_s - start_s
-        if self.t_s.size < 2 or not length > 0:
-            return math.nan, math.nan
-        first = np.interp([start_s, end_s], self.t_s, self.first)
-        second = np.interp([start_s, end_s], self.t_s, self.second)
-        mean = float(first[1] - first[0]) / length
-        variance = float(second[1] - second[0]) / length - mean * mean
-        return mean, math.sqrt(max(variance, 0.0))
-
-
-def interval_moments(
-    t_s: np.ndarray, x: np.ndarray, start_s: float, end_s: float
-) -> tuple[float, float]:
-    """Time mean and standard deviation of ``x`` over ``[start_s, end_s]`` (trapezoidal).
-
-    The ends may fall between samples; the running integrals are interpolated there.
-    """
-    if t_s.size < 2 or not end_s - start_s > 0:
-        return math.nan, math.nan
-    return RunningIntegrals(t_s, x).moments(start_s, end_s)
-
-
-def interval_mean(t_s: np.ndarray, x: np.ndarray, start_s: float, end_s: float) -> float:
-    """The mean of :func:`interval_moments` alone (without the running integral of ``x²``)."""
-    length = end_s - start_s
-    if t_s.size < 2 or not length > 0:
-        return math.nan
-    first = np.interp([start_s, end_s], t_s, _cumulative(t_s, x))
-    return float(first[1] - first[0]) / length
-
-
 def cycle_mean(
-    t_s: np.ndarray, x: np.ndarray, period_s: float, integrals: RunningIntegrals | None = None
+    t_s: np.ndarray, x: np.ndarray, period_s: float, integrals: IntervalIntegrals | None = None
 ) -> float:
     """Mean of ``x`` over the last whole number of periods of the window.
 
     Without a period, or when the window is shorter than one period, it is the
     plain sample mean of the window. NaN for an empty window. ``integrals``: the
-    :class:`RunningIntegrals` of ``x`` over ``t_s`` if the caller has them.
+    :class:`~pipeline.metrics.integrals.IntervalIntegrals` of ``x`` over ``t_s`` if the
+    caller has them.
     """
     if x.size == 0:
         return math.nan
@@ -162,7 +65,7 @@ def cycle_mean(
     if n == 0:
         return float(np.mean(x))
     if integrals is None:
-        integrals = RunningIntegrals(t_s, x)
+        integrals = IntervalIntegrals(t_s, x)
     return integrals.mean(_span_start(t_s, n, period_s), float(t_s[-1]))
 
 
@@ -176,12 +79,13 @@ def settle_drift(
     bit_rpm: np.ndarray,
     period_s: float,
     target_rpm: float,
-    integrals: RunningIntegrals | None = None,
+    integrals: IntervalIntegrals | None = None,
 ) -> float:
     """The settled test's drift between the window's halves [-] (see the module docstring).
 
     NaN when the window has fewer than two whole cycles of an oscillation, or fewer
-    than two samples. ``integrals``: the :class:`RunningIntegrals` of ``bit_rpm``
+    than two samples. ``integrals``: the
+    :class:`~pipeline.metrics.integrals.IntervalIntegrals` of ``bit_rpm``
     if the caller has them.
     """
     if t_s.size < 2:
@@ -193,13 +97,13 @@ def settle_drift(
         if half == 0:
             return math.nan
         start_s = float(t_s[0])
-        integrals = integrals if integrals is not None else RunningIntegrals(t_s, bit_rpm)
+        integrals = integrals if integrals is not None else IntervalIntegrals(t_s, bit_rpm)
         mean_a, std_a = integrals.moments(start_s, start_s + half * period_s)
         mean_b, std_b = integrals.moments(end_s - half * period_s, end_s)
         swing_scale = max(std_a, std_b)
     else:
         middle = 0.5 * (float(t_s[0]) + end_s)
-        integrals = integrals if integrals is not None else RunningIntegrals(t_s, bit_rpm)
+        integrals = integrals if integrals is not None else IntervalIntegrals(t_s, bit_rpm)
         mean_a, std_a = integrals.moments(float(t_s[0]), middle)
         mean_b, std_b = integrals.moments(middle, end_s)
         swing_scale = target_rpm

@@ -13,8 +13,9 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.cycles import RunningIntegrals, cycle_mean
+from pipeline.metrics.cycles import cycle_mean
 from pipeline.metrics.cycles import locking_ratio as _locking_ratio
+from pipeline.metrics.integrals import IntervalIntegrals
 from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
 from pipeline.metrics.oscillation import MIN_OVERLAP
 from pipeline.metrics.window import Window, per_window
@@ -61,10 +62,10 @@ def _wob_moments(w: Window) -> tuple[float, float]:
     return _moments(w.wob_kn)
 
 
-@per_window
 def bit_rpm_range(w: Window) -> tuple[float, float]:
     """Smallest and largest bit speed [RPM] (NaN for an empty window; NaN if one is NaN)."""
-    return (_min(w.bit_rpm), _max(w.bit_rpm))
+    lowest, highest, _ = w.bit_rpm_stats
+    return lowest, highest
 
 
 @per_window
@@ -110,7 +111,7 @@ def rop_mean_m_h(w: Window) -> float:
     For a run without oscillation (or with less than one cycle in the window) it
     is the window mean, :func:`rop_window_mean_m_h`.
     """
-    integrals = RunningIntegrals(w.t_s, w.rop_m_h, w.half_steps_s)
+    integrals = IntervalIntegrals(w.t_s, w.rop_m_h, w.half_steps_s)
     return cycle_mean(w.t_s, w.rop_m_h, w.period_s, integrals)
 
 
@@ -156,7 +157,7 @@ def bit_rpm_mean(w: Window) -> float:
 
 def bit_rpm_window_mean(w: Window) -> float:
     """Mean bit speed over the whole window [RPM]."""
-    return _mean(w.bit_rpm)
+    return w.bit_rpm_stats[2]
 
 
 def bit_rpm_max(w: Window) -> float:

@@ -220,7 +220,7 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     block = max(1, min(int(_SPECTRAL_DT_S / dt_s + 1e-6), x.size // _MIN_SPECTRAL_SAMPLES))
     n = x.size // block
     if block > 1:
-        x = x[: n * block].reshape(n, block).sum(axis=1) / block  # = .mean(axis=1)
+        x = _block_means(x, n, block)
         dt_s *= block
     n_fft = _PAD * (1 << (n - 1).bit_length())
     spectrum = np.fft.rfft((x - x.mean()) * _hann(n), n_fft)
@@ -244,6 +244,21 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     else:
         freq = i * bin_hz
     return 1.0 / freq if freq > 0 else math.nan
+
+
+def _block_means(x: np.ndarray, n: int, block: int) -> np.ndarray:
+    """Means of the ``n`` consecutive blocks of ``block`` samples: ``x[: n * block]
+    .reshape(n, block).mean(axis=1)``, by strided sums in the same order (the same
+    values: numpy adds fewer than 8 samples in sequence), several times cheaper than a
+    reduction along an axis of a few samples."""
+    if block >= 8:
+        return x[: n * block].reshape(n, block).mean(axis=1)
+    end = n * block
+    total = x[0:end:block].copy()
+    for offset in range(1, block):
+        total += x[offset:end:block]
+    total /= block
+    return total
 
 
 def _first_bin(freq_hz: float, bin_hz: float, n_bins: int) -> int:
@@ -302,16 +317,32 @@ def _difference_band(x: np.ndarray, lo: int, hi: int, mean: float | None = None)
         early = np.fft.rfft(x[:m], size)
         # acf[j] = sum_i x[i] x[i + lo + j] over the overlap of lag lo + j
         acf = np.fft.irfft(late * np.conj(early), size)[:n_lags]
-    energy = np.empty(n + 1)
-    energy[0] = 0.0
-    np.cumsum(x * x, out=energy[1:])
-    lags = np.arange(lo, hi + 1)
-    overlap = n - lags
-    total = energy[overlap] + (energy[n] - energy[lags]) - 2.0 * acf
+    # sum_{i<n-k} x_i² + sum_{i>=k} x_i², from partial sums of x² at the band's lags
+    # alone (a cumulative sum over every sample is a slow sequential pass).
+    square = x * x
+    overlap = n - np.arange(lo, hi + 1)
+    head = _partial_sums(square, n - hi, n - lo)[::-1]  # sum_{i < n - k} x_i², k = lo..hi
+    tail = float(square.sum()) - _partial_sums(square, lo, hi)  # sum_{i >= k} x_i²
+    total = head + tail - 2.0 * acf
     return np.maximum(total, 0.0) / overlap
 
 
-def visible_period_s(x: np.ndarray, dt_s: float) -> float:
+def _partial_sums(x: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """``sum(x[:k])`` for ``k = lo..hi``: one sum up to ``lo``, then a short running sum."""
+    out = np.empty(hi - lo + 1)
+    out[0] = x[:lo].sum()
+    np.cumsum(x[lo:hi], out=out[1:])
+    out[1:] += out[0]
+    return out
+
+
+def visible_period_s(
+    x: np.ndarray,
+    dt_s: float,
+    *,
+    extremes: tuple[float, float] | None = None,
+    mean: float | None = None,
+) -> float:
     """Period of the dominant visible oscillation of a uniformly sampled signal [s].
 
     The largest peak of the Hann-windowed power spectrum (above
@@ -329,15 +360,17 @@ def visible_period_s(x: np.ndarray, dt_s: float) -> float:
         Signal (e.g. bit speed [RPM]) sampled every ``dt_s``.
     dt_s : float
         Sample spacing [s].
+    extremes, mean : optional
+        ``(x.min(), x.max())`` and ``x.mean()``, if the caller has them.
     """
     x = np.asarray(x, dtype=float)
     if x.size < 8 or not math.isfinite(dt_s) or dt_s <= 0:
         return math.nan
     # Every sample is finite exactly when the extremes are (NaN propagates to them).
-    lowest, highest = float(x.min()), float(x.max())
+    lowest, highest = (float(x.min()), float(x.max())) if extremes is None else extremes
     if not (math.isfinite(lowest) and math.isfinite(highest)):
         return math.nan
-    mean = float(np.mean(x))
+    mean = float(np.mean(x)) if mean is None else mean
     if highest - lowest <= PTP_REL_TOL * abs(mean) + PTP_ABS_TOL:  # np.ptp(x)
         return math.nan
     guess_s = _spectral_period(x, dt_s)

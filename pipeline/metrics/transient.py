@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.cycles import RunningIntegrals
+from pipeline.metrics.integrals import RunningIntegrals
 from pipeline.metrics.oscillation import visible_period_s
 
 #: Blocks of a smooth run: the searched span is cut into this many.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property, wraps
@@ -9,7 +10,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from pipeline.metrics.cycles import RunningIntegrals, half_steps
+from pipeline.metrics.integrals import IntervalIntegrals, half_steps
 from pipeline.metrics.oscillation import visible_period_s
 from pipeline.metrics.transient import transient_end_s
 from pipeline.model.parameters import ModelParams
@@ -113,21 +114,31 @@ class Window:
         Unlike the ``oscillation_period_s`` metric it is not blanked for smooth
         runs: whole-cycle means use it whenever the speed oscillates at all.
         """
-        return visible_period_s(self.bit_rpm, self.dt_s)
+        lowest, highest, mean = self.bit_rpm_stats
+        return visible_period_s(self.bit_rpm, self.dt_s, extremes=(lowest, highest), mean=mean)
+
+    @cached_property
+    def bit_rpm_stats(self) -> tuple[float, float, float]:
+        """Smallest, largest and mean bit speed of the window [RPM] (NaN if it is empty;
+        the extremes are NaN if a sample is), shared by the period and the metrics."""
+        x = self.bit_rpm
+        if not x.size:
+            return math.nan, math.nan, math.nan
+        return float(x.min()), float(x.max()), float(x.sum()) / x.size
 
     @cached_property
     def half_steps_s(self) -> np.ndarray:
-        """Half of each sample interval [s] (:func:`~pipeline.metrics.cycles.half_steps`):
+        """Half of each sample interval [s] (:func:`~pipeline.metrics.integrals.half_steps`):
         the trapezoidal weights every integral over the window shares."""
         half = half_steps(self.t_s)
         half.flags.writeable = False
         return half
 
     @cached_property
-    def bit_rpm_integrals(self) -> RunningIntegrals:
+    def bit_rpm_integrals(self) -> IntervalIntegrals:
         """Running integrals of the bit speed and its square, shared by whole-cycle means
         and the settled test."""
-        return RunningIntegrals(self.t_s, self.bit_rpm, self.half_steps_s)
+        return IntervalIntegrals(self.t_s, self.bit_rpm, self.half_steps_s)
 
 
 _R = TypeVar("_R")
