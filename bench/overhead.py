@@ -2,7 +2,8 @@
 
 The runs of the throughput grid (100-s, 7-element runs; a spread sample of it), each
 through :func:`pipeline.execution.records.run_one` with its histories kept, as a study's
-worker runs them, in this process after a warm-up. CPU time (``time.process_time``) is
+worker runs them (:func:`~pipeline.execution.records.run_chunk`), in this process after a
+warm-up. CPU time (``time.process_time``) is
 split into: the compiled integrator (the kernel calls alone), the metrics, the rest of the
 run (assembly and set-up of the run, the Python around the kernel, decimating the
 histories, the record), and pickling the record (what the worker sends back). Timings of
@@ -58,7 +59,7 @@ class _Clock:
 def _split(runs: list[Any], repeats: int) -> dict[str, list[float]]:
     """CPU seconds per run of each part, one value per repeat."""
     from pipeline.execution import point
-    from pipeline.execution.records import run_one
+    from pipeline.execution.records import default_simulate, run_one
     from pipeline.model.fast import driver
 
     kernel, metrics = _Clock(), _Clock()
@@ -72,15 +73,16 @@ def _split(runs: list[Any], repeats: int) -> dict[str, list[float]]:
     compute_metrics = point.compute_metrics
     point.compute_metrics = metrics.wrap(compute_metrics)
     parts: dict[str, list[float]] = {"total": [], "kernel": [], "metrics": [], "pickle": []}
+    simulate = default_simulate()  # as run_chunk: resolved once per chunk of runs
     try:
         for run in runs[:4]:  # warm-up: JIT cache load, shared assemblies
-            run_one(run, keep_timeseries=True)
+            run_one(run, simulate=simulate, keep_timeseries=True)
         for _ in range(repeats):
             kernel.cpu_s = metrics.cpu_s = 0.0
             pickling_s = 0.0
             started = time.process_time()
             for run in runs:
-                record = run_one(run, keep_timeseries=True)
+                record = run_one(run, simulate=simulate, keep_timeseries=True)
                 if not record.ok:
                     raise RuntimeError(f"overhead benchmark: run {run.run_id} failed")
                 pickled = time.process_time()

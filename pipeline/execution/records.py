@@ -56,6 +56,20 @@ class RunRecord:
     def ok(self) -> bool:
         return self.status == "ok"
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickle compactly (a worker sends each record to the study's process): the metric
+        values without their names when they are :data:`METRIC_NAMES` in order, and the
+        histories as one 2-D array rather than one pickled array per column (about 5x
+        cheaper to pickle). Unpickled, the record is equal and its histories are the
+        same columns, in the same order, as rows of that array."""
+        names: tuple[str, ...] | None = tuple(self.metrics)
+        metrics: Any = tuple(self.metrics.values())
+        if names == METRIC_NAMES:
+            names = None
+        histories = _packed(self.timeseries)
+        fields = (self.run_id, self.status, self.error, self.elapsed_s, self.n_steps, self.n_rhs)
+        return _unpickle_record, (fields, self.overrides, names, metrics, histories, self.extra)
+
     def row(self) -> dict[str, object]:
         """The stored row: run columns, then the study's parameters, then the metrics."""
         return {
@@ -71,6 +85,47 @@ class RunRecord:
         }
 
 
+def _packed(histories: dict[str, np.ndarray] | None) -> Any:
+    """``(names, 2-D array)`` of histories that are 1-D float arrays of one length, else
+    the histories as they are."""
+    if not histories:
+        return histories
+    columns = list(histories.values())
+    shape = columns[0].shape
+    if len(shape) != 1 or not all(
+        type(c) is np.ndarray and c.dtype == np.float64 and c.shape == shape for c in columns
+    ):
+        return histories
+    return tuple(histories), np.stack(columns)
+
+
+def _unpickle_record(
+    fields: tuple[str, str, str, float, int, int],
+    overrides: dict[str, float | int | str],
+    names: tuple[str, ...] | None,
+    metrics: tuple[float | str | None, ...],
+    histories: Any,
+    extra: dict[str, object],
+) -> RunRecord:
+    """The record :meth:`RunRecord.__reduce__` packed."""
+    if isinstance(histories, tuple):
+        columns, block = histories
+        histories = dict(zip(columns, block, strict=True))
+    run_id, status, error, elapsed_s, n_steps, n_rhs = fields
+    return RunRecord(
+        run_id=run_id,
+        status=status,
+        error=error,
+        elapsed_s=elapsed_s,
+        n_steps=n_steps,
+        n_rhs=n_rhs,
+        overrides=overrides,
+        metrics=dict(zip(METRIC_NAMES if names is None else names, metrics, strict=True)),
+        timeseries=histories,
+        extra=extra,
+    )
+
+
 def default_simulate() -> SimulateFn:
     """The real simulation, imported only when a run needs it (in the worker)."""
     from pipeline.execution.point import simulate_params
@@ -78,12 +133,23 @@ def default_simulate() -> SimulateFn:
     return simulate_params
 
 
+#: Types of metric values stored as they are (numpy scalars become Python floats).
+_PLAIN = frozenset((float, int, bool, str, type(None)))
+_FLOATS = (float, np.floating)
+
+
 def _ordered_metrics(metrics: Mapping[str, Any]) -> dict[str, float | str | None]:
-    ordered = {name: metrics.get(name) for name in METRIC_NAMES}
-    ordered.update({k: v for k, v in metrics.items() if k not in ordered})
-    return {
-        k: (float(v) if isinstance(v, np.floating | np.integer) else v) for k, v in ordered.items()
-    }
+    """The metrics in :data:`METRIC_NAMES` order (missing ones None, extra ones after),
+    numpy numbers as Python floats."""
+    if tuple(metrics) == METRIC_NAMES:  # compute_metrics' own row: nothing to reorder
+        ordered = dict(metrics)
+    else:
+        ordered = {name: metrics.get(name) for name in METRIC_NAMES}
+        ordered.update({k: v for k, v in metrics.items() if k not in ordered})
+    for k, v in ordered.items():
+        if type(v) not in _PLAIN and isinstance(v, np.floating | np.integer):
+            ordered[k] = float(v)
+    return ordered
 
 
 def _non_finite(result: PointResult) -> str:
@@ -92,7 +158,7 @@ def _non_finite(result: PointResult) -> str:
     (Non-finite states and the time limit are the model's to detect: it fails the run.)
     """
     for name, value in result.metrics.items():
-        if isinstance(value, float | np.floating) and math.isinf(value):
+        if isinstance(value, _FLOATS) and math.isinf(value):
             return f"non-finite metric {name!r} = {value}"
     return ""
 
