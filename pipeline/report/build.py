@@ -1,9 +1,9 @@
 """Build a study's report: ``results/<study>/report.html`` and ``report.pdf`` in one pass.
 
 Figures are drawn in worker processes (:mod:`pipeline.report.render`) while this
-process lays out the text and table pages. The PDF runs: title page, contents
-(with page numbers), grid, figures by section (two to a sheet where they fit),
-tables, provenance.
+process lays out and saves the text and table pages, then draws the figures left.
+The PDF runs: title page, contents (with page numbers), grid, figures by section
+(two to a sheet where they fit), tables, provenance.
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ from pipeline.report.pdf import (
     assemble,
     pair_count,
     pair_figures,
-    pdf_bytes,
     table_page,
     table_pages,
     text_page,
@@ -182,6 +181,8 @@ def _build(
     grid_intro = f"{len(data.axes)} varied axis/axes and {len(data.fixed)} fixed parameter(s)."
     grid_intro = pages.grid_intro if pages else grid_intro
     figure_parts = pages.figures if pages else figure_sections(data)
+    rendering = FigureRendering([make for part in figure_parts for make in part.makers], workers)
+    rendering.start()  # the workers draw while this process lays out the tables and text
     failed = failed_runs_table(data)
     table_parts: list[tuple[str, str, str, list[Table]]] = (
         pages.tables
@@ -213,10 +214,6 @@ def _build(
     contents = _contents(*parts, first_page=n_lead + 1)
     if text_pages(contents) > 1:  # a long contents pushes every page number on
         contents = _contents(*parts, first_page=n_lead + text_pages(contents))
-    makers = [make for part in figure_parts for make in part.makers]
-    rendering = FigureRendering(makers, workers)
-    rendering.start()
-    # Text and table pages are drawn here, into one PDF, while workers draw the figures.
     lead = [text_page(overview["title"], title_blocks), text_page("Contents", contents)]
     if findings:
         lead.append(text_page("Findings", [("", "• " + item) for item in findings]))
@@ -224,9 +221,8 @@ def _build(
     trail = [table_page(t, title) for _id, title, _intro, tables in table_parts for t in tables]
     trail.append(text_page("Provenance", _provenance_blocks(provenance)))
     n_lead = sum(len(pages) for pages in lead)
-    text_pdf = pdf_bytes([page for pages in [*lead, *trail] for page in pages])
-    rendered = rendering.finish(progress)
-    text_doc = len(rendered.pdfs)
+    rendered = rendering.finish(progress, [page for pages in [*lead, *trail] for page in pages])
+    text_doc = rendered.own_pdf
     sheets: list[list[PageRef]] = [[(text_doc, i)] for i in range(n_lead)]
     sections = [Section("findings", "Findings", FINDINGS_INTRO, items=findings)] if findings else []
     sections.append(Section("grid", "Grid", grid_intro, tables=[grid]))
@@ -250,7 +246,7 @@ def _build(
     sheets += [[(text_doc, i)] for i in range(n_lead, n_text)]
     for id_, title, intro, tables in table_parts:
         sections.append(Section(id_, title, intro, tables=tables))
-    n_pages = assemble(pdf_path, [*rendered.pdfs, text_pdf], sheets, overview["title"])
+    n_pages = assemble(pdf_path, rendered.pdfs, sheets, overview["title"])
     render_html(
         html_path,
         sections,

@@ -1,7 +1,8 @@
 """The PDF, page by page: text pages, tables laid out to fit, figure pages two to a sheet.
 
-Figure pages are drawn by worker processes into PDFs of their own, text and
-table pages here into another; :func:`assemble` joins them: figure pages that
+Text and table pages are laid out here; they and the figure pages are saved into
+a PDF per drawing process (:mod:`pipeline.report.render`), and :func:`assemble`
+joins those: figure pages that
 fit go two to a portrait sheet, each scaled to its width; full-page figures,
 text and tables keep their landscape page.
 """
@@ -17,7 +18,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from matplotlib.backends.backend_pdf import PdfPages
+import matplotlib
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
@@ -42,15 +43,20 @@ _BOTTOM = 0.06
 _STEPS = {"heading": 0.04, "line": 0.026}
 
 
-def _pdf_bytes(figures: Sequence[Figure]) -> bytes:
-    buffer = io.BytesIO()
-    with PdfPages(buffer) as pdf:
-        for figure in figures:
-            pdf.savefig(figure)
-    return buffer.getvalue()
-
-
 # ---------------------------------------------------------------- figure pages
+
+
+def freeze_layout(figure: Figure) -> None:
+    """Keep ``figure``'s artists where its last draw put them: no layout engine at all.
+
+    ``set_layout_engine("none")`` after constrained layout leaves a placeholder engine,
+    and with any engine ``savefig`` draws the whole figure once more before the page
+    itself (a pass as dear as the page); without one it draws the page only, the same
+    bytes.
+    """
+    no_engine = {"figure.autolayout": False, "figure.constrained_layout.use": False}
+    with matplotlib.rc_context(no_engine):
+        figure.set_layout_engine(None)
 
 
 def caption_figure(fig: ReportFigure, caption: str) -> None:
@@ -93,7 +99,7 @@ def text_page(title: str, blocks: Sequence[tuple[str, str]]) -> list[Figure]:
     figures = []
     for n, page in enumerate(_text_layout(blocks)):
         fig = plain_figure()
-        fig.set_layout_engine("none")
+        freeze_layout(fig)
         heading = title if n == 0 else f"{title} (continued)"
         fig.text(0.06, _TOP, heading, fontsize=20, weight="bold", va="top")
         for y, kind, line in page:
@@ -190,7 +196,7 @@ def table_page(table: Table, section: str) -> list[Figure]:
     figures = []
     for n, rows in enumerate(layout.pages):
         fig = plain_figure()
-        fig.set_layout_engine("none")
+        freeze_layout(fig)
         more = f" (page {n + 1} of {len(layout.pages)})" if len(layout.pages) > 1 else ""
         fig.text(_MARGIN_PT / _PAGE_W_PT, 1 - _MARGIN_PT / _PAGE_H_PT,
                  table_heading(table, section) + more, fontsize=14, weight="bold",
@@ -257,11 +263,6 @@ def _draw_row(
 
 #: A page of one of the PDFs being joined: (which PDF, page index).
 PageRef = tuple[int, int]
-
-
-def pdf_bytes(figures: Sequence[Figure]) -> bytes:
-    """``figures`` as the pages of one PDF (fonts embedded once for all of them)."""
-    return _pdf_bytes(figures)
 
 
 def pair_count(full_page: Sequence[bool]) -> int:

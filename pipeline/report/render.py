@@ -1,11 +1,14 @@
-"""Drawing a report's figures, in worker processes when there are several.
+"""Drawing a report's figures, in worker processes and in this one.
 
 Each figure is drawn once for the page (PNG, caption strip cut off) and once as a
 PDF page, then dropped, so memory stays flat however large the study. Workers are
 forked after the figures are planned, so they inherit the study's data and the
-makers instead of receiving them. Worker ``k`` draws figures ``k, k + n, …`` into
-one PDF of its own (fonts are embedded once per PDF, a dear step) and sends each
-PNG back as soon as it is drawn, so the caller can show progress.
+makers instead of receiving them. Every drawing process takes the next figure not
+yet taken (a shared counter), so a slow figure holds up no queue behind it; each
+draws into one PDF of its own (fonts are embedded once per PDF, a dear step) and a
+worker sends each PNG back as soon as it is drawn, so the caller can show progress.
+This process first saves the text and table pages it is given into its PDF, then
+joins in drawing the figures left.
 """
 
 from __future__ import annotations
@@ -13,7 +16,9 @@ from __future__ import annotations
 import io
 import multiprocessing
 import os
+import queue as _queue
 import traceback
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -21,14 +26,17 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure
 from PIL import Image
 
 from pipeline.errors import PipelineError
-from pipeline.report.pdf import caption_figure
+from pipeline.report.pdf import caption_figure, freeze_layout
 from pipeline.report.style import ReportFigure
 
 Maker = Callable[[], ReportFigure]
-#: Workers at most (more gains nothing: a report has tens of figures).
+Progress = Callable[[int, int, str], None]
+#: Drawing processes at most, this one included (more gains nothing: a report has
+#: tens of figures).
 MAX_WORKERS = 4
 #: zlib level of the PNGs: 1 is several times faster than the default, files ~15 % larger.
 PNG_COMPRESS_LEVEL = 1
@@ -49,10 +57,15 @@ class RenderedFigure:
 
 @dataclass(frozen=True)
 class Rendered:
-    """Every figure in order, and the PDFs holding their pages."""
+    """Every figure in order, and the PDFs holding their pages.
+
+    The pages given to :meth:`FigureRendering.finish` are the first pages of
+    ``pdfs[own_pdf]``, in order.
+    """
 
     figures: list[RenderedFigure]
     pdfs: list[bytes]
+    own_pdf: int
 
 
 def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
@@ -62,7 +75,7 @@ def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
     pixels = np.asarray(canvas.buffer_rgba())
     # The layout just found holds for the PDF page too (positions are page fractions):
     # freezing it saves a second constrained-layout pass, the dearest step.
-    fig.figure.set_layout_engine("none")
+    freeze_layout(fig.figure)
     cut = int(round(fig.body.bbox.y0))  # display coordinates count from the bottom
     pixels = pixels[: pixels.shape[0] - cut]
     buffer = io.BytesIO()
@@ -70,88 +83,150 @@ def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
     return buffer.getvalue(), (pixels.shape[1], pixels.shape[0])
 
 
-def _draw(
-    makers: Sequence[Maker], indices: Sequence[int], worker: int, send: Callable[[Any], None]
-) -> bytes:
-    """Draw ``indices`` of ``makers``; ``send`` each figure's message; return their PDF."""
-    buffer = io.BytesIO()
-    with PdfPages(buffer) as pdf:
-        for page, index in enumerate(indices):
-            fig = makers[index]()
-            png, size = _png(fig)
-            caption_figure(fig, f"Figure {index + 1}. {fig.title}. {fig.caption}")
-            pdf.savefig(fig.figure)
-            send((index, RenderedFigure(fig.id, fig.title, fig.caption, png, size, worker, page)))
-    return buffer.getvalue()
+def _draw_one(makers: Sequence[Maker], index: int, pdf: PdfPages, doc: int) -> RenderedFigure:
+    """Draw figure ``index`` of ``makers``: its PNG, and its page appended to ``pdf``."""
+    fig = makers[index]()
+    png, size = _png(fig)
+    caption_figure(fig, f"Figure {index + 1}. {fig.title}. {fig.caption}")
+    pdf.savefig(fig.figure)
+    return RenderedFigure(fig.id, fig.title, fig.caption, png, size, doc, pdf.get_pagecount() - 1)
 
 
 def default_workers(n_figures: int) -> int:
-    """One worker per core, at most :data:`MAX_WORKERS` and one per figure."""
+    """One drawing process per core, at most :data:`MAX_WORKERS` and one per figure."""
     return max(1, min(os.cpu_count() or 1, MAX_WORKERS, n_figures))
 
 
-class FigureRendering:
-    """Figures being drawn: start with :meth:`start`, collect with :meth:`finish`.
+class _Counter:
+    """The next figure to draw, shared by every drawing process (or this one alone)."""
 
-    The caller may do other work between the two (the text and table pages).
+    def __init__(self, total: int, shared: Any = None) -> None:
+        self.total = total
+        self._shared = shared
+        self._next = 0
+
+    def take(self) -> int | None:
+        """The index of a figure nobody has taken yet, or None when all are taken."""
+        if self._shared is None:
+            index, self._next = self._next, self._next + 1
+        else:
+            with self._shared.get_lock():
+                index = self._shared.value
+                self._shared.value = index + 1
+        return index if index < self.total else None
+
+
+class FigureRendering:
+    """Figures being drawn: start the workers with :meth:`start`, collect with :meth:`finish`.
+
+    The caller may do other work between the two; :meth:`finish` saves the pages it
+    is given, then draws figures too until none is left.
     """
 
     def __init__(self, makers: Sequence[Maker], workers: int | None = None) -> None:
         self.makers = list(makers)
         n = default_workers(len(self.makers)) if workers is None else max(1, workers)
         forkable = "fork" in multiprocessing.get_all_start_methods()
+        #: Drawing processes, this one included.
         self.n_workers = n if forkable and len(self.makers) > 1 else 1
         self._processes: list[Any] = []
         self._queue: Any = None
+        self._counter = _Counter(len(self.makers))
 
     def start(self) -> None:
+        """Fork the workers (none when this process draws alone); they start drawing."""
         if self.n_workers == 1:
             return
         context = multiprocessing.get_context("fork")
         self._queue = context.Queue()
-        for k in range(self.n_workers):
-            indices = list(range(k, len(self.makers), self.n_workers))
+        self._counter = _Counter(len(self.makers), context.Value("i", 0))
+        for k in range(self.n_workers - 1):
             process = context.Process(
-                target=_worker, args=(self.makers, indices, k, self._queue), daemon=True
+                target=_worker, args=(self.makers, self._counter, k, self._queue), daemon=True
             )
             process.start()
             self._processes.append(process)
+        # Should the caller fail before :meth:`finish`, the workers go when this object does.
+        weakref.finalize(self, _stop, list(self._processes))
 
-    def finish(self, progress: Callable[[int, int, str], None] | None = None) -> Rendered:
-        """Every figure, in order; ``progress(done, total, title)`` as each one arrives."""
+    def finish(self, progress: Progress | None = None, pages: Sequence[Figure] = ()) -> Rendered:
+        """Every figure, in order; ``progress(done, total, title)`` as each one arrives.
+
+        ``pages`` (text and table pages, laid out already) open this process's PDF.
+        """
         total = len(self.makers)
+        own = len(self._processes)  # this process's PDF comes after the workers'
         figures: dict[int, RenderedFigure] = {}
-
-        def receive(message: tuple[int, RenderedFigure]) -> None:
-            index, figure = message
-            figures[index] = figure
-            if progress is not None:
-                progress(len(figures), total, figure.title)
-
-        if self.n_workers == 1:
-            pdf = _draw(self.makers, range(total), 0, receive)
-            return Rendered([figures[i] for i in range(total)], [pdf])
         pdfs: dict[int, bytes] = {}
+
+        def receive(message: tuple[str, Any]) -> None:
+            kind, payload = message
+            if kind == "figure":
+                index, figure = payload
+                figures[index] = figure
+                if progress is not None:
+                    progress(len(figures), total, figure.title)
+            elif kind == "pdf":
+                pdfs[payload[0]] = payload[1]
+            else:
+                raise PipelineError(f"drawing a report figure failed:\n{payload}")
+
+        def drain() -> None:  # what the workers sent so far, without waiting
+            while self._queue is not None:
+                try:
+                    message = self._queue.get_nowait()
+                except _queue.Empty:
+                    return
+                receive(message)
+
         try:
-            while len(pdfs) < self.n_workers:
-                kind, payload = self._queue.get()
-                if kind == "figure":
-                    receive(payload)
-                elif kind == "pdf":
-                    pdfs[payload[0]] = payload[1]
-                else:
-                    raise PipelineError(f"drawing a report figure failed:\n{payload}")
-        finally:
-            for process in self._processes:
-                process.join(timeout=5)
-                if process.is_alive():
-                    process.terminate()
-        return Rendered([figures[i] for i in range(total)], [pdfs[k] for k in sorted(pdfs)])
+            buffer = io.BytesIO()
+            with PdfPages(buffer) as pdf:
+                for page in pages:
+                    pdf.savefig(page)
+                drain()
+                while (index := self._counter.take()) is not None:
+                    receive(("figure", (index, _draw_one(self.makers, index, pdf, own))))
+                    drain()
+            pdfs[own] = buffer.getvalue()
+            while len(pdfs) < own + 1:
+                receive(self._wait())
+        except BaseException:
+            _stop(self._processes)
+            raise
+        for process in self._processes:
+            process.join(timeout=5)
+            if process.is_alive():
+                process.terminate()
+        return Rendered([figures[i] for i in range(total)], [pdfs[k] for k in sorted(pdfs)], own)
+
+    def _wait(self) -> tuple[str, Any]:
+        """The next message of a worker; an error when one died without a word."""
+        while True:
+            try:
+                message: tuple[str, Any] = self._queue.get(timeout=1.0)
+                return message
+            except _queue.Empty:
+                dead = [p.exitcode for p in self._processes if p.exitcode not in (None, 0)]
+                if dead:
+                    raise PipelineError(
+                        f"a process drawing report figures died (exit code {dead[0]})"
+                    ) from None
 
 
-def _worker(makers: Sequence[Maker], indices: list[int], k: int, queue: Any) -> None:
+def _stop(processes: Sequence[Any]) -> None:
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+            process.join(timeout=5)
+
+
+def _worker(makers: Sequence[Maker], counter: _Counter, k: int, queue: Any) -> None:
     try:
-        pdf = _draw(makers, indices, k, lambda message: queue.put(("figure", message)))
-        queue.put(("pdf", (k, pdf)))
+        buffer = io.BytesIO()
+        with PdfPages(buffer) as pdf:
+            while (index := counter.take()) is not None:
+                queue.put(("figure", (index, _draw_one(makers, index, pdf, k))))
+        queue.put(("pdf", (k, buffer.getvalue())))
     except BaseException:  # report it to the parent, which is waiting for this worker
         queue.put(("error", traceback.format_exc()))
