@@ -71,14 +71,22 @@ def _excited(overrides: dict[str, object]) -> bool:
 
 
 def cell_growth_rates(summary: Any) -> dict[str, float]:
-    """Controller-mode growth rate [1/s] at each finished run's parameters (no excitation)."""
+    """Controller-mode growth rate [1/s] at each finished run's parameters (no excitation).
+
+    Runs that differ only along slope axes share one torsional system (a map's cells
+    all do), assembled once.
+    """
     rates: dict[str, float] = {}
+    systems: dict[Any, Any] = {}
     for _, row in summary[summary["status"] == "ok"].iterrows():
         overrides = _overrides(row)
         if _excited(overrides):
             continue
         params = build_params(overrides)
-        system = torsional_system(params)
+        key = _critical_key(params)
+        if key not in systems:
+            systems[key] = torsional_system(params)
+        system = systems[key]
         found = spectrum(system, steady_state(params, system).bit_slope)
         rates[str(row["run_id"])] = found.growth_rate(CONTROLLER_MODE)
     return rates
