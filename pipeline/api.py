@@ -232,31 +232,45 @@ def build_report(
     """
     import os
 
-    from pipeline.execution.linear_maps import linear_overlay
-    from pipeline.model.modal import exact_frequencies
-    from pipeline.model.parameters import build_params
-    from pipeline.report import build_report as build
-    from pipeline.report.build import resolve_study_dir
+    from pipeline.execution.background import Pending
 
-    directory = resolve_study_dir(study, results_root)
+    directory = find_results(str(study), Path(results_root))  # as the report room resolves it
     if out_dir is None and not os.access(directory, os.W_OK | os.X_OK):
         raise PipelineError(
             f"{directory} is not writable, so the report cannot be written there; "
             "give --out DIR to write report.html and report.pdf into another folder"
         )
-    modes = exact_frequencies(build_params({}), REPORTED_MODES)
-    frequencies = {"axial": modes.axial_rad_s.tolist(), "torsional": modes.torsional_rad_s.tolist()}
+    # The physics (scipy, imported and run there) in a second process while this one
+    # imports matplotlib and pandas: about equal shares of a report's start.
+    physics = Pending(lambda: _report_physics(directory))
+    try:
+        from pipeline.report import build_report as build
+
+        frequencies, linear = physics.result()
+    finally:
+        physics.cancel()
     output = build(
         directory,
         results_root=results_root,
         natural_frequencies=frequencies,
         progress=progress,
-        linear=linear_overlay(directory),
+        linear=linear,
         out_dir=out_dir,
     )
     if out_dir is None:
         write_study_index(results_root, studies_dir)
     return output
+
+
+def _report_physics(directory: Path) -> tuple[dict[str, list[float]], dict[str, Any] | None]:
+    """The reference point's natural frequencies and the study's linear overlay."""
+    from pipeline.execution.linear_maps import linear_overlay
+    from pipeline.model.modal import exact_frequencies
+    from pipeline.model.parameters import build_params
+
+    modes = exact_frequencies(build_params({}), REPORTED_MODES)
+    frequencies = {"axial": modes.axial_rad_s.tolist(), "torsional": modes.torsional_rad_s.tolist()}
+    return frequencies, linear_overlay(directory)
 
 
 def study_run_counts(spec: StudySpec, results_root: Path | str = "results") -> tuple[int, int]:

@@ -55,7 +55,7 @@ def freeze_layout(figure: Figure) -> None:
     bytes.
     """
     no_engine = {"figure.autolayout": False, "figure.constrained_layout.use": False}
-    with matplotlib.rc_context(no_engine):
+    with matplotlib.rc_context(no_engine):  # type: ignore[arg-type]
         figure.set_layout_engine(None)
 
 
