@@ -58,6 +58,8 @@ def off_bottom_fraction(w: Window) -> float:
     if not w.duration_s > 0:
         return math.nan
     flights = _flight_intervals(w)
+    if not flights.size:  # (a locked bit's every run)
+        return 0.0
     return float(np.sum(flights[:, 1] - flights[:, 0]) / w.duration_s)
 
 

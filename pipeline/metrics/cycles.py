@@ -124,11 +124,11 @@ def _overlap(t_s: np.ndarray, lag_s: float) -> int:
     a binary search guesses the boundary and the comparison settles it.
     """
     n = t_s.size
-    end_s = t_s[-1]
-    k = int(np.searchsorted(t_s, end_s - lag_s, side="right"))
-    while k < n and t_s[k] + lag_s <= end_s:
+    end_s = t_s.item(-1)
+    k = int(t_s.searchsorted(end_s - lag_s, side="right"))
+    while k < n and t_s.item(k) + lag_s <= end_s:
         k += 1
-    while k > 0 and not t_s[k - 1] + lag_s <= end_s:
+    while k > 0 and not t_s.item(k - 1) + lag_s <= end_s:
         k -= 1
     return k
 
@@ -153,7 +153,7 @@ def _repeat_error(
     # The last sample may sit on the window's end (frac ≈ 0): no rise after it.
     inner = min(count, n - 1 - m)
     change[:inner] += frac * rise[m : m + inner]
-    return float(np.dot(change, change)) / count / (2.0 * variance)
+    return float(change.dot(change)) / count / (2.0 * variance)
 
 
 def repeat_error(
@@ -167,7 +167,7 @@ def repeat_error(
     """
     if variance is None:
         variance = float(np.var(x)) if x.size else 0.0
-    return _repeat_error(t_s, x, np.diff(x), lag_s, variance)
+    return _repeat_error(t_s, x, x[1:] - x[:-1], lag_s, variance)
 
 
 def locking_ratio(
@@ -180,10 +180,10 @@ def locking_ratio(
     duration_s = float(t_s[-1] - t_s[0]) if t_s.size > 1 else 0.0
     if not x.size:
         return math.nan
-    deviation = x - float(x.sum()) / x.size  # np.var(x), without its wrappers
+    deviation = x - float(np.add.reduce(x)) / x.size  # np.var(x), without its wrappers
     deviation *= deviation
-    variance = float(deviation.sum()) / x.size
-    rise = np.diff(x)
+    variance = float(np.add.reduce(deviation)) / x.size
+    rise = x[1:] - x[:-1]  # np.diff(x)
     for n in range(1, max_ratio + 1):
         lag_s = n * excitation_period_s
         if lag_s > (1.0 - min_overlap) * duration_s:

@@ -24,18 +24,21 @@ from pipeline.model.parameters import RPM_TO_RAD_S
 _SECONDS_PER_HOUR = 3600.0
 
 
-# The array methods, not np.mean and friends: the same values (the sum over the count),
-# without the wrappers' cost at every one of a row's dozens of calls.
+# The reductions themselves, not np.mean and friends: the same values (the sum over the
+# count), without the Python wrappers' cost at every one of a row's dozens of calls.
+_sum, _largest, _smallest = np.add.reduce, np.maximum.reduce, np.minimum.reduce
+
+
 def _mean(x: np.ndarray) -> float:
-    return float(x.sum()) / x.size if x.size else math.nan
+    return float(_sum(x)) / x.size if x.size else math.nan
 
 
 def _max(x: np.ndarray) -> float:
-    return float(x.max()) if x.size else math.nan
+    return float(_largest(x)) if x.size else math.nan
 
 
 def _min(x: np.ndarray) -> float:
-    return float(x.min()) if x.size else math.nan
+    return float(_smallest(x)) if x.size else math.nan
 
 
 def _moments(x: np.ndarray) -> tuple[float, float]:
@@ -46,10 +49,10 @@ def _moments(x: np.ndarray) -> tuple[float, float]:
     """
     if not x.size:
         return math.nan, math.nan
-    mean = float(x.sum()) / x.size
+    mean = float(_sum(x)) / x.size
     deviation = x - mean
     deviation *= deviation
-    return mean, float(deviation.sum()) / x.size
+    return mean, float(_sum(deviation)) / x.size
 
 
 @per_window
@@ -308,9 +311,12 @@ def wob_std_kn(w: Window) -> float:
 @per_window
 def _bit_power_w(w: Window) -> np.ndarray:
     """Power the bit gives the rock, rotary plus axial [W], at every sample."""
-    rotary_w = w.tob_knm * 1e3 * (w.bit_rpm * RPM_TO_RAD_S)
-    axial_w = w.wob_kn * 1e3 * (w.rop_m_h / _SECONDS_PER_HOUR)
-    return rotary_w + axial_w
+    power_w = w.tob_knm * w.bit_rpm
+    power_w *= 1e3 * RPM_TO_RAD_S  # kN m x RPM -> W
+    axial_w = w.wob_kn * w.rop_m_h
+    axial_w *= 1e3 / _SECONDS_PER_HOUR  # kN x m/h -> W
+    power_w += axial_w
+    return power_w
 
 
 @per_window
@@ -336,7 +342,7 @@ def mse_mpa(w: Window) -> float:
     if not _bit_power_min_w(w) >= 0.0:  # (np.maximum(p, 0) is p itself when it holds)
         power_w = np.maximum(power_w, 0.0)
     # np.trapezoid(power_w, w.t_s), with the window's shared weights
-    energy_j = float(np.dot(w.half_steps_s, power_w[1:] + power_w[:-1]))
+    energy_j = float(w.half_steps_s.dot(power_w[1:] + power_w[:-1]))
     area_m2 = 0.25 * math.pi * w.params.bit.diameter_m**2
     return energy_j / (area_m2 * depth_m) / 1e6
 

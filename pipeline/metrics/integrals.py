@@ -22,7 +22,7 @@ import numpy as np
 
 def half_steps(t_s: np.ndarray) -> np.ndarray:
     """Half of each sample interval, ``0.5 * np.diff(t_s)`` [s]: the trapezoidal weights."""
-    half = np.diff(t_s)
+    half = t_s[1:] - t_s[:-1]  # np.diff(t_s)
     half *= 0.5
     return half
 
@@ -65,15 +65,15 @@ class IntervalIntegrals:
     def _place(self, time_s: float) -> tuple[int, float]:
         """``(j, f)`` with ``F(time_s) = F[j] + f · (trapezoid j)``, as ``np.interp`` places it."""
         t = self.t_s
-        if not time_s > t[0]:
+        if not time_s > t.item(0):
             return 0, 0.0
-        if not time_s < t[-1]:
+        if not time_s < t.item(-1):
             return t.size - 1, 0.0
-        j = int(np.searchsorted(t, time_s, side="right")) - 1  # t[j] <= time_s < t[j + 1]
-        start_s = float(t[j])
+        j = int(t.searchsorted(time_s, side="right")) - 1  # t[j] <= time_s < t[j + 1]
+        start_s = t.item(j)
         if time_s == start_s:
             return j, 0.0
-        return j, (time_s - start_s) / (float(t[j + 1]) - start_s)
+        return j, (time_s - start_s) / (t.item(j + 1) - start_s)
 
     def _integral(self, x: np.ndarray, start_s: float, end_s: float) -> float:
         """``F(end_s) − F(start_s)`` for the signal ``x`` (``x`` or ``x²``) on ``t_s``."""
@@ -81,11 +81,12 @@ class IntervalIntegrals:
         j0, f0 = self._place(start_s)
         j1, f1 = self._place(end_s)
         # The whole trapezoids j0 .. j1 − 1, then the parts of those at the ends.
-        total = float(np.dot(x[j0:j1], h[j0:j1])) + float(np.dot(x[j0 + 1 : j1 + 1], h[j0:j1]))
+        steps = h[j0:j1]
+        total = float(x[j0:j1].dot(steps)) + float(x[j0 + 1 : j1 + 1].dot(steps))
         if f1:
-            total += f1 * float((x[j1] + x[j1 + 1]) * h[j1])
+            total += f1 * ((x.item(j1) + x.item(j1 + 1)) * h.item(j1))
         if f0:
-            total -= f0 * float((x[j0] + x[j0 + 1]) * h[j0])
+            total -= f0 * ((x.item(j0) + x.item(j0 + 1)) * h.item(j0))
         return total
 
     def mean(self, start_s: float, end_s: float) -> float:

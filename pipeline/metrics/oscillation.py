@@ -309,7 +309,7 @@ def _difference_band(x: np.ndarray, lo: int, hi: int, mean: float | None = None)
     n = x.size
     n_lags = hi - lo + 1
     if n_lags <= _DIRECT_LAGS:
-        acf = np.array([np.dot(x[k:], x[:-k]) for k in range(lo, hi + 1)])
+        acf = np.array([x[k:].dot(x[:-k]) for k in range(lo, hi + 1)])
     else:
         m = n - lo
         size = _fft_size(m + n_lags - 1)
@@ -322,7 +322,7 @@ def _difference_band(x: np.ndarray, lo: int, hi: int, mean: float | None = None)
     square = x * x
     overlap = n - np.arange(lo, hi + 1)
     head = _partial_sums(square, n - hi, n - lo)[::-1]  # sum_{i < n - k} x_i², k = lo..hi
-    tail = float(square.sum()) - _partial_sums(square, lo, hi)  # sum_{i >= k} x_i²
+    tail = float(np.add.reduce(square)) - _partial_sums(square, lo, hi)  # sum_{i >= k} x_i²
     total = head + tail - 2.0 * acf
     return np.maximum(total, 0.0) / overlap
 
@@ -330,7 +330,7 @@ def _difference_band(x: np.ndarray, lo: int, hi: int, mean: float | None = None)
 def _partial_sums(x: np.ndarray, lo: int, hi: int) -> np.ndarray:
     """``sum(x[:k])`` for ``k = lo..hi``: one sum up to ``lo``, then a short running sum."""
     out = np.empty(hi - lo + 1)
-    out[0] = x[:lo].sum()
+    out[0] = np.add.reduce(x[:lo])
     np.cumsum(x[lo:hi], out=out[1:])
     out[1:] += out[0]
     return out

@@ -124,7 +124,8 @@ class Window:
         x = self.bit_rpm
         if not x.size:
             return math.nan, math.nan, math.nan
-        return float(x.min()), float(x.max()), float(x.sum()) / x.size
+        lowest, highest = np.minimum.reduce(x), np.maximum.reduce(x)
+        return float(lowest), float(highest), float(np.add.reduce(x)) / x.size
 
     @cached_property
     def half_steps_s(self) -> np.ndarray:
