@@ -81,9 +81,8 @@ def _kept(spec: Any, results: Any) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.errors import PipelineError
-    from pipeline.execution.pool import end_workers_at_exit
-    from pipeline.execution.runner import run_study
-    from pipeline.study import DEFAULT_MAX_RUNS, load_study
+    from pipeline.execution.pool import end_workers_at_exit, start_workers
+    from pipeline.study import DEFAULT_MAX_RUNS
     from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB
 
     max_runs = DEFAULT_MAX_RUNS if args.max_runs is None else args.max_runs
@@ -94,9 +93,25 @@ def run(args: argparse.Namespace) -> int:
     memory_gib = DEFAULT_RUN_MEMORY_GIB if args.max_run_memory is None else args.max_run_memory
     if not memory_gib > 0:
         raise PipelineError(f"--max-run-memory must be a number of GiB > 0, got {memory_gib:g}")
+    if args.backend == "loky" and not args.dry_run and args.jobs >= 1:
+        # The workers start while the study is read (ended at once if it needs none), and
+        # are killed at exit rather than waited for: this process ends with the command.
+        start_workers(args.jobs)
+        end_workers_at_exit()
+    return _run(args, max_runs, memory_gib)
+
+
+def _run(args: argparse.Namespace, max_runs: int, memory_gib: float) -> int:
+    from pipeline.errors import PipelineError
+    from pipeline.execution.pool import end_workers
+    from pipeline.execution.runner import run_study
+    from pipeline.study import load_study
+
     spec = load_study(
         args.study, studies_dir=args.studies, max_runs=max_runs, max_run_memory_gib=memory_gib
     )
+    if spec.optimize is not None:
+        end_workers()  # an optimization runs its batches through joblib's own workers
     extra: dict[str, Any] = {}
     if args.retry_failed:
         if spec.optimize is not None:
@@ -123,8 +138,6 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt as interrupt:
         interrupt.kept = _kept(spec, args.results)  # type: ignore[attr-defined]  # main prints it
         raise
-    finally:
-        end_workers_at_exit()  # this process ends soon: its idle workers need not linger
     for note in outcome.notes:
         print(f"Note: {note}", file=sys.stderr)
     if outcome.dry_run:

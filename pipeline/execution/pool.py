@@ -7,6 +7,10 @@ task, so that this overlaps the parent's own work; the first chunk of runs then
 finds them ready. (The compiled kernels load at a worker's first run, which alone
 knows the methods it needs.)
 
+``pipeline study`` starts them even before it reads the study file; a study that
+turns out to need none (a sequential sweep, an optimization, a linear-stability study,
+nothing left to run) ends them at once (:func:`end_workers`).
+
 At exit, Python waits for idle loky workers to shut down by themselves (each tears
 down its interpreter: a few tenths of a second). :func:`end_workers_at_exit` (the
 ``pipeline study`` command) kills them instead, once their results are in.
@@ -22,7 +26,7 @@ from typing import Any
 #: Memory of one idle worker process with the model loaded [bytes] (measured: ~330 MB).
 WORKER_BASE_BYTES = 400 * 1024**2
 
-_started: list[Any] = []  #: the executor :func:`start_workers` started, if any
+_started: list[tuple[Any, int]] = []  #: (executor, workers) :func:`start_workers` started
 
 
 def prepare_worker(parent_pid: int | None = None) -> None:
@@ -46,19 +50,28 @@ def start_workers(jobs: int) -> int:
 
     Capped at the CPUs and at what the available memory holds of idle workers (the
     study may cap them further for its runs' memory, and resizes the pool to that).
+    Does nothing when this process started some already (the study's first chunks
+    resize the pool to its own number of workers).
     """
+    if _started:
+        return _started[0][1]
     import psutil
 
     from pipeline.execution.supervise import start_workers as start
 
     room = max(1, int(psutil.virtual_memory().available // WORKER_BASE_BYTES))
     workers = max(1, min(jobs, os.cpu_count() or 1, room))
-    _started[:] = [start(workers, prepare_worker, os.getpid())]
+    _started.append((start(workers, prepare_worker, os.getpid()), workers))
     return workers
 
 
+def end_workers() -> None:
+    """Kill the workers :func:`start_workers` started, if any (the study needs none)."""
+    _kill_started()
+
+
 def _kill_started() -> None:
-    for executor in _started:
+    for executor, _ in _started:
         with contextlib.suppress(Exception):
             executor.shutdown(wait=False, kill_workers=True)
     _started.clear()

@@ -9,6 +9,7 @@ compacted into ``summary.parquet`` and ``manifest.json`` says what ran.
 
 from __future__ import annotations
 
+import itertools
 import os
 import sys
 import time
@@ -25,7 +26,7 @@ from pipeline.execution.backends import (
     execution_context,
     run_unordered,
 )
-from pipeline.execution.pool import WORKER_BASE_BYTES, start_workers
+from pipeline.execution.pool import WORKER_BASE_BYTES, end_workers, start_workers
 from pipeline.execution.progress import Progress
 from pipeline.execution.provenance import environment, utc_now
 from pipeline.execution.records import (
@@ -113,6 +114,22 @@ def _commit(directory: Path, records: list[RunRecord], timeseries_dt_s: float) -
     )
 
 
+def _tapered_chunks(runs: list[RunSpec], size: int, workers: int) -> list[list[RunSpec]]:
+    """``runs`` in chunks of ``size``, the runs of the last ``2 * workers`` in half-size ones.
+
+    With equal chunks one worker idles for half a chunk on average while the other
+    finishes the last one; halving the last chunks halves that wait, for a few more parts.
+    """
+    small = size // 2
+    if small < 4:
+        return chunks(runs, size)
+    head = max(0, len(runs) - 2 * workers * size)
+    tail = runs[head:]
+    count = max(1, -(-len(tail) // small))  # as many as chunks of `small`, of even sizes
+    cuts = [len(tail) * i // count for i in range(count + 1)]
+    return chunks(runs[:head], size) + [tail[a:b] for a, b in itertools.pairwise(cuts) if b > a]
+
+
 def _execute(
     spec: StudySpec,
     todo: list[RunSpec],
@@ -135,7 +152,7 @@ def _execute(
         return (runs, run_timeout_s, simulate, keep, spec.timeseries_dt_s, fail_fast, os.getpid())
 
     with execution_context(backend, jobs, scheduler) as workers:
-        parts = chunks(todo, chunk_size(len(todo), workers))
+        parts = _tapered_chunks(todo, chunk_size(len(todo), workers), workers)
         if backend == "loky":  # our own supervision: a dead worker costs retries, not the study
             results = supervised_chunks(
                 parts, workers, run_chunk, arguments, failed_record, ahead=1 if fail_fast else 2
@@ -225,12 +242,15 @@ def run_study(
     notes: list[str] = []
     if backend == "loky":
         jobs = _fit_jobs(spec, jobs, notes)
-        if simulate is None and _expects_runs(spec, directory, force, retry_failed):
+        if not _expects_runs(spec, directory, force, retry_failed):
+            end_workers()  # any that `pipeline study` started before it read the study
+        elif simulate is None:
             start_workers(jobs)  # they start while this process checks and repairs the folder
     shared = _shared_folder(spec, directory)
     if shared:
         notes.append(shared)
     with terminate_as_interrupt(), storage.study_lock(directory):
+        versions = environment()  # now, while the workers start, not after the last run
         storage.repair(directory)
         previous = _previous_manifest(directory)
         storage.write_study_file(directory, spec.source_text)
@@ -293,7 +313,7 @@ def run_study(
                     "fail_fast": fail_fast,
                     "run_timeout_s": run_timeout_s,
                     "state": state,
-                    **environment(),
+                    **versions,
                 }
                 stored = _stored_runs(
                     storage.write_summary_table(directory, provenance, order=ids), ids
