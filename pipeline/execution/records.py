@@ -59,9 +59,9 @@ class RunRecord:
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         """Pickle compactly (a worker sends each record to the study's process): the metric
         values without their names when they are :data:`METRIC_NAMES` in order, and the
-        histories as one 2-D array rather than one pickled array per column (about 5x
-        cheaper to pickle). Unpickled, the record is equal and its histories are the
-        same columns, in the same order, as rows of that array."""
+        histories as one 2-D array rather than one pickled array per column (half the
+        time to pickle and to unpickle, on warm caches). Unpickled, the record is equal
+        and its histories are the same columns, in the same order, as rows of that array."""
         names: tuple[str, ...] | None = tuple(self.metrics)
         metrics: Any = tuple(self.metrics.values())
         if names == METRIC_NAMES:

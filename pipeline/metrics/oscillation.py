@@ -237,10 +237,10 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
         return math.nan  # the power still rises towards zero frequency: a trend, not a swing
     if 0 < i < power.size - 1:
         # Parabola through the log power of the peak's neighbours: a sub-bin frequency.
-        left, mid, right = np.log(power[i - 1 : i + 2] + 1e-300)
+        left, mid, right = np.log(power[i - 1 : i + 2] + 1e-300).tolist()
         curvature = left - 2.0 * mid + right
         shift = 0.5 * (left - right) / curvature if curvature < 0 else 0.0
-        freq = i * bin_hz + float(np.clip(shift, -0.5, 0.5)) * bin_hz
+        freq = i * bin_hz + min(max(shift, -0.5), 0.5) * bin_hz
     else:
         freq = i * bin_hz
     return 1.0 / freq if freq > 0 else math.nan
