@@ -14,7 +14,17 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from bench import bounce, optimize, overhead, peer, scaling, single_run, startup, throughput
+from bench import (
+    bounce,
+    optimize,
+    overhead,
+    peer,
+    report,
+    scaling,
+    single_run,
+    startup,
+    throughput,
+)
 from bench._common import RESULTS_DIR, Row, machine, save, table
 
 Benchmark = Callable[[bool], tuple[dict[str, Any], list[Row]]]
@@ -42,6 +52,7 @@ BENCHMARKS: dict[str, Benchmark] = {
     ),
     bounce.NAME: lambda quick: bounce.run(*((2, 1) if quick else ())),
     overhead.NAME: lambda quick: overhead.run(*((1, 8) if quick else ())),
+    report.NAME: lambda quick: report.run(*((1, True) if quick else ())),
 }
 
 
