@@ -13,16 +13,18 @@ joins in drawing the figures left.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import multiprocessing
 import os
 import queue as _queue
 import traceback
 import weakref
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.backends.backend_pdf import PdfPages
@@ -40,6 +42,8 @@ Progress = Callable[[int, int, str], None]
 MAX_WORKERS = 4
 #: zlib level of the PNGs: 1 is several times faster than the default, files ~15 % larger.
 PNG_COMPRESS_LEVEL = 1
+#: zlib level of the PDFs' streams: 1 saves a tenth of each page's time, files ~18 % larger.
+PDF_COMPRESS_LEVEL = 1
 
 
 @dataclass(frozen=True)
@@ -81,6 +85,13 @@ def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
     buffer = io.BytesIO()
     Image.fromarray(pixels).save(buffer, format="png", compress_level=PNG_COMPRESS_LEVEL)
     return buffer.getvalue(), (pixels.shape[1], pixels.shape[0])
+
+
+@contextlib.contextmanager
+def _pdf_pages(buffer: io.BytesIO) -> Iterator[PdfPages]:
+    """A PDF written into ``buffer``, its streams compressed at :data:`PDF_COMPRESS_LEVEL`."""
+    with matplotlib.rc_context({"pdf.compression": PDF_COMPRESS_LEVEL}), PdfPages(buffer) as pdf:
+        yield pdf
 
 
 def _draw_one(makers: Sequence[Maker], index: int, pdf: PdfPages, doc: int) -> RenderedFigure:
@@ -181,7 +192,7 @@ class FigureRendering:
 
         try:
             buffer = io.BytesIO()
-            with PdfPages(buffer) as pdf:
+            with _pdf_pages(buffer) as pdf:
                 for page in pages:
                     pdf.savefig(page)
                 drain()
@@ -224,7 +235,7 @@ def _stop(processes: Sequence[Any]) -> None:
 def _worker(makers: Sequence[Maker], counter: _Counter, k: int, queue: Any) -> None:
     try:
         buffer = io.BytesIO()
-        with PdfPages(buffer) as pdf:
+        with _pdf_pages(buffer) as pdf:
             while (index := counter.take()) is not None:
                 queue.put(("figure", (index, _draw_one(makers, index, pdf, k))))
         queue.put(("pdf", (k, buffer.getvalue())))
