@@ -5,12 +5,15 @@ decimated histories stored as Parquet) on two loky workers, through
 :func:`pipeline.execution.runner.run_study` into a temporary results directory. Each repeat
 is a fresh Python process, so it pays for starting the workers and loading the JIT cache
 in each, as a user's ``pipeline study`` does; peak memory is sampled from the workers' RSS.
+Each repeat also runs the same study as the command ``pipeline study FILE`` (interleaved,
+so both see the same load): its wall time from start to exit is the figure users see.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -129,12 +132,33 @@ def _one_repeat(n_frequencies: int, n_amplitudes: int) -> dict[str, Any]:
     return data
 
 
+def _one_command(n_frequencies: int, n_amplitudes: int) -> dict[str, float]:
+    """``pipeline study FILE --results TMP`` as a user types it: wall and CPU of all processes."""
+    with tempfile.TemporaryDirectory(prefix="bench-throughput-cli-") as folder:
+        study = Path(folder) / "bench_throughput.yaml"
+        study.write_text(STUDY_YAML.format(n_frequencies=n_frequencies, n_amplitudes=n_amplitudes))
+        command = [sys.executable, "-m", "pipeline", "study", str(study), "--results",
+                   str(Path(folder) / "results"), "--jobs", str(JOBS), "--quiet"]  # fmt: skip
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        started = time.perf_counter()
+        done = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, check=False)
+        wall_s = time.perf_counter() - started
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise RuntimeError(f"pipeline study failed:\n{done.stderr}")
+    cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"wall_s": wall_s, "cpu_s": cpu_s, "load_average_1min": os.getloadavg()[0]}
+
+
 def run(
     repeats: int = 5, n_frequencies: int = 40, n_amplitudes: int = 25
 ) -> tuple[dict[str, Any], list[Row]]:
     """Median wall time and runs per second of the study, and the workers' peak memory."""
     _one_repeat(2, 2)  # warm-up: the JIT cache on disk is current
-    repeats_data = [_one_repeat(n_frequencies, n_amplitudes) for _ in range(repeats)]
+    repeats_data, commands = [], []
+    for _ in range(repeats):  # interleaved: both see the same load
+        repeats_data.append(_one_repeat(n_frequencies, n_amplitudes))
+        commands.append(_one_command(n_frequencies, n_amplitudes))
     runs = repeats_data[0]["runs"]
     walls = [r["run_study_s"] for r in repeats_data]
     wall = statistics.median(walls)
@@ -148,6 +172,9 @@ def run(
         "median_process_s": process,
         "runs_per_s": runs / wall,
         "worker_peak_rss_mib": worker_peak,
+        "commands": commands,
+        "median_command_s": statistics.median(c["wall_s"] for c in commands),
+        "median_command_cpu_s": statistics.median(c["cpu_s"] for c in commands),
     }
     rows = [
         Row(
@@ -161,6 +188,21 @@ def run(
             "3 throughput", "runs per second (incl. Parquet)", runs / wall, "runs/s", "target >= 50"
         ),
         Row("3 throughput", "whole process (interpreter + imports too)", process, "s"),
+        Row(
+            "3 throughput",
+            f"`pipeline study` from a fresh process: wall ({JOBS} workers)",
+            results["median_command_s"],
+            "s",
+            "target <= 5 on 2 idle cores; repeats "
+            + ", ".join(f"{c['wall_s']:.1f}" for c in commands),
+        ),
+        Row(
+            "3 throughput",
+            "`pipeline study`: CPU of all its processes",
+            results["median_command_cpu_s"],
+            "s",
+            "load average " + ", ".join(f"{c['load_average_1min']:.1f}" for c in commands),
+        ),
         Row("3 throughput", "peak RSS per worker", worker_peak, "MiB"),
         Row(
             "3 throughput",
