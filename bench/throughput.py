@@ -44,10 +44,12 @@ class _MemorySampler(threading.Thread):
     """Polls the RSS of this process and its descendants every ``period_s``; keeps each peak.
 
     (Not ``getrusage``: Linux carries ``ru_maxrss`` over fork and exec, so a child started
-    by a big process reports its parent's peak.)
+    by a big process reports its parent's peak.) Every 0.25 s: at 0.05 s the polling (a
+    process listing and each child's command line) cost the measured process about 2 s
+    of CPU over a study.
     """
 
-    def __init__(self, period_s: float = 0.05) -> None:
+    def __init__(self, period_s: float = 0.25) -> None:
         super().__init__(daemon=True)
         self.period_s = period_s
         self.peaks: dict[int, tuple[int, str]] = {}
