@@ -226,3 +226,38 @@ def test_plain_progress_lines() -> None:
     assert re.fullmatch(pattern, lines[-1])
     assert lines[0].startswith("[freq_sweep] 2/20 runs, 0 failed")
     assert lines[2].startswith("[freq_sweep] 6/20 runs, 1 failed")
+
+
+def test_workers_start_early_only_when_a_plain_study_has_runs_left(tmp_path: Path) -> None:
+    """pipeline study's first look at a study file: a grid with no results yet, runs pending,
+    another file stored, --force, or --retry-failed with failures → start workers; a sweep,
+    an optimization, a stability study, a finished identical study, an unreadable file → not."""
+    from pipeline.execution.pool import worth_starting
+    from pipeline.storage import study_dir, write_manifest, write_study_file
+
+    text = "name: early\ngrid:\n  rock.wob_kn: [100, 110]\n"
+    study = tmp_path / "early.yaml"
+    study.write_text(text)
+    root = tmp_path / "results"
+    assert worth_starting(study, root, False, False)
+    for other in (
+        "sweep:\n  axis: rock.wob_kn\n",
+        "optimize:\n  budget: 4\n",
+        "analysis: stability\n",
+    ):
+        (tmp_path / "other.yaml").write_text(text + other)
+        assert not worth_starting(tmp_path / "other.yaml", root, False, False), other
+    assert not worth_starting(tmp_path / "missing.yaml", root, False, False)
+    directory = study_dir(root, "early")
+    write_study_file(directory, text)
+    for counts, expected in [
+        ({"total": 2, "pending": 0, "failed": 0}, False),
+        ({"total": 2, "pending": 1, "failed": 0}, True),
+        ({"total": 2, "pending": 0, "failed": 1}, False),
+    ]:
+        write_manifest(directory, {"counts": counts})
+        assert worth_starting(study, root, False, False) is expected, counts
+    assert worth_starting(study, root, False, True)  # --retry-failed, one failed
+    assert worth_starting(study, root, True, False)  # --force
+    write_study_file(directory, text + "# edited\n")
+    assert worth_starting(study, root, False, False)

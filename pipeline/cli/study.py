@@ -93,12 +93,25 @@ def run(args: argparse.Namespace) -> int:
     memory_gib = DEFAULT_RUN_MEMORY_GIB if args.max_run_memory is None else args.max_run_memory
     if not memory_gib > 0:
         raise PipelineError(f"--max-run-memory must be a number of GiB > 0, got {memory_gib:g}")
-    if args.backend == "loky" and not args.dry_run and args.jobs >= 1:
+    if args.backend == "loky" and not args.dry_run and args.jobs >= 1 and _worth_starting(args):
         # The workers start while the study is read (ended at once if it needs none), and
         # are killed at exit rather than waited for: this process ends with the command.
         start_workers(args.jobs)
         end_workers_at_exit()
     return _run(args, max_runs, memory_gib)
+
+
+def _worth_starting(args: argparse.Namespace) -> bool:
+    """A first look at the study file: will its runs go to loky workers in chunks?"""
+    from pipeline.errors import PipelineError
+    from pipeline.execution.pool import worth_starting
+    from pipeline.study import study_path
+
+    try:
+        path = study_path(args.study, args.studies)
+    except PipelineError:
+        return False  # reading the study says what is wrong
+    return worth_starting(path, args.results, args.force, args.retry_failed)
 
 
 def _run(args: argparse.Namespace, max_runs: int, memory_gib: float) -> int:

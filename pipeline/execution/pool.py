@@ -20,8 +20,12 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import threading
+from pathlib import Path
 from typing import Any
+
+from pipeline.errors import PipelineError
 
 #: Memory of one idle worker process with the model loaded [bytes] (measured: ~330 MB).
 WORKER_BASE_BYTES = 400 * 1024**2
@@ -63,6 +67,56 @@ def start_workers(jobs: int) -> int:
     workers = max(1, min(jobs, os.cpu_count() or 1, room))
     _started.append((start(workers, prepare_worker, os.getpid()), workers))
     return workers
+
+
+def runs_expected(
+    directory: Path, source_text: str, n_runs: int | None, force: bool, retry_failed: bool
+) -> bool:
+    """Whether an invocation of the study in ``directory`` will likely compute runs.
+
+    Judged from the last invocation's manifest: there is none, it left runs pending, it
+    had another number of runs (when ``n_runs`` is known) or another study file, or
+    ``force`` (``retry_failed`` with failed runs). A wrong guess costs only time.
+    """
+    from pipeline import storage
+
+    if force:
+        return True
+    try:
+        counts = storage.read_manifest(directory).get("counts")
+    except PipelineError:
+        return True
+    if not isinstance(counts, dict) or (n_runs is not None and counts.get("total") != n_runs):
+        return True
+    if counts.get("pending") or (retry_failed and counts.get("failed")):
+        return True
+    stored = storage.study_file_path(directory)
+    return not stored.is_file() or stored.read_text(encoding="utf-8") != source_text
+
+
+#: Top-level keys of a study file whose runs do not go to these workers in chunks.
+_OTHER_KINDS = re.compile(r"^(sweep|optimize)\s*:|^analysis\s*:\s*stability\b", re.MULTILINE)
+_NAME = re.compile(r"""^name\s*:\s*["']?([^"'#\s]+)""", re.MULTILINE)
+
+
+def worth_starting(study_file: Path, results_root: Path, force: bool, retry_failed: bool) -> bool:
+    """A first look at a study file, before it is read: will its runs go to loky workers?
+
+    Not a plain grid or sample study (a sweep, an optimization, a linear-stability
+    study), or nothing left to run: no. A file this look cannot make sense of: no (its
+    reading says what is wrong; the study starts its workers itself if it needs them).
+    """
+    from pipeline import storage
+
+    try:
+        text = study_file.read_text(encoding="utf-8")
+        name = _NAME.search(text)
+        if name is None or _OTHER_KINDS.search(text):
+            return False
+        directory = storage.study_dir(results_root, name.group(1))
+    except (OSError, UnicodeDecodeError, PipelineError):
+        return False
+    return runs_expected(directory, text, None, force, retry_failed)
 
 
 def end_workers() -> None:

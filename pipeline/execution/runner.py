@@ -26,7 +26,12 @@ from pipeline.execution.backends import (
     execution_context,
     run_unordered,
 )
-from pipeline.execution.pool import WORKER_BASE_BYTES, end_workers, start_workers
+from pipeline.execution.pool import (
+    WORKER_BASE_BYTES,
+    end_workers,
+    runs_expected,
+    start_workers,
+)
 from pipeline.execution.progress import Progress
 from pipeline.execution.provenance import environment, utc_now
 from pipeline.execution.records import (
@@ -408,26 +413,10 @@ def _fit_jobs(spec: StudySpec, jobs: int, notes: list[str]) -> int:
 
 
 def _expects_runs(spec: StudySpec, directory: Path, force: bool, retry_failed: bool) -> bool:
-    """Whether this invocation will likely run chunks in loky workers (start them early).
-
-    Judged from the last invocation's manifest: there is none, it left runs pending,
-    it ran another study file, or ``force`` (``retry_failed`` with failed runs). A wrong
-    guess costs only time: workers started for nothing, or started when first needed.
-    """
+    """Whether this invocation will likely run chunks in loky workers (start them early)."""
     if spec.sweep is not None or spec.analysis == "stability":
         return False
-    if force:
-        return True
-    try:
-        counts = storage.read_manifest(directory).get("counts")
-    except PipelineError:
-        return True
-    if not isinstance(counts, dict) or counts.get("total") != len(spec.runs):
-        return True
-    if counts.get("pending") or (retry_failed and counts.get("failed")):
-        return True
-    stored = storage.study_file_path(directory)
-    return not stored.is_file() or stored.read_text(encoding="utf-8") != spec.source_text
+    return runs_expected(directory, spec.source_text, len(spec.runs), force, retry_failed)
 
 
 def _previous_manifest(directory: Path) -> dict[str, Any] | None:
