@@ -46,19 +46,22 @@ class _MassSolver:
     """Solves ``M x = b`` for a fixed tridiagonal mass, O(n) per solve."""
 
     def __init__(self, mass: Tridiagonal) -> None:
-        self._lumped = not np.any(mass.off)
+        self._lumped = not mass.off.any()
         self._diag = mass.diag
         self._mass = mass
-        self._lu: spla.SuperLU | None = None  # factorized on first use; the fast path never is
-        self._bands = np.zeros((3, mass.size))
-        self._bands[0, 1:] = mass.off
-        self._bands[1] = mass.diag
-        self._bands[2, :-1] = mass.off
+        # Both built on first use (the fast path, one per run, uses neither).
+        self._lu: spla.SuperLU | None = None
+        self._bands: np.ndarray | None = None
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         if self._lumped:
             return b / (self._diag if b.ndim == 1 else self._diag[:, None])
         if b.ndim == 2:  # many right-hand sides: LAPACK's banded solver beats SuperLU's loop
+            if self._bands is None:
+                self._bands = np.zeros((3, self._diag.size))
+                self._bands[0, 1:] = self._mass.off
+                self._bands[1] = self._diag
+                self._bands[2, :-1] = self._mass.off
             return scipy.linalg.solve_banded((1, 1), self._bands, b, check_finite=False)
         if self._lu is None:
             self._lu = spla.splu(self._mass.to_sparse())

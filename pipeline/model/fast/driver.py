@@ -169,6 +169,18 @@ def _prepare(params: ModelParams) -> tuple[DrillStringODE, _Prepared, Hashable]:
 
 def kernel_of(info: Integrator) -> tuple[Callable[..., int], tuple[Any, ...]]:
     """The compiled kernel of a registered method and its method-specific trailing arguments."""
+    key = (info.kernel, info.tableau, info.error_order)  # what it reads of the row
+    found = _KERNELS.get(key)
+    if found is None:
+        found = _KERNELS[key] = _kernel_of(info)
+    return found
+
+
+#: :func:`kernel_of` of the methods run so far (the Rosenbrock arguments are built once).
+_KERNELS: dict[tuple[str, str, int], tuple[Callable[..., int], tuple[Any, ...]]] = {}
+
+
+def _kernel_of(info: Integrator) -> tuple[Callable[..., int], tuple[Any, ...]]:
     kernel = getattr(integrators, info.kernel)
     extra: tuple[Any, ...] = ()
     if info.tableau:
@@ -194,7 +206,7 @@ def simulate_fast(
     kernel, extra = kernel_of(info)
     par, coef, idx, sampled = lo.pack_scalars(ode), prepared.coef, prepared.idx, prepared.sampled
     sim = params.simulation
-    t_out = output_times(params)
+    t_out = _sample_times(params)
     out = np.empty((lo.N_OUTPUTS, t_out.size))
     y = ode.initial_state() if initial_state is None else np.array(initial_state, dtype=float)
     lay = ode.layout
@@ -259,6 +271,23 @@ def simulate_fast(
     return _result(params, chosen, out, state, counters, logged, deadline, "", final_state=y.copy())
 
 
+#: Sample-time grids of earlier runs, by ``(duration_s, output_dt_s)``: a study's runs
+#: share one. Never written (the kernels read it); its values are those of output_times.
+_TIMES: dict[tuple[float, float], np.ndarray] = {}
+
+
+def _sample_times(params: ModelParams) -> np.ndarray:
+    """:func:`~pipeline.model.result.output_times` of ``params``, shared with earlier runs."""
+    sim = params.simulation
+    key = (sim.duration_s, sim.output_dt_s)
+    times = _TIMES.get(key)
+    if times is None:
+        if len(_TIMES) >= PREPARED_CACHE_SIZE:
+            _TIMES.clear()
+        times = _TIMES[key] = output_times(params)
+    return times
+
+
 def _result(
     params: ModelParams,
     method: str,
@@ -275,16 +304,23 @@ def _result(
     ``final_state``: the state at the end (the integrator lands on the last sample).
     """
     done = int(state[lo.NEXT_SAMPLE])
-    series = {name: out[row, :done] for row, name in enumerate(TIMESERIES_NAMES)}
+    series = dict(zip(TIMESERIES_NAMES, out[:, :done], strict=True))  # rows of ``out``
     work: dict[str, Any] = {
         "n_steps": int(counters[lo.STEPS]),
         "n_rhs": int(counters[lo.RHS_EVALS]),
         "n_jac": int(counters[lo.JAC_EVALS]),
         "wall_time_s": deadline.elapsed_s(),
-        "contact_events": np.concatenate(logged) if logged else no_contact_events(),
+        "contact_events": _joined(logged),
     }
     if message:
         return failed_result(params, message, method, series, **work)
     return SimulationResult(
         params=params, timeseries=series, method=method, final_state=final_state, **work
     )
+
+
+def _joined(logged: list[np.ndarray]) -> np.ndarray:
+    """The event rows logged by the kernel calls, in one table."""
+    if not logged:
+        return no_contact_events()
+    return logged[0] if len(logged) == 1 else np.concatenate(logged)
