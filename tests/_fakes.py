@@ -3,7 +3,8 @@
 ``fake_simulate`` behaves by ``rock.wob_kn``: 13 raises ValueError, 66 returns a
 failed status, 77 fails as the model does on a non-finite state, 99 needs 0.3 s (and,
 as the model does, fails with the time-limit message when its budget is shorter),
-3 raises KeyboardInterrupt; any other value succeeds with
+3 raises KeyboardInterrupt (``killing_simulate`` adds 55: it kills its own process with
+SIGKILL, as the out-of-memory killer does); any other value succeeds with
 ``rop_mean_m_h = wob / 10`` and histories of ``simulation.duration_s`` sampled
 every ``simulation.output_dt_s``.
 """
@@ -67,6 +68,13 @@ def fake_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> 
         "regime": "steady" if wob < 150 else "stick-slip",
     }
     return _result("ok", "", metrics, series, params, len(t), 2 * len(t))
+
+
+def killing_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
+    """``fake_simulate``, except that WOB 55 SIGKILLs its own process (a worker's)."""
+    if params.rock.wob_kn == 55:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_simulate(params, time_limit_s=time_limit_s)
 
 
 def no_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:

@@ -18,11 +18,11 @@ import pytest
 
 from pipeline.execution.runner import run_study
 from pipeline.storage import read_manifest, read_summary
-from tests._fakes import make_spec
+from tests._fakes import killing_simulate, make_spec
 
 pytestmark = pytest.mark.slow  # studies in subprocesses, workers started and killed
 
-#: 40 real runs of 20 s each: long enough to be interrupted in the middle.
+#: 40 real runs of 2000 s (simulated) each: long enough to be interrupted in the middle.
 LONG_STUDY = """\
 name: long
 base:
@@ -30,16 +30,6 @@ base:
 grid:
   rock.wob_kn: {wobs}
 """
-
-
-def killing_simulate(params, *, time_limit_s=None):
-    """The fake simulation, except that WOB 55 kills its own process with SIGKILL, as the
-    out-of-memory killer does."""
-    from tests._fakes import fake_simulate
-
-    if params.rock.wob_kn == 55:
-        os.kill(os.getpid(), signal.SIGKILL)
-    return fake_simulate(params, time_limit_s=time_limit_s)
 
 
 def test_a_run_that_kills_its_worker_becomes_a_failed_row(tmp_path: Path) -> None:
@@ -112,6 +102,42 @@ def test_sigterm_stores_what_finished_and_ends_the_workers(tmp_path: Path) -> No
     assert _gone_within(workers, 10.0)
 
 
+def _stored_rows(directory: Path) -> int:
+    import pyarrow.parquet as pq
+
+    return sum(pq.ParquetFile(part).metadata.num_rows
+               for part in (directory / "parts").glob("part-*.parquet"))  # fmt: skip
+
+
+@pytest.mark.parametrize("parts", [1, 2, 4])
+def test_sigterm_to_the_whole_process_group(tmp_path: Path, parts: int) -> None:
+    """SIGTERM to the study's whole process group (parent and workers at once, as `timeout`
+    and SLURM send it) after ``parts`` parts: the parent exits 143 within 60 s (it used to
+    hang in loky's shutdown when a worker died halfway through sending a result), the
+    manifest says 'interrupted', every run stored before the signal is in the summary, and
+    no process of the study is left 10 s later."""
+    process, directory = _start(tmp_path)
+    _wait_for_parts(directory, parts)
+    family = _workers(process.pid)
+    assert family
+    stored_before = _stored_rows(directory)
+    os.killpg(process.pid, signal.SIGTERM)
+    try:
+        _, err = process.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.communicate()
+        raise AssertionError("the study did not exit within 60 s of SIGTERM") from None
+    assert process.returncode == 128 + signal.SIGTERM, err.decode()[-2000:]
+    assert err.decode().strip().splitlines()[-1].startswith("Interrupted (SIGTERM). ")
+    manifest = read_manifest(directory)
+    assert manifest["state"] == "interrupted"
+    summary = read_summary(directory)
+    assert stored_before <= len(summary) == manifest["counts"]["ok"] < 40
+    assert summary["run_id"].is_unique
+    assert _gone_within(family, 10.0), [p.cmdline() for p in family if p.is_running()]
+
+
 def test_workers_exit_when_their_parent_is_killed(tmp_path: Path) -> None:
     """SIGKILL of the study's process while its workers compute: the workers are gone within
     10 s (not minutes later), and a rerun resumes from the stored parts."""
@@ -121,6 +147,39 @@ def test_workers_exit_when_their_parent_is_killed(tmp_path: Path) -> None:
     assert workers
     process.kill()
     process.wait(timeout=30)
+    assert _gone_within(workers, 10.0)
+
+
+def sleeping_simulate(params, *, time_limit_s=None):
+    """The fake simulation, except that WOB 50 takes 120 s."""
+    from tests._fakes import fake_simulate
+
+    if params.rock.wob_kn == 50:
+        time.sleep(120.0)
+    return fake_simulate(params, time_limit_s=time_limit_s)
+
+
+def test_an_interrupt_while_a_chunk_is_stored_kills_the_workers() -> None:
+    """A signal while the runner stores a finished chunk interrupts the reader of the
+    supervised chunks, which closes them: the worker still computing a 120-s run is
+    killed within 10 s (it used to be left to finish its chunk, and the study's process to
+    wait for it at exit). Closing without an exception (fail-fast) only cancels."""
+    from pipeline.execution.records import failed_record, run_chunk
+    from pipeline.execution.supervise import supervised_chunks
+
+    spec = make_spec([100, 50])
+    results = supervised_chunks(
+        [[spec.runs[0]], [spec.runs[1]]], 2, run_chunk,
+        lambda runs: (runs, None, sleeping_simulate, False, 0.1, False, os.getpid()),
+        failed_record,
+    )  # fmt: skip
+    assert [r.run_id for r in next(results)] == [spec.runs[0].run_id]
+    workers = [p for p in _workers(os.getpid()) if "popen_loky_posix" in " ".join(p.cmdline())]
+    assert len(workers) == 2
+    try:
+        raise KeyboardInterrupt  # the runner, interrupted while it writes the first part
+    except KeyboardInterrupt:
+        results.close()
     assert _gone_within(workers, 10.0)
 
 
@@ -141,7 +200,7 @@ def test_a_signal_during_the_final_writes_waits_for_them() -> None:
                 steps.append("written")
             steps.append("after the writes")
     assert stopped.value.signum == signal.SIGTERM
-    assert steps == ["written", "after the writes"]
+    assert steps == ["written"]
     with pytest.raises(Terminated):
         with terminate_as_interrupt():
             os.kill(os.getpid(), signal.SIGTERM)

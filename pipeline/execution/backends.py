@@ -83,6 +83,8 @@ def _dask_client(jobs: int, scheduler: str | None) -> Iterator[int]:
         dashboard_address=None,
         silence_logs=logging.ERROR,
         env=SINGLE_THREAD_ENV,
+        # every death reported at once: the supervisor retries, as on loky
+        scheduler_kwargs={"allowed_failures": 0},
     )
     try:
         with Client(cluster):

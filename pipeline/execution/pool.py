@@ -37,8 +37,8 @@ def prepare_worker(parent_pid: int | None = None) -> None:
     """In a new worker: import what its runs will need (the model, numba, the metrics).
 
     With ``parent_pid`` the worker is first tied to the study's process, as its chunks
-    tie it (:func:`~pipeline.execution.supervise.exit_with_parent`): it ignores Ctrl-C
-    and dies with the parent.
+    tie it (:func:`~pipeline.execution.supervise.exit_with_parent`): it ignores Ctrl-C, SIGTERM
+    and SIGHUP, and dies with the parent.
     """
     if parent_pid is not None:
         from pipeline.execution.supervise import exit_with_parent

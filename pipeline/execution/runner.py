@@ -24,7 +24,6 @@ from pipeline.execution.backends import (
     chunk_size,
     chunks,
     execution_context,
-    run_unordered,
 )
 from pipeline.execution.pool import (
     WORKER_BASE_BYTES,
@@ -152,18 +151,18 @@ def _execute(
     """Run ``todo`` and commit each finished chunk; returns how many runs were computed."""
     computed = 0
 
+    parent = None if scheduler else os.getpid()  # a dask scheduler's workers are not ours
+
     def arguments(runs: list[RunSpec]) -> tuple[Any, ...]:
         keep = spec.timeseries
-        return (runs, run_timeout_s, simulate, keep, spec.timeseries_dt_s, fail_fast, os.getpid())
+        return (runs, run_timeout_s, simulate, keep, spec.timeseries_dt_s, fail_fast, parent)
 
     with execution_context(backend, jobs, scheduler) as workers:
         parts = _tapered_chunks(todo, chunk_size(len(todo), workers), workers)
-        if backend == "loky":  # our own supervision: a dead worker costs retries, not the study
-            results = supervised_chunks(
-                parts, workers, run_chunk, arguments, failed_record, ahead=1 if fail_fast else 2
-            )
-        else:  # dask retries a task whose worker died on other workers by itself
-            results = run_unordered(run_chunk, [arguments(part) for part in parts], workers)
+        results = supervised_chunks(  # a dead worker costs retries, not the study
+            parts, workers, run_chunk, arguments, failed_record, ahead=1 if fail_fast else 2,
+            backend=backend,
+        )  # fmt: skip
         try:
             for records in results:
                 _commit(directory, records, spec.timeseries_dt_s if spec.timeseries else 0.0)

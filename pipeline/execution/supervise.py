@@ -1,8 +1,9 @@
 """Worker processes that may die: a run that kills its worker becomes a failed row.
 
-When the OOM killer, a crash in compiled code or a signal ends a loky worker, every
-chunk in flight is lost and the executor is rebuilt. The runs of those chunks are
-retried in steps that narrow down the culprit:
+When the OOM killer, a crash in compiled code or a signal ends a worker, the chunks it
+held are lost: on loky every chunk in flight (the executor is rebuilt), on dask those of
+the dead worker (its nanny starts a new one; see :mod:`pipeline.execution.dask_pool`).
+The runs of lost chunks are retried in steps that narrow down the culprit:
 
 1. ``chunk``: the normal tasks, many runs each, up to 2 per worker in flight;
 2. ``single``: after a death, each run of the lost chunks alone in a task, one per
@@ -13,7 +14,11 @@ retried in steps that narrow down the culprit:
 
 Innocent runs that were in flight beside the culprit are simply recomputed. Each
 worker also asks the kernel to kill it when its parent dies (Linux
-``PR_SET_PDEATHSIG``), so a killed study leaves no worker computing for nobody.
+``PR_SET_PDEATHSIG``), so a killed study leaves no worker computing for nobody, and
+ignores the signals that reach a whole process group (Ctrl-C, ``timeout``'s and SLURM's
+SIGTERM, a terminal's SIGHUP): the parent stops the study, then kills its workers. A
+worker killed by such a signal halfway through sending its result would leave loky's
+result pipe holding half a message, on which the parent's reader then waits for ever.
 """
 
 from __future__ import annotations
@@ -28,8 +33,8 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Generator, Iterator, Sequence
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 from pipeline.execution.backends import SINGLE_THREAD_ENV
 from pipeline.study.types import RunSpec
@@ -39,6 +44,9 @@ MAX_DEATHS_ALONE = 2
 #: Seconds an idle worker waits for work before it exits (the executor restarts it).
 IDLE_WORKER_TIMEOUT_S = 300
 
+#: Signals a terminal, ``timeout`` or a batch scheduler sends to a whole process group.
+GROUP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
 _RANK = {"alone": 0, "single": 1, "chunk": 2}
 _PR_SET_PDEATHSIG = 1
 _guarded_parent: int | None = None
@@ -47,17 +55,18 @@ _guarded_parent: int | None = None
 def exit_with_parent(parent_pid: int) -> None:
     """In a worker: be killed by the kernel when the parent process ends (Linux; once).
 
-    Also ignores SIGINT: Ctrl-C reaches the whole process group, and it is the parent
-    that stops the study (storing what finished) and then ends its workers. Does
-    nothing in the parent itself (a run executed in-process); off Linux only SIGINT
-    is ignored. Exits at once if the parent is already gone.
+    Also ignores SIGINT, SIGTERM and SIGHUP: they reach the whole process group, and it
+    is the parent that stops the study (storing what finished) and then kills its
+    workers. Does nothing in the parent itself (a run executed in-process); off Linux
+    only the signals are ignored. Exits at once if the parent is already gone.
     """
     global _guarded_parent
     if os.getpid() == parent_pid or _guarded_parent == parent_pid:
         return
     _guarded_parent = parent_pid
     if threading.current_thread() is threading.main_thread():  # not in a dask worker thread
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for number in GROUP_SIGNALS:
+            signal.signal(number, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             libc = ctypes.CDLL(None, use_errno=True)
@@ -81,7 +90,16 @@ class Terminated(KeyboardInterrupt):
         self.signum = signum
 
 
-_SHIELD: list[bool] = []  #: true while the current study's bookkeeping must not be cut
+@dataclass
+class _Guard:
+    """The signal state of the study this process runs."""
+
+    fired: list[int] = field(default_factory=list)  #: the first SIGTERM/SIGHUP, once it came
+    depth: int = 0  #: :func:`shielded` blocks open
+    raised: bool = False  #: Terminated was raised for it
+
+
+_GUARDS: list[_Guard] = []
 
 
 @contextlib.contextmanager
@@ -91,58 +109,74 @@ def terminate_as_interrupt() -> Iterator[None]:
     ``timeout``, systemd and batch schedulers stop a job with SIGTERM; handled like
     Ctrl-C, the study stores what finished, marks itself interrupted and ends its
     workers. A second signal while that happens is ignored. A signal that arrives
-    inside :func:`shielded` (the summary and manifest writes) is raised when that block
-    ends, so those files are never left half-done. Only in the main thread.
+    inside :func:`shielded` is raised when that block ends. Only in the main thread.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    fired: list[int] = []
+    guard = _Guard()
 
     def handler(signum: int, frame: object) -> None:
-        if not fired:
-            fired.append(signum)
-            if not (_SHIELD and _SHIELD[-1]):
+        if not guard.fired:
+            guard.fired.append(signum)
+            if guard.depth == 0:
+                guard.raised = True
                 raise Terminated(signum)
 
     caught = (signal.SIGTERM, signal.SIGHUP)
     previous = {number: signal.signal(number, handler) for number in caught}
-    _SHIELD.append(False)
+    _GUARDS.append(guard)
     try:
         yield
     finally:
-        _SHIELD.pop()
+        _GUARDS.pop()
         for number, old in previous.items():
             signal.signal(number, old)
-        if fired and sys.exc_info()[0] is None:  # arrived while shielded: stop now
-            raise Terminated(fired[0])
+        _raise_held(guard)
 
 
 @contextlib.contextmanager
 def shielded() -> Iterator[None]:
-    """Within :func:`terminate_as_interrupt`, hold SIGTERM/SIGHUP until the block ends."""
-    if not _SHIELD:
+    """Within :func:`terminate_as_interrupt`, hold SIGTERM/SIGHUP until the block ends.
+
+    For what a signal must not cut: the summary and manifest writes (never left
+    half-done), and calls into loky that hold its locks or spawn its workers.
+    """
+    if not _GUARDS:
         yield
         return
-    _SHIELD[-1] = True
+    guard = _GUARDS[-1]
+    guard.depth += 1
     try:
         yield
     finally:
-        _SHIELD[-1] = False
+        guard.depth -= 1
+        if guard.depth == 0:
+            _raise_held(guard)
 
 
-def death_reason(error: BaseException) -> str:
-    """A short reason from loky's error: exit codes, and what they usually mean."""
-    text = str(error)
-    codes = re.search(r"exit codes? of the workers? (?:are|is) \{([^}]*)\}", text)
-    if not codes:
-        return f"worker died: {type(error).__name__}"
-    detail = codes.group(1)
+def _raise_held(guard: _Guard) -> None:
+    """Raise the signal that arrived while shielded, unless an exception already unwinds."""
+    if guard.fired and not guard.raised and sys.exc_info()[0] is None:
+        guard.raised = True
+        raise Terminated(guard.fired[0])
+
+
+def exit_reason(detail: str) -> str:
+    """``worker died (exit DETAIL…)`` with what such an exit usually means."""
     if "SIGKILL" in detail:
         detail += ": killed, often by the out-of-memory killer"
     elif "SIGSEGV" in detail or "SIGBUS" in detail:
         detail += ": crashed"
     return f"worker died (exit {detail})"
+
+
+def death_reason(error: BaseException) -> str:
+    """A short reason from loky's error: exit codes, and what they usually mean."""
+    codes = re.search(r"exit codes? of the workers? (?:are|is) \{([^}]*)\}", str(error))
+    if not codes:
+        return f"worker died: {type(error).__name__}"
+    return exit_reason(codes.group(1))
 
 
 def _is_death(error: BaseException) -> bool:
@@ -172,6 +206,59 @@ def start_workers(workers: int, task: Callable[..., Any], *args: Any) -> Any:
     return executor
 
 
+class Pool(Protocol):
+    """Where :func:`supervised_chunks` sends tasks, and how it learns that a worker died."""
+
+    #: a death loses every task in flight (loky), not only the dead worker's (dask)
+    loses_all: bool
+
+    def submit(self, function: Callable[..., Any], *args: Any) -> cf.Future[Any]: ...
+
+    def death(self, error: BaseException) -> tuple[str, int] | None:
+        """``(reason, deaths)`` if ``error`` says the task's worker died, else None."""
+
+    def renew(self) -> None:
+        """After a death: make the pool usable again."""
+
+    def stop(self) -> None:
+        """An interrupt or an error: end the tasks in flight and their workers now."""
+
+    def close(self) -> None:
+        """The supervision ended (the workers may be reused)."""
+
+
+class LokyPool:
+    """joblib's shared loky executor: a death breaks it, and a new one is made."""
+
+    loses_all = True
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self.executor = self._new()
+
+    def _new(self) -> Any:
+        with shielded():  # a signal while loky spawns its workers waits for it
+            return _executor(self.workers)
+
+    def submit(self, function: Callable[..., Any], *args: Any) -> cf.Future[Any]:
+        with shielded():  # ... and while it files the task under its locks
+            future: cf.Future[Any] = self.executor.submit(function, *args)
+        return future
+
+    def death(self, error: BaseException) -> tuple[str, int] | None:
+        return (death_reason(error), 1) if _is_death(error) else None
+
+    def renew(self) -> None:
+        self.executor = self._new()
+
+    def stop(self) -> None:
+        with shielded(), contextlib.suppress(Exception):
+            self.executor.shutdown(wait=True, kill_workers=True)
+
+    def close(self) -> None:
+        pass
+
+
 def supervised_chunks(
     chunks: Sequence[list[RunSpec]],
     workers: int,
@@ -180,8 +267,9 @@ def supervised_chunks(
     failed: Callable[[RunSpec, str], Any],
     *,
     ahead: int = 2,
+    backend: str = "loky",
 ) -> Generator[list[Any], None, None]:
-    """Run ``function(*arguments(chunk))`` for every chunk in loky workers; yield as they end.
+    """Run ``function(*arguments(chunk))`` for every chunk in workers; yield as they end.
 
     Parameters
     ----------
@@ -196,67 +284,93 @@ def supervised_chunks(
     ahead
         Normal tasks in flight per worker (1 keeps results in study order on one worker,
         which fail-fast needs).
+    backend
+        ``"loky"``, or ``"dask"`` (the client of the current
+        :func:`~pipeline.execution.backends.execution_context`).
 
     Yields
     ------
     list
         The records of one finished task (or of one run that killed its worker).
     """
+    if backend == "dask":
+        from pipeline.execution.dask_pool import DaskPool
+
+        pool: Pool = DaskPool()
+    else:
+        pool = LokyPool(workers)
+    try:
+        yield from _supervise(pool, chunks, workers, function, arguments, failed, ahead)
+    finally:
+        pool.close()
+
+
+def _supervise(
+    pool: Pool,
+    chunks: Sequence[list[RunSpec]],
+    workers: int,
+    function: Callable[..., list[Any]],
+    arguments: Callable[[list[RunSpec]], tuple[Any, ...]],
+    failed: Callable[[RunSpec, str], Any],
+    ahead: int,
+) -> Generator[list[Any], None, None]:
     queue = [_Task(list(chunk), "chunk") for chunk in chunks if chunk]
     in_flight: dict[cf.Future[Any], _Task] = {}  # in submission order
-    executor = _executor(workers)
     try:
         while queue or in_flight:
             queue.sort(key=lambda task: _RANK[task.mode])  # stable: order kept within a mode
             while queue and _may_start(queue[0], in_flight, workers, ahead):
                 try:
-                    future = executor.submit(function, *arguments(queue[0].runs))
+                    future = pool.submit(function, *arguments(queue[0].runs))
                 except Exception as refused:  # a worker died since the last look
-                    if not _is_death(refused):
+                    if pool.death(refused) is None:
                         raise
                     if not in_flight:  # nothing to collect: take a fresh executor
                         time.sleep(0.1)
-                        executor = _executor(workers)
+                        pool.renew()
                     break
                 in_flight[future] = queue.pop(0)
             if not in_flight:
                 continue
             done, _ = cf.wait(list(in_flight), return_when=cf.FIRST_COMPLETED)
             lost: list[_Task] = []
-            reason = ""
+            reason, deaths = "", 0
             for future in [f for f in in_flight if f in done]:
                 task = in_flight.pop(future)
                 error = future.exception()
+                death = None if error is None else pool.death(error)
                 if error is None:
                     yield future.result()
-                elif _is_death(error):
+                elif death is not None:
                     lost.append(task)
-                    reason = death_reason(error)
+                    reason, deaths = death
                 else:
                     raise error
-            if lost:  # the executor is broken: every task still in flight is lost too
+            if lost and pool.loses_all:  # every task still in flight is lost too
                 lost += list(in_flight.values())
                 in_flight.clear()
-                executor = _executor(workers)
-                for task in lost:
-                    if task.mode == "chunk":
-                        queue += [_Task([run], "single") for run in task.runs]
-                    elif task.mode == "single":
-                        queue.append(_Task(task.runs, "alone"))
+                pool.renew()
+            for task in lost:
+                if task.mode == "chunk":
+                    queue += [_Task([run], "single") for run in task.runs]
+                elif task.mode == "single":
+                    queue.append(_Task(task.runs, "alone"))
+                else:
+                    task.deaths_alone += deaths
+                    if task.deaths_alone >= MAX_DEATHS_ALONE:
+                        note = f"{reason}; it did {task.deaths_alone} times running alone"
+                        yield [failed(run, note) for run in task.runs]
                     else:
-                        task.deaths_alone += 1
-                        if task.deaths_alone >= MAX_DEATHS_ALONE:
-                            note = f"{reason}; it did {task.deaths_alone} times running alone"
-                            yield [failed(run, note) for run in task.runs]
-                        else:
-                            queue.append(task)
-    except GeneratorExit:  # fail-fast stopped reading: what has not started never starts
-        for future in in_flight:
-            future.cancel()
+                        queue.append(task)
+    except GeneratorExit as closed:
+        if closed.__context__ is None:  # fail-fast stopped reading: cancel what has not started
+            for future in in_flight:
+                future.cancel()
+        else:  # closed by an interrupt or an error in the reader: end the workers now
+            pool.stop()
         raise
-    except BaseException:  # an interrupt or an error: end the workers now
-        with contextlib.suppress(Exception):
-            executor.shutdown(wait=True, kill_workers=True)
+    except BaseException:  # an interrupt or an error here: end the workers now
+        pool.stop()
         raise
 
 
