@@ -56,3 +56,57 @@ def test_a_figure_that_fails_in_a_worker_is_an_error() -> None:
     rendering.start()
     with pytest.raises((PipelineError, ValueError), match="no such column"):
         rendering.finish()
+
+
+def _busy_figure() -> ReportFigure:
+    """Shared axes with hidden inner labels, a log axis, an offset text, a colour bar, legends."""
+    import numpy as np
+
+    page, body = new_figure()
+    body.suptitle("busy")
+    axes = body.subplots(2, 2, sharex=True)
+    t = np.linspace(0.0, 400.0, 4001)
+    axes[0, 0].plot(t, 1e6 + np.sin(t), label="offset")  # the y labels need an offset text
+    axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes[0, 1].semilogy(t, 1.0 + t**2)
+    axes[0, 1].set_title("log")
+    mesh = axes[1, 0].pcolormesh(np.arange(5.0), np.arange(4.0), np.arange(12.0).reshape(3, 4))
+    body.colorbar(mesh, ax=axes[1, 0], extend="max", label="colour")
+    axes[1, 1].plot(t, np.cos(t), "o-", markevery=400)
+    axes[1, 1].grid(True, alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time [s]")
+    body.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center")
+    return ReportFigure("busy", "s", "busy", "caption", page)
+
+
+def test_png_and_pdf_page_are_those_matplotlib_draws_without_the_shortcuts() -> None:
+    """Spines left out of the layout and ticks fixed after it change no pixel: the PNG equals
+    the one matplotlib's own constrained layout draws, and the PDF page's drawing commands
+    equal those of the figure drawn without the shortcuts."""
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    from pipeline.report import render
+    from pipeline.report.pdf import freeze_layout
+
+    plain = _busy_figure()
+    canvas = FigureCanvasAgg(plain.figure)
+    canvas.draw()
+    expected = np.asarray(canvas.buffer_rgba()).copy()
+    freeze_layout(plain.figure)
+    quick = _busy_figure()
+    png, (width, height) = render._png(quick)
+    from PIL import Image
+
+    drawn = np.asarray(Image.open(io.BytesIO(png)).convert("RGBA"))
+    assert drawn.shape == (height, width, 4)
+    assert np.array_equal(drawn, expected[:height])
+    pages = []
+    for figure in (plain.figure, quick.figure):
+        buffer = io.BytesIO()
+        with PdfPages(buffer, metadata={"CreationDate": None}) as pdf:
+            pdf.savefig(figure)
+        pages.append(PdfReader(buffer).pages[0].get_contents().get_data())  # type: ignore[union-attr]
+    assert pages[0] == pages[1]

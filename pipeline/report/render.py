@@ -29,6 +29,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
+from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
 from PIL import Image
 
 from pipeline.errors import PipelineError
@@ -72,14 +73,76 @@ class Rendered:
     own_pdf: int
 
 
+#: Spine → (its tick line, its tick labels), as :meth:`matplotlib.axis.Tick` names them.
+_SPINE_SIDES = {
+    "bottom": ("tick1line", "label1"),
+    "left": ("tick1line", "label1"),
+    "top": ("tick2line", "label2"),
+    "right": ("tick2line", "label2"),
+}
+
+
+def measure_spines_only_where_needed(figure: Figure) -> None:
+    """Leave out of the layout each spine whose extent cannot widen what it measures.
+
+    Constrained layout measures every spine of every Axes, twice, and each
+    measurement recomputes that axis' ticks (locator, formatter, tick artists). A spine reaches past
+    the Axes box only by the tick marks on its side, and where that side also shows
+    tick labels, the labels (measured anyway) reach further still: the layout, and so
+    every pixel, is the same without it. Spines with tick marks but no labels (inner
+    panels of shared axes) stay measured.
+    """
+    for ax in figure.get_axes():
+        for name, spine in ax.spines.items():
+            sides = _SPINE_SIDES.get(name)
+            axis = getattr(spine, "axis", None)
+            if sides is None or axis is None or not spine.get_in_layout():
+                continue
+            tick_line, label = sides
+            ticks = [*axis.get_major_ticks(1), *axis.get_minor_ticks(1)]  # styles as all
+            marks = any(getattr(t, tick_line).get_visible() for t in ticks)
+            labelled = getattr(axis.get_major_ticks(1)[0], label).get_visible()
+            if not marks or labelled:
+                spine.set_in_layout(False)
+
+
+def freeze_ticks(figure: Figure) -> None:
+    """Fix every axis' ticks and their labels where they now are (after the layout).
+
+    Each draw asks every locator and formatter again, several times per axis; once
+    the Axes stop moving the answers cannot change (an automatic locator depends on
+    the view limits and the Axes' size in inches, both fixed now, not on the DPI), so
+    the PNG and the PDF page are drawn from fixed lists: the same ticks, the same text.
+    """
+    for ax in figure.get_axes():
+        for axis in (ax.xaxis, ax.yaxis):
+            for which in (axis.major, axis.minor):
+                locator, formatter = which.locator, which.formatter
+                if locator is None or formatter is None or isinstance(locator, NullLocator):
+                    continue
+                locs = list(locator())
+                labels = formatter.format_ticks(locs)
+                fixed = FixedFormatter(labels)
+                fixed.set_offset_string(formatter.get_offset())
+                fixed.set_axis(axis)
+                fixed_locs = FixedLocator(locs)
+                fixed_locs.set_axis(axis)
+                which.locator, which.formatter = fixed_locs, fixed
+
+
 def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
     """The figure's plots as PNG, without the (empty) caption strip."""
+    measure_spines_only_where_needed(fig.figure)
     canvas = FigureCanvasAgg(fig.figure)
-    canvas.draw()
-    pixels = np.asarray(canvas.buffer_rgba())
+    engine = fig.figure.get_layout_engine()
+    if engine is not None:  # as the draw would, but first, so the ticks can be fixed after it
+        engine.execute(fig.figure)
     # The layout just found holds for the PDF page too (positions are page fractions):
     # freezing it saves a second constrained-layout pass, the dearest step.
     freeze_layout(fig.figure)
+    freeze_ticks(fig.figure)
+    canvas.draw()
+    pixels = np.asarray(canvas.buffer_rgba())
     cut = int(round(fig.body.bbox.y0))  # display coordinates count from the bottom
     pixels = pixels[: pixels.shape[0] - cut]
     buffer = io.BytesIO()
