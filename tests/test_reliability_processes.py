@@ -51,13 +51,13 @@ def test_a_run_that_kills_its_worker_becomes_a_failed_row(tmp_path: Path) -> Non
     assert again.computed == 0
 
 
-def _start(tmp_path: Path, n_runs: int = 40) -> tuple[subprocess.Popen[bytes], Path]:
+def _start(tmp_path: Path, n_runs: int = 40, *options: str) -> tuple[subprocess.Popen[bytes], Path]:
     wobs = [100 + i for i in range(n_runs)]
     path = tmp_path / "long.yaml"
     path.write_text(LONG_STUDY.format(wobs=wobs))
     results = tmp_path / "results"
     argv = [sys.executable, "-m", "pipeline", "study", str(path), "--results", str(results),
-            "--jobs", "2", "--quiet"]  # fmt: skip
+            "--jobs", "2", "--quiet", *options]  # fmt: skip
     process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                start_new_session=True)  # fmt: skip
     return process, results / "long"
@@ -136,6 +136,29 @@ def test_sigterm_to_the_whole_process_group(tmp_path: Path, parts: int) -> None:
     assert stored_before <= len(summary) == manifest["counts"]["ok"] < 40
     assert summary["run_id"].is_unique
     assert _gone_within(family, 10.0), [p.cmdline() for p in family if p.is_running()]
+
+
+@pytest.mark.parametrize("to_group", [False, True], ids=["parent", "group"])
+def test_sigterm_on_dask(tmp_path: Path, to_group: bool) -> None:
+    """The same on the Dask backend (the local cluster the study starts), SIGTERM to the
+    parent or to its process group after the first part: exit 143 with the 'Interrupted'
+    line last, manifest 'interrupted', the stored runs in the summary, no process left 10 s
+    later. (distributed may log a cancelled gather above that line: noise, not a failure.)"""
+    process, directory = _start(tmp_path, 40, "--backend", "dask")
+    _wait_for_parts(directory, 1)
+    family = _workers(process.pid)
+    assert family
+    if to_group:
+        os.killpg(process.pid, signal.SIGTERM)
+    else:
+        process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGTERM, err.decode()[-2000:]
+    assert err.decode().strip().splitlines()[-1].startswith("Interrupted (SIGTERM). ")
+    manifest = read_manifest(directory)
+    assert manifest["state"] == "interrupted"
+    assert len(read_summary(directory)) == manifest["counts"]["ok"] < 40
+    assert _gone_within(family, 10.0)
 
 
 def test_workers_exit_when_their_parent_is_killed(tmp_path: Path) -> None:

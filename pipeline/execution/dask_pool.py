@@ -27,6 +27,9 @@ from pipeline.execution.supervise import exit_reason
 
 #: Seconds to wait for the nanny's record of a worker's exit once its task failed.
 EXIT_RECORD_WAIT_S = 2.0
+#: Seconds a stopped pool waits for its cancelled tasks to settle before the client closes
+#: (a result still on its way then raises inside the client's event loop, which prints it).
+SETTLE_WAIT_S = 2.0
 
 _EXIT = re.compile(r"Worker process (\d+) (?:was killed by signal (\d+)|exited with status (\d+))")
 
@@ -75,12 +78,14 @@ class DaskPool:
         from distributed import get_client
 
         self.executor = get_client().get_executor(pure=False)  # a retry is a new task
+        self.futures: list[cf.Future[Any]] = []  #: submitted, not known to be done
         self.exits = _WorkerExits()
         self.logger = logging.getLogger("distributed.nanny")
         self.logger.addHandler(self.exits)
 
     def submit(self, function: Callable[..., Any], *args: Any) -> cf.Future[Any]:
         future: cf.Future[Any] = self.executor.submit(function, *args)
+        self.futures = [f for f in self.futures if not f.done()] + [future]
         return future
 
     def death(self, error: BaseException) -> tuple[str, int] | None:
@@ -100,6 +105,10 @@ class DaskPool:
 
     def stop(self) -> None:
         self.executor.shutdown(wait=False)  # cancels every task not finished
+        cf.wait(self.futures, timeout=SETTLE_WAIT_S)
 
     def close(self) -> None:
+        for future in self.futures:  # fail-fast: what has not started never starts
+            future.cancel()
+        cf.wait(self.futures, timeout=SETTLE_WAIT_S)
         self.logger.removeHandler(self.exits)
