@@ -83,7 +83,7 @@ def _busy_figure() -> ReportFigure:
 def test_png_and_pdf_page_are_those_matplotlib_draws_without_the_shortcuts() -> None:
     """Spines left out of the layout and ticks fixed after it change no pixel: the PNG equals
     the one matplotlib's own constrained layout draws, and the PDF page's drawing commands
-    equal those of the figure drawn without the shortcuts."""
+    equal those of the figure drawn without the shortcuts (positions to 1e-6 pt)."""
     import numpy as np
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.backends.backend_pdf import PdfPages
@@ -109,4 +109,8 @@ def test_png_and_pdf_page_are_those_matplotlib_draws_without_the_shortcuts() -> 
         with PdfPages(buffer, metadata={"CreationDate": None}) as pdf:
             pdf.savefig(figure)
         pages.append(PdfReader(buffer).pages[0].get_contents().get_data())  # type: ignore[union-attr]
-    assert pages[0] == pages[1]
+    # The same commands; positions may differ in the tenth digit (transforms composed anew).
+    words = [page.split() for page in pages]
+    assert len(words[0]) == len(words[1])
+    for a, b in zip(*words, strict=True):
+        assert a == b or abs(float(a) - float(b)) < 1e-6, (a, b)
