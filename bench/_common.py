@@ -7,6 +7,7 @@ import os
 import platform
 import statistics
 import subprocess
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -15,6 +16,24 @@ from typing import Any
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_python(args: list[str], env: dict[str, str] | None = None) -> str:
+    """Runs ``python ARGS`` from the repository root and returns its stdout.
+
+    A child that fails raises with its stderr, so a benchmark never quotes a broken run.
+    """
+    done = subprocess.run(
+        [sys.executable, *args], cwd=REPO_ROOT, env=env, capture_output=True, text=True, check=False
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"python {' '.join(args)} failed:\n{done.stderr}")
+    return done.stdout
+
+
+def last_json_line(stdout: str) -> Any:
+    """The JSON object a benchmark child prints as its last line."""
+    return json.loads(stdout.strip().splitlines()[-1])
 
 
 @dataclass(frozen=True)

@@ -14,14 +14,12 @@ from __future__ import annotations
 import os
 import resource
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from bench._common import REPO_ROOT, Row
+from bench._common import Row, run_python
 
 NAME = "report"
 STUDY = "wob_rpm_map"
@@ -42,15 +40,7 @@ report:
 
 
 def _pipeline(*args: str) -> None:
-    done = subprocess.run(
-        [sys.executable, "-m", "pipeline", *args],
-        cwd=REPO_ROOT,
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"pipeline {' '.join(args)} failed:\n{done.stderr}")
+    run_python(["-m", "pipeline", *args])
 
 
 def _cpu_of_children() -> float:

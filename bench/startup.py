@@ -15,13 +15,12 @@ from __future__ import annotations
 import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from typing import Any
 
-from bench._common import REPO_ROOT, Row
+from bench._common import Row, last_json_line, run_python
 
 NAME = "startup"
 METHODS = ("fast-rk", "fast-rosenbrock")
@@ -87,32 +86,13 @@ def _workers_child() -> dict[str, float]:
 
 
 def _spawn_workers() -> dict[str, float]:
-    done = subprocess.run(
-        [sys.executable, "-m", "bench.startup", "--workers"],
-        cwd=REPO_ROOT,
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"startup workers child failed:\n{done.stderr}")
-    data: dict[str, float] = json.loads(done.stdout.strip().splitlines()[-1])
+    data: dict[str, float] = last_json_line(run_python(["-m", "bench.startup", "--workers"]))
     return data
 
 
 def _spawn(cache_dir: str) -> dict[str, float]:
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
-    done = subprocess.run(
-        [sys.executable, "-m", "bench.startup", "--child"],
-        cwd=REPO_ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"startup child failed:\n{done.stderr}")
-    data: dict[str, float] = json.loads(done.stdout.strip().splitlines()[-1])
+    data: dict[str, float] = last_json_line(run_python(["-m", "bench.startup", "--child"], env))
     return data
 
 
