@@ -73,7 +73,7 @@ def test_counts_and_reasons_match_the_summary(data: object) -> None:
     assert f"{len(summary)} runs: {len(ok)} finished, {len(summary) - len(ok)} failed." in text
     for regime, n in counts.items():
         assert f"{n} {regime}" in text
-    assert "3 finished run(s) are not valid (1 with bit bounce" in text
+    assert "3 finished runs are not valid (1 with bit bounce" in text
     assert "2 not settled" in text and "1 stalled" in text
     errors = summary.loc[summary["status"] != "ok", "error"].astype(str).str.split("\n").str[0]
     for message, n in errors.value_counts().items():
@@ -284,3 +284,10 @@ def test_the_objective_is_worded_for_an_engineer(data: object) -> None:
         "the lowest stick-slip severity among the 7 finished runs that are valid (settled, "
         "and the WOB never zero on a locked bit) and do not stall"
     )
+
+
+def test_the_count_of_doubtful_runs_has_its_own_grammar() -> None:
+    from pipeline.report.findings import _finished_runs
+
+    assert _finished_runs(1) == "1 finished run is"
+    assert _finished_runs(13) == "13 finished runs are"

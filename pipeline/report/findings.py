@@ -126,9 +126,9 @@ class Findings:
             if self.n_unsettled:
                 why.append(f"{self.n_unsettled} not settled in the analysis window")
             reason = f" ({'; '.join(why)})" if why else ""
-            doubts.append(f"{self.n_invalid} finished run(s) are not valid{reason}")
+            doubts.append(f"{_finished_runs(self.n_invalid)} not valid{reason}")
         elif self.n_unsettled:
-            doubts.append(f"{self.n_unsettled} finished run(s) are not settled")
+            doubts.append(f"{_finished_runs(self.n_unsettled)} not settled")
         if self.n_stalled:
             doubts.append(f"{self.n_stalled} stalled (the bit averages too little speed)")
         if doubts:
@@ -321,3 +321,8 @@ def study_findings(data: StudyData) -> Findings:
         metric=objective.metric,
         sense=objective.sense,
     )
+
+
+def _finished_runs(n: int) -> str:
+    """ "1 finished run is" / "3 finished runs are": the count's own grammar."""
+    return "1 finished run is" if n == 1 else f"{n} finished runs are"
