@@ -14,7 +14,9 @@ ROP = 19.96 m/h; without the constraint it is a = 12, ROP = 20.
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +45,13 @@ def analytic_simulate(params: ModelParams, *, time_limit_s: float | None = None)
     metrics["stick_slip_severity"] = a / 40
     metrics.update(valid=True, stalled=False)  # every feasible run must be believable
     return _result("ok", "", metrics, series, params, 10, 20)
+
+
+def killing_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
+    """``analytic_simulate``, except that A_ex = 33 kN SIGKILLs its own process (a worker's)."""
+    if params.excitation.amplitude_kn == 33:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return analytic_simulate(params, time_limit_s=time_limit_s)
 
 
 def never_simulate(params: ModelParams, *, time_limit_s: float | None = None) -> PointResult:
@@ -268,3 +277,22 @@ def test_shipped_optimize_excitation() -> None:
     assert (opt.budget, opt.batch, opt.seed) == (400, 8, 1)
     assert opt.reference.params.simulation.duration_s == 300.0
     assert not opt.reference_in_bounds
+
+
+@pytest.mark.slow  # worker deaths and retries, on both backends
+@pytest.mark.parametrize("backend", ["loky", "dask"])
+def test_an_evaluation_that_kills_its_worker_is_a_failed_trial(tmp_path: Path, backend) -> None:  # type: ignore[no-untyped-def]
+    """The starting design's A_ex = 33 kN point kills its worker every time: it is stored
+    as failed, 'worker died', and the optimization spends the rest of its budget."""
+    grid = "grid:\n  excitation.frequency_rad_s: [0.5]\n  excitation.amplitude_kn: [33]\n"
+    _, outcome = _optimize(
+        _study(10, extra=grid), tmp_path, simulate=killing_simulate, jobs=2, backend=backend
+    )
+    summary = read_summary(outcome.directory).set_index("run_id")
+    culprit = summary[summary["excitation.amplitude_kn"] == 33]
+    assert len(culprit) == 1 and culprit["trial"].iloc[0] == 0
+    assert culprit["status"].iloc[0] == "failed"
+    assert culprit["error"].iloc[0].startswith("worker died"), culprit["error"].iloc[0]
+    assert outcome.total == 11 and outcome.failed == 1 and outcome.ok == 10
+    block = read_manifest(outcome.directory)["optimization"]
+    assert block["evaluations"] == 10 and block["best_value"] is not None

@@ -20,20 +20,22 @@ do not depend on how many workers run them.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 import warnings
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
 from pipeline.errors import ParameterError, PipelineError, SimulationError
-from pipeline.execution.backends import check_backend, execution_context, run_unordered
+from pipeline.execution.backends import check_backend, execution_context
 from pipeline.execution.progress import Progress
 from pipeline.execution.provenance import environment, utc_now
-from pipeline.execution.records import RunRecord, SimulateFn, run_chunk
+from pipeline.execution.records import SimulateFn, failed_record, run_chunk
 from pipeline.execution.runner import MAX_FAILURES_KEPT, StudyOutcome
+from pipeline.execution.supervise import supervised_chunks
 from pipeline.model.parameters import PARAMETERS
 from pipeline.storage import (
     RUN_COLUMNS,
@@ -165,23 +167,41 @@ class _Counts:
     failures: list[tuple[str, str]] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class _Workers:
+    """Where evaluations run: ``count`` workers of ``backend``; ``parent`` the pid they
+    exit with (None for a Dask scheduler's workers, which are not this process's)."""
+
+    count: int
+    backend: str
+    parent: int | None
+
+
 def _run_missing(
     runs: list[tuple[RunSpec, int | None]],
     store: _Store,
     spec: StudySpec,
     bar: Progress,
     counts: _Counts,
-    workers: int,
+    workers: _Workers,
     run_timeout_s: float | None,
     simulate: SimulateFn | None,
 ) -> None:
-    """Compute the runs no store holds, in parallel; commit each as it finishes."""
+    """Compute the runs no store holds, in parallel; commit each as it finishes.
+
+    Supervised as a study's chunks are: an evaluation that kills its worker is retried
+    alone, then stored as failed ("worker died: ...") and told to the sampler as such.
+    """
     trial_of = {run.run_id: trial for run, trial in runs}
-    tasks = [
-        ([run], run_timeout_s, simulate, spec.timeseries, spec.timeseries_dt_s, False)
-        for run, _ in runs
-    ]
-    results: Iterator[list[RunRecord]] = run_unordered(run_chunk, tasks, workers)
+
+    def arguments(chunk: list[RunSpec]) -> tuple[Any, ...]:
+        keep = spec.timeseries
+        return (chunk, run_timeout_s, simulate, keep, spec.timeseries_dt_s, False, workers.parent)
+
+    results = supervised_chunks(
+        [[run] for run, _ in runs], workers.count, run_chunk, arguments, failed_record,
+        backend=workers.backend,
+    )  # fmt: skip
     try:
         for records in results:
             rows = [_with_trial(r.row(), trial_of[r.run_id]) for r in records]
@@ -194,7 +214,7 @@ def _run_missing(
             counts.computed += len(records)
             bar.update(len(records), sum(not r.ok for r in records))
     finally:
-        results.close()  # type: ignore[attr-defined]
+        results.close()
 
 
 def _optimize(
@@ -204,7 +224,7 @@ def _optimize(
     counts: _Counts,
     order: list[str],
     *,
-    workers: int,
+    workers: _Workers,
     fail_fast: bool,
     run_timeout_s: float | None,
     simulate: SimulateFn | None,
@@ -345,7 +365,8 @@ def run_optimization(
         state = "interrupted"
         best: Row | None = None
         try:
-            with execution_context(backend, jobs, scheduler) as workers:
+            with execution_context(backend, jobs, scheduler) as count:
+                workers = _Workers(count, backend, None if scheduler else os.getpid())
                 _optimize(
                     spec, store, bar, counts, order, workers=workers, fail_fast=fail_fast,
                     run_timeout_s=run_timeout_s, simulate=simulate,
