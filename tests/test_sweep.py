@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import signal
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pipeline.errors import StudySpecError
+from pipeline.execution.point import simulate_params
 from pipeline.execution.runner import run_study
 from pipeline.storage import read_summary, read_timeseries, retract
 from pipeline.study.spec import parse_study
@@ -107,3 +110,36 @@ def test_state_is_carried_and_chains_resume(tmp_path: Path) -> None:
     assert (again.computed, again.skipped, again.ok) == (2, 8, 10)
     redone = read_summary(directory).set_index("run_id").loc[list(chain)]
     np.testing.assert_allclose(redone["bit_rpm_max"], rows["bit_rpm_max"], rtol=1e-9)
+
+
+def killing_continuation(params, *, time_limit_s=None, initial_state=None):  # type: ignore[no-untyped-def]
+    """``simulate_params``, except that 80 kN at 120 RPM SIGKILLs its own process (a worker's)."""
+    if params.rock.wob_kn == 80 and params.top_drive.target_rpm == 120:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return simulate_params(params, time_limit_s=time_limit_s, initial_state=initial_state)
+
+
+@pytest.mark.slow  # worker deaths and retries, on both backends
+@pytest.mark.parametrize("backend", ["loky", "dask"])
+def test_a_step_that_kills_its_worker_fails_and_stops_only_its_chain(
+    tmp_path: Path, backend
+) -> None:  # type: ignore[no-untyped-def]
+    """The 120-RPM chain's 80-kN step (step 1) kills its worker every time: it is stored as
+    failed, 'worker died', that chain's later steps stay pending, and the 100-RPM chain runs
+    to its end with the numbers of an undisturbed sweep."""
+    spec = parse_study(STUDY)
+    outcome = run_study(
+        spec, results_root=tmp_path, jobs=2, progress=False, backend=backend,
+        simulate=killing_continuation,
+    )  # fmt: skip
+    assert (outcome.ok, outcome.failed) == (6, 1)
+    summary = read_summary(tmp_path / "hysteresis").set_index("run_id")
+    calm, killed = spec.sweep.chains
+    assert (summary.loc[list(calm), "status"] == "ok").all()
+    assert summary.loc[killed[0], "status"] == "ok"
+    assert summary.loc[killed[1], "status"] == "failed"
+    assert summary.loc[killed[1], "error"].startswith("worker died"), summary.loc[killed[1]]
+    assert not set(killed[2:]) & set(summary.index)  # pending: a rerun retries from step 1
+    undisturbed = run_study(spec, results_root=tmp_path / "calm", jobs=2, progress=False)
+    reference = read_summary(undisturbed.directory).set_index("run_id").loc[list(calm)]
+    np.testing.assert_array_equal(summary.loc[list(calm), "bit_rpm_max"], reference["bit_rpm_max"])

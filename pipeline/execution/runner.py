@@ -284,7 +284,7 @@ def run_study(
                 computed = execute_chains(
                     spec, chains, directory, bar, failures, jobs=jobs, backend=backend,
                     scheduler=scheduler, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
-                    max_failures=MAX_FAILURES_KEPT,
+                    max_failures=MAX_FAILURES_KEPT, simulate=simulate,
                 )  # fmt: skip
             elif todo:
                 computed = _execute(

@@ -1,25 +1,30 @@
-"""Running sequential sweeps: one chain per worker, each run from the previous run's end.
+"""Running sequential sweeps: chains in parallel, each run from the previous run's end.
 
-A chain's runs depend on each other, so a chain runs in order inside one worker
-task and the chains run in parallel. Each finished chain is committed as one
-part. Every ok row stores the state it ended in (``sweep_state``, JSON), so a
-rerun resumes each chain at its first run not stored as ok, from the stored
-state before it; a chain whose run fails stops there (the rest stay pending, and
-a rerun retries from the failed run).
+A chain's runs depend on each other, so the chains advance a step at a time: every
+live chain's next run is a worker task, and a chain's next step starts from the state
+its last step returned. Steps run under the study's worker supervision, so a step that
+kills its worker is retried alone and then stored as failed ("worker died: ..."), and
+its chain stops there. Each step is committed as it ends. Every ok row stores the state
+it ended in (``sweep_state``, JSON), so a rerun resumes each chain at its first run
+not stored as ok, from the stored state before it; a chain whose run fails stops there
+(the rest stay pending, and a rerun retries from the failed run).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from pipeline.execution.backends import execution_context, run_unordered
+from pipeline.execution.backends import execution_context
 from pipeline.execution.progress import Progress
-from pipeline.execution.records import RunRecord, run_one
+from pipeline.execution.records import RunRecord, failed_record, run_one
+from pipeline.execution.supervise import exit_with_parent, supervised_chunks
 from pipeline.storage import read_parts, retract, write_runs
 from pipeline.study.sweep import SweepSpec
 from pipeline.study.types import RunSpec, StudySpec
@@ -79,10 +84,21 @@ def run_chain(
     time_limit_s: float | None,
     keep_timeseries: bool,
     timeseries_dt_s: float,
+    simulate: Callable[..., Any] | None = None,
+    parent_pid: int | None = None,
 ) -> list[RunRecord]:
-    """Run one chain in order, carrying the state; stops after the first failed run."""
+    """Run one chain in order, carrying the state; stops after the first failed run.
+
+    ``simulate(params, time_limit_s=..., initial_state=...)``: the simulation (default
+    :func:`~pipeline.execution.point.simulate_params`). In a worker, ``parent_pid`` makes
+    the worker exit when the study's process dies.
+    """
     from pipeline.execution.point import simulate_params
     from pipeline.model.continuation import carried_state, start_state
+
+    if parent_pid is not None:
+        exit_with_parent(parent_pid)
+    continued = simulate_params if simulate is None else simulate
 
     state = None if task.state is None else np.array(task.state)
     records: list[RunRecord] = []
@@ -90,7 +106,7 @@ def run_chain(
         if state is None:
             state = start_state(run.params, task.sweep.start)
         captured: dict[str, Any] = {}
-        step = _continuing(simulate_params, state, captured)
+        step = _continuing(continued, state, captured)
         record = run_one(
             run,
             time_limit_s=time_limit_s,
@@ -114,6 +130,22 @@ def run_chain(
     return records
 
 
+def _failed_step(task: ChainTask) -> Callable[[RunSpec, str], RunRecord]:
+    """The record of a step that killed its worker, with its place in the chain."""
+
+    def failed(run: RunSpec, reason: str) -> RunRecord:
+        place = task.sweep.steps[run.run_id]
+        extra: dict[str, object] = {
+            "sweep_chain": place.chain,
+            "sweep_step": place.step,
+            "sweep_branch": place.branch,
+            "sweep_state": "",
+        }
+        return dataclasses.replace(failed_record(run, reason), extra=extra)
+
+    return failed
+
+
 def execute_chains(
     spec: StudySpec,
     tasks: list[ChainTask],
@@ -127,22 +159,53 @@ def execute_chains(
     fail_fast: bool,
     run_timeout_s: float | None,
     max_failures: int,
+    simulate: Callable[..., Any] | None = None,
 ) -> int:
-    """Run the chains in parallel and commit each as it ends; returns the runs computed."""
+    """Advance every chain a step at a time, in parallel; commit each step as it ends.
+
+    Returns the runs computed. A chain stops at its first failed step (the rest stay
+    pending, as a rerun resumes them from the failed step).
+    """
     computed = 0
+    parent = None if scheduler else os.getpid()  # a dask scheduler's workers are not ours
+    live = list(tasks)
+    step_of: dict[str, ChainTask] = {}  # run id of a live chain's next step -> its chain
+
+    def arguments(runs: list[RunSpec]) -> tuple[Any, ...]:
+        task = dataclasses.replace(step_of[runs[0].run_id], runs=tuple(runs))
+        return (task, run_timeout_s, spec.timeseries, spec.timeseries_dt_s, simulate, parent)
+
+    def failed(run: RunSpec, reason: str) -> RunRecord:
+        return _failed_step(step_of[run.run_id])(run, reason)
+
     with execution_context(backend, jobs, scheduler) as workers:
-        arguments = [(t, run_timeout_s, spec.timeseries, spec.timeseries_dt_s) for t in tasks]
-        results = run_unordered(run_chain, arguments, workers)
-        try:
-            for records in results:
-                histories = {r.run_id: r.timeseries for r in records if r.timeseries is not None}
-                write_runs(directory, [r.row() for r in records], histories or None)
-                computed += len(records)
-                failed = [(r.run_id, r.error) for r in records if not r.ok]
-                failures.extend(failed[: max(0, max_failures - len(failures))])
-                bar.update(len(records), len(failed))
-                if fail_fast and failed:
-                    break
-        finally:
-            results.close()
+        while live:
+            step_of.clear()
+            step_of.update((task.runs[0].run_id, task) for task in live)
+            results = supervised_chunks(
+                [[task.runs[0]] for task in live], workers, run_chain, arguments, failed,
+                ahead=1, backend=backend,
+            )  # fmt: skip
+            following: list[ChainTask] = []
+            stop = False
+            try:
+                for (record,) in results:  # one step a task
+                    histories = (
+                        None if record.timeseries is None else {record.run_id: record.timeseries}
+                    )
+                    write_runs(directory, [record.row()], histories)
+                    computed += 1
+                    if not record.ok and len(failures) < max_failures:
+                        failures.append((record.run_id, record.error))
+                    bar.update(1, 0 if record.ok else 1)
+                    task = step_of[record.run_id]
+                    if record.ok and len(task.runs) > 1:
+                        state = tuple(json.loads(str(record.extra["sweep_state"])))
+                        following.append(dataclasses.replace(task, runs=task.runs[1:], state=state))
+                    if fail_fast and not record.ok:
+                        stop = True
+                        break
+            finally:
+                results.close()
+            live = [] if stop else following
     return computed
