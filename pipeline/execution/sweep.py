@@ -4,7 +4,7 @@ A chain's runs depend on each other, so the chains advance a step at a time: eve
 live chain's next run is a worker task, and a chain's next step starts from the state
 its last step returned. Steps run under the study's worker supervision, so a step that
 kills its worker is retried alone and then stored as failed ("worker died: ..."), and
-its chain stops there. Each step is committed as it ends. Every ok row stores the state
+its chain stops there. Each wave of steps is committed as one part. Every ok row stores the state
 it ended in (``sweep_state``, JSON), so a rerun resumes each chain at its first run
 not stored as ok, from the stored state before it; a chain whose run fails stops there
 (the rest stay pending, and a rerun retries from the failed run).
@@ -161,7 +161,7 @@ def execute_chains(
     max_failures: int,
     simulate: Callable[..., Any] | None = None,
 ) -> int:
-    """Advance every chain a step at a time, in parallel; commit each step as it ends.
+    """Advance every chain a step at a time, in parallel; commit each wave of steps.
 
     Returns the runs computed. A chain stops at its first failed step (the rest stay
     pending, as a rerun resumes them from the failed step).
@@ -187,25 +187,26 @@ def execute_chains(
                 ahead=1, backend=backend,
             )  # fmt: skip
             following: list[ChainTask] = []
-            stop = False
+            ended: list[RunRecord] = []
             try:
                 for (record,) in results:  # one step a task
-                    histories = (
-                        None if record.timeseries is None else {record.run_id: record.timeseries}
-                    )
-                    write_runs(directory, [record.row()], histories)
-                    computed += 1
-                    if not record.ok and len(failures) < max_failures:
-                        failures.append((record.run_id, record.error))
-                    bar.update(1, 0 if record.ok else 1)
+                    ended.append(record)
                     task = step_of[record.run_id]
                     if record.ok and len(task.runs) > 1:
                         state = tuple(json.loads(str(record.extra["sweep_state"])))
                         following.append(dataclasses.replace(task, runs=task.runs[1:], state=state))
                     if fail_fast and not record.ok:
-                        stop = True
+                        following = []
                         break
             finally:
                 results.close()
-            live = [] if stop else following
+            # One part per wave of steps: a study of long chains is not thousands of files.
+            histories = {r.run_id: r.timeseries for r in ended if r.timeseries is not None}
+            if ended:
+                write_runs(directory, [r.row() for r in ended], histories or None)
+            computed += len(ended)
+            failed_runs = [(r.run_id, r.error) for r in ended if not r.ok]
+            failures.extend(failed_runs[: max(0, max_failures - len(failures))])
+            bar.update(len(ended), len(failed_runs))
+            live = following
     return computed
