@@ -79,6 +79,17 @@ def _continuing(simulate: Any, state: np.ndarray, captured: dict[str, Any]) -> A
     return step
 
 
+def _place_columns(sweep: SweepSpec, run_id: str) -> dict[str, object]:
+    """The sweep columns of a step's row; ``sweep_state`` empty until the step ends ok."""
+    place = sweep.steps[run_id]
+    return {
+        "sweep_chain": place.chain,
+        "sweep_step": place.step,
+        "sweep_branch": place.branch,
+        "sweep_state": "",
+    }
+
+
 def run_chain(
     task: ChainTask,
     time_limit_s: float | None,
@@ -114,13 +125,7 @@ def run_chain(
             keep_timeseries=keep_timeseries,
             timeseries_dt_s=timeseries_dt_s,
         )
-        place = task.sweep.steps[run.run_id]
-        extra: dict[str, object] = {
-            "sweep_chain": place.chain,
-            "sweep_step": place.step,
-            "sweep_branch": place.branch,
-            "sweep_state": "",
-        }
+        extra = _place_columns(task.sweep, run.run_id)
         if record.ok:
             state = carried_state(captured["result"].simulation)
             extra["sweep_state"] = json.dumps([float(v) for v in state])
@@ -134,13 +139,7 @@ def _failed_step(task: ChainTask) -> Callable[[RunSpec, str], RunRecord]:
     """The record of a step that killed its worker, with its place in the chain."""
 
     def failed(run: RunSpec, reason: str) -> RunRecord:
-        place = task.sweep.steps[run.run_id]
-        extra: dict[str, object] = {
-            "sweep_chain": place.chain,
-            "sweep_step": place.step,
-            "sweep_branch": place.branch,
-            "sweep_state": "",
-        }
+        extra = _place_columns(task.sweep, run.run_id)
         return dataclasses.replace(failed_record(run, reason), extra=extra)
 
     return failed
