@@ -11,8 +11,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
-from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
-from typing import Any, TypeVar
+from collections.abc import Iterator, Sequence
+from typing import TypeVar
 
 from pipeline.errors import PipelineError
 
@@ -105,16 +105,3 @@ def execution_context(backend: str, jobs: int, scheduler: str | None = None) -> 
         return
     with _dask_client(jobs, scheduler) as workers, joblib.parallel_config(backend="dask"):
         yield workers
-
-
-def run_unordered(
-    function: Callable[..., T], arguments: Iterable[tuple[Any, ...]], workers: int
-) -> Generator[T, None, None]:
-    """Call ``function(*args)`` for each of ``arguments`` in parallel; yield results as they end.
-
-    Closing the generator early cancels the tasks not yet started.
-    """
-    import joblib
-
-    parallel = joblib.Parallel(n_jobs=workers, return_as="generator_unordered")
-    return parallel(joblib.delayed(function)(*args) for args in arguments)

@@ -4,10 +4,10 @@ A chain's runs depend on each other, so the chains advance a step at a time: eve
 live chain's next run is a worker task, and a chain's next step starts from the state
 its last step returned. Steps run under the study's worker supervision, so a step that
 kills its worker is retried alone and then stored as failed ("worker died: ..."), and
-its chain stops there. Each wave of steps is committed as one part. Every ok row stores the state
-it ended in (``sweep_state``, JSON), so a rerun resumes each chain at its first run
-not stored as ok, from the stored state before it; a chain whose run fails stops there
-(the rest stay pending, and a rerun retries from the failed run).
+its chain stops there. Each wave of steps is committed as one part. Every ok row
+stores the state it ended in (``sweep_state``, JSON), so a rerun resumes each chain at
+its first run not stored as ok, from the stored state before it; a chain whose run
+fails stops there (the rest stay pending, and a rerun retries from the failed run).
 """
 
 from __future__ import annotations
@@ -135,16 +135,6 @@ def run_chain(
     return records
 
 
-def _failed_step(task: ChainTask) -> Callable[[RunSpec, str], RunRecord]:
-    """The record of a step that killed its worker, with its place in the chain."""
-
-    def failed(run: RunSpec, reason: str) -> RunRecord:
-        extra = _place_columns(task.sweep, run.run_id)
-        return dataclasses.replace(failed_record(run, reason), extra=extra)
-
-    return failed
-
-
 def execute_chains(
     spec: StudySpec,
     tasks: list[ChainTask],
@@ -174,8 +164,9 @@ def execute_chains(
         task = dataclasses.replace(step_of[runs[0].run_id], runs=tuple(runs))
         return (task, run_timeout_s, spec.timeseries, spec.timeseries_dt_s, simulate, parent)
 
-    def failed(run: RunSpec, reason: str) -> RunRecord:
-        return _failed_step(step_of[run.run_id])(run, reason)
+    def failed(run: RunSpec, reason: str) -> RunRecord:  # a step that killed its worker
+        extra = _place_columns(step_of[run.run_id].sweep, run.run_id)
+        return dataclasses.replace(failed_record(run, reason), extra=extra)
 
     with execution_context(backend, jobs, scheduler) as workers:
         while live:
