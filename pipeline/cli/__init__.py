@@ -22,7 +22,12 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-from pipeline.errors import PipelineError
+# Before numpy loads: OpenBLAS otherwise starts a thread per core that spins at start-up
+# (0.1 s of CPU a process) and helps nothing here: the matrices of a command are small
+# (the compiled kernels use no BLAS), and the cores go to the study's or report's workers.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from pipeline.errors import PipelineError  # noqa: E402
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import pyarrow as pa
 
+from pipeline.storage.arrays import column_array, integers_as_floats, table_of
 from pipeline.storage.atomic import read_verified
 from pipeline.storage.layout import part_files
 
@@ -46,7 +47,7 @@ def rows_table(rows: Sequence[Mapping[str, object]]) -> pa.Table:
     names = dict.fromkeys(RUN_COLUMNS)
     for row in rows:
         names.update(dict.fromkeys(row))
-    return pa.table({name: pa.array([row.get(name) for row in rows]) for name in names})
+    return table_of({name: column_array([row.get(name) for row in rows]) for name in names})
 
 
 def _read_table(path: Path, columns: Sequence[str] | None) -> pa.Table | None:
@@ -98,11 +99,24 @@ def compacted_parts(directory: Path, order: Sequence[str] | None = None) -> pa.T
     newest = {run_id: i for i, run_id in enumerate(ids)}  # the last row of an id wins
     rank = {run_id: i for i, run_id in enumerate(order or ())}
     rows = sorted(newest.values(), key=lambda i: (rank.get(ids[i], len(rank)), ids[i]))
-    table = table.take(pa.array(rows, type=pa.int64()))
+    table = _rows_of(table, rows)
     for i, column in enumerate(table.columns):
         if pa.types.is_integer(column.type) and column.null_count:
-            table = table.set_column(i, table.field(i).name, column.cast(pa.float64()))
+            table = table.set_column(i, table.field(i).name, integers_as_floats(column))
     return table
+
+
+def _rows_of(table: pa.Table, rows: Sequence[int]) -> pa.Table:
+    """``table.take(rows)``, as slices of its consecutive runs of rows (``take`` goes
+    through ``pyarrow.compute``, which imports pandas into a study's parent)."""
+    pieces, start = [], 0
+    for k in range(1, len(rows) + 1):
+        if k == len(rows) or rows[k] != rows[k - 1] + 1:
+            pieces.append(table.slice(rows[start], k - start))
+            start = k
+    if not pieces:
+        return table.slice(0, 0)
+    return pa.concat_tables(pieces).combine_chunks()
 
 
 def read_parts(directory: Path, order: Sequence[str] | None = None) -> pd.DataFrame:

@@ -18,6 +18,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.errors import ResultsCorruptedError
+from pipeline.storage.arrays import float_array, repeated_strings, table_of
 from pipeline.storage.decimation import TIMESERIES_COLUMNS
 from pipeline.storage.layout import timeseries_dir
 from pipeline.storage.parts import scan_parts
@@ -43,11 +44,10 @@ def timeseries_table(histories: Mapping[str, Mapping[str, np.ndarray]]) -> pa.Ta
             if len(values) != length:
                 raise ValueError(f"run {run_id}: {name} has {len(values)} samples, not {length}")
             columns[name].append(values)
-    owner = np.repeat(np.arange(len(ids)), lengths)
-    data = {"run_id": pa.array(ids, type=pa.string()).take(pa.array(owner, type=pa.int64()))}
+    data = {"run_id": repeated_strings(ids, lengths)}
     for name, chunks in columns.items():
-        data[name] = pa.array(np.concatenate(chunks) if chunks else [], type=pa.float64())
-    return pa.table(data)
+        data[name] = float_array(np.concatenate(chunks) if chunks else np.empty(0))
+    return table_of(data)
 
 
 def read_timeseries(directory: Path, run_ids: Sequence[str] | None = None) -> pd.DataFrame:
