@@ -333,6 +333,33 @@ def test_sample_matches_reference_outputs(rop_law: str, n_elements: int) -> None
         np.testing.assert_allclose(f, ode.rhs(t, y), rtol=1e-11, atol=1e-11 * np.abs(f).max())
 
 
+@pytest.mark.parametrize("n_elements", [1, 2, 7, 30])
+def test_linear_wob_of_a_locked_bit_is_the_sweep(n_elements: int) -> None:
+    """DOPRI5 samples a locked bit's WOB as ``static − (F·a + Σ g_q y_q)`` with the gains of
+    ``reaction_gains``: at random states and top forces this equals the forward sweep
+    (``bit_row_reaction``, relative 1e-13 of the static WOB), and the components read
+    per sample plus the axial block are exactly ``layout.sampled_components``."""
+    params = build_params({**LOADED, "string.n_elements": n_elements})
+    ode = DrillStringODE(params)
+    pk = lo.pack(ode)
+    read, axial = kn.linear_sample_components(pk.idx)
+    assert sorted({*read.tolist(), *axial.tolist()}) == pk.sampled.tolist()
+    assert len(set(read.tolist()) & set(axial.tolist())) == 1  # the top's axial rate
+    gains = np.empty(axial.size)
+    force_gain = kn.reaction_gains(pk.par, pk.coef, pk.idx, axial, gains, ode.layout.size)
+    static = pk.par[lo.WOB_STATIC]
+    for seed in range(4):
+        y = drilling_state(ode, seed, None)
+        force = 1e4 * (seed - 1.5)
+        sweep = kn.bit_row_reaction(force, y, pk.par, pk.coef, pk.idx)
+        linear = force_gain * force + float(gains @ y[axial])
+        assert abs(linear - sweep) <= 1e-13 * abs(static)
+        t = 0.3 + seed
+        wob = kn.wob_at(t, y, pk.par, pk.coef, pk.idx)
+        top = kn.top_force_at(t, y, pk.par, pk.idx)
+        assert wob == static - kn.bit_row_reaction(top, y, pk.par, pk.coef, pk.idx)
+
+
 @pytest.mark.parametrize("n_elements", [7, 30])
 @pytest.mark.parametrize("rop_law", ["linear", "regularized"])
 def test_time_derivative_matches_finite_differences(rop_law: str, n_elements: int) -> None:

@@ -29,13 +29,17 @@ from pipeline.model.fast.events import apply_event, dense_at, locate_event
 from pipeline.model.fast.flight import flying, solve_shifted_flight, time_derivative_flight
 from pipeline.model.fast.kernels import (
     bit_sensitivities,
+    linear_sample_components,
+    reaction_gains,
     rhs,
     sample,
     shifted_factor,
     shifted_factor_flight,
     solve_shifted,
     time_derivative,
+    top_force_at,
     wob_at,
+    write_sample,
 )
 from pipeline.model.fast.layout import (
     BIT_AXIAL,
@@ -61,6 +65,7 @@ from pipeline.model.fast.layout import (
     STEPS,
     T_END,
     TWIST_RATE,
+    WOB_STATIC,
     H,
     T,
 )
@@ -178,6 +183,13 @@ def dopri5(
     r2, r3, r4, r5 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     every = np.arange(n)
     contact = idx[BIT_AXIAL] >= 0
+    # A locked bit's WOB is linear in the axial state (and the top force), so a step's
+    # WOB interpolant follows from a few sums over the axial block (_wob_interpolant),
+    # and each sample interpolates six components instead of the whole axial block.
+    read, axial = linear_sample_components(idx)
+    gains = np.empty(axial.size)
+    force_gain = 0.0 if contact else reaction_gains(par, coef, idx, axial, gains, n)
+    wob_poly = np.empty(5)
     exponent = 0.2 - PI_BETA * 0.75
     status = STATUS_RUNNING
     nonfinite = False
@@ -234,9 +246,12 @@ def dopri5(
             h_new = h / factor
             err_old = max(err, 1e-4)
             due = i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new
-            if due or contact:
+            if contact:
                 # Continuous-extension coefficients once per step, then each sample is cheap.
                 _dopri_dense(sampled, h, y, y_new, f, k3, k4, k5, k6, k7, r2, r3, r4, r5)
+            elif due:
+                _dopri_dense(read, h, y, y_new, f, k3, k4, k5, k6, k7, r2, r3, r4, r5)
+                _wob_interpolant(axial, gains, h, y, y_new, f, k3, k4, k5, k6, k7, wob_poly)
             theta_event = -1.0
             if contact:
                 theta_event = locate_event(
@@ -244,8 +259,20 @@ def dopri5(
                 )
             t_reach = t_new if theta_event < 0.0 else t + theta_event * h
             while i_out < t_out.size and t_out[i_out] <= t_reach + 1e-12 * t_reach:
-                dense_at((t_out[i_out] - t) / h, y, r2, r3, r4, r5, sampled, ys)
-                sample(t_out[i_out], ys, par, coef, idx, out, i_out)
+                theta = (t_out[i_out] - t) / h
+                if contact:
+                    dense_at(theta, y, r2, r3, r4, r5, sampled, ys)
+                    sample(t_out[i_out], ys, par, coef, idx, out, i_out)
+                else:
+                    dense_at(theta, y, r2, r3, r4, r5, read, ys)
+                    top_force = top_force_at(t_out[i_out], ys, par, idx)
+                    theta1 = 1.0 - theta
+                    reaction = wob_poly[0] + theta * (
+                        wob_poly[1]
+                        + theta1 * (wob_poly[2] + theta * (wob_poly[3] + theta1 * wob_poly[4]))
+                    )
+                    wob = par[WOB_STATIC] - (force_gain * top_force + reaction)
+                    write_sample(t_out[i_out], ys, top_force, wob, par, idx, out, i_out)
                 i_out += 1
             if theta_event >= 0.0:
                 if theta_event < 1.0:
@@ -288,6 +315,33 @@ def dopri5(
     state[T], state[H], state[NEXT_SAMPLE] = t, h, i_out
     state[ERR_OLD], state[REJECTED_LAST] = err_old, 1.0 if rejected else 0.0
     return status
+
+
+@njit(cache=True, error_model="numpy")
+def _wob_interpolant(axial, gains, h, y, y_new, f, k3, k4, k5, k6, k7, poly):
+    """The bit row's reaction from the state part of a locked bit's WOB, over a DOPRI5
+    step, in the form of :func:`events.dense_at`: ``poly`` holds ``g·y, g·r2 … g·r5``
+    for the gains ``g`` on the ``axial`` components (:func:`_dopri_dense`'s
+    coefficients, summed: the interpolant is linear in them)."""
+    at_y = at_new = at_f = at_3 = at_4 = at_5 = at_6 = at_7 = 0.0
+    for q in range(axial.size):
+        i = axial[q]
+        g = gains[q]
+        at_y += g * y[i]
+        at_new += g * y_new[i]
+        at_f += g * f[i]
+        at_3 += g * k3[i]
+        at_4 += g * k4[i]
+        at_5 += g * k5[i]
+        at_6 += g * k6[i]
+        at_7 += g * k7[i]
+    diff = at_new - at_y
+    bspl = h * at_f - diff
+    poly[0] = at_y
+    poly[1] = diff
+    poly[2] = bspl
+    poly[3] = diff - h * at_7 - bspl
+    poly[4] = h * (_D1 * at_f + _D3 * at_3 + _D4 * at_4 + _D5 * at_5 + _D6 * at_6 + _D7 * at_7)
 
 
 @njit(cache=True, error_model="numpy")

@@ -217,6 +217,13 @@ def _wob_with_force(top_force, y, par, coef, idx):
     """:func:`wob_at` with the top drive's axial force given (0 in flight)."""
     if flying(y, idx):
         return 0.0
+    return par[WOB_STATIC] - bit_row_reaction(top_force, y, par, coef, idx)
+
+
+@njit(cache=True, error_model="numpy")
+def bit_row_reaction(top_force, y, par, coef, idx):
+    """The bit row's reaction [N] that the dynamic WOB takes off the static WOB (locked
+    bit): the axial forward sweep, linear in the top force and the axial state."""
     na = idx[N_AXIAL]
     v, vd = idx[AXIAL], idx[AXIAL_RATE]
     if v < 0 or vd < 0 or na < 1:  # never: see _NON_NEGATIVE
@@ -238,19 +245,64 @@ def _wob_with_force(top_force, y, par, coef, idx):
             + coef[i, _ADO] * y[vd + i + 1]
         )
         xa = (fa - coef[i - 1, _AMO] * xa) * coef[i, _AIP]
-    return _wob(par, xa, y[vd + na - 1], y[v + na - 1])
+    rate_last, disp_last = y[vd + na - 1], y[v + na - 1]
+    return par[ROW_MASS] * xa + par[ROW_DAMPING] * rate_last + par[ROW_STIFFNESS] * disp_last
+
+
+@njit(cache=True, error_model="numpy")
+def reaction_gains(par, coef, idx, components, gains, n):
+    """The reaction's gain on each of ``components`` (the axial block and its rates) of
+    a state of size ``n`` into ``gains``; returns its gain on the top force. The
+    reaction is linear: ``bit_row_reaction(F, y) = F · (returned) + Σ_q gains[q] ·
+    y[components[q]]``."""
+    unit = np.zeros(n)
+    for q in range(components.size):
+        j = components[q]
+        unit[j] = 1.0
+        gains[q] = bit_row_reaction(0.0, unit, par, coef, idx)
+        unit[j] = 0.0
+    return bit_row_reaction(1.0, unit, par, coef, idx)
+
+
+@njit(cache=True, error_model="numpy")
+def top_force_at(t, y, par, idx):
+    """The top drive's axial force [N] (excitation and velocity feedback) at state ``y``."""
+    return _axial_force(t, y[idx[AXIAL_RATE]], par[AMPLITUDE], par[FREQUENCY], par[KD])
 
 
 @njit(cache=True, error_model="numpy")
 def sample(t, y, par, coef, idx, out, column):
     """The reported histories (``TIMESERIES_NAMES``, user units) of state ``y`` into
     ``out[:, column]``; reads only the components of ``layout.sampled_components``."""
+    top_force = top_force_at(t, y, par, idx)
+    wob = _wob_with_force(top_force, y, par, coef, idx)
+    write_sample(t, y, top_force, wob, par, idx, out, column)
+
+
+@njit(cache=True, error_model="numpy")
+def linear_sample_components(idx):
+    """``(read, axial)``: the components :func:`write_sample` and the top force read (both
+    ends of the twist and its rate, the penetration, the top's axial rate), and the
+    axial block with its rates, on which the locked bit's WOB depends linearly. Together
+    they are ``layout.sampled_components`` of a locked bit."""
+    nt, na = idx[N_TORSION], idx[N_AXIAL]
+    phi, phid = idx[TWIST], idx[TWIST_RATE]
+    read = np.array([phi, phi + nt - 1, phid, phid + nt - 1, idx[PENETRATION], idx[AXIAL_RATE]])
+    axial = np.empty(2 * na, dtype=np.int64)
+    for i in range(na):
+        axial[i] = idx[AXIAL] + i
+        axial[na + i] = idx[AXIAL_RATE] + i
+    return read, axial
+
+
+@njit(cache=True, error_model="numpy")
+def write_sample(t, y, top_force, wob, par, idx, out, column):
+    """:func:`sample` with the top force and the WOB given: reads, of ``y``, both ends of
+    the twist and its rate, the penetration and (under contact) the bit's axial dof."""
     nt = idx[N_TORSION]
     phi, phid = idx[TWIST], idx[TWIST_RATE]
     if phi < 0 or phid < 0:  # never: see _NON_NEGATIVE
         return
-    top_force = _axial_force(t, y[idx[AXIAL_RATE]], par[AMPLITUDE], par[FREQUENCY], par[KD])
-    wob = _wob_with_force(top_force, y, par, coef, idx)
     w = y[phid + nt - 1]
     out[OUT_T, column] = t
     out[OUT_TOP_RPM, column] = y[phid] * _RAD_S_TO_RPM
