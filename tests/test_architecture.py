@@ -208,3 +208,20 @@ def test_a_study_worker_loads_neither_pandas_nor_pyarrow() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
     )
     assert done.stdout.strip() == "[]"
+
+
+def test_the_api_and_the_report_physics_load_no_pandas() -> None:
+    """``pipeline report`` forks its physics process (scipy, the linear overlay) right after
+    importing the API, so the API must not pull pandas in first (0.5–0.8 s before the fork),
+    and the overlay reads the summary without it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, pipeline.cli, pipeline.api, pipeline.execution.linear_maps;"
+        "print(sorted(m for m in ('pandas', 'matplotlib') if m in sys.modules))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert done.stdout.strip() == "[]"

@@ -23,7 +23,7 @@ from pipeline.errors import PipelineError
 from pipeline.model.parameters import PARAMETERS, build_params
 from pipeline.model.stability import CONTROLLER_MODE, spectrum, steady_state, torsional_system
 from pipeline.model.stability_maps import GAIN_AXES, SLOPE_AXES, growth_map
-from pipeline.storage import read_summary
+from pipeline.storage import read_summary_rows
 from pipeline.study import load_study
 from pipeline.study.types import StudySpec
 
@@ -55,30 +55,31 @@ def _pairs(spec: StudySpec) -> list[tuple[str, str]]:
     return list(itertools.combinations(numeric, 2))
 
 
-def _overrides(row: Any) -> dict[str, object]:
-    """The parameters a summary row (a pandas Series) records, as overrides."""
-    values: dict[str, object] = {}
-    for name in PARAMETERS:
-        if name in row.index:
-            value = row[name]
-            if not (isinstance(value, float) and math.isnan(value)):
-                values[name] = value.item() if hasattr(value, "item") else value
-    return values
+def _recorded(value: object) -> bool:
+    return value is not None and not (isinstance(value, float) and math.isnan(value))
+
+
+def _overrides(row: dict[str, Any]) -> dict[str, object]:
+    """The parameters a summary row records, as overrides."""
+    return {name: row[name] for name in PARAMETERS if name in row and _recorded(row[name])}
 
 
 def _excited(overrides: dict[str, object]) -> bool:
     return float(overrides.get("excitation.amplitude_kn", 0.0) or 0.0) != 0.0  # type: ignore[arg-type]
 
 
-def cell_growth_rates(summary: Any) -> dict[str, float]:
+def cell_growth_rates(rows: list[dict[str, Any]]) -> dict[str, float]:
     """Controller-mode growth rate [1/s] at each finished run's parameters (no excitation).
 
-    Runs that differ only along slope axes share one torsional system (a map's cells
-    all do), assembled once.
+    ``rows``: the summary's (:func:`~pipeline.storage.read_summary_rows`). Runs that
+    differ only along slope axes share one torsional system (a map's cells all do),
+    assembled once.
     """
     rates: dict[str, float] = {}
     systems: dict[Any, Any] = {}
-    for _, row in summary[summary["status"] == "ok"].iterrows():
+    for row in rows:
+        if row.get("status") != "ok":
+            continue
         overrides = _overrides(row)
         if _excited(overrides):
             continue
@@ -101,29 +102,28 @@ def linear_overlay(directory: Path | str) -> dict[str, Any] | None:
     directory = Path(directory)
     try:
         spec = load_study(directory / "study.yaml")
-        summary = read_summary(directory)
+        rows = read_summary_rows(directory)  # no pandas: this runs beside the report's imports
     except PipelineError:
         return None
     if spec.analysis != "simulation" or spec.optimize is not None or spec.sensitivity is not None:
         return None
     pairs = [(x, y) for x, y in _pairs(spec) if _cheap_pair(x, y)]
-    if not pairs or summary.empty:
+    if not pairs or not rows:
         return None
-    ok = summary[summary["status"] == "ok"]
+    ok = [row for row in rows if row.get("status") == "ok"]
+    columns = set(rows[0])
     boundaries: list[dict[str, Any]] = []
     left_out: list[str] = []
     for x, y in pairs:
-        others = [a for a in spec.axes if a not in (x, y) and a in ok.columns]
-        combos = [
-            {str(k): v for k, v in record.items()}
-            for record in (ok[others].drop_duplicates().to_dict("records") if others else [{}])
-        ]
+        others = [a for a in spec.axes if a not in (x, y) and a in columns]
+        # The distinct combinations of the other axes, in order of first appearance.
+        combos = list(dict.fromkeys(tuple(row[a] for a in others) for row in ok)) or [()]
         kind = _cheap_pair(x, y)
         n = FINE_POINTS[str(kind)]
-        xs, x_scale = _fine(ok[x], n)
-        ys, y_scale = _fine(ok[y], n)
+        xs, x_scale = _fine(_column(ok, x), n)
+        ys, y_scale = _fine(_column(ok, y), n)
         for combo in combos:
-            fixed = {k: (v.item() if hasattr(v, "item") else v) for k, v in combo.items()}
+            fixed = dict(zip(others, combo, strict=True))
             overrides = {**spec.base, **fixed}
             if _excited(overrides):
                 left_out.append(", ".join(f"{k} = {v}" for k, v in fixed.items()))
@@ -132,7 +132,12 @@ def linear_overlay(directory: Path | str) -> dict[str, Any] | None:
             boundaries.append({"x": x, "y": y, "fixed": fixed, "x_values": xs.tolist(),
                                "y_values": ys.tolist(), "growth": grid.tolist(),
                                "x_scale": x_scale, "y_scale": y_scale})  # fmt: skip
-    return {"boundaries": boundaries, "cells": cell_growth_rates(summary), "left_out": left_out}
+    return {"boundaries": boundaries, "cells": cell_growth_rates(rows), "left_out": left_out}
+
+
+def _column(rows: list[dict[str, Any]], name: str) -> np.ndarray:
+    """The recorded values of column ``name`` over ``rows``, as floats."""
+    return np.array([float(row[name]) for row in rows if _recorded(row.get(name))])
 
 
 #: Columns of a ``analysis: stability`` study's rows, after the run columns and parameters.

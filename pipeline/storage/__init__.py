@@ -43,6 +43,7 @@ if TYPE_CHECKING:
         PROVENANCE_KEY,
         read_provenance,
         read_summary,
+        read_summary_rows,
         write_summary,
         write_summary_table,
     )
@@ -70,6 +71,7 @@ _HOME = {
     "read_parts": "parts",
     "read_provenance": "summary",
     "read_summary": "summary",
+    "read_summary_rows": "summary",
     "read_timeseries": "timeseries",
     "repair": "maintenance",
     "report_paths": "layout",
@@ -110,6 +112,7 @@ __all__ = [
     "read_parts",
     "read_provenance",
     "read_summary",
+    "read_summary_rows",
     "read_timeseries",
     "repair",
     "report_paths",

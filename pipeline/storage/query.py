@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -21,6 +20,9 @@ from pipeline.storage.layout import (
     timeseries_files,
 )
 from pipeline.storage.parts import CorruptPartWarning, read_parts, scan_parts
+
+if TYPE_CHECKING:  # pandas when a query runs: finding a study's results needs none
+    import pandas as pd
 
 
 def _has_results(directory: Path) -> bool:
@@ -103,6 +105,7 @@ def connect(directory: Path, *, sandbox: bool = True) -> Any:
     setting afterwards.
     """
     import duckdb
+    import pandas as pd
 
     directory = Path(directory)
     con = duckdb.connect(":memory:")

@@ -71,6 +71,20 @@ def read_summary(directory: Path) -> pd.DataFrame:
         raise ResultsCorruptedError(f"cannot read {path}: {error}") from error
 
 
+def read_summary_rows(directory: Path) -> list[dict[str, Any]]:
+    """:func:`read_summary` as plain rows (dicts, a null as None), read without pandas.
+
+    For a process that needs a few columns of a few hundred rows and no DataFrame (half a
+    second of import), as the report's physics process does.
+    """
+    path = _summary_file(directory)
+    try:
+        with pq.ParquetFile(path) as parquet:  # not read_table: pyarrow.dataset loads pandas
+            return parquet.read().to_pylist()
+    except (OSError, pa.ArrowException, ValueError) as error:
+        raise ResultsCorruptedError(f"cannot read {path}: {error}") from error
+
+
 def read_provenance(directory: Path) -> dict[str, Any]:
     """The provenance stored in ``summary.parquet``'s metadata ({} if it has none)."""
     path = _summary_file(directory)
