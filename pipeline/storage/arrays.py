@@ -10,6 +10,7 @@ values a run row or a history holds, and hand anything else to ``pa.array``.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 import pyarrow as pa
@@ -73,19 +74,21 @@ def column_array(values: Sequence[object]) -> pa.Array:
         data = pa.py_buffer(np.packbits(bits, bitorder="little"))
         return pa.Array.from_buffers(pa.bool_(), n, [validity, data], null_count=nulls)
     if kinds <= {int, float}:
+        numbers = cast("Sequence[float | None]", values)
+        dtype: type[np.generic] = np.float64
+        arrow_type = pa.float64()
         if kinds == {int}:
-            if not all(_INT64_MIN <= v <= _INT64_MAX for v in values if v is not None):
+            if not all(_INT64_MIN <= v <= _INT64_MAX for v in numbers if v is not None):
                 return pa.array(list(values))
             dtype, arrow_type = np.int64, pa.int64()
-        else:
-            dtype, arrow_type = np.float64, pa.float64()
-        data = np.fromiter((0 if v is None else v for v in values), dtype=dtype, count=n)
+        data = np.fromiter((0 if v is None else v for v in numbers), dtype=dtype, count=n)
         validity, nulls = _validity(present)
         return pa.Array.from_buffers(
             arrow_type, n, [validity, pa.py_buffer(data)], null_count=nulls
         )
     if kinds == {str}:
-        encoded = [b"" if v is None else v.encode("utf-8") for v in values]  # type: ignore[union-attr]
+        texts = cast("Sequence[str | None]", values)
+        encoded = [b"" if v is None else v.encode("utf-8") for v in texts]
         offsets = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(np.fromiter(map(len, encoded), dtype=np.int64, count=n), out=offsets[1:])
         if offsets[-1] > _STRING_BYTES_MAX:
