@@ -7,6 +7,10 @@ its progress (time, step, next sample, step-control memory) lives in ``state``
 histories are sampled as steps pass the output times, from the step's interpolant
 evaluated on the sampled components only: Hairer's order-4 continuous extension
 for DOPRI5, the cubic Hermite interpolant of both ends for the Rosenbrock methods.
+For a locked bit, DOPRI5 interpolates only the six components a sample reads beyond
+the WOB; the WOB, linear in the axial block, comes from the same interpolant summed
+over that block once per step (``_wob_interpolant``), not from the block's sweep at
+every sample (a third of a 7-element run's kernel time at 0.01-s samples).
 
 Under unilateral contact every accepted step is searched for a contact event on its
 interpolant (:mod:`pipeline.model.fast.events`); the step is cut at the event, the
