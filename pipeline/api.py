@@ -28,6 +28,7 @@ from pipeline.storage import (
     read_manifest,
     run_statuses,
     study_dir,
+    summary_statuses,
 )
 from pipeline.study import StudySpec, load_study
 
@@ -294,7 +295,9 @@ def write_study_index(
             if not part_files(directory):
                 continue
             seen.add(directory.name)
-            statuses = run_statuses(directory)
+            statuses = summary_statuses(directory)
+            if statuses is None:  # running or interrupted since its summary: every part
+                statuses = run_statuses(directory)
             failed = sum(status != "ok" for status in statuses.values())
             try:
                 manifest = read_manifest(directory)

@@ -148,3 +148,26 @@ def test_a_study_parent_never_imports_pandas(tmp_path: Path) -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True
     )
     assert done.stdout.split("\n")[-2] == "0 []", done.stdout + done.stderr
+
+
+def test_summary_statuses_only_while_the_summary_is_current(tmp_path: Path) -> None:
+    """The index reads run statuses from the summary while no part is newer, and from the
+    parts (``run_statuses``) once one is: the same answer, from one file instead of all."""
+    import os
+
+    from pipeline.storage import run_statuses, summary_statuses, write_runs, write_summary_table
+
+    def row(run_id: str, status: str) -> dict[str, object]:
+        return {"run_id": run_id, "status": status, "error": "" if status == "ok" else "x",
+                "elapsed_s": 0.1, "n_steps": 1, "n_rhs": 1}  # fmt: skip
+
+    assert summary_statuses(tmp_path) is None  # nothing stored
+    write_runs(tmp_path, [row("a", "ok"), row("b", "failed")])
+    assert summary_statuses(tmp_path) is None  # parts, no summary yet
+    write_summary_table(tmp_path, {"study": "t"})
+    assert summary_statuses(tmp_path) == run_statuses(tmp_path) == {"a": "ok", "b": "failed"}
+    newer = write_runs(tmp_path, [row("b", "ok")])  # a resumed run, after the summary
+    stamp = os.stat(newer).st_mtime_ns + 10**9
+    os.utime(newer, ns=(stamp, stamp))
+    assert summary_statuses(tmp_path) is None
+    assert run_statuses(tmp_path) == {"a": "ok", "b": "ok"}

@@ -44,6 +44,7 @@ if TYPE_CHECKING:
         read_provenance,
         read_summary,
         read_summary_rows,
+        summary_statuses,
         write_summary,
         write_summary_table,
     )
@@ -72,6 +73,7 @@ _HOME = {
     "read_provenance": "summary",
     "read_summary": "summary",
     "read_summary_rows": "summary",
+    "summary_statuses": "summary",
     "read_timeseries": "timeseries",
     "repair": "maintenance",
     "report_paths": "layout",
@@ -113,6 +115,7 @@ __all__ = [
     "read_provenance",
     "read_summary",
     "read_summary_rows",
+    "summary_statuses",
     "read_timeseries",
     "repair",
     "report_paths",

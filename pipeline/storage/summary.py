@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 
 from pipeline.errors import ResultsCorruptedError
 from pipeline.storage.atomic import atomic_write_table
-from pipeline.storage.layout import ResultsNotFoundError, summary_path
+from pipeline.storage.layout import ResultsNotFoundError, part_files, summary_path
 from pipeline.storage.parts import compacted_parts
 
 if TYPE_CHECKING:  # the readers return DataFrames; writing the summary needs no pandas
@@ -83,6 +83,29 @@ def read_summary_rows(directory: Path) -> list[dict[str, Any]]:
             return parquet.read().to_pylist()
     except (OSError, pa.ArrowException, ValueError) as error:
         raise ResultsCorruptedError(f"cannot read {path}: {error}") from error
+
+
+def summary_statuses(directory: Path) -> dict[str, str] | None:
+    """``run_id -> status`` from ``summary.parquet`` when it is current, else None.
+
+    Current: it exists and no part is newer (a study running or interrupted since has
+    parts the summary lacks; then :func:`~pipeline.storage.parts.run_statuses` is the
+    answer, from every part). Two columns of one file, for the index of every study,
+    which each report rebuilds. An unreadable summary gives None too.
+    """
+    path = summary_path(directory)
+    parts = part_files(directory)
+    if not path.is_file() or not parts:
+        return None
+    if max(p.stat().st_mtime_ns for p in parts) > path.stat().st_mtime_ns:
+        return None
+    try:
+        with pq.ParquetFile(path) as parquet:
+            table = parquet.read(columns=["run_id", "status"])
+    except (OSError, pa.ArrowException, ValueError, KeyError):
+        return None
+    ids, status = table.column("run_id").to_pylist(), table.column("status").to_pylist()
+    return dict(zip(ids, status, strict=True))
 
 
 def read_provenance(directory: Path) -> dict[str, Any]:
