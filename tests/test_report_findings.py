@@ -291,3 +291,27 @@ def test_the_count_of_doubtful_runs_has_its_own_grammar() -> None:
 
     assert _finished_runs(1) == "1 finished run is"
     assert _finished_runs(13) == "13 finished runs are"
+
+
+def test_a_gain_below_the_digits_shown_is_said_so() -> None:
+    """Best 17.34009 against reference 17.34 m/h: both print as 17.34, so the gain reads
+    "within 0.01 m/h of the reference", not "+8.7e-05 m/h"; a gain that shows keeps its
+    value and percentage."""
+    from pipeline.report.findings import Findings, RunPoint
+
+    def findings(best: float) -> str:
+        ref = RunPoint("r", {"rock.wob_kn": 100.0}, "smooth", 17.34)
+        top = RunPoint("b", {"rock.wob_kn": 120.0}, "smooth", best)
+        done = Findings(
+            n_runs=2, n_ok=2, n_failed=0, n_invalid=0, n_stalled=0, n_unsettled=0,
+            n_bit_bounce=0, failure_reasons=(), regime_counts=(("smooth", 2),), along=(),
+            regions=(), reference=ref, best=top, n_feasible=2, objective_text="x",
+            best_text="the highest mean ROP", metric="rop_mean_m_h", sense="max",
+        )  # fmt: skip
+        return done._best_sentence()
+
+    tiny = findings(17.34 + 8.713e-5)
+    assert "within 0.01 m/h of the reference, +0.0005 %" in tiny, tiny
+    assert "e-05" not in tiny and "no real gain" in tiny
+    shown = findings(17.74)
+    assert "+0.4 m/h, +2.31 % against the reference" in shown, shown

@@ -165,13 +165,29 @@ class Findings:
                 text += ": the reference point itself"
             else:
                 sign = "+" if change >= 0 else "−"
-                pct = f", {sign}{format_number(abs(percent), 3)} %" if percent is not None else ""
-                text += (
-                    f", {sign}{short_value(self.metric, abs(change))}{pct} against the reference"
-                )
+                step = _last_digit(best.metric, self.reference.metric)
+                tiny = step is not None and abs(change) < step / 2
+                pct = ""
+                if percent is not None:
+                    pct = f", {sign}{format_number(abs(percent), 1 if tiny else 3)} %"
+                if tiny:  # below the last digit shown of the values: say so, not 8.713e-05
+                    text += f", within {short_value(self.metric, step)} of the reference{pct}"
+                else:
+                    amount = short_value(self.metric, abs(change))
+                    text += f", {sign}{amount}{pct} against the reference"
                 if percent is not None and abs(percent) < NO_GAIN_PERCENT:
                     text += f" (within {format_number(NO_GAIN_PERCENT)} %: no real gain)"
         return text + "."
+
+
+def _last_digit(*values: object) -> float | None:
+    """The place of the last digit the report shows of the larger of ``values`` (4
+    significant figures, :func:`format_number`): 0.01 for 17.34."""
+    numbers = [abs(float(v)) for v in values if isinstance(v, int | float) and np.isfinite(v)]
+    largest = max(numbers, default=0.0)
+    if largest == 0.0:
+        return None
+    return float(10.0 ** (np.floor(np.log10(largest)) - 3))
 
 
 def _along_sentence(along: AxisRegimes) -> str:
