@@ -40,12 +40,18 @@ EVENT_TIME_TOL = 1e-13
 
 
 @njit(cache=True, error_model="numpy")
+def dense_value(theta, y, r2, r3, r4, r5):
+    """One component of the step's interpolant at ``θ`` from its coefficients."""
+    theta1 = 1.0 - theta
+    return y + theta * (r2 + theta1 * (r3 + theta * (r4 + theta1 * r5)))
+
+
+@njit(cache=True, error_model="numpy")
 def dense_at(theta, y, r2, r3, r4, r5, comps, ys):
     """The step's interpolant at ``θ`` into ``ys`` for the components ``comps``."""
-    theta1 = 1.0 - theta
     for q_i in range(comps.size):
         i = comps[q_i]
-        ys[i] = y[i] + theta * (r2[i] + theta1 * (r3[i] + theta * (r4[i] + theta1 * r5[i])))
+        ys[i] = dense_value(theta, y[i], r2[i], r3[i], r4[i], r5[i])
 
 
 @njit(cache=True, error_model="numpy")

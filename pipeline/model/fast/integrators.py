@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pipeline.model.fast.events import apply_event, dense_at, locate_event
+from pipeline.model.fast.events import apply_event, dense_at, dense_value, locate_event
 from pipeline.model.fast.flight import flying, solve_shifted_flight, time_derivative_flight
 from pipeline.model.fast.kernels import (
     bit_sensitivities,
@@ -193,7 +193,7 @@ def dopri5(
     read, axial = linear_sample_components(idx)
     gains = np.empty(axial.size)
     force_gain = 0.0 if contact else reaction_gains(par, coef, idx, axial, gains, n)
-    wob_poly = np.empty(5)
+    reaction_coefficients = np.empty(5)
     exponent = 0.2 - PI_BETA * 0.75
     status = STATUS_RUNNING
     nonfinite = False
@@ -255,7 +255,9 @@ def dopri5(
                 _dopri_dense(sampled, h, y, y_new, f, k3, k4, k5, k6, k7, r2, r3, r4, r5)
             elif due:
                 _dopri_dense(read, h, y, y_new, f, k3, k4, k5, k6, k7, r2, r3, r4, r5)
-                _wob_interpolant(axial, gains, h, y, y_new, f, k3, k4, k5, k6, k7, wob_poly)
+                _wob_interpolant(
+                    axial, gains, h, y, y_new, f, k3, k4, k5, k6, k7, reaction_coefficients
+                )
             theta_event = -1.0
             if contact:
                 theta_event = locate_event(
@@ -270,11 +272,8 @@ def dopri5(
                 else:
                     dense_at(theta, y, r2, r3, r4, r5, read, ys)
                     top_force = top_force_at(t_out[i_out], ys, par, idx)
-                    theta1 = 1.0 - theta
-                    reaction = wob_poly[0] + theta * (
-                        wob_poly[1]
-                        + theta1 * (wob_poly[2] + theta * (wob_poly[3] + theta1 * wob_poly[4]))
-                    )
+                    c = reaction_coefficients
+                    reaction = dense_value(theta, c[0], c[1], c[2], c[3], c[4])
                     wob = par[WOB_STATIC] - (force_gain * top_force + reaction)
                     write_sample(t_out[i_out], ys, top_force, wob, par, idx, out, i_out)
                 i_out += 1
