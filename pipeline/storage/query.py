@@ -20,6 +20,7 @@ from pipeline.storage.layout import (
     timeseries_files,
 )
 from pipeline.storage.parts import CorruptPartWarning, read_parts, scan_parts
+from pipeline.storage.summary import summary_is_current
 
 if TYPE_CHECKING:  # pandas when a query runs: finding a study's results needs none
     import pandas as pd
@@ -112,8 +113,7 @@ def connect(directory: Path, *, sandbox: bool = True) -> Any:
     if sandbox:
         _sandbox(con, directory)
     summary = summary_path(directory)
-    newest_part = max((p.stat().st_mtime for p in part_files(directory)), default=0.0)
-    if summary.is_file() and summary.stat().st_mtime >= newest_part and _readable(summary):
+    if summary_is_current(directory) and _readable(summary):
         con.execute(f"CREATE VIEW runs AS SELECT * FROM read_parquet({_sql_list([summary])})")
     else:
         con.register("_parts", read_parts(directory))

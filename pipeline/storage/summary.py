@@ -85,22 +85,30 @@ def read_summary_rows(directory: Path) -> list[dict[str, Any]]:
         raise ResultsCorruptedError(f"cannot read {path}: {error}") from error
 
 
-def summary_statuses(directory: Path) -> dict[str, str] | None:
-    """``run_id -> status`` from ``summary.parquet`` when it is current, else None.
+def summary_is_current(directory: Path) -> bool:
+    """``summary.parquet`` exists and no part is newer: it holds every stored run.
 
-    Current: it exists and no part is newer (a study running or interrupted since has
-    parts the summary lacks; then :func:`~pipeline.storage.parts.run_statuses` is the
-    answer, from every part). Two columns of one file, for the index of every study,
-    which each report rebuilds. An unreadable summary gives None too.
+    A study running, or interrupted since the summary was written, has parts the
+    summary lacks; then the parts themselves are the answer.
     """
     path = summary_path(directory)
-    parts = part_files(directory)
-    if not path.is_file() or not parts:
-        return None
-    if max(p.stat().st_mtime_ns for p in parts) > path.stat().st_mtime_ns:
+    if not path.is_file():
+        return False
+    newest_part = max((p.stat().st_mtime_ns for p in part_files(directory)), default=0)
+    return path.stat().st_mtime_ns >= newest_part
+
+
+def summary_statuses(directory: Path) -> dict[str, str] | None:
+    """``run_id -> status`` from ``summary.parquet`` when it is current
+    (:func:`summary_is_current`), else None (then
+    :func:`~pipeline.storage.parts.run_statuses` answers, from every part). Two columns
+    of one file, for the index of every study, which each report rebuilds. An
+    unreadable summary gives None too.
+    """
+    if not summary_is_current(directory):
         return None
     try:
-        with pq.ParquetFile(path) as parquet:
+        with pq.ParquetFile(summary_path(directory)) as parquet:
             table = parquet.read(columns=["run_id", "status"])
     except (OSError, pa.ArrowException, ValueError, KeyError):
         return None

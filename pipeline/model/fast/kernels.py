@@ -199,17 +199,20 @@ def rhs(t, y, out, par, coef, idx):
 @njit(cache=True, error_model="numpy")
 def _wob(par, acc_last, rate_last, disp_last):
     """Dynamic WOB [N]: the static WOB minus the bit row's reaction (docs/model.md §5)."""
-    return par[WOB_STATIC] - (
-        par[ROW_MASS] * acc_last + par[ROW_DAMPING] * rate_last + par[ROW_STIFFNESS] * disp_last
-    )
+    return par[WOB_STATIC] - _row_reaction(par, acc_last, rate_last, disp_last)
+
+
+@njit(cache=True, error_model="numpy")
+def _row_reaction(par, acc_last, rate_last, disp_last):
+    """The bit row's reaction [N] from the last axial node's acceleration, rate, displacement."""
+    return par[ROW_MASS] * acc_last + par[ROW_DAMPING] * rate_last + par[ROW_STIFFNESS] * disp_last
 
 
 @njit(cache=True, error_model="numpy")
 def wob_at(t, y, par, coef, idx):
     """Dynamic WOB [N] of state ``y``: the axial forward sweep alone gives the bit row
     (0 in flight)."""
-    top_force = _axial_force(t, y[idx[AXIAL_RATE]], par[AMPLITUDE], par[FREQUENCY], par[KD])
-    return _wob_with_force(top_force, y, par, coef, idx)
+    return _wob_with_force(top_force_at(t, y, par, idx), y, par, coef, idx)
 
 
 @njit(cache=True, error_model="numpy")
@@ -245,8 +248,7 @@ def bit_row_reaction(top_force, y, par, coef, idx):
             + coef[i, _ADO] * y[vd + i + 1]
         )
         xa = (fa - coef[i - 1, _AMO] * xa) * coef[i, _AIP]
-    rate_last, disp_last = y[vd + na - 1], y[v + na - 1]
-    return par[ROW_MASS] * xa + par[ROW_DAMPING] * rate_last + par[ROW_STIFFNESS] * disp_last
+    return _row_reaction(par, xa, y[vd + na - 1], y[v + na - 1])
 
 
 @njit(cache=True, error_model="numpy")
