@@ -1,7 +1,8 @@
 """Build a study's report: ``results/<study>/report.html`` and ``report.pdf`` in one pass.
 
 Figures are drawn in worker processes (:mod:`pipeline.report.render`) while this
-process lays out and saves the text and table pages, then draws the figures left.
+process lays out and writes the text and table pages (:mod:`pipeline.report.text_pdf`),
+then draws the figures left.
 The PDF runs: title page, contents (with page numbers), grid, figures by section
 (two to a sheet where they fit), tables, provenance.
 """
@@ -43,6 +44,7 @@ from pipeline.report.tables import (
     grid_table,
     provenance_rows,
 )
+from pipeline.report.text_pdf import write_pdf
 
 FINDINGS_INTRO = (
     "What the runs show, computed from the summary: regime boundaries along each axis "
@@ -221,8 +223,10 @@ def _build(
     trail = [table_page(t, title) for _id, title, _intro, tables in table_parts for t in tables]
     trail.append(text_page("Provenance", _provenance_blocks(provenance)))
     n_lead = sum(len(pages) for pages in lead)
-    rendered = rendering.finish(progress, [page for pages in [*lead, *trail] for page in pages])
-    text_doc = rendered.own_pdf
+    text_pdf = write_pdf([page for pages in [*lead, *trail] for page in pages])
+    rendered = rendering.finish(progress)
+    pdfs = [*rendered.pdfs, text_pdf]
+    text_doc = len(pdfs) - 1
     sheets: list[list[PageRef]] = [[(text_doc, i)] for i in range(n_lead)]
     sections = [Section("findings", "Findings", FINDINGS_INTRO, items=findings)] if findings else []
     sections.append(Section("grid", "Grid", grid_intro, tables=[grid]))
@@ -246,7 +250,7 @@ def _build(
     sheets += [[(text_doc, i)] for i in range(n_lead, n_text)]
     for id_, title, intro, tables in table_parts:
         sections.append(Section(id_, title, intro, tables=tables))
-    n_pages = assemble(pdf_path, rendered.pdfs, sheets, overview["title"])
+    n_pages = assemble(pdf_path, pdfs, sheets, overview["title"])
     render_html(
         html_path,
         sections,

@@ -1,10 +1,10 @@
 """The PDF, page by page: text pages, tables laid out to fit, figure pages two to a sheet.
 
-Text and table pages are laid out here; they and the figure pages are saved into
-a PDF per drawing process (:mod:`pipeline.report.render`), and :func:`assemble`
-joins those: figure pages that
-fit go two to a portrait sheet, each scaled to its width; full-page figures,
-text and tables keep their landscape page.
+Text and table pages are laid out here and written by :mod:`pipeline.report.text_pdf`
+(standard fonts, no matplotlib); figure pages are saved into a PDF per drawing
+process (:mod:`pipeline.report.render`), and :func:`assemble` joins those: figure
+pages that fit go two to a portrait sheet, each scaled to its width; full-page
+figures, text and tables keep their landscape page.
 """
 
 from __future__ import annotations
@@ -20,14 +20,14 @@ from typing import Any
 
 import matplotlib
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from matplotlib.patches import Rectangle
 
-from pipeline.report.style import PAGE_SIZE_IN, ReportFigure, plain_figure
+from pipeline.report.style import PAGE_SIZE_IN, ReportFigure
 from pipeline.report.tables import Table
+from pipeline.report.text_pdf import Box, Page, Rule, Text
 from pipeline.storage import atomic_write_bytes
 
-#: Table text size [pt] and the width of an average glyph of it [pt] (DejaVu Sans digits).
+#: Table text size [pt] and the width laid out per character [pt] (DejaVu Sans digits:
+#: the Helvetica the pages are set in is narrower, so every cell fits its column).
 TABLE_FONT_PT = 8.0
 _CHAR_PT = 0.62 * TABLE_FONT_PT
 _LINE_PT = 1.3 * TABLE_FONT_PT
@@ -37,6 +37,10 @@ _MARGIN_PT = 40.0
 #: A column never gets narrower than this many characters while others are shrunk.
 _MIN_COLUMN_CHARS = 8
 _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+#: Grey of a table's header band and of the rules under its rows (0 black, 1 white).
+_HEADER_GREY = 0xE8 / 0xFF
+_RULE_GREY = 0xB0 / 0xFF
 
 _TOP = 0.93
 _BOTTOM = 0.06
@@ -94,21 +98,18 @@ def text_pages(blocks: Sequence[tuple[str, str]]) -> int:
     return len(_text_layout(blocks))
 
 
-def text_page(title: str, blocks: Sequence[tuple[str, str]]) -> list[Figure]:
+def text_page(title: str, blocks: Sequence[tuple[str, str]]) -> list[Page]:
     """Headed paragraphs (``blocks`` of (heading, text)), on more pages if they need them."""
-    figures = []
-    for n, page in enumerate(_text_layout(blocks)):
-        fig = plain_figure()
-        freeze_layout(fig)
+    pages = []
+    x = 0.06 * _PAGE_W_PT
+    for n, lines in enumerate(_text_layout(blocks)):
         heading = title if n == 0 else f"{title} (continued)"
-        fig.text(0.06, _TOP, heading, fontsize=20, weight="bold", va="top")
-        for y, kind, line in page:
-            if kind == "heading":
-                fig.text(0.06, y, line, fontsize=13, weight="bold", va="top")
-            else:
-                fig.text(0.06, y, line, fontsize=10, va="top")
-        figures.append(fig)
-    return figures
+        items = [Text(x, _TOP * _PAGE_H_PT, (heading,), 20, bold=True)]
+        for y, kind, line in lines:
+            size, bold = (13.0, True) if kind == "heading" else (10.0, False)
+            items.append(Text(x, y * _PAGE_H_PT, (line,), size, bold=bold))
+        pages.append(Page(_PAGE_W_PT, _PAGE_H_PT, tuple(items)))
+    return pages
 
 
 # ---------------------------------------------------------------- tables
@@ -187,32 +188,30 @@ def table_heading(table: Table, section: str) -> str:
     return f"{section}: {table.title}"
 
 
-def table_page(table: Table, section: str) -> list[Figure]:
+def table_page(table: Table, section: str) -> list[Page]:
     """``table`` on as many pages as its rows need, header repeated, no cell cut off.
 
     Long cells wrap inside their column; numbers are right-aligned.
     """
     layout = _table_layout(table)
-    figures = []
+    pages = []
     for n, rows in enumerate(layout.pages):
-        fig = plain_figure()
-        freeze_layout(fig)
         more = f" (page {n + 1} of {len(layout.pages)})" if len(layout.pages) > 1 else ""
-        fig.text(_MARGIN_PT / _PAGE_W_PT, 1 - _MARGIN_PT / _PAGE_H_PT,
-                 table_heading(table, section) + more, fontsize=14, weight="bold",
-                 va="top")  # fmt: skip
-        fig.text(_MARGIN_PT / _PAGE_W_PT, 1 - (_MARGIN_PT + 26) / _PAGE_H_PT,
-                 "\n".join(_wrap(table.caption, 150)), fontsize=9, va="top")  # fmt: skip
+        top = _PAGE_H_PT - _MARGIN_PT
+        items: list[Text | Box | Rule] = [
+            Text(_MARGIN_PT, top, (table_heading(table, section) + more,), 14, bold=True),
+            Text(_MARGIN_PT, top - 26, tuple(_wrap(table.caption, 150)), 9),
+        ]
         y = _PAGE_H_PT - _MARGIN_PT - _TABLE_HEAD_PT
-        y = _draw_row(fig, layout.widths, layout.header, None, y, header=True)
+        y = _draw_row(items, layout.widths, layout.header, None, y, header=True)
         for i in rows:
-            y = _draw_row(fig, layout.widths, layout.rows[i], layout.numeric[i], y)
-        figures.append(fig)
-    return figures
+            y = _draw_row(items, layout.widths, layout.rows[i], layout.numeric[i], y)
+        pages.append(Page(_PAGE_W_PT, _PAGE_H_PT, tuple(items)))
+    return pages
 
 
 def _draw_row(
-    fig: Figure,
+    items: list[Text | Box | Rule],
     widths: tuple[int, ...],
     cells: tuple[tuple[str, ...], ...],
     numeric: tuple[bool, ...] | None,
@@ -226,35 +225,18 @@ def _draw_row(
     left = _MARGIN_PT
     total = sum(w * _CHAR_PT + 2 * _CELL_PAD_PT for w in widths)
     if header:
-        fig.add_artist(
-            Rectangle(
-                (left / _PAGE_W_PT, bottom / _PAGE_H_PT),
-                total / _PAGE_W_PT,
-                height / _PAGE_H_PT,
-                transform=fig.transFigure,
-                facecolor="#e8e8e8",
-                edgecolor="none",
-                zorder=0,
-            )  # fmt: skip
-        )
+        items.append(Box(left, bottom, total, height, _HEADER_GREY))
     x = left
     for col, (width, lines) in enumerate(zip(widths, cells, strict=True)):
         cell_w = width * _CHAR_PT + 2 * _CELL_PAD_PT
         right = bool(numeric and numeric[col])
         tx = (x + cell_w - _CELL_PAD_PT) if right else (x + _CELL_PAD_PT)
-        fig.text(tx / _PAGE_W_PT, (top_pt - _CELL_PAD_PT) / _PAGE_H_PT, "\n".join(lines),
-                 fontsize=TABLE_FONT_PT, va="top", ha="right" if right else "left",
-                 weight="bold" if header else "normal", linespacing=1.15)  # fmt: skip
-        x += cell_w
-    fig.add_artist(
-        Line2D(
-            [left / _PAGE_W_PT, (left + total) / _PAGE_W_PT],
-            [bottom / _PAGE_H_PT] * 2,
-            transform=fig.transFigure,
-            color="#b0b0b0",
-            lw=0.5,
+        items.append(
+            Text(tx, top_pt - _CELL_PAD_PT, lines, TABLE_FONT_PT, bold=header, right=right,
+                 pitch_pt=_LINE_PT)
         )  # fmt: skip
-    )
+        x += cell_w
+    items.append(Rule(left, left + total, bottom, _RULE_GREY, 0.5))
     return bottom
 
 

@@ -7,8 +7,7 @@ makers instead of receiving them. Every drawing process takes the next figure no
 yet taken (a shared counter), so a slow figure holds up no queue behind it; each
 draws into one PDF of its own (fonts are embedded once per PDF, a dear step) and a
 worker sends each PNG back as soon as it is drawn, so the caller can show progress.
-This process first saves the text and table pages it is given into its PDF, then
-joins in drawing the figures left.
+This process joins in drawing the figures left once it has laid out the text pages.
 """
 
 from __future__ import annotations
@@ -62,15 +61,10 @@ class RenderedFigure:
 
 @dataclass(frozen=True)
 class Rendered:
-    """Every figure in order, and the PDFs holding their pages.
-
-    The pages given to :meth:`FigureRendering.finish` are the first pages of
-    ``pdfs[own_pdf]``, in order.
-    """
+    """Every figure in order, and the PDFs holding their pages."""
 
     figures: list[RenderedFigure]
     pdfs: list[bytes]
-    own_pdf: int
 
 
 #: Spine → (its tick line, its tick labels), as :meth:`matplotlib.axis.Tick` names them.
@@ -193,8 +187,8 @@ class _Counter:
 class FigureRendering:
     """Figures being drawn: start the workers with :meth:`start`, collect with :meth:`finish`.
 
-    The caller may do other work between the two; :meth:`finish` saves the pages it
-    is given, then draws figures too until none is left.
+    The caller may do other work between the two; :meth:`finish` then draws figures
+    too until none is left.
     """
 
     def __init__(self, makers: Sequence[Maker], workers: int | None = None) -> None:
@@ -223,11 +217,8 @@ class FigureRendering:
         # Should the caller fail before :meth:`finish`, the workers go when this object does.
         weakref.finalize(self, _stop, list(self._processes))
 
-    def finish(self, progress: Progress | None = None, pages: Sequence[Figure] = ()) -> Rendered:
-        """Every figure, in order; ``progress(done, total, title)`` as each one arrives.
-
-        ``pages`` (text and table pages, laid out already) open this process's PDF.
-        """
+    def finish(self, progress: Progress | None = None) -> Rendered:
+        """Every figure, in order; ``progress(done, total, title)`` as each one arrives."""
         total = len(self.makers)
         own = len(self._processes)  # this process's PDF comes after the workers'
         figures: dict[int, RenderedFigure] = {}
@@ -256,8 +247,6 @@ class FigureRendering:
         try:
             buffer = io.BytesIO()
             with _pdf_pages(buffer) as pdf:
-                for page in pages:
-                    pdf.savefig(page)
                 drain()
                 while (index := self._counter.take()) is not None:
                     receive(("figure", (index, _draw_one(self.makers, index, pdf, own))))
@@ -272,7 +261,7 @@ class FigureRendering:
             process.join(timeout=5)
             if process.is_alive():
                 process.terminate()
-        return Rendered([figures[i] for i in range(total)], [pdfs[k] for k in sorted(pdfs)], own)
+        return Rendered([figures[i] for i in range(total)], [pdfs[k] for k in sorted(pdfs)])
 
     def _wait(self) -> tuple[str, Any]:
         """The next message of a worker; an error when one died without a word."""

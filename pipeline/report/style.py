@@ -113,11 +113,6 @@ def new_figure() -> tuple[Figure, SubFigure]:
     return fig, fig.subfigs[0]
 
 
-def plain_figure() -> Figure:
-    """A page-sized figure for text and tables."""
-    return Figure(figsize=PAGE_SIZE_IN, dpi=PNG_DPI, layout="constrained")
-
-
 def standalone_figure(height_in: float) -> Figure:
     """A figure outside the report (paper figures, ``simulate --plot``), full width."""
     return Figure(figsize=(STANDALONE_WIDTH_IN, height_in), dpi=PNG_DPI, layout="constrained")
