@@ -293,7 +293,7 @@ def test_report_hatches_bit_bounce_only_for_a_held_bit() -> None:
     import pandas as pd
 
     from pipeline.report.findings import _flag_count, _locked
-    from pipeline.report.maps import _doubt_of
+    from pipeline.report.maps import doubts_of
 
     rows = pd.DataFrame(
         {
@@ -303,5 +303,6 @@ def test_report_hatches_bit_bounce_only_for_a_held_bit() -> None:
             "stalled": [False, False, False],
         }
     )
-    assert [_doubt_of(row) for _, row in rows.iterrows()] == [0, None, 1]
+    got = doubts_of(rows)
+    assert got[0] == 0 and np.isnan(got[1]) and got[2] == 1
     assert _flag_count(_locked(rows), "bit_bounce", True) == 1

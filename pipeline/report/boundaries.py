@@ -45,14 +45,14 @@ def classify(data: StudyData, cells: dict[str, float]) -> pd.Series:
     ok = data.ok
     ok = ok[ok["run_id"].astype(str).isin(cells)]
     settled = ok["settled"] if "settled" in ok.columns else pd.Series(True, index=ok.index)
+    regimes = ok["regime"].tolist() if "regime" in ok.columns else [None] * len(ok)
     labels = {}
-    for (_, row), is_settled in zip(ok.iterrows(), settled, strict=True):
-        run_id = str(row["run_id"])
+    for run_id, is_settled, regime in zip(ok["run_id"].astype(str), settled, regimes, strict=True):
         if is_settled is False or (isinstance(is_settled, np.bool_) and not is_settled):
             labels[run_id] = "unsettled"
             continue
         unstable = cells[run_id] > 0.0
-        oscillates = row.get("regime") not in ("smooth", None)
+        oscillates = regime not in ("smooth", None)
         side = "unstable" if unstable else "stable"
         labels[run_id] = f"{side}, {'oscillates' if oscillates else 'smooth'}"
     return pd.Series(labels, dtype=object)

@@ -345,14 +345,23 @@ DOUBTS = (
 )
 
 
-def _doubt_of(row: pd.Series) -> int | None:
+def doubts_of(runs: pd.DataFrame) -> pd.Series:
+    """Index into :data:`DOUBTS` of each run's first doubt (float; NaN for none).
+
+    A bit that may leave the rock (``bit.contact: unilateral``) bounces within the
+    model: its bit bounce is no doubt.
+    """
+    doubts = pd.Series(np.nan, index=runs.index)
     for k, (column, value, _hatch, _label) in enumerate(DOUBTS):
-        if column == "bit_bounce" and row.get("bit.contact") == "unilateral":
-            continue  # a bit that may leave the rock bounces within the model: still valid
-        flag = row.get(column)
-        if flag is not None and not pd.isna(flag) and bool(flag) == value:
-            return k
-    return None
+        if column not in runs.columns:
+            continue
+        flag = runs[column]
+        present = flag.notna()
+        hit = present & (flag.where(present, not value).astype(bool) == value)
+        if column == "bit_bounce" and "bit.contact" in runs.columns:
+            hit &= runs["bit.contact"] != "unilateral"
+        doubts[hit & doubts.isna()] = float(k)
+    return doubts
 
 
 def _hatch_doubtful(
@@ -361,8 +370,7 @@ def _hatch_doubtful(
     """Hatch the cells holding a run that bounced, did not settle or stalled."""
     if not any(column in ok.columns for column, *_ in DOUBTS) or ok.empty:
         return
-    doubts = pd.Series([_doubt_of(row) for _, row in ok.iterrows()], index=ok.index, dtype=float)
-    table = _cell_table(ok, doubts, x, y, "min")
+    table = _cell_table(ok, doubts_of(ok), x, y, "min")
     for iy, ix in zip(*np.nonzero(np.isfinite(table)), strict=True):
         k = int(table[iy, ix])
         drawn.doubts.add(k)
