@@ -108,3 +108,22 @@ def test_png_and_pdf_page_are_those_matplotlib_draws_without_the_shortcuts() -> 
     assert len(words[0]) == len(words[1])
     for a, b in zip(*words, strict=True):
         assert a == b or abs(float(a) - float(b)) < 1e-6, (a, b)
+
+
+@pytest.mark.parametrize("opaque", [True, False])
+def test_png_decodes_to_the_pixels_it_was_given(opaque: bool) -> None:
+    """encode_png: Pillow reads back every pixel; RGB when all are opaque, RGBA when not."""
+    import numpy as np
+    from PIL import Image
+
+    from pipeline.report.render import encode_png
+
+    rng = np.random.default_rng(7)
+    rgba = rng.integers(0, 256, size=(37, 53, 4), dtype=np.uint8)
+    if opaque:
+        rgba[..., 3] = 255
+    image = Image.open(io.BytesIO(encode_png(rgba)))
+    assert image.mode == ("RGB" if opaque else "RGBA")
+    assert image.size == (53, 37)
+    expected = rgba[..., :3] if opaque else rgba
+    assert np.array_equal(np.asarray(image), expected)

@@ -17,8 +17,10 @@ import io
 import multiprocessing
 import os
 import queue as _queue
+import struct
 import traceback
 import weakref
+import zlib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -29,7 +31,6 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
-from PIL import Image
 
 from pipeline.errors import PipelineError
 from pipeline.report.pdf import caption_figure, freeze_layout
@@ -42,6 +43,7 @@ Progress = Callable[[int, int, str], None]
 MAX_WORKERS = 4
 #: zlib level of the PNGs: 1 is several times faster than the default, files ~15 % larger.
 PNG_COMPRESS_LEVEL = 1
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: zlib level of the PDFs' streams: 1 saves a tenth of each page's time, files ~18 % larger.
 PDF_COMPRESS_LEVEL = 1
 
@@ -139,9 +141,34 @@ def _png(fig: ReportFigure) -> tuple[bytes, tuple[int, int]]:
     pixels = np.asarray(canvas.buffer_rgba())
     cut = int(round(fig.body.bbox.y0))  # display coordinates count from the bottom
     pixels = pixels[: pixels.shape[0] - cut]
-    buffer = io.BytesIO()
-    Image.fromarray(pixels).save(buffer, format="png", compress_level=PNG_COMPRESS_LEVEL)
-    return buffer.getvalue(), (pixels.shape[1], pixels.shape[0])
+    return encode_png(pixels), (pixels.shape[1], pixels.shape[0])
+
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    crc = zlib.crc32(kind + data) & 0xFFFFFFFF
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc)
+
+
+def encode_png(rgba: np.ndarray) -> bytes:
+    """``(height, width, 4)`` 8-bit pixels as a PNG: RGB when every pixel is opaque.
+
+    Rows are stored unfiltered and deflated at :data:`PNG_COMPRESS_LEVEL`: on plots (wide
+    flat areas) that is as small as Pillow's adaptively filtered rows and three times
+    faster to write.
+    """
+    opaque = bool((rgba[..., 3] == 255).all())
+    pixels = rgba[..., :3] if opaque else rgba
+    height, width, channels = pixels.shape
+    rows = np.empty((height, width * channels + 1), np.uint8)
+    rows[:, 0] = 0  # filter type of each row: none
+    rows[:, 1:] = pixels.reshape(height, width * channels)
+    header = struct.pack(">IIBBBBB", width, height, 8, 2 if opaque else 6, 0, 0, 0)
+    return (
+        _PNG_SIGNATURE
+        + _png_chunk(b"IHDR", header)
+        + _png_chunk(b"IDAT", zlib.compress(rows.tobytes(), PNG_COMPRESS_LEVEL))
+        + _png_chunk(b"IEND", b"")
+    )
 
 
 @contextlib.contextmanager
