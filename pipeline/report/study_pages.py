@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import yaml
+
 from pipeline.errors import PipelineError
 from pipeline.report.data import StudyData
 from pipeline.report.labels import format_number, pretty_name, unit_of
@@ -31,9 +33,24 @@ class StudyPages:
     findings: list[str] = field(default_factory=list)  #: sentences for the Findings page
 
 
+#: Top-level keys of a study file whose pages are not the grid report's.
+_OWN_PAGES_KEYS = ("optimize", "sensitivity", "analysis")
+
+
 def _spec(data: StudyData) -> StudySpec | None:
+    """The study's spec when its pages are its own; None for a grid study (or no file).
+
+    A grid study is told from the file's top-level keys alone: expanding and checking
+    every run (a tenth of a second for a few hundred) would only say the same.
+    """
     path = data.directory / "study.yaml"
     if not path.is_file():
+        return None
+    try:
+        top = yaml.safe_load(data.study_text) if data.study_text else None
+    except yaml.YAMLError:
+        top = None
+    if isinstance(top, dict) and not any(top.get(key) is not None for key in _OWN_PAGES_KEYS):
         return None
     try:
         return load_study(path)
