@@ -21,7 +21,13 @@ import numpy as np
 
 from pipeline.errors import PipelineError
 from pipeline.model.parameters import PARAMETERS, build_params
-from pipeline.model.stability import CONTROLLER_MODE, spectrum, steady_state, torsional_system
+from pipeline.model.stability import (
+    CONTROLLER_MODE,
+    spectra,
+    spectrum,
+    steady_state,
+    torsional_system,
+)
 from pipeline.model.stability_maps import GAIN_AXES, SLOPE_AXES, growth_map
 from pipeline.storage import read_summary_rows
 from pipeline.study import load_study
@@ -75,8 +81,8 @@ def cell_growth_rates(rows: list[dict[str, Any]]) -> dict[str, float]:
     differ only along slope axes share one torsional system (a map's cells all do),
     assembled once.
     """
-    rates: dict[str, float] = {}
-    systems: dict[Any, Any] = {}
+    order: list[str] = []
+    systems: dict[Any, tuple[Any, list[str], list[float]]] = {}  # key → system, runs, slopes
     for row in rows:
         if row.get("status") != "ok":
             continue
@@ -86,11 +92,16 @@ def cell_growth_rates(rows: list[dict[str, Any]]) -> dict[str, float]:
         params = build_params(overrides)
         key = _critical_key(params)
         if key not in systems:
-            systems[key] = torsional_system(params)
-        system = systems[key]
-        found = spectrum(system, steady_state(params, system).bit_slope)
-        rates[str(row["run_id"])] = found.growth_rate(CONTROLLER_MODE)
-    return rates
+            systems[key] = (torsional_system(params), [], [])
+        system, ids, slopes = systems[key]
+        ids.append(str(row["run_id"]))
+        slopes.append(steady_state(params, system).bit_slope)
+        order.append(ids[-1])
+    rates: dict[str, float] = {}
+    for system, ids, slopes in systems.values():  # each system's eigenproblems in one call
+        for run_id, found in zip(ids, spectra(system, np.array(slopes)), strict=True):
+            rates[run_id] = found.growth_rate(CONTROLLER_MODE)
+    return {run_id: rates[run_id] for run_id in order}
 
 
 def linear_overlay(directory: Path | str) -> dict[str, Any] | None:

@@ -200,10 +200,24 @@ def spectrum(system: TorsionalSystem, bit_slope: float) -> Spectrum:
     return spectrum_of(system, system.first_order(bit_slope))
 
 
+def spectra(system: TorsionalSystem, bit_slopes: np.ndarray) -> list[Spectrum]:
+    """:func:`spectrum` at each of ``bit_slopes``: the eigenproblems solved in one call."""
+    base, per_slope = system._split
+    stack = base + np.asarray(bit_slopes, dtype=float)[:, None, None] * per_slope
+    values, vectors = np.linalg.eig(stack)
+    return [named_spectrum(system, v, w) for v, w in zip(values, vectors, strict=True)]
+
+
 def spectrum_of(system: TorsionalSystem, state_matrix: np.ndarray) -> Spectrum:
     """:func:`spectrum` of a given state matrix (``system`` names the modes)."""
+    values, vectors = np.linalg.eig(state_matrix)
+    return named_spectrum(system, values, vectors)
+
+
+def named_spectrum(system: TorsionalSystem, values: np.ndarray, vectors: np.ndarray) -> Spectrum:
+    """The eigenvalues (with their unit eigenvectors, columns of ``vectors``) of a state
+    matrix of ``system``, sorted, each named after the mode its eigenvector lies in most."""
     n = system.size
-    values, vectors = scipy.linalg.eig(state_matrix)
     angles = vectors[:n]
     modal = system.modes.T @ system.mass @ angles  # modal coordinates of each eigenvector
     share = np.abs(modal) ** 2

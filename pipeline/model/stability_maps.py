@@ -19,8 +19,9 @@ from pipeline.model.stability import (
     CONTROLLER_MODE,
     TorsionalSystem,
     bit_slope,
+    named_spectrum,
+    spectra,
     spectrum,
-    spectrum_of,
     torsional_system,
 )
 
@@ -95,7 +96,7 @@ def _slope_map(
     if high - low < 1e-12 * max(1.0, abs(high)):
         return np.full(slopes.shape, growth_rate(system, low, mode))
     curve_c = np.linspace(low, high, SLOPE_SAMPLES)
-    curve_g = np.array([growth_rate(system, float(c), mode) for c in curve_c])
+    curve_g = np.array([found.growth_rate(mode) for found in spectra(system, curve_c)])
     return np.interp(slopes, curve_c, curve_g)
 
 
@@ -108,15 +109,21 @@ def _gain_map(
     n = bare.size
     base = bare.first_order(slope)
     top_column = np.linalg.solve(bare.mass, np.eye(n)[:, 0])  # M⁻¹ e_top
-    out = np.empty((ys.size, xs.size))
-    for i, y in enumerate(ys):
-        for j, x in enumerate(xs):
+    points: list[TorsionalSystem] = []
+    stack = np.empty((ys.size * xs.size, 2 * n, 2 * n))
+    for y in ys:
+        for x in xs:
             gains = {"top_drive.kp": params.top_drive.kp, "top_drive.ki": params.top_drive.ki,
                      x_name: float(x), y_name: float(y)}  # fmt: skip
             kp, ki = gains["top_drive.kp"], gains["top_drive.ki"]
-            a = base.copy()
+            a = stack[len(points)]
+            a[:] = base
             a[n:, n] -= kp * top_column
             a[n:, 0] -= ki * top_column
-            named = dataclasses.replace(bare, kp=kp, ki=ki)
-            out[i, j] = spectrum_of(named, a).growth_rate(mode)
-    return out
+            points.append(dataclasses.replace(bare, kp=kp, ki=ki))
+    values, vectors = np.linalg.eig(stack)  # every point's eigenproblem in one call
+    rates = [
+        named_spectrum(named, v, w).growth_rate(mode)
+        for named, v, w in zip(points, values, vectors, strict=True)
+    ]
+    return np.array(rates).reshape(ys.size, xs.size)
