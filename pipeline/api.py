@@ -242,22 +242,21 @@ def build_report(
             "give --out DIR to write report.html and report.pdf into another folder"
         )
     # The physics (scipy, imported and run there) in a second process while this one
-    # imports matplotlib and pandas: about equal shares of a report's start.
+    # imports matplotlib and pandas and reads the results: about equal shares of a
+    # report's start.
     physics = Pending(lambda: _report_physics(directory))
     try:
         from pipeline.report import build_report as build
 
-        frequencies, linear = physics.result()
+        output = build(
+            directory,
+            results_root=results_root,
+            progress=progress,
+            out_dir=out_dir,
+            physics=physics.result,  # asked for once the results are read
+        )
     finally:
         physics.cancel()
-    output = build(
-        directory,
-        results_root=results_root,
-        natural_frequencies=frequencies,
-        progress=progress,
-        linear=linear,
-        out_dir=out_dir,
-    )
     if out_dir is None:
         write_study_index(results_root, studies_dir)
     return output

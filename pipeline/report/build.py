@@ -83,6 +83,8 @@ def build_report(
     workers: int | None = None,
     linear: Mapping[str, Any] | None = None,
     out_dir: str | Path | None = None,
+    physics: Callable[[], tuple[Mapping[str, Sequence[float]], Mapping[str, Any] | None]]
+    | None = None,
 ) -> ReportOutput:
     """Write ``report.html`` and ``report.pdf`` into the study's results directory.
 
@@ -105,6 +107,10 @@ def build_report(
     out_dir
         Folder to write the report into instead of the results directory (created if
         needed; the results directory is then only read).
+    physics
+        Returns ``(natural_frequencies, linear)`` in place of those two arguments; called
+        once the study's results are read, so that whatever computes them (another
+        process) goes on meanwhile.
 
     Raises
     ------
@@ -114,6 +120,8 @@ def build_report(
     directory = resolve_study_dir(study, results_root)
     with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
         data = load_study_data(directory)
+        if physics is not None:
+            natural_frequencies, linear = physics()
         if natural_frequencies:
             modes = {k: tuple(float(w) for w in v) for k, v in natural_frequencies.items()}
             data = replace(data, natural_frequencies=modes)
