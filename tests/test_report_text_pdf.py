@@ -105,3 +105,16 @@ def test_report_text_and_table_pages_keep_their_words_and_repeat_a_long_tables_h
     assert all("ROP [m/h]" in t for t in texts[1:])
     body = texts[1] + texts[2]
     assert all(body.count(f"run{k:03d}") == 1 for k in range(30))
+
+
+def test_a_provenance_listing_of_forty_entries_fits_one_page() -> None:
+    """Forty ``key: value`` lines: one page set as a listing, two as paragraph lines; the
+    listing's page holds every entry."""
+    from pipeline.report.pdf import text_pages
+
+    entries = [("", "\n".join(f"key_{k}: value {k}" for k in range(40)))]
+    assert text_pages(entries) == 2
+    assert text_pages(entries, listing=True) == 1
+    (page,) = text_page("Provenance", entries, listing=True)
+    text = PdfReader(io.BytesIO(write_pdf([page]))).pages[0].extract_text()
+    assert all(f"key_{k}: value {k}" in text for k in range(40))

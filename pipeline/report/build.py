@@ -229,7 +229,7 @@ def _build(
         lead.append(text_page("Findings", [("", "• " + item) for item in findings]))
     lead.append(table_page(grid, "Grid"))
     trail = [table_page(t, title) for _id, title, _intro, tables in table_parts for t in tables]
-    trail.append(text_page("Provenance", _provenance_blocks(provenance)))
+    trail.append(text_page("Provenance", _provenance_blocks(provenance), listing=True))
     n_lead = sum(len(pages) for pages in lead)
     text_pdf = write_pdf([page for pages in [*lead, *trail] for page in pages])
     rendered = rendering.finish(progress)
@@ -298,7 +298,7 @@ def _contents(
         entry(title, sum(table_pages(t) for t in tables), intro)
     entry(
         "Provenance",
-        text_pages(_provenance_blocks(provenance)),
+        text_pages(_provenance_blocks(provenance), listing=True),
         "Manifest of the last invocation and the summary's provenance.",
     )
     return blocks

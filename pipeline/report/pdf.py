@@ -44,7 +44,9 @@ _RULE_GREY = 0xB0 / 0xFF
 
 _TOP = 0.93
 _BOTTOM = 0.06
-_STEPS = {"heading": 0.04, "line": 0.026}
+_STEPS = {"heading": 0.04, "line": 0.026, "entry": 0.019}
+#: Font size [pt] and weight of each kind of line of a text page.
+_FONTS = {"heading": (13.0, True), "line": (10.0, False), "entry": (9.0, False)}
 
 
 # ---------------------------------------------------------------- figure pages
@@ -75,13 +77,19 @@ def caption_figure(fig: ReportFigure, caption: str) -> None:
 # ---------------------------------------------------------------- text pages
 
 
-def _text_layout(blocks: Sequence[tuple[str, str]]) -> list[list[tuple[float, str, str]]]:
-    """(y, kind, text) of every line, split into pages below the page title."""
+def _text_layout(
+    blocks: Sequence[tuple[str, str]], listing: bool = False
+) -> list[list[tuple[float, str, str]]]:
+    """(y, kind, text) of every line, split into pages below the page title.
+
+    ``listing``: the lines are short entries (``key: value``), set smaller and closer.
+    """
+    body = "entry" if listing else "line"
     pages: list[list[tuple[float, str, str]]] = [[]]
     y = _TOP - 0.08
     for heading, text in blocks:
         items = ([("heading", heading)] if heading else []) + [
-            ("line", line) for line in (_wrap(text, 125) if text else [])
+            (body, line) for line in (_wrap(text, 125) if text else [])
         ]
         for kind, line in items:
             if y - _STEPS[kind] < _BOTTOM:
@@ -93,20 +101,23 @@ def _text_layout(blocks: Sequence[tuple[str, str]]) -> list[list[tuple[float, st
     return pages
 
 
-def text_pages(blocks: Sequence[tuple[str, str]]) -> int:
+def text_pages(blocks: Sequence[tuple[str, str]], listing: bool = False) -> int:
     """How many PDF pages :func:`text_page` gives ``blocks``."""
-    return len(_text_layout(blocks))
+    return len(_text_layout(blocks, listing))
 
 
-def text_page(title: str, blocks: Sequence[tuple[str, str]]) -> list[Page]:
-    """Headed paragraphs (``blocks`` of (heading, text)), on more pages if they need them."""
+def text_page(title: str, blocks: Sequence[tuple[str, str]], listing: bool = False) -> list[Page]:
+    """Headed paragraphs (``blocks`` of (heading, text)), on more pages if they need them.
+
+    ``listing``: the text is a list of short entries (the provenance), set closer.
+    """
     pages = []
     x = 0.06 * _PAGE_W_PT
-    for n, lines in enumerate(_text_layout(blocks)):
+    for n, lines in enumerate(_text_layout(blocks, listing)):
         heading = title if n == 0 else f"{title} (continued)"
         items = [Text(x, _TOP * _PAGE_H_PT, (heading,), 20, bold=True)]
         for y, kind, line in lines:
-            size, bold = (13.0, True) if kind == "heading" else (10.0, False)
+            size, bold = _FONTS[kind]
             items.append(Text(x, y * _PAGE_H_PT, (line,), size, bold=bold))
         pages.append(Page(_PAGE_W_PT, _PAGE_H_PT, tuple(items)))
     return pages
