@@ -7,7 +7,7 @@ makers instead of receiving them. Every drawing process takes the next figure no
 yet taken (a shared counter), so a slow figure holds up no queue behind it; each
 draws into one PDF of its own (fonts are embedded once per PDF, a dear step) and a
 worker sends each PNG back as soon as it is drawn, so the caller can show progress.
-This process joins in drawing the figures left once it has laid out the text pages.
+The calling process joins in drawing the figures left when it calls ``finish``.
 """
 
 from __future__ import annotations
