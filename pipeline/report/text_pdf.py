@@ -100,13 +100,14 @@ _Codes = dict[str, tuple[int, float]]
 
 
 @lru_cache(maxsize=1)
-def _tables() -> tuple[_Codes, _Codes, dict[str, float]]:
-    """Character → (byte, width) in WinAnsi Helvetica and in Symbol; Helvetica-Bold widths."""
+def _tables() -> tuple[_Codes, _Codes, dict[int, float]]:
+    """Character → (byte, width) in WinAnsi Helvetica and in Symbol; Helvetica-Bold's
+    width of each WinAnsi byte."""
     from fontTools.agl import UV2AGL, toUnicode
 
     regular, bold, symbol_glyphs = _afm("Helvetica"), _afm("Helvetica-Bold"), _afm("Symbol")
     latin: dict[str, tuple[int, float]] = {}
-    bold_widths: dict[str, float] = {}
+    bold_widths: dict[int, float] = {}
     for byte in range(32, 256):
         try:
             char = bytes([byte]).decode("cp1252")
@@ -114,7 +115,7 @@ def _tables() -> tuple[_Codes, _Codes, dict[str, float]]:
             continue
         glyph = UV2AGL.get(ord(char), "space")
         latin[char] = (byte, regular.get(glyph, regular["space"])[1])
-        bold_widths[char] = bold.get(glyph, bold["space"])[1]
+        bold_widths[byte] = bold.get(glyph, bold["space"])[1]
     symbol: dict[str, tuple[int, float]] = {}
     for glyph, (code, width) in symbol_glyphs.items():
         char = toUnicode(glyph)
@@ -155,7 +156,7 @@ def text_width_pt(text: str, size_pt: float, bold: bool = False) -> float:
     total = 0.0
     for font, data, width in _runs(text):
         if bold and font == "latin":
-            width = sum(bold_widths[bytes([b]).decode("cp1252")] for b in data)
+            width = sum(bold_widths[byte] for byte in data)
         total += width
     return total * size_pt / 1000.0
 
@@ -210,6 +211,7 @@ def _stream(data: bytes) -> bytes:
     return head + packed + b"\nendstream"
 
 
+@lru_cache(maxsize=1)
 def _symbol_cmap() -> bytes:
     """The Symbol font's codes → the characters they stand for, for text extraction.
 
