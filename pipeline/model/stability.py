@@ -202,8 +202,7 @@ def spectrum(system: TorsionalSystem, bit_slope: float) -> Spectrum:
 
 def spectra(system: TorsionalSystem, bit_slopes: np.ndarray) -> list[Spectrum]:
     """:func:`spectrum` at each of ``bit_slopes``: the eigenproblems solved in one call."""
-    base, per_slope = system._split
-    stack = base + np.asarray(bit_slopes, dtype=float)[:, None, None] * per_slope
+    stack = np.stack([system.first_order(float(c)) for c in bit_slopes])
     values, vectors = np.linalg.eig(stack)
     return [named_spectrum(system, v, w) for v, w in zip(values, vectors, strict=True)]
 
