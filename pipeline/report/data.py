@@ -19,6 +19,7 @@ from pipeline.errors import PipelineError, ResultsCorruptedError
 from pipeline.model.parameters import PARAMETERS  # a name the model owns (docs/architecture.md)
 from pipeline.study import load_study
 from pipeline.study.objective import DEFAULT_OBJECTIVE, Objective
+from pipeline.study.types import StudySpec
 
 
 def reference_point() -> dict[str, float | int | str]:
@@ -54,6 +55,8 @@ class StudyData:
     linear: dict[str, Any] | None = None
     #: What "best" means: the study's ``report.objective`` (default: most ROP, no stick-slip).
     objective: Objective = DEFAULT_OBJECTIVE
+    #: The stored study file, validated; None when it is missing or no longer validates.
+    spec: StudySpec | None = None
 
     @property
     def ok(self) -> pd.DataFrame:
@@ -100,7 +103,9 @@ def load_study_data(directory: Path | str) -> StudyData:
             raise ResultsCorruptedError(
                 f"{_storage.summary_path(directory)}: column `{column}` is missing"
             )
-    description, axes_declared, maps_declared, text, notes, objective = _read_study_file(directory)
+    spec, description, axes_declared, maps_declared, text, notes, objective = _read_study_file(
+        directory
+    )
     manifest = _read_manifest(directory, notes)
     provenance = _read_provenance(directory)
     axes, fixed, axis_notes = _axes_from_summary(summary, axes_declared)
@@ -128,6 +133,7 @@ def load_study_data(directory: Path | str) -> StudyData:
         has_timeseries=has_ts,
         notes=tuple(notes + axis_notes),
         objective=objective,
+        spec=spec,
     )
 
 
@@ -152,18 +158,27 @@ def _read_provenance(directory: Path) -> dict[str, Any]:
 
 def _read_study_file(
     directory: Path,
-) -> tuple[str, dict[str, tuple[Any, ...]], list[tuple[str, str]], str, list[str], Objective]:
-    """Description, declared axes, map pairs, text, notes and objective of ``study.yaml``."""
+) -> tuple[
+    StudySpec | None,
+    str,
+    dict[str, tuple[Any, ...]],
+    list[tuple[str, str]],
+    str,
+    list[str],
+    Objective,
+]:
+    """Spec (None if it does not validate), description, declared axes, map pairs, text,
+    notes and objective of ``study.yaml``."""
     path = _storage.study_file_path(directory)
     notes: list[str] = []
     if not path.is_file():
         notes.append("The study file (study.yaml) is missing; axes were taken from the results.")
-        return "", {}, [], "", notes, DEFAULT_OBJECTIVE
+        return None, "", {}, [], "", notes, DEFAULT_OBJECTIVE
     text = path.read_text(encoding="utf-8")
     try:
         spec = load_study(path)
         maps = [(m.x, m.y) for m in spec.maps]
-        return spec.description.strip(), dict(spec.axes), maps, text, notes, spec.objective
+        return spec, spec.description.strip(), dict(spec.axes), maps, text, notes, spec.objective
     except PipelineError as error:
         notes.append(
             f"The stored study file no longer validates ({error}); "
@@ -173,11 +188,11 @@ def _read_study_file(
         raw = yaml.safe_load(text) or {}
     except yaml.YAMLError as error:
         notes.append(f"The stored study file is not valid YAML ({error}).")
-        return "", {}, [], text, notes, DEFAULT_OBJECTIVE
+        return None, "", {}, [], text, notes, DEFAULT_OBJECTIVE
     if not isinstance(raw, dict):
-        return "", {}, [], text, notes, DEFAULT_OBJECTIVE
+        return None, "", {}, [], text, notes, DEFAULT_OBJECTIVE
     description = str(raw.get("description") or "")
-    return description, {}, _maps_from_yaml(raw), text, notes, DEFAULT_OBJECTIVE
+    return None, description, {}, _maps_from_yaml(raw), text, notes, DEFAULT_OBJECTIVE
 
 
 def _maps_from_yaml(raw: dict[str, Any]) -> list[tuple[str, str]]:

@@ -8,9 +8,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import yaml
-
-from pipeline.errors import PipelineError
 from pipeline.report.data import StudyData
 from pipeline.report.labels import format_number, pretty_name, unit_of
 from pipeline.report.optimize_pages import optimize_findings, optimize_pages
@@ -18,8 +15,6 @@ from pipeline.report.plan import FigureSection
 from pipeline.report.sensitivity_pages import sensitivity_findings, sensitivity_pages
 from pipeline.report.stability_pages import stability_pages
 from pipeline.report.tables import Table, _cell, failed_runs_table
-from pipeline.study import load_study
-from pipeline.study.types import StudySpec
 
 
 @dataclass(frozen=True)
@@ -31,31 +26,6 @@ class StudyPages:
     figures: list[FigureSection]
     tables: list[tuple[str, str, str, list[Table]]]
     findings: list[str] = field(default_factory=list)  #: sentences for the Findings page
-
-
-#: Top-level keys of a study file whose pages are not the grid report's.
-_OWN_PAGES_KEYS = ("optimize", "sensitivity", "analysis")
-
-
-def _spec(data: StudyData) -> StudySpec | None:
-    """The study's spec when its pages are its own; None for a grid study (or no file).
-
-    A grid study is told from the file's top-level keys alone: expanding and checking
-    every run (a tenth of a second for a few hundred) would only say the same.
-    """
-    path = data.directory / "study.yaml"
-    if not path.is_file():
-        return None
-    try:
-        top = yaml.safe_load(data.study_text) if data.study_text else None
-    except yaml.YAMLError:
-        top = None
-    if isinstance(top, dict) and not any(top.get(key) is not None for key in _OWN_PAGES_KEYS):
-        return None
-    try:
-        return load_study(path)
-    except PipelineError:
-        return None
 
 
 def _grid(ranges: dict[str, tuple[float, float]], data: StudyData, what: str) -> Table:
@@ -79,7 +49,7 @@ def _grid(ranges: dict[str, tuple[float, float]], data: StudyData, what: str) ->
 
 def study_pages(data: StudyData) -> StudyPages | None:
     """The pages of an optimization, sensitivity or stability study; None for any other."""
-    spec = _spec(data)
+    spec = data.spec
     stability = spec is not None and spec.analysis == "stability"
     if spec is None or (spec.optimize is None and spec.sensitivity is None and not stability):
         return None
