@@ -152,9 +152,14 @@ def _runs(text: str) -> Iterator[tuple[str, bytes, float]]:
 
 def text_width_pt(text: str, size_pt: float, bold: bool = False) -> float:
     """Width of ``text`` set in Helvetica (bold: Helvetica-Bold) at ``size_pt`` [pt]."""
+    return _width_pt(list(_runs(text)), size_pt, bold)
+
+
+def _width_pt(runs: Sequence[tuple[str, bytes, float]], size_pt: float, bold: bool) -> float:
+    """Width [pt] of the runs of :func:`_runs`, the Latin ones in bold if ``bold``."""
     _latin, _symbol, bold_widths = _tables()
     total = 0.0
-    for font, data, width in _runs(text):
+    for font, data, width in runs:
         if bold and font == "latin":
             width = sum(bold_widths[byte] for byte in data)
         total += width
@@ -177,10 +182,11 @@ def _text_ops(item: Text) -> list[str]:
         if not line:
             continue
         baseline = item.top_pt - ASCENT * item.size_pt - k * pitch
-        x = item.x_pt - text_width_pt(line, item.size_pt, item.bold) if item.right else item.x_pt
+        runs = list(_runs(line))
+        x = item.x_pt - _width_pt(runs, item.size_pt, item.bold) if item.right else item.x_pt
         shows = [
             f"/{latin_font if font == 'latin' else 'F3'} {size} Tf <{data.hex()}> Tj"
-            for font, data, _width in _runs(line)
+            for font, data, _width in runs
         ]
         ops.append(f"BT 1 0 0 1 {_number(x)} {_number(baseline)} Tm {' '.join(shows)} ET")
     return ops
