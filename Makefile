@@ -8,6 +8,8 @@ KERNELS := $(VENV)/.kernels
 MODEL_SOURCES := $(shell find pipeline/model -name '*.py' 2>/dev/null)
 NAME ?= smoke
 JOBS ?= 2
+# pytest processes: the suite is mostly one-core physics, so two halve make test's time.
+TEST_JOBS ?= 2
 SQL ?= SELECT status, count(*) AS runs FROM runs GROUP BY status
 # Passed through the environment, so quotes in it (dotted column names) reach the query intact.
 export SQL
@@ -31,10 +33,10 @@ $(KERNELS): $(STAMP) $(MODEL_SOURCES)
 venv: $(KERNELS)  ## create .venv, install the package (editable, dev extras), compile kernels
 
 test: $(KERNELS)  ## run the whole test suite (what CI runs)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadgroup
 
 test-fast: $(KERNELS)  ## the suite without the slow end-to-end tests (a quick loop)
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadgroup -m "not slow"
 
 check: $(STAMP)  ## ruff (lint and format) and mypy
 	$(PY) -m ruff check pipeline tests bench

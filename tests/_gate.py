@@ -5,7 +5,8 @@ right-hand side) are most of the slow tests' time and independent of one another
 gate's module submits every reference its selected tests will ask for at once, to two
 spawned processes (spawned, not forked: the test process may hold the threads of earlier
 tests' executors), and each test then waits for its own only. A reference asked for
-outside that plan is computed in the test's own process.
+outside that plan is computed in the test's own process. Under ``pytest -n`` the gate's
+tests form one ``xdist_group``, so the process that plans their references runs them all.
 """
 
 from __future__ import annotations

@@ -28,8 +28,9 @@ from pipeline.model.simulate import simulate
 from pipeline.study import StudySpec, available_studies, load_study
 from tests._gate import ReferencePool
 
-#: Random study runs and the reference experiments, each against the reference path.
-pytestmark = pytest.mark.slow
+#: Random study runs and the reference experiments, each against the reference path. Under
+#: ``pytest -n`` the module's tests share one process, which computes their references.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("accuracy-gate")]
 
 STUDIES_DIR = Path(__file__).resolve().parents[1] / "studies"
 
