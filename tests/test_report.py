@@ -518,6 +518,31 @@ def test_axes_of_two_values_get_no_map_but_a_comparison(tmp_path: Path) -> None:
     assert bars == [len(data.ok)] * len(bars)
 
 
+def test_a_metric_equal_in_every_run_gets_no_sweep_panel_but_a_sentence(tmp_path: Path) -> None:
+    """Without axial excitation the WOB's spread is 0 kN in every run: the sweep draws the
+    three metrics that vary and its caption gives the fourth's value instead of a flat panel."""
+    from dataclasses import replace
+
+    from pipeline.report.sweeps import sweep_figure
+
+    make_study(tmp_path, "flat")
+    data = load_study_data(tmp_path / "flat")
+    summary = data.summary.copy()
+    summary.loc[summary["status"] == "ok", "wob_std_kn"] = 0.0
+    flat = replace(data, summary=summary)
+    figure = sweep_figure(flat, "rock.wob_kn", 0)
+    shown = [ax for ax in figure.body.axes if ax.get_visible()]
+    assert [ax.get_ylabel() for ax in shown] == [
+        axis_label(m) for m in ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity")
+    ]
+    assert "WOB std. dev. is 0 kN in every finished run: no panel." in figure.caption
+    assert figure.caption.startswith("Mean ROP, ROP std. dev. and stick-slip severity of")
+    # Where it varies, every metric has its panel.
+    varied = sweep_figure(data, "rock.wob_kn", 0)
+    assert len([ax for ax in varied.body.axes if ax.get_visible()]) == 4
+    assert "no panel" not in varied.caption
+
+
 def test_zero_plus_log_spaced_values_get_a_symmetric_log_axis() -> None:
     """0 then 10^3..10^5 (feedback_sweep's k_d): symlog with the linear part up to 10^3."""
     from pipeline.report.scales import AxisScale

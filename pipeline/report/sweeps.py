@@ -22,6 +22,7 @@ from pipeline.report.labels import (
     lower_first,
     point_label,
     pretty_name,
+    unit_of,
 )
 from pipeline.report.maps import tick_label
 from pipeline.report.marks import draw_marks, frequency_marks, is_frequency_axis, marks_caption
@@ -49,15 +50,35 @@ def _pick_lines(combos: list[tuple[Any, ...]], keep: tuple[Any, ...] | None) -> 
     return sorted(chosen)
 
 
+def _single_value(values: Any) -> float | None:
+    """The one value every finished run has (NaN counts as a value), else None."""
+    v = np.asarray(values, dtype=float)
+    if not v.size:
+        return None
+    first = v[0]
+    same = np.isnan(v).all() if np.isnan(first) else bool((v == first).all())
+    return float(first) if same else None
+
+
 def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
-    """Metrics of finished runs against ``axis``; each combination of the other axes one line."""
+    """Metrics of finished runs against ``axis``; each combination of the other axes one line.
+
+    A metric with one value in every finished run (the WOB's spread of a study without
+    axial excitation is 0) gets no panel: the caption gives its value instead.
+    """
     ok = data.ok
     others = [a for a in data.axes if a != axis]
     metrics = [m for m in SWEEP_METRICS if m in ok.columns]
+    single = {m: _single_value(ok[m]) for m in metrics}
+    flat = [m for m in metrics if single[m] is not None]
+    if len(flat) < len(metrics):  # at least one panel varies: draw only those that do
+        metrics = [m for m in metrics if single[m] is None]
+    else:
+        flat = []
     page, fig = new_figure()
     title = f"Sweep over {pretty_name(axis)}"
     fig.suptitle(title)
-    axes = fig.subplots(2, 2, squeeze=False, sharex=True).flat
+    axes = list(fig.subplots(2, 2, squeeze=False, sharex=True).flat)
     groups = list(ok.groupby(others, sort=True, dropna=False)) if others else [((), ok)]
     combos = [k if isinstance(k, tuple) else (k,) for k, _ in groups]
     scatter = bool(others) and np.median([len(g) for _, g in groups]) < 2
@@ -106,11 +127,12 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
             )
         scale.apply(ax, "x")
         ax.grid(True, alpha=0.3)
-    for ax in list(axes)[len(metrics) :]:
+    for ax in axes[len(metrics) :]:
         ax.set_visible(False)
     marks = frequency_marks(data, min(values), max(values)) if is_frequency_axis(axis) else []
-    draw_marks(list(fig.axes), marks)
-    for ax in fig.axes:
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    draw_marks(visible, marks)
+    for ax in visible:
         if scale.nonlinear or len(values) <= 12:
             picked_ticks = tick_values(values, 6)
             ax.set_xticks(
@@ -132,9 +154,16 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
     n_failed = len(data.failed)
     if n_failed:
         notes.append(f"{n_failed} failed run(s) are left out.")
+    for metric in flat:
+        value = format_number(single[metric])
+        unit = unit_of(metric)
+        with_unit = f"{value} {unit}" if unit not in ("", "–") and value != "–" else value
+        notes.append(f"{pretty_name(metric)} is {with_unit} in every finished run: no panel.")
+    names = [lower_first(pretty_name(m)) for m in metrics]
+    listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
     caption = (
-        f"Mean ROP, ROP standard deviation, stick-slip severity and WOB standard deviation "
-        f"of the finished runs against {lower_first(pretty_name(axis))}. " + " ".join(notes)
+        f"{listed[:1].upper() + listed[1:]} of the finished runs against "
+        f"{lower_first(pretty_name(axis))}. " + " ".join(notes)
     )
     return ReportFigure(f"sweep-{index}", "sweeps", title, caption, page)
 
