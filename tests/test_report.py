@@ -543,6 +543,35 @@ def test_a_metric_equal_in_every_run_gets_no_sweep_panel_but_a_sentence(tmp_path
     assert "no panel" not in varied.caption
 
 
+def test_sweep_panels_leave_out_a_few_outliers_but_never_a_regime(tmp_path: Path) -> None:
+    """One run of 38 far above the rest is left above the panel, and the caption says so;
+    when a quarter of the runs lie that far (the stick-slip runs of a gain sweep) the
+    panel spans them all and the caption clips nothing."""
+    from dataclasses import replace
+
+    from pipeline.report.sweeps import sweep_figure
+
+    frequencies = tuple(0.2 * i for i in range(10))
+    make_study(tmp_path, "outliers", frequencies=frequencies)
+    data = load_study_data(tmp_path / "outliers")
+    ok = data.summary.index[data.summary["status"] == "ok"]
+    assert len(ok) == 38
+
+    def severity_panel(n_far: int) -> tuple[float, str]:
+        summary = data.summary.copy()
+        summary.loc[ok[:n_far], "stick_slip_severity"] = 50.0
+        figure = sweep_figure(replace(data, summary=summary), "rock.wob_kn", 0)
+        (panel,) = [a for a in figure.body.axes if a.get_ylabel().startswith("Stick-slip")]
+        return panel.get_ylim()[1], figure.caption
+
+    top, caption = severity_panel(1)
+    assert top < 50.0
+    assert "Stick-slip severity: 1 run(s) far above the rest lie beyond the top" in caption
+    top, caption = severity_panel(10)
+    assert top >= 50.0
+    assert "Stick-slip severity:" not in caption
+
+
 def test_zero_plus_log_spaced_values_get_a_symmetric_log_axis() -> None:
     """0 then 10^3..10^5 (feedback_sweep's k_d): symlog with the linear part up to 10^3."""
     from pipeline.report.scales import AxisScale

@@ -35,6 +35,9 @@ from pipeline.report.style import (
 )
 
 SWEEP_METRICS = ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "wob_std_kn")
+#: A sweep panel's y axis leaves out the runs beyond Tukey's far fences only while they are
+#: at most this share of the runs: a few outliers, not a regime.
+MAX_CLIPPED_SHARE = 0.05
 #: At most this many runs in the runs-compared figure.
 MAX_COMPARED_RUNS = 36
 
@@ -119,12 +122,9 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
                 label=label,
             )
         ax.set_ylabel(axis_label(metric))
-        clipped = _robust_limits(ax, ok[metric])
-        if clipped:
-            notes.append(
-                f"{pretty_name(metric)}: {clipped} run(s) far above the rest lie beyond the "
-                "top of the panel."
-            )
+        beyond = _robust_limits(ax, ok[metric])
+        if beyond:
+            notes.append(f"{pretty_name(metric)}: {beyond}.")
         scale.apply(ax, "x")
         ax.grid(True, alpha=0.3)
     for ax in axes[len(metrics) :]:
@@ -168,18 +168,26 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
     return ReportFigure(f"sweep-{index}", "sweeps", title, caption, page)
 
 
-def _robust_limits(ax: Axes, values: Any) -> int:
-    """Fit the y axis to the values inside Tukey's far fences; return how many lie beyond."""
+def _robust_limits(ax: Axes, values: Any) -> str:
+    """Fit the y axis to the values inside Tukey's far fences when only a few runs (at most
+    :data:`MAX_CLIPPED_SHARE` of them) lie beyond; say how many lie beyond which edge ("" if
+    none). When more lie beyond, they are part of the story (the stick-slip runs of a gain
+    sweep), and the axis spans every value."""
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     if len(v) < 4:
-        return 0
+        return ""
     lo, hi, clipped = robust_range(v)
-    if clipped == "neither":
-        return 0
+    above, below = int((v > hi).sum()), int((v < lo).sum())
+    if clipped == "neither" or above + below > MAX_CLIPPED_SHARE * len(v):
+        return ""
     pad = 0.05 * (hi - lo)
     ax.set_ylim(lo - pad, hi + pad)
-    return int(((v > hi) | (v < lo)).sum())
+    edges = [
+        f"{above} run(s) far above the rest lie beyond the top of the panel" if above else "",
+        f"{below} run(s) far below the rest lie beyond its bottom" if below else "",
+    ]
+    return "; ".join(e for e in edges if e)
 
 
 def _axes_below(ax: Any, fig: Any) -> bool:
