@@ -598,6 +598,43 @@ def test_robust_colour_range_ignores_a_few_outliers() -> None:
     assert robust_range(np.linspace(0.0, 1.0, 50))[:2] == (0.0, 1.0)
 
 
+def test_robust_colour_range_spans_a_regime_and_fits_to_the_runs_asked() -> None:
+    """20 of 100 values far out are a regime, not outliers: the scale spans them. Fitted
+    to a subset (a map's valid runs), the scale is the subset's, and says which ends of
+    all the values lie beyond it."""
+    from pipeline.report.colour_scales import MAX_CLIPPED_SHARE, robust_range
+
+    values = np.concatenate([np.linspace(0.9, 1.1, 80), np.linspace(4.0, 5.0, 20)])
+    assert 20 / 100 > MAX_CLIPPED_SHARE
+    assert robust_range(values) == (pytest.approx(0.9), pytest.approx(5.0), "neither")
+    lo, hi, clipped = robust_range(values, within=values[:80])
+    assert (lo, hi, clipped) == (pytest.approx(0.9), pytest.approx(1.1), "max")
+    # Fewer than four values to fit to: fitted to all of them.
+    assert robust_range(values, within=values[:3])[2] == "neither"
+
+
+def test_map_colours_are_fitted_to_the_valid_runs(tmp_path: Path) -> None:
+    """Three bouncing (not valid) runs far above the rest would stretch the severity scale
+    (3 of 38 runs is more than a few); fitted to the valid runs, the scale keeps their
+    contrast and the caption counts the three beyond it."""
+    from dataclasses import replace
+
+    make_study(tmp_path, "doubt", frequencies=tuple(0.2 * i for i in range(10)))
+    data = load_study_data(tmp_path / "doubt")
+    summary = data.summary.copy()
+    ok = summary.index[summary["status"] == "ok"]
+    summary.loc[ok, "valid"] = True
+    summary.loc[ok[:3], "valid"] = False
+    summary.loc[ok[:3], "stick_slip_severity"] = 50.0
+    doubted = replace(data, summary=summary)
+    sections = {section.id: section for section in figure_sections(doubted)}
+    severity = sections["maps"].makers[0]()
+    assert "Stick-slip severity over" in severity.title
+    assert "fitted to the valid runs); the 3 run(s) beyond it" in severity.caption
+    top = float(summary.loc[ok[3:], "stick_slip_severity"].max())
+    assert f"–{format_number(top, 3)} (fitted" in severity.caption
+
+
 @pytest.mark.slow  # builds a whole report
 def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]

@@ -162,6 +162,8 @@ class _Drawn:
         self.contour_levels: list[float] = []
         self.clipped: str = "neither"
         self.range: tuple[float, float] | None = None
+        self.beyond = 0  #: runs whose value lies beyond the colour scale
+        self.fitted_to_valid = False  #: the scale spans the valid runs (others may lie beyond)
         self.marks: list[tuple[str, float, str]] = []
         self.doubts: set[int] = set()
 
@@ -186,7 +188,7 @@ def _draw_panels(
     drawn = _Drawn()
     if is_frequency_axis(x.name) and not x.categorical:
         drawn.marks = frequency_marks(data, float(x.centres.min()), float(x.centres.max()))
-    cmap, norm, drawn.clipped = _colours(data, plan, metric)
+    cmap, norm, drawn.clipped, drawn.beyond, drawn.fitted_to_valid = _colours(data, plan, metric)
     if norm is not None and metric != "regime":
         drawn.range = (float(norm.vmin), float(norm.vmax))
     levels = contour_levels(norm) if metric == "stick_slip_severity" and norm else []
@@ -251,21 +253,37 @@ def _colour_bar(
         bar.ax.axhline(level, color=LINE_COLOUR, lw=1.0)
 
 
-def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, str]:
-    """Colour map, norm shared by every panel, and which end of the scale is clipped."""
+def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, str, int, bool]:
+    """Colour map, norm shared by every panel, which end of the scale is clipped, how many
+    runs lie beyond it, and whether it was fitted to the valid runs.
+
+    The scale is fitted to the valid runs when the summary says which they are: runs whose
+    numbers are in doubt (hatched) must not set the colours of those that are not (a few
+    bit-bouncing runs at 22 m/h would turn every valid cell between 17.3 and 17.7 m/h into
+    one colour); they take the end colours when they lie beyond.
+    """
     if metric == "regime":
         regimes = regime_order()
         listed = ListedColormap([regime_colour(r) for r in regimes])
-        return listed, BoundaryNorm(np.arange(len(regimes) + 1) - 0.5, len(regimes)), "neither"
+        norm = BoundaryNorm(np.arange(len(regimes) + 1) - 0.5, len(regimes))
+        return listed, norm, "neither", 0, False
     frames = [plan.subset(data.ok, combo) for combo in plan.combos]
-    values = pd.to_numeric(pd.concat([f[metric] for f in frames]), errors="coerce").dropna()
+    values = pd.to_numeric(pd.concat([f[metric] for f in frames]), errors="coerce")
     cmap = METRIC_CMAPS.get(metric, "viridis")
-    if values.empty:
-        return cmap, None, "neither"
+    if values.dropna().empty:
+        return cmap, None, "neither", 0, False
+    v = values.to_numpy(dtype=float)
     if metric == BOUNCE_MAP_METRIC:  # mostly zeros: fences would clip every bouncing run
-        return cmap, Normalize(0.0, max(float(values.max()), 1e-6)), "neither"
-    lo, hi, clipped = robust_range(values.to_numpy(dtype=float))
-    return cmap, Normalize(lo, hi), clipped
+        return cmap, Normalize(0.0, max(float(np.nanmax(v)), 1e-6)), "neither", 0, False
+    valid = None
+    if "valid" in data.ok.columns:
+        flags = pd.concat([f["valid"] for f in frames]).eq(True).to_numpy(dtype=bool)
+        valid = v[flags]
+        if np.isfinite(valid).sum() < 4 or np.isfinite(valid).sum() == np.isfinite(v).sum():
+            valid = None  # too few to fit, or every run is valid: fit to them all
+    lo, hi, clipped = robust_range(v, within=valid)
+    beyond = int(((v < lo) | (v > hi)).sum())
+    return cmap, Normalize(lo, hi), clipped, beyond, valid is not None
 
 
 def _metric_values(frame: pd.DataFrame, metric: str) -> pd.Series:
@@ -557,9 +575,10 @@ def _caption(
         parts = [f"Colour: {what}; each point is one run (the runs do not form a grid)."]
     if drawn.range is not None and drawn.clipped != "neither":
         lo, hi = drawn.range
+        fitted = " (fitted to the valid runs)" if drawn.fitted_to_valid else ""
         parts.append(
-            f"The colour scale spans {format_number(lo, 3)}–{format_number(hi, 3)}; the few runs "
-            "beyond it (arrow on the colour bar) take the end colour."
+            f"The colour scale spans {format_number(lo, 3)}–{format_number(hi, 3)}{fitted}; "
+            f"the {drawn.beyond} run(s) beyond it (arrow on the colour bar) take the end colour."
         )
     if drawn.contour_levels:
         levels = ", ".join(format_number(v, 3) for v in drawn.contour_levels)

@@ -35,9 +35,6 @@ from pipeline.report.style import (
 )
 
 SWEEP_METRICS = ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "wob_std_kn")
-#: A sweep panel's y axis leaves out the runs beyond Tukey's far fences only while they are
-#: at most this share of the runs: a few outliers, not a regime.
-MAX_CLIPPED_SHARE = 0.05
 #: At most this many runs in the runs-compared figure.
 MAX_COMPARED_RUNS = 36
 
@@ -169,18 +166,17 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
 
 
 def _robust_limits(ax: Axes, values: Any) -> str:
-    """Fit the y axis to the values inside Tukey's far fences when only a few runs (at most
-    :data:`MAX_CLIPPED_SHARE` of them) lie beyond; say how many lie beyond which edge ("" if
-    none). When more lie beyond, they are part of the story (the stick-slip runs of a gain
-    sweep), and the axis spans every value."""
+    """Fit the y axis to the values a few outliers do not stretch
+    (:func:`~pipeline.report.colour_scales.robust_range`: Tukey's far fences while at most
+    5 % of the runs lie beyond); say how many lie beyond which edge ("" if none)."""
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     if len(v) < 4:
         return ""
     lo, hi, clipped = robust_range(v)
-    above, below = int((v > hi).sum()), int((v < lo).sum())
-    if clipped == "neither" or above + below > MAX_CLIPPED_SHARE * len(v):
+    if clipped == "neither":
         return ""
+    above, below = int((v > hi).sum()), int((v < lo).sum())
     pad = 0.05 * (hi - lo)
     ax.set_ylim(lo - pad, hi + pad)
     edges = [
