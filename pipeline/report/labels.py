@@ -166,6 +166,11 @@ def lower_first(text: str) -> str:
     return text[:1].lower() + text[1:]
 
 
+def and_list(items: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``: items as a sentence lists them."""
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
 def unit_of(name: str) -> str:
     """The unit of a parameter or metric name ("–" when dimensionless, "" when unknown)."""
     if name in _NAME_UNITS:

@@ -9,7 +9,13 @@ regime``.
 
 from __future__ import annotations
 
-from pipeline.report.labels import format_number, lower_first, pretty_name, short_value
+from pipeline.report.labels import (
+    and_list,
+    format_number,
+    lower_first,
+    pretty_name,
+    short_value,
+)
 from pipeline.study.objective import Constraint, Objective
 
 #: (flag, required value) → what a run that meets it does, as a verb phrase.
@@ -62,14 +68,10 @@ def constraint_words(constraint: Constraint) -> str:
     return f"have {article} {name}"
 
 
-def _and(items: list[str]) -> str:
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
-
-
 def conditions_words(constraints: tuple[Constraint, ...]) -> str:
     """``finished runs that are valid (…), do not stall and …`` (each condition once)."""
     clauses = list(dict.fromkeys(constraint_words(c) for c in constraints))
-    return f"finished runs that {_and(clauses)}" if clauses else "finished runs"
+    return f"finished runs that {and_list(clauses)}" if clauses else "finished runs"
 
 
 def objective_words(objective: Objective, n_runs: int | None = None) -> str:
@@ -80,4 +82,4 @@ def objective_words(objective: Objective, n_runs: int | None = None) -> str:
     among = "the finished runs"
     if n_runs is not None:
         among = f"the {n_runs} finished runs" if n_runs != 1 else "the finished runs (one)"
-    return f"the {extreme} {_name(objective.metric)} among {among} that {_and(clauses)}"
+    return f"the {extreme} {_name(objective.metric)} among {among} that {and_list(clauses)}"

@@ -22,7 +22,7 @@ import pandas as pd
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.analysis import axis_values, sweep_axes
 from pipeline.report.data import StudyData
-from pipeline.report.labels import format_number, short_value, symbol
+from pipeline.report.labels import and_list, format_number, short_value, symbol
 
 #: Rows a region may take before only its extent is given.
 MAX_ROWS = 6
@@ -61,7 +61,7 @@ class RegimeRegion:
             return f"{head} only within {where}."
         parts = []
         for number, row in enumerate(self.rows):
-            spans = _and([_range(self.span_axis, lo, hi) for lo, hi in row.spans])
+            spans = and_list([_range(self.span_axis, lo, hi) for lo, hi in row.spans])
             name = f"{symbol(self.span_axis)} = " if number == 0 else ""
             rows = _range(self.row_axis, row.low, row.high)
             parts.append(f"{name}{spans} at {symbol(self.row_axis)} = {rows}")
@@ -77,10 +77,6 @@ def _range(axis: str, low: Any, high: Any) -> str:
     if low == high:
         return short_value(axis, low)
     return f"{format_number(low)}–{short_value(axis, high)}"
-
-
-def _and(items: list[str]) -> str:
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
 def _stretches(values: list[Any], member: set[Any]) -> tuple[tuple[Any, Any], ...]:

@@ -17,6 +17,7 @@ from pipeline.report.analysis import MAX_LINES, axis_values, reference_distance
 from pipeline.report.colour_scales import robust_range
 from pipeline.report.data import StudyData
 from pipeline.report.labels import (
+    and_list,
     axis_label,
     format_number,
     lower_first,
@@ -156,8 +157,7 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
         unit = unit_of(metric)
         with_unit = f"{value} {unit}" if unit not in ("", "–") and value != "–" else value
         notes.append(f"{pretty_name(metric)} is {with_unit} in every finished run: no panel.")
-    names = [lower_first(pretty_name(m)) for m in metrics]
-    listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+    listed = and_list([lower_first(pretty_name(m)) for m in metrics])
     caption = (
         f"{listed[:1].upper() + listed[1:]} of the finished runs against "
         f"{lower_first(pretty_name(axis))}. " + " ".join(notes)
