@@ -20,6 +20,8 @@ FENCE_IQR = 3.0
 #: Runs beyond the fences are left out of a scale only while they are at most this share
 #: of the runs it is fitted to.
 MAX_CLIPPED_SHARE = 0.05
+#: A scale is fitted to the values asked for (``within``) only when this many are finite.
+MIN_FIT_VALUES = 4
 
 
 def robust_range(values: np.ndarray, within: np.ndarray | None = None) -> tuple[float, float, str]:
@@ -29,7 +31,7 @@ def robust_range(values: np.ndarray, within: np.ndarray | None = None) -> tuple[
     the interquartile range beyond the quartiles) while at most
     :data:`MAX_CLIPPED_SHARE` of them lie outside, else every value; runs outside take
     the end colour. ``within``: the values to fit the scale to (a map's valid runs),
-    when at least four are finite; default ``values``. ``clipped`` is matplotlib's
+    when at least :data:`MIN_FIT_VALUES` are finite; default ``values``. ``clipped`` is matplotlib's
     colour-bar ``extend`` ("neither", "min", "max", "both"): which ends of ``values``
     lie beyond the scale.
     """
@@ -37,7 +39,7 @@ def robust_range(values: np.ndarray, within: np.ndarray | None = None) -> tuple[
     v = v[np.isfinite(v)]
     fit = v if within is None else np.asarray(within, dtype=float)
     fit = fit[np.isfinite(fit)]
-    if len(fit) < 4:
+    if len(fit) < MIN_FIT_VALUES:
         fit = v
     q1, q3 = (float(q) for q in np.quantile(fit, (0.25, 0.75)))
     spread = q3 - q1

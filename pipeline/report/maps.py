@@ -27,7 +27,7 @@ from matplotlib.tri import Triangulation
 
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.analysis import PanelPlan, axis_values, plan_panels
-from pipeline.report.colour_scales import contour_levels, robust_range
+from pipeline.report.colour_scales import MIN_FIT_VALUES, contour_levels, robust_range
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, short_value
 from pipeline.report.marks import (
@@ -278,9 +278,9 @@ def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, s
     valid = None
     if "valid" in data.ok.columns:
         flags = pd.concat([f["valid"] for f in frames]).eq(True).to_numpy(dtype=bool)
-        valid = v[flags]
-        if np.isfinite(valid).sum() < 4 or np.isfinite(valid).sum() == np.isfinite(v).sum():
-            valid = None  # too few to fit, or every run is valid: fit to them all
+        n_valid = int(np.isfinite(v[flags]).sum())
+        if MIN_FIT_VALUES <= n_valid < int(np.isfinite(v).sum()):  # some runs are in doubt
+            valid = v[flags]
     lo, hi, clipped = robust_range(v, within=valid)
     beyond = int(((v < lo) | (v > hi)).sum())
     return cmap, Normalize(lo, hi), clipped, beyond, valid is not None
