@@ -152,3 +152,23 @@ def test_doubtful_runs_are_hatched_with_a_legend(tmp_path: Path) -> None:
     assert "not settled (not valid), stalled" in figure.caption
     table = best_runs_table(data)
     assert best not in [row[0] for row in table.rows]
+
+
+def test_a_history_of_many_periods_gets_a_close_up_of_its_last_ones() -> None:
+    """A 600-s run of a 20-s oscillation (30 periods): beside each whole-run panel, a
+    close-up of the last 3 periods (540–600 s) on the same y scale. A 60-s run of it (3
+    periods) has no close-up, nor has a run without a period."""
+    fig, body = new_figure()
+    whole = histories.draw_history(body, _series(600.0), target_rpm=100.0, period_s=20.0)
+    assert len(whole) == len(histories.HISTORY_PANELS)
+    close = [ax for ax in body.axes if ax not in whole]
+    assert len(close) == len(whole)
+    assert close[-1].get_xlim() == pytest.approx((540.0, 600.0))
+    assert whole[-1].get_xlim() == (0.0, 600.0)
+    for left, right in zip(whole, close, strict=True):
+        assert right.get_ylim() == left.get_ylim()
+    assert histories.close_up_span(np.linspace(0, 60, 601), 20.0) is None
+    assert histories.close_up_span(np.linspace(0, 600, 601), None) is None
+    fig, body = new_figure()
+    histories.draw_history(body, _series(60.0), period_s=20.0)
+    assert len(body.axes) == len(histories.HISTORY_PANELS)

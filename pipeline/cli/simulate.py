@@ -60,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
                 _title(result.params),
                 window_start_s=result.params.metrics.window_start_s,
                 target_rpm=result.params.top_drive.target_rpm,
+                period_s=_period(result.metrics),
             )
     if args.json:
         document = {
@@ -117,3 +118,9 @@ def _title(params: Any) -> str:
         f"A_ex {p.excitation.amplitude_kn:g} kN at {p.excitation.frequency_rad_s:g} rad/s, "
         f"k_d {p.top_drive.kd:g} N·s/m, {p.rock.rop_law} ROP law"
     )
+
+
+def _period(metrics: dict[str, Any]) -> float | None:
+    """The run's oscillation period [s] for the plot's close-up, None if it has none."""
+    value = metrics.get("oscillation_period_s")
+    return float(value) if isinstance(value, float) and math.isfinite(value) else None

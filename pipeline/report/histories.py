@@ -3,7 +3,9 @@
 One drawing, :func:`draw_history`, serves the report's history pages and the
 stand-alone figure of ``pipeline simulate --plot``. Both shade the start-up the
 metrics leave out (before ``metrics.window_start_s``), so the analysis window is
-the white part, and draw the target speed.
+the white part, and draw the target speed. A run that holds many periods of its
+oscillation (a 3 000-s run of a 22-s limit cycle is a solid band at a page's width)
+gets a close-up of its last few periods beside the whole run, on the same scales.
 """
 
 from __future__ import annotations
@@ -40,6 +42,10 @@ HISTORY_PANELS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
     (axis_label("wob_kn"), (("wob_kn", "weight on bit"),)),
     (axis_label("rop_m_h"), (("rop_m_h", "rate of penetration"),)),
 )
+#: A history longer than this many oscillation periods gets a close-up of its last
+#: :data:`CLOSE_UP_PERIODS` periods beside the whole run.
+CLOSE_UP_AFTER_PERIODS = 10
+CLOSE_UP_PERIODS = 3
 #: Metrics quoted in a history's caption.
 CAPTION_METRICS = ("rop_mean_m_h", "stick_slip_severity", "regime", "oscillation_period_s")
 
@@ -53,34 +59,69 @@ def shade_start_up(ax: Axes, window_start_s: float | None, *, label: bool = Fals
         )  # fmt: skip
 
 
+def close_up_span(t_s: np.ndarray, period_s: float | None) -> tuple[float, float] | None:
+    """The last :data:`CLOSE_UP_PERIODS` periods of a history holding more than
+    :data:`CLOSE_UP_AFTER_PERIODS` of them, else None."""
+    if not period_s or not np.isfinite(period_s) or period_s <= 0 or len(t_s) < 2:
+        return None
+    end = float(t_s[-1])
+    if end - float(t_s[0]) <= CLOSE_UP_AFTER_PERIODS * period_s:
+        return None
+    return end - CLOSE_UP_PERIODS * period_s, end
+
+
 def draw_history(
     fig: Figure | SubFigure,
     series: Mapping[str, Any],
     *,
     window_start_s: float | None = None,
     target_rpm: float | None = None,
+    period_s: float | None = None,
 ) -> list[Axes]:
-    """The four panels of :data:`HISTORY_PANELS` in ``fig``; ``series`` maps columns to arrays."""
-    axes = list(fig.subplots(len(HISTORY_PANELS), 1, sharex=True, squeeze=False)[:, 0])
+    """The four panels of :data:`HISTORY_PANELS` in ``fig``; ``series`` maps columns to arrays.
+
+    With the run's oscillation ``period_s``, a history of many periods gets a column of
+    close-ups of its last periods (:func:`close_up_span`). Returns the whole run's panels.
+    """
     t = np.asarray(series["t_s"], dtype=float)
-    for row, (ax, (label, columns)) in enumerate(zip(axes, HISTORY_PANELS, strict=True)):
-        shade_start_up(ax, window_start_s, label=row == 0)
-        for k, (column, name) in enumerate(columns):
-            if column in series:
-                values = np.asarray(series[column], dtype=float)
-                ax.plot(t, values, lw=1.3, label=name, **series_style(k))
-        if row == 0 and target_rpm is not None:
-            target = f"target {short_value('top_drive.target_rpm', target_rpm)}"
-            ax.axhline(target_rpm, color=REFERENCE_COLOUR, ls=":", lw=1.2, label=target)
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-        if len(ax.get_legend_handles_labels()[1]) > 1:
-            # Beside the panel: the curves fill every corner.
-            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
-                      fontsize="small", frameon=False)  # fmt: skip
+    span = close_up_span(t, period_s)
+    rows = len(HISTORY_PANELS)
+    if span is None:
+        axes = list(fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0])
+        close: list[Axes] = []
+    else:
+        grid = fig.subplots(rows, 2, sharex="col", sharey="row", squeeze=False,
+                            gridspec_kw={"width_ratios": (3, 1)})  # fmt: skip
+        axes, close = list(grid[:, 0]), list(grid[:, 1])
+    for row, (label, columns) in enumerate(HISTORY_PANELS):
+        panels = [axes[row], *close[row : row + 1]]
+        for ax in panels:
+            shade_start_up(ax, window_start_s, label=row == 0 and ax is axes[row])
+            for k, (column, name) in enumerate(columns):
+                if column in series:
+                    values = np.asarray(series[column], dtype=float)
+                    ax.plot(t, values, lw=1.3, label=name if ax is axes[row] else None,
+                            **series_style(k))  # fmt: skip
+            if row == 0 and target_rpm is not None:
+                target = f"target {short_value('top_drive.target_rpm', target_rpm)}"
+                ax.axhline(target_rpm, color=REFERENCE_COLOUR, ls=":", lw=1.2,
+                           label=target if ax is axes[row] else None)  # fmt: skip
+            ax.grid(True, alpha=0.3)
+        axes[row].set_ylabel(label)
+        handles, labels = axes[row].get_legend_handles_labels()
+        if len(labels) > 1:
+            # Beside the row: the curves fill every corner.
+            panels[-1].legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                              borderaxespad=0.0, fontsize="small", frameon=False)  # fmt: skip
     if len(t):
         axes[-1].set_xlim(float(t[0]), float(t[-1]))
     axes[-1].set_xlabel(axis_label("t_s"))
+    if span is not None:
+        close[-1].set_xlim(*span)
+        close[-1].set_xlabel(axis_label("t_s"))
+        close[0].set_title(f"last {CLOSE_UP_PERIODS} periods", fontsize="small")
+        for ax in close:
+            ax.tick_params(labelleft=False)
     return axes
 
 
@@ -110,8 +151,9 @@ def history_figure(
     target = _float_or_none(run, "top_drive.target_rpm")
     if target is None:  # not stored when the study leaves it at the default
         target = float(reference_point()["top_drive.target_rpm"])
-    draw_history(fig, {c: rows[c].to_numpy() for c in rows.columns}, window_start_s=window,
-                 target_rpm=target)  # fmt: skip
+    period = _float_or_none(run, "oscillation_period_s")
+    series = {c: rows[c].to_numpy() for c in rows.columns}
+    draw_history(fig, series, window_start_s=window, target_rpm=target, period_s=period)
     metrics = ", ".join(
         f"{lower_first(pretty_name(m))} {short_value(m, run[m])}"
         for m in CAPTION_METRICS
@@ -126,7 +168,14 @@ def history_figure(
         if BEST_ROLE in pick.roles
         else ""
     )
-    caption = f"Run {pick.run_id} — {roles}: {metrics}.{why}{shaded}"
+    span = close_up_span(np.asarray(series["t_s"], dtype=float), period)
+    close_up = (
+        f" Right: its last {CLOSE_UP_PERIODS} periods ({span[0]:.0f}–{span[1]:.0f} s), on the "
+        "same scales."
+        if span is not None
+        else ""
+    )
+    caption = f"Run {pick.run_id} — {roles}: {metrics}.{why}{shaded}{close_up}"
     return ReportFigure(f"history-{index}", "histories", title, caption, page)
 
 
@@ -136,11 +185,13 @@ def run_figure(
     *,
     window_start_s: float | None = None,
     target_rpm: float | None = None,
+    period_s: float | None = None,
 ) -> Figure:
     """Stand-alone figure of one run (``pipeline simulate --plot``)."""
     with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
         fig = standalone_figure(1.0 + 2.1 * len(HISTORY_PANELS))
-        draw_history(fig, timeseries, window_start_s=window_start_s, target_rpm=target_rpm)
+        draw_history(fig, timeseries, window_start_s=window_start_s, target_rpm=target_rpm,
+                     period_s=period_s)  # fmt: skip
         if title:
             fig.suptitle(title)
     return fig
@@ -153,7 +204,10 @@ def save_run_figure(
     *,
     window_start_s: float | None = None,
     target_rpm: float | None = None,
+    period_s: float | None = None,
 ) -> Path:
     """:func:`run_figure` written to ``path`` (PNG)."""
-    figure = run_figure(timeseries, title, window_start_s=window_start_s, target_rpm=target_rpm)
+    figure = run_figure(
+        timeseries, title, window_start_s=window_start_s, target_rpm=target_rpm, period_s=period_s
+    )
     return save_png(figure, path)
