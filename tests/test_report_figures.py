@@ -167,6 +167,10 @@ def test_a_history_of_many_periods_gets_a_close_up_of_its_last_ones() -> None:
     assert whole[-1].get_xlim() == (0.0, 600.0)
     for left, right in zip(whole, close, strict=True):
         assert right.get_ylim() == left.get_ylim()
+        for line in right.get_lines():  # only the span's samples, one either side (1-s steps)
+            x = np.asarray(line.get_xdata(), dtype=float)
+            if x.size > 2:  # a series, not the target speed's axhline
+                assert x[0] == 539.0 and x[-1] == 600.0
     assert histories.close_up_span(np.linspace(0, 60, 601), 20.0) is None
     assert histories.close_up_span(np.linspace(0, 600, 601), None) is None
     fig, body = new_figure()

@@ -93,19 +93,27 @@ def draw_history(
         grid = fig.subplots(rows, 2, sharex="col", sharey="row", squeeze=False,
                             gridspec_kw={"width_ratios": (3, 1)})  # fmt: skip
         axes, close = list(grid[:, 0]), list(grid[:, 1])
+    # The close-ups draw only their span's samples (and one either side): the PDF would
+    # otherwise hold every sample of the run in each of them.
+    shown = slice(None)
+    if span is not None:
+        first, last = np.searchsorted(t, span[0]), np.searchsorted(t, span[1], side="right")
+        shown = slice(max(int(first) - 1, 0), int(last) + 1)
     for row, (label, columns) in enumerate(HISTORY_PANELS):
         panels = [axes[row], *close[row : row + 1]]
         for ax in panels:
-            shade_start_up(ax, window_start_s, label=row == 0 and ax is axes[row])
+            whole = ax is axes[row]
+            part = slice(None) if whole else shown
+            shade_start_up(ax, window_start_s, label=row == 0 and whole)
             for k, (column, name) in enumerate(columns):
                 if column in series:
                     values = np.asarray(series[column], dtype=float)
-                    ax.plot(t, values, lw=1.3, label=name if ax is axes[row] else None,
+                    ax.plot(t[part], values[part], lw=1.3, label=name if whole else None,
                             **series_style(k))  # fmt: skip
             if row == 0 and target_rpm is not None:
                 target = f"target {short_value('top_drive.target_rpm', target_rpm)}"
                 ax.axhline(target_rpm, color=REFERENCE_COLOUR, ls=":", lw=1.2,
-                           label=target if ax is axes[row] else None)  # fmt: skip
+                           label=target if whole else None)  # fmt: skip
             ax.grid(True, alpha=0.3)
         axes[row].set_ylabel(label)
         handles, labels = axes[row].get_legend_handles_labels()
