@@ -173,6 +173,9 @@ def test_a_history_of_many_periods_gets_a_close_up_of_its_last_ones() -> None:
                 assert x[0] == 539.0 and x[-1] == 600.0
     assert histories.close_up_span(np.linspace(0, 60, 601), 20.0) is None
     assert histories.close_up_span(np.linspace(0, 600, 601), None) is None
+    # 3 periods of 5 s at 1-s samples: 15 samples cannot draw the swing.
+    assert histories.close_up_span(np.linspace(0, 600, 601), 5.0) is None
+    assert histories.close_up_span(np.linspace(0, 600, 6001), 5.0) == (585.0, 600.0)
     fig, body = new_figure()
     histories.draw_history(body, _series(60.0), period_s=20.0)
     assert len(body.axes) == len(histories.HISTORY_PANELS)

@@ -46,6 +46,8 @@ HISTORY_PANELS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
 #: :data:`CLOSE_UP_PERIODS` periods beside the whole run.
 CLOSE_UP_AFTER_PERIODS = 10
 CLOSE_UP_PERIODS = 3
+#: ... and only when at least this many stored samples fall in the close-up's span.
+CLOSE_UP_MIN_SAMPLES = 30
 #: Metrics quoted in a history's caption.
 CAPTION_METRICS = ("rop_mean_m_h", "stick_slip_severity", "regime", "oscillation_period_s")
 
@@ -60,14 +62,18 @@ def shade_start_up(ax: Axes, window_start_s: float | None, *, label: bool = Fals
 
 
 def close_up_span(t_s: np.ndarray, period_s: float | None) -> tuple[float, float] | None:
-    """The last :data:`CLOSE_UP_PERIODS` periods of a history holding more than
-    :data:`CLOSE_UP_AFTER_PERIODS` of them, else None."""
+    """The last :data:`CLOSE_UP_PERIODS` periods of a history that holds more than
+    :data:`CLOSE_UP_AFTER_PERIODS` of them, when at least :data:`CLOSE_UP_MIN_SAMPLES`
+    stored samples fall in that span (0.1-s samples cannot draw a 0.5-s swing); else None."""
     if not period_s or not np.isfinite(period_s) or period_s <= 0 or len(t_s) < 2:
         return None
     end = float(t_s[-1])
+    start = end - CLOSE_UP_PERIODS * period_s
     if end - float(t_s[0]) <= CLOSE_UP_AFTER_PERIODS * period_s:
         return None
-    return end - CLOSE_UP_PERIODS * period_s, end
+    if len(t_s) - int(np.searchsorted(t_s, start)) < CLOSE_UP_MIN_SAMPLES:
+        return None
+    return start, end
 
 
 def draw_history(
