@@ -39,7 +39,7 @@ def test_dask_local_cluster_matches_loky(tmp_path: Path) -> None:
         n_workers=2,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",
         silence_logs=logging.ERROR,
     ) as cluster:
         dask = run_study(
@@ -106,7 +106,7 @@ def outside_cluster(tmp_path: Path) -> Iterator[str]:
     children), allowing each task 1 failure; yields its scheduler address."""
     code = (
         "import time; from distributed import LocalCluster\n"
-        "c = LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None)\n"
+        "c = LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=':0')\n"
         "print(c.scheduler_address, flush=True)\n"
         "time.sleep(900)\n"
     )

@@ -80,7 +80,7 @@ def _dask_client(jobs: int, scheduler: str | None) -> Iterator[int]:
         n_workers=jobs,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # None still takes 8787, and a second cluster then warns
         silence_logs=logging.ERROR,
         env=SINGLE_THREAD_ENV,
         # every death reported at once: the supervisor retries, as on loky
