@@ -155,6 +155,10 @@ def test_dry_run_writes_nothing(tmp_path: Path) -> None:
     assert "6 runs: 2 already done, 4 to run" in out.getvalue()
 
 
+# The fake run raises KeyboardInterrupt inside a loky worker (a real worker ignores SIGINT),
+# and loky's manager thread then looks up the task it already dropped (KeyError): noise
+# of the fake, not of the study, which the test checks below.
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnhandledThreadExceptionWarning")
 def test_interrupt_keeps_finished_runs(tmp_path: Path) -> None:
     """A KeyboardInterrupt at the 3rd run propagates; the 2 finished runs are in the summary."""
     spec = make_spec([100.0, 110.0, 3.0, 120.0])
