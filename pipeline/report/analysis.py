@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.labels import point_label, pretty_name, short_value
+from pipeline.report.labels import point_label, pretty_name, short_value, upper_first
 from pipeline.report.scales import AxisScale
 from pipeline.study.objective import rank
 
@@ -81,7 +81,7 @@ class PanelPlan:
         if not parts:
             return ""
         text = "; ".join(parts)
-        return text[:1].upper() + text[1:] + "."
+        return upper_first(text) + "."
 
     def subset(self, frame: pd.DataFrame, combo: tuple[Any, ...]) -> pd.DataFrame:
         """The rows of ``frame`` in the panel of ``combo``."""

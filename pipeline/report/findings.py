@@ -21,7 +21,14 @@ import pandas as pd
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.analysis import ranking_frame, reference_distance, sweep_axes
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.labels import format_number, lower_first, point_label, pretty_name, short_value
+from pipeline.report.labels import (
+    format_number,
+    lower_first,
+    point_label,
+    pretty_name,
+    short_value,
+    upper_first,
+)
 from pipeline.report.objective_words import objective_words
 from pipeline.report.regions import RegimeRegion, regime_regions
 from pipeline.study.objective import rank
@@ -155,7 +162,7 @@ class Findings:
         best = self.best
         values = point_label(list(best.values), tuple(best.values.values()))
         text = (
-            f"{self.best_text[:1].upper()}{self.best_text[1:]}: run {best.run_id} ({values}), "
+            f"{upper_first(self.best_text)}: run {best.run_id} ({values}), "
             f"{best.regime}, {lower_first(pretty_name(self.metric))} "
             f"{short_value(self.metric, best.metric)}"
         )

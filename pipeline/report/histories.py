@@ -22,7 +22,14 @@ from matplotlib.figure import Figure, SubFigure
 
 from pipeline.report.analysis import BEST_ROLE, Representative
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.labels import axis_label, lower_first, point_label, pretty_name, short_value
+from pipeline.report.labels import (
+    axis_label,
+    lower_first,
+    point_label,
+    pretty_name,
+    short_value,
+    upper_first,
+)
 from pipeline.report.objective_words import objective_words
 from pipeline.report.style import (
     RC_PARAMS,
@@ -155,7 +162,7 @@ def history_figure(
     run = data.summary.set_index("run_id").loc[pick.run_id]
     page, fig = new_figure()
     roles = ", ".join(pick.roles)
-    title = f"Time history: {roles[:1].upper() + roles[1:]}"
+    title = f"Time history: {upper_first(roles)}"
     where = point_label(list(data.axes), tuple(run[a] for a in data.axes))
     fig.suptitle(f"{title}\nrun {pick.run_id} — {where}")
     # Where the metrics really start (a window may start later than asked), else as asked.

@@ -166,6 +166,11 @@ def lower_first(text: str) -> str:
     return text[:1].lower() + text[1:]
 
 
+def upper_first(text: str) -> str:
+    """Upper-case the first letter: the start of a sentence or a title."""
+    return text[:1].upper() + text[1:]
+
+
 def and_list(items: Sequence[str]) -> str:
     """``a``, ``a and b``, ``a, b and c``: items as a sentence lists them."""
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
@@ -192,7 +197,7 @@ def pretty_name(name: str) -> str:
             leaf = leaf[: -len(suffix)]
             break
     words = (group.replace("_", " ") + " " if group else "") + leaf.replace("_", " ")
-    return words[:1].upper() + words[1:]
+    return upper_first(words)
 
 
 def axis_label(name: str) -> str:

@@ -24,6 +24,7 @@ from pipeline.report.labels import (
     point_label,
     pretty_name,
     unit_of,
+    upper_first,
 )
 from pipeline.report.maps import tick_label
 from pipeline.report.marks import draw_marks, frequency_marks, is_frequency_axis, marks_caption
@@ -159,7 +160,7 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
         notes.append(f"{pretty_name(metric)} is {with_unit} in every finished run: no panel.")
     listed = and_list([lower_first(pretty_name(m)) for m in metrics])
     caption = (
-        f"{listed[:1].upper() + listed[1:]} of the finished runs against "
+        f"{upper_first(listed)} of the finished runs against "
         f"{lower_first(pretty_name(axis))}. " + " ".join(notes)
     )
     return ReportFigure(f"sweep-{index}", "sweeps", title, caption, page)
@@ -168,7 +169,8 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
 def _robust_limits(ax: Axes, values: Any) -> str:
     """Fit the y axis to the values a few outliers do not stretch
     (:func:`~pipeline.report.colour_scales.robust_range`: Tukey's far fences while at most
-    5 % of the runs lie beyond); say how many lie beyond which edge ("" if none)."""
+    ``MAX_CLIPPED_SHARE`` of the runs lie beyond); say how many lie beyond which edge ("" if
+    none)."""
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     if len(v) < 4:
