@@ -663,6 +663,7 @@ def test_numba_cache_falls_back_when_nothing_is_writable(
     from pipeline.model.fast import cache
 
     digest_folder = cache.DIGEST_PREFIX + cache.source_digest()
+    monkeypatch.setattr(cache, "_CONFIGURED", [])  # this process's own choice, restored after
     monkeypatch.delenv(cache.CACHE_ENV, raising=False)
     monkeypatch.setattr(cache.tempfile, "tempdir", str(tmp_path))
     monkeypatch.setattr(cache, "_usable", lambda directory: False)

@@ -1,11 +1,11 @@
 """The study's loky workers started before they are needed, and ended at once at exit.
 
-A loky worker spends about a second of CPU starting: the interpreter, joblib, the
-model, scipy, numba and the metrics. :func:`start_workers` starts them while the
-parent still checks the study's folder, each with :func:`prepare_worker` as its first
-task, so that this overlaps the parent's own work; the first chunk of runs then
-finds them ready. (The compiled kernels load at a worker's first run, which alone
-knows the methods it needs.)
+A loky worker spends about half a second of CPU starting: the interpreter, joblib,
+the model, scipy and the metrics (a second with numba, when the kernels' ahead-of-time
+module cannot be used: :mod:`pipeline.model.fast.aot`). :func:`start_workers` starts
+them while the parent still checks the study's folder, each with :func:`prepare_worker`
+as its first task, so that this overlaps the parent's own work; the first chunk of runs
+then finds them ready.
 
 ``pipeline study`` starts them even before it reads the study file; a study that
 turns out to need none (a sequential sweep, an optimization, a linear-stability study,
@@ -34,7 +34,8 @@ _started: list[tuple[Any, int]] = []  #: (executor, workers) :func:`start_worker
 
 
 def prepare_worker(parent_pid: int | None = None) -> None:
-    """In a new worker: import what its runs will need (the model, numba, the metrics).
+    """In a new worker: import what its runs will need (the model, its compiled kernels,
+    the metrics).
 
     With ``parent_pid`` the worker is first tied to the study's process, as its chunks
     tie it (:func:`~pipeline.execution.supervise.exit_with_parent`): it ignores Ctrl-C, SIGTERM
@@ -46,7 +47,9 @@ def prepare_worker(parent_pid: int | None = None) -> None:
         exit_with_parent(parent_pid)
     import pipeline.execution.point  # noqa: F401  (model, scipy, metrics)
     import pipeline.execution.records  # noqa: F401  (what every chunk calls)
-    import pipeline.model.fast  # noqa: F401  (numba and the kernels' dispatchers)
+    from pipeline.model.fast.driver import compiled_functions
+
+    compiled_functions()  # the ahead-of-time module, or numba's dispatchers
 
 
 def start_workers(jobs: int) -> int:

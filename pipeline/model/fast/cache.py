@@ -78,9 +78,10 @@ def _base_dir() -> Path:
         user = Path(os.environ[CACHE_ENV])
         # a worker inherits its parent's choice, which already ends in a digest folder
         return user.parent if user.name.startswith(DIGEST_PREFIX) else user
-    for candidate in (PACKAGE_DIR / "__pycache__", _user_cache_dir()):
-        if _usable(candidate):
-            return candidate
+    if _usable(PACKAGE_DIR / "__pycache__"):
+        return PACKAGE_DIR / "__pycache__"
+    if _usable(user := _user_cache_dir()):  # (numba's own module: only when it is needed)
+        return user
     LOGGER.info("numba cache: neither the install nor the home folder is writable; "
                 "using the temporary directory")  # fmt: skip
     return fallback_dir()
@@ -101,8 +102,21 @@ def _remove_other_digests(base: Path, keep: Path) -> None:
             stale.unlink()
 
 
+_CONFIGURED: list[Path] = []
+
+
 def configure() -> Path:
     """Point numba at a writable cache folder of this model version; return it."""
+    _CONFIGURED[:] = [folder := _configure()]
+    return folder
+
+
+def kernels_folder() -> Path:
+    """The cache folder of this model version (:func:`configure`'s), without loading numba."""
+    return _CONFIGURED[0] if _CONFIGURED else configure()
+
+
+def _configure() -> Path:
     base = _base_dir()
     folder = base / f"{DIGEST_PREFIX}{source_digest()}"
     if os.environ.get(CACHE_ENV) != str(folder):
@@ -196,7 +210,18 @@ def ensure_compiled() -> None:
 
 
 def main() -> None:
-    """``python -m pipeline.model.fast``: build the cache of every compiled method."""
+    """``python -m pipeline.model.fast``: build the cache of every compiled method, then the
+    ahead-of-time module of the driver's kernels (:mod:`~pipeline.model.fast.aot`)."""
+    from pipeline.model.fast import aot
+
     folder = configure()
     for method, took in warm().items():
         print(f"compiled kernels: {method:<16} {took:6.2f} s  (cache: {folder})")
+    try:
+        took = aot.build(folder)
+    except Exception as error:  # no C compiler, say: the runs load numba's cache instead
+        aot.remove(folder)
+        print(f"compiled kernels: no ahead-of-time module ({type(error).__name__}: {error}); "
+              "runs will load numba's cache instead", file=sys.stderr)  # fmt: skip
+        return
+    print(f"compiled kernels: {'ahead of time':<16} {took:6.2f} s  ({aot.module_path(folder)})")

@@ -3,7 +3,9 @@
 The model is assembled by the same code as the reference path
 (:class:`~pipeline.model.dynamics.DrillStringODE`), packed once
 (:func:`~pipeline.model.fast.layout.pack`) and integrated by the compiled kernel that
-the method's row of :data:`~pipeline.model.methods.INTEGRATORS` names. The kernel
+the method's row of :data:`~pipeline.model.methods.INTEGRATORS` names: from the
+ahead-of-time module when it is built for this machine (:mod:`~pipeline.model.fast.aot`),
+so that the process never loads numba, else through numba's dispatchers. The kernel
 samples the reported histories itself. With a wall-clock budget it runs in calls
 sized to last about :data:`CHUNK_S` each (or what is left of the budget), and the
 budget is checked between them.
@@ -15,6 +17,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Callable, Hashable
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -23,10 +26,8 @@ from pipeline.model.assembly import Block, StringAssembly, assemble
 from pipeline.model.bit_rock import torque_law_derivatives
 from pipeline.model.contact import lift_off, off_bottom
 from pipeline.model.dynamics import DrillStringODE
-from pipeline.model.fast import integrators
+from pipeline.model.fast import aot, cache
 from pipeline.model.fast import layout as lo
-from pipeline.model.fast.cache import ensure_compiled
-from pipeline.model.fast.kernels import rhs, sample
 from pipeline.model.fast.tableaus import rosenbrock_arguments
 from pipeline.model.methods import INTEGRATORS, Integrator
 from pipeline.model.parameters import ModelParams
@@ -167,6 +168,24 @@ def _prepare(params: ModelParams) -> tuple[DrillStringODE, _Prepared, Hashable]:
     return DrillStringODE(params, assembly), prepared, key
 
 
+_COMPILED: list[Any] = []
+
+
+def compiled_functions() -> Any:
+    """What the driver calls (:func:`aot.jit_functions`' names as attributes), once a process.
+
+    The ahead-of-time module when it can be used here (:func:`aot.load`: no numba in
+    the process); else numba's dispatchers, after :func:`cache.ensure_compiled`.
+    """
+    if not _COMPILED:
+        module = aot.load(cache.kernels_folder())
+        if module is None:
+            cache.ensure_compiled()
+            module = SimpleNamespace(**aot.jit_functions())
+        _COMPILED.append(module)
+    return _COMPILED[0]
+
+
 def kernel_of(info: Integrator) -> tuple[Callable[..., int], tuple[Any, ...]]:
     """The compiled kernel of a registered method and its method-specific trailing arguments."""
     key = (info.kernel, info.tableau, info.error_order)  # what it reads of the row
@@ -181,7 +200,7 @@ _KERNELS: dict[tuple[str, str, int], tuple[Callable[..., int], tuple[Any, ...]]]
 
 
 def _kernel_of(info: Integrator) -> tuple[Callable[..., int], tuple[Any, ...]]:
-    kernel = getattr(integrators, info.kernel)
+    kernel = getattr(compiled_functions(), info.kernel)
     extra: tuple[Any, ...] = ()
     if info.tableau:
         extra = (*rosenbrock_arguments(info.tableau), float(info.error_order))
@@ -197,7 +216,7 @@ def simulate_fast(
 ) -> SimulationResult:
     """Integrate ``params`` on the compiled path: ``fast`` or a compiled method's name."""
     deadline = deadline if deadline is not None else Deadline(None)
-    ensure_compiled()
+    compiled = compiled_functions()
     ode, prepared, key = _prepare(params)
     choice_key = (key, params.rock, method)  # what stiffness_ratio reads beyond the key
     chosen = _CHOICES.get(choice_key) or _CHOICES.setdefault(
@@ -213,11 +232,11 @@ def simulate_fast(
     if lay.contact and not off_bottom(y, lay.phase) and ode.contact_force_n(0.0, y) <= 0.0:
         lift_off(y, lay.bit_axial)  # a start pulled off the rock starts in flight
     f = np.empty_like(y)
-    rhs(0.0, y, f, par, coef, idx)
-    sample(0.0, y, par, coef, idx, out, 0)
+    compiled.rhs(0.0, y, f, par, coef, idx)
+    compiled.sample(0.0, y, par, coef, idx, out, 0)
     state = np.zeros(lo.STATE_SLOTS)
     state[lo.T_END] = t_out[-1]
-    state[lo.H] = integrators.initial_step(
+    state[lo.H] = compiled.initial_step(
         0.0, y, f, t_out[-1], sim.rtol, sim.atol, float(info.startup_order), par, coef, idx
     )
     state[lo.NEXT_SAMPLE] = 1.0
