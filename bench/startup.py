@@ -1,13 +1,15 @@
 """Benchmark 4: first-call overhead: JIT compilation (cold cache) and cache load (warm cache).
 
 Each repeat is a fresh Python process with ``NUMBA_CACHE_DIR`` pointing at a temporary
-directory: empty for the cold case (every kernel compiled), then the same directory again
-for the warm case (the kernels loaded from it). The child times importing the model, the
-first and a second 100-s run of experiment 1 on ``fast-rk``, then the same on
-``fast-rosenbrock`` (whose compilation reuses the right-hand side compiled for the first);
-a first call's overhead is the first call's time minus the second's. A third child
-starts a study's two loky workers (:mod:`pipeline.execution.pool`) and reports the CPU
-each spent until the model was imported, then the extra CPU of each one's first run.
+directory: empty for the cold case (every kernel compiled, then the ahead-of-time module
+built, as a fresh node's first process does), then the same directory again for the warm
+case (the module loaded from it), and once more with ``PIPELINE_KERNELS=jit`` (numba's
+dispatchers loading their cache, the fallback where no module can be built). The child
+times importing the model, the first and a second 100-s run of experiment 1 on
+``fast-rk``, then the same on ``fast-rosenbrock``; a first call's overhead is the first
+call's time minus the second's. Another child starts a study's two loky workers
+(:mod:`pipeline.execution.pool`) and reports the CPU each spent until the model was
+imported, then the extra CPU of each one's first run: with the module and without.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ METHODS = ("fast-rk", "fast-rosenbrock")
 
 def _child() -> dict[str, float]:
     started = time.perf_counter()
-    import pipeline.model.fast  # noqa: F401  (numba and the kernel modules)
+    import pipeline.model.fast  # noqa: F401  (the driver; numba only without the module)
     from pipeline.model.parameters import build_params
     from pipeline.model.simulate import simulate
 
@@ -85,34 +87,41 @@ def _workers_child() -> dict[str, float]:
     }
 
 
-def _spawn_workers() -> dict[str, float]:
-    data: dict[str, float] = last_json_line(run_python(["-m", "bench.startup", "--workers"]))
+def _kernels_env(jit: bool) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k != "PIPELINE_KERNELS"}
+    return {**env, "PIPELINE_KERNELS": "jit"} if jit else env
+
+
+def _spawn_workers(jit: bool = False) -> dict[str, float]:
+    args = ["-m", "bench.startup", "--workers"]
+    data: dict[str, float] = last_json_line(run_python(args, _kernels_env(jit)))
     return data
 
 
-def _spawn(cache_dir: str) -> dict[str, float]:
-    env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
+def _spawn(cache_dir: str, jit: bool = False) -> dict[str, float]:
+    env = {**_kernels_env(jit), "NUMBA_CACHE_DIR": cache_dir}
     data: dict[str, float] = last_json_line(run_python(["-m", "bench.startup", "--child"], env))
     return data
 
 
 def run(repeats: int = 3) -> tuple[dict[str, Any], list[Row]]:
     """Median cold- and warm-cache first-call overheads [s] of both fast methods."""
-    cold, warm = [], []
+    cold, warm, jit = [], [], []
     for _ in range(repeats):
         with tempfile.TemporaryDirectory(prefix="bench-numba-cache-") as cache_dir:
             cold.append(_spawn(cache_dir))
             warm.append(_spawn(cache_dir))
+            jit.append(_spawn(cache_dir, jit=True))
 
     def med(data: list[dict[str, float]], key: str) -> float:
         return statistics.median(d[key] for d in data)
 
-    results = {"cold": cold, "warm": warm}
+    results = {"cold": cold, "warm": warm, "warm_jit": jit}
     rows = []
-    for label, data in (("cold cache", cold), ("warm cache", warm)):
-        rows.append(
-            Row("4 first call", f"{label}: import model + numba", med(data, "import_s"), "s")
-        )
+    cases = (("cold cache", cold), ("warm cache, module", warm),
+             ("warm cache, numba's dispatchers", jit))  # fmt: skip
+    for label, data in cases:
+        rows.append(Row("4 first call", f"{label}: import the model", med(data, "import_s"), "s"))
         for method in METHODS:
             rows.append(
                 Row(
@@ -131,16 +140,20 @@ def run(repeats: int = 3) -> tuple[dict[str, Any], list[Row]]:
                 "ms",
             )
         )
-    workers = [_spawn_workers() for _ in range(repeats)]
-    results["workers"] = workers
-    rows += [
-        Row("4 first call", "a study's 2 loky workers: spawn to model imported, wall",
-            med(workers, "workers_ready_s"), "s"),
-        Row("4 first call", "a loky worker's start-up CPU (interpreter, loky, imports)",
-            med(workers, "worker_startup_cpu_s"), "s"),
-        Row("4 first call", "a loky worker's first run: extra CPU (numba set-up, kernels)",
-            med(workers, "first_run_extra_cpu_s"), "s"),
-    ]  # fmt: skip
+    workers, jit_workers = [], []
+    for _ in range(repeats):  # interleaved: both see the same load
+        workers.append(_spawn_workers())
+        jit_workers.append(_spawn_workers(jit=True))
+    results["workers"], results["workers_jit"] = workers, jit_workers
+    for label, data in (("module", workers), ("numba's dispatchers", jit_workers)):
+        rows += [
+            Row("4 first call", f"a study's 2 loky workers, {label}: spawn to ready, wall",
+                med(data, "workers_ready_s"), "s"),
+            Row("4 first call", f"a loky worker's start-up CPU, {label} (interpreter, loky, "
+                "imports)", med(data, "worker_startup_cpu_s"), "s"),
+            Row("4 first call", f"a loky worker's first run, {label}: extra CPU (kernels' "
+                "set-up)", med(data, "first_run_extra_cpu_s"), "s"),
+        ]  # fmt: skip
     results["medians"] = {row.quantity: row.value for row in rows}
     return results, rows
 

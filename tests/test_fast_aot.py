@@ -207,3 +207,25 @@ def test_cpu_fingerprint_reads_the_first_processor(
     assert fingerprint(base.replace("avx2", "avx512f")) != reference
     assert fingerprint(base.replace("AMD EPYC", "Intel Xeon")) != reference
     assert fingerprint("processor\t: 0\nmodel name\t: ARM\n") == ""
+
+
+def test_driver_takes_numba_s_dispatchers_without_a_module(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """With no module to load, the driver calls numba's dispatchers, once the cache is
+    ensured; with one, it calls the module's functions."""
+    from pipeline.model.fast import integrators, kernels
+
+    ensured: list[int] = []
+    monkeypatch.setattr(cache, "ensure_compiled", lambda: ensured.append(1))
+    monkeypatch.setattr(driver, "_COMPILED", [])
+    monkeypatch.setenv(aot.KERNELS_ENV, "jit")
+    functions = driver.compiled_functions()
+    assert ensured == [1]
+    assert functions.rhs is kernels.rhs and functions.dopri5 is integrators.dopri5
+    assert driver.compiled_functions() is functions  # resolved once a process
+    if HAS_COMPILER:
+        monkeypatch.setattr(driver, "_COMPILED", [])
+        monkeypatch.delenv(aot.KERNELS_ENV)
+        assert driver.compiled_functions() is _built_module()
+        assert ensured == [1]

@@ -738,14 +738,19 @@ def test_missing_cache_is_logged_and_built_once_under_the_lock(
     monkeypatch.setattr(cache, "cache_is_built", lambda: next(states))
     monkeypatch.setattr(cache, "cache_folder", lambda: tmp_path)
     monkeypatch.setattr(cache, "warm", lambda: built.append(1) or {"fast-rk": 1.0})
+    modules: list[object] = []
+    monkeypatch.setattr(cache, "kernels_folder", lambda: tmp_path)
+    monkeypatch.setattr(cache, "build_module", lambda folder: modules.append(folder) or (9.0, ""))
     with caplog.at_level(logging.WARNING, logger="pipeline.model.fast"):
         cache.ensure_compiled()
         cache.ensure_compiled()  # once per process
     assert built == [1]
+    assert modules == [tmp_path]  # and the module, for the node's other processes
     assert "no compiled kernels in the numba cache" in caplog.text
+    assert "compiled the kernels' module in 9 s" in caplog.text
     assert (tmp_path / cache.LOCK_NAME).exists()
     states = iter([False, True])  # another process built them while this one waited
     monkeypatch.setattr(cache, "_READY", False)
     monkeypatch.setattr(cache, "cache_is_built", lambda: next(states))
     cache.ensure_compiled()
-    assert built == [1]
+    assert built == [1] and modules == [tmp_path]

@@ -98,19 +98,21 @@ def _expected_record() -> dict[str, str]:
     return {"cpu": cpu_fingerprint(), "numpy": np.__version__}
 
 
-_LOADED: dict[Path, ModuleType | None] = {}
+_LOADED: dict[Path, ModuleType] = {}
 
 
 def load(folder: Path) -> ModuleType | None:
     """The ahead-of-time module of ``folder`` if it can be used here, else None.
 
-    Looked up once per folder and process.
+    A module once loaded is kept for the process; a folder without one is looked at
+    again at the next call (another process may have built it since).
     """
     if os.environ.get(KERNELS_ENV, "").strip().lower() == "jit":
         return None
-    if folder not in _LOADED:
-        _LOADED[folder] = _load(folder)
-    return _LOADED[folder]
+    module = _LOADED.get(folder) or _load(folder)
+    if module is not None:
+        _LOADED[folder] = module
+    return module
 
 
 def _load(folder: Path) -> ModuleType | None:

@@ -205,8 +205,29 @@ def ensure_compiled() -> None:
             if not cache_is_built():  # another process may have built it while we waited
                 seconds = warm()
                 LOGGER.warning("compiled the kernels in %.0f s", sum(seconds.values()))
+                took, failure = build_module(kernels_folder())
+                if failure:
+                    LOGGER.warning("compiled kernels: %s", failure)
+                else:
+                    LOGGER.warning("compiled the kernels' module in %.0f s: the node's other "
+                                   "processes load it without numba", took)  # fmt: skip
     except OSError as error:  # no lock possible: compile in this process all the same
         LOGGER.warning("could not lock the numba cache (%s); compiling in this process", error)
+
+
+def build_module(folder: Path) -> tuple[float, str]:
+    """Build the ahead-of-time module in ``folder``: ``(seconds, "")``, or ``(0, why not)``.
+
+    A failure (no C compiler, say) leaves no partial module: the runs load numba's cache.
+    """
+    from pipeline.model.fast import aot
+
+    try:
+        return aot.build(folder), ""
+    except Exception as error:  # whatever numba's or the C compiler raise: the JIT path stays
+        aot.remove(folder)
+        return 0.0, (f"no ahead-of-time module ({type(error).__name__}: {error}); "
+                     "runs will load numba's cache instead")  # fmt: skip
 
 
 def main() -> None:
@@ -217,11 +238,8 @@ def main() -> None:
     folder = configure()
     for method, took in warm().items():
         print(f"compiled kernels: {method:<16} {took:6.2f} s  (cache: {folder})")
-    try:
-        took = aot.build(folder)
-    except Exception as error:  # no C compiler, say: the runs load numba's cache instead
-        aot.remove(folder)
-        print(f"compiled kernels: no ahead-of-time module ({type(error).__name__}: {error}); "
-              "runs will load numba's cache instead", file=sys.stderr)  # fmt: skip
+    took, failure = build_module(folder)
+    if failure:
+        print(f"compiled kernels: {failure}", file=sys.stderr)
         return
     print(f"compiled kernels: {'ahead of time':<16} {took:6.2f} s  ({aot.module_path(folder)})")

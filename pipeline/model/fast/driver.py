@@ -175,13 +175,15 @@ def compiled_functions() -> Any:
     """What the driver calls (:func:`aot.jit_functions`' names as attributes), once a process.
 
     The ahead-of-time module when it can be used here (:func:`aot.load`: no numba in
-    the process); else numba's dispatchers, after :func:`cache.ensure_compiled`.
+    the process); else numba's dispatchers, after :func:`cache.ensure_compiled` (which,
+    finding no cache, builds both: then the module, if it could be built).
     """
     if not _COMPILED:
-        module = aot.load(cache.kernels_folder())
+        folder = cache.kernels_folder()
+        module: Any = aot.load(folder)
         if module is None:
             cache.ensure_compiled()
-            module = SimpleNamespace(**aot.jit_functions())
+            module = aot.load(folder) or SimpleNamespace(**aot.jit_functions())
         _COMPILED.append(module)
     return _COMPILED[0]
 
