@@ -8,6 +8,7 @@ for another CPU or numpy, missing, lacking a kernel, or with ``PIPELINE_KERNELS=
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -161,7 +162,10 @@ def test_a_failed_build_leaves_numba_s_cache(
     runs load numba's cache."""
     _fake_build(tmp_path)
     monkeypatch.setattr(cache, "configure", lambda: tmp_path)
+    monkeypatch.setattr(cache, "_READY", cache._READY)  # main sets it: restored after
     monkeypatch.setattr(cache, "warm", lambda: {"fast-rk": 0.0})
+    real_load = aot.load
+    monkeypatch.setattr(aot, "load", lambda folder: None)  # (the copy would be up to date)
 
     def no_compiler(folder):  # type: ignore[no-untyped-def]
         raise OSError("unable to execute 'gcc': No such file or directory")
@@ -172,7 +176,31 @@ def test_a_failed_build_leaves_numba_s_cache(
     assert "no ahead-of-time module (OSError: unable to execute 'gcc'" in err
     assert "numba's cache" in err
     assert not aot.module_path(tmp_path).exists()
-    assert aot.load(tmp_path) is None
+    assert real_load(tmp_path) is None
+
+
+@needs_module
+def test_an_up_to_date_module_is_not_built_again(
+    monkeypatch: pytest.MonkeyPatch, tmp_path, capsys: pytest.CaptureFixture[str]
+) -> None:  # type: ignore[no-untyped-def]
+    """``python -m pipeline.model.fast`` again (a reinstall, a second ``make venv``) warms
+    numba's dispatchers, not the module, and keeps a module that can be used here."""
+    _fake_build(tmp_path)
+    warmed: list[str] = []
+    monkeypatch.setattr(cache, "configure", lambda: tmp_path)
+    monkeypatch.setattr(cache, "_READY", cache._READY)  # main sets it: restored after
+    monkeypatch.setattr(
+        cache, "warm", lambda: warmed.append(os.environ.get(aot.KERNELS_ENV, "")) or {}
+    )
+
+    def no_build(folder):  # type: ignore[no-untyped-def]
+        raise AssertionError("an up-to-date module was built again")
+
+    monkeypatch.setattr(aot, "build", no_build)
+    cache.main()
+    assert warmed == ["jit"]
+    assert "up to date" in capsys.readouterr().out
+    assert aot.load(tmp_path) is not None
 
 
 def test_cpu_fingerprint_reads_the_first_processor(

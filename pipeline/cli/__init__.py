@@ -82,3 +82,32 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"Error: {_os_error_line(error)}", file=sys.stderr)
         return 2
+
+
+def entry() -> None:
+    """The ``pipeline`` command (and ``python -m pipeline``): :func:`main`, then exit."""
+    exit_now(main())
+
+
+def exit_now(status: int) -> None:
+    """End the process with ``status`` without Python's teardown of every module.
+
+    That teardown frees the objects of every loaded module one by one: after a report
+    (matplotlib, pandas, the figures' data) it took 0.3–0.4 s of a 5-s command, with
+    every file already written and closed. The exit handlers still run and the
+    standard streams are flushed; with other threads or child processes still alive
+    (a study's workers and their managers) the ordinary exit joins them instead.
+    """
+    import atexit
+    import threading
+
+    processes = sys.modules.get("multiprocessing")  # none if never imported
+    if threading.active_count() > 1 or (processes is not None and processes.active_children()):
+        sys.exit(status)
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a reader gone (`| head`) or a closed stream
+            pass
+    os._exit(status)

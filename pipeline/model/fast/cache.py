@@ -235,9 +235,18 @@ def main() -> None:
     ahead-of-time module of the driver's kernels (:mod:`~pipeline.model.fast.aot`)."""
     from pipeline.model.fast import aot
 
+    global _READY
     folder = configure()
-    for method, took in warm().items():
-        print(f"compiled kernels: {method:<16} {took:6.2f} s  (cache: {folder})")
+    _READY = True  # this process builds both, here: not ensure_compiled at the first run
+    os.environ[aot.KERNELS_ENV] = "jit"  # warm numba's dispatchers: the module exports them
+    try:
+        for method, took in warm().items():
+            print(f"compiled kernels: {method:<16} {took:6.2f} s  (cache: {folder})")
+    finally:
+        del os.environ[aot.KERNELS_ENV]
+    if aot.load(folder) is not None:  # built for these sources, this CPU and this numpy
+        print(f"compiled kernels: {'ahead of time':<16} up to date ({aot.module_path(folder)})")
+        return
     took, failure = build_module(folder)
     if failure:
         print(f"compiled kernels: {failure}", file=sys.stderr)

@@ -184,7 +184,8 @@ def compiled_functions() -> Any:
         if module is None:
             cache.ensure_compiled()
             module = aot.load(folder) or SimpleNamespace(**aot.jit_functions())
-        _COMPILED.append(module)
+        if not _COMPILED:  # (the runs of ensure_compiled's own build may have chosen)
+            _COMPILED.append(module)
     return _COMPILED[0]
 
 
