@@ -238,12 +238,16 @@ def main() -> None:
     global _READY
     folder = configure()
     _READY = True  # this process builds both, here: not ensure_compiled at the first run
+    asked = os.environ.get(aot.KERNELS_ENV)
     os.environ[aot.KERNELS_ENV] = "jit"  # warm numba's dispatchers: the module exports them
     try:
         for method, took in warm().items():
             print(f"compiled kernels: {method:<16} {took:6.2f} s  (cache: {folder})")
     finally:
-        del os.environ[aot.KERNELS_ENV]
+        if asked is None:
+            del os.environ[aot.KERNELS_ENV]
+        else:
+            os.environ[aot.KERNELS_ENV] = asked
     if aot.load(folder) is not None:  # built for these sources, this CPU and this numpy
         print(f"compiled kernels: {'ahead of time':<16} up to date ({aot.module_path(folder)})")
         return
