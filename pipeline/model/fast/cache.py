@@ -198,7 +198,7 @@ def ensure_compiled() -> None:
         return
     folder = cache_folder()
     LOGGER.warning("no compiled kernels in the numba cache at %s: building them once for "
-                   "this machine (10–60 s; while another process builds them, this one "
+                   "this machine (20–90 s; while another process builds them, this one "
                    "waits, then loads them)", folder)  # fmt: skip
     try:
         with _node_lock(folder):
@@ -226,7 +226,8 @@ def build_module(folder: Path) -> tuple[float, str]:
         return aot.build(folder), ""
     except Exception as error:  # whatever numba's or the C compiler raise: the JIT path stays
         aot.remove(folder)
-        return 0.0, (f"no ahead-of-time module ({type(error).__name__}: {error}); "
+        why = " ".join(str(error).split())  # compilers' messages run over several lines
+        return 0.0, (f"no ahead-of-time module ({type(error).__name__}: {why}); "
                      "runs will load numba's cache instead")  # fmt: skip
 
 
