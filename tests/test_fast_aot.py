@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -23,9 +24,11 @@ from pipeline.model.methods import INTEGRATORS
 from pipeline.model.parameters import build_params
 from pipeline.model.simulate import simulate
 
-#: A C compiler is what numba.pycc needs; without one ``make venv`` builds no module.
-HAS_COMPILER = any(
-    shutil.which(name) for name in (sysconfig.get_config_var("CC") or "cc", "cc", "gcc")
+#: A C compiler and Python's headers are what numba.pycc needs; without them ``make venv``
+#: builds no module (and says so), and the runs take numba's dispatchers.
+HAS_COMPILER = (
+    any(shutil.which(name) for name in (sysconfig.get_config_var("CC") or "cc", "cc", "gcc"))
+    and (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file()
 )
 
 needs_module = pytest.mark.skipif(not HAS_COMPILER, reason="no C compiler: no module is built")
