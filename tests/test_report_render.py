@@ -127,3 +127,24 @@ def test_png_decodes_to_the_pixels_it_was_given(opaque: bool) -> None:
     assert image.size == (53, 37)
     expected = rgba[..., :3] if opaque else rgba
     assert np.array_equal(np.asarray(image), expected)
+
+
+def test_long_lived_objects_are_frozen_while_drawing_and_handed_back_after() -> None:
+    """Inside ``long_lived_frozen`` the objects that existed before are out of the collector's
+    passes, and a cycle made inside is still collected; after it (an error too) nothing is
+    frozen, so cycles of the report's data can be collected again."""
+    import gc
+
+    from pipeline.report.render import long_lived_frozen
+
+    assert gc.get_freeze_count() == 0
+    with long_lived_frozen():
+        assert gc.get_freeze_count() > 0
+        cycle: list[object] = []
+        cycle.append(cycle)
+        del cycle
+        assert gc.collect() >= 1  # made after the freeze: collected
+    assert gc.get_freeze_count() == 0
+    with pytest.raises(RuntimeError), long_lived_frozen():
+        raise RuntimeError("a figure failed")
+    assert gc.get_freeze_count() == 0

@@ -33,7 +33,7 @@ from pipeline.report.pdf import (
     text_pages,
 )
 from pipeline.report.plan import figure_sections
-from pipeline.report.render import FigureRendering
+from pipeline.report.render import FigureRendering, long_lived_frozen
 from pipeline.report.study_pages import study_pages
 from pipeline.report.style import RC_PARAMS
 from pipeline.report.tables import (
@@ -127,7 +127,8 @@ def build_report(
             data = replace(data, natural_frequencies=modes)
         if linear:
             data = replace(data, linear=dict(linear))
-        return _build(data, progress, workers, None if out_dir is None else Path(out_dir))
+        with long_lived_frozen():  # the modules and the study's data: not garbage
+            return _build(data, progress, workers, None if out_dir is None else Path(out_dir))
 
 
 def _meta(manifest: dict[str, Any], *keys: str) -> str:
