@@ -52,25 +52,28 @@ def module_path(folder: Path) -> Path:
     return folder / (MODULE_NAME + _SUFFIX)
 
 
-def jit_functions() -> dict[str, Any]:
-    """Every compiled function the driver calls, by name: numba's dispatchers.
+#: The helpers of a run's start that the driver calls, and the module of each.
+_HELPERS = {"rhs": "kernels", "sample": "kernels", "initial_step": "integrators"}
 
-    The helpers of a run's start, and the kernel of every compiled method of
-    :data:`~pipeline.model.methods.INTEGRATORS`: a new method's kernel is exported
-    with no change here.
-    """
-    from pipeline.model.fast import integrators, kernels
+
+def export_names() -> tuple[str, ...]:
+    """The functions the module holds: the run's helpers, then the kernel of every
+    compiled method of :data:`~pipeline.model.methods.INTEGRATORS` (a new method's
+    kernel is exported with no change here). Imports no numba."""
     from pipeline.model.methods import INTEGRATORS
 
-    functions: dict[str, Any] = {
-        "rhs": kernels.rhs,
-        "sample": kernels.sample,
-        "initial_step": integrators.initial_step,
+    kernels = (row.kernel for row in INTEGRATORS.values() if row.compiled)
+    return tuple(dict.fromkeys((*_HELPERS, *kernels)))
+
+
+def jit_functions() -> dict[str, Any]:
+    """Numba's dispatchers of :func:`export_names`, by name (kernels in ``integrators``)."""
+    from pipeline.model.fast import integrators, kernels
+
+    modules = {"kernels": kernels, "integrators": integrators}
+    return {
+        name: getattr(modules[_HELPERS.get(name, "integrators")], name) for name in export_names()
     }
-    for row in INTEGRATORS.values():
-        if row.compiled:
-            functions[row.kernel] = getattr(integrators, row.kernel)
-    return functions
 
 
 def cpu_fingerprint() -> str:
@@ -126,6 +129,10 @@ def _load(folder: Path) -> ModuleType | None:
         LOGGER.info("compiled kernels: the module at %s was built for another CPU or numpy; "
                     "using numba's cache", path)  # fmt: skip
         return None
+    names = export_names()
+    if set(record.get("exports", ())) != set(names):
+        LOGGER.info("compiled kernels: the module at %s lacks kernels; using numba's cache", path)
+        return None
     spec = importlib.util.spec_from_file_location(MODULE_NAME, path)
     if spec is None or spec.loader is None:
         return None
@@ -135,19 +142,10 @@ def _load(folder: Path) -> ModuleType | None:
     except ImportError as error:
         LOGGER.warning("compiled kernels: cannot load %s (%s); using numba's cache", path, error)
         return None
-    missing = [name for name in record.get("exports", ()) if not hasattr(module, name)]
-    if missing or set(record.get("exports", ())) != set(_export_names()):
+    if not all(hasattr(module, name) for name in names):  # a record that lies: a damaged file
         LOGGER.info("compiled kernels: the module at %s lacks kernels; using numba's cache", path)
         return None
     return module
-
-
-def _export_names() -> tuple[str, ...]:
-    """The names :func:`jit_functions` gives, without importing numba."""
-    from pipeline.model.methods import INTEGRATORS
-
-    kernels = (row.kernel for row in INTEGRATORS.values() if row.compiled)
-    return tuple(dict.fromkeys(("rhs", "sample", "initial_step", *kernels)))
 
 
 def build(folder: Path) -> float:
