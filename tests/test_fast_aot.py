@@ -129,7 +129,7 @@ def _fake_build(folder, **record) -> None:  # type: ignore[no-untyped-def]
     folder.mkdir(parents=True, exist_ok=True)
     if real.exists():
         shutil.copy(real, aot.module_path(folder))
-    exports = list(aot.jit_functions())
+    exports = list(aot.export_names())
     base = {"cpu": aot.cpu_fingerprint(), "numpy": np.__version__, "exports": exports}
     (folder / "_pipeline_kernels.json").write_text(json.dumps({**base, **record}))
 

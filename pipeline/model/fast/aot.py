@@ -183,7 +183,7 @@ def build(folder: Path) -> float:
                 )
             compiler.export(name, signatures[0])(dispatcher.py_func)
         compiler.compile()
-        built = Path(scratch) / (MODULE_NAME + _SUFFIX)
+        built = module_path(Path(scratch))
         record = {**_expected_record(), "exports": list(functions)}
         os.replace(built, module_path(folder))
         staged = Path(scratch) / _RECORD
