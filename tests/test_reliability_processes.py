@@ -206,6 +206,38 @@ def test_an_interrupt_while_a_chunk_is_stored_kills_the_workers() -> None:
     assert _gone_within(workers, 10.0)
 
 
+def test_a_signal_while_tasks_are_awaited_is_raised_between_waits() -> None:
+    """SIGTERM while the supervisor waits for a 120-s run is held and raised by its wait
+    loop (within 0.1 s), never by the handler wherever the main thread is: raised inside
+    loky's clean-up code, it left a semaphore unlinked but registered, and the resource
+    tracker's warning came after the study's 'Interrupted' line. The worker is killed."""
+    import threading
+    import traceback
+
+    from pipeline.execution.records import failed_record, run_chunk
+    from pipeline.execution.supervise import Terminated, supervised_chunks, terminate_as_interrupt
+
+    spec = make_spec([100, 50])
+    stored: list[str] = []
+    with pytest.raises(Terminated) as stopped:
+        with terminate_as_interrupt():
+            results = supervised_chunks(
+                [[spec.runs[0]], [spec.runs[1]]], 2, run_chunk,
+                lambda runs: (runs, None, sleeping_simulate, False, 0.1, False, os.getpid()),
+                failed_record,
+            )  # fmt: skip
+            stored += [r.run_id for r in next(results)]
+            workers = [p for p in _workers(os.getpid())
+                       if "popen_loky_posix" in " ".join(p.cmdline())]  # fmt: skip
+            threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGTERM)).start()
+            for records in results:
+                stored += [r.run_id for r in records]
+    assert stopped.value.signum == signal.SIGTERM
+    assert traceback.extract_tb(stopped.value.__traceback__)[-1].name == "raise_held_signal"
+    assert stored == [spec.runs[0].run_id]
+    assert _gone_within(workers, 10.0)
+
+
 def test_a_signal_during_the_final_writes_waits_for_them() -> None:
     """SIGTERM inside ``shielded`` (the summary and manifest writes) does not cut the block:
     the block runs to its end, then the study stops with ``Terminated`` (SIGTERM); outside

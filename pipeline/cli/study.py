@@ -82,6 +82,7 @@ def _kept(spec: Any, results: Any) -> str:
 def run(args: argparse.Namespace) -> int:
     from pipeline.errors import PipelineError
     from pipeline.execution.pool import end_workers_at_exit, start_workers
+    from pipeline.execution.supervise import shielded, terminate_as_interrupt
     from pipeline.study import DEFAULT_MAX_RUNS
     from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB
 
@@ -93,12 +94,16 @@ def run(args: argparse.Namespace) -> int:
     memory_gib = DEFAULT_RUN_MEMORY_GIB if args.max_run_memory is None else args.max_run_memory
     if not memory_gib > 0:
         raise PipelineError(f"--max-run-memory must be a number of GiB > 0, got {memory_gib:g}")
-    if args.backend == "loky" and not args.dry_run and args.jobs >= 1 and _worth_starting(args):
-        # The workers start while the study is read (ended at once if it needs none), and
-        # are killed at exit rather than waited for: this process ends with the command.
-        start_workers(args.jobs)
-        end_workers_at_exit()
-    return _run(args, max_runs, memory_gib)
+    # SIGTERM before the study's own handling starts (its workers starting, its file read)
+    # is an interrupt too; one that comes while loky starts the workers waits for it.
+    with terminate_as_interrupt():
+        if args.backend == "loky" and not args.dry_run and args.jobs >= 1 and _worth_starting(args):
+            # The workers start while the study is read (ended at once if it needs none),
+            # and are killed at exit rather than waited for: this process ends with it.
+            end_workers_at_exit()
+            with shielded():
+                start_workers(args.jobs)
+        return _run(args, max_runs, memory_gib)
 
 
 def _worth_starting(args: argparse.Namespace) -> bool:

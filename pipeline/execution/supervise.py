@@ -44,6 +44,9 @@ MAX_DEATHS_ALONE = 2
 #: Seconds an idle worker waits for work before it exits (the executor restarts it).
 IDLE_WORKER_TIMEOUT_S = 300
 
+#: Seconds between the supervisor's looks for a held SIGTERM/SIGHUP while it waits.
+SIGNAL_POLL_S = 0.1
+
 #: Signals a terminal, ``timeout`` or a batch scheduler sends to a whole process group.
 GROUP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
@@ -153,6 +156,22 @@ def shielded() -> Iterator[None]:
         guard.depth -= 1
         if guard.depth == 0:
             _raise_held(guard)
+
+
+def raise_held_signal() -> None:
+    """Raise the SIGTERM/SIGHUP a :func:`shielded` block holds: a point where stopping is safe.
+
+    The supervisor calls it between its waits for tasks, so a study stops within
+    :data:`SIGNAL_POLL_S` without the signal being raised wherever the main thread happens
+    to be, as inside loky's or multiprocessing's clean-up code, which would then leave a
+    semaphore unlinked but still registered (the resource tracker warns of it after the
+    study's last line).
+    """
+    if _GUARDS:
+        guard = _GUARDS[-1]
+        if guard.fired and not guard.raised:
+            guard.raised = True
+            raise Terminated(guard.fired[0])
 
 
 def _raise_held(guard: _Guard) -> None:
@@ -316,52 +335,12 @@ def _supervise(
 ) -> Generator[list[Any], None, None]:
     queue = [_Task(list(chunk), "chunk") for chunk in chunks if chunk]
     in_flight: dict[cf.Future[Any], _Task] = {}  # in submission order
+    # SIGTERM/SIGHUP are held for the whole supervision (also while the reader stores
+    # what it was given) and raised between waits, where nothing is half-done.
     try:
-        while queue or in_flight:
-            queue.sort(key=lambda task: _RANK[task.mode])  # stable: order kept within a mode
-            while queue and _may_start(queue[0], in_flight, workers, ahead):
-                try:
-                    future = pool.submit(function, *arguments(queue[0].runs))
-                except Exception as refused:  # a worker died since the last look
-                    if pool.death(refused) is None:
-                        raise
-                    if not in_flight:  # nothing to collect: take a fresh executor
-                        time.sleep(0.1)
-                        pool.renew()
-                    break
-                in_flight[future] = queue.pop(0)
-            if not in_flight:
-                continue
-            done, _ = cf.wait(list(in_flight), return_when=cf.FIRST_COMPLETED)
-            lost: list[_Task] = []
-            reason, deaths = "", 0
-            for future in [f for f in in_flight if f in done]:
-                task = in_flight.pop(future)
-                error = future.exception()
-                death = None if error is None else pool.death(error)
-                if error is None:
-                    yield future.result()
-                elif death is not None:
-                    lost.append(task)
-                    reason, deaths = death
-                else:
-                    raise error
-            if lost and pool.loses_all:  # every task still in flight is lost too
-                lost += list(in_flight.values())
-                in_flight.clear()
-                pool.renew()
-            for task in lost:
-                if task.mode == "chunk":
-                    queue += [_Task([run], "single") for run in task.runs]
-                elif task.mode == "single":
-                    queue.append(_Task(task.runs, "alone"))
-                else:
-                    task.deaths_alone += deaths
-                    if task.deaths_alone >= MAX_DEATHS_ALONE:
-                        note = f"{reason}; it did {task.deaths_alone} times running alone"
-                        yield [failed(run, note) for run in task.runs]
-                    else:
-                        queue.append(task)
+        with shielded():
+            yield from _supervise_held(pool, queue, in_flight, workers, function,
+                                       arguments, failed, ahead)  # fmt: skip
     except GeneratorExit as closed:
         if closed.__context__ is None:  # fail-fast stopped reading: cancel what has not started
             for future in in_flight:
@@ -372,6 +351,72 @@ def _supervise(
     except BaseException:  # an interrupt or an error here: end the workers now
         pool.stop()
         raise
+
+
+def _wait_any(futures: list[cf.Future[Any]]) -> set[cf.Future[Any]]:
+    """The futures done once one is, raising a held signal within :data:`SIGNAL_POLL_S`."""
+    while True:
+        done, _ = cf.wait(futures, timeout=SIGNAL_POLL_S, return_when=cf.FIRST_COMPLETED)
+        raise_held_signal()
+        if done:
+            return done
+
+
+def _supervise_held(
+    pool: Pool,
+    queue: list[_Task],
+    in_flight: dict[cf.Future[Any], _Task],
+    workers: int,
+    function: Callable[..., list[Any]],
+    arguments: Callable[[list[RunSpec]], tuple[Any, ...]],
+    failed: Callable[[RunSpec, str], Any],
+    ahead: int,
+) -> Generator[list[Any], None, None]:
+    while queue or in_flight:
+        queue.sort(key=lambda task: _RANK[task.mode])  # stable: order kept within a mode
+        while queue and _may_start(queue[0], in_flight, workers, ahead):
+            try:
+                future = pool.submit(function, *arguments(queue[0].runs))
+            except Exception as refused:  # a worker died since the last look
+                if pool.death(refused) is None:
+                    raise
+                if not in_flight:  # nothing to collect: take a fresh executor
+                    time.sleep(0.1)
+                    pool.renew()
+                break
+            in_flight[future] = queue.pop(0)
+        if not in_flight:
+            continue
+        done = _wait_any(list(in_flight))
+        lost: list[_Task] = []
+        reason, deaths = "", 0
+        for future in [f for f in in_flight if f in done]:
+            task = in_flight.pop(future)
+            error = future.exception()
+            death = None if error is None else pool.death(error)
+            if error is None:
+                yield future.result()
+            elif death is not None:
+                lost.append(task)
+                reason, deaths = death
+            else:
+                raise error
+        if lost and pool.loses_all:  # every task still in flight is lost too
+            lost += list(in_flight.values())
+            in_flight.clear()
+            pool.renew()
+        for task in lost:
+            if task.mode == "chunk":
+                queue += [_Task([run], "single") for run in task.runs]
+            elif task.mode == "single":
+                queue.append(_Task(task.runs, "alone"))
+            else:
+                task.deaths_alone += deaths
+                if task.deaths_alone >= MAX_DEATHS_ALONE:
+                    note = f"{reason}; it did {task.deaths_alone} times running alone"
+                    yield [failed(run, note) for run in task.runs]
+                else:
+                    queue.append(task)
 
 
 def _may_start(
