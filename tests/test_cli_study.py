@@ -166,3 +166,37 @@ def test_cli_subprocess_one_line_error(tmp_path: Path) -> None:
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("Error: ")
+
+
+def test_sigterm_while_the_workers_start_is_an_interrupt(
+    study: Path, tmp_path: Path, capsys, monkeypatch
+) -> None:
+    """SIGTERM while `pipeline study` starts its workers (before the study's own handling)
+    waits until they have started, then stops the command as an interrupt: exit 143 and
+    'Interrupted (SIGTERM).', no run computed (it used to kill the process outright, and
+    loky's resource tracker then warned of the semaphores the dead parent left)."""
+    import os
+    import signal
+    import time
+
+    from pipeline.execution import pool
+
+    started: list[int] = []
+
+    def start_then_signal(jobs: int) -> int:
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.05)  # the handler has run by now: the signal is held, not raised here
+        started.append(jobs)
+        return jobs
+
+    monkeypatch.setattr(pool, "start_workers", start_then_signal)
+    monkeypatch.setattr(pool, "end_workers_at_exit", lambda: None)
+    monkeypatch.setattr(pool, "worth_starting", lambda *args: True)
+    results = tmp_path / "results"
+    before = signal.getsignal(signal.SIGTERM)
+    status = main(["study", str(study), "--results", str(results), "--jobs", "2", "--quiet"])
+    assert status == 128 + signal.SIGTERM
+    assert started == [2]
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "Interrupted (SIGTERM)."
+    assert not (results / "clitest" / "summary.parquet").exists()
+    assert signal.getsignal(signal.SIGTERM) == before  # the command's handlers are gone
