@@ -112,7 +112,9 @@ def terminate_as_interrupt() -> Iterator[None]:
     ``timeout``, systemd and batch schedulers stop a job with SIGTERM; handled like
     Ctrl-C, the study stores what finished, marks itself interrupted and ends its
     workers. A second signal while that happens is ignored. A signal that arrives
-    inside :func:`shielded` is raised when that block ends. Only in the main thread.
+    inside :func:`shielded` is raised when that block ends, or earlier where the block
+    asks for it (:func:`raise_held_signal`): :func:`supervised_chunks` holds signals
+    for the whole supervision and looks between its waits. Only in the main thread.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
