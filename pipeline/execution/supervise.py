@@ -321,7 +321,10 @@ def supervised_chunks(
     else:
         pool = LokyPool(workers)
     try:
-        yield from _supervise(pool, chunks, workers, function, arguments, failed, ahead)
+        # SIGTERM/SIGHUP are held for the whole supervision (also while the reader stores
+        # what it was given) and raised between waits, where nothing is half-done.
+        with shielded():
+            yield from _supervise(pool, chunks, workers, function, arguments, failed, ahead)
     finally:
         pool.close()
 
@@ -337,12 +340,52 @@ def _supervise(
 ) -> Generator[list[Any], None, None]:
     queue = [_Task(list(chunk), "chunk") for chunk in chunks if chunk]
     in_flight: dict[cf.Future[Any], _Task] = {}  # in submission order
-    # SIGTERM/SIGHUP are held for the whole supervision (also while the reader stores
-    # what it was given) and raised between waits, where nothing is half-done.
     try:
-        with shielded():
-            yield from _supervise_held(pool, queue, in_flight, workers, function,
-                                       arguments, failed, ahead)  # fmt: skip
+        while queue or in_flight:
+            queue.sort(key=lambda task: _RANK[task.mode])  # stable: order kept within a mode
+            while queue and _may_start(queue[0], in_flight, workers, ahead):
+                try:
+                    future = pool.submit(function, *arguments(queue[0].runs))
+                except Exception as refused:  # a worker died since the last look
+                    if pool.death(refused) is None:
+                        raise
+                    if not in_flight:  # nothing to collect: take a fresh executor
+                        time.sleep(0.1)
+                        pool.renew()
+                    break
+                in_flight[future] = queue.pop(0)
+            if not in_flight:
+                continue
+            done = _wait_any(list(in_flight))
+            lost: list[_Task] = []
+            reason, deaths = "", 0
+            for future in [f for f in in_flight if f in done]:
+                task = in_flight.pop(future)
+                error = future.exception()
+                death = None if error is None else pool.death(error)
+                if error is None:
+                    yield future.result()
+                elif death is not None:
+                    lost.append(task)
+                    reason, deaths = death
+                else:
+                    raise error
+            if lost and pool.loses_all:  # every task still in flight is lost too
+                lost += list(in_flight.values())
+                in_flight.clear()
+                pool.renew()
+            for task in lost:
+                if task.mode == "chunk":
+                    queue += [_Task([run], "single") for run in task.runs]
+                elif task.mode == "single":
+                    queue.append(_Task(task.runs, "alone"))
+                else:
+                    task.deaths_alone += deaths
+                    if task.deaths_alone >= MAX_DEATHS_ALONE:
+                        note = f"{reason}; it did {task.deaths_alone} times running alone"
+                        yield [failed(run, note) for run in task.runs]
+                    else:
+                        queue.append(task)
     except GeneratorExit as closed:
         if closed.__context__ is None:  # fail-fast stopped reading: cancel what has not started
             for future in in_flight:
@@ -362,63 +405,6 @@ def _wait_any(futures: list[cf.Future[Any]]) -> set[cf.Future[Any]]:
         raise_held_signal()
         if done:
             return done
-
-
-def _supervise_held(
-    pool: Pool,
-    queue: list[_Task],
-    in_flight: dict[cf.Future[Any], _Task],
-    workers: int,
-    function: Callable[..., list[Any]],
-    arguments: Callable[[list[RunSpec]], tuple[Any, ...]],
-    failed: Callable[[RunSpec, str], Any],
-    ahead: int,
-) -> Generator[list[Any], None, None]:
-    while queue or in_flight:
-        queue.sort(key=lambda task: _RANK[task.mode])  # stable: order kept within a mode
-        while queue and _may_start(queue[0], in_flight, workers, ahead):
-            try:
-                future = pool.submit(function, *arguments(queue[0].runs))
-            except Exception as refused:  # a worker died since the last look
-                if pool.death(refused) is None:
-                    raise
-                if not in_flight:  # nothing to collect: take a fresh executor
-                    time.sleep(0.1)
-                    pool.renew()
-                break
-            in_flight[future] = queue.pop(0)
-        if not in_flight:
-            continue
-        done = _wait_any(list(in_flight))
-        lost: list[_Task] = []
-        reason, deaths = "", 0
-        for future in [f for f in in_flight if f in done]:
-            task = in_flight.pop(future)
-            error = future.exception()
-            death = None if error is None else pool.death(error)
-            if error is None:
-                yield future.result()
-            elif death is not None:
-                lost.append(task)
-                reason, deaths = death
-            else:
-                raise error
-        if lost and pool.loses_all:  # every task still in flight is lost too
-            lost += list(in_flight.values())
-            in_flight.clear()
-            pool.renew()
-        for task in lost:
-            if task.mode == "chunk":
-                queue += [_Task([run], "single") for run in task.runs]
-            elif task.mode == "single":
-                queue.append(_Task(task.runs, "alone"))
-            else:
-                task.deaths_alone += deaths
-                if task.deaths_alone >= MAX_DEATHS_ALONE:
-                    note = f"{reason}; it did {task.deaths_alone} times running alone"
-                    yield [failed(run, note) for run in task.runs]
-                else:
-                    queue.append(task)
 
 
 def _may_start(
