@@ -238,6 +238,28 @@ def test_a_signal_while_tasks_are_awaited_is_raised_between_waits() -> None:
     assert _gone_within(workers, 10.0)
 
 
+def test_stopping_with_more_tasks_than_loky_has_handed_out(monkeypatch) -> None:
+    """Six 3-s tasks on two workers, stopped after 1 s (an interrupt): the workers are killed,
+    every task ends, and loky's manager thread ends without an exception. It used to die
+    on a KeyError (the ids of the tasks not handed out outlived them), its traceback on
+    stderr above the study's 'Interrupted' line, in 5 of 5 trials."""
+    import threading
+
+    from pipeline.execution.supervise import LokyPool
+
+    thread_errors: list[str] = []
+    monkeypatch.setattr(threading, "excepthook",
+                        lambda args: thread_errors.append(args.exc_type.__name__))  # fmt: skip
+    pool = LokyPool(2)
+    futures = [pool.submit(time.sleep, 3.0) for _ in range(6)]
+    time.sleep(1.0)
+    workers = [p for p in _workers(os.getpid()) if "popen_loky_posix" in " ".join(p.cmdline())]
+    pool.stop()
+    assert all(future.done() for future in futures)
+    assert thread_errors == []
+    assert _gone_within(workers, 10.0)
+
+
 def test_a_signal_during_the_final_writes_waits_for_them() -> None:
     """SIGTERM inside ``shielded`` (the summary and manifest writes) does not cut the block:
     the block runs to its end, then the study stops with ``Terminated`` (SIGTERM); outside

@@ -27,6 +27,7 @@ import concurrent.futures as cf
 import contextlib
 import ctypes
 import os
+import queue as _queue
 import re
 import signal
 import sys
@@ -248,6 +249,22 @@ class Pool(Protocol):
         """The supervision ended (the workers may be reused)."""
 
 
+def _forget_queued_tasks(executor: Any) -> None:
+    """Empty loky's queue of the ids of tasks no worker has been handed yet.
+
+    A shutdown that kills the workers drops those tasks but leaves their ids queued; the
+    executor's manager thread then looks one up and dies on a ``KeyError``, whose
+    traceback lands on stderr above the study's ``Interrupted`` line (loky 3.6, when more
+    tasks are in flight than its call queue holds). The tasks are dropped either way.
+    """
+    ids = getattr(executor, "_work_ids", None)
+    if ids is None:
+        return
+    with contextlib.suppress(_queue.Empty):
+        while True:
+            ids.get_nowait()
+
+
 class LokyPool:
     """joblib's shared loky executor: a death breaks it, and a new one is made."""
 
@@ -274,6 +291,7 @@ class LokyPool:
 
     def stop(self) -> None:
         with shielded(), contextlib.suppress(Exception):
+            _forget_queued_tasks(self.executor)
             self.executor.shutdown(wait=True, kill_workers=True)
 
     def close(self) -> None:
