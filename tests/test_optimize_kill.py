@@ -73,3 +73,35 @@ def test_killed_optimization_resumes_to_the_uninterrupted_result(tmp_path: Path)
     summary = read_summary(directory)
     assert len(summary) == 49 and summary["run_id"].is_unique
     assert set(read_timeseries(directory)["run_id"]) == set(summary["run_id"])
+
+
+@pytest.mark.parametrize("to_group", [False, True], ids=["parent", "group"])
+def test_sigterm_stops_an_optimization_as_an_interrupt(tmp_path: Path, to_group: bool) -> None:
+    """SIGTERM (to the parent, or to its whole group as `timeout` and SLURM send it) once 2
+    parts are stored: exit 143 with 'Interrupted (SIGTERM). N of 49 runs are stored (0
+    failed)…' last, N the manifest's count; manifest state 'interrupted'; summary rows =
+    N. (It used to kill the process outright, with no manifest of the session; and the
+    line said '0 of 0 runs', counting the runs of a grid the optimization has not.)"""
+    study = tmp_path / "killopt.yaml"
+    study.write_text(STUDY.replace("duration_s: 20", "duration_s: 60"))
+    results = tmp_path / "results"
+    parts = results / "killopt" / "parts"
+    process = subprocess.Popen(_command(study, results), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and len(list(parts.glob("part-*.parquet"))) < 2:
+        time.sleep(0.02)
+    if to_group:
+        os.killpg(process.pid, signal.SIGTERM)
+    else:
+        process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGTERM, err.decode()[-2000:]
+    last = err.decode().strip().splitlines()[-1]
+    manifest = read_manifest(results / "killopt")
+    assert manifest["state"] == "interrupted"
+    stored = manifest["counts"]["ok"]
+    assert last == (f"Interrupted (SIGTERM). {stored} of 49 runs are stored (0 failed); "
+                    "rerun the same command to resume.")  # fmt: skip
+    assert 0 < stored < 49 and len(read_summary(results / "killopt")) == stored
+    assert "Traceback" not in err.decode()

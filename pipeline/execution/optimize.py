@@ -35,7 +35,7 @@ from pipeline.execution.progress import Progress
 from pipeline.execution.provenance import environment, utc_now
 from pipeline.execution.records import SimulateFn, failed_record, run_chunk
 from pipeline.execution.runner import MAX_FAILURES_KEPT, StudyOutcome
-from pipeline.execution.supervise import supervised_chunks
+from pipeline.execution.supervise import shielded, supervised_chunks, terminate_as_interrupt
 from pipeline.model.parameters import PARAMETERS
 from pipeline.storage import (
     RUN_COLUMNS,
@@ -354,7 +354,7 @@ def run_optimization(
     order: list[str] = []
     counts = _Counts()
     total = opt.budget + (0 if opt.reference_in_bounds else 1)
-    with study_lock(directory):
+    with terminate_as_interrupt(), study_lock(directory):
         repair(directory)
         previous = _previous_manifest(directory)
         write_study_file(directory, spec.source_text)
@@ -382,48 +382,51 @@ def run_optimization(
                 "evaluations are stored, rerun to resume"
             ) from error
         finally:
-            bar.close()
-            rows = [store.own[r] for r in order if r in store.own]
-            best = _best(opt, rows)
-            provenance: dict[str, Any] = {
-                "study": spec.name,
-                "study_file": None if spec.path is None else str(spec.path),
-                "started_utc": started_utc,
-                "finished_utc": utc_now(),
-                "backend": backend,
-                "scheduler": scheduler,
-                "jobs": jobs,
-                "force": force,
-                "fail_fast": fail_fast,
-                "run_timeout_s": run_timeout_s,
-                "state": state,
-                **environment(),
-            }
-            write_summary(directory, provenance, order=order)
-            ok = sum(r["status"] == "ok" for r in rows)
-            failed = len(rows) - ok
-            optimization = {
-                "objective": opt.goal,
-                "constraints": [c.describe() for c in opt.constraints],
-                "evaluations": sum(is_evaluation(r) for r in rows),
-                "feasible": sum(opt.feasible(r) for r in rows if is_evaluation(r)),
-                "reused_from_other_studies": store.reused,
-                "best_run_id": None if best is None else best["run_id"],
-                "best_trial": None if best is None else int(best["trial"]),
-                "best_value": None if best is None else opt.value(best),
-                "best_point": None if best is None else {k: float(best[k]) for k in opt.variables},
-                "reference_run_id": opt.reference.run_id,
-            }
-            counts_block = {
-                "total": total,
-                "ok": ok,
-                "failed": failed,
-                "pending": total - len(rows),
-                "skipped": len(rows) - counts.computed,
-                "computed": counts.computed,
-            }
-            this = {**provenance, "counts": counts_block, "optimization": optimization}
-            write_manifest(directory, with_sessions(previous, this))
+            with shielded():  # a signal now would leave no manifest: it waits for the writes
+                bar.close()
+                rows = [store.own[r] for r in order if r in store.own]
+                best = _best(opt, rows)
+                provenance: dict[str, Any] = {
+                    "study": spec.name,
+                    "study_file": None if spec.path is None else str(spec.path),
+                    "started_utc": started_utc,
+                    "finished_utc": utc_now(),
+                    "backend": backend,
+                    "scheduler": scheduler,
+                    "jobs": jobs,
+                    "force": force,
+                    "fail_fast": fail_fast,
+                    "run_timeout_s": run_timeout_s,
+                    "state": state,
+                    **environment(),
+                }
+                write_summary(directory, provenance, order=order)
+                ok = sum(r["status"] == "ok" for r in rows)
+                failed = len(rows) - ok
+                optimization = {
+                    "objective": opt.goal,
+                    "constraints": [c.describe() for c in opt.constraints],
+                    "evaluations": sum(is_evaluation(r) for r in rows),
+                    "feasible": sum(opt.feasible(r) for r in rows if is_evaluation(r)),
+                    "reused_from_other_studies": store.reused,
+                    "best_run_id": None if best is None else best["run_id"],
+                    "best_trial": None if best is None else int(best["trial"]),
+                    "best_value": None if best is None else opt.value(best),
+                    "best_point": None
+                    if best is None
+                    else {k: float(best[k]) for k in opt.variables},
+                    "reference_run_id": opt.reference.run_id,
+                }
+                counts_block = {
+                    "total": total,
+                    "ok": ok,
+                    "failed": failed,
+                    "pending": total - len(rows),
+                    "skipped": len(rows) - counts.computed,
+                    "computed": counts.computed,
+                }
+                this = {**provenance, "counts": counts_block, "optimization": optimization}
+                write_manifest(directory, with_sessions(previous, this))
     return StudyOutcome(
         name=spec.name,
         directory=directory,
