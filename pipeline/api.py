@@ -273,11 +273,18 @@ def _report_physics(directory: Path) -> tuple[dict[str, list[float]], dict[str, 
     return frequencies, linear_overlay(directory)
 
 
-def study_run_counts(spec: StudySpec, results_root: Path | str = "results") -> tuple[int, int]:
-    """(runs of ``spec`` stored, of which failed) under ``results_root``."""
+def study_run_counts(spec: StudySpec, results_root: Path | str = "results") -> tuple[int, int, int]:
+    """(runs of ``spec`` stored, of which failed, runs in all) under ``results_root``.
+
+    An optimization's runs are chosen as it goes: all it stored count, of its budget
+    (and an out-of-bounds reference point), as ``pipeline list`` counts them.
+    """
+    if spec.optimize is not None:
+        state = _optimization_state(spec, study_dir(results_root, spec.name))
+        return state.stored, state.failed, state.runs or 0
     statuses = run_statuses(study_dir(results_root, spec.name))
     stored = [statuses[run.run_id] for run in spec.runs if run.run_id in statuses]
-    return len(stored), sum(status != "ok" for status in stored)
+    return len(stored), sum(status != "ok" for status in stored), len(spec.runs)
 
 
 def write_study_index(

@@ -68,18 +68,9 @@ def _kept(spec: Any, results: Any) -> str:
     from pathlib import Path
 
     from pipeline.api import study_run_counts
-    from pipeline.storage import read_manifest, study_dir
 
     try:
-        if spec.optimize is not None:  # its runs are chosen as it goes: its manifest counts them
-            counts = read_manifest(study_dir(results, spec.name))["counts"]
-            stored, failed, total = (
-                counts["ok"] + counts["failed"],
-                counts["failed"],
-                counts["total"],
-            )
-        else:
-            (stored, failed), total = study_run_counts(spec, Path(results)), len(spec.runs)
+        stored, failed, total = study_run_counts(spec, Path(results))
     except Exception:  # the message must come out whatever the state of the disk
         return "The finished runs are stored; rerun to resume."
     return (

@@ -32,7 +32,7 @@ from typing import Any, TextIO
 from pipeline.errors import ParameterError, PipelineError, SimulationError
 from pipeline.execution.backends import check_backend, execution_context
 from pipeline.execution.progress import Progress
-from pipeline.execution.provenance import environment, utc_now
+from pipeline.execution.provenance import environment, study_provenance, utc_now
 from pipeline.execution.records import SimulateFn, failed_record, run_chunk
 from pipeline.execution.runner import MAX_FAILURES_KEPT, StudyOutcome
 from pipeline.execution.supervise import shielded, supervised_chunks, terminate_as_interrupt
@@ -386,20 +386,10 @@ def run_optimization(
                 bar.close()
                 rows = [store.own[r] for r in order if r in store.own]
                 best = _best(opt, rows)
-                provenance: dict[str, Any] = {
-                    "study": spec.name,
-                    "study_file": None if spec.path is None else str(spec.path),
-                    "started_utc": started_utc,
-                    "finished_utc": utc_now(),
-                    "backend": backend,
-                    "scheduler": scheduler,
-                    "jobs": jobs,
-                    "force": force,
-                    "fail_fast": fail_fast,
-                    "run_timeout_s": run_timeout_s,
-                    "state": state,
-                    **environment(),
-                }
+                provenance = study_provenance(
+                    spec, started_utc, state, environment(), backend=backend, scheduler=scheduler,
+                    jobs=jobs, force=force, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
+                )  # fmt: skip
                 write_summary(directory, provenance, order=order)
                 ok = sum(r["status"] == "ok" for r in rows)
                 failed = len(rows) - ok

@@ -7,11 +7,15 @@ import importlib.metadata
 import platform
 import subprocess
 import sys
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pipeline
 from pipeline.model.parameters import MODEL_VERSION
+
+if TYPE_CHECKING:
+    from pipeline.study.types import StudySpec
 
 PACKAGE = "drillstring-pipeline"
 
@@ -69,4 +73,21 @@ def environment() -> dict[str, Any]:
             f"{name}_version": _version(name)
             for name in ("numpy", "scipy", "pandas", "pyarrow", "joblib")
         },
+    }
+
+
+def study_provenance(
+    spec: StudySpec, started_utc: str, state: str, versions: Mapping[str, Any], **options: Any
+) -> dict[str, Any]:
+    """One invocation of a study, as its manifest records it: the study, when it ran (it ends
+    now), the ``options`` it ran with (in their order), how it ended, and ``versions``
+    (:func:`environment`)."""
+    return {
+        "study": spec.name,
+        "study_file": None if spec.path is None else str(spec.path),
+        "started_utc": started_utc,
+        "finished_utc": utc_now(),
+        **options,
+        "state": state,
+        **versions,
     }

@@ -32,7 +32,7 @@ from pipeline.execution.pool import (
     start_workers,
 )
 from pipeline.execution.progress import Progress
-from pipeline.execution.provenance import environment, utc_now
+from pipeline.execution.provenance import environment, study_provenance, utc_now
 from pipeline.execution.records import (
     RunRecord,
     SimulateFn,
@@ -305,20 +305,10 @@ def run_study(
         finally:
             with shielded():  # a signal now would leave no manifest: it waits for the writes
                 bar.close()
-                provenance: dict[str, Any] = {
-                    "study": spec.name,
-                    "study_file": None if spec.path is None else str(spec.path),
-                    "started_utc": started_utc,
-                    "finished_utc": utc_now(),
-                    "backend": backend,
-                    "scheduler": scheduler,
-                    "jobs": jobs,
-                    "force": force,
-                    "fail_fast": fail_fast,
-                    "run_timeout_s": run_timeout_s,
-                    "state": state,
-                    **versions,
-                }
+                provenance = study_provenance(
+                    spec, started_utc, state, versions, backend=backend, scheduler=scheduler,
+                    jobs=jobs, force=force, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
+                )  # fmt: skip
                 stored = _stored_runs(
                     storage.write_summary_table(directory, provenance, order=ids), ids
                 )
