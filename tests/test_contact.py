@@ -293,7 +293,7 @@ def test_report_hatches_bit_bounce_only_for_a_held_bit() -> None:
     import pandas as pd
 
     from pipeline.report.findings import _flag_count, _locked
-    from pipeline.report.maps import doubts_of
+    from pipeline.report.map_grid import doubts_of
 
     rows = pd.DataFrame(
         {

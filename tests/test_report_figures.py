@@ -132,7 +132,8 @@ def test_doubtful_runs_are_hatched_with_a_legend(tmp_path: Path) -> None:
     from dataclasses import replace
 
     from pipeline.report import load_study_data
-    from pipeline.report.maps import DOUBTS, map_figure
+    from pipeline.report.map_grid import DOUBTS
+    from pipeline.report.maps import map_figure
     from pipeline.report.tables import best_runs_table
     from tests.test_report import make_study
 

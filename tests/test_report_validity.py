@@ -18,7 +18,8 @@ import pytest
 from pipeline.report import load_study_data
 from pipeline.report.analysis import representative_runs
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.maps import _Axis, _unexcited_reference
+from pipeline.report.map_captions import unexcited_reference
+from pipeline.report.map_grid import MapAxis
 from pipeline.report.tables import axis_stats_tables
 from tests.test_report import assert_cell_matches, make_study
 
@@ -115,9 +116,9 @@ def test_zero_amplitude_row_is_named_the_reference(
     """The unexcited reference lies on every zero-amplitude cell of a frequency map."""
     ref = reference_point()
     assert ref["excitation.amplitude_kn"] == 0
-    x = _Axis("excitation.frequency_rad_s", list(np.linspace(0.05, 1.5, 4)))
-    y = _Axis("excitation.amplitude_kn", list(amplitudes))
-    words = _unexcited_reference(x, y, ref)
+    x = MapAxis("excitation.frequency_rad_s", list(np.linspace(0.05, 1.5, 4)))
+    y = MapAxis("excitation.amplitude_kn", list(amplitudes))
+    words = unexcited_reference(x, y, ref)
     if expected is None:
         assert words is None
     else:

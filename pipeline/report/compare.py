@@ -28,7 +28,7 @@ from pipeline.report.colour_scales import robust_range
 from pipeline.report.data import StudyData, load_study_data
 from pipeline.report.html import render_template
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name
-from pipeline.report.maps import _Axis, _cell_table
+from pipeline.report.map_grid import MapAxis, cell_table
 from pipeline.report.style import RC_PARAMS, new_figure
 
 #: Metrics compared, in order.
@@ -100,8 +100,8 @@ def _difference_map(c: Comparison, metric: str) -> dict[str, Any]:
     named = [(x, y) for x, y in (*c.a.maps, *c.b.maps) if x in c.shared and y in c.shared]
     x_name, y_name = named[0] if named else (c.shared[0], c.shared[1])
     frame = c.matched
-    x = _Axis(x_name, sorted(frame[x_name].unique().tolist()))
-    y = _Axis(y_name, sorted(frame[y_name].unique().tolist()))
+    x = MapAxis(x_name, sorted(frame[x_name].unique().tolist()))
+    y = MapAxis(y_name, sorted(frame[y_name].unique().tolist()))
     if metric == "regime":
         codes = {r: i for i, r in enumerate(REGIMES)}
         values = (frame["regime_b"].map(codes) - frame["regime_a"].map(codes)).astype(float)
@@ -109,7 +109,7 @@ def _difference_map(c: Comparison, metric: str) -> dict[str, Any]:
     else:
         values = frame[f"{metric}_diff"].astype(float)
         label = f"{pretty_name(metric)}: B − A [{axis_label(metric).rsplit('[', 1)[-1]}"
-    z = _cell_table(frame, values, x, y, "mean")
+    z = cell_table(frame, values, x, y, "mean")
     fig, body = new_figure()
     title = f"{pretty_name(metric)}: {c.b.name} − {c.a.name}"
     body.suptitle(title)

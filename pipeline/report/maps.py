@@ -10,7 +10,6 @@ map of a pair has the same width.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from typing import Any
 
 import matplotlib.patheffects as path_effects
@@ -25,19 +24,27 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 from matplotlib.tri import Triangulation
 
-from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.analysis import PanelPlan, axis_values, plan_panels
 from pipeline.report.colour_scales import MIN_FIT_VALUES, contour_levels, robust_range
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, short_value
+from pipeline.report.labels import axis_label, format_number, pretty_name
+from pipeline.report.map_captions import MapDrawn, map_caption
+from pipeline.report.map_grid import (
+    DOUBTS,
+    MapAxis,
+    cell_table,
+    doubts_of,
+    is_grid,
+    metric_values,
+    reference_position,
+    regime_order,
+)
 from pipeline.report.marks import (
     MARK_STYLES,
     draw_marks,
     frequency_marks,
     is_frequency_axis,
-    marks_caption,
 )
-from pipeline.report.scales import AxisScale, tick_values
 from pipeline.report.style import (
     DOUBT_COLOUR,
     FAILED_COLOUR,
@@ -56,61 +63,8 @@ _OUTLINE = [path_effects.Stroke(linewidth=5.0, foreground="white"), path_effects
 _THIN_OUTLINE = [path_effects.Stroke(linewidth=2.6, foreground="white"), path_effects.Normal()]
 
 
-def regime_order() -> list[str]:
-    """Every regime the metrics name, in their order (the order of colours and codes)."""
-    return list(REGIMES)
-
-
 def regime_colour(regime: str) -> str:
     return REGIME_COLOURS.get(regime, UNKNOWN_REGIME_COLOUR)
-
-
-class _Axis:
-    """Positions of one map axis: numeric values, or categories placed at 0, 1, 2, ..."""
-
-    def __init__(self, name: str, values: Sequence[Any]) -> None:
-        self.name = name
-        self.values = list(values)
-        self.categorical = not all(isinstance(v, int | float | np.number) for v in self.values)
-        self.scale = AxisScale("linear") if self.categorical else AxisScale.of(self.values)
-        self.centres = (
-            np.arange(len(self.values), dtype=float)
-            if self.categorical
-            else np.asarray(self.values, dtype=float)
-        )
-
-    def position(self, column: pd.Series) -> np.ndarray:
-        if self.categorical:
-            lookup = {v: i for i, v in enumerate(self.values)}
-            return np.array([lookup.get(v, np.nan) for v in column], dtype=float)
-        return column.to_numpy(dtype=float)
-
-    def edges(self) -> np.ndarray:
-        return self.scale.edges(self.centres)
-
-    def style(self, ax: Axes, which: str, max_ticks: int) -> None:
-        set_ticks = ax.set_xticks if which == "x" else ax.set_yticks
-        set_label = ax.set_xlabel if which == "x" else ax.set_ylabel
-        self.scale.apply(ax, which)
-        if self.scale.nonlinear or self.categorical or len(self.values) <= 12:
-            # Ticks at the run values, every k-th one so labels never crowd.
-            picked = tick_values(self.values, max_ticks)
-            set_ticks(self.centres[picked], [tick_label(self.values[i]) for i in picked])
-        set_label(axis_label(self.name))
-
-
-def tick_label(value: Any) -> str:
-    """Three significant figures, without an exponent below a million (3162 → 3160)."""
-    text = format_number(value, 3)
-    if "e+" in text and abs(float(value)) < 1e6:
-        return str(int(float(text)))
-    return text
-
-
-def _is_grid(frame: pd.DataFrame, x: _Axis, y: _Axis) -> bool:
-    """Values on a (mostly filled) lattice are drawn as cells, scattered ones as points."""
-    n_points = len(frame[[x.name, y.name]].drop_duplicates())
-    return len(x.values) * len(y.values) <= max(4 * n_points, 16)
 
 
 #: Mapped too, before the regime, when some run's bit left the rock (unilateral contact).
@@ -132,40 +86,17 @@ def map_metrics(data: StudyData) -> list[str]:
 def map_figure(data: StudyData, x_name: str, y_name: str, index: int, metric: str) -> ReportFigure:
     """The map of ``metric`` over one axis pair (small multiples for extra axes)."""
     plan = plan_panels(data, x_name, y_name)
-    x = _Axis(x_name, axis_values(data, x_name))
-    y = _Axis(y_name, axis_values(data, y_name))
-    grid = _is_grid(data.summary, x, y)
+    x = MapAxis(x_name, axis_values(data, x_name))
+    y = MapAxis(y_name, axis_values(data, y_name))
+    grid = is_grid(data.summary, x, y)
     ref = reference_point()
-    ref_xy = _reference_position(ref, x, y)
+    ref_xy = reference_position(ref, x, y)
     fig, body = new_figure()
     title = f"{pretty_name(metric)} over {pretty_name(x_name)} and {pretty_name(y_name)}"
     body.suptitle(title)
     drawn = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
-    caption = _caption(data, metric, plan, grid, drawn, ref_xy, x, y, ref)
+    caption = map_caption(data, metric, plan, grid, drawn, ref_xy, x, y, ref)
     return ReportFigure(f"map-{index}-{metric}", "maps", title, caption, fig)
-
-
-def _reference_position(ref: dict[str, Any], x: _Axis, y: _Axis) -> tuple[float, float] | None:
-    if x.categorical or y.categorical or x.name not in ref or y.name not in ref:
-        return None
-    xr, yr = float(ref[x.name]), float(ref[y.name])
-    inside = x.centres.min() <= xr <= x.centres.max() and y.centres.min() <= yr <= y.centres.max()
-    return (xr, yr) if inside else None
-
-
-class _Drawn:
-    """What the panels of one map ended up showing (for legend and caption)."""
-
-    def __init__(self) -> None:
-        self.transitions: set[tuple[str, str]] = set()
-        self.failed = False
-        self.contour_levels: list[float] = []
-        self.clipped: str = "neither"
-        self.range: tuple[float, float] | None = None
-        self.beyond = 0  #: runs whose value lies beyond the colour scale
-        self.fitted_to_valid = False  #: the scale spans the valid runs (others may lie beyond)
-        self.marks: list[tuple[str, float, str]] = []
-        self.doubts: set[int] = set()
 
 
 def _draw_panels(
@@ -173,11 +104,11 @@ def _draw_panels(
     data: StudyData,
     plan: PanelPlan,
     metric: str,
-    x: _Axis,
-    y: _Axis,
+    x: MapAxis,
+    y: MapAxis,
     grid: bool,
     ref_xy: tuple[float, float] | None,
-) -> _Drawn:
+) -> MapDrawn:
     n = len(plan.combos)
     ncols = min(3, n)
     nrows = math.ceil(n / ncols)
@@ -185,7 +116,7 @@ def _draw_panels(
     for ax in axes.flat[n:]:
         ax.set_visible(False)
     used = list(axes.flat[:n])
-    drawn = _Drawn()
+    drawn = MapDrawn()
     if is_frequency_axis(x.name) and not x.categorical:
         drawn.marks = frequency_marks(data, float(x.centres.min()), float(x.centres.max()))
     cmap, norm, drawn.clipped, drawn.beyond, drawn.fitted_to_valid = _colours(data, plan, metric)
@@ -234,7 +165,7 @@ def _draw_panels(
 
 
 def _colour_bar(
-    fig: SubFigure, used: list[Axes], metric: str, cmap: Any, norm: Any, drawn: _Drawn
+    fig: SubFigure, used: list[Axes], metric: str, cmap: Any, norm: Any, drawn: MapDrawn
 ) -> None:
     if metric == "regime":
         regimes = regime_order()
@@ -286,53 +217,25 @@ def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, s
     return cmap, Normalize(lo, hi), clipped, beyond, valid is not None
 
 
-def _metric_values(frame: pd.DataFrame, metric: str) -> pd.Series:
-    if metric == "regime":
-        codes = frame["regime"].map({r: i for i, r in enumerate(regime_order())})
-        return pd.to_numeric(codes, errors="coerce")
-    return pd.to_numeric(frame[metric], errors="coerce")
-
-
-def _cell_table(sub: pd.DataFrame, values: pd.Series, x: _Axis, y: _Axis, how: str) -> np.ndarray:
-    """(ny, nx) array of ``values`` aggregated per cell with ``how``; NaN where empty."""
-    cells = pd.DataFrame(
-        {
-            "ix": np.asarray(x.position(sub[x.name])),
-            "iy": np.asarray(y.position(sub[y.name])),
-            "v": values.to_numpy(),
-        }
-    )
-    if not x.categorical:
-        cells["ix"] = np.searchsorted(x.centres, cells["ix"])
-    if not y.categorical:
-        cells["iy"] = np.searchsorted(y.centres, cells["iy"])
-    table = np.full((len(y.values), len(x.values)), np.nan)
-    grouped = cells.dropna().groupby(["iy", "ix"])["v"].agg(how)
-    for key, v in grouped.items():
-        iy, ix = key  # type: ignore[misc]
-        table[int(iy), int(ix)] = v  # type: ignore[has-type]
-    return table
-
-
 def _draw_cells(
     ax: Axes,
     sub: pd.DataFrame,
     metric: str,
-    x: _Axis,
-    y: _Axis,
+    x: MapAxis,
+    y: MapAxis,
     cmap: Any,
     norm: Any,
     levels: list[float],
-    drawn: _Drawn,
+    drawn: MapDrawn,
 ) -> None:
     ok = sub[sub["status"] == "ok"]
     # Several runs in one cell: numbers average, the regime shows the worst one.
-    z = _cell_table(ok, _metric_values(ok, metric), x, y, "max" if metric == "regime" else "mean")
+    z = cell_table(ok, metric_values(ok, metric), x, y, "max" if metric == "regime" else "mean")
     xe, ye = x.edges(), y.edges()
     if norm is not None:
         ax.pcolormesh(xe, ye, np.ma.masked_invalid(z), cmap=cmap, norm=norm, edgecolors="face")
     failed = sub[sub["status"] != "ok"]
-    counts = _cell_table(failed, pd.Series(np.ones(len(failed))), x, y, "sum")
+    counts = cell_table(failed, pd.Series(np.ones(len(failed))), x, y, "sum")
     for iy, ix in zip(*np.nonzero(np.isfinite(counts) & ~np.isfinite(z)), strict=True):
         drawn.failed = True
         ax.add_patch(
@@ -350,45 +253,23 @@ def _draw_cells(
     _hatch_doubtful(ax, ok, x, y, xe, ye, drawn)
     if levels and np.isfinite(z).sum() >= 4 and min(z.shape) >= 2:
         _iso_lines(ax, x.centres, y.centres, z, levels, drawn)
-    codes = _cell_table(ok, _metric_values(ok, "regime"), x, y, "max")
+    codes = cell_table(ok, metric_values(ok, "regime"), x, y, "max")
     drawn.transitions |= _draw_boundaries(ax, codes, xe, ye)
 
 
-#: Finished runs whose numbers are in doubt, hatched over their cell: (flag column, value
-#: that marks doubt, hatch, legend label), first match wins.
-DOUBTS = (
-    ("bit_bounce", True, "////", "bit bounce (not valid)"),
-    ("settled", False, "....", "not settled (not valid)"),
-    ("stalled", True, "\\\\\\\\", "stalled"),
-)
-
-
-def doubts_of(runs: pd.DataFrame) -> pd.Series:
-    """Index into :data:`DOUBTS` of each run's first doubt (float; NaN for none).
-
-    A bit that may leave the rock (``bit.contact: unilateral``) bounces within the
-    model: its bit bounce is no doubt.
-    """
-    doubts = pd.Series(np.nan, index=runs.index)
-    for k, (column, value, _hatch, _label) in enumerate(DOUBTS):
-        if column not in runs.columns:
-            continue
-        flag = runs[column]
-        present = flag.notna()
-        hit = present & (flag.where(present, not value).astype(bool) == value)
-        if column == "bit_bounce" and "bit.contact" in runs.columns:
-            hit &= runs["bit.contact"] != "unilateral"
-        doubts[hit & doubts.isna()] = float(k)
-    return doubts
-
-
 def _hatch_doubtful(
-    ax: Axes, ok: pd.DataFrame, x: _Axis, y: _Axis, xe: np.ndarray, ye: np.ndarray, drawn: _Drawn
+    ax: Axes,
+    ok: pd.DataFrame,
+    x: MapAxis,
+    y: MapAxis,
+    xe: np.ndarray,
+    ye: np.ndarray,
+    drawn: MapDrawn,
 ) -> None:
     """Hatch the cells holding a run that bounced, did not settle or stalled."""
     if not any(column in ok.columns for column, *_ in DOUBTS) or ok.empty:
         return
-    table = _cell_table(ok, doubts_of(ok), x, y, "min")
+    table = cell_table(ok, doubts_of(ok), x, y, "min")
     for iy, ix in zip(*np.nonzero(np.isfinite(table)), strict=True):
         k = int(table[iy, ix])
         drawn.doubts.add(k)
@@ -412,7 +293,7 @@ def _iso_lines(
     yc: np.ndarray,
     z: np.ndarray,
     levels: list[float],
-    drawn: _Drawn,
+    drawn: MapDrawn,
 ) -> None:
     """Thin iso-severity contours through the cell centres, labelled with their level."""
     zm = np.ma.masked_invalid(z)
@@ -462,12 +343,12 @@ def _draw_points(
     ax: Axes,
     sub: pd.DataFrame,
     metric: str,
-    x: _Axis,
-    y: _Axis,
+    x: MapAxis,
+    y: MapAxis,
     cmap: Any,
     norm: Any,
     levels: list[float],
-    drawn: _Drawn,
+    drawn: MapDrawn,
 ) -> None:
     ok = sub[sub["status"] == "ok"]
     px, py = x.position(ok[x.name]), y.position(ok[y.name])
@@ -475,7 +356,7 @@ def _draw_points(
         ax.scatter(
             px,
             py,
-            c=_metric_values(ok, metric).to_numpy(),
+            c=metric_values(ok, metric).to_numpy(),
             cmap=cmap,
             norm=norm,
             s=60,
@@ -494,7 +375,7 @@ def _draw_points(
             s=50,
             zorder=4,
         )
-    codes = _metric_values(ok, "regime").to_numpy(dtype=float)
+    codes = metric_values(ok, "regime").to_numpy(dtype=float)
     present = sorted({int(c) for c in codes[np.isfinite(codes)]})
     if len(ok) < 3 or len(present) < 2:
         return
@@ -514,7 +395,7 @@ def _draw_points(
         drawn.transitions.add((names[low], names[high]))
 
 
-def _legend_handles(drawn: _Drawn, reference: bool) -> list[Any]:
+def _legend_handles(drawn: MapDrawn, reference: bool) -> list[Any]:
     handles: list[Any] = []
     if drawn.transitions:
         line = Line2D([], [], color=LINE_COLOUR, linewidth=2.5, label="regime boundary")
@@ -552,99 +433,3 @@ def _legend_handles(drawn: _Drawn, reference: bool) -> list[Any]:
             )
         )
     return handles
-
-
-def _caption(
-    data: StudyData,
-    metric: str,
-    plan: PanelPlan,
-    grid: bool,
-    drawn: _Drawn,
-    ref_xy: tuple[float, float] | None,
-    x: _Axis,
-    y: _Axis,
-    ref: dict[str, Any],
-) -> str:
-    what = "regime of each run" if metric == "regime" else f"{lower_first(pretty_name(metric))}"
-    if grid:
-        parts = [
-            f"Colour: {what}; each cell is one run (cells holding several runs "
-            "show their mean, or for the regime the worst one)."
-        ]
-    else:
-        parts = [f"Colour: {what}; each point is one run (the runs do not form a grid)."]
-    if drawn.range is not None and drawn.clipped != "neither":
-        lo, hi = drawn.range
-        fitted = " (fitted to the valid runs)" if drawn.fitted_to_valid else ""
-        parts.append(
-            f"The colour scale spans {format_number(lo, 3)}–{format_number(hi, 3)}{fitted}; "
-            f"the {drawn.beyond} run(s) beyond it (arrow on the colour bar) take the end colour."
-        )
-    if drawn.contour_levels:
-        levels = ", ".join(format_number(v, 3) for v in drawn.contour_levels)
-        parts.append(f"Dashed lines: severity {levels}.")
-    if drawn.transitions:
-        meets = ", ".join(f"{a} | {b}" for a, b in sorted(drawn.transitions, key=_pair_order))
-        parts.append(f"Black-and-white lines separate runs of different regime ({meets}).")
-    else:
-        parts.append("Every finished run on the map has the same regime, so no boundary is drawn.")
-    if drawn.marks:
-        parts.append(marks_caption(data, drawn.marks, float(x.centres.max())))
-    if drawn.doubts:
-        kinds = ", ".join(DOUBTS[k][3] for k in sorted(drawn.doubts))
-        parts.append(
-            f"Hatched cells hold finished runs whose numbers are in doubt ({kinds}); "
-            "they are drawn but never ranked best."
-        )
-    if drawn.failed:
-        parts.append("Hatched grey cells or crosses mark failed runs.")
-    if ref_xy is not None:
-        parts.append(
-            "The star marks the reference operating point "
-            f"({short_value(x.name, ref_xy[0])}, {short_value(y.name, ref_xy[1])})."
-        )
-    elif (row := _unexcited_reference(x, y, ref)) is not None:
-        parts.append(row)
-    elif x.name in ref and y.name in ref:
-        parts.append(
-            "The reference operating point "
-            f"({short_value(x.name, ref[x.name])}, {short_value(y.name, ref[y.name])}) "
-            "lies outside the map."
-        )
-    for axis in (x, y):
-        if axis.scale.nonlinear:
-            parts.append(f"{pretty_name(axis.name)} axis: {axis.scale.describe()}.")
-    described = plan.describe()
-    if described:
-        parts.append(described)
-    return " ".join(parts)
-
-
-def _pair_order(pair: tuple[str, str]) -> tuple[int, int]:
-    order = regime_order()
-    return (order.index(pair[0]), order.index(pair[1]))
-
-
-#: The excitation's amplitude and frequency axes: at zero amplitude the frequency plays no part.
-AMPLITUDE_AXIS = "excitation.amplitude_kn"
-FREQUENCY_AXIS = "excitation.frequency_rad_s"
-
-
-def _unexcited_reference(x: _Axis, y: _Axis, ref: dict[str, Any]) -> str | None:
-    """Caption words when the map's zero-amplitude row (or column) is the reference itself.
-
-    The reference runs without excitation; on an amplitude × frequency map every cell
-    at zero amplitude is that same operating point, whatever its frequency.
-    """
-    names = {x.name: x, y.name: y}
-    if set(names) != {AMPLITUDE_AXIS, FREQUENCY_AXIS} or ref.get(AMPLITUDE_AXIS) != 0:
-        return None
-    amplitude = names[AMPLITUDE_AXIS]
-    if amplitude.categorical or not any(float(v) == 0.0 for v in amplitude.values):
-        return None
-    line = "row" if amplitude is y else "column"
-    zero = short_value(AMPLITUDE_AXIS, 0.0)
-    return (
-        f"The {pretty_name(AMPLITUDE_AXIS)} = {zero} {line} is the reference operating point: "
-        "without excitation the frequency plays no part."
-    )

@@ -26,7 +26,7 @@ from pipeline.report.labels import (
     unit_of,
     upper_first,
 )
-from pipeline.report.maps import tick_label
+from pipeline.report.map_grid import tick_label
 from pipeline.report.marks import draw_marks, frequency_marks, is_frequency_axis, marks_caption
 from pipeline.report.scales import AxisScale, tick_values
 from pipeline.report.style import (
