@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from pipeline.storage import read_manifest, read_summary, read_timeseries
+from tests.test_reliability_processes import sigterm_and_wait
 
 pytestmark = pytest.mark.slow
 
@@ -91,17 +92,12 @@ def test_sigterm_stops_an_optimization_as_an_interrupt(tmp_path: Path, to_group:
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline and len(list(parts.glob("part-*.parquet"))) < 2:
         time.sleep(0.02)
-    if to_group:
-        os.killpg(process.pid, signal.SIGTERM)
-    else:
-        process.send_signal(signal.SIGTERM)
-    _, err = process.communicate(timeout=60)
-    assert process.returncode == 128 + signal.SIGTERM, err.decode()[-2000:]
-    last = err.decode().strip().splitlines()[-1]
+    err = sigterm_and_wait(process, to_group)
+    last = err.strip().splitlines()[-1]
     manifest = read_manifest(results / "killopt")
     assert manifest["state"] == "interrupted"
     stored = manifest["counts"]["ok"]
     assert last == (f"Interrupted (SIGTERM). {stored} of 49 runs are stored (0 failed); "
                     "rerun the same command to resume.")  # fmt: skip
     assert 0 < stored < 49 and len(read_summary(results / "killopt")) == stored
-    assert "Traceback" not in err.decode()
+    assert "Traceback" not in err

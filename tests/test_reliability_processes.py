@@ -82,6 +82,18 @@ def _gone_within(processes: list[psutil.Process], seconds: float) -> bool:
     return not alive
 
 
+def sigterm_and_wait(process: subprocess.Popen[bytes], to_group: bool) -> str:
+    """SIGTERM to ``process``, or to its whole process group; its stderr, once it has exited
+    with 128 + SIGTERM (within 60 s)."""
+    if to_group:
+        os.killpg(process.pid, signal.SIGTERM)
+    else:
+        process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGTERM, err.decode()[-2000:]
+    return err.decode()
+
+
 def test_sigterm_stores_what_finished_and_ends_the_workers(tmp_path: Path) -> None:
     """SIGTERM (what timeout, systemd and SLURM send) after the first parts: exit 143, one
     'Interrupted (SIGTERM)' line, manifest state 'interrupted' with the stored runs counted,
@@ -148,13 +160,8 @@ def test_sigterm_on_dask(tmp_path: Path, to_group: bool) -> None:
     _wait_for_parts(directory, 1)
     family = _workers(process.pid)
     assert family
-    if to_group:
-        os.killpg(process.pid, signal.SIGTERM)
-    else:
-        process.send_signal(signal.SIGTERM)
-    _, err = process.communicate(timeout=60)
-    assert process.returncode == 128 + signal.SIGTERM, err.decode()[-2000:]
-    assert err.decode().strip().splitlines()[-1].startswith("Interrupted (SIGTERM). ")
+    err = sigterm_and_wait(process, to_group)
+    assert err.strip().splitlines()[-1].startswith("Interrupted (SIGTERM). ")
     manifest = read_manifest(directory)
     assert manifest["state"] == "interrupted"
     assert len(read_summary(directory)) == manifest["counts"]["ok"] < 40
