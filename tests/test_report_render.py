@@ -40,6 +40,27 @@ def test_every_figure_once_in_order_each_on_its_own_page(workers: int) -> None:
     assert sum(len(r.pages) for r in readers if r is not None) == 4
 
 
+def test_the_last_figures_are_drawn_first_and_returned_in_order() -> None:
+    """A report's last sections hold its dearest figures (sweeps, histories): they are taken
+    first, so the cheap ones even out the end; the figures still come back in order."""
+    drawn: list[int] = []
+
+    def recording(k: int):  # type: ignore[no-untyped-def]
+        make = _maker(k)
+
+        def record() -> ReportFigure:
+            drawn.append(k)
+            return make()
+
+        return record
+
+    rendering = FigureRendering([recording(k) for k in range(4)], 1)
+    rendering.start()
+    rendered = rendering.finish()
+    assert drawn == [3, 2, 1, 0]
+    assert [f.id for f in rendered.figures] == ["f0", "f1", "f2", "f3"]
+
+
 def test_a_figure_that_fails_in_a_worker_is_an_error() -> None:
     """A maker raising in a worker: finish raises a PipelineError carrying its traceback."""
 

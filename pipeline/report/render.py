@@ -212,7 +212,12 @@ def default_workers(n_figures: int) -> int:
 
 
 class _Counter:
-    """The next figure to draw, shared by every drawing process (or this one alone)."""
+    """The next figure to draw, shared by every drawing process (or this one alone).
+
+    Figures are handed out last first: a report's last sections (sweeps, then time
+    histories) hold its dearest figures, up to twice a map's time, so drawn first they
+    leave the cheap ones to even out the processes' finish (longest first scheduling).
+    """
 
     def __init__(self, total: int, shared: Any = None) -> None:
         self.total = total
@@ -227,7 +232,7 @@ class _Counter:
             with self._shared.get_lock():
                 index = self._shared.value
                 self._shared.value = index + 1
-        return index if index < self.total else None
+        return self.total - 1 - index if index < self.total else None
 
 
 class FigureRendering:
