@@ -100,8 +100,6 @@ def pair_order(pair: tuple[str, str]) -> tuple[int, int]:
 
 #: The excitation's amplitude and frequency axes: at zero amplitude the frequency plays no part.
 AMPLITUDE_AXIS = "excitation.amplitude_kn"
-
-
 FREQUENCY_AXIS = "excitation.frequency_rad_s"
 
 
