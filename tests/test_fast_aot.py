@@ -65,12 +65,57 @@ def _built_module() -> object:
 @needs_module
 def test_module_is_built_by_make_venv_and_exports_every_kernel() -> None:
     """``make venv`` (which ``make test`` runs first) leaves a module for this model version
-    holding the run helpers and the kernel of every compiled method of the registry."""
+    holding the run helpers, the metrics' reductions and the kernel of every compiled
+    method of the registry."""
     module = _built_module()
     kernels = {row.kernel for row in INTEGRATORS.values() if row.compiled}
-    for name in ("rhs", "sample", "initial_step", *kernels):
+    exported = {"rhs", "sample", "initial_step", *REDUCTIONS, *kernels}
+    for name in exported:
         assert callable(getattr(module, name)), name
-    assert set(aot.jit_functions()) == {"rhs", "sample", "initial_step", *kernels}
+    assert set(aot.jit_functions()) == exported
+
+
+#: The compiled reductions the metrics call, and arguments to call them with.
+REDUCTIONS = (
+    "range_and_sum",
+    "squared_deviations",
+    "repeat_error",
+    "locking_ratio",
+    "spectral_input",
+    "spectral_peak",
+    "band_difference",
+    "deepest_dip",
+)
+
+
+@needs_module
+def test_module_gives_numba_s_reductions_bit_for_bit() -> None:
+    """The module's reductions of a read-only noisy sine return what numba's dispatchers
+    return, bit for bit (the same source, signatures and CPU)."""
+    module = _built_module()
+    jit = aot.jit_functions()
+    t = np.arange(7001) * 0.01
+    x = 100.0 + 60.0 * np.sin(2 * np.pi * t / 4.3) + np.random.default_rng(3).normal(0, 5, t.size)
+    t.flags.writeable = x.flags.writeable = False
+    taper = np.hanning(1750)
+    taper.flags.writeable = False
+    spectrum = np.fft.rfft(np.sin(np.arange(1750) * 0.3), 16384)
+    z = x - 100.0
+    calls = {
+        "range_and_sum": (x,),
+        "squared_deviations": (x, 100.0),
+        "repeat_error": (t, x, 4.3, 1800.0),
+        "locking_ratio": (t, x, 2.15, 8, 0.25, 0.05),  # locked 1:2 (noise: 0.014 < 0.05)
+        "spectral_input": (x, 4, 1750, taper),
+        "spectral_peak": (spectrum, 10),
+        "band_difference": (z, 400, 460, np.linspace(-1.0, 1.0, 61)),
+        "deepest_dip": (np.cos(np.linspace(0.0, 9.0, 50)),),
+    }
+    assert set(calls) == set(REDUCTIONS)
+    for name, arguments in calls.items():
+        expected, actual = jit[name](*arguments), getattr(module, name)(*arguments)
+        assert np.array_equal(np.asarray(actual), np.asarray(expected), equal_nan=True), name
+    assert module.locking_ratio(*calls["locking_ratio"]) == 2.0
 
 
 @needs_module

@@ -713,12 +713,12 @@ def test_simulate_without_a_home(tmp_path) -> None:  # type: ignore[no-untyped-d
 
 
 def test_warm_builds_every_compiled_method() -> None:
-    """``cache.warm`` runs every compiled method of the registry once, and afterwards the
-    cache holds every top-level kernel (``cache_is_built``)."""
+    """``cache.warm`` runs every compiled method of the registry once, and the metrics'
+    reductions, and afterwards the cache holds every top-level kernel (``cache_is_built``)."""
     from pipeline.model.fast import cache
 
     seconds = cache.warm()
-    assert set(seconds) == set(COMPILED)
+    assert set(seconds) == {*COMPILED, "reductions"}
     assert cache.cache_is_built()
 
 

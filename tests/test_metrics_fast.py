@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from pipeline.metrics import cycles, integrals, oscillation, visible_period_s
-from pipeline.metrics.definitions import _moments
+from pipeline.metrics.window import Window
+from pipeline.model.fast import reductions
 from tests.test_metrics import DT_S, make_result, sawtooth_stick_slip, times
 
 #: Relative agreement asked of two computations that differ only by round-off.
@@ -90,13 +91,53 @@ def test_fft_size_is_the_next_5_smooth_length(n):
     assert not any(smooth(m) for m in range(n, size))
 
 
-@pytest.mark.parametrize("block", [2, 3, 4, 7, 8, 16, 40])
-def test_block_means_are_reshaped_means(block):
-    """The spectral search's block means equal x.reshape(n, block).mean(axis=1) bit for bit."""
+@pytest.mark.parametrize("block", [1, 2, 3, 4, 7, 8, 16, 40])
+def test_spectral_input_is_numpy_s_tapered_block_means(block):
+    """The spectral search's compiled input equals, bit for bit, numpy's block means
+    x.reshape(n, block).mean(axis=1) less their mean, times the Hann taper."""
     x = SIGNALS["noisy sine 9.5 s"][1]
     n = x.size // block
-    expected = x[: n * block].reshape(n, block).mean(axis=1)
-    np.testing.assert_array_equal(oscillation._block_means(x, n, block), expected)
+    means = x[: n * block].reshape(n, block).mean(axis=1)
+    expected = (means - means.mean()) * np.hanning(n)
+    window = oscillation._readonly(x)
+    actual = reductions.spectral_input(window, block, n, oscillation._hann(n))
+    np.testing.assert_array_equal(actual, expected)
+
+
+@pytest.mark.parametrize("first", [0, 5, 100, 8192, 8193])
+def test_spectral_peak_is_numpy_s_argmax_of_the_power(first):
+    """The largest power |s|² from bin ``first`` on and its neighbours are np.argmax's and
+    the power's own values, bit for bit (a spectrum with two equal peaks: the first wins);
+    a NaN bin is picked as np.argmax picks it; no bin left gives -1."""
+    x = SIGNALS["sawtooth 6.1 s"][1][:1750]
+    spectrum = np.fft.rfft((x - x.mean()) * np.hanning(x.size), 16384)
+    spectrum[3000] = spectrum[4000] = spectrum[8192] = 1e6
+    power = spectrum.real**2 + spectrum.imag**2
+    i, left, mid, right = reductions.spectral_peak(spectrum, first)
+    if first >= power.size:
+        assert i == -1
+        return
+    expected = first + int(np.argmax(power[first:]))
+    assert i == expected
+    assert mid == power[i]
+    assert left == power[i - 1]  # (bin 0 is below every ``first`` here but 0)
+    assert right == power[i + 1] if i < power.size - 1 else math.isnan(right)
+    spectrum[6000] = np.nan
+    assert reductions.spectral_peak(spectrum, first)[0] == first + int(
+        np.argmax((spectrum.real**2 + spectrum.imag**2)[first:])
+    )
+
+
+def test_deepest_dip_is_the_least_interior_local_minimum():
+    """Of a cosine over three periods' lags, the deepest interior dip is the least local
+    minimum (strictly below its left, not above its right neighbour); a monotone band
+    has none."""
+    d = 1.0 + np.cos(np.linspace(0.0, 6 * np.pi, 301)) + np.linspace(0.0, 0.1, 301)
+    inner = d[1:-1]
+    candidates = np.flatnonzero((inner < d[:-2]) & (inner <= d[2:]))
+    j = int(candidates[np.argmin(inner[candidates])]) + 1
+    assert reductions.deepest_dip(d) == (j, d[j - 1], d[j], d[j + 1])
+    assert reductions.deepest_dip(np.linspace(0.0, 1.0, 50))[0] == -1
 
 
 @pytest.mark.parametrize("n_fft, dt_s", [(16384, 0.04), (4096, 0.01), (8000, 0.03)])
@@ -142,7 +183,7 @@ def test_overlap_counts_as_the_mask_does():
     t = np.arange(7001) * 0.01 + 30.0
     for k in range(0, 7001, 7):
         for lag_s in (k * 0.01, k * 0.01 * (1 + 1e-15), k * 0.01 * (1 - 1e-15), k * 0.01 + 0.005):
-            assert cycles._overlap(t, lag_s) == np.count_nonzero(t + lag_s <= t[-1])
+            assert reductions._overlap(t, lag_s) == np.count_nonzero(t + lag_s <= t[-1])
 
 
 # --------------------------------------------------------------------------- integrals
@@ -185,11 +226,40 @@ def test_interval_sums_are_the_interpolated_running_integrals(name):
     assert std == pytest.approx(3.0 / math.sqrt(2.0), rel=1e-5)
 
 
-def test_moments_are_numpys():
-    """Mean and variance in one helper equal np.mean and np.var exactly."""
-    _, x, _ = SIGNALS["noisy sine 9.5 s"]
-    assert _moments(x) == (float(np.mean(x)), float(np.var(x)))
-    assert all(math.isnan(v) for v in _moments(np.zeros(0)))
+@pytest.mark.parametrize("n_samples", [0, 1, 7, 8, 127, 128, 129, 1001, 7001, 20001])
+def test_window_summaries_are_numpys(n_samples):
+    """The window's compiled extremes, mean and variance of a history equal np.min, np.max,
+    np.mean and np.var exactly, at lengths around numpy's pairwise blocks (8, 128 samples);
+    NaN for an empty window."""
+    t = (1 + np.arange(n_samples)) * DT_S  # (a run of at least one step)
+    x = 100.0 + 50.0 * np.sin(2.0 * np.pi * t / 9.5)
+    x += np.random.default_rng(n_samples).normal(0.0, 5.0, n_samples)
+    w = Window.from_result(make_result(t, bit_rpm=x, top_rpm=x * 1e-3))
+    for name in ("bit_rpm", "top_rpm"):
+        values = getattr(w, name)
+        if n_samples == 0:
+            assert all(math.isnan(v) for v in (*w.summary(name), *w.moments(name)))
+            continue
+        assert w.summary(name) == (
+            float(np.min(values)),
+            float(np.max(values)),
+            float(np.mean(values)),
+        )
+        assert w.moments(name) == (float(np.mean(values)), float(np.var(values)))
+
+
+def test_a_nan_sample_makes_the_extremes_nan():
+    """One NaN bit speed: the window's extremes and mean are NaN, as numpy's; an infinite
+    one is an extreme."""
+    t = times(10.0)
+    x = np.full_like(t, 60.0)
+    x[300] = np.nan
+    assert all(
+        math.isnan(v) for v in Window.from_result(make_result(t, bit_rpm=x)).summary("bit_rpm")
+    )
+    x[300] = np.inf
+    lowest, highest, mean = Window.from_result(make_result(t, bit_rpm=x)).summary("bit_rpm")
+    assert (lowest, highest, mean) == (60.0, math.inf, math.inf)
 
 
 # --------------------------------------------------------------------------- shortcuts

@@ -36,6 +36,7 @@ import math
 import numpy as np
 
 from pipeline.metrics.integrals import IntervalIntegrals
+from pipeline.model.fast.driver import compiled_functions as reductions
 
 #: A window short of a whole number of periods by less than this share of a
 #: period counts as holding it (the period estimate's own error is ~1e-5).
@@ -117,43 +118,11 @@ def settle_drift(
 LOCK_THRESHOLD = 0.01
 
 
-def _overlap(t_s: np.ndarray, lag_s: float) -> int:
-    """How many samples ``t`` have ``t + lag_s <= t_s[-1]`` (a prefix: ``t_s`` increases).
-
-    The same comparison, sample by sample, as the mask ``t_s + lag_s <= t_s[-1]``;
-    a binary search guesses the boundary and the comparison settles it.
-    """
-    n = t_s.size
-    end_s = t_s.item(-1)
-    k = int(t_s.searchsorted(end_s - lag_s, side="right"))
-    while k < n and t_s.item(k) + lag_s <= end_s:
-        k += 1
-    while k > 0 and not t_s.item(k - 1) + lag_s <= end_s:
-        k -= 1
-    return k
-
-
-def _repeat_error(
-    t_s: np.ndarray, x: np.ndarray, rise: np.ndarray, lag_s: float, variance: float
-) -> float:
-    """:func:`repeat_error` with ``rise = np.diff(x)`` and ``var x`` given (many lags, one x)."""
-    n = x.size
-    count = _overlap(t_s, lag_s) if n else 0
-    if count < 2 or not variance > 0:
-        return math.nan
-    # Uniform samples: x(t_i + lag) lies a fixed ``frac`` of the way from x[i + m] to
-    # x[i + m + 1] for every i, the linear interpolation np.interp would make.
-    position = lag_s * (n - 1) / float(t_s[-1] - t_s[0])
-    m = int(math.floor(position))
-    frac = position - m
-    if m < 0 or m + count > n:  # round-off at the window's end: interpolate sample by sample
-        shifted = np.interp(t_s[:count] + lag_s, t_s, x)
-        return float(np.mean((shifted - x[:count]) ** 2) / (2.0 * variance))
-    change = x[m : m + count] - x[:count]
-    # The last sample may sit on the window's end (frac ≈ 0): no rise after it.
-    inner = min(count, n - 1 - m)
-    change[:inner] += frac * rise[m : m + inner]
-    return float(change.dot(change)) / count / (2.0 * variance)
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """A contiguous read-only float view of ``a``: what the compiled reductions are built for."""
+    view = np.ascontiguousarray(a, dtype=float).view()
+    view.flags.writeable = False
+    return view
 
 
 def repeat_error(
@@ -164,30 +133,29 @@ def repeat_error(
     0 for a signal that repeats after ``lag_s``, about 1 for one unrelated to its
     past; ``x(t + lag)`` is interpolated linearly between the uniformly spaced
     samples. ``variance``: ``var x`` if already known (a caller trying many lags).
+    Compiled: :func:`pipeline.model.fast.reductions.repeat_error`.
     """
     if variance is None:
-        variance = float(np.var(x)) if x.size else 0.0
-    return _repeat_error(t_s, x, x[1:] - x[:-1], lag_s, variance)
+        variance = float(np.var(x)) if np.size(x) else 0.0
+    return float(reductions().repeat_error(_readonly(t_s), _readonly(x), lag_s, variance))
 
 
 def locking_ratio(
     t_s: np.ndarray, x: np.ndarray, excitation_period_s: float, max_ratio: int, min_overlap: float
 ) -> float:
-    """Smallest ``n`` with ``x`` repeating after ``n`` excitation periods, or NaN (not locked).
+    """Smallest ``n`` with ``x`` repeating after ``n`` excitation periods, or NaN (not locked):
+    :func:`repeat_error` at most :data:`LOCK_THRESHOLD`.
 
-    Only lags leaving at least ``min_overlap`` of the window to compare are tried.
+    Only lags leaving at least ``min_overlap`` of the window to compare are tried. The
+    lags are tried in one compiled call (:func:`pipeline.model.fast.reductions.locking_ratio`).
     """
-    duration_s = float(t_s[-1] - t_s[0]) if t_s.size > 1 else 0.0
-    if not x.size:
-        return math.nan
-    deviation = x - float(np.add.reduce(x)) / x.size  # np.var(x), without its wrappers
-    deviation *= deviation
-    variance = float(np.add.reduce(deviation)) / x.size
-    rise = x[1:] - x[:-1]  # np.diff(x)
-    for n in range(1, max_ratio + 1):
-        lag_s = n * excitation_period_s
-        if lag_s > (1.0 - min_overlap) * duration_s:
-            break
-        if _repeat_error(t_s, x, rise, lag_s, variance) <= LOCK_THRESHOLD:
-            return float(n)
-    return math.nan
+    return float(
+        reductions().locking_ratio(
+            _readonly(t_s),
+            _readonly(x),
+            excitation_period_s,
+            max_ratio,
+            min_overlap,
+            LOCK_THRESHOLD,
+        )
+    )

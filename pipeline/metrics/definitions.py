@@ -24,57 +24,29 @@ from pipeline.model.parameters import RPM_TO_RAD_S
 _SECONDS_PER_HOUR = 3600.0
 
 
-# The reductions themselves, not np.mean and friends: the same values (the sum over the
-# count), without the Python wrappers' cost at every one of a row's dozens of calls.
-_sum, _largest, _smallest = np.add.reduce, np.maximum.reduce, np.minimum.reduce
+# The windows' own compiled summaries (Window.summary), shared by every metric of a history.
+def _mean(w: Window, name: str) -> float:
+    return w.summary(name)[2]
 
 
-def _mean(x: np.ndarray) -> float:
-    return float(_sum(x)) / x.size if x.size else math.nan
+def _max(w: Window, name: str) -> float:
+    return w.summary(name)[1]
 
 
-def _max(x: np.ndarray) -> float:
-    return float(_largest(x)) if x.size else math.nan
-
-
-def _min(x: np.ndarray) -> float:
-    return float(_smallest(x)) if x.size else math.nan
-
-
-def _moments(x: np.ndarray) -> tuple[float, float]:
-    """``(np.mean(x), np.var(x))`` in one pass for the mean and one for the spread.
-
-    The same operations as numpy's, so the same values: the sum over the count, then
-    the mean of the squared deviations.
-    """
-    if not x.size:
-        return math.nan, math.nan
-    mean = float(_sum(x)) / x.size
-    deviation = x - mean
-    deviation *= deviation
-    return mean, float(_sum(deviation)) / x.size
-
-
-@per_window
-def _rop_moments(w: Window) -> tuple[float, float]:
-    return _moments(w.rop_m_h)
-
-
-@per_window
-def _wob_moments(w: Window) -> tuple[float, float]:
-    return _moments(w.wob_kn)
+def _min(w: Window, name: str) -> float:
+    return w.summary(name)[0]
 
 
 def bit_rpm_range(w: Window) -> tuple[float, float]:
     """Smallest and largest bit speed [RPM] (NaN for an empty window; NaN if one is NaN)."""
-    lowest, highest, _ = w.bit_rpm_stats
+    lowest, highest, _ = w.summary("bit_rpm")
     return lowest, highest
 
 
-@per_window
 def wob_range(w: Window) -> tuple[float, float]:
     """Smallest and largest weight on bit [kN], as :func:`bit_rpm_range`."""
-    return (_min(w.wob_kn), _max(w.wob_kn))
+    lowest, highest, _ = w.summary("wob_kn")
+    return lowest, highest
 
 
 def time_fraction_below(
@@ -120,17 +92,17 @@ def rop_mean_m_h(w: Window) -> float:
 
 def rop_window_mean_m_h(w: Window) -> float:
     """Mean rate of penetration over the whole window [m/h] (depends on the window's phase)."""
-    return _rop_moments(w)[0]
+    return w.moments("rop_m_h")[0]
 
 
 def rop_std_m_h(w: Window) -> float:
     """Standard deviation of the rate of penetration [m/h]."""
-    return math.sqrt(_rop_moments(w)[1])
+    return math.sqrt(w.moments("rop_m_h")[1])
 
 
 def rop_var_m2_h2(w: Window) -> float:
     """Variance of the rate of penetration [(m/h)²]."""
-    return _rop_moments(w)[1]
+    return w.moments("rop_m_h")[1]
 
 
 def rop_cv(w: Window) -> float:
@@ -160,7 +132,7 @@ def bit_rpm_mean(w: Window) -> float:
 
 def bit_rpm_window_mean(w: Window) -> float:
     """Mean bit speed over the whole window [RPM]."""
-    return w.bit_rpm_stats[2]
+    return w.summary("bit_rpm")[2]
 
 
 def bit_rpm_max(w: Window) -> float:
@@ -175,17 +147,17 @@ def bit_rpm_min(w: Window) -> float:
 
 def top_rpm_mean(w: Window) -> float:
     """Mean top-drive speed [RPM]."""
-    return _mean(w.top_rpm)
+    return _mean(w, "top_rpm")
 
 
 def top_rpm_max(w: Window) -> float:
     """Largest top-drive speed [RPM]."""
-    return _max(w.top_rpm)
+    return _max(w, "top_rpm")
 
 
 def top_rpm_min(w: Window) -> float:
     """Smallest top-drive speed [RPM]."""
-    return _min(w.top_rpm)
+    return _min(w, "top_rpm")
 
 
 @per_window
@@ -270,27 +242,27 @@ def excitation_locking(w: Window) -> str | None:
 
 def tob_max_knm(w: Window) -> float:
     """Largest torque on bit [kN m]."""
-    return _max(w.tob_knm)
+    return _max(w, "tob_knm")
 
 
 def tob_mean_knm(w: Window) -> float:
     """Mean torque on bit [kN m]."""
-    return _mean(w.tob_knm)
+    return _mean(w, "tob_knm")
 
 
 def torque_top_max_knm(w: Window) -> float:
     """Largest top-drive torque [kN m]."""
-    return _max(w.torque_top_knm)
+    return _max(w, "torque_top_knm")
 
 
 def torque_top_mean_knm(w: Window) -> float:
     """Mean top-drive torque [kN m]."""
-    return _mean(w.torque_top_knm)
+    return _mean(w, "torque_top_knm")
 
 
 def wob_mean_kn(w: Window) -> float:
     """Mean weight on bit [kN]."""
-    return _wob_moments(w)[0]
+    return w.moments("wob_kn")[0]
 
 
 def wob_min_kn(w: Window) -> float:
@@ -305,7 +277,7 @@ def wob_max_kn(w: Window) -> float:
 
 def wob_std_kn(w: Window) -> float:
     """Standard deviation of the weight on bit [kN]."""
-    return math.sqrt(_wob_moments(w)[1])
+    return math.sqrt(w.moments("wob_kn")[1])
 
 
 @per_window
@@ -322,7 +294,8 @@ def _bit_power_w(w: Window) -> np.ndarray:
 @per_window
 def _bit_power_min_w(w: Window) -> float:
     """Least power the bit gives the rock [W] (NaN if one sample is NaN)."""
-    return _min(_bit_power_w(w))
+    power_w = _bit_power_w(w)
+    return float(np.minimum.reduce(power_w)) if power_w.size else math.nan
 
 
 def mse_mpa(w: Window) -> float:

@@ -47,6 +47,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from pipeline.model.fast.driver import compiled_functions as reductions
+
 #: Peak-to-peak below ``PTP_REL_TOL * |mean| + PTP_ABS_TOL`` is "no oscillation".
 PTP_REL_TOL = 1e-3
 PTP_ABS_TOL = 1e-9
@@ -219,25 +221,21 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     # above the new Nyquist frequency and by the blocks' gentle low-pass).
     block = max(1, min(int(_SPECTRAL_DT_S / dt_s + 1e-6), x.size // _MIN_SPECTRAL_SAMPLES))
     n = x.size // block
-    if block > 1:
-        x = _block_means(x, n, block)
-        dt_s *= block
+    dt_s *= block
     n_fft = _PAD * (1 << (n - 1).bit_length())
-    spectrum = np.fft.rfft((x - x.mean()) * _hann(n), n_fft)
-    power = spectrum.real**2 + spectrum.imag**2
+    compiled = reductions()
+    spectrum = np.fft.rfft(compiled.spectral_input(_readonly(x), block, n, _hann(n)), n_fft)
     # Bin i is at the frequency i * bin_hz, as np.fft.rfftfreq(n_fft, dt_s) has it.
     bin_hz = 1.0 / (n_fft * dt_s)
-    first = _first_bin(MIN_SPECTRAL_CYCLES / window_s, bin_hz, power.size)
-    if first >= power.size:
+    first = _first_bin(MIN_SPECTRAL_CYCLES / window_s, bin_hz, spectrum.size)
+    i, left, mid, right = compiled.spectral_peak(spectrum, first)
+    if i < 0 or not mid > 0:
         return math.nan
-    i = first + int(np.argmax(power[first:]))
-    if not power[i] > 0:
-        return math.nan
-    if i > 0 and power[i - 1] > power[i]:
+    if i > 0 and left > mid:
         return math.nan  # the power still rises towards zero frequency: a trend, not a swing
-    if 0 < i < power.size - 1:
+    if 0 < i < spectrum.size - 1:
         # Parabola through the log power of the peak's neighbours: a sub-bin frequency.
-        left, mid, right = np.log(power[i - 1 : i + 2] + 1e-300).tolist()
+        left, mid, right = np.log(np.array([left, mid, right]) + 1e-300).tolist()
         curvature = left - 2.0 * mid + right
         shift = 0.5 * (left - right) / curvature if curvature < 0 else 0.0
         freq = i * bin_hz + min(max(shift, -0.5), 0.5) * bin_hz
@@ -246,19 +244,13 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     return 1.0 / freq if freq > 0 else math.nan
 
 
-def _block_means(x: np.ndarray, n: int, block: int) -> np.ndarray:
-    """Means of the ``n`` consecutive blocks of ``block`` samples: ``x[: n * block]
-    .reshape(n, block).mean(axis=1)``, by strided sums in the same order (the same
-    values: numpy adds fewer than 8 samples in sequence), several times cheaper than a
-    reduction along an axis of a few samples."""
-    if block >= 8:
-        return x[: n * block].reshape(n, block).mean(axis=1)
-    end = n * block
-    total = x[0:end:block].copy()
-    for offset in range(1, block):
-        total += x[offset:end:block]
-    total /= block
-    return total
+def _readonly(x: np.ndarray) -> np.ndarray:
+    """``x`` as the compiled reductions are built for: contiguous, float, read-only."""
+    if x.flags.c_contiguous and not x.flags.writeable and x.dtype == np.float64:
+        return x
+    view = np.ascontiguousarray(x, dtype=float).view()
+    view.flags.writeable = False
+    return view
 
 
 def _first_bin(freq_hz: float, bin_hz: float, n_bins: int) -> int:
@@ -317,23 +309,10 @@ def _difference_band(x: np.ndarray, lo: int, hi: int, mean: float | None = None)
         early = np.fft.rfft(x[:m], size)
         # acf[j] = sum_i x[i] x[i + lo + j] over the overlap of lag lo + j
         acf = np.fft.irfft(late * np.conj(early), size)[:n_lags]
-    # sum_{i<n-k} x_i² + sum_{i>=k} x_i², from partial sums of x² at the band's lags
-    # alone (a cumulative sum over every sample is a slow sequential pass).
-    square = x * x
-    overlap = n - np.arange(lo, hi + 1)
-    head = _partial_sums(square, n - hi, n - lo)[::-1]  # sum_{i < n - k} x_i², k = lo..hi
-    tail = float(np.add.reduce(square)) - _partial_sums(square, lo, hi)  # sum_{i >= k} x_i²
-    total = head + tail - 2.0 * acf
-    return np.maximum(total, 0.0) / overlap
-
-
-def _partial_sums(x: np.ndarray, lo: int, hi: int) -> np.ndarray:
-    """``sum(x[:k])`` for ``k = lo..hi``: one sum up to ``lo``, then a short running sum."""
-    out = np.empty(hi - lo + 1)
-    out[0] = np.add.reduce(x[:lo])
-    np.cumsum(x[lo:hi], out=out[1:])
-    out[1:] += out[0]
-    return out
+    # with sum_{i<n-k} x_i² + sum_{i>=k} x_i² from partial sums of x² at the band's lags
+    # alone (a cumulative sum over every sample is a slow sequential pass)
+    d: np.ndarray = reductions().band_difference(x, lo, hi, acf)
+    return d
 
 
 def visible_period_s(
@@ -385,12 +364,9 @@ def visible_period_s(
     if hi - lo < 2:
         return guess_s
     d = _difference_band(x, lo, hi, mean)  # d[j] is the lag lo + j
-    inner = d[1:-1]
-    candidates = np.flatnonzero((inner < d[:-2]) & (inner <= d[2:]))
-    if candidates.size == 0:
+    j, left, mid, right = reductions().deepest_dip(d)
+    if j < 0:
         return guess_s
-    j = int(candidates[np.argmin(inner[candidates])]) + 1
     # As _refine: a minimum of d in the band's interior, so the parabola through its
     # neighbours (all in the band) places it between samples.
-    left, mid, right = d[j - 1 : j + 2].tolist()
     return (lo + j + _vertex_shift(left, mid, right)) * dt_s

@@ -13,6 +13,7 @@ import numpy as np
 from pipeline.metrics.integrals import IntervalIntegrals, half_steps
 from pipeline.metrics.oscillation import visible_period_s
 from pipeline.metrics.transient import transient_end_s
+from pipeline.model.fast.driver import compiled_functions as reductions
 from pipeline.model.parameters import ModelParams
 from pipeline.model.result import TIMESERIES_NAMES, SimulationResult, no_contact_events
 
@@ -49,9 +50,7 @@ class Window:
     #: phase at its start (``result.CONTACT_EVENT_COLUMNS``)
     contact_events: np.ndarray = field(default_factory=no_contact_events)
     #: values of :func:`per_window` functions already computed on this window
-    _memo: dict[Callable[..., Any], Any] = field(
-        default_factory=dict, init=False, repr=False, compare=False
-    )
+    _memo: dict[Any, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def from_result(cls, result: SimulationResult) -> Window:
@@ -69,7 +68,10 @@ class Window:
         missing = [name for name in TIMESERIES_NAMES if name not in series]
         if missing:
             raise ValueError(f"simulation result lacks the histories {', '.join(missing)}")
-        arrays = {name: np.asarray(series[name], dtype=float) for name in TIMESERIES_NAMES}
+        # contiguous, as the compiled reductions read them
+        arrays = {
+            name: np.ascontiguousarray(series[name], dtype=float) for name in TIMESERIES_NAMES
+        }
         n = arrays["t_s"].shape
         bad = [name for name, a in arrays.items() if a.ndim != 1 or a.shape != n]
         if bad:
@@ -117,15 +119,34 @@ class Window:
         lowest, highest, mean = self.bit_rpm_stats
         return visible_period_s(self.bit_rpm, self.dt_s, extremes=(lowest, highest), mean=mean)
 
-    @cached_property
+    @property
     def bit_rpm_stats(self) -> tuple[float, float, float]:
-        """Smallest, largest and mean bit speed of the window [RPM] (NaN if it is empty;
-        the extremes are NaN if a sample is), shared by the period and the metrics."""
-        x = self.bit_rpm
-        if not x.size:
-            return math.nan, math.nan, math.nan
-        lowest, highest = np.minimum.reduce(x), np.maximum.reduce(x)
-        return float(lowest), float(highest), float(np.add.reduce(x)) / x.size
+        """Smallest, largest and mean bit speed of the window [RPM], as :meth:`summary`."""
+        return self.summary("bit_rpm")
+
+    def summary(self, name: str) -> tuple[float, float, float]:
+        """Smallest, largest and mean value of the history ``name`` over the window: the
+        values of ``np.min``, ``np.max`` and ``np.mean`` (NaN if the window is empty; the
+        extremes NaN if a sample is), from one compiled pass, remembered for the window."""
+        key = ("summary", name)
+        found = self._memo.get(key)
+        if found is None:
+            x = getattr(self, name)
+            lowest, highest, total = reductions().range_and_sum(x)
+            found = self._memo[key] = (lowest, highest, total / x.size if x.size else math.nan)
+        return found
+
+    def moments(self, name: str) -> tuple[float, float]:
+        """Mean and variance of the history ``name`` over the window: ``np.mean`` and
+        ``np.var``, bit for bit (NaN if the window is empty)."""
+        key = ("moments", name)
+        found = self._memo.get(key)
+        if found is None:
+            mean = self.summary(name)[2]
+            x = getattr(self, name)
+            variance = reductions().squared_deviations(x, mean) / x.size if x.size else math.nan
+            found = self._memo[key] = (mean, variance)
+        return found
 
     @cached_property
     def half_steps_s(self) -> np.ndarray:

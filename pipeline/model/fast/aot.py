@@ -52,8 +52,21 @@ def module_path(folder: Path) -> Path:
     return folder / (MODULE_NAME + _SUFFIX)
 
 
-#: The helpers of a run's start that the driver calls, and the module of each.
-_HELPERS = {"rhs": "kernels", "sample": "kernels", "initial_step": "integrators"}
+#: The helpers of a run's start that the driver calls, and the reductions the metrics
+#: call (:mod:`~pipeline.model.fast.reductions`), with the module of each.
+_HELPERS = {
+    "rhs": "kernels",
+    "sample": "kernels",
+    "initial_step": "integrators",
+    "range_and_sum": "reductions",
+    "squared_deviations": "reductions",
+    "repeat_error": "reductions",
+    "locking_ratio": "reductions",
+    "spectral_input": "reductions",
+    "spectral_peak": "reductions",
+    "band_difference": "reductions",
+    "deepest_dip": "reductions",
+}
 
 
 def export_names() -> tuple[str, ...]:
@@ -68,9 +81,9 @@ def export_names() -> tuple[str, ...]:
 
 def jit_functions() -> dict[str, Any]:
     """Numba's dispatchers of :func:`export_names`, by name (kernels in ``integrators``)."""
-    from pipeline.model.fast import integrators, kernels
+    from pipeline.model.fast import integrators, kernels, reductions
 
-    modules = {"kernels": kernels, "integrators": integrators}
+    modules = {"kernels": kernels, "integrators": integrators, "reductions": reductions}
     return {
         name: getattr(modules[_HELPERS.get(name, "integrators")], name) for name in export_names()
     }

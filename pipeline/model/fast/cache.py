@@ -133,10 +133,13 @@ def _configure() -> Path:
 
 def _kernels() -> list[object]:
     """The top-level compiled kernels whose cache entries show whether the cache is built."""
-    from pipeline.model.fast import integrators, kernels
+    from pipeline.model.fast import integrators, kernels, reductions
 
     return [integrators.dopri5, integrators.rosenbrock, integrators.initial_step, kernels.rhs,
-            kernels.sample]  # fmt: skip
+            kernels.sample, reductions.range_and_sum, reductions.squared_deviations,
+            reductions.repeat_error, reductions.locking_ratio, reductions.spectral_input,
+            reductions.spectral_peak, reductions.band_difference,
+            reductions.deepest_dip]  # fmt: skip
 
 
 def cache_is_built() -> bool:
@@ -156,13 +159,17 @@ def cache_folder() -> Path:
 
 
 def warm(methods: tuple[str, ...] | None = None) -> dict[str, float]:
-    """Compile or load every compiled method (a 0.1-s run each); seconds per method."""
+    """Compile or load the metrics' reductions and every compiled method (a 0.1-s run
+    each); seconds of each, by method name and ``"reductions"``."""
+    from pipeline.model.fast import reductions
     from pipeline.model.fast.driver import simulate_fast
     from pipeline.model.methods import INTEGRATORS
     from pipeline.model.parameters import build_params
 
     names = methods or tuple(name for name, row in INTEGRATORS.items() if row.compiled)
-    seconds = {}
+    started = time.perf_counter()
+    reductions.warm()
+    seconds = {"reductions": time.perf_counter() - started}
     for name in names:
         started = time.perf_counter()
         simulate_fast(build_params({"simulation.duration_s": 0.1, "simulation.method": name}),
