@@ -85,6 +85,8 @@ REDUCTIONS = (
     "spectral_peak",
     "band_difference",
     "deepest_dip",
+    "interval_integral",
+    "bit_power",
 )
 
 
@@ -101,6 +103,8 @@ def test_module_gives_numba_s_reductions_bit_for_bit() -> None:
     taper.flags.writeable = False
     spectrum = np.fft.rfft(np.sin(np.arange(1750) * 0.3), 16384)
     z = x - 100.0
+    half = 0.5 * np.diff(t)
+    half.flags.writeable = False
     calls = {
         "range_and_sum": (x,),
         "squared_deviations": (x, 100.0),
@@ -110,6 +114,8 @@ def test_module_gives_numba_s_reductions_bit_for_bit() -> None:
         "spectral_peak": (spectrum, 10),
         "band_difference": (z, 400, 460, np.linspace(-1.0, 1.0, 61)),
         "deepest_dip": (np.cos(np.linspace(0.0, 9.0, 50)),),
+        "interval_integral": (t, half, x, 3.005, 61.237),
+        "bit_power": (half, x, x, -x, x, 0.1, 0.2),  # some power negative
     }
     assert set(calls) == set(REDUCTIONS)
     for name, arguments in calls.items():

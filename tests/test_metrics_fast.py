@@ -99,7 +99,7 @@ def test_spectral_input_is_numpy_s_tapered_block_means(block):
     n = x.size // block
     means = x[: n * block].reshape(n, block).mean(axis=1)
     expected = (means - means.mean()) * np.hanning(n)
-    window = oscillation._readonly(x)
+    window = integrals.readonly_floats(x)
     actual = reductions.spectral_input(window, block, n, oscillation._hann(n))
     np.testing.assert_array_equal(actual, expected)
 
@@ -303,3 +303,30 @@ def test_a_nan_sample_still_lets_a_pull_count():
     assert row["bit_bounce"] is True
     assert math.isnan(row["wob_negative_fraction"])
     assert math.isnan(row["wob_min_kn"])
+
+
+@pytest.mark.parametrize("driven", [False, True])
+def test_bit_power_reduction_is_the_direct_one(driven):
+    """The compiled bit power over a stick-slip window: its least value is numpy's bit for
+    bit, whether a sample is negative is np.any(p < 0), and the energy delivered is
+    np.trapezoid of max(p, 0), to round-off; where the rock drives the bit (a stretch of
+    negative torque and WOB) the negative power delivers nothing. A NaN sample makes the
+    least power NaN."""
+    t, bit_rpm, _ = SIGNALS["sawtooth 21.97 s"]
+    tob_knm = 5.0 + 2.0 * np.sin(2 * np.pi * t / 21.97)
+    wob_kn = 100.0 + 30.0 * np.cos(2 * np.pi * t / 3.0)
+    if driven:
+        tob_knm[1000:1200], wob_kn[1000:1200] = -3.0, -40.0
+    rop_m_h = 17.0 + 5.0 * np.sin(2 * np.pi * t / 5.0)
+    arrays = [integrals.readonly_floats(a) for a in (tob_knm, bit_rpm, wob_kn, rop_m_h)]
+    half = integrals.readonly_floats(integrals.half_steps(t))
+    rotary, axial = 1e3 * 2 * np.pi / 60, 1e3 / 3600
+    power = tob_knm * bit_rpm * rotary + wob_kn * rop_m_h * axial
+    lowest, negative, energy = reductions.bit_power(half, *arrays, rotary, axial)
+    assert lowest == float(np.min(power))
+    assert negative == bool(np.any(power < 0)) == driven
+    expected = float(np.trapezoid(np.maximum(power, 0.0), t))
+    assert energy == pytest.approx(expected, rel=ROUND_OFF)
+    tob_knm[10] = np.nan
+    arrays[0] = integrals.readonly_floats(tob_knm)
+    assert math.isnan(reductions.bit_power(half, *arrays, rotary, axial)[0])

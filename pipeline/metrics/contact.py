@@ -65,7 +65,7 @@ def off_bottom_fraction(w: Window) -> float:
 
 def bit_lift_max_mm(w: Window) -> float:
     """Largest sampled height of the bit above the hole bottom in the window [mm]."""
-    return float(np.max(w.bit_lift_mm)) if w.n_samples else math.nan
+    return w.summary("bit_lift_mm")[1]
 
 
 @per_window

@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.integrals import IntervalIntegrals
+from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats
 from pipeline.model.fast.driver import compiled_functions as reductions
 
 #: A window short of a whole number of periods by less than this share of a
@@ -118,13 +118,6 @@ def settle_drift(
 LOCK_THRESHOLD = 0.01
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
-    """A contiguous read-only float view of ``a``: what the compiled reductions are built for."""
-    view = np.ascontiguousarray(a, dtype=float).view()
-    view.flags.writeable = False
-    return view
-
-
 def repeat_error(
     t_s: np.ndarray, x: np.ndarray, lag_s: float, variance: float | None = None
 ) -> float:
@@ -137,7 +130,9 @@ def repeat_error(
     """
     if variance is None:
         variance = float(np.var(x)) if np.size(x) else 0.0
-    return float(reductions().repeat_error(_readonly(t_s), _readonly(x), lag_s, variance))
+    return float(
+        reductions().repeat_error(readonly_floats(t_s), readonly_floats(x), lag_s, variance)
+    )
 
 
 def locking_ratio(
@@ -151,8 +146,8 @@ def locking_ratio(
     """
     return float(
         reductions().locking_ratio(
-            _readonly(t_s),
-            _readonly(x),
+            readonly_floats(t_s),
+            readonly_floats(x),
             excitation_period_s,
             max_ratio,
             min_overlap,

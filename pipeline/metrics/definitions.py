@@ -19,6 +19,7 @@ from pipeline.metrics.integrals import IntervalIntegrals
 from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
 from pipeline.metrics.oscillation import MIN_OVERLAP
 from pipeline.metrics.window import Window, per_window
+from pipeline.model.fast.driver import compiled_functions as reductions
 from pipeline.model.parameters import RPM_TO_RAD_S
 
 _SECONDS_PER_HOUR = 3600.0
@@ -281,21 +282,16 @@ def wob_std_kn(w: Window) -> float:
 
 
 @per_window
-def _bit_power_w(w: Window) -> np.ndarray:
-    """Power the bit gives the rock, rotary plus axial [W], at every sample."""
-    power_w = w.tob_knm * w.bit_rpm
-    power_w *= 1e3 * RPM_TO_RAD_S  # kN m x RPM -> W
-    axial_w = w.wob_kn * w.rop_m_h
-    axial_w *= 1e3 / _SECONDS_PER_HOUR  # kN x m/h -> W
-    power_w += axial_w
-    return power_w
-
-
-@per_window
-def _bit_power_min_w(w: Window) -> float:
-    """Least power the bit gives the rock [W] (NaN if one sample is NaN)."""
-    power_w = _bit_power_w(w)
-    return float(np.minimum.reduce(power_w)) if power_w.size else math.nan
+def _bit_power(w: Window) -> tuple[float, bool, float]:
+    """The power the bit gives the rock, rotary plus axial, reduced over the window: the
+    least power [W] (NaN if a sample is NaN), whether some sample is negative, and the
+    energy delivered [J], ``∫ max(power, 0) dt`` by the trapezoidal rule."""
+    lowest_w, negative, energy_j = reductions().bit_power(
+        w.half_steps_s, w.tob_knm, w.bit_rpm, w.wob_kn, w.rop_m_h,
+        1e3 * RPM_TO_RAD_S,  # kN m x RPM -> W
+        1e3 / _SECONDS_PER_HOUR,  # kN x m/h -> W
+    )  # fmt: skip
+    return float(lowest_w), bool(negative), float(energy_j)
 
 
 def mse_mpa(w: Window) -> float:
@@ -311,18 +307,11 @@ def mse_mpa(w: Window) -> float:
     depth_m = penetration_m(w)
     if not depth_m > 0:
         return math.nan
-    power_w = _bit_power_w(w)
-    if not _bit_power_min_w(w) >= 0.0:  # (np.maximum(p, 0) is p itself when it holds)
-        power_w = np.maximum(power_w, 0.0)
-    # np.trapezoid(power_w, w.t_s), with the window's shared weights
-    energy_j = float(w.half_steps_s.dot(power_w[1:] + power_w[:-1]))
+    energy_j = _bit_power(w)[2]
     area_m2 = 0.25 * math.pi * w.params.bit.diameter_m**2
     return energy_j / (area_m2 * depth_m) / 1e6
 
 
 def rock_drives_bit(w: Window) -> bool:
     """True if at some sample the rock does work on the bit (power to the rock < 0)."""
-    lowest_w = _bit_power_min_w(w)
-    if math.isnan(lowest_w):  # some sample is NaN: whether another is negative
-        return bool(np.any(_bit_power_w(w) < 0.0))
-    return lowest_w < 0.0
+    return _bit_power(w)[1]

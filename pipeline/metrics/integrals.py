@@ -19,6 +19,21 @@ import math
 
 import numpy as np
 
+from pipeline.model.fast.driver import compiled_functions as reductions
+
+
+def readonly_floats(a: np.ndarray) -> np.ndarray:
+    """``a`` as the compiled reductions read it: a contiguous, read-only float64 array (a
+    view, not a copy, when ``a`` is contiguous float64 already)."""
+    if isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous:
+        if not a.flags.writeable:
+            return a
+        view = a.view()
+    else:
+        view = np.ascontiguousarray(a, dtype=np.float64)
+    view.flags.writeable = False
+    return view
+
 
 def half_steps(t_s: np.ndarray) -> np.ndarray:
     """Half of each sample interval, ``0.5 * np.diff(t_s)`` [s]: the trapezoidal weights."""
@@ -51,43 +66,23 @@ class IntervalIntegrals:
     """
 
     def __init__(self, t_s: np.ndarray, x: np.ndarray, half_s: np.ndarray | None = None) -> None:
-        self.t_s = t_s
-        self._x = x
-        self._half_s = half_s
+        self.t_s = readonly_floats(t_s)
+        self._x = readonly_floats(x)
+        self._half_s = None if half_s is None else readonly_floats(half_s)
         self._square: np.ndarray | None = None
 
     @property
     def _half(self) -> np.ndarray:
         if self._half_s is None:
-            self._half_s = half_steps(self.t_s)
+            self._half_s = readonly_floats(half_steps(self.t_s))
         return self._half_s
 
-    def _place(self, time_s: float) -> tuple[int, float]:
-        """``(j, f)`` with ``F(time_s) = F[j] + f · (trapezoid j)``, as ``np.interp`` places it."""
-        t = self.t_s
-        if not time_s > t.item(0):
-            return 0, 0.0
-        if not time_s < t.item(-1):
-            return t.size - 1, 0.0
-        j = int(t.searchsorted(time_s, side="right")) - 1  # t[j] <= time_s < t[j + 1]
-        start_s = t.item(j)
-        if time_s == start_s:
-            return j, 0.0
-        return j, (time_s - start_s) / (t.item(j + 1) - start_s)
-
     def _integral(self, x: np.ndarray, start_s: float, end_s: float) -> float:
-        """``F(end_s) − F(start_s)`` for the signal ``x`` (``x`` or ``x²``) on ``t_s``."""
-        h = self._half
-        j0, f0 = self._place(start_s)
-        j1, f1 = self._place(end_s)
-        # The whole trapezoids j0 .. j1 − 1, then the parts of those at the ends.
-        steps = h[j0:j1]
-        total = float(x[j0:j1].dot(steps)) + float(x[j0 + 1 : j1 + 1].dot(steps))
-        if f1:
-            total += f1 * ((x.item(j1) + x.item(j1 + 1)) * h.item(j1))
-        if f0:
-            total -= f0 * ((x.item(j0) + x.item(j0 + 1)) * h.item(j0))
-        return total
+        """``F(end_s) − F(start_s)`` for the signal ``x`` (``x`` or ``x²``) on ``t_s``:
+        the whole trapezoids between, then the parts of those at the ends, placed as
+        ``np.interp`` places them (compiled:
+        :func:`pipeline.model.fast.reductions.interval_integral`)."""
+        return float(reductions().interval_integral(self.t_s, self._half, x, start_s, end_s))
 
     def mean(self, start_s: float, end_s: float) -> float:
         """Time mean over ``[start_s, end_s]``; NaN if empty."""
@@ -102,7 +97,7 @@ class IntervalIntegrals:
         if self.t_s.size < 2 or not length > 0:
             return math.nan, math.nan
         if self._square is None:
-            self._square = self._x * self._x
+            self._square = readonly_floats(self._x * self._x)
         mean = self._integral(self._x, start_s, end_s) / length
         variance = self._integral(self._square, start_s, end_s) / length - mean * mean
         return mean, math.sqrt(max(variance, 0.0))

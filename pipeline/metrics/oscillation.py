@@ -47,6 +47,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from pipeline.metrics.integrals import readonly_floats
 from pipeline.model.fast.driver import compiled_functions as reductions
 
 #: Peak-to-peak below ``PTP_REL_TOL * |mean| + PTP_ABS_TOL`` is "no oscillation".
@@ -224,7 +225,7 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     dt_s *= block
     n_fft = _PAD * (1 << (n - 1).bit_length())
     compiled = reductions()
-    spectrum = np.fft.rfft(compiled.spectral_input(_readonly(x), block, n, _hann(n)), n_fft)
+    spectrum = np.fft.rfft(compiled.spectral_input(readonly_floats(x), block, n, _hann(n)), n_fft)
     # Bin i is at the frequency i * bin_hz, as np.fft.rfftfreq(n_fft, dt_s) has it.
     bin_hz = 1.0 / (n_fft * dt_s)
     first = _first_bin(MIN_SPECTRAL_CYCLES / window_s, bin_hz, spectrum.size)
@@ -242,15 +243,6 @@ def _spectral_period(x: np.ndarray, dt_s: float) -> float:
     else:
         freq = i * bin_hz
     return 1.0 / freq if freq > 0 else math.nan
-
-
-def _readonly(x: np.ndarray) -> np.ndarray:
-    """``x`` as the compiled reductions are built for: contiguous, float, read-only."""
-    if x.flags.c_contiguous and not x.flags.writeable and x.dtype == np.float64:
-        return x
-    view = np.ascontiguousarray(x, dtype=float).view()
-    view.flags.writeable = False
-    return view
 
 
 def _first_bin(freq_hz: float, bin_hz: float, n_bins: int) -> int:

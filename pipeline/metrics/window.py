@@ -85,7 +85,7 @@ class Window:
         views = {}
         for name, a in arrays.items():
             view = a[first:]
-            view.flags.writeable = False  # metrics must not alter the result they read
+            view.setflags(write=False)  # metrics must not alter the result they read
             views[name] = view
         events = np.asarray(result.contact_events, dtype=float)
         return cls(params=result.params, contact_events=events, **views)

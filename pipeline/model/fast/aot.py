@@ -66,6 +66,8 @@ _HELPERS = {
     "spectral_peak": "reductions",
     "band_difference": "reductions",
     "deepest_dip": "reductions",
+    "interval_integral": "reductions",
+    "bit_power": "reductions",
 }
 
 

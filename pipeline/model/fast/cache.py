@@ -139,7 +139,8 @@ def _kernels() -> list[object]:
             kernels.sample, reductions.range_and_sum, reductions.squared_deviations,
             reductions.repeat_error, reductions.locking_ratio, reductions.spectral_input,
             reductions.spectral_peak, reductions.band_difference,
-            reductions.deepest_dip]  # fmt: skip
+            reductions.deepest_dip, reductions.interval_integral,
+            reductions.bit_power]  # fmt: skip
 
 
 def cache_is_built() -> bool:

@@ -309,6 +309,70 @@ def deepest_dip(d):
     return best, d[best - 1], d[best], d[best + 1]
 
 
+@njit(cache=True, error_model="numpy")
+def _place(t, time_s):
+    """``(j, f)`` with the running integral at ``time_s`` ``F[j] + f · (trapezoid j)``,
+    as ``np.interp`` places it between the samples ``t``."""
+    n = t.size
+    if not time_s > t[0]:
+        return 0, 0.0
+    if not time_s < t[n - 1]:
+        return n - 1, 0.0
+    j = np.searchsorted(t, time_s, side="right") - 1  # t[j] <= time_s < t[j + 1]
+    if time_s == t[j]:
+        return j, 0.0
+    return j, (time_s - t[j]) / (t[j + 1] - t[j])
+
+
+@njit(cache=True, error_model="numpy")
+def interval_integral(t, half, x, start_s, end_s):
+    """Trapezoidal integral of ``x`` from ``start_s`` to ``end_s``, the ends linear between
+    samples: ``F(end_s) − F(start_s)`` of the running integral ``F``; ``half`` is
+    ``0.5 * np.diff(t)``. The whole trapezoids are summed directly."""
+    j0, f0 = _place(t, start_s)
+    j1, f1 = _place(t, end_s)
+    total = 0.0
+    for j in range(j0, j1):
+        total += (x[j] + x[j + 1]) * half[j]
+    if f1:
+        total += f1 * ((x[j1] + x[j1 + 1]) * half[j1])
+    if f0:
+        total -= f0 * ((x[j0] + x[j0 + 1]) * half[j0])
+    return total
+
+
+@njit(cache=True, error_model="numpy")
+def bit_power(half, tob_knm, bit_rpm, wob_kn, rop_m_h, rotary_scale, axial_scale):
+    """The power the bit gives the rock, ``T ω · rotary_scale + WOB · ROP · axial_scale``
+    at each sample [W] (numpy's operations in numpy's order), reduced to ``(least power
+    [W], a sample negative, energy delivered [J])``: the energy by the trapezoidal rule
+    over the positive part of the power. The least power is NaN if a sample is."""
+    n = tob_knm.size
+    if n == 0:
+        return math.nan, False, 0.0
+    power = np.empty(n)
+    lowest = math.inf
+    negative = False
+    nan = False
+    for i in range(n):
+        p = tob_knm[i] * bit_rpm[i] * rotary_scale + wob_kn[i] * rop_m_h[i] * axial_scale
+        power[i] = p
+        if p < lowest:
+            lowest = p
+        if p < 0.0:
+            negative = True
+        if math.isnan(p):
+            nan = True
+    if negative:  # only the energy delivered counts (np.maximum(p, 0): NaN stays NaN)
+        for i in range(n):
+            if power[i] < 0.0:
+                power[i] = 0.0
+    energy = 0.0
+    for i in range(n - 1):
+        energy += half[i] * (power[i + 1] + power[i])
+    return (math.nan if nan else lowest), negative, energy
+
+
 def warm() -> None:
     """Compile each exported reduction once, for the read-only windows the metrics pass."""
     t = np.linspace(0.0, 1.0, 64)
@@ -322,3 +386,7 @@ def warm() -> None:
     taper.flags.writeable = False
     spectral_peak(np.fft.rfft(spectral_input(x, 4, 16, taper), 128), 2)
     deepest_dip(band_difference(x - 0.0, 4, 12, np.zeros(9)))
+    half = 0.5 * (t[1:] - t[:-1])
+    half.flags.writeable = False
+    interval_integral(t, half, x, 0.1, 0.9)
+    bit_power(half, x, x, x, x, 1.0, 1.0)
