@@ -330,3 +330,19 @@ def test_bit_power_reduction_is_the_direct_one(driven):
     tob_knm[10] = np.nan
     arrays[0] = integrals.readonly_floats(tob_knm)
     assert math.isnan(reductions.bit_power(half, *arrays, rotary, axial)[0])
+
+
+def test_a_window_built_by_hand_with_strided_histories_is_summarised_right():
+    """The compiled reductions read contiguous arrays only: a Window given a strided or an
+    integer history by hand still gets numpy's extremes, mean and variance of it."""
+    import dataclasses
+
+    t = times(10.0)
+    w = Window.from_result(make_result(t))
+    strided = np.arange(2.0 * t.size)[::2]
+    w = dataclasses.replace(w, top_rpm=strided, wob_kn=np.arange(t.size))
+    assert w.summary("top_rpm") == (0.0, float(strided.max()), float(strided.mean()))
+    assert w.moments("wob_kn") == (
+        float(np.mean(np.arange(t.size))),
+        float(np.var(np.arange(t.size))),
+    )

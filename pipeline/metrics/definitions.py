@@ -15,7 +15,7 @@ import numpy as np
 
 from pipeline.metrics.cycles import cycle_mean
 from pipeline.metrics.cycles import locking_ratio as _locking_ratio
-from pipeline.metrics.integrals import IntervalIntegrals
+from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats
 from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
 from pipeline.metrics.oscillation import MIN_OVERLAP
 from pipeline.metrics.window import Window, per_window
@@ -286,8 +286,9 @@ def _bit_power(w: Window) -> tuple[float, bool, float]:
     """The power the bit gives the rock, rotary plus axial, reduced over the window: the
     least power [W] (NaN if a sample is NaN), whether some sample is negative, and the
     energy delivered [J], ``∫ max(power, 0) dt`` by the trapezoidal rule."""
+    series = (w.half_steps_s, w.tob_knm, w.bit_rpm, w.wob_kn, w.rop_m_h)
     lowest_w, negative, energy_j = reductions().bit_power(
-        w.half_steps_s, w.tob_knm, w.bit_rpm, w.wob_kn, w.rop_m_h,
+        *(readonly_floats(x) for x in series),
         1e3 * RPM_TO_RAD_S,  # kN m x RPM -> W
         1e3 / _SECONDS_PER_HOUR,  # kN x m/h -> W
     )  # fmt: skip

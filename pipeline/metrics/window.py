@@ -10,7 +10,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from pipeline.metrics.integrals import IntervalIntegrals, half_steps
+from pipeline.metrics.integrals import IntervalIntegrals, half_steps, readonly_floats
 from pipeline.metrics.oscillation import visible_period_s
 from pipeline.metrics.transient import transient_end_s
 from pipeline.model.fast.driver import compiled_functions as reductions
@@ -131,7 +131,7 @@ class Window:
         key = ("summary", name)
         found = self._memo.get(key)
         if found is None:
-            x = getattr(self, name)
+            x = readonly_floats(getattr(self, name))  # (a Window built by hand, too)
             lowest, highest, total = reductions().range_and_sum(x)
             found = self._memo[key] = (lowest, highest, total / x.size if x.size else math.nan)
         return found
@@ -143,7 +143,7 @@ class Window:
         found = self._memo.get(key)
         if found is None:
             mean = self.summary(name)[2]
-            x = getattr(self, name)
+            x = readonly_floats(getattr(self, name))
             variance = reductions().squared_deviations(x, mean) / x.size if x.size else math.nan
             found = self._memo[key] = (mean, variance)
         return found
