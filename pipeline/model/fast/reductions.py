@@ -1,17 +1,19 @@
 """Compiled one-pass reductions of a sampled history, for the metrics of a run.
 
 A run's row of metrics makes a few dozen reductions of its histories (extremes,
-sums, spreads, the repeat errors of excitation locking). Through numpy each is a
-call that costs microseconds before it reads a sample; at 7 elements the row cost a
-fifth of the run's integration. Compiled here, they are built with the kernels
-(``make venv``) into the same ahead-of-time module (:mod:`~pipeline.model.fast.aot`),
-so a worker loads them without numba.
+sums, spreads, the repeat errors of excitation locking, interval integrals, the bit's
+power, the steps of the visible period around its FFTs). Through numpy each is a call
+that costs microseconds before it reads a sample; at 7 elements the row cost a fifth
+of the run's integration. Compiled here, they are built with the kernels (``make
+venv``) into the same ahead-of-time module (:mod:`~pipeline.model.fast.aot`), so a
+worker loads them without numba.
 
 Sums are numpy's pairwise sums, term for term (:func:`pairwise_sum`), so a mean or a
-spread is the value ``np.mean`` or ``np.var`` gives, bit for bit; only the repeat
-error's sum of squares, a BLAS dot product in numpy, agrees to round-off. Every
-function takes C-contiguous float64 arrays, read-only ones (the metrics' window) as
-the ahead-of-time module is exported for them.
+spread is the value ``np.mean`` or ``np.var`` gives, bit for bit; the sums numpy makes
+as BLAS dot products (the repeat error's, the integrals', the energy's) agree to
+round-off. Every function takes C-contiguous float64 arrays without checking (the
+module does not), read-only ones where the metrics' window passes them:
+:func:`pipeline.metrics.integrals.readonly_floats` makes them so.
 """
 
 from __future__ import annotations
@@ -157,6 +159,33 @@ def _overlap(t, lag_s):
 
 
 @njit(cache=True, error_model="numpy")
+def _squared_change(x, m, count, inner, frac):
+    """``sum_i c_i²`` over ``i < count``, ``c_i = x[m + i] − x[i]`` plus, for ``i < inner``,
+    ``frac · (x[m + i + 1] − x[m + i])``: four interleaved sums (as a BLAS dot product:
+    not one long chain of dependent additions; the same to round-off)."""
+    later, early, next_ = x[m : m + count], x[:count], x[m + 1 : m + 1 + inner]
+    s0 = s1 = s2 = s3 = 0.0
+    stop = inner - inner % 4
+    for i in range(0, stop, 4):
+        c0 = later[i] - early[i] + frac * (next_[i] - later[i])
+        c1 = later[i + 1] - early[i + 1] + frac * (next_[i + 1] - later[i + 1])
+        c2 = later[i + 2] - early[i + 2] + frac * (next_[i + 2] - later[i + 2])
+        c3 = later[i + 3] - early[i + 3] + frac * (next_[i + 3] - later[i + 3])
+        s0 += c0 * c0
+        s1 += c1 * c1
+        s2 += c2 * c2
+        s3 += c3 * c3
+    total = (s0 + s1) + (s2 + s3)
+    for i in range(stop, inner):
+        c = later[i] - early[i] + frac * (next_[i] - later[i])
+        total += c * c
+    for i in range(inner, count):
+        c = later[i] - early[i]
+        total += c * c
+    return total
+
+
+@njit(cache=True, error_model="numpy")
 def repeat_error(t, x, lag_s, variance):
     """``mean (x(t + lag) − x(t))² / (2 var x)`` over the overlap, ``x(t + lag)``
     linear between the uniform samples; NaN if fewer than two samples overlap or the
@@ -165,25 +194,20 @@ def repeat_error(t, x, lag_s, variance):
     count = _overlap(t, lag_s) if n else 0
     if count < 2 or not variance > 0:
         return math.nan
-    change = np.empty(count)
     position = lag_s * (n - 1) / (t[n - 1] - t[0])
     m = int(math.floor(position))
     frac = position - m
     if m < 0 or m + count > n:  # round-off at the window's end: interpolate each sample
         shifted = np.interp(t[:count] + lag_s, t, x)
+        total = 0.0
         for i in range(count):
-            change[i] = shifted[i] - x[i]
-    else:
-        # x(t_i + lag) lies the same ``frac`` of the way from x[i + m] to x[i + m + 1]
-        # for every i; the last sample may sit on the window's end, with no rise after.
-        inner = min(count, n - 1 - m)
-        for i in range(count):
-            change[i] = x[m + i] - x[i]
-        for i in range(inner):
-            change[i] += frac * (x[m + i + 1] - x[m + i])
-    for i in range(count):
-        change[i] *= change[i]
-    return _pairwise(change, 0, count) / count / (2.0 * variance)
+            change = shifted[i] - x[i]
+            total += change * change
+        return total / count / (2.0 * variance)
+    # x(t_i + lag) lies the same ``frac`` of the way from x[i + m] to x[i + m + 1] for
+    # every i; the last sample may sit on the window's end, with no rise after it.
+    inner = min(count, n - 1 - m)
+    return _squared_change(x, m, count, inner, frac) / count / (2.0 * variance)
 
 
 @njit(cache=True, error_model="numpy")
