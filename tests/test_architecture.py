@@ -210,6 +210,23 @@ def test_a_study_worker_loads_neither_pandas_nor_pyarrow() -> None:
     assert done.stdout.strip() == "[]"
 
 
+def test_the_metrics_names_load_no_model_code() -> None:
+    """A study file's validation and the report import the metrics for their names; the
+    compiled reductions' driver (scipy, the kernels' cache folder: most of a second) is
+    loaded at the first metric computed, not then."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, pipeline.metrics, pipeline.study;"
+        "print(sorted(m for m in ('scipy', 'numba', 'pipeline.model.fast') if m in sys.modules))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert done.stdout.strip() == "[]"
+
+
 def test_the_api_and_the_report_physics_load_no_pandas() -> None:
     """``pipeline report`` forks its physics process (scipy, the linear overlay) right after
     importing the API, so the API must not pull pandas in first (0.5–0.8 s before the fork),

@@ -35,8 +35,7 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats
-from pipeline.model.fast.driver import compiled_functions as reductions
+from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats, reductions
 
 #: A window short of a whole number of periods by less than this share of a
 #: period counts as holding it (the period estimate's own error is ~1e-5).

@@ -15,11 +15,10 @@ import numpy as np
 
 from pipeline.metrics.cycles import cycle_mean
 from pipeline.metrics.cycles import locking_ratio as _locking_ratio
-from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats
+from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats, reductions
 from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
 from pipeline.metrics.oscillation import MIN_OVERLAP
 from pipeline.metrics.window import Window, per_window
-from pipeline.model.fast.driver import compiled_functions as reductions
 from pipeline.model.parameters import RPM_TO_RAD_S
 
 _SECONDS_PER_HOUR = 3600.0

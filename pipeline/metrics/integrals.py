@@ -16,10 +16,27 @@ samples. Two ways compute it, with the same values to round-off:
 from __future__ import annotations
 
 import math
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
-from pipeline.model.fast.driver import compiled_functions as reductions
+_DRIVER: list[ModuleType] = []
+
+
+def reductions() -> Any:
+    """The compiled reductions (:mod:`pipeline.model.fast.reductions`), from the kernels'
+    module or numba's dispatchers as the driver loads them.
+
+    The driver is imported at the first call, not with the metrics: a study file's
+    validation and the report import the metrics' names, and the model's compiled
+    path (scipy, its cache folder) would cost them most of a second.
+    """
+    if not _DRIVER:
+        from pipeline.model.fast import driver
+
+        _DRIVER.append(driver)
+    return _DRIVER[0].compiled_functions()
 
 
 def readonly_floats(a: np.ndarray) -> np.ndarray:

@@ -47,8 +47,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from pipeline.metrics.integrals import readonly_floats
-from pipeline.model.fast.driver import compiled_functions as reductions
+from pipeline.metrics.integrals import readonly_floats, reductions
 
 #: Peak-to-peak below ``PTP_REL_TOL * |mean| + PTP_ABS_TOL`` is "no oscillation".
 PTP_REL_TOL = 1e-3

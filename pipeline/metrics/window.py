@@ -10,10 +10,9 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from pipeline.metrics.integrals import IntervalIntegrals, half_steps, readonly_floats
+from pipeline.metrics.integrals import IntervalIntegrals, half_steps, readonly_floats, reductions
 from pipeline.metrics.oscillation import visible_period_s
 from pipeline.metrics.transient import transient_end_s
-from pipeline.model.fast.driver import compiled_functions as reductions
 from pipeline.model.parameters import ModelParams
 from pipeline.model.result import TIMESERIES_NAMES, SimulationResult, no_contact_events
 
