@@ -183,6 +183,42 @@ def test_run_id_equal_params_equal_id_and_different_params_differ() -> None:
     assert len(reference) == 16 and int(reference, 16) >= 0
 
 
+def test_run_ids_from_a_base_are_the_ids_of_the_whole_parameters() -> None:
+    """RunIds re-spells only the changed names, yet gives run_id_for's id: for -0.0, an
+    int given for a float, a choice, tiny and huge floats and numpy scalars."""
+    import numpy as np
+
+    from pipeline.study.hashing import RunIds
+
+    base = build_params({"rock.wob_kn": 80, "simulation.duration_s": 60})
+    ids = RunIds(base)
+    assert ids.run_id(base, []) == run_id_for(base)
+    changes: list[dict[str, object]] = [
+        {"excitation.amplitude_kn": -0.0},
+        {"excitation.amplitude_kn": 3, "excitation.frequency_rad_s": 1e-300},
+        {"top_drive.kp": np.float64(1.5e300), "rock.wob_kn": np.float64(90)},
+        {"string.n_elements": 28, "simulation.method": "fast-rosenbrock"},
+        {"rock.wob_kn": 80.0},  # the base's own value
+    ]
+    for change in changes:
+        params = base.with_overrides(change)
+        assert ids.run_id(params, change) == run_id_for(params), change
+
+
+def test_every_run_has_the_id_and_parameters_of_its_whole_overrides() -> None:
+    """Runs built from the base's parameters equal those built from scratch, also when
+    the base alone is not valid and every point puts it right."""
+    spec = study(
+        "base: {rock.wob_kn: 100, metrics.window_start_s: 150, top_drive.ki: 2}\n"
+        "grid: {simulation.duration_s: [200, 300], top_drive.kp: [1, 3]}\n"
+        "zip: {excitation.amplitude_kn: [0, 5], excitation.frequency_rad_s: [0.5, 1]}\n"
+    )
+    assert len(spec.runs) == 8
+    for run in spec.runs:
+        assert run.params == build_params(run.overrides)
+        assert run.run_id == run_id_for(run.params)
+
+
 def test_canonical_json_has_every_parameter_and_model_version() -> None:
     """The canonical JSON holds all flat parameters plus model_version, keys sorted."""
     record = json.loads(canonical_json(ModelParams()))

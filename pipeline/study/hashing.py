@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Iterable
 
 from pipeline.model.parameters import MODEL_VERSION, PARAMETERS, ModelParams
 
@@ -22,18 +23,54 @@ def _canonical_value(name: str, value: float | int | str) -> float | int | str:
     return str(value)
 
 
+def _record(params: ModelParams) -> dict[str, float | int | str]:
+    record: dict[str, float | int | str] = {
+        name: _canonical_value(name, value) for name, value in params.flat().items()
+    }
+    record["model_version"] = MODEL_VERSION
+    return record
+
+
 def canonical_json(params: ModelParams) -> str:
     """Every parameter of ``params`` and ``model_version`` as compact JSON with sorted keys.
 
     Floats are written by ``repr`` (what :mod:`json` does), which round-trips exactly.
     """
-    record: dict[str, float | int | str] = {
-        name: _canonical_value(name, value) for name, value in params.flat().items()
-    }
-    record["model_version"] = MODEL_VERSION
-    return json.dumps(record, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return json.dumps(_record(params), sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _id_of(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:RUN_ID_LENGTH]
 
 
 def run_id_for(params: ModelParams) -> str:
     """The run id of ``params``: the first 16 hex characters of the sha256 of its canonical JSON."""
-    return hashlib.sha256(canonical_json(params).encode("utf-8")).hexdigest()[:RUN_ID_LENGTH]
+    return _id_of(canonical_json(params))
+
+
+def _fragment(key: str, value: float | int | str) -> str:
+    """``"key":value`` as :func:`canonical_json` writes one entry."""
+    return json.dumps(key) + ":" + json.dumps(value, allow_nan=False)
+
+
+class RunIds:
+    """The run ids of parameter sets that each differ from one ``base`` in a few names.
+
+    The same ids as :func:`run_id_for`, from the base's canonical JSON entries encoded
+    once, only the changed names written again: a grid of 20 000 runs over two axes
+    spells each of its ~60 parameters once, not once per run.
+    """
+
+    def __init__(self, base: ModelParams) -> None:
+        record = _record(base)
+        #: Entries in the sorted order of the JSON; replacing a value keeps its place.
+        self._entries = {key: _fragment(key, record[key]) for key in sorted(record)}
+
+    def run_id(self, params: ModelParams, changed: Iterable[str]) -> str:
+        """The run id of ``params``, equal to the base but perhaps in the names ``changed``."""
+        entries = dict(self._entries)
+        for name in changed:
+            spec = PARAMETERS[name]
+            value = getattr(getattr(params, spec.group), spec.field)
+            entries[name] = _fragment(name, _canonical_value(name, value))
+        return _id_of("{" + ",".join(entries.values()) + "}")

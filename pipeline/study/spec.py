@@ -39,7 +39,7 @@ from typing import Any
 import yaml
 
 from pipeline.errors import ParameterError, StudySpecError
-from pipeline.model.parameters import GROUPS, ParameterSpec, build_params
+from pipeline.model.parameters import GROUPS, ModelParams, ParameterSpec, build_params
 from pipeline.study._problem import SpecProblem, check_keys, mapping
 from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB, over_budget
 from pipeline.study.expand import (
@@ -55,7 +55,7 @@ from pipeline.study.expand import (
     spec_for,
     zip_points,
 )
-from pipeline.study.hashing import run_id_for
+from pipeline.study.hashing import RunIds
 from pipeline.study.metric_names import numeric_metrics
 from pipeline.study.objective import parse_objective
 from pipeline.study.optimize import parse_optimize
@@ -467,10 +467,12 @@ def _runs(
 ) -> tuple[RunSpec, ...]:
     runs: list[RunSpec] = []
     index_of: dict[str, int] = {}
+    base_params = _valid_base(base)
+    ids = RunIds(base_params)
     for i, point in enumerate(points):
         overrides = {**base, **point}
         try:
-            params = build_params(overrides)
+            params = _point_params(base_params, base, point)
         except ParameterError as error:
             raise SpecProblem(
                 _blamed_key(str(error), key_of), f"{error} ({_describe(i, len(points), point)})"
@@ -488,7 +490,7 @@ def _runs(
                 f"({params.simulation.output_dt_s}); it must be at least that "
                 f"({_describe(i, len(points), point)})",
             )
-        run_id = run_id_for(params)
+        run_id = ids.run_id(params, overrides if base_params is _DEFAULTS else point)
         if run_id in index_of:
             first = index_of[run_id]
             axis_keys = [k for k in key_of.values() if not k.startswith("base.")]
@@ -500,6 +502,32 @@ def _runs(
         index_of[run_id] = i
         runs.append(RunSpec(run_id=run_id, overrides=overrides, params=params))
     return tuple(runs)
+
+
+#: The reference operating point: the base of a study whose base is not valid alone.
+_DEFAULTS = build_params()
+
+
+def _valid_base(base: Mapping[str, Value]) -> ModelParams:
+    """The study's base parameters, or the defaults if the base alone is not valid (its
+    points then override what is wrong, or their runs give the error)."""
+    try:
+        return build_params(base)
+    except ParameterError:
+        return _DEFAULTS
+
+
+def _point_params(base_params: ModelParams, base: Mapping[str, Value], point: Point) -> ModelParams:
+    """The parameters of ``{**base, **point}``: the point's groups replaced in the base's
+    parameters (the same values and checks as building them all again, a quarter of the
+    time on a 1 000-run grid), or all built again when that fails, so that the error is
+    the one the whole run's parameters give."""
+    if base_params is not _DEFAULTS:
+        try:
+            return base_params.with_overrides(point)
+        except ParameterError:
+            pass
+    return build_params({**base, **point})
 
 
 def _blamed_key(message: str, key_of: Mapping[str, str]) -> str:
