@@ -193,52 +193,41 @@ def test_architecture_doc_names_only_modules_that_exist() -> None:
             assert f"`{name}`" in doc, name
 
 
-def test_a_study_worker_loads_neither_pandas_nor_pyarrow() -> None:
-    """What a worker imports to run a chunk stays light (pandas and pyarrow: ~0.5 s a start)."""
+def _loaded_after(statements: str, modules: tuple[str, ...]) -> list[str]:
+    """Which of ``modules`` a fresh interpreter has loaded after running ``statements``."""
     import subprocess
     import sys
 
-    code = (
-        "import sys, pipeline.execution.records, pipeline.execution.point;"
-        "from pipeline.storage import decimate;"
-        "from pipeline.execution.pool import prepare_worker; prepare_worker();"
-        "print(sorted(m for m in ('pandas', 'pyarrow') if m in sys.modules))"
-    )
+    code = f"import sys; {statements}; print(','.join(m for m in {modules!r} if m in sys.modules))"
     done = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
     )
-    assert done.stdout.strip() == "[]"
+    return [name for name in done.stdout.strip().split(",") if name]
+
+
+def test_a_study_worker_loads_neither_pandas_nor_pyarrow() -> None:
+    """What a worker imports to run a chunk stays light (pandas and pyarrow: ~0.5 s a start)."""
+    statements = (
+        "import pipeline.execution.records, pipeline.execution.point;"
+        "from pipeline.storage import decimate;"
+        "from pipeline.execution.pool import prepare_worker; prepare_worker()"
+    )
+    assert _loaded_after(statements, ("pandas", "pyarrow")) == []
 
 
 def test_the_metrics_names_load_no_model_code() -> None:
     """A study file's validation and the report import the metrics for their names; the
     compiled reductions' driver (scipy, the kernels' cache folder: most of a second) is
     loaded at the first metric computed, not then."""
-    import subprocess
-    import sys
-
-    code = (
-        "import sys, pipeline.metrics, pipeline.study;"
-        "print(sorted(m for m in ('scipy', 'numba', 'pipeline.model.fast') if m in sys.modules))"
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
-    )
-    assert done.stdout.strip() == "[]"
+    statements = "import pipeline.metrics, pipeline.study"
+    assert _loaded_after(statements, ("scipy", "numba", "pipeline.model.fast")) == []
+    # the check sees a module that is loaded
+    assert _loaded_after("import numba", ("numba",)) == ["numba"]
 
 
 def test_the_api_and_the_report_physics_load_no_pandas() -> None:
     """``pipeline report`` forks its physics process (scipy, the linear overlay) right after
     importing the API, so the API must not pull pandas in first (0.5–0.8 s before the fork),
     and the overlay reads the summary without it."""
-    import subprocess
-    import sys
-
-    code = (
-        "import sys, pipeline.cli, pipeline.api, pipeline.execution.linear_maps;"
-        "print(sorted(m for m in ('pandas', 'matplotlib') if m in sys.modules))"
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
-    )
-    assert done.stdout.strip() == "[]"
+    statements = "import pipeline.cli, pipeline.api, pipeline.execution.linear_maps"
+    assert _loaded_after(statements, ("pandas", "matplotlib")) == []
