@@ -22,7 +22,7 @@ from pipeline.cli import main as cli_main
 from pipeline.errors import PipelineError
 from pipeline.report import build_report, load_study_data
 from pipeline.report.analysis import MAX_PANELS, map_pairs, plan_panels, representative_runs
-from pipeline.report.labels import axis_label, format_number, unit_of
+from pipeline.report.labels import axis_label, counted, format_number, one_or_many, unit_of
 from pipeline.report.plan import figure_sections
 from pipeline.study import parse_study
 
@@ -566,7 +566,7 @@ def test_sweep_panels_leave_out_a_few_outliers_but_never_a_regime(tmp_path: Path
 
     top, caption = severity_panel(1)
     assert top < 50.0
-    assert "Stick-slip severity: 1 run(s) far above the rest lie beyond the top" in caption
+    assert "Stick-slip severity: 1 run far above the rest lies beyond the top" in caption
     top, caption = severity_panel(10)
     assert top >= 50.0
     assert "Stick-slip severity:" not in caption
@@ -630,7 +630,7 @@ def test_map_colours_are_fitted_to_the_valid_runs(tmp_path: Path) -> None:
     sections = {section.id: section for section in figure_sections(doubted)}
     severity = sections["maps"].makers[0]()
     assert "Stick-slip severity over" in severity.title
-    assert "fitted to the valid runs); the 3 run(s) beyond it" in severity.caption
+    assert "fitted to the valid runs); the 3 runs beyond it" in severity.caption
     top = float(summary.loc[ok[3:], "stick_slip_severity"].max())
     assert f"–{format_number(top, 3)} (fitted" in severity.caption
 
@@ -693,6 +693,25 @@ def test_units_and_number_format() -> None:
     assert format_number(np.int64(7)) == "7"
     assert format_number(float("nan")) == "–"
     assert format_number(0.000123456) == "0.0001235"
+
+
+def test_counts_take_the_number_of_their_noun() -> None:
+    """``1 run``, ``2 runs``, ``0 runs``, irregular plurals, and the words that agree."""
+    assert counted(1, "run") == "1 run"
+    assert counted(2, "failed run") == "2 failed runs"
+    assert counted(0, "run") == "0 runs"
+    assert counted(1, "varied axis", "varied axes") == "1 varied axis"
+    assert counted(3, "varied axis", "varied axes") == "3 varied axes"
+    assert [one_or_many(n, "lies", "lie") for n in (0, 1, 2)] == ["lie", "lies", "lie"]
+
+
+def test_the_report_writes_no_parenthesised_plural(built: dict[str, Any]) -> None:
+    """Counts in the report's text take their noun's number ("2 failed runs are left out"),
+    never "run(s)"; the fixture's grid has 2 axes and 2 failed runs."""
+    html = built["output"].html.read_text(encoding="utf-8")
+    assert "(s)" not in html and "axis/axes" not in html
+    assert "2 varied axes and 2 fixed parameters." in html
+    assert "2 failed runs." in html
 
 
 def test_log_spacing_detection() -> None:

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.labels import point_label, pretty_name, short_value, upper_first
+from pipeline.report.labels import one_or_many, point_label, pretty_name, short_value, upper_first
 from pipeline.report.scales import AxisScale
 from pipeline.study.objective import rank
 
@@ -160,7 +160,8 @@ def ranking_frame(data: StudyData) -> tuple[pd.DataFrame, str]:
     filled = summary.assign(**{c: ok.map(lambda v, c=c: (c == "valid") if v else None)
                                for c in missing})  # fmt: skip
     note = (
-        f"These results predate the {' and '.join(missing)} flag(s): every finished run "
+        f"These results predate the {' and '.join(missing)} "
+        f"{one_or_many(len(missing), 'flag', 'flags')}: every finished run "
         "counts as valid and not stalled."
     )
     return filled, note

@@ -22,6 +22,7 @@ from pipeline.report.bifurcation import band_table, is_sweep
 from pipeline.report.data import StudyData, load_study_data
 from pipeline.report.findings import study_findings
 from pipeline.report.html import Section, encode_png, render_html
+from pipeline.report.labels import counted
 from pipeline.report.pdf import (
     PageRef,
     assemble,
@@ -189,7 +190,10 @@ def _build(
     html_path, pdf_path = _storage.report_paths(data.directory if out_dir is None else out_dir)
     pages = study_pages(data)  # optimization and sensitivity studies have pages of their own
     grid = pages.grid if pages else grid_table(data)
-    grid_intro = f"{len(data.axes)} varied axis/axes and {len(data.fixed)} fixed parameter(s)."
+    grid_intro = (
+        f"{counted(len(data.axes), 'varied axis', 'varied axes')} and "
+        f"{counted(len(data.fixed), 'fixed parameter')}."
+    )
     grid_intro = pages.grid_intro if pages else grid_intro
     figure_parts = pages.figures if pages else figure_sections(data)
     rendering = FigureRendering([make for part in figure_parts for make in part.makers], workers)

@@ -171,6 +171,16 @@ def upper_first(text: str) -> str:
     return text[:1].upper() + text[1:]
 
 
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """``n`` with its noun in the number it takes: ``1 run``, ``3 runs``, ``2 varied axes``."""
+    return f"{n} {noun if n == 1 else plural or noun + 's'}"
+
+
+def one_or_many(n: int, one: str, many: str) -> str:
+    """The word that agrees with a count of ``n``: ``one_or_many(n, "lies", "lie")``."""
+    return one if n == 1 else many
+
+
 def and_list(items: Sequence[str]) -> str:
     """``a``, ``a and b``, ``a, b and c``: items as a sentence lists them."""
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]

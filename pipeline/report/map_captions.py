@@ -7,7 +7,14 @@ from typing import Any
 
 from pipeline.report.analysis import PanelPlan
 from pipeline.report.data import StudyData
-from pipeline.report.labels import format_number, lower_first, pretty_name, short_value
+from pipeline.report.labels import (
+    counted,
+    format_number,
+    lower_first,
+    one_or_many,
+    pretty_name,
+    short_value,
+)
 from pipeline.report.map_grid import DOUBTS, MapAxis, regime_order
 from pipeline.report.marks import marks_caption
 
@@ -51,7 +58,8 @@ def map_caption(
         fitted = " (fitted to the valid runs)" if drawn.fitted_to_valid else ""
         parts.append(
             f"The colour scale spans {format_number(lo, 3)}–{format_number(hi, 3)}{fitted}; "
-            f"the {drawn.beyond} run(s) beyond it (arrow on the colour bar) take the end colour."
+            f"the {counted(drawn.beyond, 'run')} beyond it (arrow on the colour bar) "
+            f"{one_or_many(drawn.beyond, 'takes', 'take')} the end colour."
         )
     if drawn.contour_levels:
         levels = ", ".join(format_number(v, 3) for v in drawn.contour_levels)

@@ -19,8 +19,10 @@ from pipeline.report.data import StudyData
 from pipeline.report.histories import history_figure
 from pipeline.report.labels import (
     axis_label,
+    counted,
     format_number,
     lower_first,
+    one_or_many,
     point_label,
     pretty_name,
     unit_of,
@@ -135,7 +137,8 @@ def convergence_figure(
         "up to each evaluation; hollow points violate a constraint or failed to give a value."
     )
     if hidden:
-        caption += f" {hidden} infeasible point(s) lie outside the range shown."
+        lie = one_or_many(hidden, "lies", "lie")
+        caption += f" {counted(hidden, 'infeasible point')} {lie} outside the range shown."
     return ReportFigure("optimize-convergence", "optimize", title, caption, page)
 
 
@@ -184,8 +187,13 @@ def points_figure(data: StudyData, opt: OptimizeSpec, x: str, y: str) -> ReportF
     ax.set_ylabel(axis_label(y))
     fig.legend(loc="outside lower center", ncols=4)
     others = [n for n in opt.variables if n not in (x, y)]
-    held = f" The other variable(s) ({', '.join(pretty_name(o) for o in others)}) vary too." if (
-        others) else ""  # fmt: skip
+    held = (
+        f" The other {one_or_many(len(others), 'variable', 'variables')} "
+        f"({', '.join(pretty_name(o) for o in others)}) "
+        f"{one_or_many(len(others), 'varies', 'vary')} too."
+        if others
+        else ""
+    )
     caption = (
         f"Each of the {len(rows)} evaluations at its {lower_first(pretty_name(x))} and "
         f"{lower_first(pretty_name(y))}, the two variables that explain most of the "
@@ -281,7 +289,7 @@ def optimize_pages(data: StudyData, opt: OptimizeSpec) -> tuple[list[Any], list[
             f"{format_number(best['objective'])} at {point} (evaluation {int(best['trial'])})."
         )
     intro = (
-        f"Sought over {len(opt.variables)} variable(s): {objective_words(opt.objective)}; "
+        f"Sought over {counted(len(opt.variables), 'variable')}: {objective_words(opt.objective)}; "
         f"{len(rows)} of {opt.budget} evaluations, seed {opt.seed}. {found}"
         + (
             f" Share of the objective's variance explained by each variable alone: {share_text}."

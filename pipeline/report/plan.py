@@ -24,7 +24,7 @@ from pipeline.report.bifurcation import bifurcation_figure, is_sweep
 from pipeline.report.boundaries import boundary_figure, linear_section_parts
 from pipeline.report.data import StudyData
 from pipeline.report.histories import history_figure
-from pipeline.report.labels import pretty_name
+from pipeline.report.labels import counted, one_or_many, pretty_name
 from pipeline.report.maps import map_figure, map_metrics
 from pipeline.report.style import ReportFigure
 from pipeline.report.sweeps import compared_runs_figure, sweep_figure
@@ -109,7 +109,7 @@ def _maps(data: StudyData) -> FigureSection:
         return FigureSection("maps", title, intro, ())
     source = "named in the study file" if data.maps else "every pair of varied numeric axes"
     words = [
-        f"Maps over {len(pairs)} axis pair(s), {source}: stick-slip severity, mean ROP, "
+        f"Maps over {counted(len(pairs), 'axis pair')}, {source}: stick-slip severity, mean ROP, "
         "ROP standard deviation and regime. Black-and-white lines are regime boundaries: "
         "edges between neighbouring runs of different regime."
     ]
@@ -172,7 +172,8 @@ def _histories(data: StudyData) -> FigureSection:
     )
     missing = [p.run_id for p in picks if not (ids == p.run_id).any()]
     if missing:
-        intro += f" No stored time series for run(s) {', '.join(missing)}."
+        runs = one_or_many(len(missing), "run", "runs")
+        intro += f" No stored time series for {runs} {', '.join(missing)}."
     makers = tuple(
         _history_maker(data, pick, histories[ids == pick.run_id], i)
         for i, pick in enumerate(picks)

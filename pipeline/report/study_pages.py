@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pipeline.report.data import StudyData
-from pipeline.report.labels import format_number, pretty_name, unit_of
+from pipeline.report.labels import counted, format_number, one_or_many, pretty_name, unit_of
 from pipeline.report.optimize_pages import optimize_findings, optimize_pages
 from pipeline.report.plan import FigureSection
 from pipeline.report.sensitivity_pages import sensitivity_findings, sensitivity_pages
@@ -65,18 +65,23 @@ def study_pages(data: StudyData) -> StudyPages | None:
             if not isinstance(v[0], str)
         }
         grid = _grid(ranges, data, "varied")
-        intro = f"{len(ranges)} parameter(s) varied; every point linearized, none simulated."
+        intro = (
+            f"{counted(len(ranges), 'parameter')} varied; every point linearized, none simulated."
+        )
     elif spec.optimize is not None:
         figures, tables = optimize_pages(data, spec.optimize)
         findings = optimize_findings(data, spec.optimize)
         grid = _grid(spec.optimize.variables, data, "variable")
-        intro = f"{len(spec.optimize.variables)} variable(s) searched within their bounds."
+        n = len(spec.optimize.variables)
+        intro = f"{counted(n, 'variable')} searched within {one_or_many(n, 'its', 'their')} bounds."
     else:
         assert spec.sensitivity is not None
         figures, tables = sensitivity_pages(data, spec)
         findings = sensitivity_findings(data, spec)
         grid = _grid(spec.sensitivity.ranges, data, "sampled")
-        intro = f"{len(spec.sensitivity.ranges)} parameter(s) sampled over their ranges."
+        n = len(spec.sensitivity.ranges)
+        ranges_word = one_or_many(n, "its range", "their ranges")
+        intro = f"{counted(n, 'parameter')} sampled over {ranges_word}."
     return StudyPages(
         grid=grid,
         grid_intro=intro,

@@ -19,8 +19,10 @@ from pipeline.report.data import StudyData
 from pipeline.report.labels import (
     and_list,
     axis_label,
+    counted,
     format_number,
     lower_first,
+    one_or_many,
     point_label,
     pretty_name,
     unit_of,
@@ -152,7 +154,7 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
         notes.append(f"The {lower_first(pretty_name(axis))} axis is {scale.describe()}.")
     n_failed = len(data.failed)
     if n_failed:
-        notes.append(f"{n_failed} failed run(s) are left out.")
+        notes.append(_failed_left_out(n_failed))
     for metric in flat:
         value = format_number(single[metric])
         unit = unit_of(metric)
@@ -182,10 +184,19 @@ def _robust_limits(ax: Axes, values: Any) -> str:
     pad = 0.05 * (hi - lo)
     ax.set_ylim(lo - pad, hi + pad)
     edges = [
-        f"{above} run(s) far above the rest lie beyond the top of the panel" if above else "",
-        f"{below} run(s) far below the rest lie beyond its bottom" if below else "",
+        _beyond(above, "far above the rest", "beyond the top of the panel"),
+        _beyond(below, "far below the rest", "beyond its bottom"),
     ]
     return "; ".join(e for e in edges if e)
+
+
+def _beyond(n: int, which: str, where: str) -> str:
+    """``3 runs far above the rest lie beyond …``; "" for none."""
+    return f"{counted(n, 'run')} {which} {one_or_many(n, 'lies', 'lie')} {where}" if n else ""
+
+
+def _failed_left_out(n: int) -> str:
+    return f"{counted(n, 'failed run')} {one_or_many(n, 'is', 'are')} left out."
 
 
 def _axes_below(ax: Any, fig: Any) -> bool:
@@ -230,10 +241,10 @@ def compared_runs_figure(data: StudyData, index: int) -> ReportFigure:
     panels[0].invert_yaxis()
     more = len(data.ok) - len(ok)
     caption = (
-        f"{len(ok)} finished run(s), one row each (labelled by the study's axes): "
+        f"{counted(len(ok), 'finished run')}, one row each (labelled by the study's axes): "
         + ", ".join(lower_first(pretty_name(m)) for m in metrics)
         + ". The study's axes have fewer than three values each, so it has no sweep or map."
         + (f" {more} further runs are not shown." if more > 0 else "")
-        + (f" {len(data.failed)} failed run(s) are left out." if len(data.failed) else "")
+        + (f" {_failed_left_out(len(data.failed))}" if len(data.failed) else "")
     )
     return ReportFigure(f"sweep-{index}", "sweeps", title, caption, page)

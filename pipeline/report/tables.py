@@ -13,7 +13,14 @@ import pandas as pd
 
 from pipeline.report.analysis import axis_values, ranking_frame, valid_mask
 from pipeline.report.data import StudyData
-from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name, unit_of
+from pipeline.report.labels import (
+    axis_label,
+    counted,
+    format_number,
+    lower_first,
+    pretty_name,
+    unit_of,
+)
 from pipeline.report.objective_words import objective_words
 from pipeline.study.objective import rank
 
@@ -111,7 +118,7 @@ def failed_runs_table(data: StudyData) -> Table:
     failed = data.failed
     shown = failed.head(MAX_FAILED_ROWS)
     more = len(failed) - len(shown)
-    caption = f"{len(failed)} failed run(s)." + (
+    caption = f"{counted(len(failed), 'failed run')}." + (
         f" The first {len(shown)} are listed." if more else ""
     )
     keys = ["run_id", *data.axes, "error"]

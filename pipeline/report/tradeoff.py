@@ -14,7 +14,7 @@ from pipeline.metrics import REGIMES  # a name the metrics own (docs/architectur
 from pipeline.report.analysis import ranking_frame, reference_distance
 from pipeline.report.colour_scales import robust_range
 from pipeline.report.data import StudyData
-from pipeline.report.labels import axis_label, format_number, point_label
+from pipeline.report.labels import axis_label, counted, format_number, one_or_many, point_label
 from pipeline.report.style import (
     DOUBT_COLOUR,
     LINE_COLOUR,
@@ -94,8 +94,8 @@ def tradeoff_figure(data: StudyData, index: int = 0) -> ReportFigure:
             ax.set_xlim(min(0.0, lo), hi * 1.05)
             beyond = int((severity > hi).sum())
             words.append(
-                f"{beyond} run(s) with severity above {format_number(hi, 3)} lie beyond the "
-                "right edge."
+                f"{counted(beyond, 'run')} with severity above {format_number(hi, 3)} "
+                f"{one_or_many(beyond, 'lies', 'lie')} beyond the right edge."
             )
     ax.set_xlabel(axis_label(X))
     ax.set_ylabel(axis_label(Y))
@@ -123,7 +123,7 @@ def _front_words(front: pd.DataFrame) -> str:
     lo, hi = front.iloc[0], front.iloc[-1]
     return (
         f"The Pareto front (no believable run drills faster with less severity) has "
-        f"{len(front)} run(s), from severity {format_number(float(lo[X]), 3)} at "
+        f"{counted(len(front), 'run')}, from severity {format_number(float(lo[X]), 3)} at "
         f"{format_number(float(lo[Y]), 4)} m/h to {format_number(float(hi[X]), 3)} at "
         f"{format_number(float(hi[Y]), 4)} m/h."
     )
