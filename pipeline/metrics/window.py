@@ -115,13 +115,8 @@ class Window:
         Unlike the ``oscillation_period_s`` metric it is not blanked for smooth
         runs: whole-cycle means use it whenever the speed oscillates at all.
         """
-        lowest, highest, mean = self.bit_rpm_stats
+        lowest, highest, mean = self.summary("bit_rpm")
         return visible_period_s(self.bit_rpm, self.dt_s, extremes=(lowest, highest), mean=mean)
-
-    @property
-    def bit_rpm_stats(self) -> tuple[float, float, float]:
-        """Smallest, largest and mean bit speed of the window [RPM], as :meth:`summary`."""
-        return self.summary("bit_rpm")
 
     def summary(self, name: str) -> tuple[float, float, float]:
         """Smallest, largest and mean value of the history ``name`` over the window: the

@@ -132,15 +132,11 @@ def _configure() -> Path:
 
 
 def _kernels() -> list[object]:
-    """The top-level compiled kernels whose cache entries show whether the cache is built."""
-    from pipeline.model.fast import integrators, kernels, reductions
+    """The top-level compiled kernels whose cache entries show whether the cache is built:
+    numba's dispatchers of what the ahead-of-time module exports."""
+    from pipeline.model.fast import aot
 
-    return [integrators.dopri5, integrators.rosenbrock, integrators.initial_step, kernels.rhs,
-            kernels.sample, reductions.range_and_sum, reductions.squared_deviations,
-            reductions.repeat_error, reductions.locking_ratio, reductions.spectral_input,
-            reductions.spectral_peak, reductions.band_difference,
-            reductions.deepest_dip, reductions.interval_integral,
-            reductions.bit_power]  # fmt: skip
+    return list(aot.jit_functions().values())
 
 
 def cache_is_built() -> bool:
