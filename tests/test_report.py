@@ -572,6 +572,56 @@ def test_sweep_panels_leave_out_a_few_outliers_but_never_a_regime(tmp_path: Path
     assert "Stick-slip severity:" not in caption
 
 
+def test_sweep_points_in_doubt_are_hollow_and_counted(tmp_path: Path) -> None:
+    """Runs flagged bit bounce at the highest frequency: their points are drawn hollow (no
+    filled marker on the line there), the legend names the hollow marker, and the caption
+    counts them with their reason; without a doubtful run nothing is hollow or said."""
+    from dataclasses import replace
+
+    from pipeline.report.sweeps import sweep_figure
+
+    make_study(tmp_path, "doubts")
+    data = load_study_data(tmp_path / "doubts")
+    summary = data.summary.copy()
+    ok = summary["status"] == "ok"
+    bounce = ok & (summary["excitation.frequency_rad_s"] == 2.0)
+    summary.loc[ok, ["valid", "bit_bounce"]] = [True, False]
+    summary.loc[bounce, ["valid", "bit_bounce"]] = [False, True]
+    n_bounce = int(bounce.sum())
+    assert n_bounce == 4
+    figure = sweep_figure(replace(data, summary=summary), "excitation.frequency_rad_s", 0)
+    assert (
+        f"Hollow markers: {n_bounce} runs whose numbers are in doubt ({n_bounce} with bit "
+        "bounce, the WOB reaching 0), drawn but never ranked best." in figure.caption
+    )
+    (panel,) = [a for a in figure.body.axes if a.get_ylabel() == axis_label("rop_mean_m_h")]
+    from matplotlib.colors import same_color
+
+    def is_hollow(line: Any) -> bool:
+        return line.get_marker() not in ("None", "") and same_color(
+            line.get_markerfacecolor(), "white"
+        )
+
+    hollow = [line for line in panel.lines if is_hollow(line)]
+    expected = summary[bounce].sort_values("rock.wob_kn")
+    hollow_points = sorted((float(x), float(y)) for line in hollow for x, y in line.get_xydata())
+    assert hollow_points == sorted(
+        zip(expected["excitation.frequency_rad_s"], expected["rop_mean_m_h"], strict=True)
+    )
+    series = [line for line in panel.lines if isinstance(line.get_markevery(), list)]
+    assert len(series) == 4  # one per WOB, each with a point at 2 rad/s
+    for line in series:
+        x = np.asarray(line.get_xdata(), dtype=float)
+        filled_x = x[np.asarray(line.get_markevery(), dtype=bool)]
+        assert 2.0 not in filled_x and len(filled_x) == len(x) - 1
+    legend_texts = [t.get_text() for legend in figure.body.legends for t in legend.get_texts()]
+    assert "numbers in doubt" in legend_texts
+
+    clean = sweep_figure(data, "excitation.frequency_rad_s", 0)
+    assert "in doubt" not in clean.caption
+    assert not any(is_hollow(line) for ax in clean.body.axes for line in ax.lines)
+
+
 def test_zero_plus_log_spaced_values_get_a_symmetric_log_axis() -> None:
     """0 then 10^3..10^5 (feedback_sweep's k_d): symlog with the linear part up to 10^3."""
     from pipeline.report.scales import AxisScale

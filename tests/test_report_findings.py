@@ -107,6 +107,38 @@ def test_reference_best_and_improvement_match_the_summary(data: object) -> None:
     assert f"The highest mean ROP among the {len(pool)} finished runs that are valid" in text
 
 
+def test_a_run_in_doubt_that_would_rank_first_is_called_no_result(data: object) -> None:
+    """Run 8 (bit bounce) given the highest mean ROP: the findings name it, with its value
+    and its lead over the best run, as no result; in stick-slip (the objective excludes it
+    anyway) or below the best run it is not named. The report's "not valid" time history
+    shows the same run."""
+    from pipeline.report.analysis import representative_runs
+
+    summary = data.summary.copy()  # type: ignore[attr-defined]
+    best = _expected_best(summary)
+    summary.loc[8, ["rop_mean_m_h", "regime"]] = [float(best["rop_mean_m_h"]) + 5.0, "oscillating"]
+    lifted = replace(data, summary=summary)
+    found = study_findings(lifted)  # type: ignore[arg-type]
+    run = summary.loc[8]
+    assert found.doubtful_lead is not None and found.doubtful_lead.run_id == run["run_id"]
+    lead = float(run["rop_mean_m_h"])
+    percent = 100.0 * (lead - float(best["rop_mean_m_h"])) / abs(float(best["rop_mean_m_h"]))
+    sentence = next(s for s in found.sentences() if s.startswith("Not a result"))
+    assert f"run {run['run_id']} (" in sentence
+    assert f"would rank first with mean ROP {short_value('rop_mean_m_h', lead)}" in sentence
+    assert f"(+{format_number(percent, 3)} % against the best run above)" in sentence
+    assert sentence.endswith("in doubt (with bit bounce, the WOB reaching 0).")
+    roles = {r.run_id: r.roles for r in representative_runs(lifted)}  # type: ignore[arg-type]
+    assert roles[run["run_id"]] == ("not valid: bit bounce (WOB reaches 0) — not ranked",)
+
+    summary.loc[8, "regime"] = "stick-slip"
+    excluded = study_findings(replace(data, summary=summary))  # type: ignore[arg-type]
+    assert excluded.doubtful_lead is None
+    assert not any(s.startswith("Not a result") for s in excluded.sentences())
+    plain = study_findings(data)  # type: ignore[arg-type]  # run 8 drills slower than the best
+    assert plain.doubtful_lead is None
+
+
 def test_regime_boundaries_along_each_axis_through_the_reference(data: object) -> None:
     """Along WOB at 0 rad/s and along frequency at 120 kN: the regimes of the finished runs
     in that slice, in axis order, and a boundary between each pair of neighbours."""

@@ -185,6 +185,32 @@ def valid_mask(frame: pd.DataFrame) -> pd.Series:
     return mask.astype(bool)
 
 
+def doubt_sentence(runs: pd.DataFrame, drawn_as: str) -> str:
+    """``Hollow markers: 13 runs whose numbers are in doubt (13 with bit bounce, …), …``:
+    the finished ``runs`` of a figure that :func:`valid_mask` rejects ("" for none)."""
+    doubtful = runs[~valid_mask(runs)]
+    if doubtful.empty:
+        return ""
+    reasons = doubtful.apply(doubt_words, axis=1).value_counts(sort=True)
+    why = "; ".join(f"{n} {reason}" for reason, n in reasons.items())
+    n = len(doubtful)
+    runs_are = one_or_many(n, "run whose numbers are", "runs whose numbers are")
+    return f"{upper_first(drawn_as)}: {n} {runs_are} in doubt ({why}), drawn but never ranked best."
+
+
+def doubt_words(row: pd.Series) -> str:
+    """Why a finished run's numbers are in doubt, as a clause: ``with bit bounce, the WOB
+    reaching 0``, ``stalled``, ``not settled`` (``not valid`` for another reason)."""
+    if _is_true(row.get("stalled")):
+        return "stalled"
+    if _is_true(row.get("bit_bounce")):
+        return "with bit bounce, the WOB reaching 0"
+    settled = row.get("settled")
+    if settled is not None and not pd.isna(settled) and not bool(settled):
+        return "not settled"
+    return "not valid"
+
+
 def invalid_reason(row: pd.Series) -> str:
     """Why a finished run is not valid, in the words its history's title uses."""
     if _is_true(row.get("stalled")):
@@ -238,13 +264,33 @@ def representative_runs(data: StudyData) -> list[Representative]:
             picks.append((role, str(valid["run_id"].iloc[position])))
     invalid = ok[~valid_mask(ok)]
     if len(invalid):
-        position = _extreme(invalid, objective.metric, not objective.ascending)
-        row = invalid.iloc[0 if position is None else position]
+        row = doubtful_lead(data)
+        if row is None:
+            position = _extreme(invalid, objective.metric, not objective.ascending)
+            row = invalid.iloc[0 if position is None else position]
         picks.append((f"not valid: {invalid_reason(row)} — not ranked", str(row["run_id"])))
     roles: dict[str, list[str]] = {}
     for role, run_id in picks:
         roles.setdefault(str(run_id), []).append(role)
     return [Representative(run_id, tuple(r)) for run_id, r in roles.items()]
+
+
+def doubtful_lead(data: StudyData) -> pd.Series | None:
+    """The finished run the objective would rank first if its numbers were believed.
+
+    Among the runs :func:`valid_mask` rejects that meet the objective's own conditions
+    (``subject_to``: not in stick-slip, by default), the one with the best value of its
+    metric; None when there is none.
+    """
+    frame = ranking_frame(data)[0]
+    ok = frame[frame["status"] == "ok"]
+    if ok.empty or data.objective.metric not in ok.columns:
+        return None
+    pool = ~valid_mask(ok)
+    for constraint in data.objective.subject_to:
+        pool &= constraint.holds(ok)
+    position = _extreme(ok[pool], data.objective.metric, not data.objective.ascending)
+    return None if position is None else ok[pool].iloc[position]
 
 
 def _extreme(frame: pd.DataFrame, column: str, largest: bool) -> int | None:

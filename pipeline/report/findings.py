@@ -19,7 +19,13 @@ import numpy as np
 import pandas as pd
 
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
-from pipeline.report.analysis import ranking_frame, reference_distance, sweep_axes
+from pipeline.report.analysis import (
+    doubt_words,
+    doubtful_lead,
+    ranking_frame,
+    reference_distance,
+    sweep_axes,
+)
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import (
     format_number,
@@ -93,6 +99,9 @@ class Findings:
     best_text: str  #: the same, counting the runs that qualify
     metric: str
     sense: str
+    #: the run in doubt that the objective's metric puts ahead of every ranked run, if any
+    doubtful_lead: RunPoint | None = None
+    doubtful_reason: str = ""  #: why its numbers are in doubt (:func:`.doubt_words`)
 
     @property
     def improvement(self) -> float | None:
@@ -118,6 +127,7 @@ class Findings:
         if self.reference is not None:
             words.append(self._reference_sentence())
         words.append(self._best_sentence())
+        words.append(self._doubtful_lead_sentence())
         return [w for w in words if w]
 
     def _runs_sentence(self) -> str:
@@ -185,6 +195,39 @@ class Findings:
                 if percent is not None and abs(percent) < NO_GAIN_PERCENT:
                     text += f" (within {format_number(NO_GAIN_PERCENT)} %: no real gain)"
         return text + "."
+
+    def _doubtful_lead_sentence(self) -> str:
+        """A run whose numbers are in doubt beats the best ranked one: say it is no result."""
+        lead = self.doubtful_lead
+        if lead is None:
+            return ""
+        values = point_label(list(lead.values), tuple(lead.values.values()))
+        text = (
+            f"Not a result: run {lead.run_id} ({values}) would rank first with "
+            f"{lower_first(pretty_name(self.metric))} {short_value(self.metric, lead.metric)}"
+        )
+        best = self.best
+        if best is not None and np.isfinite(best.metric) and best.metric != 0:
+            percent = 100.0 * (lead.metric - best.metric) / abs(best.metric)
+            sign = "+" if percent >= 0 else "−"
+            text += f" ({sign}{format_number(abs(percent), 3)} % against the best run above)"
+        return f"{text}, but its numbers are in doubt ({self.doubtful_reason})."
+
+
+def _doubtful_lead(data: StudyData, best: RunPoint | None) -> tuple[RunPoint | None, str]:
+    """:func:`.doubtful_lead` when it beats ``best`` (or nothing is ranked), and why its
+    numbers are in doubt; else ``(None, "")``."""
+    row = doubtful_lead(data)
+    if row is None:
+        return None, ""
+    lead = _point(data, row, data.objective.metric)
+    if best is not None and np.isfinite(best.metric):
+        better = (
+            lead.metric < best.metric if data.objective.ascending else lead.metric > best.metric
+        )
+        if not better:
+            return None, ""
+    return lead, doubt_words(row)
 
 
 def _last_digit(*values: object) -> float | None:
@@ -324,6 +367,8 @@ def study_findings(data: StudyData) -> Findings:
     regime_counts = tuple(
         (r, int(counts[r])) for r in sorted(counts.index, key=_regime_code) if isinstance(r, str)
     )
+    best = _point(data, ranked.iloc[0], objective.metric) if len(ranked) else None
+    lead, lead_reason = _doubtful_lead(data, best)
     return Findings(
         n_runs=len(summary),
         n_ok=len(ok),
@@ -337,12 +382,14 @@ def study_findings(data: StudyData) -> Findings:
         along=tuple(along),
         regions=regime_regions(data),
         reference=reference,
-        best=_point(data, ranked.iloc[0], objective.metric) if len(ranked) else None,
+        best=best,
         n_feasible=len(ranked),
         objective_text=objective_words(objective),
         best_text=objective_words(objective, len(ranked)),
         metric=objective.metric,
         sense=objective.sense,
+        doubtful_lead=lead,
+        doubtful_reason=lead_reason,
     )
 
 

@@ -10,10 +10,18 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pandas as pd
 from matplotlib import colormaps
 from matplotlib.axes import Axes
+from matplotlib.lines import Line2D
 
-from pipeline.report.analysis import MAX_LINES, axis_values, reference_distance
+from pipeline.report.analysis import (
+    MAX_LINES,
+    axis_values,
+    doubt_sentence,
+    reference_distance,
+    valid_mask,
+)
 from pipeline.report.colour_scales import robust_range
 from pipeline.report.data import StudyData
 from pipeline.report.labels import (
@@ -32,6 +40,7 @@ from pipeline.report.map_grid import tick_label
 from pipeline.report.marks import draw_marks, frequency_marks, is_frequency_axis, marks_caption
 from pipeline.report.scales import AxisScale, tick_values
 from pipeline.report.style import (
+    DOUBT_COLOUR,
     LINE_STYLES,
     ReportFigure,
     new_figure,
@@ -68,9 +77,13 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
     """Metrics of finished runs against ``axis``; each combination of the other axes one line.
 
     A metric with one value in every finished run (the WOB's spread of a study without
-    axial excitation is 0) gets no panel: the caption gives its value instead.
+    axial excitation is 0) gets no panel: the caption gives its value instead. A point
+    whose runs' numbers are in doubt (not valid, or stalled: bit bounce, say) is drawn
+    hollow, as in the trade-off figure, so that a rise the model cannot stand behind
+    does not read as a finding.
     """
     ok = data.ok
+    believed = valid_mask(ok) if len(ok) else pd.Series(dtype=bool)
     others = [a for a in data.axes if a != axis]
     metrics = [m for m in SWEEP_METRICS if m in ok.columns]
     single = {m: _single_value(ok[m]) for m in metrics}
@@ -105,23 +118,46 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
     colours = colormaps["viridis"](np.linspace(0.0, 0.85, max(len(picked), 1)))
     values = axis_values(data, axis)
     scale = AxisScale.of(values)
+    drawn = ok if scatter else pd.concat([groups[i][1] for i in picked]) if picked else ok
     for ax, metric in zip(axes, metrics, strict=False):
         if scatter:
-            ax.plot(
-                ok[axis], ok[metric], "o", color="#21918c", markeredgecolor="black", markersize=5
-            )
+            for trusted, face in ((True, "#21918c"), (False, "white")):
+                runs = ok[believed == trusted]
+                ax.plot(
+                    runs[axis],
+                    runs[metric],
+                    "o",
+                    color="#21918c",
+                    markerfacecolor=face,
+                    markeredgecolor="black" if trusted else DOUBT_COLOUR,
+                    markersize=5,
+                )
         for n, i in enumerate(picked):
             group = groups[i][1].sort_values(axis)
             agg = group.groupby(axis, sort=True)[metric].mean()
+            # A point averages the runs at one axis value: believed only if all of them are.
+            per_value = believed[group.index].groupby(group[axis], sort=True).all()
+            sure = per_value.reindex(agg.index, fill_value=False).to_numpy(dtype=bool)
+            x, y = agg.index.to_numpy(dtype=float), agg.to_numpy(dtype=float)
             label = point_label(others, combos[i]) if others else "all runs"
             ax.plot(
-                agg.index.to_numpy(dtype=float),
-                agg.to_numpy(dtype=float),
+                x,
+                y,
                 marker="o",
+                markevery=sure.tolist(),
                 linestyle=LINE_STYLES[n % len(LINE_STYLES)],
                 color=colours[n],
                 label=label,
             )
+            if not sure.all():
+                ax.plot(
+                    x[~sure],
+                    y[~sure],
+                    linestyle="none",
+                    marker="o",
+                    color=colours[n],
+                    markerfacecolor="white",
+                )
         ax.set_ylabel(axis_label(metric))
         beyond = _robust_limits(ax, ok[metric])
         if beyond:
@@ -146,7 +182,23 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
             ax.set_xlabel(axis_label(axis))
             ax.tick_params(labelbottom=True)
     handles, labels = fig.axes[0].get_legend_handles_labels()
-    if (picked and others) or marks:
+    doubts = doubt_sentence(drawn, "hollow markers") if metrics else ""
+    if doubts and not scatter:
+        handles.append(
+            Line2D(
+                [],
+                [],
+                linestyle="none",
+                marker="o",
+                markerfacecolor="white",
+                markeredgecolor=DOUBT_COLOUR,
+            )
+        )
+        labels.append("numbers in doubt")
+        notes.append(doubts)
+    elif doubts:
+        notes.append(doubts)
+    if (picked and others) or marks or doubts:
         fig.legend(handles, labels, loc="outside lower center", ncols=2 if len(labels) > 1 else 1)
     if is_frequency_axis(axis):
         notes.append(marks_caption(data, marks, max(values)))
