@@ -139,6 +139,67 @@ def test_a_run_in_doubt_that_would_rank_first_is_called_no_result(data: object) 
     assert plain.doubtful_lead is None
 
 
+def test_a_sweeps_hysteresis_is_summed_up(data: object) -> None:
+    """Three chains of a sequential sweep over WOB, two bistable: the sentence counts them,
+    gives the widest band and its safe value, and counts the band edges set by steps in
+    doubt; no chain bistable is said plainly; a grid study has no such sentence."""
+    from pipeline.report.bifurcation import Band
+
+    found = study_findings(data)  # type: ignore[arg-type]
+    assert found.bands == () and not any(s.startswith("Hysteresis") for s in found.sentences())
+    bands = (
+        ("Ω_r = 60 RPM", Band(95.0, 95.0)),
+        ("Ω_r = 100 RPM", Band(105.0, 100.0, "not settled", "not settled")),
+        ("Ω_r = 140 RPM", Band(130.0, 85.0, "not settled", "")),
+    )
+    swept = replace(found, swept=WOB, bands=bands)
+    (sentence,) = [s for s in swept.sentences() if s.startswith("Hysteresis")]
+    assert sentence == (
+        "Hysteresis along target WOB (3 chains swept up and back down): bistable in 2; the "
+        "widest band is 85–130 kN at Ω_r = 140 RPM, oscillation-free below 85 kN. 3 of the 6 "
+        "band edges come from steps whose numbers are in doubt (marked in the hysteresis table)."
+    )
+    calm = replace(found, swept=WOB, bands=(("Ω_r = 60 RPM", Band(95.0, 95.0)),))
+    (sentence,) = [s for s in calm.sentences() if s.startswith("Hysteresis")]
+    assert (
+        sentence
+        == "Hysteresis along target WOB (1 chain swept up and back down): no chain is bistable."
+    )
+
+
+def test_bifurcation_steps_in_doubt_are_crossed_and_counted(data: object) -> None:
+    """The fixture's runs as sequential sweeps over frequency, one chain per WOB, each swept
+    up and back down; one step had not settled: a grey cross marks its extremes, the legend
+    names the crosses and the caption counts the step and why."""
+    from pipeline.report.bifurcation import bifurcation_figure
+
+    ok = data.summary[data.summary["status"] == "ok"]  # type: ignore[attr-defined]
+    ok = ok[ok["stalled"] == False].copy()  # noqa: E712  (a stalled step is another doubt)
+    ok["valid"], ok["settled"], ok["bit_bounce"] = True, True, False
+    up = ok.assign(sweep_branch="up").sort_values([WOB, FREQ])
+    down = ok.assign(sweep_branch="down").sort_values([WOB, FREQ], ascending=[True, False])
+    steps = pd.concat([up, down], ignore_index=True)
+    steps["sweep_chain"] = steps[WOB].rank(method="dense").astype(int)
+    steps["sweep_step"] = steps.groupby("sweep_chain").cumcount()
+    doubtful = steps.index[(steps["sweep_branch"] == "down") & (steps[FREQ] == 1.0)][0]
+    steps.loc[doubtful, ["valid", "settled"]] = False
+    figure = bifurcation_figure(replace(data, summary=steps), 0)  # type: ignore[arg-type]
+    crosses = [
+        (float(x), float(y))
+        for ax in figure.body.axes
+        for line in ax.lines
+        if line.get_marker() == "x"
+        for x, y in line.get_xydata()
+    ]
+    row = steps.loc[doubtful]
+    assert sorted(crosses) == sorted(
+        [(row[FREQ], row["bit_rpm_max"]), (row[FREQ], row["bit_rpm_min"])]
+    )
+    legend = [t.get_text() for lg in figure.body.legends for t in lg.get_texts()]
+    assert "numbers in doubt" in legend
+    assert "Grey crosses: 1 run whose numbers are in doubt (1 not settled)" in figure.caption
+
+
 def test_regime_boundaries_along_each_axis_through_the_reference(data: object) -> None:
     """Along WOB at 0 rad/s and along frequency at 120 kN: the regimes of the finished runs
     in that slice, in axis order, and a boundary between each pair of neighbours."""

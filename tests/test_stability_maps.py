@@ -13,7 +13,7 @@ from pipeline.execution.runner import run_study
 from pipeline.model import stability as st
 from pipeline.model.parameters import build_params
 from pipeline.model.stability_maps import growth_map
-from pipeline.report.bifurcation import hysteresis_band
+from pipeline.report.bifurcation import _edge, hysteresis_band
 from pipeline.report.boundaries import agreement_counts, classify
 from pipeline.report.data import StudyData
 from pipeline.study.spec import parse_study
@@ -79,6 +79,16 @@ def test_hysteresis_band_from_the_two_branches() -> None:
     )  # fmt: skip
     band = hysteresis_band(rows, "w")
     assert (band.jump, band.fold, band.bistable) == (100.0, 80.0, True)
+    assert (band.jump_doubt, band.fold_doubt, band.width) == ("", "", 20.0)
+    # The step that jumped had not settled: the jump says so, the fold (believed) does not.
+    rows["valid"], rows["settled"], rows["stalled"] = True, True, False
+    jumped = (rows["sweep_branch"] == "up") & (rows["w"] == 100)
+    rows.loc[jumped, ["valid", "settled"]] = False
+    band = hysteresis_band(rows, "w")
+    assert (band.jump, band.fold) == (100.0, 80.0)
+    assert (band.jump_doubt, band.fold_doubt) == ("not settled", "")
+    assert _edge(band.jump, band.jump_doubt) == "100 (not settled)"
+    assert _edge(band.fold, band.fold_doubt) == "80"
 
 
 @pytest.mark.slow

@@ -18,9 +18,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from pipeline.report.analysis import doubt_sentence, doubt_words, valid_mask
 from pipeline.report.data import StudyData
 from pipeline.report.labels import axis_label, format_number, point_label, pretty_name, unit_of
-from pipeline.report.style import SERIES_COLOURS, SHADE_COLOUR, ReportFigure, new_figure
+from pipeline.report.style import (
+    DOUBT_COLOUR,
+    SERIES_COLOURS,
+    SHADE_COLOUR,
+    ReportFigure,
+    new_figure,
+)
 from pipeline.report.tables import Table
 
 SWEEP_COLUMNS = ("sweep_chain", "sweep_step", "sweep_branch")
@@ -32,10 +39,19 @@ class Band:
 
     jump: float  #: first value going up that oscillates
     fold: float  #: lowest value coming down that still oscillates
+    #: why the run that sets the jump (the fold) is in doubt (:func:`.doubt_words`), "" if
+    #: it is believed: a step still changing when its window ended may put the edge a step off
+    jump_doubt: str = ""
+    fold_doubt: str = ""
 
     @property
     def bistable(self) -> bool:
         return bool(np.isfinite(self.jump) and np.isfinite(self.fold) and self.fold < self.jump)
+
+    @property
+    def width(self) -> float:
+        """``jump − fold`` of a bistable band, else 0."""
+        return self.jump - self.fold if self.bistable else 0.0
 
 
 def is_sweep(data: StudyData) -> bool:
@@ -53,7 +69,8 @@ def hysteresis_band(rows: pd.DataFrame, axis: str) -> Band:
     down = rows[rows["sweep_branch"] == "down"].sort_values("sweep_step")
     up_osc = up[_oscillates(up).to_numpy()]
     jump = float(up_osc[axis].iloc[0]) if len(up_osc) else float("nan")
-    fold = float("nan")
+    jump_doubt = _doubt(up_osc.iloc[0]) if len(up_osc) else ""
+    fold, fold_doubt = float("nan"), ""
     branch = pd.concat([up.tail(1), down])  # the top value belongs to both branches
     if len(branch):
         values = branch[axis].to_numpy(dtype=float)
@@ -62,8 +79,14 @@ def hysteresis_band(rows: pd.DataFrame, axis: str) -> Band:
         while run < len(osc) and osc[run]:
             run += 1
         if run:
-            fold = float(values[run - 1])
-    return Band(jump, fold)
+            fold, fold_doubt = float(values[run - 1]), _doubt(branch.iloc[run - 1])
+    return Band(jump, fold, jump_doubt, fold_doubt)
+
+
+def _doubt(row: pd.Series) -> str:
+    """Why a step's numbers are in doubt, "" when they are believed (or not flagged)."""
+    believed = bool(valid_mask(row.to_frame().T.assign(status="ok")).iloc[0])
+    return "" if believed else doubt_words(row)
 
 
 def swept_axis(data: StudyData) -> str:
@@ -107,6 +130,11 @@ def bifurcation_figure(data: StudyData, index: int) -> ReportFigure:
                     part[axis], part[metric], linestyle=style, marker="o", markersize=3,
                     color=colour, markerfacecolor=fill, label=named,
                 )  # fmt: skip
+        doubtful = rows[~valid_mask(rows)]
+        for metric in ("bit_rpm_max", "bit_rpm_min"):
+            ax.plot(doubtful[axis], doubtful[metric], linestyle="none", marker="x", markersize=5,
+                    color=DOUBT_COLOUR, label="numbers in doubt" if metric == "bit_rpm_max"
+                    else "_")  # fmt: skip
         band = hysteresis_band(rows, axis)
         if band.bistable:
             ax.axvspan(band.fold, band.jump, color=SHADE_COLOUR, zorder=0)
@@ -121,14 +149,20 @@ def bifurcation_figure(data: StudyData, index: int) -> ReportFigure:
             ax.set_xlabel(axis_label(axis))
         if spec is not None and spec.is_first_col():
             ax.set_ylabel("Bit speed [RPM]")
-    handles, labels = fig.axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=4)
+    entries: dict[str, Any] = {}  # every panel's, once: a panel may have no step in doubt
+    for ax in fig.axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+    fig.legend(list(entries.values()), list(entries), loc="outside lower center", ncols=5)
     caption = (
         f"Largest and smallest bit speed of each run against {pretty_name(axis)}, one panel "
         "per chain; solid lines going up, dashed coming down (filled markers: maximum, open: "
         "minimum), each run started from the previous one's end. Grey: the bistable band "
         "(from the fold of the stick-slip cycle, coming down, to the jump, going up)."
     )
+    doubts = doubt_sentence(data.ok, "grey crosses")
+    if doubts:
+        caption += f" {doubts} The hysteresis table marks the band edges such steps set."
     return ReportFigure(f"bifurcation-{index}", "bifurcation", title, caption, page)
 
 
@@ -146,15 +180,18 @@ def band_table(data: StudyData) -> Table:
                 "no oscillation" if np.isnan(band.jump) and np.isnan(band.fold) else "no hysteresis"
             )
         )
-        rows_out.append((where, format_number(band.jump), format_number(band.fold), state,
-                         format_number(band.fold) if np.isfinite(band.fold) else "–"))  # fmt: skip
+        jump, fold = _edge(band.jump, band.jump_doubt), _edge(band.fold, band.fold_doubt)
+        safe = fold if np.isfinite(band.fold) else "–"
+        rows_out.append((where, jump, fold, state, safe))
     name = pretty_name(axis)
     return Table(
         "band-table",
         "Hysteresis bands",
         f"For each chain: the first {name} going up whose run oscillates (the jump), the lowest "
         f"coming down whose run still oscillates (the fold); below the fold, resolved to the "
-        "sweep's step, no disturbance leads to stick-slip.",
+        "sweep's step, no disturbance leads to stick-slip. An edge set by a run whose numbers "
+        "are in doubt says why (not settled: the step was still changing when its window "
+        "ended, so the edge may lie a step off).",
         ("chain", "jump", "fold", "state", "safe"),
         (
             "Chain",
@@ -165,3 +202,9 @@ def band_table(data: StudyData) -> Table:
         ),
         tuple(rows_out),
     )
+
+
+def _edge(value: float, doubt: str) -> str:
+    """A band edge for the table: ``105``, or ``105 (not settled)`` when its run is in doubt."""
+    text = format_number(value)
+    return f"{text} ({doubt})" if doubt and np.isfinite(value) else text

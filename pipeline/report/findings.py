@@ -26,13 +26,16 @@ from pipeline.report.analysis import (
     reference_distance,
     sweep_axes,
 )
+from pipeline.report.bifurcation import Band, chains, hysteresis_band, is_sweep, swept_axis
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import (
+    counted,
     format_number,
     lower_first,
     point_label,
     pretty_name,
     short_value,
+    unit_of,
     upper_first,
 )
 from pipeline.report.objective_words import objective_words
@@ -102,6 +105,8 @@ class Findings:
     #: the run in doubt that the objective's metric puts ahead of every ranked run, if any
     doubtful_lead: RunPoint | None = None
     doubtful_reason: str = ""  #: why its numbers are in doubt (:func:`.doubt_words`)
+    swept: str = ""  #: a sequential sweep's swept axis ("" for a grid)
+    bands: tuple[tuple[str, Band], ...] = ()  #: (the chain's other axis values, its band)
 
     @property
     def improvement(self) -> float | None:
@@ -128,6 +133,7 @@ class Findings:
             words.append(self._reference_sentence())
         words.append(self._best_sentence())
         words.append(self._doubtful_lead_sentence())
+        words.append(self._bands_sentence())
         return [w for w in words if w]
 
     def _runs_sentence(self) -> str:
@@ -195,6 +201,38 @@ class Findings:
                 if percent is not None and abs(percent) < NO_GAIN_PERCENT:
                     text += f" (within {format_number(NO_GAIN_PERCENT)} %: no real gain)"
         return text + "."
+
+    def _bands_sentence(self) -> str:
+        """A sequential sweep's hysteresis: how many chains are bistable, the widest band."""
+        if not self.bands:
+            return ""
+        name, unit = lower_first(pretty_name(self.swept)), unit_of(self.swept)
+        bistable = [(where, band) for where, band in self.bands if band.bistable]
+        n = len(self.bands)
+        text = f"Hysteresis along {name} ({counted(n, 'chain')} swept up and back down): "
+        if not bistable:
+            text += "no chain is bistable."
+        else:
+            where, widest = max(bistable, key=lambda item: item[1].width)
+            text += (
+                f"bistable in {len(bistable)}; the widest band is "
+                f"{format_number(widest.fold)}–{format_number(widest.jump)} {unit}"
+                f"{f' at {where}' if where else ''}, oscillation-free below "
+                f"{format_number(widest.fold)} {unit}."
+            )
+        edges = [
+            doubt
+            for _, band in self.bands
+            for value, doubt in ((band.jump, band.jump_doubt), (band.fold, band.fold_doubt))
+            if np.isfinite(value)
+        ]
+        doubtful = sum(bool(d) for d in edges)
+        if doubtful:
+            text += (
+                f" {doubtful} of the {len(edges)} band edges come from steps whose numbers are "
+                "in doubt (marked in the hysteresis table)."
+            )
+        return text
 
     def _doubtful_lead_sentence(self) -> str:
         """A run whose numbers are in doubt beats the best ranked one: say it is no result."""
@@ -369,6 +407,15 @@ def study_findings(data: StudyData) -> Findings:
     )
     best = _point(data, ranked.iloc[0], objective.metric) if len(ranked) else None
     lead, lead_reason = _doubtful_lead(data, best)
+    swept = ""
+    bands: tuple[tuple[str, Band], ...] = ()
+    if is_sweep(data):
+        swept = swept_axis(data)
+        bands = tuple(
+            (point_label(list(fixed), list(fixed.values())) if fixed else "",
+             hysteresis_band(rows, swept))
+            for fixed, rows in chains(data)
+        )  # fmt: skip
     return Findings(
         n_runs=len(summary),
         n_ok=len(ok),
@@ -390,6 +437,8 @@ def study_findings(data: StudyData) -> Findings:
         sense=objective.sense,
         doubtful_lead=lead,
         doubtful_reason=lead_reason,
+        swept=swept,
+        bands=bands,
     )
 
 
