@@ -8,8 +8,10 @@ description: >
   cycle: the bottom of the bistable band is the WOB below which no disturbance
   leads to stick-slip.
 base:
-  simulation.duration_s: 200
-  metrics.window_start_s: 100     # each step's transient from the previous state
+  # Near the jump and the fold a step grows or decays for hundreds of seconds: with 200-s
+  # steps 146 of the 342 had not settled (43 %), and two bands were an artefact of it.
+  simulation.duration_s: 800
+  metrics.window_start_s: 400     # each step's transient from the previous state
 grid:
   rock.eps_rad_s: [2.0, 0.5]
   top_drive.target_rpm: [60, 100, 140]

@@ -20,5 +20,11 @@ grid:
 report:
   maps:
     - {x: excitation.frequency_rad_s, y: excitation.amplitude_kn}
+  # Here the bit may leave the rock, so a bouncing run is valid, but it hammers the cutters:
+  # no bouncing run is a "best" setting, as no stick-slipping one is.
+  objective:
+    maximize: rop_mean_m_h
+    subject_to:
+      regime: {not_in: [stick-slip, bit-bounce]}
 outputs:
   timeseries: false                     # 1300 histories would be ~200 MB
