@@ -408,3 +408,50 @@ def test_a_gain_below_the_digits_shown_is_said_so() -> None:
     assert "e-05" not in tiny and "no real gain" in tiny
     shown = findings(17.74)
     assert "+0.4 m/h, +2.31 % against the reference" in shown, shown
+
+
+def test_regimes_under_each_condition_match_the_summary(tmp_path: Path) -> None:
+    """Frequency × WOB maps under three k_p: one sentence per k_p whose shares are the
+    summary's regime counts; with nine k_p only the least and most stick-slip are named;
+    a study whose axes are all on the map has no such lines."""
+    from pipeline.report.conditions import condition_regimes, condition_sentences
+    from pipeline.report.labels import point_label
+
+    data = load_study_data(make_study(tmp_path, "kp", kp_values=(100.0, 200.0, 400.0)))
+    ok = data.ok
+    (x, y), conditions = condition_regimes(data)
+    assert (x, y) == (FREQ, WOB)
+    assert [c.values["top_drive.kp"] for c in conditions] == [100.0, 200.0, 400.0]
+    for condition in conditions:
+        runs = ok[ok["top_drive.kp"] == condition.values["top_drive.kp"]]
+        assert condition.n_runs == len(runs)
+        expected = runs["regime"].value_counts(normalize=True).to_dict()
+        assert dict(condition.shares) == pytest.approx(expected)
+    lines = condition_sentences(data)
+    assert lines[0] == (
+        "Regimes over the excitation frequency ω_ex × target WOB map under each of its 3 "
+        "conditions:"
+    )
+    first = conditions[0]
+    where = point_label(["top_drive.kp"], [100.0])
+    shares = ", ".join(f"{format_number(100 * s, 2)} % {r}" for r, s in first.shares)
+    assert lines[1] == f"With {where} ({first.n_runs} runs): {shares}."
+    assert [r for r, _ in first.shares] == [
+        r for r in ("bit-bounce", "stalled", "stick-slip", "oscillating", "smooth") if r in
+        dict(first.shares)
+    ]  # fmt: skip
+    assert lines[1] in study_findings(data).sentences()
+
+    many = load_study_data(
+        make_study(tmp_path, "many", kp_values=tuple(50.0 * k for k in range(1, 10)))
+    )
+    (_, _), conditions = condition_regimes(many)
+    assert len(conditions) == 9
+    lead, least, most = condition_sentences(many)
+    low = min(conditions, key=lambda c: c.share("stick-slip"))
+    high = max(conditions, key=lambda c: c.share("stick-slip"))
+    assert (least, most) == (low.sentence(), high.sentence())
+    assert f"stick-slip ranges from {format_number(100 * low.share('stick-slip'), 2)} %" in lead
+
+    plain = load_study_data(make_study(tmp_path, "plain"))
+    assert condition_sentences(plain) == []

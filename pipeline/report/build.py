@@ -49,9 +49,9 @@ from pipeline.report.text_pdf import write_pdf
 
 FINDINGS_INTRO = (
     "What the runs show, computed from the summary: regime boundaries along each axis "
-    "through the reference point, where each regime occurs over the whole map, the "
-    "reference point itself, the best run under the study's objective, and the runs whose "
-    "numbers cannot be believed."
+    "through the reference point, where each regime occurs over the whole map (and under "
+    "each of the study's other conditions), the reference point itself, the best run under "
+    "the study's objective, and the runs whose numbers cannot be believed."
 )
 #: ``progress(done, total, title)``: called as each figure is drawn.
 Progress = Callable[[int, int, str], None]

@@ -27,6 +27,7 @@ from pipeline.report.analysis import (
     sweep_axes,
 )
 from pipeline.report.bifurcation import Band, chains, hysteresis_band, is_sweep, swept_axis
+from pipeline.report.conditions import condition_sentences
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import (
     counted,
@@ -107,6 +108,8 @@ class Findings:
     doubtful_reason: str = ""  #: why its numbers are in doubt (:func:`.doubt_words`)
     swept: str = ""  #: a sequential sweep's swept axis ("" for a grid)
     bands: tuple[tuple[str, Band], ...] = ()  #: (the chain's other axis values, its band)
+    #: the regimes on the map under each condition (:mod:`.conditions`), in words
+    conditions: tuple[str, ...] = ()
 
     @property
     def improvement(self) -> float | None:
@@ -129,6 +132,7 @@ class Findings:
         words = [self._runs_sentence()]
         words += [_along_sentence(a) for a in self.along]
         words += [region.sentence() for region in self.regions]
+        words += list(self.conditions)
         if self.reference is not None:
             words.append(self._reference_sentence())
         words.append(self._best_sentence())
@@ -439,6 +443,7 @@ def study_findings(data: StudyData) -> Findings:
         doubtful_reason=lead_reason,
         swept=swept,
         bands=bands,
+        conditions=tuple(condition_sentences(data)),
     )
 
 
