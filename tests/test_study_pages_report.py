@@ -96,7 +96,7 @@ def test_sensitivity_report(tmp_path: Path) -> None:
     output = build_report("sens", results_root=tmp_path)
     html = output.html.read_text()
     assert _sections(html)[:4] == ["findings", "grid", "sensitivity", "sensitivity-scatter"]
-    assert "target WOB do not matter (S_T &lt; 0.01)" in html
+    assert "target WOB does not matter (S_T &lt; 0.01)" in html  # one parameter: "does"
     assert output.n_figures == 4
     assert 'id="sobol-table-0"' in html and 'id="sobol-table-1"' in html
     data = load_study_data(outcome.directory)

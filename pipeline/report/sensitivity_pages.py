@@ -11,7 +11,14 @@ import pandas as pd
 from matplotlib.ticker import MaxNLocator
 
 from pipeline.report.data import StudyData
-from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name
+from pipeline.report.labels import (
+    and_list,
+    axis_label,
+    format_number,
+    lower_first,
+    one_or_many,
+    pretty_name,
+)
 from pipeline.report.sensitivity_data import indices_from_summary
 from pipeline.report.style import ReportFigure, new_figure
 from pipeline.report.tables import Table
@@ -185,10 +192,17 @@ def sensitivity_findings(data: StudyData, spec: StudySpec) -> list[str]:
                 if not r.total[r.names.index(n)] >= NEGLIGIBLE_TOTAL]  # fmt: skip
         text = f"{pretty_name(r.output)} is driven by {top or 'no parameter'}"
         if idle:
-            text += f"; {', '.join(idle)} do not matter (S_T < {NEGLIGIBLE_TOTAL:g})"
+            matter = one_or_many(len(idle), "does not matter", "do not matter")
+            text += f"; {and_list(idle)} {matter} (S_T < {NEGLIGIBLE_TOTAL:g})"
         found.append(text + f" [{r.n_used} of {r.n_total} base samples].")
     ok = data.summary[data.summary["status"] == "ok"]
     if "valid" in ok.columns:
         invalid = int((ok["valid"] != True).sum())  # noqa: E712
-        found.append(f"{len(ok)} of {len(data.summary)} runs finished; {invalid} are not valid.")
+        text = f"{len(ok)} of {len(data.summary)} runs finished"
+        if invalid:
+            are = one_or_many(invalid, "is not valid", "are not valid")
+            text += (
+                f"; {invalid} {are}, and enter the indices as they are (the design needs every row)"
+            )
+        found.append(text + ".")
     return found
