@@ -455,3 +455,33 @@ def test_regimes_under_each_condition_match_the_summary(tmp_path: Path) -> None:
 
     plain = load_study_data(make_study(tmp_path, "plain"))
     assert condition_sentences(plain) == []
+
+
+def test_mesh_convergence_is_read_off_the_summary(data: object) -> None:
+    """Element counts 3..20 with mean ROP = r (1 + 0.05 / n): within 1 % of the 20-element
+    value from 5 elements on (3 is 1.4 % off); a metric that never changes converges from
+    the coarsest; the reference 7 elements deviate by 0.05 (1/7 − 1/20) / (1 + 0.05/20)."""
+    from pipeline.report.convergence import convergence_sentence, mesh_convergence
+
+    counts = {0.0: 3, 0.5: 5, 1.0: 7, 1.5: 10, 2.0: 20}
+    summary = data.summary.copy()  # type: ignore[attr-defined]
+    summary["status"] = "ok"  # every count of every WOB (a failed coarse run would hide it)
+    summary["string.n_elements"] = summary[FREQ].map(counts)
+    n = summary["string.n_elements"].astype(float)
+    summary["rop_mean_m_h"] = summary[WOB] / 10.0 * (1.0 + 0.05 / n)
+    for name in ("stick_slip_severity", "oscillation_period_s", "bit_rpm_max", "wob_std_kn"):
+        summary[name] = summary[WOB] / 100.0
+    axes = {"string.n_elements": tuple(counts.values()), WOB: data.axes[WOB]}  # type: ignore[attr-defined]
+    meshes = replace(data, summary=summary, axes=axes)
+    finest, reference, found = mesh_convergence(meshes)  # type: ignore[arg-type]
+    assert (finest, reference) == (20, 7)
+    by_metric = {c.metric: c for c in found}
+    assert by_metric["rop_mean_m_h"].from_elements == 5
+    assert by_metric["stick_slip_severity"].from_elements == 3
+    expected = 0.05 * (1 / 7 - 1 / 20) / (1 + 0.05 / 20)
+    assert by_metric["rop_mean_m_h"].reference_error == pytest.approx(expected)
+    sentence = convergence_sentence(meshes)  # type: ignore[arg-type]
+    assert "at every element count from 5 for mean ROP, 3 for stick-slip severity" in sentence
+    assert f"largest deviation is {format_number(100 * expected, 2)} % (mean ROP)" in sentence
+    assert sentence in study_findings(meshes).sentences()  # type: ignore[arg-type]
+    assert convergence_sentence(data) == ""  # type: ignore[arg-type]

@@ -28,6 +28,7 @@ from pipeline.report.analysis import (
 )
 from pipeline.report.bifurcation import Band, chains, hysteresis_band, is_sweep, swept_axis
 from pipeline.report.conditions import condition_sentences
+from pipeline.report.convergence import convergence_sentence
 from pipeline.report.data import StudyData, reference_point
 from pipeline.report.labels import (
     counted,
@@ -110,6 +111,7 @@ class Findings:
     bands: tuple[tuple[str, Band], ...] = ()  #: (the chain's other axis values, its band)
     #: the regimes on the map under each condition (:mod:`.conditions`), in words
     conditions: tuple[str, ...] = ()
+    convergence: str = ""  #: mesh convergence over the element axis (:mod:`.convergence`)
 
     @property
     def improvement(self) -> float | None:
@@ -133,6 +135,7 @@ class Findings:
         words += [_along_sentence(a) for a in self.along]
         words += [region.sentence() for region in self.regions]
         words += list(self.conditions)
+        words.append(self.convergence)
         if self.reference is not None:
             words.append(self._reference_sentence())
         words.append(self._best_sentence())
@@ -444,6 +447,7 @@ def study_findings(data: StudyData) -> Findings:
         swept=swept,
         bands=bands,
         conditions=tuple(condition_sentences(data)),
+        convergence=convergence_sentence(data),
     )
 
 
