@@ -31,7 +31,7 @@ ALLOWED_ROOMS: dict[str, set[str]] = {
 #: (importing room, owning module) → the constants it may import across the arrows. Only
 #: names, never functions: one owner per constant, no untested copies.
 SHARED_NAMES: dict[tuple[str, str], set[str]] = {
-    ("report", "pipeline.metrics"): {"REGIMES"},
+    ("report", "pipeline.metrics"): {"REGIMES", "METRICS_VERSION"},
     ("report", "pipeline.model.parameters"): {"PARAMETERS"},
     ("storage", "pipeline.model.result"): {"TIMESERIES_NAMES"},
     ("study", "pipeline.metrics"): {
@@ -149,7 +149,7 @@ def test_computing_rooms_need_only_numpy_scipy_and_the_standard_library(room: st
 
 
 def test_shared_names_are_constants_and_used() -> None:
-    """Each name of SHARED_NAMES is a module-level constant (tuple, dict or frozenset, not a
+    """Each name of SHARED_NAMES is a module-level constant (tuple, dict, frozenset or int, not a
     callable) of its owner, and some module of the importing room imports it: the
     exceptions table holds no stale entries."""
     import importlib
@@ -158,7 +158,7 @@ def test_shared_names_are_constants_and_used() -> None:
         owner = importlib.import_module(module)
         for name in names:
             value = getattr(owner, name)
-            assert not callable(value) and isinstance(value, tuple | dict | frozenset), name
+            assert not callable(value) and isinstance(value, tuple | dict | frozenset | int), name
         used: set[str] = set()
         for path in _modules():
             if _room(path) == room:

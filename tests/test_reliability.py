@@ -89,6 +89,33 @@ def test_a_changed_timeseries_step_recomputes_instead_of_mixing(tmp_path, capsys
 
 
 @pytest.mark.slow  # runs a real study
+def test_runs_stored_under_older_metrics_are_recomputed(done, capsys, monkeypatch) -> None:
+    """Every part records the metrics version it was computed with; a study rerun under a
+    newer version sets those runs aside (in stale/) and computes them again, and a rerun
+    under the same version recomputes nothing. A part that records no version counts as
+    version 1."""
+    from pipeline.execution import runner
+    from pipeline.metrics.names import METRICS_VERSION
+    from pipeline.storage.commit import part_meta
+    from pipeline.storage.stale import UNRECORDED_METRICS_VERSION
+
+    path, results = done
+
+    def versions() -> set[int]:
+        return {part_meta(pq.read_table(p))["metrics_version"] for p in part_files(results / "rel")}
+
+    assert versions() == {METRICS_VERSION}
+    assert _study(path, results) == 0
+    assert "set aside" not in capsys.readouterr().out
+    monkeypatch.setattr(runner, "METRICS_VERSION", METRICS_VERSION + 1)
+    assert _study(path, results) == 0
+    assert "set aside 3 stored runs" in capsys.readouterr().out
+    assert versions() == {METRICS_VERSION + 1}
+    assert len(read_summary(results / "rel")) == 3
+    assert UNRECORDED_METRICS_VERSION == 1 < METRICS_VERSION
+
+
+@pytest.mark.slow  # runs a real study
 def test_two_files_of_one_name_are_noted(done, capsys) -> None:
     """A second file with the same `name:` and another base: the rerun notes the other file
     on stderr, and the first file's runs are set aside, not mixed in."""
@@ -361,3 +388,18 @@ def test_retry_failed_recomputes_only_the_failed_runs(tmp_path, capsys) -> None:
     assert _study(path, results) == 1 and "(0 computed" in capsys.readouterr().out
     assert _study(path, results, "--retry-failed") == 1
     assert "(3 computed, 0 already stored)" in capsys.readouterr().out
+
+
+def test_a_part_without_a_metrics_version_counts_as_version_one(tmp_path) -> None:
+    """Parts written before versions were kept record none: under version 2 their runs
+    are set aside; under version 1, or without a version to check, they stay."""
+    from pipeline import storage
+
+    rows = [{"run_id": f"r{k}", "status": "ok", "error": "", "elapsed_s": 1.0, "n_steps": 1,
+             "n_rhs": 1, "rop_mean_m_h": 17.0} for k in range(2)]  # fmt: skip
+    for version, kept in ((None, 2), (1, 2), (2, 0)):
+        directory = tmp_path / f"v{version}"
+        storage.write_runs(directory, rows)
+        moved = storage.set_aside_stale(directory, {"r0", "r1"}, None, metrics_version=version)
+        assert moved.runs == 2 - kept
+        assert len(storage.completed_run_ids(directory)) == kept

@@ -20,6 +20,7 @@ import pytest
 from pipeline import storage
 from pipeline.cli import main as cli_main
 from pipeline.errors import PipelineError
+from pipeline.metrics import METRICS_VERSION
 from pipeline.report import build_report, load_study_data
 from pipeline.report.analysis import MAX_PANELS, map_pairs, plan_panels, representative_runs
 from pipeline.report.labels import axis_label, counted, format_number, one_or_many, unit_of
@@ -112,11 +113,13 @@ def make_study(
     kp_values: tuple[float, ...] = (),
     frequencies: tuple[float, ...] = (0.0, 0.5, 1.0, 1.5, 2.0),
     wobs: tuple[float, ...] = (80, 100, 120, 140),
+    metrics_version: int | None = None,
 ) -> Path:
     """Write ``root/name/`` in the real results layout and return the directory.
 
     The grid is frequencies × WOBs (× the ``kp_values`` when given); the runs at
-    :data:`FAILED_POSITIONS` failed.
+    :data:`FAILED_POSITIONS` failed. Parts record ``metrics_version`` (default the
+    current one).
     """
     extra = ""
     if kp_values:
@@ -161,6 +164,7 @@ def make_study(
             directory,
             chunk,
             {k: v for k, v in histories.items() if k in ids} if timeseries else None,
+            metrics_version=METRICS_VERSION if metrics_version is None else metrics_version,
         )
     storage.write_summary(
         directory, {"model_version": "1", "study": name}, order=[r.run_id for r in spec.runs]
@@ -887,3 +891,13 @@ def test_resumed_study_shows_each_session_in_the_provenance() -> None:
     assert rows["sessions.2"] == "T2 to T3, 7 runs computed, finished"
     ran = _overview(data)["ran"]  # type: ignore[arg-type]
     assert ran.startswith("from T0 to T3 ") and "in 2 sessions" in ran
+
+
+def test_results_of_an_older_metrics_version_are_noted(tmp_path: Path) -> None:
+    """Parts computed under metrics version 1 give the report a note naming both versions
+    and the command that recomputes them; current parts give none."""
+    old = load_study_data(make_study(tmp_path, "old", metrics_version=1))
+    (note,) = [n for n in old.notes if "older definition of the metrics" in n]
+    assert f"(version 1; now {METRICS_VERSION})" in note and "pipeline study old" in note
+    current = load_study_data(make_study(tmp_path, "current"))
+    assert not any("older definition" in n for n in current.notes)

@@ -242,6 +242,80 @@ def test_cycle_mean_is_the_long_run_mean_whatever_the_window_start(start_s):
     assert row["rop_mean_m_h"] == pytest.approx(66.0, rel=5e-4)
 
 
+@pytest.mark.parametrize("start_s", [300.0, 337.0, 362.5])
+def test_unlocked_excited_long_run_mean_is_tapered(start_s):
+    """An unlocked excited run, as ``freq_sweep`` at 0.05 rad/s: ROP 17.34 + 3 sin(2π t /
+    22.43) (the bit-speed cycle) + 5.8 sin(0.05 t + φ) (slow WOB excitation), windows of
+    5.1–5.6 excitation periods to 1000 s. Its long-run mean is 17.34. Over the phases φ
+    of the window from 300 s, whole bit-speed cycles keep a fraction of an excitation
+    period (off by more than 0.05 m/h at worst); the Blackman–Harris tapered mean is
+    within 5e-4 at every phase and start,
+    the bit speed's likewise, and the run is settled."""
+    from pipeline.metrics.cycles import cycle_mean
+
+    t = times(1000.0)
+    cycle = np.sin(2 * np.pi * t / 22.43)
+    excited = {"excitation.amplitude_kn": 40.0, "excitation.frequency_rad_s": 0.05}
+    overrides = {"metrics.window_start_s": start_s, **excited}
+    window = t >= start_s
+    tapered, whole = [], []
+    for phase in np.linspace(0.0, 2 * np.pi, 8, endpoint=False):
+        slow = np.sin(0.05 * t + phase)
+        rop, bit = 17.34 + 3.0 * cycle + 5.8 * slow, 100.0 + 80.0 * cycle + 10.0 * slow
+        row = compute_metrics(make_result(t, overrides, bit_rpm=bit, rop_m_h=rop))
+        assert row["excitation_locking"] == "unlocked" and row["settled"] is True
+        assert row["bit_rpm_mean"] == pytest.approx(100.0, abs=5e-3)
+        tapered.append(abs(row["rop_mean_m_h"] - 17.34))
+        period = row["oscillation_period_s"]
+        whole.append(abs(cycle_mean(t[window], rop[window], period) - 17.34))
+    assert max(tapered) < 5e-4
+    if start_s == 300.0:  # freq_sweep's window; 637.5 s (5.07 periods) happens to be near whole
+        assert max(whole) > 0.05
+    # Without excitation the same bit-speed cycle keeps the whole-cycle mean.
+    plain = compute_metrics(
+        make_result(t, {"metrics.window_start_s": start_s}, bit_rpm=100.0 + 80.0 * cycle,
+                    rop_m_h=17.34 + 3.0 * cycle)
+    )  # fmt: skip
+    assert plain["rop_mean_m_h"] == pytest.approx(17.34, abs=1e-4)
+
+
+def test_unlocked_run_with_few_excitation_periods_is_not_settled():
+    """The same run with the window from 700 s: 2.4 excitation periods, too few for a
+    tapered mean to pin down the long-run value, so the run is not settled."""
+    t = times(1000.0)
+    cycle = np.sin(2 * np.pi * t / 22.43)
+    bit = 100.0 + 80.0 * cycle + 10.0 * np.sin(0.05 * t + 0.7)
+    overrides = {"metrics.window_start_s": 700.0, "excitation.amplitude_kn": 40.0,
+                 "excitation.frequency_rad_s": 0.05}  # fmt: skip
+    row = compute_metrics(make_result(t, overrides, bit_rpm=bit))
+    assert row["excitation_locking"] == "unlocked" and row["settled"] is False
+
+
+def test_locked_excited_long_run_mean_spans_whole_repeat_periods():
+    """Locked 1:2 (the bit speed repeats after two excitation periods of 5 s) with a strong
+    swing at the excitation period itself: the long-run mean over the last whole 10-s
+    repeat periods of a window starting anywhere is 66 RPM to 1e-6."""
+    t = times(101.3)
+    x = 66.0 + 30.0 * np.sin(OMEGA * t) + 20.0 * np.sin(0.5 * OMEGA * t + 0.4)
+    for start_s in (3.1, 7.7, 12.0):
+        overrides = {"metrics.window_start_s": start_s, **EXCITED}
+        row = compute_metrics(make_result(t, overrides, bit_rpm=x, rop_m_h=x))
+        assert row["excitation_locking"] == "1:2"
+        assert row["bit_rpm_mean"] == pytest.approx(66.0, abs=1e-6)
+        assert row["rop_mean_m_h"] == pytest.approx(66.0, abs=1e-6)
+
+
+def test_tapered_weights_sum_to_one_and_vanish_at_the_window_ends():
+    from pipeline.metrics.cycles import tapered_weights
+
+    t = np.linspace(10.0, 20.0, 1001)
+    weights = tapered_weights(t)
+    assert weights.sum() == pytest.approx(1.0) and abs(weights[0]) < 1e-7
+    assert np.argmax(weights) == 500
+    assert tapered_weights(np.array([1.0, 2.0])).tolist() == [0.5, 0.5]
+    assert tapered_weights(np.zeros(0)).size == 0
+
+
 def test_window_mean_depends_on_the_phase():
     """The same sawtooth over 50–100 s: the window mean is off by more than 2 %."""
     t = times(100.0)

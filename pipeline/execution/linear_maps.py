@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.errors import PipelineError
+from pipeline.metrics.names import METRICS_VERSION
 from pipeline.model.parameters import PARAMETERS, build_params
 from pipeline.model.stability import (
     CONTROLLER_MODE,
@@ -220,7 +221,7 @@ def execute_stability(todo: list[Any], directory: Path, bar: Any) -> int:
     done = 0
     for start in range(0, len(todo), STABILITY_CHUNK):
         records = [stability_record(run, cache) for run in todo[start : start + STABILITY_CHUNK]]
-        write_runs(directory, [r.row() for r in records])
+        write_runs(directory, [r.row() for r in records], metrics_version=METRICS_VERSION)
         done += len(records)
         bar.update(len(records), sum(not r.ok for r in records))
     return done

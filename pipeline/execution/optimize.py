@@ -36,6 +36,7 @@ from pipeline.execution.provenance import environment, study_provenance, utc_now
 from pipeline.execution.records import SimulateFn, failed_record, run_chunk
 from pipeline.execution.runner import MAX_FAILURES_KEPT, StudyOutcome
 from pipeline.execution.supervise import shielded, supervised_chunks, terminate_as_interrupt
+from pipeline.metrics.names import METRICS_VERSION
 from pipeline.model.parameters import PARAMETERS
 from pipeline.storage import (
     RUN_COLUMNS,
@@ -111,7 +112,7 @@ class _Store:
                 histories = {
                     run.run_id: {c: frame[c].to_numpy(dtype=float) for c in TIMESERIES_COLUMNS}
                 }
-        write_runs(self.directory, [row], histories)
+        write_runs(self.directory, [row], histories, metrics_version=METRICS_VERSION)
         self.own[run.run_id] = row
         self.reused += 1
         return True
@@ -206,7 +207,7 @@ def _run_missing(
         for records in results:
             rows = [_with_trial(r.row(), trial_of[r.run_id]) for r in records]
             histories = {r.run_id: r.timeseries for r in records if r.timeseries is not None}
-            write_runs(store.directory, rows, histories or None)
+            write_runs(store.directory, rows, histories or None, metrics_version=METRICS_VERSION)
             for record, row in zip(records, rows, strict=True):
                 store.own[record.run_id] = row
                 if not record.ok and len(counts.failures) < MAX_FAILURES_KEPT:

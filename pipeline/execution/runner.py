@@ -42,6 +42,7 @@ from pipeline.execution.records import (
 )
 from pipeline.execution.settling import count_unsettled, unsettled_warning
 from pipeline.execution.supervise import shielded, supervised_chunks, terminate_as_interrupt
+from pipeline.metrics.names import METRICS_VERSION
 from pipeline.study.budget import run_memory_bytes
 from pipeline.study.types import RunSpec, StudySpec
 
@@ -114,7 +115,11 @@ def _commit(directory: Path, records: list[RunRecord], timeseries_dt_s: float) -
     """Store a finished chunk; ``timeseries_dt_s`` 0 records that histories were not kept."""
     histories = {r.run_id: r.timeseries for r in records if r.timeseries is not None}
     storage.write_runs(
-        directory, [r.row() for r in records], histories or None, timeseries_dt_s=timeseries_dt_s
+        directory,
+        [r.row() for r in records],
+        histories or None,
+        timeseries_dt_s=timeseries_dt_s,
+        metrics_version=METRICS_VERSION,
     )
 
 
@@ -259,7 +264,10 @@ def run_study(
         previous = _previous_manifest(directory)
         storage.write_study_file(directory, spec.source_text)
         stale = storage.set_aside_stale(
-            directory, set(ids), spec.timeseries_dt_s if spec.timeseries else None
+            directory,
+            set(ids),
+            spec.timeseries_dt_s if spec.timeseries else None,
+            metrics_version=METRICS_VERSION,
         )
         if force:
             storage.retract(directory, ids)

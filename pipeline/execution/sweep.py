@@ -25,6 +25,7 @@ from pipeline.execution.backends import execution_context
 from pipeline.execution.progress import Progress
 from pipeline.execution.records import RunRecord, failed_record, run_one
 from pipeline.execution.supervise import exit_with_parent, supervised_chunks
+from pipeline.metrics.names import METRICS_VERSION
 from pipeline.storage import read_parts, retract, write_runs
 from pipeline.study.sweep import SweepSpec
 from pipeline.study.types import RunSpec, StudySpec
@@ -193,7 +194,12 @@ def execute_chains(
             # One part per wave of steps: a study of long chains is not thousands of files.
             histories = {r.run_id: r.timeseries for r in ended if r.timeseries is not None}
             if ended:
-                write_runs(directory, [r.row() for r in ended], histories or None)
+                write_runs(
+                    directory,
+                    [r.row() for r in ended],
+                    histories or None,
+                    metrics_version=METRICS_VERSION,
+                )
             computed += len(ended)
             failed_runs = [(r.run_id, r.error) for r in ended if not r.ok]
             failures.extend(failed_runs[: max(0, max_failures - len(failures))])

@@ -3,6 +3,7 @@
 from pipeline.metrics.names import (
     BOOL_METRICS,
     METRIC_NAMES,
+    METRICS_VERSION,
     NUMERIC_METRICS,
     REGIMES,
     TEXT_METRICS,
@@ -15,6 +16,7 @@ __all__ = [
     "BOOL_METRICS",
     "METRICS",
     "METRIC_NAMES",
+    "METRICS_VERSION",
     "NUMERIC_METRICS",
     "REGIMES",
     "TEXT_METRICS",

@@ -27,6 +27,23 @@ oscillation that is still growing into a limit cycle or decaying towards smooth
 rotation changes its swing between the halves and fails; so does a window too
 short for its period. Quasi-periodic runs whose swing wanders fail too, which is
 right: their window does not pin down a long-run value.
+
+Excited runs
+------------
+Under axial excitation the ROP and the bit speed carry two periods, the bit
+speed's and the excitation's. A run locked onto the excitation (``1:n``) repeats
+after ``n`` excitation periods, and its long-run means are taken over the window's
+last whole repeat periods, exactly as above. A run that is not locked is
+quasi-periodic: no span is a whole number of both periods, and a mean over whole
+bit-speed cycles keeps a fraction of an excitation period. With slow excitation
+that fraction is most of the answer (``freq_sweep`` at 0.05 rad/s and 40 kN: 17.74
+m/h over 31 bit-speed cycles of the window, 17.34 m/h over its last five whole
+excitation periods, as without excitation). Such a run's means are weighted by the
+4-term Blackman–Harris window over the window (:func:`tapered_weights`): its
+spectral side lobes lie 92 dB down, so a component with at least
+:data:`MIN_TAPERED_PERIODS` periods in the window moves the mean by less than 1e-4
+of its amplitude (on that run: 17.3434 m/h), and the settled test fails an unlocked
+run whose window holds fewer excitation periods than that.
 """
 
 from __future__ import annotations
@@ -67,6 +84,32 @@ def cycle_mean(
     if integrals is None:
         integrals = IntervalIntegrals(t_s, x)
     return integrals.mean(_span_start(t_s, n, period_s), float(t_s[-1]))
+
+
+#: Excitation periods an unlocked run's window must hold for its tapered means to
+#: stand (the Blackman–Harris window's main lobe spans 4 periods of the window).
+MIN_TAPERED_PERIODS = 4.0
+#: Coefficients of the 4-term Blackman–Harris window (Harris 1978, the −92 dB window).
+_BLACKMAN_HARRIS = (0.35875, 0.48829, 0.14128, 0.01168)
+
+
+def tapered_weights(t_s: np.ndarray) -> np.ndarray:
+    """Weights of the tapered long-run mean over the samples ``t_s`` (module notes): the
+    4-term Blackman–Harris window at each sample's window fraction times its
+    trapezoidal weight, summing to 1; the plain mean's weights for fewer than 3 samples
+    or a window of no length."""
+    n = t_s.size
+    if n < 3 or not t_s[-1] > t_s[0]:
+        return np.full(n, 1.0 / n) if n else np.zeros(0)
+    phase = 2.0 * np.pi * (t_s - t_s[0]) / (t_s[-1] - t_s[0])
+    a0, a1, a2, a3 = _BLACKMAN_HARRIS
+    taper = a0 - a1 * np.cos(phase) + a2 * np.cos(2.0 * phase) - a3 * np.cos(3.0 * phase)
+    step = np.diff(t_s)
+    trapezoid = np.zeros(n)
+    trapezoid[:-1] += 0.5 * step
+    trapezoid[1:] += 0.5 * step
+    weights = taper * trapezoid
+    return weights / float(weights.sum())
 
 
 def _span_start(t_s: np.ndarray, n: int, period_s: float) -> float:

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.cycles import cycle_mean
+from pipeline.metrics.cycles import cycle_mean, whole_cycles
 from pipeline.metrics.cycles import locking_ratio as _locking_ratio
 from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats, reductions
 from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
@@ -79,15 +79,31 @@ def time_fraction_below(
     return float(np.sum(share * np.diff(w.t_s)) / duration_s)
 
 
+def _long_run_mean(w: Window, x: np.ndarray, integrals: IntervalIntegrals) -> float:
+    """The long-run mean of the history ``x`` (module notes of :mod:`pipeline.metrics.cycles`):
+    over whole dominant cycles; under excitation, over whole repeat periods of a locked
+    run, else tapered."""
+    period_ex_s = _excitation_period_s(w)
+    if not math.isfinite(period_ex_s):
+        return cycle_mean(w.t_s, x, w.period_s, integrals)
+    n = locking_ratio(w)
+    if math.isfinite(n) and whole_cycles(w.t_s, n * period_ex_s) >= 1:
+        return cycle_mean(w.t_s, x, n * period_ex_s, integrals)
+    if x.size == 0:
+        return math.nan
+    return float(np.dot(w.tapered_weights, x))
+
+
 @per_window
 def rop_mean_m_h(w: Window) -> float:
     """Long-run mean rate of penetration [m/h]: over the window's last whole dominant cycles.
 
     For a run without oscillation (or with less than one cycle in the window) it
-    is the window mean, :func:`rop_window_mean_m_h`.
+    is the window mean, :func:`rop_window_mean_m_h`. Under axial excitation, where the
+    ROP carries the excitation's period as well, it is taken over whole repeat periods
+    of a locked run and tapered otherwise (:mod:`pipeline.metrics.cycles`).
     """
-    integrals = IntervalIntegrals(w.t_s, w.rop_m_h, w.half_steps_s)
-    return cycle_mean(w.t_s, w.rop_m_h, w.period_s, integrals)
+    return _long_run_mean(w, w.rop_m_h, IntervalIntegrals(w.t_s, w.rop_m_h, w.half_steps_s))
 
 
 def rop_window_mean_m_h(w: Window) -> float:
@@ -125,9 +141,10 @@ def penetration_m(w: Window) -> float:
 def bit_rpm_mean(w: Window) -> float:
     """Long-run mean bit speed [RPM]: over the window's last whole dominant cycles.
 
-    For a run without oscillation it is the window mean, :func:`bit_rpm_window_mean`.
+    For a run without oscillation it is the window mean, :func:`bit_rpm_window_mean`;
+    under axial excitation as :func:`rop_mean_m_h`.
     """
-    return cycle_mean(w.t_s, w.bit_rpm, w.period_s, w.bit_rpm_integrals)
+    return _long_run_mean(w, w.bit_rpm, w.bit_rpm_integrals)
 
 
 def bit_rpm_window_mean(w: Window) -> float:

@@ -13,6 +13,12 @@ from __future__ import annotations
 #: that applies (see :func:`pipeline.metrics.definitions.regime`).
 REGIMES = ("smooth", "oscillating", "stick-slip", "stalled", "bit-bounce")
 
+#: The metrics' definitions, stored with every part of results: bumped when a metric's
+#: definition changes, so that runs stored under another version are set aside and
+#: computed again (:func:`pipeline.storage.set_aside_stale`). 2: long-run means of
+#: excited runs over whole repeat periods or tapered (:mod:`pipeline.metrics.cycles`).
+METRICS_VERSION = 2
+
 #: Labels of ``excitation_locking``: ``"off"`` without excitation, ``"1:n"`` when
 #: the bit speed repeats after ``n`` excitation periods (``"1:1"``: at the
 #: excitation's own period; ``n >= 2``: a sub-harmonic), ``"unlocked"`` otherwise.

@@ -25,7 +25,9 @@ import numpy as np
 
 from pipeline.metrics import contact as _c
 from pipeline.metrics import definitions as _d
+from pipeline.metrics.cycles import MIN_TAPERED_PERIODS
 from pipeline.metrics.cycles import settle_drift as _settle_drift
+from pipeline.metrics.names import LOCKING_UNLOCKED
 from pipeline.metrics.window import Window, per_window
 
 
@@ -97,12 +99,18 @@ def settled(w: Window) -> bool:
     """True if the window shows the run's long-run behaviour (see :mod:`pipeline.metrics.cycles`).
 
     A run that is not smooth needs ``cycles_in_window >= metrics.min_cycles`` (so
-    an oscillation too slow to show a period in the window fails); every run
-    needs ``settle_drift <= metrics.settle_tolerance``.
+    an oscillation too slow to show a period in the window fails); an excited run
+    not locked onto the excitation needs :data:`~pipeline.metrics.cycles.MIN_TAPERED_PERIODS`
+    excitation periods in the window, which its tapered means need; every run needs
+    ``settle_drift <= metrics.settle_tolerance``.
     """
     m = w.params.metrics
     if not _d.is_smooth(w) and not cycles_in_window(w) >= m.min_cycles:
         return False
+    if _d.excitation_locking(w) == LOCKING_UNLOCKED:
+        period_ex_s = 2.0 * math.pi / w.params.excitation.frequency_rad_s
+        if not w.duration_s >= MIN_TAPERED_PERIODS * period_ex_s:
+            return False
     return bool(settle_drift(w) <= m.settle_tolerance)
 
 

@@ -10,6 +10,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from pipeline.metrics.cycles import tapered_weights
 from pipeline.metrics.integrals import IntervalIntegrals, half_steps, readonly_floats, reductions
 from pipeline.metrics.oscillation import visible_period_s
 from pipeline.metrics.transient import transient_end_s
@@ -149,6 +150,14 @@ class Window:
         half = half_steps(self.t_s)
         half.flags.writeable = False
         return half
+
+    @cached_property
+    def tapered_weights(self) -> np.ndarray:
+        """The tapered long-run mean's weights over the window's samples
+        (:func:`~pipeline.metrics.cycles.tapered_weights`), shared by its long-run means."""
+        weights = tapered_weights(readonly_floats(self.t_s))
+        weights.flags.writeable = False
+        return weights
 
     @cached_property
     def bit_rpm_integrals(self) -> IntervalIntegrals:

@@ -16,6 +16,7 @@ import yaml
 
 from pipeline import storage as _storage
 from pipeline.errors import PipelineError, ResultsCorruptedError
+from pipeline.metrics import METRICS_VERSION  # a name the metrics own (docs/architecture.md)
 from pipeline.model.parameters import PARAMETERS  # a name the model owns (docs/architecture.md)
 from pipeline.study import load_study
 from pipeline.study.objective import DEFAULT_OBJECTIVE, Objective
@@ -118,6 +119,14 @@ def load_study_data(directory: Path | str) -> StudyData:
             + "."
         )
     name = str(manifest.get("study") or manifest.get("name") or directory.name)
+    older = sorted(v for v in _storage.metrics_versions(directory) if v != METRICS_VERSION)
+    if older:
+        versions = ", ".join(str(v) for v in older)
+        notes.append(
+            f"Some runs were computed with an older definition of the metrics (version "
+            f"{versions}; now {METRICS_VERSION}): run `pipeline study {name}` again to "
+            "recompute them."
+        )
     has_ts = bool(_storage.timeseries_files(directory))
     return StudyData(
         name=name,

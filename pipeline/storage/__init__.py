@@ -38,7 +38,7 @@ if TYPE_CHECKING:
         run_statuses,
     )
     from pipeline.storage.query import connect, find_results, query_results
-    from pipeline.storage.stale import SetAside, set_aside_stale
+    from pipeline.storage.stale import SetAside, metrics_versions, set_aside_stale
     from pipeline.storage.summary import (
         PROVENANCE_KEY,
         read_provenance,
@@ -66,6 +66,7 @@ _HOME = {
     "decimate": "decimation",
     "decimation_step": "decimation",
     "find_results": "query",
+    "metrics_versions": "stale",
     "part_files": "layout",
     "query_results": "query",
     "read_manifest": "manifest",
@@ -108,6 +109,7 @@ __all__ = [
     "decimate",
     "decimation_step",
     "find_results",
+    "metrics_versions",
     "part_files",
     "query_results",
     "read_manifest",

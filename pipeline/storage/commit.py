@@ -53,6 +53,7 @@ def write_runs(
     timeseries: Mapping[str, Mapping[str, np.ndarray]] | None = None,
     *,
     timeseries_dt_s: float | None = None,
+    metrics_version: int | None = None,
 ) -> Path:
     """Commit finished runs: their histories first, then the part that lists them.
 
@@ -67,6 +68,9 @@ def write_runs(
     timeseries_dt_s
         The step the histories were decimated to [s], recorded in the part; 0 when the
         study keeps none, None when not known.
+    metrics_version
+        The version of the metrics' definitions the rows were computed with, recorded in
+        the part (None: not known, as for a part written before versions were kept).
 
     Returns
     -------
@@ -78,6 +82,8 @@ def write_runs(
     name = new_part_name()
     meta: dict[str, Any] = {"timeseries_dt_s": timeseries_dt_s, "timeseries_sha256": None}
     meta["timeseries_runs"] = sorted(timeseries) if timeseries else []
+    if metrics_version is not None:
+        meta["metrics_version"] = metrics_version
     if timeseries:
         path = timeseries_dir(directory) / name
         meta["timeseries_sha256"] = atomic_write_table(path, timeseries_table(timeseries))

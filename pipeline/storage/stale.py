@@ -3,7 +3,9 @@
 A study's results folder holds only the runs of the study as it is now. When the
 study file changes (a base value, an axis, the model version: every run id changes)
 or its histories would no longer match (``outputs.timeseries_dt_s`` changed, or
-histories are now wanted where none were kept), the rows concerned move to
+histories are now wanted where none were kept), or its metrics were computed under
+another definition (the part's ``metrics_version``; a part without one counts as
+version 1), the rows concerned move to
 ``stale/<UTC time>/parts/`` and their histories to ``stale/<UTC time>/timeseries/``,
 in the same format as the live ones. Nothing reads ``stale/``; delete it to prune.
 """
@@ -41,10 +43,20 @@ def _same_step(a: object, b: float) -> bool:
     return isinstance(a, int | float) and math.isclose(float(a), b, rel_tol=1e-9)
 
 
-def _stale_ids(table: pa.Table, study_ids: set[str], timeseries_dt_s: float | None) -> set[str]:
+#: The metrics version of a part that records none (written before versions were kept).
+UNRECORDED_METRICS_VERSION = 1
+
+
+def _stale_ids(
+    table: pa.Table, study_ids: set[str], timeseries_dt_s: float | None, metrics_version: int | None
+) -> set[str]:
     ids = run_ids_of(table)
     stale = ids - study_ids
     meta = part_meta(table)
+    if metrics_version is not None:
+        recorded_version = (meta or {}).get("metrics_version", UNRECORDED_METRICS_VERSION)
+        if recorded_version != metrics_version:
+            return ids  # numbers of another definition: every run of the part again
     recorded = None if meta is None else meta.get("timeseries_dt_s")
     if timeseries_dt_s is None or recorded is None:  # none wanted, or the step is not known
         return stale
@@ -57,10 +69,30 @@ def _stale_ids(table: pa.Table, study_ids: set[str], timeseries_dt_s: float | No
     return stale
 
 
+def metrics_versions(directory: Path) -> set[int]:
+    """The metrics versions the stored parts were computed with (a part recording none
+    counts as :data:`UNRECORDED_METRICS_VERSION`); unreadable parts are skipped."""
+    import pyarrow.parquet as pq
+
+    found = set()
+    for part in part_files(directory):
+        try:
+            schema = pq.read_schema(part)
+        except (OSError, pa.ArrowException):
+            continue
+        meta = part_meta(schema.empty_table())  # the record is the schema's metadata
+        found.add(int((meta or {}).get("metrics_version", UNRECORDED_METRICS_VERSION)))
+    return found
+
+
 def set_aside_stale(
-    directory: Path, study_ids: set[str], timeseries_dt_s: float | None
+    directory: Path,
+    study_ids: set[str],
+    timeseries_dt_s: float | None,
+    metrics_version: int | None = None,
 ) -> SetAside:
-    """Move out every stored run not in ``study_ids`` or whose histories do not match.
+    """Move out every stored run not in ``study_ids``, whose histories do not match, or
+    (given ``metrics_version``) whose metrics were computed under another version.
 
     Parameters
     ----------
@@ -71,6 +103,8 @@ def set_aside_stale(
     timeseries_dt_s
         The step the study stores histories at [s], or None when it stores none (then
         the histories of a stored run do not matter).
+    metrics_version
+        The metrics version the study's numbers must have, or None to keep any.
     """
     target: Path | None = None
     moved = 0
@@ -78,7 +112,7 @@ def set_aside_stale(
         table = verified_table(part)
         if table is None:
             continue  # repair() quarantines it
-        stale = _stale_ids(table, study_ids, timeseries_dt_s)
+        stale = _stale_ids(table, study_ids, timeseries_dt_s, metrics_version)
         if not stale:
             continue
         if target is None:
