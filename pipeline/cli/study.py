@@ -169,7 +169,8 @@ def _run(args: argparse.Namespace, max_runs: int, memory_gib: float) -> int:
     if outcome.set_aside:
         print(
             f"  set aside {outcome.set_aside} stored runs that are no longer in the study (its "
-            f"file, the model version or the stored histories changed) to "
+            f"file, the model version, the metrics' definition or the stored histories "
+            f"changed) to "
             f"{outcome.set_aside_dir}; delete that folder to prune them"
         )
     for run_id, error in outcome.failures[:FAILURES_SHOWN]:

@@ -41,12 +41,14 @@ from pipeline.model.parameters import PARAMETERS
 from pipeline.storage import (
     RUN_COLUMNS,
     TIMESERIES_COLUMNS,
+    metrics_versions,
     read_manifest,
     read_parts,
     read_timeseries,
     repair,
     retract,
     run_statuses,
+    set_aside_stale,
     study_dir,
     study_lock,
     with_sessions,
@@ -82,6 +84,8 @@ class _Store:
             for other in sorted(p for p in results_root.iterdir() if p.is_dir()):
                 if other.resolve() == directory.resolve():
                     continue
+                if metrics_versions(other) - {METRICS_VERSION}:
+                    continue  # numbers of another definition of the metrics: not reused
                 for run_id, status in run_statuses(other).items():
                     if status == "ok":
                         others.setdefault(run_id, other)
@@ -361,6 +365,10 @@ def run_optimization(
         write_study_file(directory, spec.source_text)
         if force:
             retract(directory, list(run_statuses(directory)))
+        # Evaluations stored under another definition of the metrics are set aside and
+        # evaluated again: the search must not rank old numbers beside new ones.
+        stored = set(run_statuses(directory))
+        stale = set_aside_stale(directory, stored, None, metrics_version=METRICS_VERSION)
         store = _Store.open(directory, Path(results_root), reuse_others=not force)
         bar = Progress(spec.name, total, 0, enabled=progress)
         state = "interrupted"
@@ -428,6 +436,8 @@ def run_optimization(
         computed=counts.computed,
         elapsed_s=time.perf_counter() - started,
         failures=tuple(counts.failures),
+        set_aside=stale.runs,
+        set_aside_dir=stale.directory,
     )
 
 
