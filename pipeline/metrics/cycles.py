@@ -52,7 +52,7 @@ import math
 
 import numpy as np
 
-from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats, reductions
+from pipeline.metrics.integrals import IntervalIntegrals, half_steps, readonly_floats, reductions
 
 #: A window short of a whole number of periods by less than this share of a
 #: period counts as holding it (the period estimate's own error is ~1e-5).
@@ -104,10 +104,10 @@ def tapered_weights(t_s: np.ndarray) -> np.ndarray:
     phase = 2.0 * np.pi * (t_s - t_s[0]) / (t_s[-1] - t_s[0])
     a0, a1, a2, a3 = _BLACKMAN_HARRIS
     taper = a0 - a1 * np.cos(phase) + a2 * np.cos(2.0 * phase) - a3 * np.cos(3.0 * phase)
-    step = np.diff(t_s)
+    half = half_steps(t_s)
     trapezoid = np.zeros(n)
-    trapezoid[:-1] += 0.5 * step
-    trapezoid[1:] += 0.5 * step
+    trapezoid[:-1] += half
+    trapezoid[1:] += half
     weights = taper * trapezoid
     return weights / float(weights.sum())
 

@@ -83,7 +83,7 @@ def _long_run_mean(w: Window, x: np.ndarray, integrals: IntervalIntegrals) -> fl
     """The long-run mean of the history ``x`` (module notes of :mod:`pipeline.metrics.cycles`):
     over whole dominant cycles; under excitation, over whole repeat periods of a locked
     run, else tapered."""
-    period_ex_s = _excitation_period_s(w)
+    period_ex_s = excitation_period_s(w)
     if not math.isfinite(period_ex_s):
         return cycle_mean(w.t_s, x, w.period_s, integrals)
     n = locking_ratio(w)
@@ -224,7 +224,8 @@ def is_smooth(w: Window) -> bool:
     return not stuck > 0 and not severity >= threshold
 
 
-def _excitation_period_s(w: Window) -> float:
+def excitation_period_s(w: Window) -> float:
+    """The excitation period 2π/ω_ex [s] of the window's run; NaN without excitation."""
     ex = w.params.excitation
     if ex.amplitude_kn == 0 or ex.frequency_rad_s <= 0:
         return math.nan
@@ -240,7 +241,7 @@ def locking_ratio(w: Window) -> float:
     window is at most :data:`pipeline.metrics.cycles.LOCK_THRESHOLD` of ``2 var x``;
     ``n`` goes up to :data:`~pipeline.metrics.names.MAX_SUBHARMONIC`.
     """
-    period_ex_s = _excitation_period_s(w)
+    period_ex_s = excitation_period_s(w)
     if not math.isfinite(period_ex_s) or w.n_samples < 2:
         return math.nan
     return _locking_ratio(w.t_s, w.bit_rpm, period_ex_s, MAX_SUBHARMONIC, MIN_OVERLAP)
@@ -251,7 +252,7 @@ def excitation_locking(w: Window) -> str | None:
     ``"unlocked"``, or ``"off"`` without excitation; None for an empty window."""
     if w.n_samples < 2:
         return None
-    if not math.isfinite(_excitation_period_s(w)):
+    if not math.isfinite(excitation_period_s(w)):
         return LOCKING_OFF
     n = locking_ratio(w)
     return f"1:{int(n)}" if math.isfinite(n) else LOCKING_UNLOCKED

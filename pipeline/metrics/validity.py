@@ -107,10 +107,9 @@ def settled(w: Window) -> bool:
     m = w.params.metrics
     if not _d.is_smooth(w) and not cycles_in_window(w) >= m.min_cycles:
         return False
-    if _d.excitation_locking(w) == LOCKING_UNLOCKED:
-        period_ex_s = 2.0 * math.pi / w.params.excitation.frequency_rad_s
-        if not w.duration_s >= MIN_TAPERED_PERIODS * period_ex_s:
-            return False
+    unlocked = _d.excitation_locking(w) == LOCKING_UNLOCKED
+    if unlocked and not w.duration_s >= MIN_TAPERED_PERIODS * _d.excitation_period_s(w):
+        return False
     return bool(settle_drift(w) <= m.settle_tolerance)
 
 
