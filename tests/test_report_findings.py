@@ -485,3 +485,29 @@ def test_mesh_convergence_is_read_off_the_summary(data: object) -> None:
     assert f"largest deviation is {format_number(100 * expected, 2)} % (mean ROP)" in sentence
     assert sentence in study_findings(meshes).sentences()  # type: ignore[arg-type]
     assert convergence_sentence(data) == ""  # type: ignore[arg-type]
+
+
+def test_a_best_run_near_lift_off_is_said_so(data: object) -> None:
+    """The best run's lowest WOB at 1.7 kN of a 120-kN mean: the best sentence adds how
+    close to lift-off it is; a bit off bottom at times is at the edge of bit bounce; a
+    WOB that stays above a tenth of its mean adds nothing."""
+    from pipeline.report.analysis import lift_off_margin
+
+    summary = data.summary.copy()  # type: ignore[attr-defined]
+    best = _expected_best(summary)
+    position = summary.index[summary["run_id"] == best["run_id"]][0]
+    summary.loc[position, ["wob_min_kn", "wob_mean_kn"]] = [1.7, 120.0]
+    found = study_findings(replace(data, summary=summary))  # type: ignore[arg-type]
+    margin = (
+        " Its WOB falls to 1.7 kN, 1.4 % of its mean (120 kN): close to the bit leaving the rock."
+    )
+    assert found.best_margin == margin
+    (sentence,) = [s for s in found.sentences() if s.startswith("The highest mean ROP")]
+    assert sentence.endswith("." + margin)
+    row = pd.Series({"wob_min_kn": 0.0, "wob_mean_kn": 120.0, "off_bottom_fraction": 0.00083})
+    assert lift_off_margin(row) == (
+        " Its bit is off bottom for 0.083 % of the window: at the edge of bit bounce."
+    )
+    assert lift_off_margin(pd.Series({"wob_min_kn": 13.0, "wob_mean_kn": 120.0})) == ""
+    assert lift_off_margin(pd.Series({"regime": "smooth"})) == ""
+    assert study_findings(data).best_margin == ""  # type: ignore[arg-type]

@@ -11,7 +11,14 @@ import numpy as np
 import pandas as pd
 
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.labels import one_or_many, point_label, pretty_name, short_value, upper_first
+from pipeline.report.labels import (
+    format_number,
+    one_or_many,
+    point_label,
+    pretty_name,
+    short_value,
+    upper_first,
+)
 from pipeline.report.scales import AxisScale
 from pipeline.study.objective import rank
 
@@ -183,6 +190,35 @@ def valid_mask(frame: pd.DataFrame) -> pd.Series:
     if "stalled" in frame.columns:
         mask &= ~frame["stalled"].map(_is_true)
     return mask.astype(bool)
+
+
+#: A best run whose lowest WOB is below this share of its mean WOB is said to be close to
+#: lift-off: the setting an engineer would pick sits at the edge of bit bounce.
+NEAR_LIFT_OFF_SHARE = 0.1
+
+
+def lift_off_margin(row: pd.Series) -> str:
+    """A sentence (with a leading space) when a run's bit left the rock at times or its
+    lowest WOB is below :data:`NEAR_LIFT_OFF_SHARE` of its mean; "" otherwise."""
+    lowest, mean, off = (
+        float(pd.to_numeric(pd.Series([row.get(name)]), errors="coerce").iloc[0])
+        for name in ("wob_min_kn", "wob_mean_kn", "off_bottom_fraction")
+    )
+    if np.isfinite(off) and off > 0:
+        return (
+            f" Its bit is off bottom for {format_number(100 * off, 2)} % of the window: "
+            "at the edge of bit bounce."
+        )
+    if not (np.isfinite(lowest) and np.isfinite(mean) and mean > 0):
+        return ""
+    share = lowest / mean
+    if not share < NEAR_LIFT_OFF_SHARE:
+        return ""
+    return (
+        f" Its WOB falls to {format_number(lowest, 3)} kN, "
+        f"{format_number(100 * share, 2)} % of its mean ({format_number(mean, 4)} kN): "
+        "close to the bit leaving the rock."
+    )
 
 
 def doubt_sentence(runs: pd.DataFrame, drawn_as: str) -> str:

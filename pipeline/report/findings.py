@@ -22,6 +22,7 @@ from pipeline.metrics import REGIMES  # a name the metrics own (docs/architectur
 from pipeline.report.analysis import (
     doubt_words,
     doubtful_lead,
+    lift_off_margin,
     ranking_frame,
     reference_distance,
     sweep_axes,
@@ -112,6 +113,7 @@ class Findings:
     #: the regimes on the map under each condition (:mod:`.conditions`), in words
     conditions: tuple[str, ...] = ()
     convergence: str = ""  #: mesh convergence over the element axis (:mod:`.convergence`)
+    best_margin: str = ""  #: the best run near lift-off (:func:`.lift_off_margin`), or ""
 
     @property
     def improvement(self) -> float | None:
@@ -207,7 +209,7 @@ class Findings:
                     text += f", {sign}{amount}{pct} against the reference"
                 if percent is not None and abs(percent) < NO_GAIN_PERCENT:
                     text += f" (within {format_number(NO_GAIN_PERCENT)} %: no real gain)"
-        return text + "."
+        return text + "." + self.best_margin
 
     def _bands_sentence(self) -> str:
         """A sequential sweep's hysteresis: how many chains are bistable, the widest band."""
@@ -448,6 +450,7 @@ def study_findings(data: StudyData) -> Findings:
         bands=bands,
         conditions=tuple(condition_sentences(data)),
         convergence=convergence_sentence(data),
+        best_margin=lift_off_margin(ranked.iloc[0]) if len(ranked) else "",
     )
 
 

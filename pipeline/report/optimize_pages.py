@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pipeline.report.analysis import Representative
+from pipeline.report.analysis import Representative, lift_off_margin
 from pipeline.report.data import StudyData
 from pipeline.report.histories import history_figure
 from pipeline.report.labels import (
@@ -353,7 +353,7 @@ def optimize_findings(data: StudyData, opt: OptimizeSpec) -> list[str]:
                 f", against {format_number(ref_value)}{unit} at the reference point "
                 f"({change:+.1f} %)"
             )
-        found.append(text + ".")
+        found.append(text + "." + lift_off_margin(best))
         values = rows["objective"].where(rows["feasible"]).to_numpy(dtype=float)
         sign = 1.0 if opt.objective.sense == "maximize" else -1.0
         running = np.maximum.accumulate(np.where(np.isfinite(values), sign * values, -np.inf))
