@@ -44,7 +44,9 @@ def _percent(share: float) -> str:
 
 
 def condition_regimes(data: StudyData) -> tuple[tuple[str, str], list[Condition]]:
-    """The map ``(x, y)`` and every condition's regime shares on it, in study order.
+    """The map ``(x, y)`` and every condition's regime shares on it, in the order the
+    study's runs first meet them (the summary's rows are in study order: a zip's pairs
+    as the study file lists them).
 
     Empty when the study has no map, no axis beside the map's, or a single condition.
     """
@@ -56,7 +58,6 @@ def condition_regimes(data: StudyData) -> tuple[tuple[str, str], list[Condition]
     names = [a for a in data.axes if a not in (x, y) and a in ok.columns]
     if not names:
         return (x, y), []
-    order = {name: {v: i for i, v in enumerate(data.axes[name])} for name in names}
     found = []
     for key, runs in ok.groupby(names, sort=False, dropna=False):
         values = dict(zip(names, key if isinstance(key, tuple) else (key,), strict=True))
@@ -65,7 +66,6 @@ def condition_regimes(data: StudyData) -> tuple[tuple[str, str], list[Condition]
         known += [r for r in counts.index if isinstance(r, str) and r not in REGIMES]
         shares = tuple((str(r), float(counts[r]) / len(runs)) for r in known)
         found.append(Condition(values, len(runs), shares))
-    found.sort(key=lambda c: [order[n].get(c.values[n], len(order[n])) for n in names])
     return (x, y), (found if len(found) > 1 else [])
 
 
