@@ -67,9 +67,15 @@ def hysteresis_band(rows: pd.DataFrame, axis: str) -> Band:
     """The band of one chain's finished rows (see the module notes)."""
     up = rows[rows["sweep_branch"] == "up"].sort_values("sweep_step")
     down = rows[rows["sweep_branch"] == "down"].sort_values("sweep_step")
+    # a step's flags, whatever its status column: the rows given are finished ones
+    believed = set(rows.index[valid_mask(rows.assign(status="ok")).to_numpy()])
+
+    def doubt(row: pd.Series) -> str:  # why a step's numbers are in doubt, "" if believed
+        return "" if row.name in believed else doubt_words(row)
+
     up_osc = up[_oscillates(up).to_numpy()]
     jump = float(up_osc[axis].iloc[0]) if len(up_osc) else float("nan")
-    jump_doubt = _doubt(up_osc.iloc[0]) if len(up_osc) else ""
+    jump_doubt = doubt(up_osc.iloc[0]) if len(up_osc) else ""
     fold, fold_doubt = float("nan"), ""
     branch = pd.concat([up.tail(1), down])  # the top value belongs to both branches
     if len(branch):
@@ -79,14 +85,8 @@ def hysteresis_band(rows: pd.DataFrame, axis: str) -> Band:
         while run < len(osc) and osc[run]:
             run += 1
         if run:
-            fold, fold_doubt = float(values[run - 1]), _doubt(branch.iloc[run - 1])
+            fold, fold_doubt = float(values[run - 1]), doubt(branch.iloc[run - 1])
     return Band(jump, fold, jump_doubt, fold_doubt)
-
-
-def _doubt(row: pd.Series) -> str:
-    """Why a step's numbers are in doubt, "" when they are believed (or not flagged)."""
-    believed = bool(valid_mask(row.to_frame().T.assign(status="ok")).iloc[0])
-    return "" if believed else doubt_words(row)
 
 
 def swept_axis(data: StudyData) -> str:

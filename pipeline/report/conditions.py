@@ -18,8 +18,9 @@ from pipeline.report.labels import format_number, lower_first, point_label, pret
 
 #: More combinations than this get no sentence each: only the two extremes are named.
 MAX_LISTED = 8
-#: Regimes from the most to the least harmful, as the sentences name them.
-_SEVERITY_ORDER = ("bit-bounce", "stalled", "stick-slip", "oscillating", "smooth")
+#: Regimes from the most to the least harmful, as the sentences name them: the palette's
+#: order (mildest first) backwards.
+_SEVERITY_ORDER = tuple(reversed(REGIMES))
 
 
 @dataclass(frozen=True)

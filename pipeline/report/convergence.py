@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.report.data import StudyData, reference_point
-from pipeline.report.labels import format_number, lower_first, pretty_name
+from pipeline.report.labels import and_list, format_number, lower_first, pretty_name
 
 AXIS = "string.n_elements"
 #: What "converged" means: within this share of the finest mesh's value.
@@ -104,7 +104,7 @@ def convergence_sentence(data: StudyData) -> str:
         else f"none coarser for {lower_first(pretty_name(c.metric))}"
         for c in found
     ]
-    listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+    listed = and_list(parts)
     text = (
         f"Mesh convergence: within {format_number(100 * TOLERANCE)} % of the finest mesh's "
         f"value ({finest} elements) at every element count from {listed}, the worst case "
