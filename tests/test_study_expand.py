@@ -233,3 +233,33 @@ def test_logspace_top_value_is_exact() -> None:
     values = cast(list[float], raw_axis_values({"logspace": [1, 4, 13]}, "k", 100))
     assert values[-1] == 10_000.0
     assert all(math.isclose(v, 10 ** (1 + 0.25 * i), rel_tol=1e-11) for i, v in enumerate(values))
+
+
+def test_an_added_parameter_at_its_default_leaves_the_run_id_alone(monkeypatch):
+    """A parameter declared with ``ADDED`` changes no run id while at its default.
+
+    Exact answer: with ``string.damping_ratio`` marked as added, the reference point's id is
+    the sha256 of the canonical JSON without that key; a non-default value enters the JSON,
+    and :class:`RunIds` gives the same ids as :func:`run_id_for` either way.
+    """
+    import dataclasses
+    import hashlib
+    import json
+
+    from pipeline.model.parameters import PARAMETERS, build_params
+    from pipeline.study import hashing
+
+    name = "string.damping_ratio"
+    monkeypatch.setitem(PARAMETERS, name, dataclasses.replace(PARAMETERS[name], added=True))
+    base = build_params()
+    record = json.loads(hashing.canonical_json(base))
+    assert name not in record
+    expected = hashlib.sha256(hashing.canonical_json(base).encode()).hexdigest()[:16]
+    assert hashing.run_id_for(base) == expected
+
+    damped = build_params({name: 0.05})
+    assert json.loads(hashing.canonical_json(damped))[name] == 0.05
+    ids = hashing.RunIds(base)
+    assert ids.run_id(damped, [name]) == hashing.run_id_for(damped) != hashing.run_id_for(base)
+    back = hashing.RunIds(damped)
+    assert back.run_id(base, [name]) == hashing.run_id_for(base)

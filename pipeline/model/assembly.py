@@ -27,6 +27,9 @@ class Block:
     damping: Tridiagonal
     alpha_1_s: float  #: Rayleigh mass coefficient α [1/s]
     beta_s: float  #: Rayleigh stiffness coefficient β [s]
+    #: the distributed viscous drag per unit inertia, c / (ρA) or c / (ρJ): the decay
+    #: rate it adds to every mode of the string (the end bodies feel none) [1/s]
+    viscous_rate_1_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -116,8 +119,32 @@ def damping_coefficients(
     return 2.0 * ratio * w1 * w2 / (w1 + w2), 2.0 * ratio / (w1 + w2)
 
 
-def _block(mass: Tridiagonal, stiffness: Tridiagonal, alpha: float, beta: float) -> Block:
-    return Block(mass, stiffness, mass.scaled_sum(alpha, stiffness, beta), alpha, beta)
+def _block(
+    mass: Tridiagonal,
+    stiffness: Tridiagonal,
+    alpha: float,
+    beta: float,
+    viscous: Tridiagonal | None = None,
+    viscous_rate_1_s: float = 0.0,
+) -> Block:
+    damping = mass.scaled_sum(alpha, stiffness, beta)
+    if viscous is not None:
+        damping = damping.scaled_sum(1.0, viscous, 1.0)
+    return Block(mass, stiffness, damping, alpha, beta, viscous_rate_1_s)
+
+
+def _viscous_damping(
+    coefficient_per_m: float, n_elements: int, h: float, lumped: bool
+) -> Tridiagonal | None:
+    """The damping matrix of a distributed drag ``c v`` per metre (``c`` in N s/m per m).
+
+    Its weak form is the mass matrix's with ``c`` in place of ``ρA``: consistent (or
+    lumped) like the mass, so a uniform speed feels ``c L`` in all.
+    """
+    if coefficient_per_m == 0.0:
+        return None
+    shape = np.broadcast_to(element_mass(coefficient_per_m, h, lumped), (n_elements, 2, 2))
+    return assemble_tridiagonal(np.asarray(shape))
 
 
 def assemble(params: ModelParams) -> StringAssembly:
@@ -148,20 +175,35 @@ def assemble(params: ModelParams) -> StringAssembly:
             flexible_frequencies(mass_t, stiff_t, 2, skip_rigid=True),
         )
 
+    viscous_a = _viscous_damping(s.viscous_damping_axial, n, h, lumped)
+    viscous_t = _viscous_damping(s.viscous_damping_torsional, n, h, lumped)
+    rate_a, rate_t = s.viscous_damping_axial / rho_a, s.viscous_damping_torsional / rho_j
+
+    # Buoyancy in the effective-tension (pressure-area) form: the mud takes ρ_mud A g off
+    # every metre's weight, and a steel bit loses the same share of its weight.
+    buoyancy = 1.0 - params.well.mud_density_kg_m3 / s.density_kg_m3
     gravity = np.zeros(n + 1)
-    w = rho_a * s.gravity_m_s2
+    w = rho_a * s.gravity_m_s2 * buoyancy
     gravity[:-1] += element_gravity_load(w, h)[0]
     gravity[1:] += element_gravity_load(w, h)[1]
-    gravity[-1] += params.bit.mass_kg * s.gravity_m_s2  # the top drive's weight is the derrick's
+    bit_weight = params.bit.mass_kg * s.gravity_m_s2 * buoyancy
+    gravity[-1] += bit_weight  # the top drive's weight is the derrick's
     displacement = static_displacement(stiff_a, gravity, params.rock.wob_n)
-    weight = w * s.length_m + params.bit.mass_kg * s.gravity_m_s2
+    weight = w * s.length_m + bit_weight
 
     return StringAssembly(
         params=params,
         element_length_m=h,
-        axial_full=_block(mass_a, stiff_a, alpha_a, beta_a),
-        axial=_block(mass_a_red, stiff_a_red, alpha_a, beta_a),
-        torsion=_block(mass_t, stiff_t, alpha_t, beta_t),
+        axial_full=_block(mass_a, stiff_a, alpha_a, beta_a, viscous_a, rate_a),
+        axial=_block(
+            mass_a_red,
+            stiff_a_red,
+            alpha_a,
+            beta_a,
+            None if viscous_a is None else viscous_a.leading(n),
+            rate_a,
+        ),
+        torsion=_block(mass_t, stiff_t, alpha_t, beta_t, viscous_t, rate_t),
         gravity_load_n=gravity,
         static_displacement_m=displacement,
         static_hook_load_n=weight - params.rock.wob_n,

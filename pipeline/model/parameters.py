@@ -23,6 +23,11 @@ MODEL_VERSION = "1"
 
 RPM_TO_RAD_S = math.pi / 30.0
 
+#: Field metadata of a parameter added after run ids were first published
+#: (``x: float = field(default=0.0, metadata=ADDED)``): at its default it is left out of
+#: the run id, so every run of an earlier model keeps its id and its stored results.
+ADDED: Mapping[str, bool] = {"added": True}
+
 
 CHOICES: dict[str, tuple[str, ...]] = {
     "string.mass_matrix": ("consistent", "lumped"),
@@ -85,12 +90,19 @@ class StringParams:
     mass_matrix: str = "consistent"  #: consistent | lumped
     damping_model: str = "rayleigh"  #: rayleigh | stiffness
     damping_ratio: float = 0.0  #: ζ on the first flexible mode(s) of each block [-]
+    #: distributed viscous damping of the axial motion, force per velocity per metre
+    #: (the mud's drag on the pipe) [N s/m per m]
+    viscous_damping_axial: float = field(default=0.0, metadata=ADDED)
+    #: distributed viscous damping of the rotation, torque per angular velocity per metre
+    #: [N m s/rad per m]
+    viscous_damping_torsional: float = field(default=0.0, metadata=ADDED)
 
     def __post_init__(self) -> None:
         g = "string"
         _positive(g, self, "length_m", "outer_radius_m", "density_kg_m3")
         _positive(g, self, "youngs_modulus_pa", "shear_modulus_pa")
         _non_negative(g, self, "inner_radius_m", "gravity_m_s2")
+        _non_negative(g, self, "viscous_damping_axial", "viscous_damping_torsional")
         _require(
             self.inner_radius_m < self.outer_radius_m,
             "string.inner_radius_m",
@@ -280,6 +292,18 @@ class MetricsParams:
         _choice(g, self, "window")
 
 
+@dataclass(frozen=True)
+class WellParams:
+    """The hole the string turns in: its drilling fluid (and, later, its path)."""
+
+    #: density of the drilling mud; it buoys the string in the static state and the
+    #: hook load (0: a string in air, the reference study) [kg/m³]
+    mud_density_kg_m3: float = field(default=0.0, metadata=ADDED)
+
+    def __post_init__(self) -> None:
+        _non_negative("well", self, "mud_density_kg_m3")
+
+
 GROUPS: dict[str, type] = {
     "string": StringParams,
     "top_drive": TopDriveParams,
@@ -288,6 +312,7 @@ GROUPS: dict[str, type] = {
     "excitation": ExcitationParams,
     "simulation": SimulationParams,
     "metrics": MetricsParams,
+    "well": WellParams,
 }
 
 
@@ -302,8 +327,15 @@ class ModelParams:
     excitation: ExcitationParams = field(default_factory=ExcitationParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
     metrics: MetricsParams = field(default_factory=MetricsParams)
+    well: WellParams = field(default_factory=WellParams)
 
     def __post_init__(self) -> None:
+        _require(
+            self.well.mud_density_kg_m3 < self.string.density_kg_m3,
+            "well.mud_density_kg_m3",
+            f"smaller than string.density_kg_m3 ({self.string.density_kg_m3}): the string sinks",
+            self.well.mud_density_kg_m3,
+        )
         _require(
             self.metrics.window_start_s < self.simulation.duration_s,
             "metrics.window_start_s",
@@ -342,6 +374,7 @@ class ParameterSpec:
     type: type  #: float, int or str
     default: float | int | str
     choices: tuple[str, ...] | None
+    added: bool = False  #: left out of the run id while at its default (see ``ADDED``)
 
 
 def _collect_specs() -> dict[str, ParameterSpec]:
@@ -352,7 +385,13 @@ def _collect_specs() -> dict[str, ParameterSpec]:
             name = _name(group, f.name)
             default = getattr(instance, f.name)
             specs[name] = ParameterSpec(
-                name, group, f.name, type(default), default, CHOICES.get(name)
+                name,
+                group,
+                f.name,
+                type(default),
+                default,
+                CHOICES.get(name),
+                added=bool(f.metadata.get("added", False)),
             )
     return specs
 

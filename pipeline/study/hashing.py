@@ -23,9 +23,17 @@ def _canonical_value(name: str, value: float | int | str) -> float | int | str:
     return str(value)
 
 
+def _left_out(name: str, value: object) -> bool:
+    """True for a parameter added later that sits at its default (see ``parameters.ADDED``)."""
+    spec = PARAMETERS[name]
+    return spec.added and value == spec.default
+
+
 def _record(params: ModelParams) -> dict[str, float | int | str]:
     record: dict[str, float | int | str] = {
-        name: _canonical_value(name, value) for name, value in params.flat().items()
+        name: _canonical_value(name, value)
+        for name, value in params.flat().items()
+        if not _left_out(name, value)
     }
     record["model_version"] = MODEL_VERSION
     return record
@@ -69,8 +77,14 @@ class RunIds:
     def run_id(self, params: ModelParams, changed: Iterable[str]) -> str:
         """The run id of ``params``, equal to the base but perhaps in the names ``changed``."""
         entries = dict(self._entries)
+        reorder = False
         for name in changed:
             spec = PARAMETERS[name]
             value = getattr(getattr(params, spec.group), spec.field)
+            if _left_out(name, value):
+                entries.pop(name, None)
+                continue
+            reorder = reorder or name not in entries
             entries[name] = _fragment(name, _canonical_value(name, value))
-        return _id_of("{" + ",".join(entries.values()) + "}")
+        fragments = (entries[key] for key in sorted(entries)) if reorder else entries.values()
+        return _id_of("{" + ",".join(fragments) + "}")

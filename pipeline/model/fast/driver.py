@@ -86,13 +86,14 @@ def _block_bounds(blk: Block) -> tuple[float, float]:
     mass_row[:-1] += blk.mass.off
     mass_row[1:] += blk.mass.off
     omega = math.sqrt(3.0 * float(np.max(stiff_row / mass_row)))
-    return omega, blk.alpha_1_s / 2.0 + blk.beta_s * omega**2
+    return omega, (blk.alpha_1_s + blk.viscous_rate_1_s) / 2.0 + blk.beta_s * omega**2
 
 
 def stiffness_ratio(ode: DrillStringODE) -> float:
     """Fastest decay rate of the linearized model over its highest natural frequency.
 
-    Decay rates: Rayleigh damping on the highest mode (at most ``α/2 + β ω_max²``)
+    Decay rates: Rayleigh and viscous damping on the highest mode (at most
+    ``(α + c/ρA)/2 + β ω_max²``)
     and the steepest slope ``∂T/∂w`` of the bit torque over the bit inertia.
     """
     p = ode.params
