@@ -77,57 +77,15 @@ class ParameterRow:
     meaning: str
 
 
-def _field_comments(cls: type) -> dict[str, str]:
-    """``field -> text`` of the ``#:`` comments in a parameter dataclass' source."""
-    import inspect
-    import re
-
-    try:
-        source = inspect.getsource(cls)
-    except (OSError, TypeError):
-        return {}
-    found = re.findall(r"^[ \t]+(\w+)[ \t]*:[^=#\n]*=[^#\n]*#:[ \t]*(.+?)[ \t]*$", source, re.M)
-    return {name: text for name, text in found}
-
-
-def _accepted(name: str, default: object) -> str:
-    """The range of a number, found by asking the model (its checks say what is allowed)."""
-    from pipeline.model.parameters import build_params
-
-    def ok(value: object) -> bool:
-        try:
-            build_params({name: value})
-        except (PipelineError, ValueError, TypeError):
-            return False
-        return True
-
-    kind = int if isinstance(default, int) else float
-    negative, zero = ok(kind(-1)), ok(kind(0))
-    if negative:
-        return "any number" if kind is float else "any integer"
-    if zero:
-        return "≥ 0"
-    return "> 0" if kind is float else "≥ 1"
-
-
 def parameter_rows() -> list[ParameterRow]:
-    """Every parameter: dotted name, default, unit, allowed values, one line of meaning."""
-    from pipeline.model.parameters import GROUPS, PARAMETERS
-    from pipeline.report.labels import pretty_name, unit_of
+    """Every parameter: dotted name, default, unit, allowed values, one line of meaning,
+    as its field declares them (:func:`pipeline.model.parameters.declare`)."""
+    from pipeline.model.parameters import PARAMETERS
 
-    comments = {group: _field_comments(cls) for group, cls in GROUPS.items()}
-    rows = []
-    for name, spec in PARAMETERS.items():
-        text = comments.get(spec.group, {}).get(spec.field, "")
-        meaning = text.split("[")[0].strip().rstrip(";,") if text else ""
-        if not meaning or (spec.choices and meaning.replace(" ", "") == "|".join(spec.choices)):
-            meaning = pretty_name(name)
-        if spec.choices:
-            allowed = " | ".join(spec.choices)
-        else:
-            allowed = _accepted(name, spec.default)
-        rows.append(ParameterRow(name, spec.default, unit_of(name) or "–", allowed, meaning))
-    return rows
+    return [
+        ParameterRow(spec.name, spec.default, spec.unit, spec.allowed, spec.meaning)
+        for spec in PARAMETERS.values()
+    ]
 
 
 def simulate_point(overrides: Mapping[str, object] | None = None) -> PointResult:

@@ -10,6 +10,7 @@ import pytest
 from pipeline.errors import ParameterError, PipelineError
 from pipeline.model.parameters import (
     CHOICES,
+    PARAMETERS,
     ModelParams,
     build_params,
     coerce_value,
@@ -200,3 +201,89 @@ def test_flat_round_trips() -> None:
     flat = params.flat()
     assert tuple(flat) == parameter_names()
     assert build_params(flat) == params
+
+
+def test_every_parameter_declares_a_meaning_unit_and_range() -> None:
+    """Each field's metadata (``declare``) gives a sentence, a unit and its allowed values.
+
+    A meaning is more than the name spelled out (``rock.a1_m_s`` → "rock a1"); a unit in
+    the name's suffix is the declared one (``_kn`` → kN, ``_rpm`` → RPM, ``_n_m`` → N·m).
+    """
+    suffix_units = {"_kn": "kN", "_rpm": "RPM", "_rad_s": "rad/s", "_n_m": "N·m", "_m": "m"}
+    for name, spec in PARAMETERS.items():
+        assert len(spec.meaning.split()) >= 2, name
+        assert spec.meaning.lower() != name.split(".")[1].replace("_", " "), name
+        assert spec.allowed, name
+        for suffix, unit in suffix_units.items():
+            if name.endswith(suffix):
+                assert spec.unit == unit, name
+                break
+
+
+def _accepts(name: str, value: object) -> bool:
+    try:
+        build_params({name: value})
+    except ParameterError:
+        return False
+    return True
+
+
+def test_the_declared_ranges_are_what_the_checks_accept() -> None:
+    """A number's declared range agrees with ``__post_init__``: "any number" takes -1,
+    "≥ 0" takes 0 but not -1, "> 0" and "≥ 1" neither; "[0, 1)" takes 0 not 1, "[0, 1]"
+    takes 1, "(0, 1)" neither 0 nor 1."""
+    probes = {
+        "any number": {-1: True, 0: True},
+        "≥ 0": {-1: False, 0: True},
+        "> 0": {-1: False, 0: False},
+        "≥ 1": {0: False, 1: True},
+        "[0, 1)": {-0.1: False, 0: True, 1: False},
+        "[0, 1]": {-0.1: False, 0: True, 1: True},
+        "(0, 1)": {0: False, 1: False, 0.5: True},
+    }
+    checked = 0
+    for name, spec in PARAMETERS.items():
+        if spec.choices is not None:
+            assert spec.allowed == " | ".join(spec.choices)
+            continue
+        head = spec.allowed.split(" and ")[0]  # "≥ 0 and < string.outer_radius_m"
+        expected = probes[head]
+        for value, ok in expected.items():
+            if name == "simulation.output_dt_s" and value == 1:
+                continue
+            assert _accepts(name, spec.type(value)) == ok, (name, value)
+        checked += 1
+    assert checked >= 40
+
+
+def test_declare_composes_with_added() -> None:
+    """``declare(..., added=True)`` and ``{**declare(...), **ADDED}`` both mark a parameter
+    added later; a field without ``added`` is not; an unknown metadata key is refused."""
+    import dataclasses
+
+    from pipeline.model import parameters as p
+
+    @dataclasses.dataclass(frozen=True)
+    class Extra:
+        a: float = dataclasses.field(default=0.0, metadata=p.declare("a thing", "m", added=True))
+        b: float = dataclasses.field(default=0.0, metadata={**p.declare("b thing", "m"), **p.ADDED})
+        c: float = dataclasses.field(default=1.0, metadata=p.declare("c thing", "s", p.ABOVE_0))
+
+    fields = {f.name: f.metadata for f in dataclasses.fields(Extra)}
+    assert fields["a"]["added"] is True and fields["b"]["added"] is True
+    assert fields["c"]["added"] is False and fields["b"]["meaning"] == "b thing"
+    assert PARAMETERS["well.mud_density_kg_m3"].added
+    assert not PARAMETERS["rock.wob_kn"].added
+
+    @dataclasses.dataclass(frozen=True)
+    class Typo:
+        d: float = dataclasses.field(default=0.0, metadata={"meening": "oops"})
+
+    saved = dict(p.GROUPS)
+    try:
+        p.GROUPS["typo"] = Typo
+        with pytest.raises(TypeError, match="meening"):
+            p._collect_specs()
+    finally:
+        p.GROUPS.clear()
+        p.GROUPS.update(saved)

@@ -220,10 +220,17 @@ def test_every_run_has_the_id_and_parameters_of_its_whole_overrides() -> None:
 
 
 def test_canonical_json_has_every_parameter_and_model_version() -> None:
-    """The canonical JSON holds all flat parameters plus model_version, keys sorted."""
+    """The canonical JSON holds all flat parameters plus model_version, keys sorted; a
+    parameter declared as added later is left out at its default (``parameters.ADDED``)."""
+    from pipeline.model.parameters import PARAMETERS
+
     record = json.loads(canonical_json(ModelParams()))
     assert record.pop("model_version") == MODEL_VERSION
-    assert record == ModelParams().flat()
+    flat = ModelParams().flat()
+    assert record == {k: v for k, v in flat.items() if not PARAMETERS[k].added}
+    assert {k for k in flat if PARAMETERS[k].added} == {
+        "string.viscous_damping_axial", "string.viscous_damping_torsional", "well.mud_density_kg_m3"
+    }
     keys = list(json.loads(canonical_json(ModelParams())))
     assert keys == sorted(keys)
 

@@ -1,9 +1,12 @@
 """Model parameters: one frozen dataclass per group, the reference operating point as defaults.
 
 Every parameter has one dotted name, ``group.field`` (``rock.wob_kn``), used in
-Python, YAML, on the command line and as a Parquet column. Fields carry their unit
-in the name or in a ``#:`` comment; user units (RPM, kN) appear only in the names
-that say so, and the ``*_rad_s`` / ``*_n`` properties give the SI value.
+Python, YAML, on the command line and as a Parquet column. Every field is declared
+with :func:`declare` as its metadata: a one-line meaning, its unit and the values it
+accepts (``pipeline params`` prints them; ``__post_init__`` checks them). User units
+(RPM, kN) appear only in the names that say so, and the ``*_rad_s`` / ``*_n``
+properties give the SI value. A parameter added later is declared with
+``declare(..., added=True)`` (or ``ADDED`` merged in): see :data:`ADDED`.
 """
 
 from __future__ import annotations
@@ -23,10 +26,41 @@ MODEL_VERSION = "1"
 
 RPM_TO_RAD_S = math.pi / 30.0
 
+#: What a parameter's field metadata may say (:func:`declare` writes it).
+_DECLARED_KEYS = ("meaning", "unit", "allowed", "added")
+
+#: Allowed-value texts of the common ranges (what ``pipeline params`` prints).
+ANY_NUMBER = "any number"
+AT_LEAST_0 = "≥ 0"
+ABOVE_0 = "> 0"
+AT_LEAST_1 = "≥ 1"
+
+
+def declare(
+    meaning: str, unit: str = "–", allowed: str = AT_LEAST_0, *, added: bool = False
+) -> Mapping[str, object]:
+    """A parameter's field metadata: what it means, its unit and the values it accepts.
+
+    ``meaning`` is one line an engineer understands without the code; ``unit`` the
+    unit of the value as written (``kN``, ``RPM``; ``–`` dimensionless); ``allowed``
+    the range ``__post_init__`` checks, in words (the choices of a ``str`` parameter
+    come from :data:`CHOICES`). ``added=True`` marks a parameter added after run ids were
+    first published: at its default it is left out of the run id (see :data:`ADDED`).
+    """
+    return {"meaning": meaning, "unit": unit, "allowed": allowed, "added": added}
+
+
 #: Field metadata of a parameter added after run ids were first published
 #: (``x: float = field(default=0.0, metadata=ADDED)``): at its default it is left out of
 #: the run id, so every run of an earlier model keeps its id and its stored results.
+#: Merged with a declaration: ``metadata={**declare("…", "kg/m³"), **ADDED}`` or
+#: ``metadata=declare("…", "kg/m³", added=True)``.
 ADDED: Mapping[str, bool] = {"added": True}
+
+
+def _p(default: Any, meaning: str, unit: str = "–", allowed: str = AT_LEAST_0) -> Any:
+    """A declared field (see :func:`declare`) with its default."""
+    return field(default=default, metadata=declare(meaning, unit, allowed))
 
 
 CHOICES: dict[str, tuple[str, ...]] = {
@@ -79,23 +113,83 @@ def _choice(group: str, obj: object, field_name: str) -> None:
 class StringParams:
     """The drill pipe: a hollow steel tube hanging from the top drive."""
 
-    length_m: float = 3000.0
-    outer_radius_m: float = 0.0635
-    inner_radius_m: float = 0.0543
-    density_kg_m3: float = 8010.0
-    youngs_modulus_pa: float = 207.0e9
-    shear_modulus_pa: float = 79.6e9
-    gravity_m_s2: float = 9.81
-    n_elements: int = 7
-    mass_matrix: str = "consistent"  #: consistent | lumped
-    damping_model: str = "rayleigh"  #: rayleigh | stiffness
-    damping_ratio: float = 0.0  #: ζ on the first flexible mode(s) of each block [-]
-    #: distributed viscous damping of the axial motion, force per velocity per metre
-    #: (the mud's drag on the pipe) [N s/m per m]
-    viscous_damping_axial: float = field(default=0.0, metadata=ADDED)
-    #: distributed viscous damping of the rotation, torque per angular velocity per metre
-    #: [N m s/rad per m]
-    viscous_damping_torsional: float = field(default=0.0, metadata=ADDED)
+    length_m: float = field(
+        default=3000.0,
+        metadata=declare("length of the drill string from the top drive to the bit", "m", ABOVE_0),
+    )
+    outer_radius_m: float = field(
+        default=0.0635, metadata=declare("outer radius of the drill pipe", "m", ABOVE_0)
+    )
+    inner_radius_m: float = field(
+        default=0.0543,
+        metadata=declare(
+            "inner radius of the drill pipe (its bore)", "m", "≥ 0 and < string.outer_radius_m"
+        ),
+    )
+    density_kg_m3: float = field(
+        default=8010.0, metadata=declare("density of the pipe's steel", "kg/m³", ABOVE_0)
+    )
+    youngs_modulus_pa: float = field(
+        default=207.0e9,
+        metadata=declare(
+            "Young's modulus of the steel: sets the axial stiffness and wave speed", "Pa", ABOVE_0
+        ),
+    )
+    shear_modulus_pa: float = field(
+        default=79.6e9,
+        metadata=declare(
+            "shear modulus of the steel: sets the torsional stiffness and wave speed", "Pa", ABOVE_0
+        ),
+    )
+    gravity_m_s2: float = field(
+        default=9.81,
+        metadata=declare(
+            "gravitational acceleration stretching the hanging string (0: no static stretch)",
+            "m/s²",
+        ),
+    )
+    n_elements: int = field(
+        default=7,
+        metadata=declare(
+            "finite elements along the string, for both the axial and the torsional motion",
+            "–",
+            AT_LEAST_1,
+        ),
+    )
+    mass_matrix: str = field(
+        default="consistent",
+        metadata=declare(
+            "element mass matrix: consistent (from the shape functions) or lumped at the nodes"
+        ),
+    )
+    damping_model: str = field(
+        default="rayleigh",
+        metadata=declare(
+            "structural damping: Rayleigh (mass and stiffness) or proportional to stiffness only"
+        ),
+    )
+    damping_ratio: float = field(
+        default=0.0,
+        metadata=declare(
+            "structural damping ratio ζ on the first flexible mode(s) of each block", "–", "[0, 1)"
+        ),
+    )
+    viscous_damping_axial: float = field(
+        default=0.0,
+        metadata=declare(
+            "distributed viscous damping of the axial motion (the mud's drag), per metre of pipe",
+            "N·s/m per m",
+            added=True,
+        ),
+    )
+    viscous_damping_torsional: float = field(
+        default=0.0,
+        metadata=declare(
+            "distributed viscous damping of the rotation, per metre of pipe",
+            "N·m·s/rad per m",
+            added=True,
+        ),
+    )
 
     def __post_init__(self) -> None:
         g = "string"
@@ -142,13 +236,32 @@ class TopDriveParams:
     the string's properties (``impedance`` keeps ``ki``).
     """
 
-    mass_kg: float = 50_800.0
-    inertia_kg_m2: float = 500.0
-    target_rpm: float = 100.0
-    kp: float = 200.0  #: proportional gain [N m s/rad]
-    ki: float = 100.0  #: integral gain [N m/rad]
-    kd: float = 0.0  #: axial direct velocity feedback gain [N s/m]
-    controller: str = "pi"  #: pi | impedance | softspeed
+    mass_kg: float = field(
+        default=50_800.0,
+        metadata=declare(
+            "mass of the top drive and hook, moving axially with the top of the string",
+            "kg",
+            ABOVE_0,
+        ),
+    )
+    inertia_kg_m2: float = field(
+        default=500.0, metadata=declare("rotary inertia of the top drive", "kg·m²", ABOVE_0)
+    )
+    target_rpm: float = field(
+        default=100.0,
+        metadata=declare(
+            "rotary speed the top drive's controller holds (the set point)", "RPM", ABOVE_0
+        ),
+    )
+    kp: float = field(default=200.0, metadata=declare("proportional gain", "N·m·s/rad"))
+    ki: float = field(default=100.0, metadata=declare("integral gain", "N·m/rad"))
+    kd: float = field(default=0.0, metadata=declare("axial direct velocity feedback gain", "N·s/m"))
+    controller: str = field(
+        default="pi",
+        metadata=declare(
+            "speed controller: pi (kp, ki as given), impedance or softspeed (gains from the string)"
+        ),
+    )
 
     def __post_init__(self) -> None:
         _positive("top_drive", self, "mass_kg", "inertia_kg_m2", "target_rpm")
@@ -164,14 +277,36 @@ class TopDriveParams:
 class BitParams:
     """The bit: a rigid body at the bottom of the string."""
 
-    mass_kg: float = 5_000.0
-    inertia_kg_m2: float = 394.0
-    diameter_m: float = 0.2159  #: hole diameter, for the mechanical specific energy
-    #: bit–rock contact: ``locked`` (the bit's axial dof held, it may pull on the rock)
-    #: or ``unilateral`` (the bit lifts off when the contact force falls to 0)
-    contact: str = "locked"
-    #: coefficient of restitution at touch-down under ``unilateral`` (0: plastic) [-]
-    restitution: float = 0.0
+    mass_kg: float = field(
+        default=5_000.0,
+        metadata=declare(
+            "mass of the bit and bottom-hole assembly, a rigid body at the string's end",
+            "kg",
+            ABOVE_0,
+        ),
+    )
+    inertia_kg_m2: float = field(
+        default=394.0,
+        metadata=declare("rotary inertia of the bit and bottom-hole assembly", "kg·m²", ABOVE_0),
+    )
+    diameter_m: float = field(
+        default=0.2159,
+        metadata=declare("hole diameter, for the mechanical specific energy", "m", ABOVE_0),
+    )
+    contact: str = field(
+        default="locked",
+        metadata=declare(
+            "bit–rock contact: locked (the bit may pull on the rock) or unilateral (lift-off)"
+        ),
+    )
+    restitution: float = field(
+        default=0.0,
+        metadata=declare(
+            "coefficient of restitution at touch-down under unilateral contact (0: plastic)",
+            "–",
+            "[0, 1]",
+        ),
+    )
 
     def __post_init__(self) -> None:
         _positive("bit", self, "mass_kg", "inertia_kg_m2", "diameter_m")
@@ -193,14 +328,51 @@ class BitParams:
 class RockParams:
     """Bit-rock law of Tucker & Wang (2003), regularized at zero bit speed."""
 
-    wob_kn: float = 120.0  #: target (static) weight on bit [kN]
-    eps_rad_s: float = 2.0  #: regularization speed ε [rad/s]
-    rop_law: str = "linear"  #: linear | regularized
-    a1_m_s: float = 3.429e-3
-    a2_m_n_s: float = 5.672e-8
-    a3_m_rad: float = 1.374e-4
-    a4_n_rad: float = 9.537e6
-    a5_n_m: float = 1.475e3
+    wob_kn: float = field(default=120.0, metadata=declare("target (static) weight on bit", "kN"))
+    eps_rad_s: float = field(
+        default=2.0,
+        metadata=declare(
+            "regularization speed ε: below it the torque on bit falls smoothly to 0",
+            "rad/s",
+            ABOVE_0,
+        ),
+    )
+    rop_law: str = field(
+        default="linear",
+        metadata=declare(
+            "rate-of-penetration law: linear in WOB and bit speed, or regularized (0 at rest)"
+        ),
+    )
+    a1_m_s: float = field(
+        default=3.429e-3,
+        metadata=declare(
+            "a1 of the bit–rock law ROP = −a1 + a2·WOB + a3·Ω: the ROP lost at zero WOB", "m/s"
+        ),
+    )
+    a2_m_n_s: float = field(
+        default=5.672e-8,
+        metadata=declare("a2 of the bit–rock law: ROP gained per newton of WOB", "m/(N·s)"),
+    )
+    a3_m_rad: float = field(
+        default=1.374e-4,
+        metadata=declare(
+            "a3 of the bit–rock law: ROP gained per rad/s of bit speed (depth per radian)", "m/rad"
+        ),
+    )
+    a4_n_rad: float = field(
+        default=9.537e6,
+        metadata=declare(
+            "a4 of the bit–rock law TOB = a4·DOC + a5: torque on bit per depth of cut per radian",
+            "N/rad",
+        ),
+    )
+    a5_n_m: float = field(
+        default=1.475e3,
+        metadata=declare(
+            "a5 of the bit–rock law: torque on bit at zero depth of cut (friction of the bit)",
+            "N·m",
+        ),
+    )
 
     def __post_init__(self) -> None:
         _non_negative("rock", self, "wob_kn", "a1_m_s", "a2_m_n_s", "a3_m_rad", "a4_n_rad")
@@ -217,8 +389,17 @@ class RockParams:
 class ExcitationParams:
     """Sinusoidal axial force at the top drive; a positive amplitude first raises the hook load."""
 
-    amplitude_kn: float = 0.0
-    frequency_rad_s: float = 0.0
+    amplitude_kn: float = field(
+        default=0.0,
+        metadata=declare(
+            "amplitude of the sinusoidal axial force at the top drive (> 0: first lifts)",
+            "kN",
+            ANY_NUMBER,
+        ),
+    )
+    frequency_rad_s: float = field(
+        default=0.0, metadata=declare("angular frequency of the axial excitation force", "rad/s")
+    )
 
     def __post_init__(self) -> None:
         _finite("excitation", self, "amplitude_kn")
@@ -233,13 +414,46 @@ class ExcitationParams:
 class SimulationParams:
     """Time integration and output sampling."""
 
-    duration_s: float = 100.0
-    output_dt_s: float = 0.01
-    initial_rpm: float = 70.0  #: every node's initial rotary speed [RPM]
-    method: str = "default"  #: default, fast or a name of ``methods.INTEGRATORS``
-    rtol: float = 1e-6
-    atol: float = 1e-8
-    divergence_rpm: float = 5_000.0  #: a bit or top speed beyond this ends the run as failed
+    duration_s: float = field(
+        default=100.0, metadata=declare("simulated time of a run", "s", ABOVE_0)
+    )
+    output_dt_s: float = field(
+        default=0.01,
+        metadata=declare(
+            "step of the stored output samples, at most the duration",
+            "s",
+            "> 0 and ≤ simulation.duration_s",
+        ),
+    )
+    initial_rpm: float = field(
+        default=70.0, metadata=declare("every node's initial rotary speed", "RPM", ANY_NUMBER)
+    )
+    method: str = field(
+        default="default",
+        metadata=declare(
+            "integration method: default, fast or a name of the integrator registry (see docs)"
+        ),
+    )
+    rtol: float = field(
+        default=1e-6,
+        metadata=declare(
+            "relative error tolerance of the integrator's step control", "–", "(0, 1)"
+        ),
+    )
+    atol: float = field(
+        default=1e-8,
+        metadata=declare(
+            "absolute error tolerance of the integrator's step control (in SI state units)",
+            "–",
+            ABOVE_0,
+        ),
+    )
+    divergence_rpm: float = field(
+        default=5_000.0,
+        metadata=declare(
+            "a bit or top speed beyond this ends the run as failed (diverged)", "RPM", ABOVE_0
+        ),
+    )
 
     def __post_init__(self) -> None:
         g = "simulation"
@@ -269,15 +483,54 @@ class MetricsParams:
     the bit speed has reached its long-run behaviour (never before ``window_start_s``).
     """
 
-    window_start_s: float = 0.0  #: earliest start of the analysis window [s]
-    #: with a fixed window, start no earlier than this share of the run [-]
-    window_start_fraction: float = 0.3
-    window: str = "fixed"  #: fixed | auto (start where the transient ends)
-    stick_threshold_rpm: float = 1.0  #: bit speeds below this count as stuck
-    severity_threshold: float = 0.2  #: severity at or above this is 'oscillating'
-    stall_ratio: float = 0.5  #: mean bit speed / target speed below this is 'stalled' [-]
-    min_cycles: float = 3.0  #: whole dominant cycles a settled window holds at least [-]
-    settle_tolerance: float = 0.05  #: largest drift between window halves of a settled run [-]
+    window_start_s: float = field(
+        default=0.0,
+        metadata=declare(
+            "earliest start of the analysis window the metrics reduce",
+            "s",
+            "≥ 0 and < simulation.duration_s",
+        ),
+    )
+    window_start_fraction: float = field(
+        default=0.3,
+        metadata=declare(
+            "with a fixed window, start it no earlier than this share of the run", "–", "[0, 1)"
+        ),
+    )
+    window: str = field(
+        default="fixed",
+        metadata=declare(
+            "analysis window: fixed (start time or fraction) or auto (where the transient ends)"
+        ),
+    )
+    stick_threshold_rpm: float = field(
+        default=1.0,
+        metadata=declare(
+            "bit speeds below this count as stuck (for the stick time and severity)", "RPM"
+        ),
+    )
+    severity_threshold: float = field(
+        default=0.2,
+        metadata=declare(
+            "stick-slip severity at or above this makes a run 'oscillating'", "–", ABOVE_0
+        ),
+    )
+    stall_ratio: float = field(
+        default=0.5,
+        metadata=declare(
+            "mean bit speed / target speed below this makes a run 'stalled'", "–", ABOVE_0
+        ),
+    )
+    min_cycles: float = field(
+        default=3.0,
+        metadata=declare("whole dominant cycles a settled analysis window holds at least", "–"),
+    )
+    settle_tolerance: float = field(
+        default=0.05,
+        metadata=declare(
+            "largest relative drift between the window's halves of a settled run", "–", ABOVE_0
+        ),
+    )
 
     def __post_init__(self) -> None:
         g = "metrics"
@@ -296,9 +549,15 @@ class MetricsParams:
 class WellParams:
     """The hole the string turns in: its drilling fluid (and, later, its path)."""
 
-    #: density of the drilling mud; it buoys the string in the static state and the
-    #: hook load (0: a string in air, the reference study) [kg/m³]
-    mud_density_kg_m3: float = field(default=0.0, metadata=ADDED)
+    mud_density_kg_m3: float = field(
+        default=0.0,
+        metadata=declare(
+            "density of the drilling mud, which buoys the string (0: a string in air)",
+            "kg/m³",
+            "≥ 0 and < string.density_kg_m3",
+            added=True,
+        ),
+    )
 
     def __post_init__(self) -> None:
         _non_negative("well", self, "mud_density_kg_m3")
@@ -375,6 +634,9 @@ class ParameterSpec:
     default: float | int | str
     choices: tuple[str, ...] | None
     added: bool = False  #: left out of the run id while at its default (see ``ADDED``)
+    meaning: str = ""  #: one line on what it is (its :func:`declare`)
+    unit: str = "–"  #: unit of the value as written
+    allowed: str = ""  #: the values ``__post_init__`` accepts, in words
 
 
 def _collect_specs() -> dict[str, ParameterSpec]:
@@ -384,14 +646,23 @@ def _collect_specs() -> dict[str, ParameterSpec]:
         for f in dataclasses.fields(cls):
             name = _name(group, f.name)
             default = getattr(instance, f.name)
+            declared = f.metadata
+            unknown = set(declared) - set(_DECLARED_KEYS)
+            if unknown:  # a typo in a declaration would silently lose what it says
+                raise TypeError(f"{name}: unknown field metadata {sorted(unknown)}")
+            choices = CHOICES.get(name)
+            allowed = " | ".join(choices) if choices else str(declared.get("allowed", ""))
             specs[name] = ParameterSpec(
                 name,
                 group,
                 f.name,
                 type(default),
                 default,
-                CHOICES.get(name),
-                added=bool(f.metadata.get("added", False)),
+                choices,
+                added=bool(declared.get("added", False)),
+                meaning=str(declared.get("meaning", "")),
+                unit=str(declared.get("unit", "–")),
+                allowed=allowed,
             )
     return specs
 

@@ -114,11 +114,12 @@ def _simulate_scipy(
     limit_rad_s = params.simulation.divergence_rpm * RPM_TO_RAD_S
     lay = ode.layout
     options: dict[str, object] = {}
-    if method in ("BDF", "Radau", "LSODA") and not lay.contact:
-        # LSODA takes only dense Jacobians; BDF and Radau take the sparse one. Under
-        # unilateral contact the Jacobian changes with the phase: scipy estimates it.
+    jacobian = INTEGRATORS[method].jacobian
+    if jacobian and not lay.contact:
+        # The registry says which solvers take the analytic Jacobian, sparse or dense
+        # (LSODA). Under unilateral contact it changes with the phase: scipy estimates it.
         options["jac"] = (
-            ode.jacobian if method != "LSODA" else (lambda t, y: ode.jacobian(t, y).toarray())
+            ode.jacobian if jacobian == "sparse" else (lambda t, y: ode.jacobian(t, y).toarray())
         )
     solver_class = scipy_solver(method)
     sim = params.simulation
