@@ -298,7 +298,11 @@ def write_study_index(
 def query_study(
     name: str, sql: str, *, results_root: Path = Path("results"), sandbox: bool = True
 ) -> Any:
-    """Run ``sql`` (DuckDB) over study ``name``'s views ``runs`` and ``timeseries``.
+    """Run ``sql`` (DuckDB) over study ``name``'s views ``runs``, ``params`` and ``timeseries``.
+
+    ``runs`` holds every parameter of every run, set by the study or at its default, so
+    ``SELECT "rock.wob_kn", count(*) FROM runs GROUP BY 1`` works on any study;
+    ``params`` is ``run_id`` with every parameter (the run's whole state point).
 
     ``name`` may also be a results directory (resolved as by :func:`build_report`).
     Returns a pandas DataFrame, or None for a statement without rows; raises
@@ -306,7 +310,10 @@ def query_study(
     SQL may only read, and only the study's files (see
     :func:`pipeline.storage.query_results`).
     """
-    return query_results(find_results(name, results_root), sql, sandbox=sandbox)
+    from pipeline.model.parameters import PARAMETERS
+
+    defaults = {name: spec.default for name, spec in PARAMETERS.items()}
+    return query_results(find_results(name, results_root), sql, sandbox=sandbox, defaults=defaults)
 
 
 @dataclass(frozen=True)

@@ -320,3 +320,33 @@ def test_sessions_keep_the_first_invocation_and_add_each_resumption() -> None:
         with_sessions(None, {"started_utc": "D0", "counts": {}})["sessions"][0]["started_utc"]
         == "D0"
     )
+
+
+def test_runs_and_params_carry_every_parameter_of_every_run(tmp_path: Path) -> None:
+    """Whole state points from what is stored: rows that set only ``rock.wob_kn`` answer a
+    query on ``top_drive.target_rpm`` (its default, 100) in ``runs`` and ``params``; a
+    stored NULL reads as the default; the manifest's recorded defaults win over the
+    caller's (results of an older model keep theirs); without a manifest (older results)
+    the caller's defaults serve. The stored columns keep their order, the others follow."""
+    from pipeline.storage import query_results, write_manifest
+
+    directory = tmp_path / "s"
+    write_runs(directory, [_row("a", 100.0), _row("b", float("nan"), status="failed")])
+    write_runs(directory, [{**_row("c", 1.0), "rock.wob_kn": None}])
+    defaults = {"rock.wob_kn": 120.0, "top_drive.target_rpm": 100.0, "rock.rop_law": "linear"}
+    sql = 'SELECT "top_drive.target_rpm", "rock.rop_law", count(*) FROM runs GROUP BY 1, 2'
+    assert query_results(directory, sql, defaults=defaults).values.tolist() == [
+        [100.0, "linear", 3]
+    ]
+    params = query_results(directory, "SELECT * FROM params ORDER BY run_id", defaults=defaults)
+    assert list(params.columns) == ["run_id", *defaults]
+    assert params["rock.wob_kn"].tolist()[::2] == [100.0, 120.0]  # c's NULL is the default
+    columns = query_results(directory, "SELECT * FROM runs LIMIT 0", defaults=defaults).columns
+    assert list(columns[:3]) == ["run_id", "status", "error"]
+    assert list(columns[-2:]) == ["top_drive.target_rpm", "rock.rop_law"]
+    write_manifest(directory, {"parameter_defaults": {"top_drive.target_rpm": 60.0}})
+    assert query_results(directory, sql, defaults=defaults).values.tolist() == [
+        [60.0, "linear", 3]
+    ]
+    with pytest.raises(PipelineError, match="params"):  # without defaults: the stored rows only
+        query_results(directory, "SELECT * FROM params")

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pipeline
-from pipeline.model.parameters import MODEL_VERSION
+from pipeline.model.parameters import MODEL_VERSION, PARAMETERS
 
 if TYPE_CHECKING:
     from pipeline.study.types import StudySpec
@@ -90,4 +90,7 @@ def study_provenance(
         **options,
         "state": state,
         **versions,
+        # What each parameter the study did not set stood at: the rows' whole state points
+        # (the ``params`` view of pipeline query) from these, whatever later models change.
+        "parameter_defaults": {name: spec.default for name, spec in PARAMETERS.items()},
     }

@@ -25,7 +25,7 @@ from matplotlib.colors import TwoSlopeNorm
 from pipeline.errors import PipelineError
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.colour_scales import robust_range
-from pipeline.report.data import StudyData, load_study_data
+from pipeline.report.data import StudyData, load_study_data, reference_point
 from pipeline.report.html import render_template
 from pipeline.report.labels import axis_label, format_number, lower_first, pretty_name
 from pipeline.report.map_grid import MapAxis, cell_table
@@ -78,11 +78,18 @@ def compare_studies(a: StudyData, b: StudyData) -> Comparison:
     for m in columns:
         if m != "regime":
             matched[f"{m}_diff"] = matched[f"{m}_b"] - matched[f"{m}_a"]
-    params = set(a.fixed) | set(b.fixed)
+
+    # Whole state points: a parameter a study does not set stood at its default, as the
+    # ``params`` view of ``pipeline query`` resolves it (so 120 kN set and unset agree);
+    # one a study varies has no single value (None).
+    def state(data: StudyData, name: str) -> Any:
+        return None if name in data.axes else data.fixed.get(name, defaults.get(name))
+
+    defaults = reference_point()
     differing = {
-        p: (a.fixed.get(p), b.fixed.get(p))
-        for p in sorted(params)
-        if p not in shared and a.fixed.get(p) != b.fixed.get(p)
+        p: (state(a, p), state(b, p))
+        for p in sorted(set(a.fixed) | set(b.fixed))
+        if p not in shared and state(a, p) != state(b, p)
     }
     return Comparison(a, b, shared, matched, differing)
 

@@ -1,8 +1,19 @@
-"""SQL over a study's results with DuckDB: the views ``runs`` and ``timeseries``."""
+"""SQL over a study's results with DuckDB: the views ``runs``, ``params`` and ``timeseries``.
+
+A stored row holds the parameters its study set (``base`` and the varied ones); every
+other parameter of the run sat at its default. Given those defaults, ``runs`` carries
+every parameter of every run (the ones the study never set as constant columns after
+the stored ones) and ``params`` is ``run_id`` with every resolved parameter: a run's
+whole state point, from what is stored already (no extra file, so results stored
+before this view existed answer the same). The defaults are those the study's
+manifest recorded when it ran (``parameter_defaults``), else the caller's (the model's
+current ones).
+"""
 
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -94,8 +105,56 @@ def _sandbox(con: Any, directory: Path) -> None:
     con.execute("SET autoload_known_extensions = false")
 
 
-def connect(directory: Path, *, sandbox: bool = True) -> Any:
+def _literal(value: object) -> str:
+    """``value`` as a DuckDB literal of its type."""
+    if isinstance(value, str):
+        return "'" + value.replace("'", "''") + "'"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return f"{value}::BIGINT"
+    return f"{float(value)!r}::DOUBLE"
+
+
+def _quoted(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
+def _recorded_defaults(directory: Path) -> dict[str, object]:
+    """The parameter defaults the study's manifest recorded ({} for older results)."""
+    from pipeline.storage.manifest import read_manifest
+
+    try:
+        recorded = read_manifest(directory).get("parameter_defaults")
+    except PipelineError:
+        return {}
+    return dict(recorded) if isinstance(recorded, dict) else {}
+
+
+def _whole_state_views(con: Any, directory: Path, defaults: Mapping[str, object]) -> None:
+    """Replace ``runs`` by the stored rows with every parameter, and add ``params``."""
+    resolved = {**defaults, **_recorded_defaults(directory)}
+    stored = {row[0] for row in con.execute("DESCRIBE _stored").fetchall()}
+    present = [name for name in resolved if name in stored]
+    absent = [name for name in resolved if name not in stored]
+    filled = ", ".join(
+        f"COALESCE({_quoted(n)}, {_literal(resolved[n])}) AS {_quoted(n)}" for n in present
+    )
+    constant = "".join(f", {_literal(resolved[n])} AS {_quoted(n)}" for n in absent)
+    replace = f" REPLACE ({filled})" if present else ""
+    con.execute(f"CREATE VIEW runs AS SELECT *{replace}{constant} FROM _stored")
+    columns = ", ".join(_quoted(n) for n in resolved)
+    con.execute(f"CREATE VIEW params AS SELECT run_id, {columns} FROM runs")
+
+
+def connect(
+    directory: Path, *, sandbox: bool = True, defaults: Mapping[str, object] | None = None
+) -> Any:
     """An in-memory DuckDB connection with the views ``runs`` and ``timeseries``.
+
+    With the parameters' ``defaults`` (name → value), ``runs`` holds every parameter of
+    every run and a view ``params`` (``run_id`` and every parameter) is added: see the
+    module's doc.
 
     ``runs`` reads ``summary.parquet`` when it is readable and at least as new as
     every part, else the parts themselves, deduplicated (a study running or
@@ -113,11 +172,14 @@ def connect(directory: Path, *, sandbox: bool = True) -> Any:
     if sandbox:
         _sandbox(con, directory)
     summary = summary_path(directory)
+    stored = "runs" if defaults is None else "_stored"
     if summary_is_current(directory) and _readable(summary):
-        con.execute(f"CREATE VIEW runs AS SELECT * FROM read_parquet({_sql_list([summary])})")
+        con.execute(f"CREATE VIEW {stored} AS SELECT * FROM read_parquet({_sql_list([summary])})")
     else:
         con.register("_parts", read_parts(directory))
-        con.execute("CREATE VIEW runs AS SELECT * FROM _parts")
+        con.execute(f"CREATE VIEW {stored} AS SELECT * FROM _parts")
+    if defaults is not None:
+        _whole_state_views(con, directory, defaults)
     owners: dict[str, str] = {}  # run id -> timeseries file of the newest part listing it
     for part, table in scan_parts(directory, columns=["run_id"]):
         for run_id in table.column("run_id").to_pylist():
@@ -145,8 +207,17 @@ def _one_line(error: Exception) -> str:
     return " ".join(line for line in lines if line and set(line) != {"^"})
 
 
-def query_results(directory: Path, sql: str, *, sandbox: bool = True) -> pd.DataFrame | None:
+def query_results(
+    directory: Path,
+    sql: str,
+    *,
+    sandbox: bool = True,
+    defaults: Mapping[str, object] | None = None,
+) -> pd.DataFrame | None:
     """Run ``sql`` over the study's views; None for a statement that returns no rows.
+
+    ``defaults``: the parameters' defaults, for the whole state point in ``runs`` and
+    the view ``params`` (see :func:`connect`).
 
     With ``sandbox`` (the default) only reading statements (SELECT, WITH, DESCRIBE,
     SHOW, SUMMARIZE, EXPLAIN) run, and only files of the study can be read; without
@@ -165,7 +236,7 @@ def query_results(directory: Path, sql: str, *, sandbox: bool = True) -> pd.Data
         raise PipelineError(
             'SQL: the query is empty; give one statement, e.g. "SELECT count(*) FROM runs"'
         )
-    con = connect(directory, sandbox=sandbox)
+    con = connect(directory, sandbox=sandbox, defaults=defaults)
     try:
         statements = con.extract_statements(sql)
         if not statements:
