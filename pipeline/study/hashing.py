@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 from pipeline.model.parameters import MODEL_VERSION, PARAMETERS, ModelParams
 
@@ -51,9 +51,18 @@ def _id_of(text: str) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:RUN_ID_LENGTH]
 
 
-def run_id_for(params: ModelParams) -> str:
-    """The run id of ``params``: the first 16 hex characters of the sha256 of its canonical JSON."""
-    return _id_of(canonical_json(params))
+def run_id_for(params: ModelParams, place: Mapping[str, object] | None = None) -> str:
+    """The run id of ``params``: the first 16 hex characters of the sha256 of its canonical JSON.
+
+    ``place``: where the run stands in a chain whose runs carry their state on (a
+    sequential sweep: its values, direction, start and step), hashed after the
+    parameters, since the same parameters are visited going up and going down. The one
+    run-id function of the package; :class:`RunIds` gives the same ids faster.
+    """
+    text = canonical_json(params)
+    if place is not None:
+        text += "|sweep|" + json.dumps(place, sort_keys=True, separators=(",", ":"))
+    return _id_of(text)
 
 
 def _fragment(key: str, value: float | int | str) -> str:

@@ -41,7 +41,7 @@ import yaml
 from pipeline.errors import ParameterError, StudySpecError
 from pipeline.model.parameters import GROUPS, ModelParams, ParameterSpec, build_params
 from pipeline.study._problem import SpecProblem, check_keys, mapping
-from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB, over_budget
+from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB, check_run, memory_key
 from pipeline.study.expand import (
     Point,
     Value,
@@ -349,7 +349,11 @@ def _build(
     timeseries, timeseries_dt_s = _outputs(data)
     objective = parse_objective(mapping(data.get("report"), "report").get("objective"))
     if data.get("sweep") is not None:
-        sweep, runs = sweep_runs(data["sweep"], base, points, max_runs)
+        sweep, runs = sweep_runs(
+            data["sweep"], base, points, max_runs, key_of=places.key_of,
+            timeseries_dt_s=timeseries_dt_s if timeseries else None,
+            max_run_memory_gib=max_run_memory_gib,
+        )  # fmt: skip
         axes[sweep.axis] = sweep.values
         maps = _maps(data, axes)
     else:
@@ -477,19 +481,13 @@ def _runs(
             raise SpecProblem(
                 _blamed_key(str(error), key_of), f"{error} ({_describe(i, len(points), point)})"
             ) from None
-        too_big = over_budget(params, max_run_memory_gib)
-        if too_big:
-            blamed = key_of.get("simulation.duration_s") or key_of.get(
-                "simulation.output_dt_s", "base.simulation.duration_s"
-            )
-            raise SpecProblem(blamed, f"{too_big} ({_describe(i, len(points), point)})")
-        if timeseries_dt_s is not None and timeseries_dt_s < params.simulation.output_dt_s:
-            raise SpecProblem(
-                "outputs.timeseries_dt_s",
-                f"{timeseries_dt_s} is finer than simulation.output_dt_s "
-                f"({params.simulation.output_dt_s}); it must be at least that "
-                f"({_describe(i, len(points), point)})",
-            )
+        check_run(
+            params,
+            max_run_memory_gib=max_run_memory_gib,
+            timeseries_dt_s=timeseries_dt_s,
+            memory_key=memory_key(key_of),
+            where=_describe(i, len(points), point),
+        )
         run_id = ids.run_id(params, overrides if base_params is _DEFAULTS else point)
         if run_id in index_of:
             first = index_of[run_id]

@@ -19,16 +19,15 @@ going down, from different states.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from pipeline.errors import ParameterError
 from pipeline.model.parameters import build_params
 from pipeline.study._problem import SpecProblem, check_keys, mapping
+from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB, check_run, memory_key
 from pipeline.study.expand import Point, Value, parse_axis, spec_for
-from pipeline.study.hashing import RUN_ID_LENGTH, canonical_json
+from pipeline.study.hashing import run_id_for
 from pipeline.study.types import RunSpec
 
 SWEEP_KEYS = ("axis", "values", "direction", "start")
@@ -101,18 +100,22 @@ def parse_sweep(raw: object, limit: int) -> tuple[str, tuple[Value, ...], str, s
     return axis.name, values, direction, start
 
 
-def _run_id(params_json: str, place: Mapping[str, object]) -> str:
-    text = params_json + "|sweep|" + json.dumps(place, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:RUN_ID_LENGTH]
-
-
 def sweep_runs(
     raw: object,
     base: Mapping[str, Value],
     chain_points: Sequence[Point],
     limit: int,
+    *,
+    key_of: Mapping[str, str] | None = None,
+    timeseries_dt_s: float | None = None,
+    max_run_memory_gib: float = DEFAULT_RUN_MEMORY_GIB,
 ) -> tuple[SweepSpec, tuple[RunSpec, ...]]:
-    """The runs of every chain, each chain's runs in sweep order, and the sweep spec."""
+    """The runs of every chain, each chain's runs in sweep order, and the sweep spec.
+
+    Every run passes the checks of a study's other runs (:func:`~pipeline.study.budget.
+    check_run`: its memory budget, and ``timeseries_dt_s`` not finer than its output
+    step); ``key_of`` says where the study sets each parameter, for the messages.
+    """
     axis, values, direction, start = parse_sweep(raw, limit)
     sequence = sweep_sequence(values, direction)
     total = len(chain_points) * len(sequence)
@@ -133,9 +136,16 @@ def sweep_runs(
                 params = build_params(overrides)
             except ParameterError as error:
                 raise SpecProblem("sweep", f"{error} (chain {c + 1}, step {s + 1})") from None
+            check_run(
+                params,
+                max_run_memory_gib=max_run_memory_gib,
+                timeseries_dt_s=timeseries_dt_s,
+                memory_key=memory_key(key_of or {}),
+                where=f"chain {c + 1}, step {s + 1}",
+            )
             place = {"axis": axis, "values": list(values), "direction": direction,
                      "start": start, "step": s}  # fmt: skip
-            run_id = _run_id(canonical_json(params), place)
+            run_id = run_id_for(params, place)
             runs.append(RunSpec(run_id=run_id, overrides=overrides, params=params))
             steps[run_id] = SweepStep(chain=c, step=s, branch=branch)
             ids.append(run_id)
