@@ -13,7 +13,7 @@ import numpy as np
 from pipeline.metrics import METRIC_NAMES, failed_metrics
 from pipeline.model.parameters import ModelParams
 from pipeline.storage import decimate
-from pipeline.study.types import RunSpec
+from pipeline.study.run import RunSpec
 
 if TYPE_CHECKING:  # the worker imports the model only when it runs one
     from pipeline.execution.point import PointResult

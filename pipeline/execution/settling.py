@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from pipeline.study.types import RunSpec
+from pipeline.study.run import RunSpec
 
 #: A study warns when more than this share of its finished runs is unsettled.
 MAX_UNSETTLED_SHARE = 0.10

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from pipeline.execution.backends import SINGLE_THREAD_ENV
-from pipeline.study.types import RunSpec
+from pipeline.study.run import RunSpec
 
 #: Deaths of a worker running one run alone after which that run is a failed row.
 MAX_DEATHS_ALONE = 2

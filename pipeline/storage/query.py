@@ -113,7 +113,9 @@ def _literal(value: object) -> str:
         return "true" if value else "false"
     if isinstance(value, int):
         return f"{value}::BIGINT"
-    return f"{float(value)!r}::DOUBLE"
+    if isinstance(value, float):
+        return f"{value!r}::DOUBLE"
+    raise TypeError(f"a parameter default must be a number or text, got {value!r}")
 
 
 def _quoted(name: str) -> str:

@@ -36,8 +36,8 @@ from pipeline.study._problem import SpecProblem, check_keys, mapping
 from pipeline.study.expand import Point, Value, count
 from pipeline.study.hashing import run_id_for
 from pipeline.study.objective import Constraint, Objective, parse_constraint, parse_objective
+from pipeline.study.run import Expanded, Expansion, RunSpec
 from pipeline.study.sensitivity import parse_ranges
-from pipeline.study.types import RunSpec
 
 _KEYS = ("variables", "objective", "subject_to", "budget", "seed", "batch")
 DEFAULT_BATCH = 8
@@ -232,3 +232,12 @@ def parse_optimize(
         reference=reference,
         initial=tuple(initial),
     )
+
+
+def expand_optimize(context: Expansion) -> Expanded:
+    """The ``optimize`` kind: its variables vary over their bounds; its runs are the
+    starting design (grid/zip/sample points), the rest are asked as it runs."""
+    points = context.points if context.designed else []
+    optimize = parse_optimize(context.data["optimize"], "optimize", context.base, points)
+    axes: dict[str, tuple[Value, ...]] = dict(optimize.variables)
+    return Expanded(axes, lambda: context.runs(points), lambda _: {"optimize": optimize})

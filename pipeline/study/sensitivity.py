@@ -24,6 +24,7 @@ says how many were used.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -33,6 +34,8 @@ import numpy as np
 
 from pipeline.study._problem import SpecProblem, check_keys, mapping
 from pipeline.study.expand import Point, count, number, spec_for
+from pipeline.study.metric_names import numeric_metrics
+from pipeline.study.run import Expanded, Expansion, RunSpec
 
 METHODS = ("sobol",)
 _KEYS = ("method", "n", "seed", "ranges", "outputs", "confidence", "resamples")
@@ -261,3 +264,22 @@ def design_values(
 ) -> np.ndarray:
     """One output's value at each design row, from the stored runs (NaN where none)."""
     return np.array([values_by_run.get(run_id, math.nan) for run_id in run_ids], dtype=float)
+
+
+def expand_sensitivity(context: Expansion) -> Expanded:
+    """The ``sensitivity`` kind: the design's distinct rows are the runs (a row repeated,
+    rare, is one run); each row's run id is kept for the indices."""
+    design = parse_sensitivity(
+        context.data["sensitivity"], "sensitivity", context.max_runs, numeric_metrics()
+    )
+    for name in design.ranges:
+        context.claim(name, f"sensitivity.ranges.{name}")
+    rows = design.points()
+    points = list({tuple(p.values()): p for p in rows}.values())
+
+    def fields(runs: tuple[RunSpec, ...]) -> dict[str, object]:
+        run_of = {tuple(run.overrides[n] for n in design.names): run.run_id for run in runs}
+        row_ids = tuple(run_of[tuple(p.values())] for p in rows)
+        return {"sensitivity": dataclasses.replace(design, row_run_ids=row_ids)}
+
+    return Expanded(context.varied(points), lambda: context.runs(points), fields)

@@ -28,7 +28,6 @@ Duplicate YAML keys are errors too (``yaml.safe_load`` would keep the last silen
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 import math
 import re
@@ -38,12 +37,11 @@ from typing import Any
 
 import yaml
 
-from pipeline.errors import ParameterError, StudySpecError
-from pipeline.model.parameters import GROUPS, ModelParams, ParameterSpec, build_params
+from pipeline.errors import StudySpecError
+from pipeline.model.parameters import GROUPS, ParameterSpec
 from pipeline.study._problem import SpecProblem, check_keys, mapping
-from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB, check_run, memory_key
+from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB
 from pipeline.study.expand import (
-    Point,
     Value,
     coerce,
     grid_points,
@@ -55,13 +53,10 @@ from pipeline.study.expand import (
     spec_for,
     zip_points,
 )
-from pipeline.study.hashing import RunIds
-from pipeline.study.metric_names import numeric_metrics
+from pipeline.study.kinds import KINDS, kind_of
 from pipeline.study.objective import parse_objective
-from pipeline.study.optimize import parse_optimize
-from pipeline.study.sensitivity import parse_sensitivity
-from pipeline.study.sweep import sweep_runs
-from pipeline.study.types import MapSpec, RunSpec, StudySpec
+from pipeline.study.run import Expansion
+from pipeline.study.types import MapSpec, StudySpec
 
 #: Valid top-level keys of a study file, in the order they are documented.
 TOP_LEVEL_KEYS = (
@@ -264,6 +259,8 @@ def _build(
         )
     check_keys(data, TOP_LEVEL_KEYS, "", what="top-level key")
     name = _name(data)
+    _check_analysis(data)
+    kind = kind_of(data)
     description = data.get("description", "")
     if description is None:
         description = ""
@@ -298,16 +295,6 @@ def _build(
         for pname in design.ranges:
             places.claim(pname, f"sample.ranges.{pname}")
 
-    sensitivity = None
-    if data.get("sensitivity") is not None:
-        if grid or zipped or design or data.get("optimize") is not None:
-            raise SpecProblem("sensitivity", "stands alone: remove grid, zip, sample and optimize")
-        sensitivity = parse_sensitivity(
-            data["sensitivity"], "sensitivity", max_runs, numeric_metrics()
-        )
-        for pname in sensitivity.ranges:
-            places.claim(pname, f"sensitivity.ranges.{pname}")
-
     sizes = [len(v) for v in grid.values()]
     sizes += [next(iter(lengths.values()))] if zipped else []
     sizes += [design.n] if design else []
@@ -319,83 +306,48 @@ def _build(
             f"the study has {' x '.join(map(str, sizes))} = {total} runs, more than the limit "
             f"of {max_runs} (raise it with --max-runs)",
         )
-
     points = product_points(
         grid_points(grid) if grid else None,
         zip_points(zipped) if zipped else None,
         sample_points(design) if design else None,
     )
-    if sensitivity is not None:  # a design row repeated (rare) is one run
-        rows = sensitivity.points()
-        points = list({tuple(p.values()): p for p in rows}.values())
-    optimize = None
-    if data.get("optimize") is not None:
-        points = points if (grid or zipped or design) else []
-        optimize = parse_optimize(data["optimize"], "optimize", base, points)
-    sweep = None
-    if data.get("sweep") is not None:
-        if sensitivity is not None or optimize is not None:
-            raise SpecProblem("sweep", "cannot be combined with sensitivity or optimize")
-        places.claim(spec_for(mapping(data["sweep"], "sweep").get("axis"), "sweep.axis").name,
-                     "sweep.axis")  # fmt: skip
-    analysis = _analysis(data, sweep_given=data.get("sweep") is not None)
-    axes: dict[str, tuple[Value, ...]] = {}
-    for pname in places.key_of:
-        if pname not in base and (not points or pname in points[0]):
-            axes[pname] = tuple(dict.fromkeys(point[pname] for point in points))
-    if optimize is not None:  # the variables vary over their bounds
-        axes = {name: bounds for name, bounds in optimize.variables.items()}
-
     timeseries, timeseries_dt_s = _outputs(data)
     objective = parse_objective(mapping(data.get("report"), "report").get("objective"))
-    if data.get("sweep") is not None:
-        sweep, runs = sweep_runs(
-            data["sweep"], base, points, max_runs, key_of=places.key_of,
-            timeseries_dt_s=timeseries_dt_s if timeseries else None,
-            max_run_memory_gib=max_run_memory_gib,
-        )  # fmt: skip
-        axes[sweep.axis] = sweep.values
-        maps = _maps(data, axes)
-    else:
-        maps = _maps(data, axes)
-        runs = _runs(
-            base,
-            points,
-            places.key_of,
-            timeseries_dt_s if timeseries else None,
-            max_run_memory_gib,
-        )
-    if sensitivity is not None:
-        run_of = {tuple(run.overrides[n] for n in sensitivity.names): run.run_id for run in runs}
-        row_ids = tuple(run_of[tuple(p.values())] for p in rows)
-        sensitivity = dataclasses.replace(sensitivity, row_run_ids=row_ids)
+    context = Expansion(
+        data=data,
+        base=base,
+        points=points,
+        designed=bool(grid or zipped or design),
+        key_of=places.key_of,
+        claim=places.claim,
+        max_runs=max_runs,
+        max_run_memory_gib=max_run_memory_gib,
+        timeseries_dt_s=timeseries_dt_s if timeseries else None,
+    )
+    expanded = KINDS[kind].expand(context)  # the kind's own section
+    maps = _maps(data, expanded.axes)
+    runs = expanded.runs()
     return StudySpec(
         name=name,
         description=description.strip(),
         path=path,
         source_text=text,
         base=base,
-        axes=axes,
+        axes=expanded.axes,
         runs=runs,
         timeseries=timeseries,
         timeseries_dt_s=timeseries_dt_s,
         maps=maps,
-        sensitivity=sensitivity,
-        optimize=optimize,
         objective=objective,
-        sweep=sweep,
-        analysis=analysis,
+        kind=kind,
+        **expanded.fields(runs),  # type: ignore[arg-type]
     )
 
 
-def _analysis(data: Mapping[object, object], *, sweep_given: bool) -> str:
+def _check_analysis(data: Mapping[object, object]) -> None:
     analysis = data.get("analysis", "simulation")
     if analysis not in ANALYSES:
         raise SpecProblem("analysis", f"must be one of {', '.join(ANALYSES)}, got {analysis!r}")
-    if analysis == "stability" and (sweep_given or data.get("optimize") is not None):
-        raise SpecProblem("analysis", "stability analyses every point on its own: remove sweep "
-                          "and optimize")  # fmt: skip
-    return str(analysis)
 
 
 def _name(data: Mapping[object, object]) -> str:
@@ -460,82 +412,3 @@ def _maps(
             raise SpecProblem(key, f"x and y must be different axes, got {names[0]} twice")
         maps.append(MapSpec(x=names[0], y=names[1]))
     return tuple(maps)
-
-
-def _runs(
-    base: dict[str, Value],
-    points: list[Point],
-    key_of: Mapping[str, str],
-    timeseries_dt_s: float | None,
-    max_run_memory_gib: float = DEFAULT_RUN_MEMORY_GIB,
-) -> tuple[RunSpec, ...]:
-    runs: list[RunSpec] = []
-    index_of: dict[str, int] = {}
-    base_params = _valid_base(base)
-    ids = RunIds(base_params)
-    for i, point in enumerate(points):
-        overrides = {**base, **point}
-        try:
-            params = _point_params(base_params, base, point)
-        except ParameterError as error:
-            raise SpecProblem(
-                _blamed_key(str(error), key_of), f"{error} ({_describe(i, len(points), point)})"
-            ) from None
-        check_run(
-            params,
-            max_run_memory_gib=max_run_memory_gib,
-            timeseries_dt_s=timeseries_dt_s,
-            memory_key=memory_key(key_of),
-            where=_describe(i, len(points), point),
-        )
-        run_id = ids.run_id(params, overrides if base_params is _DEFAULTS else point)
-        if run_id in index_of:
-            first = index_of[run_id]
-            axis_keys = [k for k in key_of.values() if not k.startswith("base.")]
-            raise SpecProblem(
-                axis_keys[0].split(".")[0] if axis_keys else "base",
-                f"runs {first + 1} and {i + 1} have identical parameters "
-                f"({_describe(i, len(points), point)}); remove the repeated point",
-            )
-        index_of[run_id] = i
-        runs.append(RunSpec(run_id=run_id, overrides=overrides, params=params))
-    return tuple(runs)
-
-
-#: The reference operating point: the base of a study whose base is not valid alone.
-_DEFAULTS = build_params()
-
-
-def _valid_base(base: Mapping[str, Value]) -> ModelParams:
-    """The study's base parameters, or the defaults if the base alone is not valid (its
-    points then override what is wrong, or their runs give the error)."""
-    try:
-        return build_params(base)
-    except ParameterError:
-        return _DEFAULTS
-
-
-def _point_params(base_params: ModelParams, base: Mapping[str, Value], point: Point) -> ModelParams:
-    """The parameters of ``{**base, **point}``: the point's groups replaced in the base's
-    parameters (the same values and checks as building them all again, a quarter of the
-    time on a 1 000-run grid), or all built again when that fails, so that the error is
-    the one the whole run's parameters give."""
-    if base_params is not _DEFAULTS:
-        try:
-            return base_params.with_overrides(point)
-        except ParameterError:
-            pass
-    return build_params({**base, **point})
-
-
-def _blamed_key(message: str, key_of: Mapping[str, str]) -> str:
-    """The key path of the first parameter a ParameterError names that the study sets."""
-    for name in _DOTTED.findall(message):
-        if name in key_of:
-            return key_of[name]
-    return next(iter(key_of.values()), "base")
-
-
-def _describe(i: int, n: int, point: Point) -> str:
-    values = ", ".join(f"{name}={value!r}" for name, value in point.items())
-    return f"run {i + 1} of {n}" + (f": {values}" if values else "")

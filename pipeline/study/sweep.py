@@ -28,7 +28,7 @@ from pipeline.study._problem import SpecProblem, check_keys, mapping
 from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB, check_run, memory_key
 from pipeline.study.expand import Point, Value, parse_axis, spec_for
 from pipeline.study.hashing import run_id_for
-from pipeline.study.types import RunSpec
+from pipeline.study.run import Expanded, Expansion, RunSpec
 
 SWEEP_KEYS = ("axis", "values", "direction", "start")
 DIRECTIONS = ("up-down", "up", "down")
@@ -152,3 +152,22 @@ def sweep_runs(
         chains.append(tuple(ids))
     spec = SweepSpec(axis, values, direction, start, tuple(chains), steps)
     return spec, tuple(runs)
+
+
+def expand_sweep(context: Expansion) -> Expanded:
+    """The ``sweep`` kind: every grid/zip/sample point a chain, the swept axis last."""
+    raw = context.data["sweep"]
+    axis = spec_for(mapping(raw, "sweep").get("axis"), "sweep.axis").name
+    context.claim(axis, "sweep.axis")
+    axes = context.varied(context.points)
+    sweep, runs = sweep_runs(
+        raw,
+        context.base,
+        context.points,
+        context.max_runs,
+        key_of=context.key_of,
+        timeseries_dt_s=context.timeseries_dt_s,
+        max_run_memory_gib=context.max_run_memory_gib,
+    )
+    axes[sweep.axis] = sweep.values
+    return Expanded(axes, lambda: runs, lambda _: {"sweep": sweep})

@@ -4,30 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-from pipeline.model.parameters import ModelParams
 from pipeline.study.objective import DEFAULT_OBJECTIVE, Objective
+from pipeline.study.optimize import OptimizeSpec
+from pipeline.study.run import RunSpec
+from pipeline.study.sensitivity import SensitivityDesign
+from pipeline.study.sweep import SweepSpec
 
-if TYPE_CHECKING:
-    from pipeline.study.optimize import OptimizeSpec
-    from pipeline.study.sensitivity import SensitivityDesign
-    from pipeline.study.sweep import SweepSpec
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One run of a study.
-
-    ``overrides`` holds, under dotted names, every parameter the study sets in
-    ``base`` or varies, with the value of this run (already coerced to the
-    parameter's type); ``params`` is the fully resolved, validated model.
-    ``run_id`` is the hash of ``params`` (all parameters) and the model version.
-    """
-
-    run_id: str
-    overrides: dict[str, float | int | str]
-    params: ModelParams
+__all__ = ["MapSpec", "RunSpec", "StudySpec"]
 
 
 @dataclass(frozen=True)
@@ -57,3 +41,5 @@ class StudySpec:
     objective: Objective = DEFAULT_OBJECTIVE  #: what "best" means in the report
     sweep: SweepSpec | None = None  #: a ``sweep:`` section: runs in chains, state carried over
     analysis: str = "simulation"  #: ``simulation`` or ``stability`` (linearize, no simulation)
+    #: its kind, a key of :data:`pipeline.study.kinds.KINDS` (every room looks it up there)
+    kind: str = "grid"
