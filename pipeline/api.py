@@ -155,18 +155,23 @@ def compare_modes(overrides: Mapping[str, object], count: int) -> ModalCompariso
 
 
 def run_study(spec: StudySpec, **options: Any) -> StudyOutcome:
-    """Run every run of ``spec`` not stored yet; see :func:`pipeline.execution.runner.run_study`.
-
-    An optimization study runs its evaluations instead
-    (:func:`pipeline.execution.optimize.run_optimization`, same options).
-    """
-    if spec.optimize is not None:
-        from pipeline.execution.optimize import run_optimization
-
-        return run_optimization(spec, **options)
+    """Run every run of ``spec`` not stored yet; see :func:`pipeline.execution.runner.run_study`
+    (every kind of study: an optimization runs its evaluations)."""
     from pipeline.execution.runner import run_study as run
 
     return run(spec, **options)
+
+
+def _executor(spec: StudySpec) -> Any:
+    """How ``spec``'s kind runs (:data:`pipeline.execution.kinds.EXECUTORS`)."""
+    from pipeline.execution.kinds import EXECUTORS
+
+    return EXECUTORS[spec.kind]
+
+
+def _planned(spec: StudySpec) -> bool:
+    """Whether every run of ``spec`` is known before it runs (an optimization's are not)."""
+    return bool(_executor(spec).planned)
 
 
 def build_report(
@@ -237,8 +242,8 @@ def study_run_counts(spec: StudySpec, results_root: Path | str = "results") -> t
     An optimization's runs are chosen as it goes: all it stored count, of its budget
     (and an out-of-bounds reference point), as ``pipeline list`` counts them.
     """
-    if spec.optimize is not None:
-        state = _optimization_state(spec, study_dir(results_root, spec.name))
+    if not _planned(spec):
+        state = _asked_state(spec, study_dir(results_root, spec.name))
         return state.stored, state.failed, state.runs or 0
     statuses = run_statuses(study_dir(results_root, spec.name))
     stored = [statuses[run.run_id] for run in spec.runs if run.run_id in statuses]
@@ -284,14 +289,15 @@ def write_study_index(
     for path in sorted(Path(studies_dir).glob("*.yaml")):
         if path.stem not in seen:
             entries.append(IndexEntry(path.stem, "not run", None, 0, 0, None))
-    if "paper" in {e.name for e in entries} or (root / "paper" / "metrics.json").is_file():
-        paper = _paper_output(root)[0]
-        files = (("validation.html", "validation page"), ("metrics.md", "metrics table"))
-        entries.append(
-            IndexEntry(paper.name, paper.state, paper.runs, paper.stored, paper.failed,
-                       paper.last_run_utc, links=tuple((f"paper/{name}", label)
-                       for name, label in files if (root / "paper" / name).is_file()))
-        )  # fmt: skip
+    files = (("validation.html", "validation page"), ("metrics.md", "metrics table"))
+    for directory in sorted(p for p in root.iterdir() if p.is_dir()) if root.is_dir() else []:
+        for made in _reference_output(directory):  # what `pipeline paper` wrote there
+            links = tuple((f"{directory.name}/{name}", label) for name, label in files
+                          if (directory / name).is_file())  # fmt: skip
+            entries.append(
+                IndexEntry(made.name, made.state, made.runs, made.stored, made.failed,
+                           made.last_run_utc, links=links)
+            )  # fmt: skip
     return write_index(results_root, sorted(entries, key=lambda e: e.name), studies_dir)
 
 
@@ -370,12 +376,10 @@ def _state(name: str, run_ids: list[str] | None, directory: Path) -> StudyState:
     )
 
 
-def _optimization_state(spec: StudySpec, directory: Path) -> StudyState:
-    """An optimization's runs are asked as it goes: its budget (and an out-of-bounds
-    reference point) is the count, its last manifest says whether it finished."""
-    opt = spec.optimize
-    assert opt is not None
-    total = opt.budget + (0 if opt.reference_in_bounds else 1)
+def _asked_state(spec: StudySpec, directory: Path) -> StudyState:
+    """A study whose runs are asked as it goes (an optimization): the count its manifest
+    recorded (its budget and an out-of-bounds reference point), the last manifest says
+    whether it finished."""
     statuses = run_statuses(directory)
     failed = sum(status != "ok" for status in statuses.values())
     try:
@@ -383,6 +387,7 @@ def _optimization_state(spec: StudySpec, directory: Path) -> StudyState:
     except PipelineError:
         manifest = {}
     counts = manifest.get("counts") or {}
+    total = _executor(spec).total(spec)
     finished = manifest.get("state") == "finished" and counts.get("total") == total
     finished = finished and not counts.get("pending")
     if not statuses:
@@ -396,34 +401,38 @@ def _optimization_state(spec: StudySpec, directory: Path) -> StudyState:
     )
 
 
-#: The row of ``pipeline list`` for what ``pipeline paper`` (``make paper``) wrote.
-PAPER_OUTPUT_ROW = "paper (make paper)"
+#: The row of ``pipeline list`` for what ``pipeline paper`` (``make paper``) wrote of the
+#: study ``{study}`` (its reference experiments, beside the study's own results).
+REFERENCE_OUTPUT_ROW = "{study} (make paper)"
+#: That row for the reference study ``pipeline paper`` runs by default.
+PAPER_OUTPUT_ROW = REFERENCE_OUTPUT_ROW.format(study="paper")
+#: The file ``pipeline paper`` writes into a study's folder, which marks its output.
+REFERENCE_OUTPUT_FILE = "metrics.json"
 
 
-def _paper_output(results_root: Path) -> list[StudyState]:
-    """What ``pipeline paper`` wrote into ``results/paper/`` (beside the study's own
-    results, under other file names): its experiments, figures and validation page."""
+def _reference_output(directory: Path) -> list[StudyState]:
+    """What ``pipeline paper`` wrote into a study's folder (beside the study's own results,
+    under other file names): its experiments, figures and validation page; none if not."""
     import json
 
     from pipeline.execution.provenance import utc_iso
 
-    out = Path(results_root) / "paper"
-    metrics = out / "metrics.json"
+    metrics = directory / REFERENCE_OUTPUT_FILE
     if not metrics.is_file():
-        return [StudyState(PAPER_OUTPUT_ROW, None, 0, 0, "not run", None)]
+        return []
     try:
         runs = json.loads(metrics.read_text(encoding="utf-8")).get("runs") or []
     except (OSError, ValueError, AttributeError):
         runs = []
     failed = sum(isinstance(r, dict) and r.get("status") not in (None, "ok") for r in runs)
-    figures = len(list(out.glob("*.png")))
+    figures = len(list(directory.glob("*.png")))
     made = [f"{figures} figures", "metrics.md/json"]
-    if (out / "validation.html").is_file():
+    if (directory / "validation.html").is_file():
         made.append("validation.html")
     state = "written: " + ", ".join(made)
     return [
-        StudyState(PAPER_OUTPUT_ROW, len(runs), len(runs), failed, state,
-                   utc_iso(metrics.stat().st_mtime))
+        StudyState(REFERENCE_OUTPUT_ROW.format(study=directory.name), len(runs), len(runs),
+                   failed, state, utc_iso(metrics.stat().st_mtime))
     ]  # fmt: skip
 
 
@@ -439,13 +448,12 @@ def study_states(results_root: Path, studies_dir: Path) -> list[StudyState]:
             seen.add(path.stem)
             continue
         seen.add(spec.name)
-        if spec.optimize is not None:
-            states.append(_optimization_state(spec, study_dir(results_root, spec.name)))
+        if not _planned(spec):
+            states.append(_asked_state(spec, study_dir(results_root, spec.name)))
             continue
         ids = [run.run_id for run in spec.runs]
         states.append(_state(spec.name, ids, study_dir(results_root, spec.name)))
-        if spec.name == "paper":
-            states.extend(_paper_output(results_root))
+        states.extend(_reference_output(study_dir(results_root, spec.name)))
     if Path(results_root).is_dir():
         for directory in sorted(p for p in Path(results_root).iterdir() if p.is_dir()):
             if directory.name not in seen and part_files(directory):

@@ -80,9 +80,9 @@ def _kept(spec: Any, results: Any) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.errors import PipelineError
-    from pipeline.execution.pool import end_workers_at_exit, start_workers
+    from pipeline.execution.pool import end_workers_at_exit, start_workers, worth_starting
     from pipeline.execution.supervise import shielded, terminate_as_interrupt
-    from pipeline.study import DEFAULT_MAX_RUNS
+    from pipeline.study import DEFAULT_MAX_RUNS, read_study_file
     from pipeline.study.budget import DEFAULT_RUN_MEMORY_GIB
 
     max_runs = DEFAULT_MAX_RUNS if args.max_runs is None else args.max_runs
@@ -96,50 +96,29 @@ def run(args: argparse.Namespace) -> int:
     # SIGTERM before the study's own handling starts (its workers starting, its file read)
     # is an interrupt too; one that comes while loky starts the workers waits for it.
     with terminate_as_interrupt():
-        if args.backend == "loky" and not args.dry_run and args.jobs >= 1 and _worth_starting(args):
-            # The workers start while the study is read (ended at once if it needs none),
-            # and are killed at exit rather than waited for: this process ends with it.
+        file = read_study_file(args.study, studies_dir=args.studies)  # the YAML, read once
+        if (
+            args.backend == "loky"
+            and not args.dry_run
+            and args.jobs >= 1
+            and worth_starting(file, args.results, args.force, args.retry_failed)
+        ):
+            # The workers start while the runs are expanded (ended at once if it needs
+            # none), and are killed at exit rather than waited for: this process ends with it.
             end_workers_at_exit()
             with shielded():
                 start_workers(args.jobs)
-        return _run(args, max_runs, memory_gib)
+        return _run(args, file, max_runs, memory_gib)
 
 
-def _worth_starting(args: argparse.Namespace) -> bool:
-    """A first look at the study file: will its runs go to loky workers in chunks?"""
-    from pipeline.errors import PipelineError
-    from pipeline.execution.pool import worth_starting
-    from pipeline.study import study_path
-
-    try:
-        path = study_path(args.study, args.studies)
-    except PipelineError:
-        return False  # reading the study says what is wrong
-    return worth_starting(path, args.results, args.force, args.retry_failed)
-
-
-def _run(args: argparse.Namespace, max_runs: int, memory_gib: float) -> int:
-    from pipeline.errors import PipelineError
-    from pipeline.execution.pool import end_workers
+def _run(args: argparse.Namespace, file: Any, max_runs: int, memory_gib: float) -> int:
     from pipeline.execution.runner import run_study
-    from pipeline.study import load_study
+    from pipeline.study import expand_study
 
-    spec = load_study(
-        args.study, studies_dir=args.studies, max_runs=max_runs, max_run_memory_gib=memory_gib
-    )
-    if spec.optimize is not None:
-        end_workers()  # an optimization runs its batches through joblib's own workers
-    extra: dict[str, Any] = {}
-    if args.retry_failed:
-        if spec.optimize is not None:
-            raise PipelineError("--retry-failed does not apply to an optimization study")
-        extra["retry_failed"] = True
-    execute: Any = run_study
-    if spec.optimize is not None:
-        from pipeline.execution.optimize import best_text
-        from pipeline.execution.optimize import run_optimization as execute
+    spec = expand_study(file, max_runs=max_runs, max_run_memory_gib=memory_gib)
+    extra: dict[str, Any] = {"retry_failed": True} if args.retry_failed else {}
     try:
-        outcome = execute(
+        outcome = run_study(
             spec,
             results_root=args.results,
             jobs=args.jobs,
@@ -164,8 +143,8 @@ def _run(args: argparse.Namespace, max_runs: int, memory_gib: float) -> int:
         f"{outcome.pending} pending ({outcome.computed} computed, {outcome.skipped} already "
         f"stored) in {outcome.elapsed_s:.1f} s -> {outcome.directory}"
     )
-    if spec.optimize is not None:
-        print(best_text(spec, outcome.directory))
+    for line in outcome.lines:  # what the study's kind adds (an optimization: its best)
+        print(line)
     if outcome.set_aside:
         print(
             f"  set aside {outcome.set_aside} stored runs that are no longer in the study (its "

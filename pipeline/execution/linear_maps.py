@@ -20,7 +20,6 @@ from typing import Any
 import numpy as np
 
 from pipeline.errors import PipelineError
-from pipeline.metrics.names import METRICS_VERSION
 from pipeline.model.parameters import PARAMETERS, build_params
 from pipeline.model.stability import (
     CONTROLLER_MODE,
@@ -34,6 +33,9 @@ from pipeline.storage import read_summary_rows
 from pipeline.study import load_study
 from pipeline.study.types import StudySpec
 
+#: Kinds of study (:data:`pipeline.study.kinds.KINDS`) whose maps of simulated cells get
+#: the linear boundary: the others draw no such map (or are linear already).
+OVERLAID_KINDS = ("grid", "sweep")
 #: Fine-grid points per axis: slope axes cost one interpolation each, gains one eigenproblem.
 FINE_POINTS = {"slope": 300, "gains": 80}
 
@@ -117,7 +119,7 @@ def linear_overlay(directory: Path | str) -> dict[str, Any] | None:
         rows = read_summary_rows(directory)  # no pandas: this runs beside the report's imports
     except PipelineError:
         return None
-    if spec.analysis != "simulation" or spec.optimize is not None or spec.sensitivity is not None:
+    if spec.kind not in OVERLAID_KINDS:
         return None
     pairs = [(x, y) for x, y in _pairs(spec) if _cheap_pair(x, y)]
     if not pairs or not rows:
@@ -209,19 +211,15 @@ def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
     )  # fmt: skip
 
 
-def execute_stability(todo: list[Any], directory: Path, bar: Any) -> int:
-    """Linearize every run of an ``analysis: stability`` study in this process; commit in parts.
+def execute_stability(todo: list[Any], session: Any) -> None:
+    """Linearize every run of an ``analysis: stability`` study in this process; commit each
+    part through the session (:meth:`~pipeline.execution.session.Session.commit`).
 
     No simulation: each point costs one small eigenproblem (plus a critical-slope search
     per distinct set of gains and mesh), so a 300 × 300 map takes seconds.
     """
-    from pipeline.storage import write_runs
-
     cache: dict[Any, Any] = {}
-    done = 0
     for start in range(0, len(todo), STABILITY_CHUNK):
-        records = [stability_record(run, cache) for run in todo[start : start + STABILITY_CHUNK]]
-        write_runs(directory, [r.row() for r in records], metrics_version=METRICS_VERSION)
-        done += len(records)
-        bar.update(len(records), sum(not r.ok for r in records))
-    return done
+        session.commit(
+            [stability_record(run, cache) for run in todo[start : start + STABILITY_CHUNK]]
+        )

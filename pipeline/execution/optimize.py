@@ -20,22 +20,18 @@ do not depend on how many workers run them.
 from __future__ import annotations
 
 import math
-import os
-import sys
-import time
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from pipeline.errors import ParameterError, PipelineError, SimulationError
-from pipeline.execution.backends import check_backend, execution_context
+from pipeline.errors import ParameterError, PipelineError
+from pipeline.execution.backends import execution_context
 from pipeline.execution.progress import Progress
-from pipeline.execution.provenance import environment, study_provenance, utc_now
-from pipeline.execution.records import SimulateFn, failed_record, run_chunk
-from pipeline.execution.runner import MAX_FAILURES_KEPT, StudyOutcome
-from pipeline.execution.supervise import shielded, supervised_chunks, terminate_as_interrupt
+from pipeline.execution.records import failed_record, run_chunk
+from pipeline.execution.session import Session, StudyOutcome
+from pipeline.execution.supervise import supervised_chunks
 from pipeline.metrics.names import METRICS_VERSION
 from pipeline.model.parameters import PARAMETERS
 from pipeline.storage import (
@@ -45,17 +41,7 @@ from pipeline.storage import (
     read_manifest,
     read_parts,
     read_timeseries,
-    repair,
-    retract,
     run_statuses,
-    set_aside_stale,
-    study_dir,
-    study_lock,
-    with_sessions,
-    write_manifest,
-    write_runs,
-    write_study_file,
-    write_summary,
 )
 from pipeline.study.optimize import OptimizeSpec, better
 from pipeline.study.types import RunSpec, StudySpec
@@ -91,7 +77,7 @@ class _Store:
                         others.setdefault(run_id, other)
         return cls(directory, own, others)
 
-    def copy_from_other(self, run: RunSpec, trial: int | None, keep_timeseries: bool) -> bool:
+    def copy_from_other(self, run: RunSpec, trial: int | None, session: Session) -> bool:
         """Copy ``run``'s ok row (and history) from another study; False if none has it."""
         source = self.others.get(run.run_id)
         if source is None:
@@ -110,13 +96,13 @@ class _Store:
             {**{c: stored[c] for c in RUN_COLUMNS}, **run.overrides, **metrics}, trial
         )
         histories = None
-        if keep_timeseries:
+        if session.spec.timeseries:
             frame = read_timeseries(source, [run.run_id])
             if len(frame):
                 histories = {
                     run.run_id: {c: frame[c].to_numpy(dtype=float) for c in TIMESERIES_COLUMNS}
                 }
-        write_runs(self.directory, [row], histories, metrics_version=METRICS_VERSION)
+        session.write([row], histories)
         self.own[run.run_id] = row
         self.reused += 1
         return True
@@ -166,75 +152,40 @@ def _tell(study: Any, trial: Any, opt: OptimizeSpec, row: Row | None) -> None:
         study.tell(trial, value)
 
 
-@dataclass
-class _Counts:
-    computed: int = 0
-    failures: list[tuple[str, str]] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class _Workers:
-    """Where evaluations run: ``count`` workers of ``backend``; ``parent`` the pid they
-    exit with (None for a Dask scheduler's workers, which are not this process's)."""
-
-    count: int
-    backend: str
-    parent: int | None
-
-
 def _run_missing(
-    runs: list[tuple[RunSpec, int | None]],
-    store: _Store,
-    spec: StudySpec,
-    bar: Progress,
-    counts: _Counts,
-    workers: _Workers,
-    run_timeout_s: float | None,
-    simulate: SimulateFn | None,
+    runs: list[tuple[RunSpec, int | None]], store: _Store, session: Session, workers: int
 ) -> None:
     """Compute the runs no store holds, in parallel; commit each as it finishes.
 
     Supervised as a study's chunks are: an evaluation that kills its worker is retried
     alone, then stored as failed ("worker died: ...") and told to the sampler as such.
     """
+    spec, options = session.spec, session.options
     trial_of = {run.run_id: trial for run, trial in runs}
+    parent = session.parent_pid
 
     def arguments(chunk: list[RunSpec]) -> tuple[Any, ...]:
         keep = spec.timeseries
-        return (chunk, run_timeout_s, simulate, keep, spec.timeseries_dt_s, False, workers.parent)
+        return (chunk, options.run_timeout_s, options.simulate, keep, spec.timeseries_dt_s,
+                False, parent)  # fmt: skip
 
     results = supervised_chunks(
-        [[run] for run, _ in runs], workers.count, run_chunk, arguments, failed_record,
-        backend=workers.backend,
+        [[run] for run, _ in runs], workers, run_chunk, arguments, failed_record,
+        backend=options.backend,
     )  # fmt: skip
     try:
         for records in results:
             rows = [_with_trial(r.row(), trial_of[r.run_id]) for r in records]
-            histories = {r.run_id: r.timeseries for r in records if r.timeseries is not None}
-            write_runs(store.directory, rows, histories or None, metrics_version=METRICS_VERSION)
+            session.commit(records, rows)
             for record, row in zip(records, rows, strict=True):
                 store.own[record.run_id] = row
-                if not record.ok and len(counts.failures) < MAX_FAILURES_KEPT:
-                    counts.failures.append((record.run_id, record.error))
-            counts.computed += len(records)
-            bar.update(len(records), sum(not r.ok for r in records))
     finally:
         results.close()
 
 
-def _optimize(
-    spec: StudySpec,
-    store: _Store,
-    bar: Progress,
-    counts: _Counts,
-    order: list[str],
-    *,
-    workers: _Workers,
-    fail_fast: bool,
-    run_timeout_s: float | None,
-    simulate: SimulateFn | None,
-) -> Any:
+def _optimize(session: Session, store: _Store, workers: int) -> Any:
     """The ask–evaluate–tell loop over the whole budget; returns the Optuna study."""
+    spec, order = session.spec, session.order
     opt = spec.optimize
     assert opt is not None
     study = _sampler_study(opt)
@@ -263,18 +214,18 @@ def _optimize(
             if run.run_id in order:  # asked twice: told the same stored value
                 continue
             order.append(run.run_id)
-            if run.run_id in store.own or store.copy_from_other(run, number, spec.timeseries):
-                bar.update(1, 0)
+            if run.run_id in store.own or store.copy_from_other(run, number, session):
+                session.bar.update(1, 0)
             else:
                 missing[run.run_id] = (run, number)
         if missing:
-            _run_missing(
-                list(missing.values()), store, spec, bar, counts, workers, run_timeout_s, simulate
-            )
+            _run_missing(list(missing.values()), store, session, workers)
         for trial, asked_run in asked:
             row = None if asked_run is None else store.own.get(asked_run.run_id)
             _tell(study, trial, opt, row)
-        if fail_fast and any(store.own[r.run_id]["status"] != "ok" for r, _ in batch):
+        if session.options.fail_fast and any(
+            store.own[r.run_id]["status"] != "ok" for r, _ in batch
+        ):
             break
     return study
 
@@ -315,146 +266,84 @@ def _dry_run(spec: StudySpec, directory: Path, out: TextIO) -> StudyOutcome:
     return StudyOutcome(spec.name, directory, opt.budget, 0, 0, 0, 0, 0.0, dry_run=True)
 
 
-def run_optimization(
-    spec: StudySpec,
-    *,
-    results_root: Path = Path("results"),
-    jobs: int = 2,
-    backend: str = "loky",
-    scheduler: str | None = None,
-    force: bool = False,
-    dry_run: bool = False,
-    fail_fast: bool = False,
-    run_timeout_s: float | None = 600.0,
-    progress: bool = True,
-    simulate: SimulateFn | None = None,
-    out: TextIO | None = None,
-) -> StudyOutcome:
-    """Run the ``optimize`` section of ``spec``: every evaluation a stored run (see module doc).
+class OptimizeExecutor:
+    """The ``optimize`` kind in a study session (:mod:`pipeline.execution.kinds`): its
+    runs are asked as it goes, every evaluation a stored run (see the module's doc)."""
 
-    The parameters are those of :func:`~pipeline.execution.runner.run_study`;
-    ``force`` recomputes this study's evaluations and reuses none from other studies.
+    noun = "evaluations"
+    pooled = False  #: batches go to joblib's workers as they are asked
+    planned = False
+    retry_failed = False
+
+    def total(self, spec: StudySpec) -> int:
+        opt = spec.optimize
+        assert opt is not None
+        return opt.budget + (0 if opt.reference_in_bounds else 1)
+
+    def belonging(self, spec: StudySpec, directory: Path) -> tuple[set[str], float | None]:
+        # Every stored evaluation belongs, but those stored under another definition of
+        # the metrics are set aside and evaluated again: the search must not rank old
+        # numbers beside new ones.
+        return set(run_statuses(directory)), None
+
+    def plan(self, session: Session) -> None:
+        session.total = self.total(session.spec)
+        session.order = []  # the evaluations in the order asked
+        reuse = not session.options.force  # --force: recomputed, none copied from others
+        session.work = _Store.open(session.directory, session.options.results_root, reuse)
+        session.bar = Progress(
+            session.spec.name, session.total, 0, enabled=session.options.progress
+        )
+
+    def execute(self, session: Session) -> None:
+        options = session.options
+        with execution_context(options.backend, options.jobs, options.scheduler) as workers:
+            _optimize(session, session.work, workers)
+
+    def finish(self, session: Session) -> None:
+        opt = session.spec.optimize
+        assert opt is not None
+        store: _Store = session.work
+        rows = [store.own[r] for r in session.order if r in store.own]
+        best = _best(opt, rows)
+        session.manifest["optimization"] = {
+            "objective": opt.goal,
+            "constraints": [c.describe() for c in opt.constraints],
+            "evaluations": sum(is_evaluation(r) for r in rows),
+            "feasible": sum(opt.feasible(r) for r in rows if is_evaluation(r)),
+            "reused_from_other_studies": store.reused,
+            "best_run_id": None if best is None else best["run_id"],
+            "best_trial": None if best is None else int(best["trial"]),
+            "best_value": None if best is None else opt.value(best),
+            "best_point": None if best is None else {k: float(best[k]) for k in opt.variables},
+            "reference_run_id": opt.reference.run_id,
+        }
+        session.lines.append(_best_line(opt, session.manifest["optimization"]))
+
+    def dry_run(self, spec: StudySpec, directory: Path, force: bool, out: TextIO) -> StudyOutcome:
+        return _dry_run(spec, directory, out)
+
+
+def run_optimization(spec: StudySpec, **options: Any) -> StudyOutcome:
+    """Run the ``optimize`` section of ``spec``: :func:`~pipeline.execution.runner.run_study`
+    of an optimization study (the same options; ``force`` recomputes this study's
+    evaluations and reuses none from other studies).
 
     Returns
     -------
     StudyOutcome
         Over the evaluations (and the reference point); ``skipped`` counts the ones
         found stored (here or in another study).
-
-    Raises
-    ------
-    PipelineError
-        Bad options, a locked study directory, or lost workers (what finished is stored).
     """
-    opt = spec.optimize
-    if opt is None:
+    from pipeline.execution.runner import run_study
+
+    if spec.kind != "optimize":
         raise PipelineError(f"study {spec.name!r} has no optimize section")
-    if not isinstance(jobs, int) or jobs < 1:
-        raise PipelineError(f"--jobs must be an integer >= 1, got {jobs!r}")
-    check_backend(backend, scheduler)
-    directory = study_dir(results_root, spec.name)
-    if dry_run:
-        return _dry_run(spec, directory, out if out is not None else sys.stdout)
-    started_utc, started = utc_now(), time.perf_counter()
-    order: list[str] = []
-    counts = _Counts()
-    total = opt.budget + (0 if opt.reference_in_bounds else 1)
-    with terminate_as_interrupt(), study_lock(directory):
-        repair(directory)
-        previous = _previous_manifest(directory)
-        write_study_file(directory, spec.source_text)
-        if force:
-            retract(directory, list(run_statuses(directory)))
-        # Evaluations stored under another definition of the metrics are set aside and
-        # evaluated again: the search must not rank old numbers beside new ones.
-        stored = set(run_statuses(directory))
-        stale = set_aside_stale(directory, stored, None, metrics_version=METRICS_VERSION)
-        store = _Store.open(directory, Path(results_root), reuse_others=not force)
-        bar = Progress(spec.name, total, 0, enabled=progress)
-        state = "interrupted"
-        best: Row | None = None
-        try:
-            with execution_context(backend, jobs, scheduler) as count:
-                workers = _Workers(count, backend, None if scheduler else os.getpid())
-                _optimize(
-                    spec, store, bar, counts, order, workers=workers, fail_fast=fail_fast,
-                    run_timeout_s=run_timeout_s, simulate=simulate,
-                )  # fmt: skip
-            state = "finished"
-        except PipelineError:
-            state = "error"
-            raise
-        except Exception as error:
-            state = "error"
-            raise SimulationError(
-                f"optimization stopped ({type(error).__name__}: {error}); the finished "
-                "evaluations are stored, rerun to resume"
-            ) from error
-        finally:
-            with shielded():  # a signal now would leave no manifest: it waits for the writes
-                bar.close()
-                rows = [store.own[r] for r in order if r in store.own]
-                best = _best(opt, rows)
-                provenance = study_provenance(
-                    spec, started_utc, state, environment(), backend=backend, scheduler=scheduler,
-                    jobs=jobs, force=force, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
-                )  # fmt: skip
-                write_summary(directory, provenance, order=order)
-                ok = sum(r["status"] == "ok" for r in rows)
-                failed = len(rows) - ok
-                optimization = {
-                    "objective": opt.goal,
-                    "constraints": [c.describe() for c in opt.constraints],
-                    "evaluations": sum(is_evaluation(r) for r in rows),
-                    "feasible": sum(opt.feasible(r) for r in rows if is_evaluation(r)),
-                    "reused_from_other_studies": store.reused,
-                    "best_run_id": None if best is None else best["run_id"],
-                    "best_trial": None if best is None else int(best["trial"]),
-                    "best_value": None if best is None else opt.value(best),
-                    "best_point": None
-                    if best is None
-                    else {k: float(best[k]) for k in opt.variables},
-                    "reference_run_id": opt.reference.run_id,
-                }
-                counts_block = {
-                    "total": total,
-                    "ok": ok,
-                    "failed": failed,
-                    "pending": total - len(rows),
-                    "skipped": len(rows) - counts.computed,
-                    "computed": counts.computed,
-                }
-                this = {**provenance, "counts": counts_block, "optimization": optimization}
-                write_manifest(directory, with_sessions(previous, this))
-    return StudyOutcome(
-        name=spec.name,
-        directory=directory,
-        total=total,
-        ok=ok,
-        failed=failed,
-        skipped=len(rows) - counts.computed,
-        computed=counts.computed,
-        elapsed_s=time.perf_counter() - started,
-        failures=tuple(counts.failures),
-        set_aside=stale.runs,
-        set_aside_dir=stale.directory,
-    )
+    return run_study(spec, **options)
 
 
-def _previous_manifest(directory: Path) -> dict[str, Any] | None:
-    """The manifest of the optimization's earlier invocations (their sessions), or None."""
-    try:
-        return read_manifest(directory)
-    except PipelineError:
-        return None
-
-
-def best_text(spec: StudySpec, directory: Path) -> str:
-    """One line on the best feasible evaluation stored for ``spec`` (for the command line)."""
-    opt = spec.optimize
-    if opt is None:
-        return ""
-    block = read_manifest(directory).get("optimization") or {}
+def _best_line(opt: OptimizeSpec, block: Mapping[str, Any]) -> str:
+    """One line on the best feasible evaluation in a manifest's ``optimization`` block."""
     if not block.get("best_run_id"):
         return f"  no feasible evaluation ({opt.goal})"
     point = ", ".join(f"{k} = {v:.6g}" for k, v in (block.get("best_point") or {}).items())
@@ -463,3 +352,11 @@ def best_text(spec: StudySpec, directory: Path) -> str:
         f"(run {block['best_run_id']}, evaluation {block['best_trial']}; "
         f"{block['feasible']} of {block['evaluations']} feasible)"
     )
+
+
+def best_text(spec: StudySpec, directory: Path) -> str:
+    """One line on the best feasible evaluation stored for ``spec`` (for the command line)."""
+    opt = spec.optimize
+    if opt is None:
+        return ""
+    return _best_line(opt, read_manifest(directory).get("optimization") or {})

@@ -7,9 +7,12 @@ them while the parent still checks the study's folder, each with :func:`prepare_
 as its first task, so that this overlaps the parent's own work; the first chunk of runs
 then finds them ready.
 
-``pipeline study`` starts them even before it reads the study file; a study that
-turns out to need none (a sequential sweep, an optimization, a linear-stability study,
-nothing left to run) ends them at once (:func:`end_workers`).
+``pipeline study`` starts them as soon as it has read the study file's top level (its
+name and kind), before its runs are expanded; a kind whose runs do not go to them in
+chunks (:data:`pipeline.execution.kinds.EXECUTORS`: a sequential sweep and an
+optimization run their steps and batches through joblib's own workers, a
+linear-stability study in this process), or nothing left to run, ends them at once
+(:func:`end_workers`).
 
 At exit, Python waits for idle loky workers to shut down by themselves (each tears
 down its interpreter: a few tenths of a second). :func:`end_workers_at_exit` (the
@@ -20,12 +23,12 @@ from __future__ import annotations
 
 import contextlib
 import os
-import re
 import threading
 from pathlib import Path
 from typing import Any
 
 from pipeline.errors import PipelineError
+from pipeline.study.spec import StudyFile
 
 #: Memory of one idle worker process with the model loaded [bytes] (measured: ~330 MB).
 WORKER_BASE_BYTES = 400 * 1024**2
@@ -97,29 +100,29 @@ def runs_expected(
     return not stored.is_file() or stored.read_text(encoding="utf-8") != source_text
 
 
-#: Top-level keys of a study file whose runs do not go to these workers in chunks.
-_OTHER_KINDS = re.compile(r"^(sweep|optimize)\s*:|^analysis\s*:\s*stability\b", re.MULTILINE)
-_NAME = re.compile(r"""^name\s*:\s*["']?([^"'#\s]+)""", re.MULTILINE)
+def worth_starting(
+    study: StudyFile | Path, results_root: Path, force: bool, retry_failed: bool
+) -> bool:
+    """A first look at a study file, before its runs are expanded: will its runs go to
+    loky workers?
 
-
-def worth_starting(study_file: Path, results_root: Path, force: bool, retry_failed: bool) -> bool:
-    """A first look at a study file, before it is read: will its runs go to loky workers?
-
-    Not a plain grid or sample study (a sweep, an optimization, a linear-stability
-    study), or nothing left to run: no. A file this look cannot make sense of: no (its
-    reading says what is wrong; the study starts its workers itself if it needs them).
+    Its kind's (:data:`pipeline.execution.kinds.EXECUTORS`) runs are not pooled (a sweep,
+    an optimization, a linear-stability study), or nothing is left to run: no. A file
+    that cannot be read, or whose top level is wrong: no (its reading says what is
+    wrong; the study starts its workers itself if it needs them).
     """
     from pipeline import storage
+    from pipeline.execution.kinds import EXECUTORS
+    from pipeline.study import read_study_file
 
     try:
-        text = study_file.read_text(encoding="utf-8")
-        name = _NAME.search(text)
-        if name is None or _OTHER_KINDS.search(text):
+        file = study if isinstance(study, StudyFile) else read_study_file(study)
+        if not EXECUTORS[file.kind].pooled:
             return False
-        directory = storage.study_dir(results_root, name.group(1))
-    except (OSError, UnicodeDecodeError, PipelineError):
+        directory = storage.study_dir(results_root, file.name)
+    except PipelineError:
         return False
-    return runs_expected(directory, text, None, force, retry_failed)
+    return runs_expected(directory, file.text, None, force, retry_failed)
 
 
 def end_workers() -> None:

@@ -12,13 +12,11 @@ from __future__ import annotations
 import itertools
 import os
 import sys
-import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
 from pipeline import storage  # its modules (pyarrow) load when first used, after the workers start
-from pipeline.errors import PipelineError, SimulationError
+from pipeline.errors import PipelineError
 from pipeline.execution.backends import (
     check_backend,
     chunk_size,
@@ -31,8 +29,6 @@ from pipeline.execution.pool import (
     runs_expected,
     start_workers,
 )
-from pipeline.execution.progress import Progress
-from pipeline.execution.provenance import environment, study_provenance, utc_now
 from pipeline.execution.records import (
     RunRecord,
     SimulateFn,
@@ -40,46 +36,19 @@ from pipeline.execution.records import (
     run_chunk,
     run_one,
 )
-from pipeline.execution.settling import count_unsettled, unsettled_warning
-from pipeline.execution.supervise import shielded, supervised_chunks, terminate_as_interrupt
-from pipeline.metrics.names import METRICS_VERSION
+from pipeline.execution.session import (
+    MAX_FAILURES_KEPT,
+    Options,
+    Session,
+    StudyOutcome,
+    run_session,
+)
+from pipeline.execution.settling import unsettled_warning
+from pipeline.execution.supervise import supervised_chunks
 from pipeline.study.budget import run_memory_bytes
 from pipeline.study.types import RunSpec, StudySpec
 
-__all__ = ["RunRecord", "StudyOutcome", "run_one", "run_study"]
-
-#: Failure messages an outcome keeps for the command line to show.
-MAX_FAILURES_KEPT = 20
-
-
-@dataclass(frozen=True)
-class StudyOutcome:
-    """Counts of a study after one invocation (``ok + failed + pending == total``)."""
-
-    name: str
-    directory: Path
-    total: int  #: runs in the study
-    ok: int  #: stored ok runs of the study
-    failed: int  #: stored failed runs of the study
-    skipped: int  #: runs already stored before this invocation (resumed)
-    computed: int  #: runs computed by this invocation
-    elapsed_s: float
-    dry_run: bool = False
-    failures: tuple[tuple[str, str], ...] = ()  #: (run_id, error) of this invocation
-    unsettled: int = 0  #: stored ok runs whose window did not settle (flagged, not failed)
-    set_aside: int = 0  #: stored runs moved out because they no longer belong to the study
-    set_aside_dir: Path | None = None  #: where they went (``<study>/stale/<UTC time>/``)
-    notes: tuple[str, ...] = ()  #: things the user should know (shared folder, --jobs capped)
-
-    @property
-    def pending(self) -> int:
-        """Runs not stored yet (after fail-fast, an interruption or a dry run)."""
-        return self.total - self.ok - self.failed
-
-    @property
-    def exit_status(self) -> int:
-        """0 if no run of the study failed, else 1."""
-        return 1 if self.failed else 0
+__all__ = ["MAX_FAILURES_KEPT", "RunRecord", "StudyOutcome", "run_one", "run_study"]
 
 
 def _check_options(jobs: int, backend: str, scheduler: str | None, timeout: float | None) -> None:
@@ -97,7 +66,8 @@ def _values_text(values: tuple[Any, ...]) -> str:
     return ", ".join(shown)
 
 
-def _dry_run(spec: StudySpec, directory: Path, force: bool, out: TextIO) -> StudyOutcome:
+def dry_run(spec: StudySpec, directory: Path, force: bool, out: TextIO) -> StudyOutcome:
+    """Print the runs, how many are done and the axes to ``out``; run and write nothing."""
     ids = {run.run_id for run in spec.runs}
     done = 0 if force else len(storage.completed_run_ids(directory) & ids)
     print(f"[{spec.name}] {len(ids)} runs: {done} already done, {len(ids) - done} to run", file=out)
@@ -109,18 +79,6 @@ def _dry_run(spec: StudySpec, directory: Path, force: bool, out: TextIO) -> Stud
         print("axes: none (one run of the base parameters)", file=out)
     print(f"results: {directory}", file=out)
     return StudyOutcome(spec.name, directory, len(ids), 0, 0, done, 0, 0.0, dry_run=True)
-
-
-def _commit(directory: Path, records: list[RunRecord], timeseries_dt_s: float) -> None:
-    """Store a finished chunk; ``timeseries_dt_s`` 0 records that histories were not kept."""
-    histories = {r.run_id: r.timeseries for r in records if r.timeseries is not None}
-    storage.write_runs(
-        directory,
-        [r.row() for r in records],
-        histories or None,
-        timeseries_dt_s=timeseries_dt_s,
-        metrics_version=METRICS_VERSION,
-    )
 
 
 def _tapered_chunks(runs: list[RunSpec], size: int, workers: int) -> list[list[RunSpec]]:
@@ -139,47 +97,29 @@ def _tapered_chunks(runs: list[RunSpec], size: int, workers: int) -> list[list[R
     return chunks(runs[:head], size) + [tail[a:b] for a, b in itertools.pairwise(cuts) if b > a]
 
 
-def _execute(
-    spec: StudySpec,
-    todo: list[RunSpec],
-    directory: Path,
-    bar: Progress,
-    failures: list[tuple[str, str]],
-    *,
-    jobs: int,
-    backend: str,
-    scheduler: str | None,
-    fail_fast: bool,
-    run_timeout_s: float | None,
-    simulate: SimulateFn | None,
-) -> int:
-    """Run ``todo`` and commit each finished chunk; returns how many runs were computed."""
-    computed = 0
-
-    parent = None if scheduler else os.getpid()  # a dask scheduler's workers are not ours
+def execute_chunks(session: Session, todo: list[RunSpec]) -> None:
+    """Run ``todo`` in supervised chunks on the workers; commit each finished chunk."""
+    spec, options = session.spec, session.options
+    fail_fast, parent = options.fail_fast, session.parent_pid
 
     def arguments(runs: list[RunSpec]) -> tuple[Any, ...]:
         keep = spec.timeseries
-        return (runs, run_timeout_s, simulate, keep, spec.timeseries_dt_s, fail_fast, parent)
+        return (runs, options.run_timeout_s, options.simulate, keep, spec.timeseries_dt_s,
+                fail_fast, parent)  # fmt: skip
 
-    with execution_context(backend, jobs, scheduler) as workers:
+    with execution_context(options.backend, options.jobs, options.scheduler) as workers:
         parts = _tapered_chunks(todo, chunk_size(len(todo), workers), workers)
         results = supervised_chunks(  # a dead worker costs retries, not the study
             parts, workers, run_chunk, arguments, failed_record, ahead=1 if fail_fast else 2,
-            backend=backend,
+            backend=options.backend,
         )  # fmt: skip
         try:
             for records in results:
-                _commit(directory, records, spec.timeseries_dt_s if spec.timeseries else 0.0)
-                computed += len(records)
-                failed = [(r.run_id, r.error) for r in records if not r.ok]
-                failures.extend(failed[: max(0, MAX_FAILURES_KEPT - len(failures))])
-                bar.update(len(records), len(failed))
-                if fail_fast and failed:
+                session.commit(records)
+                if fail_fast and any(not r.ok for r in records):
                     break
         finally:
             results.close()  # cancels the chunks not finished (fail-fast, interrupt, error)
-    return computed
 
 
 def run_study(
@@ -239,138 +179,37 @@ def run_study(
         Bad options, the study directory locked by another run, or the workers
         lost (:class:`SimulationError`; what finished is stored, a rerun resumes).
     """
+    from pipeline.execution.kinds import EXECUTORS
+
     _check_options(jobs, backend, scheduler, run_timeout_s)
+    executor = EXECUTORS[spec.kind]
+    if retry_failed and not executor.retry_failed:
+        raise PipelineError(f"--retry-failed does not apply to a study of kind {spec.kind}")
     directory = storage.study_dir(results_root, spec.name)
     if dry_run:
-        return _dry_run(spec, directory, force, out if out is not None else sys.stdout)
-    ids = [run.run_id for run in spec.runs]
-    started_utc, started = utc_now(), time.perf_counter()
-    failures: list[tuple[str, str]] = []
+        return executor.dry_run(spec, directory, force, out if out is not None else sys.stdout)
     if directory.is_dir() and not os.access(directory, os.W_OK | os.X_OK):
         return _read_only(spec, directory, force or retry_failed)
     notes: list[str] = []
     if backend == "loky":
         jobs = _fit_jobs(spec, jobs, notes)
-        if not _expects_runs(spec, directory, force, retry_failed):
+        if not (executor.pooled and _expects_runs(spec, directory, force, retry_failed)):
             end_workers()  # any that `pipeline study` started before it read the study
         elif simulate is None:
             start_workers(jobs)  # they start while this process checks and repairs the folder
     shared = _shared_folder(spec, directory)
     if shared:
         notes.append(shared)
-    with terminate_as_interrupt(), storage.study_lock(directory):
-        versions = environment()  # now, while the workers start, not after the last run
-        storage.repair(directory)
-        previous = _previous_manifest(directory)
-        storage.write_study_file(directory, spec.source_text)
-        stale = storage.set_aside_stale(
-            directory,
-            set(ids),
-            spec.timeseries_dt_s if spec.timeseries else None,
-            metrics_version=METRICS_VERSION,
-        )
-        if force:
-            storage.retract(directory, ids)
-        elif retry_failed:
-            statuses = storage.run_statuses(directory)
-            storage.retract(directory, [i for i in ids if statuses.get(i, "ok") != "ok"])
-        done = storage.completed_run_ids(directory) & set(ids)
-        todo = [run for run in spec.runs if run.run_id not in done]
-        if spec.sweep is not None:  # chains resume at their first run not stored as ok
-            from pipeline.execution.sweep import chain_tasks, execute_chains
-
-            chains = chain_tasks(spec, directory)
-            done = set(ids) - {run.run_id for task in chains for run in task.runs}
-        bar = Progress(spec.name, len(ids), len(done), enabled=progress)
-        computed, state = 0, "interrupted"  # unless the block below ends otherwise
-        try:
-            if spec.analysis == "stability":  # linearized only: no simulation, no workers
-                from pipeline.execution.linear_maps import execute_stability
-
-                computed = execute_stability(todo, directory, bar)
-            elif spec.sweep is not None:
-                computed = execute_chains(
-                    spec, chains, directory, bar, failures, jobs=jobs, backend=backend,
-                    scheduler=scheduler, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
-                    max_failures=MAX_FAILURES_KEPT, simulate=simulate,
-                )  # fmt: skip
-            elif todo:
-                computed = _execute(
-                    spec, todo, directory, bar, failures, jobs=jobs, backend=backend,
-                    scheduler=scheduler, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
-                    simulate=simulate,
-                )  # fmt: skip
-            state = "finished"
-        except PipelineError:
-            state = "error"
-            raise
-        except Exception as error:
-            state = "error"
-            raise SimulationError(
-                f"execution stopped ({type(error).__name__}: {error}); the finished runs "
-                "are stored, rerun to resume"
-            ) from error
-        finally:
-            with shielded():  # a signal now would leave no manifest: it waits for the writes
-                bar.close()
-                provenance = study_provenance(
-                    spec, started_utc, state, versions, backend=backend, scheduler=scheduler,
-                    jobs=jobs, force=force, fail_fast=fail_fast, run_timeout_s=run_timeout_s,
-                )  # fmt: skip
-                stored = _stored_runs(
-                    storage.write_summary_table(directory, provenance, order=ids), ids
-                )
-                ok = sum(status == "ok" for status, _ in stored)
-                failed = sum(status == "failed" for status, _ in stored)
-                unsettled = count_unsettled(stored)[0]
-                if state != "finished":  # stopped inside the loop: count what it did store
-                    computed = max(computed, ok + failed - len(done))
-                counts = {
-                    "total": len(ids),
-                    "ok": ok,
-                    "failed": failed,
-                    "pending": len(ids) - ok - failed,
-                    "skipped": len(done),
-                    "computed": computed,
-                    "unsettled": unsettled,
-                }
-                storage.write_manifest(
-                    directory, storage.with_sessions(previous, {**provenance, "counts": counts})
-                )
+    options = Options(
+        results_root=Path(results_root), jobs=jobs, backend=backend, scheduler=scheduler,
+        force=force, retry_failed=retry_failed, fail_fast=fail_fast,
+        run_timeout_s=run_timeout_s, progress=progress, simulate=simulate,
+    )  # fmt: skip
+    outcome, stored = run_session(spec, directory, executor, options, notes)
     warning = unsettled_warning(spec.name, stored, spec.runs)
     if warning is not None:
         print(warning, file=sys.stderr)
-    return StudyOutcome(
-        name=spec.name,
-        directory=directory,
-        total=len(ids),
-        ok=ok,
-        failed=failed,
-        skipped=len(done),
-        computed=computed,
-        elapsed_s=time.perf_counter() - started,
-        failures=tuple(failures),
-        unsettled=unsettled,
-        set_aside=stale.runs,
-        set_aside_dir=stale.directory,
-        notes=tuple(notes),
-    )
-
-
-def _stored_runs(summary: Any, ids: list[str]) -> list[tuple[str, object]]:
-    """``(status, settled)`` of each of ``ids`` in the summary table (settled None if absent)."""
-    wanted = set(ids)
-    run_ids, statuses = summary.column("run_id").to_pylist(), summary.column("status").to_pylist()
-    settled = (
-        summary.column("settled").to_pylist()
-        if "settled" in summary.column_names
-        else [None] * len(run_ids)
-    )
-    return [
-        (status, flag)
-        for run_id, status, flag in zip(run_ids, statuses, settled, strict=True)
-        if run_id in wanted
-    ]
+    return outcome
 
 
 def _read_only(spec: StudySpec, directory: Path, recompute: bool) -> StudyOutcome:
@@ -410,18 +249,8 @@ def _fit_jobs(spec: StudySpec, jobs: int, notes: list[str]) -> int:
 
 
 def _expects_runs(spec: StudySpec, directory: Path, force: bool, retry_failed: bool) -> bool:
-    """Whether this invocation will likely run chunks in loky workers (start them early)."""
-    if spec.sweep is not None or spec.analysis == "stability":
-        return False
+    """Whether this invocation will likely compute runs (its kind's workers start early)."""
     return runs_expected(directory, spec.source_text, len(spec.runs), force, retry_failed)
-
-
-def _previous_manifest(directory: Path) -> dict[str, Any] | None:
-    """The manifest of the study's earlier invocations, None if none (or unreadable)."""
-    try:
-        return storage.read_manifest(directory)
-    except PipelineError:
-        return None
 
 
 def _shared_folder(spec: StudySpec, directory: Path) -> str:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -22,11 +21,10 @@ from typing import Any
 import numpy as np
 
 from pipeline.execution.backends import execution_context
-from pipeline.execution.progress import Progress
 from pipeline.execution.records import RunRecord, failed_record, run_one
+from pipeline.execution.session import Session
 from pipeline.execution.supervise import exit_with_parent, supervised_chunks
-from pipeline.metrics.names import METRICS_VERSION
-from pipeline.storage import read_parts, retract, write_runs
+from pipeline.storage import read_parts, retract
 from pipeline.study.sweep import SweepSpec
 from pipeline.study.types import RunSpec, StudySpec
 
@@ -136,46 +134,33 @@ def run_chain(
     return records
 
 
-def execute_chains(
-    spec: StudySpec,
-    tasks: list[ChainTask],
-    directory: Path,
-    bar: Progress,
-    failures: list[tuple[str, str]],
-    *,
-    jobs: int,
-    backend: str,
-    scheduler: str | None,
-    fail_fast: bool,
-    run_timeout_s: float | None,
-    max_failures: int,
-    simulate: Callable[..., Any] | None = None,
-) -> int:
+def execute_chains(session: Session, tasks: list[ChainTask]) -> None:
     """Advance every chain a step at a time, in parallel; commit each wave of steps.
 
-    Returns the runs computed. A chain stops at its first failed step (the rest stay
-    pending, as a rerun resumes them from the failed step).
+    A chain stops at its first failed step (the rest stay pending, as a rerun resumes
+    them from the failed step).
     """
-    computed = 0
-    parent = None if scheduler else os.getpid()  # a dask scheduler's workers are not ours
+    spec, options = session.spec, session.options
+    parent = session.parent_pid
     live = list(tasks)
     step_of: dict[str, ChainTask] = {}  # run id of a live chain's next step -> its chain
 
     def arguments(runs: list[RunSpec]) -> tuple[Any, ...]:
         task = dataclasses.replace(step_of[runs[0].run_id], runs=tuple(runs))
-        return (task, run_timeout_s, spec.timeseries, spec.timeseries_dt_s, simulate, parent)
+        return (task, options.run_timeout_s, spec.timeseries, spec.timeseries_dt_s,
+                options.simulate, parent)  # fmt: skip
 
     def failed(run: RunSpec, reason: str) -> RunRecord:  # a step that killed its worker
         extra = _place_columns(step_of[run.run_id].sweep, run.run_id)
         return dataclasses.replace(failed_record(run, reason), extra=extra)
 
-    with execution_context(backend, jobs, scheduler) as workers:
+    with execution_context(options.backend, options.jobs, options.scheduler) as workers:
         while live:
             step_of.clear()
             step_of.update((task.runs[0].run_id, task) for task in live)
             results = supervised_chunks(
                 [[task.runs[0]] for task in live], workers, run_chain, arguments, failed,
-                ahead=1, backend=backend,
+                ahead=1, backend=options.backend,
             )  # fmt: skip
             following: list[ChainTask] = []
             ended: list[RunRecord] = []
@@ -186,23 +171,11 @@ def execute_chains(
                     if record.ok and len(task.runs) > 1:
                         state = tuple(json.loads(str(record.extra["sweep_state"])))
                         following.append(dataclasses.replace(task, runs=task.runs[1:], state=state))
-                    if fail_fast and not record.ok:
+                    if options.fail_fast and not record.ok:
                         following = []
                         break
             finally:
                 results.close()
             # One part per wave of steps: a study of long chains is not thousands of files.
-            histories = {r.run_id: r.timeseries for r in ended if r.timeseries is not None}
-            if ended:
-                write_runs(
-                    directory,
-                    [r.row() for r in ended],
-                    histories or None,
-                    metrics_version=METRICS_VERSION,
-                )
-            computed += len(ended)
-            failed_runs = [(r.run_id, r.error) for r in ended if not r.ok]
-            failures.extend(failed_runs[: max(0, max_failures - len(failures))])
-            bar.update(len(ended), len(failed_runs))
+            session.commit(ended)
             live = following
-    return computed

@@ -1,4 +1,4 @@
-"""The pages of studies that are not grids: optimization and global sensitivity.
+"""The pages of studies that are not grids: optimization, global sensitivity, stability.
 
 Their points are continuous (hundreds of distinct values per parameter), so the grid
 report's maps, sweeps and per-value tables do not apply; these pages replace them.
@@ -6,7 +6,9 @@ report's maps, sweeps and per-value tables do not apply; these pages replace the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 from pipeline.report.data import StudyData
 from pipeline.report.labels import counted, format_number, one_or_many, pretty_name, unit_of
@@ -15,6 +17,7 @@ from pipeline.report.plan import FigureSection
 from pipeline.report.sensitivity_pages import sensitivity_findings, sensitivity_pages
 from pipeline.report.stability_pages import stability_pages
 from pipeline.report.tables import Table, _cell, failed_runs_table
+from pipeline.study.types import StudySpec
 
 
 @dataclass(frozen=True)
@@ -47,41 +50,58 @@ def _grid(ranges: dict[str, tuple[float, float]], data: StudyData, what: str) ->
     )
 
 
+#: What a kind's pages give: figure sections, table parts, findings, parameter table, intro.
+_Parts = tuple[list[Any], list[Any], list[str], Table, str]
+
+
+def _stability(data: StudyData, spec: StudySpec) -> _Parts:
+    figures, tables = stability_pages(data, spec)
+    ranges = {
+        a: (float(min(v)), float(max(v))) for a, v in spec.axes.items() if not isinstance(v[0], str)
+    }
+    intro = f"{counted(len(ranges), 'parameter')} varied; every point linearized, none simulated."
+    return figures, tables, [], _grid(ranges, data, "varied"), intro
+
+
+def _optimize(data: StudyData, spec: StudySpec) -> _Parts:
+    assert spec.optimize is not None
+    figures, tables = optimize_pages(data, spec.optimize)
+    n = len(spec.optimize.variables)
+    intro = f"{counted(n, 'variable')} searched within {one_or_many(n, 'its', 'their')} bounds."
+    grid = _grid(spec.optimize.variables, data, "variable")
+    return figures, tables, optimize_findings(data, spec.optimize), grid, intro
+
+
+def _sensitivity(data: StudyData, spec: StudySpec) -> _Parts:
+    assert spec.sensitivity is not None
+    figures, tables = sensitivity_pages(data, spec)
+    n = len(spec.sensitivity.ranges)
+    intro = f"{counted(n, 'parameter')} sampled over {one_or_many(n, 'its range', 'their ranges')}."
+    grid = _grid(spec.sensitivity.ranges, data, "sampled")
+    return figures, tables, sensitivity_findings(data, spec), grid, intro
+
+
+#: The pages each kind of study (:data:`pipeline.study.kinds.KINDS`) adds in place of the
+#: grid report's maps, sweeps and per-value tables; None: the grid report itself.
+KIND_PAGES: dict[str, Callable[[StudyData, StudySpec], _Parts] | None] = {
+    "grid": None,
+    "sweep": None,
+    "stability": _stability,
+    "optimize": _optimize,
+    "sensitivity": _sensitivity,
+}
+
+
 def study_pages(data: StudyData) -> StudyPages | None:
-    """The pages of an optimization, sensitivity or stability study; None for any other."""
+    """The pages of a study whose kind has its own (:data:`KIND_PAGES`); None for any other."""
     spec = data.spec
-    stability = spec is not None and spec.analysis == "stability"
-    if spec is None or (spec.optimize is None and spec.sensitivity is None and not stability):
+    pages = None if spec is None else KIND_PAGES[spec.kind]
+    if spec is None or pages is None:
         return None
     failed = failed_runs_table(data)
     failed_part = ("failed-runs", "Failed runs", "" if failed.rows else "No run failed.",
                    [failed] if failed.rows else [])  # fmt: skip
-    findings: list[str] = []
-    if stability:
-        figures, tables = stability_pages(data, spec)
-        ranges = {
-            a: (float(min(v)), float(max(v)))
-            for a, v in spec.axes.items()
-            if not isinstance(v[0], str)
-        }
-        grid = _grid(ranges, data, "varied")
-        intro = (
-            f"{counted(len(ranges), 'parameter')} varied; every point linearized, none simulated."
-        )
-    elif spec.optimize is not None:
-        figures, tables = optimize_pages(data, spec.optimize)
-        findings = optimize_findings(data, spec.optimize)
-        grid = _grid(spec.optimize.variables, data, "variable")
-        n = len(spec.optimize.variables)
-        intro = f"{counted(n, 'variable')} searched within {one_or_many(n, 'its', 'their')} bounds."
-    else:
-        assert spec.sensitivity is not None
-        figures, tables = sensitivity_pages(data, spec)
-        findings = sensitivity_findings(data, spec)
-        grid = _grid(spec.sensitivity.ranges, data, "sampled")
-        n = len(spec.sensitivity.ranges)
-        ranges_word = one_or_many(n, "its range", "their ranges")
-        intro = f"{counted(n, 'parameter')} sampled over {ranges_word}."
+    figures, tables, findings, grid, intro = pages(data, spec)
     return StudyPages(
         grid=grid,
         grid_intro=intro,

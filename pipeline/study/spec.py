@@ -32,6 +32,7 @@ import difflib
 import math
 import re
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -104,6 +105,82 @@ def study_path(name_or_path: str | Path, studies_dir: Path = Path("studies")) ->
     raise StudySpecError(f"unknown study {text!r}{hint}; studies in {studies_dir}/: {listed}")
 
 
+@dataclass(frozen=True)
+class StudyFile:
+    """A study file read once: its text, its YAML, and the name and kind it declares
+    (enough to find its results and start its workers before its runs are expanded)."""
+
+    path: Path | None
+    text: str
+    data: Mapping[object, object]
+    name: str
+    kind: str  #: a key of :data:`pipeline.study.kinds.KINDS`
+
+    @property
+    def label(self) -> str:
+        return str(self.path) if self.path is not None else "<study>"
+
+
+def read_study_file(name_or_path: str | Path, *, studies_dir: Path = Path("studies")) -> StudyFile:
+    """Read a study file and check its top level (its keys, name and kind).
+
+    Raises
+    ------
+    StudySpecError
+        On a file that cannot be read, invalid YAML or a bad top level, in one line.
+    """
+    path = study_path(name_or_path, studies_dir)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise StudySpecError(f"{path}: cannot read the study file: {error}") from None
+    return study_file(text, path=path)
+
+
+def study_file(text: str, *, path: Path | None = None) -> StudyFile:
+    """The :class:`StudyFile` of the YAML ``text`` (``path`` only labels messages)."""
+    label = str(path) if path is not None else "<study>"
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = " ".join(str(p) for p in (error.context, error.problem) if p)
+        start = error.context_mark
+        if start is not None and mark is not None and start.line != mark.line:
+            problem += f" (the construct started at line {start.line + 1})"
+        raise _one_line(f"{label}: {where}invalid YAML: {problem}") from None
+    except yaml.YAMLError as error:
+        raise _one_line(f"{label}: invalid YAML: {error}") from None
+    except (ValueError, RecursionError) as error:  # e.g. an integer of 10^5 digits
+        raise _one_line(f"{label}: invalid YAML: {type(error).__name__}: {error}") from None
+    try:
+        if not isinstance(data, Mapping):
+            raise SpecProblem(
+                "top level", f"a study is a mapping with the keys {', '.join(TOP_LEVEL_KEYS)}"
+            )
+        check_keys(data, TOP_LEVEL_KEYS, "", what="top-level key")
+        name = _name(data)
+        _check_analysis(data)
+        return StudyFile(path, text, data, name, kind_of(data))
+    except SpecProblem as problem:
+        raise _one_line(f"{label}: {problem.key}: {problem.detail}") from None
+
+
+def expand_study(
+    file: StudyFile,
+    *,
+    max_runs: int = DEFAULT_MAX_RUNS,
+    max_run_memory_gib: float = DEFAULT_RUN_MEMORY_GIB,
+) -> StudySpec:
+    """Validate the sections of a study file read by :func:`read_study_file` and expand
+    its runs (the limits as in :func:`load_study`)."""
+    try:
+        return _build(file, max_runs, max_run_memory_gib)
+    except SpecProblem as problem:
+        raise _one_line(f"{file.label}: {problem.key}: {problem.detail}") from None
+
+
 def load_study(
     name_or_path: str | Path,
     *,
@@ -129,12 +206,8 @@ def load_study(
     StudySpecError
         On any problem, with the file, the key path and what is allowed in one line.
     """
-    path = study_path(name_or_path, studies_dir)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise StudySpecError(f"{path}: cannot read the study file: {error}") from None
-    return parse_study(text, path=path, max_runs=max_runs, max_run_memory_gib=max_run_memory_gib)
+    file = read_study_file(name_or_path, studies_dir=studies_dir)
+    return expand_study(file, max_runs=max_runs, max_run_memory_gib=max_run_memory_gib)
 
 
 def parse_study(
@@ -145,25 +218,8 @@ def parse_study(
     max_run_memory_gib: float = DEFAULT_RUN_MEMORY_GIB,
 ) -> StudySpec:
     """Validate and expand the YAML ``text`` of a study (``path`` only labels messages)."""
-    label = str(path) if path is not None else "<study>"
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.MarkedYAMLError as error:
-        mark = error.problem_mark or error.context_mark
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = " ".join(str(p) for p in (error.context, error.problem) if p)
-        start = error.context_mark
-        if start is not None and mark is not None and start.line != mark.line:
-            problem += f" (the construct started at line {start.line + 1})"
-        raise _one_line(f"{label}: {where}invalid YAML: {problem}") from None
-    except yaml.YAMLError as error:
-        raise _one_line(f"{label}: invalid YAML: {error}") from None
-    except (ValueError, RecursionError) as error:  # e.g. an integer of 10^5 digits
-        raise _one_line(f"{label}: invalid YAML: {type(error).__name__}: {error}") from None
-    try:
-        return _build(data, text, path, max_runs, max_run_memory_gib)
-    except SpecProblem as problem:
-        raise _one_line(f"{label}: {problem.key}: {problem.detail}") from None
+    file = study_file(text, path=path)
+    return expand_study(file, max_runs=max_runs, max_run_memory_gib=max_run_memory_gib)
 
 
 def _one_line(message: str) -> StudySpecError:
@@ -250,17 +306,8 @@ class _Places:
         self.key_of[name] = key
 
 
-def _build(
-    data: object, text: str, path: Path | None, max_runs: int, max_run_memory_gib: float
-) -> StudySpec:
-    if not isinstance(data, Mapping):
-        raise SpecProblem(
-            "top level", f"a study is a mapping with the keys {', '.join(TOP_LEVEL_KEYS)}"
-        )
-    check_keys(data, TOP_LEVEL_KEYS, "", what="top-level key")
-    name = _name(data)
-    _check_analysis(data)
-    kind = kind_of(data)
+def _build(file: StudyFile, max_runs: int, max_run_memory_gib: float) -> StudySpec:
+    data, name, kind = file.data, file.name, file.kind
     description = data.get("description", "")
     if description is None:
         description = ""
@@ -330,8 +377,8 @@ def _build(
     return StudySpec(
         name=name,
         description=description.strip(),
-        path=path,
-        source_text=text,
+        path=file.path,
+        source_text=file.text,
         base=base,
         axes=expanded.axes,
         runs=runs,
