@@ -1,9 +1,10 @@
-"""Where chunks of runs execute: joblib's loky processes or a dask cluster.
+"""Where chunks of runs execute: loky processes or a dask cluster, and how runs are cut.
 
-Both run the same task function in worker processes and hand results back as
-they finish (``return_as="generator_unordered"``), so the parent writes each
-finished chunk at once. Math libraries are pinned to one thread per worker: a
-2-core machine running 2 workers must not start 2 x 2 BLAS or OpenMP threads.
+Both run the same task function in worker processes, and the supervisor
+(:mod:`pipeline.execution.supervise`) hands results back as they finish, so the parent
+writes each finished chunk at once. Math libraries are pinned to one thread per
+worker: a 2-core machine running 2 workers must not start 2 x 2 BLAS or OpenMP threads
+(loky's workers get :data:`SINGLE_THREAD_ENV` from the supervisor, dask's from here).
 """
 
 from __future__ import annotations
@@ -18,8 +19,7 @@ from pipeline.errors import PipelineError
 
 BACKENDS = ("loky", "dask")
 
-#: Environment of dask workers this module starts (loky sets the same variables itself
-#: from ``inner_max_num_threads``).
+#: Environment of the workers: one thread per math library.
 SINGLE_THREAD_ENV = {
     name: "1"
     for name in (
@@ -95,13 +95,12 @@ def _dask_client(jobs: int, scheduler: str | None) -> Iterator[int]:
 
 @contextlib.contextmanager
 def execution_context(backend: str, jobs: int, scheduler: str | None = None) -> Iterator[int]:
-    """Configure joblib for ``backend`` and yield the number of workers to plan for."""
-    import joblib
-
+    """The workers of ``backend`` for one study: yields how many to plan for (``jobs`` on
+    loky, whose executor the supervisor starts; a dask cluster's workers, started here or
+    found at ``scheduler``)."""
     check_backend(backend, scheduler)
     if backend == "loky":
-        with joblib.parallel_config(backend="loky", n_jobs=jobs, inner_max_num_threads=1):
-            yield jobs
+        yield jobs
         return
-    with _dask_client(jobs, scheduler) as workers, joblib.parallel_config(backend="dask"):
+    with _dask_client(jobs, scheduler) as workers:
         yield workers

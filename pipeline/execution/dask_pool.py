@@ -23,7 +23,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from pipeline.execution.supervise import exit_reason
+from pipeline.execution.exits import exit_reason
 
 #: Seconds to wait for the nanny's record of a worker's exit once its task failed.
 EXIT_RECORD_WAIT_S = 2.0

@@ -8,11 +8,12 @@ as its first task, so that this overlaps the parent's own work; the first chunk 
 then finds them ready.
 
 ``pipeline study`` starts them as soon as it has read the study file's top level (its
-name and kind), before its runs are expanded; a kind whose runs do not go to them in
-chunks (:data:`pipeline.execution.kinds.EXECUTORS`: a sequential sweep and an
-optimization run their steps and batches through joblib's own workers, a
-linear-stability study in this process), or nothing left to run, ends them at once
-(:func:`end_workers`).
+name and kind), before its runs are expanded. A kind whose runs are not independent
+chunks (:data:`pipeline.execution.kinds.EXECUTORS`) ends them at once
+(:func:`end_workers`): a sequential sweep's steps and an optimization's batches run on
+the same kind of workers, started when their first wave or batch is submitted (a
+sweep's chains and an optimization's batch may be fewer than ``--jobs``), and a
+linear-stability study runs in this process; so does a study with nothing left to run.
 
 At exit, Python waits for idle loky workers to shut down by themselves (each tears
 down its interpreter: a few tenths of a second). :func:`end_workers_at_exit` (the

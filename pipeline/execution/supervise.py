@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from pipeline.execution.backends import SINGLE_THREAD_ENV
+from pipeline.execution.exits import exit_reason
 from pipeline.study.run import RunSpec
 
 #: Deaths of a worker running one run alone after which that run is a failed row.
@@ -184,15 +185,6 @@ def _raise_held(guard: _Guard) -> None:
         raise Terminated(guard.fired[0])
 
 
-def exit_reason(detail: str) -> str:
-    """``worker died (exit DETAIL…)`` with what such an exit usually means."""
-    if "SIGKILL" in detail:
-        detail += ": killed, often by the out-of-memory killer"
-    elif "SIGSEGV" in detail or "SIGBUS" in detail:
-        detail += ": crashed"
-    return f"worker died (exit {detail})"
-
-
 def death_reason(error: BaseException) -> str:
     """A short reason from loky's error: exit codes, and what they usually mean."""
     codes = re.search(r"exit codes? of the workers? (?:are|is) \{([^}]*)\}", str(error))
@@ -208,8 +200,9 @@ def _is_death(error: BaseException) -> bool:
 
 
 def _executor(workers: int) -> Any:
-    # joblib's own flavour of loky's reusable executor: the process-wide singleton that
-    # joblib.Parallel (optimization, sweeps) reuses too, so both must be of its kind.
+    # joblib's flavour of loky's reusable executor: a process-wide singleton, so the
+    # workers pipeline study starts early (pool.start_workers) are the ones every kind's
+    # runs then use (chunks, sweep steps, optimization batches).
     from joblib.executor import get_memmapping_executor
 
     return get_memmapping_executor(workers, timeout=IDLE_WORKER_TIMEOUT_S, env=SINGLE_THREAD_ENV)

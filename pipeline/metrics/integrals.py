@@ -175,8 +175,3 @@ def interval_moments(
     The ends may fall between samples; the running integral is interpolated there.
     """
     return IntervalIntegrals(t_s, x).moments(start_s, end_s)
-
-
-def interval_mean(t_s: np.ndarray, x: np.ndarray, start_s: float, end_s: float) -> float:
-    """The mean of :func:`interval_moments` alone (without ``x²``)."""
-    return IntervalIntegrals(t_s, x).mean(start_s, end_s)

@@ -10,7 +10,7 @@ from __future__ import annotations
 #: Drilling regimes in the order of the report's palette: from calm to violent,
 #: then the two states in which the other numbers mean little. A run gets the
 #: first of ``bit-bounce``, ``stalled``, ``stick-slip``, ``oscillating``, ``smooth``
-#: that applies (see :func:`pipeline.metrics.definitions.regime`).
+#: that applies (see :func:`pipeline.metrics.validity.regime`).
 REGIMES = ("smooth", "oscillating", "stick-slip", "stalled", "bit-bounce")
 
 #: The metrics' definitions, stored with every part of results: bumped when a metric's

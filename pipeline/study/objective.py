@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from pipeline.metrics import BOOL_METRICS, NUMERIC_METRICS, REGIMES, TEXT_METRICS
 from pipeline.study._problem import SpecProblem, check_keys, mapping
@@ -286,19 +286,3 @@ def _label_constraint(metric: str, raw: object, key: str) -> Constraint:
     if which == "in":
         return Constraint(metric, one_of=labels)
     return Constraint(metric, none_of=labels)
-
-
-def objective_options(objective: Objective) -> dict[str, Any]:
-    """The objective as the plain mapping its YAML form parses from (for provenance)."""
-    subject_to: dict[str, Any] = {}
-    for c in objective.subject_to:
-        if c.equals is not None:
-            subject_to[c.metric] = c.equals
-        elif c.one_of is not None:
-            subject_to[c.metric] = {"in": list(c.one_of)}
-        elif c.none_of is not None:
-            subject_to[c.metric] = {"not_in": list(c.none_of)}
-        else:
-            bounds = {"min": c.min, "max": c.max}
-            subject_to[c.metric] = {k: v for k, v in bounds.items() if v is not None}
-    return {objective.sense: objective.metric, "subject_to": subject_to}
