@@ -84,6 +84,6 @@ def kind_of(data: Mapping[object, object]) -> str:
         raise SpecProblem(
             second.key,
             f"cannot be combined with {first.key}: a study is of one kind "
-            f"({', '.join(KINDS)}); split it into two studies",
+            f"({', '.join(KINDS)}); remove {first.key} or {second.key}",
         )
     return given[0].name if given else DEFAULT_KIND
