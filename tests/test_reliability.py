@@ -94,7 +94,7 @@ def test_runs_stored_under_older_metrics_are_recomputed(done, capsys, monkeypatc
     newer version sets those runs aside (in stale/) and computes them again, and a rerun
     under the same version recomputes nothing. A part that records no version counts as
     version 1."""
-    from pipeline.execution import runner
+    from pipeline.execution import session
     from pipeline.metrics.names import METRICS_VERSION
     from pipeline.storage.commit import part_meta
     from pipeline.storage.stale import UNRECORDED_METRICS_VERSION
@@ -107,7 +107,7 @@ def test_runs_stored_under_older_metrics_are_recomputed(done, capsys, monkeypatc
     assert versions() == {METRICS_VERSION}
     assert _study(path, results) == 0
     assert "set aside" not in capsys.readouterr().out
-    monkeypatch.setattr(runner, "METRICS_VERSION", METRICS_VERSION + 1)
+    monkeypatch.setattr(session, "METRICS_VERSION", METRICS_VERSION + 1)  # the study session's
     assert _study(path, results) == 0
     assert "set aside 3 stored runs" in capsys.readouterr().out
     assert versions() == {METRICS_VERSION + 1}

@@ -345,8 +345,28 @@ def test_runs_and_params_carry_every_parameter_of_every_run(tmp_path: Path) -> N
     assert list(columns[:3]) == ["run_id", "status", "error"]
     assert list(columns[-2:]) == ["top_drive.target_rpm", "rock.rop_law"]
     write_manifest(directory, {"parameter_defaults": {"top_drive.target_rpm": 60.0}})
-    assert query_results(directory, sql, defaults=defaults).values.tolist() == [
-        [60.0, "linear", 3]
-    ]
+    assert query_results(directory, sql, defaults=defaults).values.tolist() == [[60.0, "linear", 3]]
     with pytest.raises(PipelineError, match="params"):  # without defaults: the stored rows only
         query_results(directory, "SELECT * FROM params")
+
+
+def test_the_lazy_names_agree_with_their_typed_imports() -> None:
+    """``pipeline.storage.__all__`` is exactly what its TYPE_CHECKING block imports, and each
+    name resolves to the object of the module that defines it."""
+    import ast
+    import importlib
+    import inspect
+
+    import pipeline.storage as package
+
+    tree = ast.parse(inspect.getsource(package))
+    block = next(node for node in tree.body if isinstance(node, ast.If))
+    imported = {
+        alias.name: node.module
+        for node in block.body
+        if isinstance(node, ast.ImportFrom)
+        for alias in node.names
+    }
+    assert sorted(imported) == sorted(package.__all__)
+    for name, module in imported.items():
+        assert getattr(package, name) is getattr(importlib.import_module(str(module)), name)

@@ -229,7 +229,9 @@ def test_canonical_json_has_every_parameter_and_model_version() -> None:
     flat = ModelParams().flat()
     assert record == {k: v for k, v in flat.items() if not PARAMETERS[k].added}
     assert {k for k in flat if PARAMETERS[k].added} == {
-        "string.viscous_damping_axial", "string.viscous_damping_torsional", "well.mud_density_kg_m3"
+        "string.viscous_damping_axial",
+        "string.viscous_damping_torsional",
+        "well.mud_density_kg_m3",
     }
     keys = list(json.loads(canonical_json(ModelParams())))
     assert keys == sorted(keys)

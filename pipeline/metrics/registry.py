@@ -15,56 +15,29 @@ from pipeline.model.result import SimulationResult
 #: A metric's value: a float (NaN when undefined), a flag, or a label (None when undefined).
 MetricValue = float | bool | str | None
 
-#: Every metric, by name, in the column order of the results table. All take a
-#: :class:`Window` and return a :data:`MetricValue`.
-METRICS: dict[str, Callable[[Window], MetricValue]] = {
-    "rop_mean_m_h": _d.rop_mean_m_h,
-    "rop_window_mean_m_h": _d.rop_window_mean_m_h,
-    "rop_std_m_h": _d.rop_std_m_h,
-    "rop_var_m2_h2": _d.rop_var_m2_h2,
-    "rop_cv": _d.rop_cv,
-    "penetration_m": _d.penetration_m,
-    "bit_rpm_mean": _d.bit_rpm_mean,
-    "bit_rpm_window_mean": _d.bit_rpm_window_mean,
-    "bit_rpm_max": _d.bit_rpm_max,
-    "bit_rpm_min": _d.bit_rpm_min,
-    "top_rpm_mean": _d.top_rpm_mean,
-    "top_rpm_max": _d.top_rpm_max,
-    "top_rpm_min": _d.top_rpm_min,
-    "stick_slip_severity": _d.stick_slip_severity,
-    "stick_time_fraction": _d.stick_time_fraction,
-    "oscillation_period_s": _d.oscillation_period_s,
-    "excitation_locking": _d.excitation_locking,
-    "locking_ratio": _d.locking_ratio,
-    "tob_max_knm": _d.tob_max_knm,
-    "tob_mean_knm": _d.tob_mean_knm,
-    "torque_top_max_knm": _d.torque_top_max_knm,
-    "torque_top_mean_knm": _d.torque_top_mean_knm,
-    "wob_mean_kn": _d.wob_mean_kn,
-    "wob_min_kn": _d.wob_min_kn,
-    "wob_max_kn": _d.wob_max_kn,
-    "wob_std_kn": _d.wob_std_kn,
-    "mse_mpa": _d.mse_mpa,
-    "rock_drives_bit": _d.rock_drives_bit,
-    "bit_bounce": _v.bit_bounce,
-    "wob_negative_fraction": _v.wob_negative_fraction,
-    "off_bottom_fraction": _c.off_bottom_fraction,
-    "bit_lift_max_mm": _c.bit_lift_max_mm,
-    "impact_count": _c.impact_count,
-    "impact_speed_max_m_s": _c.impact_speed_max_m_s,
-    "backward_rotation_fraction": _v.backward_rotation_fraction,
-    "bit_speed_ratio": _v.bit_speed_ratio,
-    "stalled": _v.stalled,
-    "analysis_start_s": _v.analysis_start_s,
-    "cycles_in_window": _v.cycles_in_window,
-    "settle_drift": _v.settle_drift,
-    "settled": _v.settled,
-    "valid": _v.valid,
-    "regime": _v.regime,
-}
+#: The modules that define the metric functions, each named as its metric.
+_DEFINED_IN = (_d, _v, _c)
 
-if tuple(METRICS) != METRIC_NAMES:  # one list of names, kept by pipeline.metrics.names
-    raise ImportError("pipeline.metrics: METRICS and names.METRIC_NAMES disagree")
+
+def _metric(name: str) -> Callable[[Window], MetricValue]:
+    """The one function named ``name`` in :data:`_DEFINED_IN` (an ImportError if none or two)."""
+    found = [
+        getattr(module, name) for module in _DEFINED_IN if callable(getattr(module, name, None))
+    ]
+    if len(found) != 1:
+        where = ", ".join(m.__name__ for m in _DEFINED_IN)
+        raise ImportError(
+            f"pipeline.metrics: metric {name!r} is defined {len(found)} times in {where}"
+        )
+    return found[0]
+
+
+#: Every metric, by name, in the column order of the results table: the one list of
+#: names (:data:`pipeline.metrics.names.METRIC_NAMES`, which the other rooms may read),
+#: each the function of that name. All take a :class:`Window` and return a
+#: :data:`MetricValue`. A new metric: its function in ``definitions.py`` (or the module of
+#: its kind) and its name in ``names.py``.
+METRICS: dict[str, Callable[[Window], MetricValue]] = {name: _metric(name) for name in METRIC_NAMES}
 
 
 def failed_metrics() -> dict[str, MetricValue]:

@@ -1,7 +1,7 @@
 """Results storage: ``results/<study>/`` parts, timeseries, summary and manifest.
 
-Every name below is loaded from its module on first use (PEP 562): a study's
-workers need only :func:`decimate`, and loading the Parquet modules would cost
+Every public name (:data:`__all__`) is loaded from its module on first use (PEP 562): a
+study's workers need only :func:`decimate`, and loading the Parquet modules would cost
 each of them pandas and pyarrow at start-up (about 0.5 s of CPU).
 """
 
@@ -50,50 +50,8 @@ if TYPE_CHECKING:
     )
     from pipeline.storage.timeseries import read_timeseries
 
-#: The module of ``pipeline.storage`` that defines each public name.
-_HOME = {
-    "PROVENANCE_KEY": "summary",
-    "RUN_COLUMNS": "parts",
-    "TIMESERIES_COLUMNS": "decimation",
-    "CorruptPartWarning": "parts",
-    "ResultsNotFoundError": "layout",
-    "SetAside": "stale",
-    "atomic_write_bytes": "atomic",
-    "atomic_write_table": "atomic",
-    "atomic_write_text": "atomic",
-    "completed_run_ids": "parts",
-    "connect": "query",
-    "decimate": "decimation",
-    "decimation_step": "decimation",
-    "find_results": "query",
-    "metrics_versions": "stale",
-    "part_files": "layout",
-    "query_results": "query",
-    "read_manifest": "manifest",
-    "read_parts": "parts",
-    "read_provenance": "summary",
-    "read_summary": "summary",
-    "read_summary_rows": "summary",
-    "summary_statuses": "summary",
-    "read_timeseries": "timeseries",
-    "repair": "maintenance",
-    "report_paths": "layout",
-    "retract": "maintenance",
-    "run_statuses": "parts",
-    "set_aside_stale": "stale",
-    "study_dir": "layout",
-    "study_file_path": "layout",
-    "study_lock": "maintenance",
-    "summary_path": "layout",
-    "timeseries_files": "layout",
-    "with_sessions": "manifest",
-    "write_manifest": "manifest",
-    "write_runs": "commit",
-    "write_study_file": "manifest",
-    "write_summary": "summary",
-    "write_summary_table": "summary",
-}
-
+#: The public names, each imported above for its type (tests/test_storage.py checks that
+#: the two agree).
 __all__ = [
     "PROVENANCE_KEY",
     "RUN_COLUMNS",
@@ -137,16 +95,22 @@ __all__ = [
     "write_summary_table",
 ]
 
+#: The modules whose names the block above imports (a name's type for mypy, its home at
+#: run time: :func:`__getattr__` finds it in the first of these that defines it, the
+#: light ones first, so a worker asking for ``decimate`` loads neither pandas nor pyarrow).
+_MODULES = (
+    "decimation", "layout", "atomic", "commit", "maintenance", "manifest", "parts", "query",
+    "stale", "summary", "timeseries",
+)  # fmt: skip
+
 
 def __getattr__(name: str) -> Any:
-    """Import the module that defines ``name`` and keep the value here."""
-    module = _HOME.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    """Import the module that defines public ``name`` and keep the value here."""
+    if name in __all__:
+        for module in _MODULES:
+            home = importlib.import_module(f"{__name__}.{module}")
+            if name in vars(home):
+                value = getattr(home, name)
+                globals()[name] = value
+                return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
