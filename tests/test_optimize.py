@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.execution.optimize import run_optimization
 from pipeline.execution.point import PointResult
+from pipeline.execution.runner import run_optimization
 from pipeline.metrics import failed_metrics
 from pipeline.model.parameters import ModelParams
 from pipeline.model.result import TIMESERIES_NAMES

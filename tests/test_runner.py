@@ -12,8 +12,9 @@ import pytest
 
 from pipeline.errors import PipelineError
 from pipeline.execution.backends import chunk_size, chunks
+from pipeline.execution.chunks import tapered_chunks
 from pipeline.execution.progress import Progress
-from pipeline.execution.runner import _tapered_chunks, run_one, run_study
+from pipeline.execution.runner import run_one, run_study
 from pipeline.storage import (
     CorruptPartWarning,
     completed_run_ids,
@@ -211,10 +212,10 @@ def test_tapered_chunks_halve_the_last_ones() -> None:
     """1000 runs, chunks of 63, 2 workers: the first 748 in 63s (the last 55), the last 252 =
     2 x 2 x 63 in 9 chunks of 28; every run once, in order. Chunks under 8 stay as they are."""
     runs = list(range(1000))
-    parts = _tapered_chunks(runs, 63, 2)  # type: ignore[arg-type]
+    parts = tapered_chunks(runs, 63, 2)  # type: ignore[arg-type]
     assert [len(p) for p in parts] == [63] * 11 + [55] + [28] * 9
     assert [run for part in parts for run in part] == runs
-    assert _tapered_chunks(runs[:40], 3, 2) == chunks(runs[:40], 3)  # type: ignore[arg-type]
+    assert tapered_chunks(runs[:40], 3, 2) == chunks(runs[:40], 3)  # type: ignore[arg-type]
 
 
 def test_plain_progress_lines() -> None:

@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.execution.optimize import run_optimization
-from pipeline.execution.runner import run_study
+from pipeline.execution.runner import run_optimization, run_study
 from pipeline.report import build_report, load_study_data
 from pipeline.report.optimize_pages import best_row, evaluations, importance
 from pipeline.report.sensitivity_data import indices_from_summary

@@ -15,10 +15,10 @@ from pathlib import Path
 from typing import TextIO
 
 from pipeline import storage
+from pipeline.execution.chunks import dry_run, execute_chunks
 from pipeline.execution.linear_maps import execute_stability
 from pipeline.execution.optimize import OptimizeExecutor
 from pipeline.execution.progress import Progress
-from pipeline.execution.runner import dry_run, execute_chunks
 from pipeline.execution.session import Executor, Session, StudyOutcome
 from pipeline.execution.sweep import chain_tasks, execute_chains
 from pipeline.study.types import StudySpec

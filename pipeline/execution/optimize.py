@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from pipeline.errors import ParameterError, PipelineError
+from pipeline.errors import ParameterError
 from pipeline.execution.backends import execution_context
 from pipeline.execution.progress import Progress
 from pipeline.execution.records import failed_record, run_chunk
@@ -322,24 +322,6 @@ class OptimizeExecutor:
 
     def dry_run(self, spec: StudySpec, directory: Path, force: bool, out: TextIO) -> StudyOutcome:
         return _dry_run(spec, directory, out)
-
-
-def run_optimization(spec: StudySpec, **options: Any) -> StudyOutcome:
-    """Run the ``optimize`` section of ``spec``: :func:`~pipeline.execution.runner.run_study`
-    of an optimization study (the same options; ``force`` recomputes this study's
-    evaluations and reuses none from other studies).
-
-    Returns
-    -------
-    StudyOutcome
-        Over the evaluations (and the reference point); ``skipped`` counts the ones
-        found stored (here or in another study).
-    """
-    from pipeline.execution.runner import run_study
-
-    if spec.kind != "optimize":
-        raise PipelineError(f"study {spec.name!r} has no optimize section")
-    return run_study(spec, **options)
 
 
 def _best_line(opt: OptimizeSpec, block: Mapping[str, Any]) -> str:

@@ -1,15 +1,14 @@
-"""Running a study: every run once, in parallel, resumable, each failure a row.
+"""Running a study, of any kind: every run once, in parallel, resumable, each failure a row.
 
-The parent process plans the runs, sends chunks of them to the workers and
-commits each finished chunk as one Parquet part (plus its timeseries) before it
-looks at the next, so a kill at any moment loses at most the chunks in flight and
-a rerun computes exactly the runs no part records. At the end the parts are
-compacted into ``summary.parquet`` and ``manifest.json`` says what ran.
+:func:`run_study` checks the options, looks the study's kind up in
+:data:`~pipeline.execution.kinds.EXECUTORS`, prints a dry run, caps ``--jobs`` at
+what the memory holds, starts (or ends) the loky workers early, and hands the rest to
+the one study session (:func:`~pipeline.execution.session.run_session`): lock, repair,
+stale runs, the kind's execution with a commit per finished batch, summary, manifest.
 """
 
 from __future__ import annotations
 
-import itertools
 import os
 import sys
 from pathlib import Path
@@ -19,10 +18,8 @@ from pipeline import storage  # its modules (pyarrow) load when first used, afte
 from pipeline.errors import PipelineError
 from pipeline.execution.backends import (
     check_backend,
-    chunk_size,
-    chunks,
-    execution_context,
 )
+from pipeline.execution.kinds import EXECUTORS
 from pipeline.execution.pool import (
     WORKER_BASE_BYTES,
     end_workers,
@@ -32,23 +29,35 @@ from pipeline.execution.pool import (
 from pipeline.execution.records import (
     RunRecord,
     SimulateFn,
-    failed_record,
-    run_chunk,
     run_one,
 )
 from pipeline.execution.session import (
     MAX_FAILURES_KEPT,
     Options,
-    Session,
     StudyOutcome,
     run_session,
 )
 from pipeline.execution.settling import unsettled_warning
-from pipeline.execution.supervise import supervised_chunks
 from pipeline.study.budget import run_memory_bytes
-from pipeline.study.types import RunSpec, StudySpec
+from pipeline.study.types import StudySpec
 
 __all__ = ["MAX_FAILURES_KEPT", "RunRecord", "StudyOutcome", "run_one", "run_study"]
+
+
+def run_optimization(spec: StudySpec, **options: Any) -> StudyOutcome:
+    """Run the ``optimize`` section of ``spec``: :func:`run_study` of an optimization study
+    (the same options; ``force`` recomputes this study's evaluations and reuses none from
+    other studies).
+
+    Returns
+    -------
+    StudyOutcome
+        Over the evaluations (and the reference point); ``skipped`` counts the ones
+        found stored (here or in another study).
+    """
+    if spec.kind != "optimize":
+        raise PipelineError(f"study {spec.name!r} has no optimize section")
+    return run_study(spec, **options)
 
 
 def _check_options(jobs: int, backend: str, scheduler: str | None, timeout: float | None) -> None:
@@ -57,69 +66,6 @@ def _check_options(jobs: int, backend: str, scheduler: str | None, timeout: floa
     check_backend(backend, scheduler)
     if timeout is not None and not timeout > 0:
         raise PipelineError(f"--run-timeout must be a number of seconds > 0, got {timeout!r}")
-
-
-def _values_text(values: tuple[Any, ...]) -> str:
-    shown = [f"{v:g}" if isinstance(v, float) else str(v) for v in values]
-    if len(shown) > 6:
-        shown = [*shown[:3], "…", *shown[-2:]]
-    return ", ".join(shown)
-
-
-def dry_run(spec: StudySpec, directory: Path, force: bool, out: TextIO) -> StudyOutcome:
-    """Print the runs, how many are done and the axes to ``out``; run and write nothing."""
-    ids = {run.run_id for run in spec.runs}
-    done = 0 if force else len(storage.completed_run_ids(directory) & ids)
-    print(f"[{spec.name}] {len(ids)} runs: {done} already done, {len(ids) - done} to run", file=out)
-    if spec.axes:
-        print("axes:", file=out)
-        for name, values in spec.axes.items():
-            print(f"  {name}: {len(values)} values ({_values_text(values)})", file=out)
-    else:
-        print("axes: none (one run of the base parameters)", file=out)
-    print(f"results: {directory}", file=out)
-    return StudyOutcome(spec.name, directory, len(ids), 0, 0, done, 0, 0.0, dry_run=True)
-
-
-def _tapered_chunks(runs: list[RunSpec], size: int, workers: int) -> list[list[RunSpec]]:
-    """``runs`` in chunks of ``size``, the runs of the last ``2 * workers`` in half-size ones.
-
-    With equal chunks one worker idles for half a chunk on average while the other
-    finishes the last one; halving the last chunks halves that wait, for a few more parts.
-    """
-    small = size // 2
-    if small < 4:
-        return chunks(runs, size)
-    head = max(0, len(runs) - 2 * workers * size)
-    tail = runs[head:]
-    count = max(1, -(-len(tail) // small))  # as many as chunks of `small`, of even sizes
-    cuts = [len(tail) * i // count for i in range(count + 1)]
-    return chunks(runs[:head], size) + [tail[a:b] for a, b in itertools.pairwise(cuts) if b > a]
-
-
-def execute_chunks(session: Session, todo: list[RunSpec]) -> None:
-    """Run ``todo`` in supervised chunks on the workers; commit each finished chunk."""
-    spec, options = session.spec, session.options
-    fail_fast, parent = options.fail_fast, session.parent_pid
-
-    def arguments(runs: list[RunSpec]) -> tuple[Any, ...]:
-        keep = spec.timeseries
-        return (runs, options.run_timeout_s, options.simulate, keep, spec.timeseries_dt_s,
-                fail_fast, parent)  # fmt: skip
-
-    with execution_context(options.backend, options.jobs, options.scheduler) as workers:
-        parts = _tapered_chunks(todo, chunk_size(len(todo), workers), workers)
-        results = supervised_chunks(  # a dead worker costs retries, not the study
-            parts, workers, run_chunk, arguments, failed_record, ahead=1 if fail_fast else 2,
-            backend=options.backend,
-        )  # fmt: skip
-        try:
-            for records in results:
-                session.commit(records)
-                if fail_fast and any(not r.ok for r in records):
-                    break
-        finally:
-            results.close()  # cancels the chunks not finished (fail-fast, interrupt, error)
 
 
 def run_study(
@@ -179,8 +125,6 @@ def run_study(
         Bad options, the study directory locked by another run, or the workers
         lost (:class:`SimulationError`; what finished is stored, a rerun resumes).
     """
-    from pipeline.execution.kinds import EXECUTORS
-
     _check_options(jobs, backend, scheduler, run_timeout_s)
     executor = EXECUTORS[spec.kind]
     if retry_failed and not executor.retry_failed:
