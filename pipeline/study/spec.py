@@ -60,9 +60,11 @@ from pipeline.study.run import Expansion
 from pipeline.study.types import MapSpec, StudySpec
 
 #: Valid top-level keys of a study file, in the order they are documented.
+#: The keys every study may have, then each kind's (:data:`~pipeline.study.kinds.KINDS`).
 TOP_LEVEL_KEYS = (
-    "name", "description", "base", "grid", "zip", "sample", "sensitivity", "optimize", "sweep",
-    "analysis", "outputs", "report",
+    "name", "description", "base", "grid", "zip", "sample",
+    *dict.fromkeys(kind.key for kind in reversed(KINDS.values()) if kind.key),
+    "outputs", "report",
 )  # fmt: skip
 #: ``analysis:`` values: simulate every run, or only linearize it (pipeline.model.stability).
 ANALYSES = ("simulation", "stability")
