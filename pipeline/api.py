@@ -268,10 +268,7 @@ def write_study_index(
             if statuses is None:  # running or interrupted since its summary: every part
                 statuses = run_statuses(directory)
             failed = sum(status != "ok" for status in statuses.values())
-            try:
-                manifest = read_manifest(directory)
-            except PipelineError:
-                manifest = {}
+            manifest = _manifest(directory)
             total = (manifest.get("counts") or {}).get("total")
             runs = int(total) if isinstance(total, int) else None
             if runs is None:
@@ -339,21 +336,23 @@ class StudyState:
 def _last_run(directory: Path) -> str | None:
     from pipeline.execution.provenance import utc_iso
 
-    try:
-        finished = read_manifest(directory).get("finished_utc")
-        if finished:
-            return str(finished)
-    except PipelineError:
-        pass
+    finished = _manifest(directory).get("finished_utc")
+    if finished:
+        return str(finished)
     stamps = [p.stat().st_mtime for p in part_files(directory)]
     return utc_iso(max(stamps)) if stamps else None
 
 
-def _sessions(directory: Path) -> int:
+def _manifest(directory: Path) -> dict[str, Any]:
+    """The study's manifest, {} when it has none or it cannot be read."""
     try:
-        sessions = read_manifest(directory).get("sessions")
+        return read_manifest(directory)
     except PipelineError:
-        return 0
+        return {}
+
+
+def _sessions(directory: Path) -> int:
+    sessions = _manifest(directory).get("sessions")
     return len(sessions) if isinstance(sessions, list) else 0
 
 
@@ -382,10 +381,7 @@ def _asked_state(spec: StudySpec, directory: Path) -> StudyState:
     whether it finished."""
     statuses = run_statuses(directory)
     failed = sum(status != "ok" for status in statuses.values())
-    try:
-        manifest = read_manifest(directory)
-    except PipelineError:
-        manifest = {}
+    manifest = _manifest(directory)
     counts = manifest.get("counts") or {}
     total = _executor(spec).total(spec)
     finished = manifest.get("state") == "finished" and counts.get("total") == total
