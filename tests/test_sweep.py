@@ -143,3 +143,15 @@ def test_a_step_that_kills_its_worker_fails_and_stops_only_its_chain(
     undisturbed = run_study(spec, results_root=tmp_path / "calm", jobs=2, progress=False)
     reference = read_summary(undisturbed.directory).set_index("run_id").loc[list(calm)]
     np.testing.assert_array_equal(summary.loc[list(calm), "bit_rpm_max"], reference["bit_rpm_max"])
+
+
+def test_sweep_runs_pass_the_checks_of_every_run() -> None:
+    """The memory budget and the histories' step are checked on every sweep run, as on a
+    grid's: 100 s at 1e-5 s is 10^7 + 1 samples × 500 B ≈ 4.7 GiB, over the 2 GiB budget
+    (blamed on where the duration is set); stored histories every 0.01 s are finer than
+    the 0.05-s output step; the same study at 0.05 s and within budget expands."""
+    with pytest.raises(StudySpecError, match=r"base\.simulation\.duration_s: .*4\.7 GiB.*chain 1"):
+        parse_study(STUDY.replace("output_dt_s: 0.05", "output_dt_s: 0.00001"))
+    with pytest.raises(StudySpecError, match=r"outputs\.timeseries_dt_s: 0\.01 is finer"):
+        parse_study(STUDY.replace("  timeseries_dt_s: 0.05", "  timeseries_dt_s: 0.01"))
+    assert len(parse_study(STUDY).runs) == 10
