@@ -150,7 +150,9 @@ def run_study(
         run_timeout_s=run_timeout_s, progress=progress, simulate=simulate,
     )  # fmt: skip
     outcome, stored = run_session(spec, directory, executor, options, notes)
-    warning = unsettled_warning(spec.name, stored, spec.runs)
+    # The advice names the runs' durations: a kind whose runs are asked as it goes (an
+    # optimization) has none planned, and its infeasible unsettled runs are ranked out.
+    warning = unsettled_warning(spec.name, stored, spec.runs) if executor.planned else None
     if warning is not None:
         print(warning, file=sys.stderr)
     return outcome
