@@ -25,6 +25,7 @@ from pipeline.execution.backends import (
     chunks,
     execution_context,
 )
+from pipeline.execution.eta import SPREAD_MIN_RUNS, spread_order
 from pipeline.execution.pool import (
     WORKER_BASE_BYTES,
     end_workers,
@@ -163,7 +164,10 @@ def _execute(
         return (runs, run_timeout_s, simulate, keep, spec.timeseries_dt_s, fail_fast, parent)
 
     with execution_context(backend, jobs, scheduler) as workers:
-        parts = _tapered_chunks(todo, chunk_size(len(todo), workers), workers)
+        bar.workers = workers
+        # spread over the study: the first runs to finish are a sample of all (for the ETA)
+        spread = todo if fail_fast or len(todo) < SPREAD_MIN_RUNS else spread_order(todo)
+        parts = _tapered_chunks(spread, chunk_size(len(spread), workers), workers)
         results = supervised_chunks(  # a dead worker costs retries, not the study
             parts, workers, run_chunk, arguments, failed_record, ahead=1 if fail_fast else 2,
             backend=backend,
@@ -174,7 +178,7 @@ def _execute(
                 computed += len(records)
                 failed = [(r.run_id, r.error) for r in records if not r.ok]
                 failures.extend(failed[: max(0, MAX_FAILURES_KEPT - len(failures))])
-                bar.update(len(records), len(failed))
+                bar.update(len(records), len(failed), records)
                 if fail_fast and failed:
                     break
         finally:
@@ -281,7 +285,8 @@ def run_study(
 
             chains = chain_tasks(spec, directory)
             done = set(ids) - {run.run_id for task in chains for run in task.runs}
-        bar = Progress(spec.name, len(ids), len(done), enabled=progress)
+        costed = todo if spec.sweep is None else []  # a sweep's steps: ETA from runs per second
+        bar = Progress(spec.name, len(ids), len(done), enabled=progress, runs=costed)
         computed, state = 0, "interrupted"  # unless the block below ends otherwise
         try:
             if spec.analysis == "stability":  # linearized only: no simulation, no workers
