@@ -39,9 +39,12 @@ def _fenced(text: str, opening: str) -> list[str]:
 
 
 def test_readmes_study_is_the_shipped_file() -> None:
-    """The README's one study is studies/freq_sweep.yaml, verbatim."""
-    (block,) = _fenced(_text("README.md"), "```yaml")
+    """The README's one study is studies/freq_sweep.yaml, verbatim, with the runs it says."""
+    readme = _text("README.md")
+    (block,) = _fenced(readme, "```yaml")
     assert block == (STUDIES / "freq_sweep.yaml").read_text(encoding="utf-8")
+    runs = len(load_study(STUDIES / "freq_sweep.yaml").runs)
+    assert f"runs the study's {runs} simulations" in " ".join(readme.split())
 
 
 def test_no_page_quotes_a_test_count() -> None:
@@ -89,6 +92,18 @@ def _expected_runs(name: str) -> int:
         section = data["sensitivity"]
         return int(section["n"]) * (len(section["ranges"]) + 2)
     return len(load_study(STUDIES / f"{name}.yaml").runs)
+
+
+def test_shipped_study_list_gives_each_studys_run_count() -> None:
+    """docs/studies.md's list of shipped studies: every study file is named, with the
+    number of runs its definition gives (an optimization's evaluations aside)."""
+    text = _text("docs/studies.md")
+    section = text[text.index("## The shipped studies") : text.index("### What `bounce_map`")]
+    section = " ".join(section.split())
+    named = dict(re.findall(r"`([a-z_]+)` \((\d[\d  ]*)", section))
+    assert set(named) | {"optimize_excitation"} == {p.stem for p in STUDIES.glob("*.yaml")}
+    for name, runs in named.items():
+        assert int(runs.replace(" ", "").replace(" ", "")) == _expected_runs(name), name
 
 
 def test_run_length_table_matches_the_study_files() -> None:
