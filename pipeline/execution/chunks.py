@@ -13,6 +13,7 @@ from typing import Any, TextIO
 
 from pipeline import storage
 from pipeline.execution.backends import chunk_size, chunks, execution_context
+from pipeline.execution.eta import SPREAD_MIN_RUNS, spread_order
 from pipeline.execution.records import failed_record, run_chunk
 from pipeline.execution.session import Session, StudyOutcome
 from pipeline.execution.supervise import supervised_chunks
@@ -68,7 +69,10 @@ def execute_chunks(session: Session, todo: list[RunSpec]) -> None:
                 fail_fast, parent)  # fmt: skip
 
     with execution_context(options.backend, options.jobs, options.scheduler) as workers:
-        parts = tapered_chunks(todo, chunk_size(len(todo), workers), workers)
+        session.bar.workers = workers
+        # spread over the study: the first runs to finish are a sample of all (for the ETA)
+        spread = todo if fail_fast or len(todo) < SPREAD_MIN_RUNS else spread_order(todo)
+        parts = tapered_chunks(spread, chunk_size(len(spread), workers), workers)
         results = supervised_chunks(  # a dead worker costs retries, not the study
             parts, workers, run_chunk, arguments, failed_record, ahead=1 if fail_fast else 2,
             backend=options.backend,

@@ -54,7 +54,10 @@ class Planned:
         else:
             session.work = [run for run in spec.runs if run.run_id not in done]
         session.done_before = len(done)
-        session.bar = Progress(spec.name, len(ids), len(done), enabled=session.options.progress)
+        costed = session.work if self.how == "chunks" else []  # others: ETA from runs per second
+        session.bar = Progress(
+            spec.name, len(ids), len(done), enabled=session.options.progress, runs=costed
+        )
 
     def execute(self, session: Session) -> None:
         if self.how == "stability":  # linearized only: no simulation, no workers

@@ -112,7 +112,7 @@ class Session:
         self.computed += len(records)
         failed = [(r.run_id, r.error) for r in records if not r.ok]
         self.failures.extend(failed[: max(0, MAX_FAILURES_KEPT - len(self.failures))])
-        self.bar.update(len(records), len(failed))
+        self.bar.update(len(records), len(failed), records)
 
 
 class Executor(Protocol):
