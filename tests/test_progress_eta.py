@@ -19,9 +19,9 @@ from pathlib import Path
 import pytest
 
 from pipeline.execution.backends import chunk_size
+from pipeline.execution.chunks import tapered_chunks
 from pipeline.execution.eta import CostModel, spread_order
 from pipeline.execution.progress import Progress, terminal_columns
-from pipeline.execution.chunks import tapered_chunks
 from pipeline.study.spec import load_study
 from pipeline.study.types import RunSpec
 
