@@ -20,6 +20,7 @@ from bench import (
     overhead,
     peer,
     report,
+    rgd,
     scaling,
     single_run,
     startup,
@@ -53,6 +54,7 @@ BENCHMARKS: dict[str, Benchmark] = {
     bounce.NAME: lambda quick: bounce.run(*((2, 1) if quick else ())),
     overhead.NAME: lambda quick: overhead.run(*((1, 8) if quick else ())),
     report.NAME: lambda quick: report.run(*((1, True) if quick else ())),
+    rgd.NAME: lambda quick: rgd.run(*((1, 1, 5.0) if quick else ())),
 }
 
 

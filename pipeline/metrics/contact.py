@@ -54,9 +54,18 @@ def _flight_intervals(w: Window) -> np.ndarray:
 
 
 def off_bottom_fraction(w: Window) -> float:
-    """Share of the window's duration with the bit off bottom [-] (event times, not samples)."""
+    """Share of the window's duration with the bit off bottom [-] (event times, not samples).
+
+    Under ``bit.law = rgd`` the bit is off bottom where its depth of cut is not positive
+    (``bit_lift_mm > 0``), from the samples, linear between them.
+    """
     if not w.duration_s > 0:
         return math.nan
+    if w.params.bit.rgd:
+        from pipeline.metrics.definitions import time_fraction_below
+
+        lift = -np.asarray(w.bit_lift_mm)
+        return time_fraction_below(w, lift, 0.0, (float(np.min(lift)), float(np.max(lift))))
     flights = _flight_intervals(w)
     if not flights.size:  # (a locked bit's every run)
         return 0.0
@@ -89,5 +98,41 @@ def impact_speed_max_m_s(w: Window) -> float:
 
 
 def left_the_rock(w: Window) -> bool:
-    """True if the bit was off bottom at some time of the window (unilateral contact)."""
+    """True if the bit was off bottom at some time of the window (unilateral contact, RGD)."""
+    if w.params.bit.rgd:
+        return bool(np.any(np.asarray(w.bit_lift_mm) > 0.0))
     return bool(_flight_intervals(w).size) or bool(_impacts(w).size)
+
+
+def utr(w: Window) -> float:
+    """Aarsnes & van de Wouw's torsional measure: (target − lowest bit speed) / target [-].
+
+    0 for a bit at the target speed throughout the window, 1 for one that stops (≥ 0.95
+    reads as stick-slip in their maps, < 0.1 as stable).
+    """
+    target = w.params.top_drive.target_rpm
+    lowest = float(np.min(w.bit_rpm)) if w.n_samples else math.nan
+    return (target - lowest) / target
+
+
+def depth_of_cut_mm(w: Window) -> float:
+    """Mean depth of cut per revolution over the window [mm]: the penetration over the
+    bit's revolutions (NaN when the bit did not turn forward)."""
+    if w.n_samples < 2:
+        return math.nan
+    turns = (float(w.bit_angle_rad[-1]) - float(w.bit_angle_rad[0])) / (2.0 * math.pi)
+    if not turns > 0:
+        return math.nan
+    return (float(w.penetration_m[-1]) - float(w.penetration_m[0])) / turns * 1e3
+
+
+def axial_stick_fraction(w: Window) -> float:
+    """Share of the window's duration with the bit's axial speed (the ROP) below
+    ``bit.rgd_axial_speed_m_s`` in magnitude: the bit held axially by the rock [-]."""
+    from pipeline.metrics.definitions import time_fraction_below
+
+    speed = np.abs(np.asarray(w.rop_m_h)) / 3600.0
+    if not speed.size:
+        return math.nan
+    level = w.params.bit.rgd_axial_speed_m_s
+    return time_fraction_below(w, speed, level, (float(np.min(speed)), float(np.max(speed))))

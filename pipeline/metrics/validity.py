@@ -114,7 +114,7 @@ def settled(w: Window) -> bool:
 
 
 def _bit_locked(w: Window) -> bool:
-    return w.params.bit.contact == "locked"
+    return w.params.bit.contact == "locked" and not w.params.bit.rgd
 
 
 def valid(w: Window) -> bool:

@@ -31,6 +31,11 @@ kernels and the linear analysis take them unchanged (``top_drive.controller``):
     (NOV's SoftSpeed), and Dwars, "Recent advances in soft torque rotary
     systems", SPE/IADC 173037 (2015).
 
+``prescribed``
+    No controller: the top turns at the target speed exactly (the boundary of the
+    research models, e.g. Aarsnes & van de Wouw 2019); its torque is whatever that
+    motion takes (:class:`pipeline.model.dynamics.DrillStringODE`).
+
 In the field the mitigation designs pair with the target speed set by the
 driller; here, as in those papers, they replace only the gains.
 """
@@ -45,7 +50,7 @@ import scipy.linalg
 from pipeline.model.parameters import ModelParams
 
 #: Names of ``top_drive.controller``.
-CONTROLLERS = ("pi", "impedance", "softspeed")
+CONTROLLERS = ("pi", "impedance", "softspeed", "prescribed")
 
 
 def torsional_impedance(params: ModelParams) -> float:
@@ -85,7 +90,7 @@ def stick_slip_frequency(params: ModelParams) -> float:
 def controller_gains(params: ModelParams) -> tuple[float, float]:
     """``(k_p [N m s/rad], k_i [N m/rad])`` of ``top_drive.controller``."""
     td = params.top_drive
-    if td.controller == "pi":
+    if td.controller in ("pi", "prescribed"):  # prescribed: the top's speed held, gains unused
         return td.kp, td.ki
     if td.controller == "impedance":
         return torsional_impedance(params), td.ki

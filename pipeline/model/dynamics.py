@@ -6,6 +6,14 @@ angles at nodes ``0 … N``, their rates, and the penetration ``p`` [m].
 The axial block is linear and driven only by the top-drive force; it feeds the
 torsional block through the dynamic WOB (the bit-row reaction force, docs/model.md §5).
 
+Under ``bit.law = "rgd"`` the same three entries carry the bit's free axial dof (the
+phase stays 1.0): the rock force follows the RGD law (:mod:`pipeline.model.rgd`) from
+the depth of cut against the rock surface the blades left, which the integrator
+records as it goes (:attr:`DrillStringODE.surface`). A prescribed top rotation
+(``top_drive.controller = "prescribed"``) or feed (``top_drive.axial = "feed"``) holds
+the top node's acceleration at 0 and solves the other rows; the top's torque or force
+is then the top row's reaction.
+
 Under ``bit.contact = "unilateral"`` three entries follow: the bit's axial
 displacement ``u_b`` and velocity (around the hole bottom, so ``u_b < 0`` is
 above it) and the contact phase, 1.0 on bottom and 0.0 in flight. The phase is
@@ -17,6 +25,7 @@ axial block with no rock force, and the bit neither cuts nor feels torque.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +43,13 @@ from pipeline.model.bit_rock import (
 from pipeline.model.control import axial_top_force, drive_torque
 from pipeline.model.controllers import controller_gains
 from pipeline.model.parameters import ModelParams
+from pipeline.model.rgd import (
+    TWO_PI,
+    RockSurface,
+    rgd_forces,
+    steady_depth_of_cut,
+    steady_wob,
+)
 from pipeline.model.tridiagonal import Tridiagonal
 
 #: Half-bandwidth kept of the inverse consistent mass in the Jacobian. Its entries
@@ -127,14 +143,46 @@ class StateLayout:
         return self.bit_axial + 2 if self.contact else -1
 
 
+def _below_top(mass: Tridiagonal) -> Tridiagonal:
+    """The rows and columns of a block below its top node."""
+    return Tridiagonal(mass.diag[1:].copy(), mass.off[1:].copy())
+
+
 class DrillStringODE:
     """Right-hand side ``ẏ = f(t, y)``, its banded Jacobian and the derived outputs."""
 
     def __init__(self, params: ModelParams, assembly: StringAssembly | None = None) -> None:
         self.params = params
+        bit, rock, drive = params.bit, params.rock, params.top_drive
+        self.rgd = bit.rgd
+        #: RGD: depth of cut per revolution of the steady drilling the run starts from [m]
+        self.depth0_m = 0.0
+        wob_static_n = rock.wob_n
+        if self.rgd:
+            law = (bit.radius_m, rock.cutting_inclination, rock.intrinsic_energy_pa)
+            flats = (rock.contact_stress_pa, bit.wear_flat_m)
+            if drive.feed:  # the static WOB is that of steady drilling at the feed rate
+                self.depth0_m = TWO_PI * drive.feed_rate_m_s / drive.target_rad_s
+                wob_static_n = steady_wob(self.depth0_m, *law, *flats)
+                if assembly is None:
+                    steady = dataclasses.replace(rock, wob_kn=wob_static_n / 1e3)
+                    assembly = assemble(dataclasses.replace(params, rock=steady))
+            else:
+                self.depth0_m = steady_depth_of_cut(wob_static_n, *law, *flats)
+            self._rgd_law = (
+                *law,
+                *flats,
+                bit.friction,
+                bit.geometry,
+                bit.rgd_axial_speed_m_s,
+                bit.rgd_angular_speed_rad_s,
+            )
+        #: RGD: the rock surface under the bit, recorded by the integrator
+        #: (:meth:`start_surface`, :meth:`record_surface`)
+        self.surface: RockSurface | None = None
         self.assembly = assembly if assembly is not None else assemble(params)
         a = self.assembly
-        self.layout = StateLayout(a.n_axial, a.n_torsion, params.bit.unilateral)
+        self.layout = StateLayout(a.n_axial, a.n_torsion, params.bit.free_axial)
         self._axial_mass = _MassSolver(a.axial.mass)
         self._axial_full_mass = _MassSolver(a.axial_full.mass)
         self._torsion_mass = _MassSolver(a.torsion.mass)
@@ -142,19 +190,150 @@ class DrillStringODE:
         self._bit_row_mass = float(a.axial_full.mass.off[-1])
         self._bit_row_damping = float(a.axial_full.damping.off[-1])
         self._bit_row_stiffness = float(a.axial_full.stiffness.off[-1])
-        self._wob_static_n = params.rock.wob_n
+        self._wob_static_n = wob_static_n
         #: ``(k_p, k_i)`` of ``top_drive.controller``.
         self.gains = controller_gains(params)
         self._jacobian_constant: sp.csr_matrix | None = None
+        self.prescribed = drive.prescribed
+        self.feed = drive.feed
+        # Mass solvers of the rows below the top, for a prescribed top (its acceleration 0).
+        self._torsion_below_top = _MassSolver(_below_top(a.torsion.mass))
+        self._flight_below_top = _MassSolver(_below_top(a.axial_full.mass))
+        self._axial_below_top = _MassSolver(_below_top(a.axial.mass))
 
     # ----------------------------------------------------------------- state
     def initial_state(self) -> np.ndarray:
-        """Static configuration, no twist, every node turning at ``simulation.initial_rpm``."""
+        """Static configuration, no twist, every node turning at ``simulation.initial_rpm``
+        (a prescribed top at its target). Under RGD the string moves down at the rate of
+        steady drilling: the feed rate, or the initial depth of cut at the bit's speed."""
         y0 = np.zeros(self.layout.size)
         y0[self.layout.twist_rate] = self.params.simulation.initial_rad_s
+        if self.prescribed:
+            y0[self.layout.twist_rate.start] = self.params.top_drive.target_rad_s
         if self.layout.contact:
             y0[self.layout.phase] = 1.0
+        if self.rgd:
+            if self.feed:
+                rate = self.params.top_drive.feed_rate_m_s
+            else:
+                rate = self.depth0_m * max(self.params.simulation.initial_rad_s, 0.0) / TWO_PI
+            y0[self.layout.axial_rate] = rate
+            y0[self.layout.bit_axial_rate] = rate
         return y0
+
+    # ------------------------------------------------------------------- RGD
+    def start_surface(self, t: float, y: np.ndarray) -> None:
+        """Begin the rock surface at state ``y`` (RGD): steady drilling at ``depth0_m`` before."""
+        lay = self.layout
+        knot = (t, y[lay.twist.stop - 1], y[lay.twist_rate.stop - 1], 0.0)
+        axial = (y[lay.bit_axial], y[lay.bit_axial_rate], 0.0)
+        self.surface = RockSurface(self.params.bit.blades, (*knot, *axial), self.depth0_m)
+        f = self.rhs(t, y)  # the start's accelerations (the surface before it is known)
+        knot = (*knot[:3], f[lay.twist_rate.stop - 1])
+        axial = (*axial[:2], f[lay.bit_axial_rate])
+        self.surface = RockSurface(self.params.bit.blades, (*knot, *axial), self.depth0_m)
+
+    def record_surface(self, t: float, y: np.ndarray) -> None:
+        """Record an accepted step's end in the rock surface (RGD)."""
+        lay, surface = self.layout, self.surface
+        assert surface is not None
+        angle = float(y[lay.twist.stop - 1])
+        if angle <= surface.last_angle:
+            return
+        f = self.rhs(t, y)
+        surface.record(
+            t,
+            angle,
+            float(y[lay.twist_rate.stop - 1]),
+            float(f[lay.twist_rate.stop - 1]),
+            float(y[lay.bit_axial]),
+            float(y[lay.bit_axial_rate]),
+            float(f[lay.bit_axial_rate]),
+        )
+
+    def rgd_bit(self, y: np.ndarray) -> tuple[float, float, float]:
+        """``(d [m], WOB [N], TOB [N m])`` of the RGD law at state ``y``."""
+        lay, surface = self.layout, self.surface
+        if surface is None:
+            raise RuntimeError("the RGD rock surface is not started (start_surface)")
+        d = surface.depth_of_cut(float(y[lay.twist.stop - 1]), float(y[lay.bit_axial]))
+        w = float(y[lay.twist_rate.stop - 1])
+        wob, tob = rgd_forces(d, float(y[lay.bit_axial_rate]), w, *self._rgd_law)
+        return d, wob, tob
+
+    def _free_axial_acceleration(self, t: float, y: np.ndarray, rock_n: float) -> np.ndarray:
+        """Axial accelerations of nodes ``0 … N`` with the bit dof free and the rock's force
+        ``rock_n`` on it (a fed top's acceleration 0)."""
+        lay, blk = self.layout, self.assembly.axial_full
+        u = np.concatenate([y[lay.axial], y[lay.bit_axial : lay.bit_axial + 1]])
+        ud = np.concatenate([y[lay.axial_rate], y[lay.bit_axial_rate : lay.bit_axial_rate + 1]])
+        force = -blk.stiffness.matvec(u) - blk.damping.matvec(ud)
+        force[-1] += self._wob_static_n - rock_n
+        if self.feed:
+            return self._below_top_solve(self._flight_below_top, force)
+        force[0] += axial_top_force(t, ud[0], self.params.top_drive, self.params.excitation)
+        return np.asarray(self._axial_full_mass.solve(force))
+
+    def _twist_acceleration(self, t: float, y: np.ndarray, bit_torque_nm: float) -> np.ndarray:
+        """Torsional accelerations with the bit torque given (a prescribed top's 0)."""
+        lay, blk, p = self.layout, self.assembly.torsion, self.params
+        phi, phid = y[lay.twist], y[lay.twist_rate]
+        torque = -blk.stiffness.matvec(phi) - blk.damping.matvec(phid)
+        torque[-1] -= bit_torque_nm
+        if self.prescribed:
+            return self._below_top_solve(self._torsion_below_top, torque)
+        torque[0] += float(drive_torque(t, phi[0], phid[0], p.top_drive, self.gains))
+        return np.asarray(self._torsion_mass.solve(torque))
+
+    def _rhs_rgd(self, t: float, y: np.ndarray) -> np.ndarray:
+        lay = self.layout
+        _, wob, tob = self.rgd_bit(y)
+        acc = self._free_axial_acceleration(t, y, wob)
+        dydt = np.empty_like(y)
+        dydt[lay.axial] = y[lay.axial_rate]
+        dydt[lay.twist] = y[lay.twist_rate]
+        dydt[lay.axial_rate] = acc[:-1]
+        dydt[lay.twist_rate] = self._twist_acceleration(t, y, tob)
+        dydt[lay.penetration] = y[lay.bit_axial_rate]
+        dydt[lay.bit_axial] = y[lay.bit_axial_rate]
+        dydt[lay.bit_axial_rate] = acc[-1]
+        dydt[lay.phase] = 0.0
+        return dydt
+
+    def top_reactions(self, t: float, y: np.ndarray) -> tuple[float, float]:
+        """``(axial force [N] down, torque [N m])`` the top applies beyond the static hook
+        load: the controller's and the excitation's, or a prescribed top's row reaction."""
+        lay, a, p = self.layout, self.assembly, self.params
+        f = self.rhs(t, y)
+        if self.prescribed:
+            blk = a.torsion
+            row = (
+                blk.mass.diag[0] * f[lay.twist_rate.start]
+                + blk.mass.off[0] * f[lay.twist_rate.start + 1]
+            )
+            phi, phid = y[lay.twist], y[lay.twist_rate]
+            torque = float(row + blk.stiffness.matvec(phi)[0] + blk.damping.matvec(phid)[0])
+        else:
+            torque = float(
+                drive_torque(
+                    t, y[lay.twist.start], y[lay.twist_rate.start], p.top_drive, self.gains
+                )
+            )
+        if self.feed:
+            free = self.rgd or not bool(self.on_bottom(y))
+            blk = a.axial_full if free else a.axial
+            u, ud = y[lay.axial], y[lay.axial_rate]
+            if free:
+                u, ud = np.r_[u, y[lay.bit_axial]], np.r_[ud, y[lay.bit_axial_rate]]
+            accelerations = (
+                np.r_[f[lay.axial_rate], f[lay.bit_axial_rate]] if free else f[lay.axial_rate]
+            )
+            acc1 = accelerations[1] if accelerations.size > 1 else 0.0
+            row = blk.mass.diag[0] * f[lay.axial_rate.start] + blk.mass.off[0] * acc1
+            force = float(row + blk.stiffness.matvec(u)[0] + blk.damping.matvec(ud)[0])
+        else:
+            force = float(axial_top_force(t, y[lay.axial_rate.start], p.top_drive, p.excitation))
+        return force, torque
 
     def wob_n(self, y: np.ndarray, axial_acceleration: np.ndarray) -> np.ndarray:
         """Dynamic WOB [N], compression positive: minus the reaction at the locked bit dof."""
@@ -172,8 +351,18 @@ class DrillStringODE:
         lay, blk = self.layout, self.assembly.axial
         v, vd = y[lay.axial], y[lay.axial_rate]
         force = -blk.stiffness.matvec(v) - blk.damping.matvec(vd)
+        if self.feed:  # the fed top's acceleration 0 (its slow relative motion: see rhs)
+            return self._below_top_solve(self._axial_below_top, force)
         force[0] += axial_top_force(t, vd[0], self.params.top_drive, self.params.excitation)
         return self._axial_mass.solve(force)
+
+    @staticmethod
+    def _below_top_solve(solver: _MassSolver, force: np.ndarray) -> np.ndarray:
+        """Accelerations with the top node's held at 0 and the other rows solved."""
+        acc = np.zeros_like(force)
+        if force.shape[0] > 1:
+            acc[1:] = solver.solve(force[1:])
+        return acc
 
     def on_bottom(self, y: np.ndarray) -> bool | np.ndarray:
         """True where the bit is on the rock (always, for a locked bit)."""
@@ -190,6 +379,8 @@ class DrillStringODE:
         force = -blk.stiffness.matvec(u) - blk.damping.matvec(ud)
         force[0] += axial_top_force(t, ud[0], self.params.top_drive, self.params.excitation)
         force[-1] += self._wob_static_n
+        if self.feed:
+            return self._below_top_solve(self._flight_below_top, force)
         return self._axial_full_mass.solve(force)
 
     def contact_force_n(self, t: float, y: np.ndarray) -> float:
@@ -207,6 +398,8 @@ class DrillStringODE:
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``ẏ`` at time ``t`` [s]."""
+        if self.rgd:
+            return self._rhs_rgd(t, y)
         p, lay, blk = self.params, self.layout, self.assembly.torsion
         dydt = np.empty_like(y)
         flying = not bool(self.on_bottom(y))
@@ -219,15 +412,21 @@ class DrillStringODE:
             wob = float(self.wob_n(y, vdd))
         phi, phid = y[lay.twist], y[lay.twist_rate]
         w = float(phid[-1])
-        torque = -blk.stiffness.matvec(phi) - blk.damping.matvec(phid)
-        torque[0] += float(drive_torque(t, phi[0], phid[0], p.top_drive, self.gains))
-        if not flying:
-            torque[-1] -= float(bit_torque(w, wob, p.rock))
+        if self.prescribed:
+            tob = 0.0 if flying else float(bit_torque(w, wob, p.rock))
+            dydt[lay.twist_rate] = self._twist_acceleration(t, y, tob)
+        else:
+            torque = -blk.stiffness.matvec(phi) - blk.damping.matvec(phid)
+            torque[0] += float(drive_torque(t, phi[0], phid[0], p.top_drive, self.gains))
+            if not flying:
+                torque[-1] -= float(bit_torque(w, wob, p.rock))
+            dydt[lay.twist_rate] = self._torsion_mass.solve(torque)
         dydt[lay.axial] = y[lay.axial_rate]
         dydt[lay.twist] = phid
         dydt[lay.axial_rate] = vdd
-        dydt[lay.twist_rate] = self._torsion_mass.solve(torque)
         dydt[lay.penetration] = 0.0 if flying else float(rate_of_penetration(w, wob, p.rock))
+        if self.feed:  # the top's displacement from the hole bottom: feed minus ROP
+            dydt[lay.axial.start] = p.top_drive.feed_rate_m_s - dydt[lay.penetration]
         if lay.contact:
             dydt[lay.bit_axial] = y[lay.bit_axial_rate]
             dydt[lay.bit_axial_rate] = acc[-1] if flying else 0.0
@@ -290,8 +489,15 @@ class DrillStringODE:
         return constant + update
 
     # ---------------------------------------------------------------- outputs
-    def outputs(self, t_s: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
-        """Reported histories (user units) for states of shape (n, m) at times ``t_s`` (m,)."""
+    def outputs(
+        self, t_s: np.ndarray, states: np.ndarray, *, plain: bool = False
+    ) -> dict[str, np.ndarray]:
+        """Reported histories (user units) for states of shape (n, m) at times ``t_s`` (m,).
+
+        ``plain``: the Tucker–Wang histories as a PI top reports them (the prescribed top's
+        torque and the fed top's hook load are then :meth:`_outputs_general`'s)."""
+        if not plain and (self.rgd or self.prescribed or self.feed):
+            return self._outputs_general(t_s, states)
         p, lay = self.params, self.layout
         rad_s_to_rpm = 30.0 / np.pi
         vdd = self.axial_acceleration(t_s, states)
@@ -321,6 +527,48 @@ class DrillStringODE:
             "penetration_m": states[lay.penetration],
             "bit_lift_mm": lift_mm,
         }
+
+    def _outputs_general(self, t_s: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`outputs` sample by sample: under RGD (the bit's forces from the surface) or
+        a prescribed top (its torque the top row's reaction)."""
+        p, lay = self.params, self.layout
+        t_s = np.asarray(t_s, dtype=float)
+        m = t_s.size
+        wob, tob, rop, lift = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
+        top_force, top_torque = np.zeros(m), np.zeros(m)
+        tw = self.outputs_tucker_wang(t_s, states) if not self.rgd else None
+        for k in range(m):
+            y = states[:, k]
+            top_force[k], top_torque[k] = self.top_reactions(float(t_s[k]), y)
+            if self.rgd:
+                d, wob[k], tob[k] = self.rgd_bit(y)
+                rop[k] = y[lay.bit_axial_rate]
+                lift[k] = max(-d / p.bit.blades, 0.0)
+        rad_s_to_rpm = 30.0 / np.pi
+        series = {
+            "t_s": t_s,
+            "top_rpm": states[lay.twist_rate.start] * rad_s_to_rpm,
+            "bit_rpm": states[lay.twist_rate.stop - 1] * rad_s_to_rpm,
+            "top_angle_rad": states[lay.twist.start],
+            "bit_angle_rad": states[lay.twist.stop - 1],
+            "torque_top_knm": top_torque / 1e3,
+            "tob_knm": tob / 1e3,
+            "wob_kn": wob / 1e3,
+            "hook_kn": (self.assembly.static_hook_load_n - top_force) / 1e3,
+            "rop_m_h": rop * 3600.0,
+            "penetration_m": states[lay.penetration],
+            "bit_lift_mm": lift * 1e3,
+        }
+        if tw is not None:
+            for name in ("tob_knm", "wob_kn", "rop_m_h", "bit_lift_mm"):
+                series[name] = tw[name]
+            if not self.feed:
+                series["hook_kn"] = tw["hook_kn"]
+        return series
+
+    def outputs_tucker_wang(self, t_s: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`outputs` of the Tucker–Wang law, whatever the top's boundary."""
+        return self.outputs(t_s, states, plain=True)
 
     def energy_j(self, y: np.ndarray) -> float:
         """Kinetic plus strain energy of both blocks around the static configuration [J].

@@ -32,8 +32,10 @@ ADDED: Mapping[str, bool] = {"added": True}
 CHOICES: dict[str, tuple[str, ...]] = {
     "string.mass_matrix": ("consistent", "lumped"),
     "string.damping_model": ("rayleigh", "stiffness"),
-    "top_drive.controller": ("pi", "impedance", "softspeed"),
+    "top_drive.controller": ("pi", "impedance", "softspeed", "prescribed"),
+    "top_drive.axial": ("hook_load", "feed"),
     "bit.contact": ("locked", "unilateral"),
+    "bit.law": ("tucker_wang", "rgd"),
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
     "metrics.window": ("fixed", "auto"),
@@ -148,12 +150,32 @@ class TopDriveParams:
     kp: float = 200.0  #: proportional gain [N m s/rad]
     ki: float = 100.0  #: integral gain [N m/rad]
     kd: float = 0.0  #: axial direct velocity feedback gain [N s/m]
-    controller: str = "pi"  #: pi | impedance | softspeed
+    controller: str = "pi"  #: pi | impedance | softspeed | prescribed (top speed held at target)
+    #: the top's axial boundary: ``hook_load`` (free, held by the hook load) or ``feed``
+    #: (it moves down at ``feed_rate_m_h``; the hook force is what that motion takes)
+    axial: str = field(default="hook_load", metadata=ADDED)
+    #: prescribed downward speed of the top drive under ``axial = feed`` [m/h]
+    feed_rate_m_h: float = field(default=30.0, metadata=ADDED)
 
     def __post_init__(self) -> None:
         _positive("top_drive", self, "mass_kg", "inertia_kg_m2", "target_rpm")
-        _non_negative("top_drive", self, "kp", "ki", "kd")
+        _non_negative("top_drive", self, "kp", "ki", "kd", "feed_rate_m_h")
         _choice("top_drive", self, "controller")
+        _choice("top_drive", self, "axial")
+
+    @property
+    def prescribed(self) -> bool:
+        """True when the top's rotation is prescribed at the target speed."""
+        return self.controller == "prescribed"
+
+    @property
+    def feed(self) -> bool:
+        """True when the top's axial motion is prescribed (``axial = feed``)."""
+        return self.axial == "feed"
+
+    @property
+    def feed_rate_m_s(self) -> float:
+        return self.feed_rate_m_h / 3600.0
 
     @property
     def target_rad_s(self) -> float:
@@ -172,10 +194,30 @@ class BitParams:
     contact: str = "locked"
     #: coefficient of restitution at touch-down under ``unilateral`` (0: plastic) [-]
     restitution: float = 0.0
+    #: bit–rock law: ``tucker_wang`` (the ROP correlation, docs/model.md §6) or ``rgd``
+    #: (Richard–Germay–Detournay: cutting and wear-flat contact with the blade delay)
+    law: str = field(default="tucker_wang", metadata=ADDED)
+    blades: int = field(default=4, metadata=ADDED)  #: RGD: number of blades n [-]
+    wear_flat_m: float = field(default=0.011, metadata=ADDED)  #: RGD: wear-flat length l [m]
+    friction: float = field(default=0.6, metadata=ADDED)  #: RGD: bit–rock friction μ [-]
+    geometry: float = field(default=1.0, metadata=ADDED)  #: RGD: bit geometry number γ [-]
+    #: RGD: axial speed scale of the regularized wear-flat contact (set-valued at rest) [m/s]
+    rgd_axial_speed_m_s: float = field(default=1e-4, metadata=ADDED)
+    #: RGD: angular speed scale of the regularized bit torque (set-valued at rest) [rad/s]
+    rgd_angular_speed_rad_s: float = field(default=0.1, metadata=ADDED)
 
     def __post_init__(self) -> None:
         _positive("bit", self, "mass_kg", "inertia_kg_m2", "diameter_m")
         _choice("bit", self, "contact")
+        _choice("bit", self, "law")
+        _require(
+            isinstance(self.blades, int) and self.blades >= 1,
+            "bit.blades",
+            "an integer >= 1",
+            self.blades,
+        )
+        _non_negative("bit", self, "wear_flat_m", "friction", "geometry")
+        _positive("bit", self, "rgd_axial_speed_m_s", "rgd_angular_speed_rad_s")
         _require(
             math.isfinite(self.restitution) and 0.0 <= self.restitution <= 1.0,
             "bit.restitution",
@@ -187,6 +229,21 @@ class BitParams:
     def unilateral(self) -> bool:
         """True when the bit may leave the rock (``contact = "unilateral"``)."""
         return self.contact == "unilateral"
+
+    @property
+    def rgd(self) -> bool:
+        """True under the RGD bit–rock law (``law = "rgd"``)."""
+        return self.law == "rgd"
+
+    @property
+    def radius_m(self) -> float:
+        """Bit radius a [m]."""
+        return 0.5 * self.diameter_m
+
+    @property
+    def free_axial(self) -> bool:
+        """True when the state carries the bit's axial dof (unilateral contact or RGD)."""
+        return self.unilateral or self.rgd
 
 
 @dataclass(frozen=True)
@@ -201,10 +258,18 @@ class RockParams:
     a3_m_rad: float = 1.374e-4
     a4_n_rad: float = 9.537e6
     a5_n_m: float = 1.475e3
+    #: RGD: intrinsic specific energy ε of the rock [Pa]
+    intrinsic_energy_pa: float = field(default=60e6, metadata=ADDED)
+    #: RGD: cutting-force inclination ζ (axial over tangential cutting force) [-]
+    cutting_inclination: float = field(default=0.6, metadata=ADDED)
+    #: RGD: contact stress σ under the wear flats [Pa]
+    contact_stress_pa: float = field(default=60e6, metadata=ADDED)
 
     def __post_init__(self) -> None:
         _non_negative("rock", self, "wob_kn", "a1_m_s", "a2_m_n_s", "a3_m_rad", "a4_n_rad")
         _non_negative("rock", self, "a5_n_m")
+        _positive("rock", self, "intrinsic_energy_pa")
+        _non_negative("rock", self, "cutting_inclination", "contact_stress_pa")
         _positive("rock", self, "eps_rad_s")
         _choice("rock", self, "rop_law")
 
@@ -341,6 +406,17 @@ class ModelParams:
             "metrics.window_start_s",
             f"smaller than simulation.duration_s ({self.simulation.duration_s})",
             self.metrics.window_start_s,
+        )
+
+        reference_only = self.bit.rgd or self.top_drive.prescribed or self.top_drive.feed
+        _require(
+            not reference_only or self.simulation.method not in FAST_METHODS,
+            "simulation.method",
+            "default or a scipy method ("
+            + ", ".join(SCIPY_METHODS)
+            + ") under bit.law = rgd, top_drive.controller = prescribed or top_drive.axial"
+            " = feed (the compiled kernels do not carry them yet)",
+            self.simulation.method,
         )
 
     def with_overrides(self, overrides: Mapping[str, object]) -> ModelParams:

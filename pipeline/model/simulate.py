@@ -24,6 +24,15 @@ from pipeline.model.result import (
 
 #: What ``simulation.method = default`` means.
 DEFAULT_METHOD = "fast"
+#: … for a model the compiled kernels do not carry yet (the RGD law, a prescribed top
+#: rotation or feed): scipy's Radau, L-stable for the regularized stick terms.
+REFERENCE_METHOD = "Radau"
+
+
+def needs_reference_path(params: ModelParams) -> bool:
+    """True for a model only the scipy path integrates: ``bit.law = rgd``, a prescribed
+    top rotation (``top_drive.controller = prescribed``) or ``top_drive.axial = feed``."""
+    return params.bit.rgd or params.top_drive.prescribed or params.top_drive.feed
 
 
 def scipy_solver(method: str) -> type:
@@ -38,7 +47,9 @@ def scipy_solver(method: str) -> type:
 def resolve_method(params: ModelParams) -> str:
     """The integrator that ``simulation.method`` selects."""
     method = params.simulation.method
-    return DEFAULT_METHOD if method == "default" else method
+    if method == "default":
+        return REFERENCE_METHOD if needs_reference_path(params) else DEFAULT_METHOD
+    return method
 
 
 def simulate(
@@ -84,7 +95,7 @@ def _check_initial_state(params: ModelParams, state: np.ndarray) -> None:
     from pipeline.model.dynamics import StateLayout
 
     n = params.string.n_elements
-    size = StateLayout(n, n + 1, params.bit.unilateral).size
+    size = StateLayout(n, n + 1, params.bit.free_axial).size
     shape = np.shape(state)
     if shape != (size,) or not np.all(np.isfinite(state)):
         raise SimulationError(
@@ -114,7 +125,7 @@ def _simulate_scipy(
     limit_rad_s = params.simulation.divergence_rpm * RPM_TO_RAD_S
     lay = ode.layout
     options: dict[str, object] = {}
-    if method in ("BDF", "Radau", "LSODA") and not lay.contact:
+    if method in ("BDF", "Radau", "LSODA") and not lay.contact and not needs_reference_path(params):
         # LSODA takes only dense Jacobians; BDF and Radau take the sparse one. Under
         # unilateral contact the Jacobian changes with the phase: scipy estimates it.
         options["jac"] = (
@@ -129,7 +140,9 @@ def _simulate_scipy(
         )
 
     y_start = ode.initial_state() if initial_state is None else np.array(initial_state, float)
-    if (
+    if ode.rgd:
+        ode.start_surface(0.0, y_start)
+    elif (
         lay.contact
         and not off_bottom(y_start, lay.phase)
         and ode.contact_force_n(0.0, y_start) <= 0
@@ -147,6 +160,8 @@ def _simulate_scipy(
             message = f"solver failed: {solver.message}"
             break
         steps += 1
+        if ode.rgd:
+            ode.record_surface(solver.t, solver.y)
         t_event = events.locate(solver.dense_output(), t_old, y_old, solver.t, solver.y)
         t_reached = solver.t if t_event is None else t_event
         upto = int(np.searchsorted(t_eval, t_reached, side="right"))
@@ -235,7 +250,7 @@ class ContactLog:
         that a contact force dipping below zero and back within one step is found.
         """
         ode, lay = self._ode, self._ode.layout
-        if not lay.contact:
+        if not lay.contact or ode.rgd:  # RGD: the rock force is a law of the depth of cut
             return None
         if not off_bottom(y0, lay.phase):
 
