@@ -66,8 +66,10 @@ def _p(default: Any, meaning: str, unit: str = "–", allowed: str = AT_LEAST_0)
 CHOICES: dict[str, tuple[str, ...]] = {
     "string.mass_matrix": ("consistent", "lumped"),
     "string.damping_model": ("rayleigh", "stiffness"),
-    "top_drive.controller": ("pi", "impedance", "softspeed"),
+    "top_drive.controller": ("pi", "impedance", "softspeed", "prescribed"),
+    "top_drive.axial": ("hook_load", "feed"),
     "bit.contact": ("locked", "unilateral"),
+    "bit.law": ("tucker_wang", "rgd"),
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
     "metrics.window": ("fixed", "auto"),
@@ -262,11 +264,40 @@ class TopDriveParams:
             "speed controller: pi (kp, ki as given), impedance or softspeed (gains from the string)"
         ),
     )
+    axial: str = field(
+        default="hook_load",
+        metadata=declare(
+            "the top's axial boundary: hook_load (free, held by the hook load) or feed "
+            "(it moves down at feed_rate_m_h; the hook force is what that motion takes)",
+            added=True,
+        ),
+    )
+    feed_rate_m_h: float = field(
+        default=30.0,
+        metadata=declare(
+            "prescribed downward speed of the top under axial = feed", "m/h", added=True
+        ),
+    )
 
     def __post_init__(self) -> None:
         _positive("top_drive", self, "mass_kg", "inertia_kg_m2", "target_rpm")
-        _non_negative("top_drive", self, "kp", "ki", "kd")
+        _non_negative("top_drive", self, "kp", "ki", "kd", "feed_rate_m_h")
         _choice("top_drive", self, "controller")
+        _choice("top_drive", self, "axial")
+
+    @property
+    def prescribed(self) -> bool:
+        """True when the top's rotation is prescribed at the target speed."""
+        return self.controller == "prescribed"
+
+    @property
+    def feed(self) -> bool:
+        """True when the top's axial motion is prescribed (``axial = feed``)."""
+        return self.axial == "feed"
+
+    @property
+    def feed_rate_m_s(self) -> float:
+        return self.feed_rate_m_h / 3600.0
 
     @property
     def target_rad_s(self) -> float:
@@ -307,10 +338,60 @@ class BitParams:
             "[0, 1]",
         ),
     )
+    law: str = field(
+        default="tucker_wang",
+        metadata=declare(
+            "bit–rock law: tucker_wang (the ROP correlation) or rgd (Richard–Germay–Detournay "
+            "cutting and wear-flat contact with the blade delay)",
+            added=True,
+        ),
+    )
+    blades: int = field(
+        default=4,
+        metadata=declare("RGD: number of blades n of the bit", "–", AT_LEAST_1, added=True),
+    )
+    wear_flat_m: float = field(
+        default=0.011, metadata=declare("RGD: wear-flat length l of the blades", "m", added=True)
+    )
+    friction: float = field(
+        default=0.6,
+        metadata=declare("RGD: friction coefficient μ under the wear flats", added=True),
+    )
+    geometry: float = field(
+        default=1.0,
+        metadata=declare("RGD: bit geometry number γ of the friction torque", added=True),
+    )
+    rgd_axial_speed_m_s: float = field(
+        default=1e-4,
+        metadata=declare(
+            "RGD: axial speed scale below which the wear-flat contact force is regularized",
+            "m/s",
+            ABOVE_0,
+            added=True,
+        ),
+    )
+    rgd_angular_speed_rad_s: float = field(
+        default=0.1,
+        metadata=declare(
+            "RGD: angular speed scale below which the bit torque is regularized",
+            "rad/s",
+            ABOVE_0,
+            added=True,
+        ),
+    )
 
     def __post_init__(self) -> None:
         _positive("bit", self, "mass_kg", "inertia_kg_m2", "diameter_m")
         _choice("bit", self, "contact")
+        _choice("bit", self, "law")
+        _require(
+            isinstance(self.blades, int) and self.blades >= 1,
+            "bit.blades",
+            "an integer >= 1",
+            self.blades,
+        )
+        _non_negative("bit", self, "wear_flat_m", "friction", "geometry")
+        _positive("bit", self, "rgd_axial_speed_m_s", "rgd_angular_speed_rad_s")
         _require(
             math.isfinite(self.restitution) and 0.0 <= self.restitution <= 1.0,
             "bit.restitution",
@@ -322,6 +403,21 @@ class BitParams:
     def unilateral(self) -> bool:
         """True when the bit may leave the rock (``contact = "unilateral"``)."""
         return self.contact == "unilateral"
+
+    @property
+    def rgd(self) -> bool:
+        """True under the RGD bit–rock law (``law = "rgd"``)."""
+        return self.law == "rgd"
+
+    @property
+    def radius_m(self) -> float:
+        """Bit radius a [m]."""
+        return 0.5 * self.diameter_m
+
+    @property
+    def free_axial(self) -> bool:
+        """True when the state carries the bit's axial dof (unilateral contact or RGD)."""
+        return self.unilateral or self.rgd
 
 
 @dataclass(frozen=True)
@@ -373,10 +469,31 @@ class RockParams:
             "N·m",
         ),
     )
+    intrinsic_energy_pa: float = field(
+        default=60e6,
+        metadata=declare(
+            "RGD: intrinsic specific energy ε of the rock (cutting work per volume)",
+            "Pa",
+            ABOVE_0,
+            added=True,
+        ),
+    )
+    cutting_inclination: float = field(
+        default=0.6,
+        metadata=declare(
+            "RGD: cutting-force inclination ζ (axial over tangential cutting force)", added=True
+        ),
+    )
+    contact_stress_pa: float = field(
+        default=60e6,
+        metadata=declare("RGD: contact stress σ under the wear flats", "Pa", added=True),
+    )
 
     def __post_init__(self) -> None:
         _non_negative("rock", self, "wob_kn", "a1_m_s", "a2_m_n_s", "a3_m_rad", "a4_n_rad")
         _non_negative("rock", self, "a5_n_m")
+        _positive("rock", self, "intrinsic_energy_pa")
+        _non_negative("rock", self, "cutting_inclination", "contact_stress_pa")
         _positive("rock", self, "eps_rad_s")
         _choice("rock", self, "rop_law")
 
@@ -600,6 +717,17 @@ class ModelParams:
             "metrics.window_start_s",
             f"smaller than simulation.duration_s ({self.simulation.duration_s})",
             self.metrics.window_start_s,
+        )
+
+        reference_only = self.bit.rgd or self.top_drive.prescribed or self.top_drive.feed
+        _require(
+            not reference_only or self.simulation.method not in FAST_METHODS,
+            "simulation.method",
+            "default or a scipy method ("
+            + ", ".join(SCIPY_METHODS)
+            + ") under bit.law = rgd, top_drive.controller = prescribed or top_drive.axial"
+            " = feed (the compiled kernels do not carry them yet)",
+            self.simulation.method,
         )
 
     def with_overrides(self, overrides: Mapping[str, object]) -> ModelParams:
