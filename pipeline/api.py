@@ -40,7 +40,7 @@ if TYPE_CHECKING:
     from pipeline.model.parameters import ModelParams
     from pipeline.model.stability import StabilityResult
     from pipeline.report import ReportOutput
-    from pipeline.report.paper_tables import PaperTable
+    from pipeline.report.documents.paper_tables import PaperTable
 
 __all__ = [
     "ModalComparison",
@@ -113,7 +113,7 @@ def _accepted(name: str, default: object) -> str:
 def parameter_rows() -> list[ParameterRow]:
     """Every parameter: dotted name, default, unit, allowed values, one line of meaning."""
     from pipeline.model.parameters import GROUPS, PARAMETERS
-    from pipeline.report.labels import pretty_name, unit_of
+    from pipeline.report.words.labels import pretty_name, unit_of
 
     comments = {group: _field_comments(cls) for group, cls in GROUPS.items()}
     rows = []
@@ -291,7 +291,7 @@ def write_study_index(
     results_root: str | Path = "results", studies_dir: str | Path = "studies"
 ) -> Path:
     """Write ``results_root/index.html``: every study, its state, run counts, report link."""
-    from pipeline.report.index import IndexEntry, write_index
+    from pipeline.report.documents.index import IndexEntry, write_index
 
     root, entries, seen = Path(results_root), [], set()
     if root.is_dir():
@@ -491,7 +491,7 @@ def study_states(results_root: Path, studies_dir: Path) -> list[StudyState]:
 def paper_table(results: PaperResults) -> PaperTable:
     """The metrics table of the paper study's runs, in table order."""
     from pipeline.execution.paper import ROP_LAWS, table_order
-    from pipeline.report.paper_tables import PaperRow, PaperTable
+    from pipeline.report.documents.paper_tables import PaperRow, PaperTable
 
     exp1 = results.run(1, ROP_LAWS[0]).result
     rows = tuple(
@@ -525,8 +525,8 @@ def write_paper(
     cannot be written and StudySpecError for a paper study that lacks an experiment.
     """
     from pipeline.execution.paper import ROP_LAWS, histories, run_paper
-    from pipeline.report.paper_figures import save_paper_figures
-    from pipeline.report.paper_tables import write_tables
+    from pipeline.report.documents.paper_figures import save_paper_figures
+    from pipeline.report.documents.paper_tables import write_tables
 
     results = run_paper(studies_dir=studies_dir)
     base = results.run(1, ROP_LAWS[0]).result.params
@@ -548,7 +548,7 @@ def write_validation(out_dir: Path | str) -> Path:
     from dataclasses import asdict
 
     from pipeline.execution.validation import run_validation
-    from pipeline.report.validation import write_validation_page
+    from pipeline.report.documents.validation import write_validation_page
 
     found = run_validation()
     runs = {name: asdict(run) for name, run in found.runs.items()}

@@ -292,8 +292,8 @@ def test_report_hatches_bit_bounce_only_for_a_held_bit() -> None:
     bit bounce among the reasons for invalid runs only for locked runs too."""
     import pandas as pd
 
-    from pipeline.report.findings import _flag_count, _locked
-    from pipeline.report.map_grid import doubts_of
+    from pipeline.report.data.map_grid import doubts_of
+    from pipeline.report.words.findings import _flag_count, _locked
 
     rows = pd.DataFrame(
         {

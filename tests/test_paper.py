@@ -12,8 +12,8 @@ from pipeline.cli import main
 from pipeline.errors import StudySpecError
 from pipeline.execution.paper import EXPERIMENT_NAMES, experiment_of, run_paper
 from pipeline.model.parameters import build_params
-from pipeline.report.paper_figures import PAPER_FIGURES
-from pipeline.report.paper_tables import TABLE_METRICS, format_cell
+from pipeline.report.documents.paper_figures import PAPER_FIGURES
+from pipeline.report.documents.paper_tables import TABLE_METRICS, format_cell
 
 pytestmark = pytest.mark.slow  # six real runs of the paper study and its figures
 

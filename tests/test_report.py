@@ -22,9 +22,9 @@ from pipeline.cli import main as cli_main
 from pipeline.errors import PipelineError
 from pipeline.metrics import METRICS_VERSION
 from pipeline.report import build_report, load_study_data
-from pipeline.report.analysis import MAX_PANELS, map_pairs, plan_panels, representative_runs
-from pipeline.report.labels import axis_label, counted, format_number, one_or_many, unit_of
-from pipeline.report.plan import figure_sections
+from pipeline.report.data.choices import MAX_PANELS, map_pairs, plan_panels, representative_runs
+from pipeline.report.pages.plan import figure_sections
+from pipeline.report.words.labels import axis_label, counted, format_number, one_or_many, unit_of
 from pipeline.study import parse_study
 
 FIXTURE_YAML = """\
@@ -527,7 +527,7 @@ def test_a_metric_equal_in_every_run_gets_no_sweep_panel_but_a_sentence(tmp_path
     three metrics that vary and its caption gives the fourth's value instead of a flat panel."""
     from dataclasses import replace
 
-    from pipeline.report.sweeps import sweep_figure
+    from pipeline.report.figures.sweeps import sweep_figure
 
     make_study(tmp_path, "flat")
     data = load_study_data(tmp_path / "flat")
@@ -553,7 +553,7 @@ def test_sweep_panels_leave_out_a_few_outliers_but_never_a_regime(tmp_path: Path
     panel spans them all and the caption clips nothing."""
     from dataclasses import replace
 
-    from pipeline.report.sweeps import sweep_figure
+    from pipeline.report.figures.sweeps import sweep_figure
 
     frequencies = tuple(0.2 * i for i in range(10))
     make_study(tmp_path, "outliers", frequencies=frequencies)
@@ -582,7 +582,7 @@ def test_sweep_points_in_doubt_are_hollow_and_counted(tmp_path: Path) -> None:
     counts them with their reason; without a doubtful run nothing is hollow or said."""
     from dataclasses import replace
 
-    from pipeline.report.sweeps import sweep_figure
+    from pipeline.report.figures.sweeps import sweep_figure
 
     make_study(tmp_path, "doubts")
     data = load_study_data(tmp_path / "doubts")
@@ -628,7 +628,7 @@ def test_sweep_points_in_doubt_are_hollow_and_counted(tmp_path: Path) -> None:
 
 def test_zero_plus_log_spaced_values_get_a_symmetric_log_axis() -> None:
     """0 then 10^3..10^5 (feedback_sweep's k_d): symlog with the linear part up to 10^3."""
-    from pipeline.report.scales import AxisScale
+    from pipeline.report.figures.scales import AxisScale
 
     values = [0.0, *np.logspace(3, 5, 9)]
     scale = AxisScale.of(values)
@@ -644,7 +644,7 @@ def test_zero_plus_log_spaced_values_get_a_symmetric_log_axis() -> None:
 
 def test_robust_colour_range_ignores_a_few_outliers() -> None:
     """97 values in [0.9, 1.1] and 3 at 6.7: the scale ends near 1.1 and says it clips the top."""
-    from pipeline.report.colour_scales import robust_range
+    from pipeline.report.figures.colour_scales import robust_range
 
     values = np.concatenate([np.linspace(0.9, 1.1, 97), [6.7, 6.7, 6.7]])
     lo, hi, clipped = robust_range(values)
@@ -656,7 +656,7 @@ def test_robust_colour_range_spans_a_regime_and_fits_to_the_runs_asked() -> None
     """20 of 100 values far out are a regime, not outliers: the scale spans them. Fitted
     to a subset (a map's valid runs), the scale is the subset's, and says which ends of
     all the values lie beyond it."""
-    from pipeline.report.colour_scales import MAX_CLIPPED_SHARE, robust_range
+    from pipeline.report.figures.colour_scales import MAX_CLIPPED_SHARE, robust_range
 
     values = np.concatenate([np.linspace(0.9, 1.1, 80), np.linspace(4.0, 5.0, 20)])
     assert 20 / 100 > MAX_CLIPPED_SHARE
@@ -770,7 +770,7 @@ def test_the_report_writes_no_parenthesised_plural(built: dict[str, Any]) -> Non
 
 def test_log_spacing_detection() -> None:
     """logspace(1, 4, 13) is logarithmic; linspace and a grid with 0 are not."""
-    from pipeline.report.scales import is_log_spaced
+    from pipeline.report.figures.scales import is_log_spaced
 
     assert is_log_spaced(np.logspace(1, 4, 13))
     assert not is_log_spaced(np.linspace(10, 200, 15))
@@ -874,7 +874,7 @@ def test_resumed_study_shows_each_session_in_the_provenance() -> None:
     from types import SimpleNamespace
 
     from pipeline.report.build import _overview
-    from pipeline.report.tables import provenance_rows
+    from pipeline.report.words.tables import provenance_rows
 
     sessions = [
         {"started_utc": "T0", "finished_utc": "T1", "computed": 5, "state": "interrupted",

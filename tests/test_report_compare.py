@@ -9,7 +9,7 @@ import pytest
 
 from pipeline.cli import main
 from pipeline.report import load_study_data
-from pipeline.report.compare import compare_studies
+from pipeline.report.documents.compare import compare_studies
 from tests.test_report import make_study
 
 

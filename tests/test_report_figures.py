@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from matplotlib.patches import Rectangle
 
-from pipeline.report import histories
-from pipeline.report.labels import axis_label
-from pipeline.report.style import PNG_DPI, new_figure, save_png
+from pipeline.report.figures import histories
+from pipeline.report.figures.style import PNG_DPI, new_figure, save_png
+from pipeline.report.words.labels import axis_label
 
 REPORT = Path(__file__).resolve().parents[1] / "pipeline" / "report"
 
@@ -82,7 +82,9 @@ def _calls(tree: ast.AST, name: str) -> list[ast.Call]:
     ]
 
 
-@pytest.mark.parametrize("path", sorted(REPORT.glob("*.py")), ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "path", sorted(REPORT.rglob("*.py")), ids=lambda p: str(p.relative_to(REPORT))
+)
 def test_only_style_picks_backend_dpi_and_figure_size(path: Path) -> None:
     """``matplotlib.use``, ``dpi=`` and ``Figure(figsize=…)`` appear in style.py alone."""
     if path.name == "style.py":
@@ -119,7 +121,7 @@ def test_regime_colours_follow_the_metrics_order_light_to_dark() -> None:
     from matplotlib.colors import to_rgb
 
     from pipeline.metrics import REGIMES
-    from pipeline.report.style import REGIME_COLOURS
+    from pipeline.report.figures.style import REGIME_COLOURS
 
     assert set(REGIMES) <= set(REGIME_COLOURS)
     luminance = [np.dot(to_rgb(REGIME_COLOURS[r]), (0.2126, 0.7152, 0.0722)) for r in REGIMES]
@@ -132,9 +134,9 @@ def test_doubtful_runs_are_hatched_with_a_legend(tmp_path: Path) -> None:
     from dataclasses import replace
 
     from pipeline.report import load_study_data
-    from pipeline.report.map_grid import DOUBTS
-    from pipeline.report.maps import map_figure
-    from pipeline.report.tables import best_runs_table
+    from pipeline.report.data.map_grid import DOUBTS
+    from pipeline.report.figures.maps import map_figure
+    from pipeline.report.words.tables import best_runs_table
     from tests.test_report import make_study
 
     data = load_study_data(make_study(tmp_path))

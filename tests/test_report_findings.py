@@ -11,12 +11,12 @@ import pytest
 
 from pipeline.metrics import REGIMES
 from pipeline.report import load_study_data
-from pipeline.report import regions as regions_module
-from pipeline.report.analysis import axis_values
-from pipeline.report.findings import study_findings
-from pipeline.report.labels import format_number, short_value
-from pipeline.report.objective_words import constraint_words, objective_words
-from pipeline.report.regions import RegimeRegion
+from pipeline.report.data.choices import axis_values
+from pipeline.report.words import regions as regions_module
+from pipeline.report.words.findings import study_findings
+from pipeline.report.words.labels import format_number, short_value
+from pipeline.report.words.objective import constraint_words, objective_words
+from pipeline.report.words.regions import RegimeRegion
 from pipeline.study.objective import DEFAULT_OBJECTIVE, Constraint, parse_objective
 from tests.test_report import make_study
 
@@ -112,7 +112,7 @@ def test_a_run_in_doubt_that_would_rank_first_is_called_no_result(data: object) 
     and its lead over the best run, as no result; in stick-slip (the objective excludes it
     anyway) or below the best run it is not named. The report's "not valid" time history
     shows the same run."""
-    from pipeline.report.analysis import representative_runs
+    from pipeline.report.data.choices import representative_runs
 
     summary = data.summary.copy()  # type: ignore[attr-defined]
     best = _expected_best(summary)
@@ -143,7 +143,7 @@ def test_a_sweeps_hysteresis_is_summed_up(data: object) -> None:
     """Three chains of a sequential sweep over WOB, two bistable: the sentence counts them,
     gives the widest band and its safe value, and counts the band edges set by steps in
     doubt; no chain bistable is said plainly; a grid study has no such sentence."""
-    from pipeline.report.bifurcation import Band
+    from pipeline.report.figures.bifurcation import Band
 
     found = study_findings(data)  # type: ignore[arg-type]
     assert found.bands == () and not any(s.startswith("Hysteresis") for s in found.sentences())
@@ -171,7 +171,7 @@ def test_bifurcation_steps_in_doubt_are_crossed_and_counted(data: object) -> Non
     """The fixture's runs as sequential sweeps over frequency, one chain per WOB, each swept
     up and back down; one step had not settled: a grey cross marks its extremes, the legend
     names the crosses and the caption counts the step and why."""
-    from pipeline.report.bifurcation import bifurcation_figure
+    from pipeline.report.figures.bifurcation import bifurcation_figure
 
     ok = data.summary[data.summary["status"] == "ok"]  # type: ignore[attr-defined]
     ok = ok[ok["stalled"] == False].copy()  # noqa: E712  (a stalled step is another doubt)
@@ -380,7 +380,7 @@ def test_the_objective_is_worded_for_an_engineer(data: object) -> None:
 
 
 def test_the_count_of_doubtful_runs_has_its_own_grammar() -> None:
-    from pipeline.report.findings import _finished_runs
+    from pipeline.report.words.findings import _finished_runs
 
     assert _finished_runs(1) == "1 finished run is"
     assert _finished_runs(13) == "13 finished runs are"
@@ -390,7 +390,7 @@ def test_a_gain_below_the_digits_shown_is_said_so() -> None:
     """Best 17.34009 against reference 17.34 m/h: both print as 17.34, so the gain reads
     "within 0.01 m/h of the reference", not "+8.7e-05 m/h"; a gain that shows keeps its
     value and percentage."""
-    from pipeline.report.findings import Findings, RunPoint
+    from pipeline.report.words.findings import Findings, RunPoint
 
     def findings(best: float) -> str:
         ref = RunPoint("r", {"rock.wob_kn": 100.0}, "smooth", 17.34)
@@ -414,8 +414,8 @@ def test_regimes_under_each_condition_match_the_summary(tmp_path: Path) -> None:
     """Frequency × WOB maps under three k_p: one sentence per k_p whose shares are the
     summary's regime counts; with nine k_p only the least and most stick-slip are named;
     a study whose axes are all on the map has no such lines."""
-    from pipeline.report.conditions import condition_regimes, condition_sentences
-    from pipeline.report.labels import point_label
+    from pipeline.report.words.conditions import condition_regimes, condition_sentences
+    from pipeline.report.words.labels import point_label
 
     data = load_study_data(make_study(tmp_path, "kp", kp_values=(100.0, 200.0, 400.0)))
     ok = data.ok
@@ -461,7 +461,7 @@ def test_mesh_convergence_is_read_off_the_summary(data: object) -> None:
     """Element counts 3..20 with mean ROP = r (1 + 0.05 / n): within 1 % of the 20-element
     value from 5 elements on (3 is 1.4 % off); a metric that never changes converges from
     the coarsest; the reference 7 elements deviate by 0.05 (1/7 − 1/20) / (1 + 0.05/20)."""
-    from pipeline.report.convergence import convergence_sentence, mesh_convergence
+    from pipeline.report.words.convergence import convergence_sentence, mesh_convergence
 
     counts = {0.0: 3, 0.5: 5, 1.0: 7, 1.5: 10, 2.0: 20}
     summary = data.summary.copy()  # type: ignore[attr-defined]
@@ -491,7 +491,7 @@ def test_a_best_run_near_lift_off_is_said_so(data: object) -> None:
     """The best run's lowest WOB at 1.7 kN of a 120-kN mean: the best sentence adds how
     close to lift-off it is; a bit off bottom at times is at the edge of bit bounce; a
     WOB that stays above a tenth of its mean adds nothing."""
-    from pipeline.report.analysis import lift_off_margin
+    from pipeline.report.data.choices import lift_off_margin
 
     summary = data.summary.copy()  # type: ignore[attr-defined]
     best = _expected_best(summary)

@@ -8,8 +8,8 @@ import pytest
 from pypdf import PdfReader
 
 from pipeline.errors import PipelineError
-from pipeline.report.render import FigureRendering
-from pipeline.report.style import ReportFigure, new_figure
+from pipeline.report.figures.style import ReportFigure, new_figure
+from pipeline.report.output.render import FigureRendering
 
 
 def _maker(k: int):  # type: ignore[no-untyped-def]
@@ -103,8 +103,8 @@ def test_png_and_pdf_page_are_those_matplotlib_draws_without_the_shortcuts() -> 
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.backends.backend_pdf import PdfPages
 
-    from pipeline.report import render
-    from pipeline.report.pdf import freeze_layout
+    from pipeline.report.output import render
+    from pipeline.report.output.pdf import freeze_layout
 
     plain = _busy_figure()
     canvas = FigureCanvasAgg(plain.figure)
@@ -137,7 +137,7 @@ def test_png_decodes_to_the_pixels_it_was_given(opaque: bool) -> None:
     import numpy as np
     from PIL import Image
 
-    from pipeline.report.render import encode_png
+    from pipeline.report.output.render import encode_png
 
     rng = np.random.default_rng(7)
     rgba = rng.integers(0, 256, size=(37, 53, 4), dtype=np.uint8)
@@ -156,7 +156,7 @@ def test_long_lived_objects_are_frozen_while_drawing_and_handed_back_after() -> 
     frozen, so cycles of the report's data can be collected again."""
     import gc
 
-    from pipeline.report.render import long_lived_frozen
+    from pipeline.report.output.render import long_lived_frozen
 
     assert gc.get_freeze_count() == 0
     with long_lived_frozen():

@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 from pypdf import PdfReader
 
-from pipeline.report.pdf import table_page, text_page
-from pipeline.report.tables import Table
-from pipeline.report.text_pdf import Box, Page, Rule, Text, text_width_pt, write_pdf
+from pipeline.report.output.pdf import table_page, text_page
+from pipeline.report.output.text_pdf import Box, Page, Rule, Text, text_width_pt, write_pdf
+from pipeline.report.words.tables import Table
 
 A4_LANDSCAPE = (842.0, 595.0)
 
@@ -110,7 +110,7 @@ def test_report_text_and_table_pages_keep_their_words_and_repeat_a_long_tables_h
 def test_a_provenance_listing_of_forty_entries_fits_one_page() -> None:
     """Forty ``key: value`` lines: one page set as a listing, two as paragraph lines; the
     listing's page holds every entry."""
-    from pipeline.report.pdf import text_pages
+    from pipeline.report.output.pdf import text_pages
 
     entries = [("", "\n".join(f"key_{k}: value {k}" for k in range(40)))]
     assert text_pages(entries) == 2

@@ -16,11 +16,11 @@ import pandas as pd
 import pytest
 
 from pipeline.report import load_study_data
-from pipeline.report.analysis import representative_runs
-from pipeline.report.data import StudyData, reference_point
-from pipeline.report.map_captions import unexcited_reference
-from pipeline.report.map_grid import MapAxis
-from pipeline.report.tables import axis_stats_tables
+from pipeline.report.data.choices import representative_runs
+from pipeline.report.data.map_grid import MapAxis
+from pipeline.report.data.results import StudyData, reference_point
+from pipeline.report.words.map_captions import unexcited_reference
+from pipeline.report.words.tables import axis_stats_tables
 from tests.test_report import assert_cell_matches, make_study
 
 #: Position of the bit-bounce run: given the highest ROP and severity of the study.

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pipeline.execution.runner import run_study
-from pipeline.report.sensitivity_data import indices_from_summary
+from pipeline.report.data.sobol import indices_from_summary
 from pipeline.storage import read_summary
 from pipeline.study import parse_study
 from pipeline.study.sensitivity import SensitivityDesign, sobol_indices

@@ -13,9 +13,9 @@ from pipeline.execution.runner import run_study
 from pipeline.model import stability as st
 from pipeline.model.parameters import build_params
 from pipeline.model.stability_maps import growth_map
-from pipeline.report.bifurcation import _edge, hysteresis_band
-from pipeline.report.boundaries import agreement_counts, classify
-from pipeline.report.data import StudyData
+from pipeline.report.data.results import StudyData
+from pipeline.report.figures.bifurcation import _edge, hysteresis_band
+from pipeline.report.figures.boundaries import agreement_counts, classify
 from pipeline.study.spec import parse_study
 
 

@@ -11,8 +11,8 @@ import pytest
 from pipeline.execution.optimize import run_optimization
 from pipeline.execution.runner import run_study
 from pipeline.report import build_report, load_study_data
-from pipeline.report.optimize_pages import best_row, evaluations, importance
-from pipeline.report.sensitivity_data import indices_from_summary
+from pipeline.report.data.sobol import indices_from_summary
+from pipeline.report.pages.optimize import best_row, evaluations, importance
 from pipeline.storage import read_manifest
 from pipeline.study import parse_study
 from tests.test_optimize import _study, analytic_simulate

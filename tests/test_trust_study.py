@@ -13,9 +13,9 @@ from __future__ import annotations
 import pytest
 
 from pipeline.execution.runner import run_study
-from pipeline.report.data import load_study_data
-from pipeline.report.tables import best_runs_table
-from pipeline.report.tradeoff import tradeoff_figure
+from pipeline.report.data.results import load_study_data
+from pipeline.report.figures.tradeoff import tradeoff_figure
+from pipeline.report.words.tables import best_runs_table
 from pipeline.storage import read_summary
 from pipeline.study.objective import feasible, pareto_front, rank
 from pipeline.study.spec import parse_study
@@ -91,7 +91,7 @@ def test_bounce_and_stalled_stay_out_of_best_and_front(study):
 
 def test_maps_grey_the_runs_that_cannot_be_believed(study):
     """A map of the study's runs hatches the bit-bounce cell, with a legend entry."""
-    from pipeline.report.maps import map_figure
+    from pipeline.report.figures.maps import map_figure
 
     directory, _, _ = study
     data = load_study_data(directory)

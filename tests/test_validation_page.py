@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from pipeline.execution.validation import RUNS, first_peak_s
-from pipeline.report.validation import comparisons, write_validation_page
+from pipeline.report.documents.validation import comparisons, write_validation_page
 
 
 def _runs(case2_rop: float = 16.83, long_gain: float = -0.01) -> dict[str, dict[str, object]]:

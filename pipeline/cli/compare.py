@@ -27,7 +27,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.report import resolve_study_dir
-    from pipeline.report.compare import write_comparison
+    from pipeline.report.documents.compare import write_comparison
 
     a_dir = resolve_study_dir(str(args.a), Path(args.results))
     b_dir = resolve_study_dir(str(args.b), Path(args.results))

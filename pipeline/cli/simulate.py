@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         with _writing("--out", args.out):
             save_history(args.out, result)
     if args.plot is not None:
-        from pipeline.report.histories import save_run_figure
+        from pipeline.report.figures.histories import save_run_figure
 
         with _writing("--plot", args.plot):
             save_run_figure(
@@ -98,7 +98,7 @@ def _json_value(value: object) -> object:
 
 
 def _print_table(metrics: dict[str, Any]) -> None:
-    from pipeline.report.labels import unit_of
+    from pipeline.report.words.labels import unit_of
 
     width = max(len(name) for name in metrics)
     print(f"{'metric':<{width}}  {'value':>14}  unit")

@@ -3,8 +3,8 @@
 The experiment definitions live in ``studies/paper.yaml`` only: this module loads
 that study, names each run after its experiment from the run's overrides and runs it
 with :func:`~pipeline.execution.point.simulate_params`. It formats and draws
-nothing: the metrics table is :mod:`pipeline.report.paper_tables`, the figures
-:mod:`pipeline.report.paper_figures`, and :func:`pipeline.api.write_paper` joins them.
+nothing: the metrics table is :mod:`pipeline.report.documents.paper_tables`, the figures
+:mod:`pipeline.report.documents.paper_figures`, and :func:`pipeline.api.write_paper` joins them.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ the runs that show why a number differs (window, sign of the excitation, ROP law
 
 Every run is the reference operating point (7 elements) with a few overrides, run in
 this process; each is reduced to the quantities the reference study publishes. The
-words and the page are the report room's (:mod:`pipeline.report.validation`).
+words and the page are the report room's (:mod:`pipeline.report.documents.validation`).
 """
 
 from __future__ import annotations

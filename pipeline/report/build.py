@@ -1,7 +1,7 @@
 """Build a study's report: ``results/<study>/report.html`` and ``report.pdf`` in one pass.
 
-Figures are drawn in worker processes (:mod:`pipeline.report.render`) while this
-process lays out and writes the text and table pages (:mod:`pipeline.report.text_pdf`),
+Figures are drawn in worker processes (:mod:`pipeline.report.output.render`) while this
+process lays out and writes the text and table pages (:mod:`pipeline.report.output.text_pdf`),
 then draws the figures left.
 The PDF runs: title page, contents (with page numbers), grid, figures by section
 (two to a sheet where they fit), tables, provenance.
@@ -18,12 +18,11 @@ from typing import Any
 import matplotlib
 
 from pipeline import storage as _storage
-from pipeline.report.bifurcation import band_table, is_sweep
-from pipeline.report.data import StudyData, load_study_data
-from pipeline.report.findings import study_findings
-from pipeline.report.html import Section, encode_png, render_html
-from pipeline.report.labels import counted
-from pipeline.report.pdf import (
+from pipeline.report.data.results import StudyData, load_study_data
+from pipeline.report.figures.bifurcation import band_table, is_sweep
+from pipeline.report.figures.style import RC_PARAMS
+from pipeline.report.output.html import Section, encode_png, render_html
+from pipeline.report.output.pdf import (
     PageRef,
     assemble,
     pair_count,
@@ -33,11 +32,13 @@ from pipeline.report.pdf import (
     text_page,
     text_pages,
 )
-from pipeline.report.plan import figure_sections
-from pipeline.report.render import FigureRendering, long_lived_frozen
-from pipeline.report.study_pages import study_pages
-from pipeline.report.style import RC_PARAMS
-from pipeline.report.tables import (
+from pipeline.report.output.render import FigureRendering, long_lived_frozen
+from pipeline.report.output.text_pdf import write_pdf
+from pipeline.report.pages.kinds import study_pages
+from pipeline.report.pages.plan import figure_sections
+from pipeline.report.words.findings import study_findings
+from pipeline.report.words.labels import counted
+from pipeline.report.words.tables import (
     Table,
     axis_stats_tables,
     best_runs_table,
@@ -45,7 +46,6 @@ from pipeline.report.tables import (
     grid_table,
     provenance_rows,
 )
-from pipeline.report.text_pdf import write_pdf
 
 FINDINGS_INTRO = (
     "What the runs show, computed from the summary: regime boundaries along each axis "

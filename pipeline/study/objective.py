@@ -127,7 +127,7 @@ class Objective:
         """One line: ``maximize rop_mean_m_h among finished runs with valid is true, …``.
 
         Column names, as queries and the optimizer's manifest need them; the report's
-        prose words it for an engineer (``pipeline.report.objective_words``).
+        prose words it for an engineer (``pipeline.report.words.objective``).
         """
         conditions = ", ".join(c.describe() for c in self.constraints)
         return f"{self.sense} {self.metric} among finished runs with {conditions}"

@@ -1,0 +1,145 @@
+"""The linear stability boundary over the simulated cells, and how many cells agree with it.
+
+The caller (:func:`pipeline.api.build_report`) computes the controller mode's
+growth rate on a fine grid over each map and at every finished run (see
+:mod:`pipeline.execution.linear_maps`); this module only draws and counts. A
+finished run is *oscillating* when its regime is not ``smooth``. Each run falls
+in one class:
+
+- ``unstable, oscillates`` and ``stable, smooth``: the run agrees with the
+  linear analysis;
+- ``stable, oscillates``: *bistable* — steady drilling is linearly stable there,
+  but the run (started far from it) landed on a coexisting stick-slip cycle;
+- ``unstable, smooth``: disagrees (typically a slowly growing mode next to the
+  boundary, not grown within the run);
+- ``unsettled``: the run's window had not settled (the ``settled`` column), so
+  its regime is not counted.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pipeline.report.data.results import StudyData
+from pipeline.report.figures.style import LINE_COLOUR, SHADE_COLOUR, ReportFigure, new_figure
+from pipeline.report.words.labels import axis_label, point_label, pretty_name
+
+#: Cell classes, in the order the report lists them.
+CLASSES = ("unstable, oscillates", "stable, smooth", "stable, oscillates", "unstable, smooth",
+           "unsettled")  # fmt: skip
+_STYLE: dict[str, dict[str, Any]] = {
+    "unstable, oscillates": {"marker": "o", "color": "#d55e00"},
+    "stable, smooth": {"marker": "o", "color": "#0072b2"},
+    "stable, oscillates": {"marker": "D", "color": "#cc79a7"},
+    "unstable, smooth": {"marker": "X", "color": "black"},
+    "unsettled": {"marker": "s", "color": "#bdbdbd"},
+}
+
+
+def classify(data: StudyData, cells: dict[str, float]) -> pd.Series:
+    """The class of every finished run with a linear growth rate, indexed by run id."""
+    ok = data.ok
+    ok = ok[ok["run_id"].astype(str).isin(cells)]
+    settled = ok["settled"] if "settled" in ok.columns else pd.Series(True, index=ok.index)
+    regimes = ok["regime"].tolist() if "regime" in ok.columns else [None] * len(ok)
+    labels = {}
+    for run_id, is_settled, regime in zip(ok["run_id"].astype(str), settled, regimes, strict=True):
+        if is_settled is False or (isinstance(is_settled, np.bool_) and not is_settled):
+            labels[run_id] = "unsettled"
+            continue
+        unstable = cells[run_id] > 0.0
+        oscillates = regime not in ("smooth", None)
+        side = "unstable" if unstable else "stable"
+        labels[run_id] = f"{side}, {'oscillates' if oscillates else 'smooth'}"
+    return pd.Series(labels, dtype=object)
+
+
+def agreement_counts(data: StudyData, cells: dict[str, float]) -> dict[str, int]:
+    """How many finished runs fall in each of :data:`CLASSES`."""
+    counted = Counter(classify(data, cells).tolist())
+    return {name: int(counted.get(name, 0)) for name in CLASSES}
+
+
+def agreement_text(counts: dict[str, int]) -> str:
+    """One sentence with the counts."""
+    judged = sum(v for k, v in counts.items() if k != "unsettled")
+    agree = counts["unstable, oscillates"] + counts["stable, smooth"]
+    return (
+        f"Of {judged} settled finished runs without excitation, {agree} agree with the linear "
+        f"analysis ({counts['unstable, oscillates']} on the unstable side oscillate, "
+        f"{counts['stable, smooth']} on the stable side are smooth); "
+        f"{counts['stable, oscillates']} are bistable (stable steady state, yet the run "
+        f"oscillates: it landed on a coexisting stick-slip cycle); "
+        f"{counts['unstable, smooth']} are smooth on the unstable side; "
+        f"{counts['unsettled']} more had not settled and are not counted."
+    )
+
+
+def boundary_figure(data: StudyData, entry: dict[str, Any], index: int) -> ReportFigure:
+    """Cells of one map panel by class, over the linear boundary (zero growth contour)."""
+    linear = data.linear or {}
+    x, y, fixed = entry["x"], entry["y"], entry["fixed"]
+    xs, ys = np.asarray(entry["x_values"]), np.asarray(entry["y_values"])
+    growth = np.asarray(entry["growth"])
+    page, fig = new_figure()
+    where = point_label(list(fixed), list(fixed.values())) if fixed else ""
+    title = f"Linear boundary over {pretty_name(x)} × {pretty_name(y)}" + (
+        f" ({where})" if where else ""
+    )
+    fig.suptitle(title)
+    ax = fig.subplots()
+    ax.contourf(xs, ys, (growth > 0).astype(float), levels=[0.5, 1.5], colors=[SHADE_COLOUR])
+    if np.nanmin(growth) < 0.0 < np.nanmax(growth):
+        ax.contour(xs, ys, growth, levels=[0.0], colors=[LINE_COLOUR], linewidths=2)
+    rows = data.ok
+    for name, value in fixed.items():
+        rows = rows[rows[name] == value]
+    labels = classify(data, linear.get("cells", {}))
+    rows = rows[rows["run_id"].astype(str).isin(labels.index)]
+    panel = labels.loc[rows["run_id"].astype(str)]
+    for name in CLASSES:
+        chosen = rows[(panel == name).to_numpy()]
+        if len(chosen):
+            ax.scatter(chosen[x], chosen[y], s=36, edgecolors="black", linewidths=0.5,
+                       label=f"{name} ({len(chosen)})", **_STYLE[name])  # fmt: skip
+    ax.set_xlabel(axis_label(x))
+    ax.set_ylabel(axis_label(y))
+    ax.set_xscale(entry.get("x_scale", "linear"))
+    ax.set_yscale(entry.get("y_scale", "linear"))
+    ax.set_xlim(xs[0], xs[-1])
+    ax.set_ylim(ys[0], ys[-1])
+    fig.legend(loc="outside right upper", title="simulated cells")
+    counts = Counter(panel.tolist())
+    caption = (
+        "Grey: where steady drilling is linearly unstable in the controller mode (growth rate "
+        f"> 0 on a {xs.size} × {ys.size} grid, geometric along log axes); black line: the "
+        "boundary. Markers: the "
+        "simulated runs of this panel by class: "
+        + ", ".join(f"{k} {counts.get(k, 0)}" for k in CLASSES)
+        + ". Bistable cells lie on the stable side yet oscillate."
+    )
+    return ReportFigure(f"linear-{index}", "linear", title, caption, page)
+
+
+def linear_section_parts(data: StudyData) -> tuple[str, list[dict[str, Any]]]:
+    """The section's opening paragraph and its boundary entries (empty when there are none)."""
+    linear = data.linear
+    if not linear or not linear.get("boundaries"):
+        return "", []
+    counts = agreement_counts(data, linear.get("cells", {}))
+    intro = (
+        "The controller mode's linear stability boundary (the torsional eigenproblem at steady "
+        "drilling, computed without simulating) drawn over the simulated runs. "
+        + agreement_text(counts)
+    )
+    if linear.get("left_out"):
+        intro += (
+            " Panels with axial excitation have no steady state and are left out: "
+            + "; ".join(linear["left_out"])
+            + "."
+        )
+    return intro, list(linear["boundaries"])

@@ -1,0 +1,435 @@
+"""Stability maps: heat maps of metrics and regime over two axes, with regime boundaries.
+
+Every map draws a boundary line wherever neighbouring runs differ in regime (not
+only at stick-slip), the severity map adds iso-severity contours, colour scales
+ignore the few runs far outside the rest (the colour bar's arrow says so), and
+the regime map has a colour bar of its own, ordered mildest to worst, so every
+map of a pair has the same width.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import matplotlib.patheffects as path_effects
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection
+from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
+from matplotlib.figure import SubFigure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, Rectangle
+from matplotlib.tri import Triangulation
+
+from pipeline.report.data.choices import PanelPlan, axis_values, plan_panels
+from pipeline.report.data.map_grid import (
+    DOUBTS,
+    MapAxis,
+    cell_table,
+    doubts_of,
+    is_grid,
+    metric_values,
+    reference_position,
+    regime_order,
+)
+from pipeline.report.data.results import StudyData, reference_point
+from pipeline.report.figures.colour_scales import MIN_FIT_VALUES, contour_levels, robust_range
+from pipeline.report.figures.marks import (
+    MARK_STYLES,
+    draw_marks,
+    frequency_marks,
+    is_frequency_axis,
+)
+from pipeline.report.figures.style import (
+    DOUBT_COLOUR,
+    FAILED_COLOUR,
+    LINE_COLOUR,
+    METRIC_CMAPS,
+    REFERENCE_COLOUR,
+    REGIME_COLOURS,
+    UNKNOWN_REGIME_COLOUR,
+    ReportFigure,
+    new_figure,
+)
+from pipeline.report.words.labels import axis_label, format_number, pretty_name
+from pipeline.report.words.map_captions import MapDrawn, map_caption
+
+#: What every map pair shows, in order.
+MAP_METRICS = ("stick_slip_severity", "rop_mean_m_h", "rop_std_m_h", "regime")
+_OUTLINE = [path_effects.Stroke(linewidth=5.0, foreground="white"), path_effects.Normal()]
+_THIN_OUTLINE = [path_effects.Stroke(linewidth=2.6, foreground="white"), path_effects.Normal()]
+
+
+def regime_colour(regime: str) -> str:
+    return REGIME_COLOURS.get(regime, UNKNOWN_REGIME_COLOUR)
+
+
+#: Mapped too, before the regime, when some run's bit left the rock (unilateral contact).
+BOUNCE_MAP_METRIC = "off_bottom_fraction"
+
+
+def map_metrics(data: StudyData) -> list[str]:
+    """The metrics of :data:`MAP_METRICS` the summary has, and the time off bottom when
+    some run's bit was off bottom."""
+    names = [m for m in MAP_METRICS if m in data.summary.columns]
+    summary = data.summary
+    if BOUNCE_MAP_METRIC in summary.columns:
+        share = pd.to_numeric(summary[BOUNCE_MAP_METRIC], errors="coerce")
+        if bool((share > 0).any()):
+            names.insert(len(names) - ("regime" in names), BOUNCE_MAP_METRIC)
+    return names
+
+
+def map_figure(data: StudyData, x_name: str, y_name: str, index: int, metric: str) -> ReportFigure:
+    """The map of ``metric`` over one axis pair (small multiples for extra axes)."""
+    plan = plan_panels(data, x_name, y_name)
+    x = MapAxis(x_name, axis_values(data, x_name))
+    y = MapAxis(y_name, axis_values(data, y_name))
+    grid = is_grid(data.summary, x, y)
+    ref = reference_point()
+    ref_xy = reference_position(ref, x, y)
+    fig, body = new_figure()
+    title = f"{pretty_name(metric)} over {pretty_name(x_name)} and {pretty_name(y_name)}"
+    body.suptitle(title)
+    drawn = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
+    caption = map_caption(data, metric, plan, grid, drawn, ref_xy, x, y, ref)
+    return ReportFigure(f"map-{index}-{metric}", "maps", title, caption, fig)
+
+
+def _draw_panels(
+    fig: SubFigure,
+    data: StudyData,
+    plan: PanelPlan,
+    metric: str,
+    x: MapAxis,
+    y: MapAxis,
+    grid: bool,
+    ref_xy: tuple[float, float] | None,
+) -> MapDrawn:
+    n = len(plan.combos)
+    ncols = min(3, n)
+    nrows = math.ceil(n / ncols)
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    used = list(axes.flat[:n])
+    drawn = MapDrawn()
+    if is_frequency_axis(x.name) and not x.categorical:
+        drawn.marks = frequency_marks(data, float(x.centres.min()), float(x.centres.max()))
+    cmap, norm, drawn.clipped, drawn.beyond, drawn.fitted_to_valid = _colours(data, plan, metric)
+    if norm is not None and metric != "regime":
+        drawn.range = (float(norm.vmin), float(norm.vmax))
+    levels = contour_levels(norm) if metric == "stick_slip_severity" and norm else []
+    for ax, combo in zip(used, plan.combos, strict=True):
+        sub = plan.subset(data.summary, combo)
+        draw = _draw_cells if grid else _draw_points
+        draw(ax, sub, metric, x, y, cmap, norm, levels, drawn)
+        if ref_xy is not None:
+            ax.plot(
+                *ref_xy,
+                marker="*",
+                markersize=20,
+                markerfacecolor="white",
+                markeredgecolor="black",
+                markeredgewidth=1.5,
+                linestyle="none",
+                zorder=7,
+            )
+        if plan.multiples:
+            ax.set_title(plan.panel_title(combo), fontsize=11)
+        if drawn.marks:
+            draw_marks([ax], drawn.marks)
+        x.style(ax, "x", 12 if ncols == 1 else 6)
+        y.style(ax, "y", 12 if nrows == 1 else 8)
+        ax.set_xlim(x.edges()[[0, -1]])
+        ax.set_ylim(y.edges()[[0, -1]])
+    for i, ax in enumerate(used):
+        # Labels on the outer panels only: left column, and the lowest panel of each column.
+        if i % ncols:
+            ax.set_ylabel("")
+            ax.tick_params(labelleft=False)
+        if i + ncols < n:
+            ax.set_xlabel("")
+            ax.tick_params(labelbottom=False)
+        else:
+            ax.tick_params(labelbottom=True)
+    if norm is not None:
+        _colour_bar(fig, used, metric, cmap, norm, drawn)
+    handles = _legend_handles(drawn, ref_xy is not None)
+    if handles:
+        fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 6))
+    return drawn
+
+
+def _colour_bar(
+    fig: SubFigure, used: list[Axes], metric: str, cmap: Any, norm: Any, drawn: MapDrawn
+) -> None:
+    if metric == "regime":
+        regimes = regime_order()
+        bar = fig.colorbar(
+            ScalarMappable(norm, cmap), ax=used, shrink=0.9, ticks=np.arange(len(regimes))
+        )
+        bar.ax.set_yticklabels(regimes)
+        bar.ax.tick_params(length=0)
+        bar.set_label("Regime (mildest at the bottom)")
+        return
+    bar = fig.colorbar(
+        ScalarMappable(norm, cmap), ax=used, label=axis_label(metric), shrink=0.9,
+        extend=drawn.clipped,
+    )  # fmt: skip
+    for level in drawn.contour_levels:
+        bar.ax.axhline(level, color=LINE_COLOUR, lw=1.0)
+
+
+def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, str, int, bool]:
+    """Colour map, norm shared by every panel, which end of the scale is clipped, how many
+    runs lie beyond it, and whether it was fitted to the valid runs.
+
+    The scale is fitted to the valid runs when the summary says which they are: runs whose
+    numbers are in doubt (hatched) must not set the colours of those that are not (a few
+    bit-bouncing runs at 22 m/h would turn every valid cell between 17.3 and 17.7 m/h into
+    one colour); they take the end colours when they lie beyond.
+    """
+    if metric == "regime":
+        regimes = regime_order()
+        listed = ListedColormap([regime_colour(r) for r in regimes])
+        norm = BoundaryNorm(np.arange(len(regimes) + 1) - 0.5, len(regimes))
+        return listed, norm, "neither", 0, False
+    frames = [plan.subset(data.ok, combo) for combo in plan.combos]
+    values = pd.to_numeric(pd.concat([f[metric] for f in frames]), errors="coerce")
+    cmap = METRIC_CMAPS.get(metric, "viridis")
+    if values.dropna().empty:
+        return cmap, None, "neither", 0, False
+    v = values.to_numpy(dtype=float)
+    if metric == BOUNCE_MAP_METRIC:  # mostly zeros: fences would clip every bouncing run
+        return cmap, Normalize(0.0, max(float(np.nanmax(v)), 1e-6)), "neither", 0, False
+    valid = None
+    if "valid" in data.ok.columns:
+        flags = pd.concat([f["valid"] for f in frames]).eq(True).to_numpy(dtype=bool)
+        n_valid = int(np.isfinite(v[flags]).sum())
+        if MIN_FIT_VALUES <= n_valid < int(np.isfinite(v).sum()):  # some runs are in doubt
+            valid = v[flags]
+    lo, hi, clipped = robust_range(v, within=valid)
+    beyond = int(((v < lo) | (v > hi)).sum())
+    return cmap, Normalize(lo, hi), clipped, beyond, valid is not None
+
+
+def _draw_cells(
+    ax: Axes,
+    sub: pd.DataFrame,
+    metric: str,
+    x: MapAxis,
+    y: MapAxis,
+    cmap: Any,
+    norm: Any,
+    levels: list[float],
+    drawn: MapDrawn,
+) -> None:
+    ok = sub[sub["status"] == "ok"]
+    # Several runs in one cell: numbers average, the regime shows the worst one.
+    z = cell_table(ok, metric_values(ok, metric), x, y, "max" if metric == "regime" else "mean")
+    xe, ye = x.edges(), y.edges()
+    if norm is not None:
+        ax.pcolormesh(xe, ye, np.ma.masked_invalid(z), cmap=cmap, norm=norm, edgecolors="face")
+    failed = sub[sub["status"] != "ok"]
+    counts = cell_table(failed, pd.Series(np.ones(len(failed))), x, y, "sum")
+    for iy, ix in zip(*np.nonzero(np.isfinite(counts) & ~np.isfinite(z)), strict=True):
+        drawn.failed = True
+        ax.add_patch(
+            Rectangle(
+                (xe[ix], ye[iy]),
+                xe[ix + 1] - xe[ix],
+                ye[iy + 1] - ye[iy],
+                facecolor=FAILED_COLOUR,
+                edgecolor="black",
+                hatch="xx",
+                linewidth=0.5,
+                zorder=2,
+            )
+        )
+    _hatch_doubtful(ax, ok, x, y, xe, ye, drawn)
+    if levels and np.isfinite(z).sum() >= 4 and min(z.shape) >= 2:
+        _iso_lines(ax, x.centres, y.centres, z, levels, drawn)
+    codes = cell_table(ok, metric_values(ok, "regime"), x, y, "max")
+    drawn.transitions |= _draw_boundaries(ax, codes, xe, ye)
+
+
+def _hatch_doubtful(
+    ax: Axes,
+    ok: pd.DataFrame,
+    x: MapAxis,
+    y: MapAxis,
+    xe: np.ndarray,
+    ye: np.ndarray,
+    drawn: MapDrawn,
+) -> None:
+    """Hatch the cells holding a run that bounced, did not settle or stalled."""
+    if not any(column in ok.columns for column, *_ in DOUBTS) or ok.empty:
+        return
+    table = cell_table(ok, doubts_of(ok), x, y, "min")
+    for iy, ix in zip(*np.nonzero(np.isfinite(table)), strict=True):
+        k = int(table[iy, ix])
+        drawn.doubts.add(k)
+        ax.add_patch(
+            Rectangle(
+                (xe[ix], ye[iy]),
+                xe[ix + 1] - xe[ix],
+                ye[iy + 1] - ye[iy],
+                fill=False,
+                hatch=DOUBTS[k][2],
+                edgecolor=DOUBT_COLOUR,
+                linewidth=0.0,
+                zorder=3,
+            )  # fmt: skip
+        )
+
+
+def _iso_lines(
+    ax: Axes,
+    xc: np.ndarray,
+    yc: np.ndarray,
+    z: np.ndarray,
+    levels: list[float],
+    drawn: MapDrawn,
+) -> None:
+    """Thin iso-severity contours through the cell centres, labelled with their level."""
+    zm = np.ma.masked_invalid(z)
+    try:
+        contour = ax.contour(xc, yc, zm, levels=levels, colors=LINE_COLOUR, linewidths=1.0,
+                             linestyles="--", zorder=4)  # fmt: skip
+    except (ValueError, TypeError):
+        return
+    contour.set_path_effects(_THIN_OUTLINE)
+    ax.clabel(contour, fmt=lambda v: format_number(float(v), 3), fontsize=9, inline=True)
+    drawn.contour_levels = sorted(set(drawn.contour_levels) | set(levels))
+
+
+def _draw_boundaries(
+    ax: Axes, codes: np.ndarray, xe: np.ndarray, ye: np.ndarray
+) -> set[tuple[str, str]]:
+    """Cell edges between finished cells of different regime, drawn black on white.
+
+    Returns the regime pairs (mildest first) that meet along the drawn edges.
+    """
+    names = regime_order()
+    segments = []
+    pairs: set[tuple[str, str]] = set()
+    ny, nx = codes.shape
+
+    def meet(a: float, b: float) -> bool:
+        if not (np.isfinite(a) and np.isfinite(b)) or a == b:
+            return False
+        pairs.add((names[int(min(a, b))], names[int(max(a, b))]))
+        return True
+
+    for iy in range(ny):
+        for ix in range(nx):
+            here = codes[iy, ix]
+            if ix + 1 < nx and meet(here, codes[iy, ix + 1]):
+                segments.append([(xe[ix + 1], ye[iy]), (xe[ix + 1], ye[iy + 1])])
+            if iy + 1 < ny and meet(here, codes[iy + 1, ix]):
+                segments.append([(xe[ix], ye[iy + 1]), (xe[ix + 1], ye[iy + 1])])
+    if segments:
+        lines = LineCollection(segments, colors=LINE_COLOUR, linewidths=2.5, zorder=5)
+        lines.set_path_effects(_OUTLINE)
+        ax.add_collection(lines)
+    return pairs
+
+
+def _draw_points(
+    ax: Axes,
+    sub: pd.DataFrame,
+    metric: str,
+    x: MapAxis,
+    y: MapAxis,
+    cmap: Any,
+    norm: Any,
+    levels: list[float],
+    drawn: MapDrawn,
+) -> None:
+    ok = sub[sub["status"] == "ok"]
+    px, py = x.position(ok[x.name]), y.position(ok[y.name])
+    if norm is not None and len(ok):
+        ax.scatter(
+            px,
+            py,
+            c=metric_values(ok, metric).to_numpy(),
+            cmap=cmap,
+            norm=norm,
+            s=60,
+            edgecolors="black",
+            linewidths=0.5,
+            zorder=3,
+        )
+    failed = sub[sub["status"] != "ok"]
+    if len(failed):
+        drawn.failed = True
+        ax.scatter(
+            x.position(failed[x.name]),
+            y.position(failed[y.name]),
+            marker="x",
+            color="black",
+            s=50,
+            zorder=4,
+        )
+    codes = metric_values(ok, "regime").to_numpy(dtype=float)
+    present = sorted({int(c) for c in codes[np.isfinite(codes)]})
+    if len(ok) < 3 or len(present) < 2:
+        return
+    names = regime_order()
+    try:
+        # Triangles chosen where the axes are linear, then used in data coordinates.
+        shape = Triangulation(x.scale.forward(px), y.scale.forward(py))
+        triangles = Triangulation(px, py, triangles=shape.triangles)
+    except (ValueError, RuntimeError):  # collinear points: no triangulation
+        return
+    for low, high in zip(present[:-1], present[1:], strict=True):
+        contour = ax.tricontour(
+            triangles, codes, levels=[0.5 * (low + high)], colors=LINE_COLOUR, linewidths=2.5,
+            zorder=5,
+        )  # fmt: skip
+        contour.set_path_effects(_OUTLINE)
+        drawn.transitions.add((names[low], names[high]))
+
+
+def _legend_handles(drawn: MapDrawn, reference: bool) -> list[Any]:
+    handles: list[Any] = []
+    if drawn.transitions:
+        line = Line2D([], [], color=LINE_COLOUR, linewidth=2.5, label="regime boundary")
+        line.set_path_effects(_OUTLINE)
+        handles.append(line)
+    if drawn.contour_levels:
+        handles.append(
+            Line2D(
+                [], [], color=LINE_COLOUR, linewidth=1.0, linestyle="--", label="iso-severity line"
+            )  # fmt: skip
+        )
+    for kind, _w, label in drawn.marks:
+        handles.append(
+            Line2D([], [], color=REFERENCE_COLOUR, linestyle=MARK_STYLES[kind], label=label)
+        )
+    for k in sorted(drawn.doubts):
+        handles.append(
+            Patch(facecolor="white", edgecolor=DOUBT_COLOUR, hatch=DOUBTS[k][2], label=DOUBTS[k][3])
+        )
+    if drawn.failed:
+        handles.append(
+            Patch(facecolor=FAILED_COLOUR, edgecolor="black", hatch="xx", label="failed run")
+        )
+    if reference:
+        handles.append(
+            Line2D(
+                [],
+                [],
+                marker="*",
+                markersize=16,
+                markerfacecolor="white",
+                markeredgecolor="black",
+                linestyle="none",
+                label="reference point",
+            )
+        )
+    return handles

@@ -1,0 +1,91 @@
+"""The pages of studies that are not grids: optimization and global sensitivity.
+
+Their points are continuous (hundreds of distinct values per parameter), so the grid
+report's maps, sweeps and per-value tables do not apply; these pages replace them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pipeline.report.data.results import StudyData
+from pipeline.report.pages.optimize import optimize_findings, optimize_pages
+from pipeline.report.pages.plan import FigureSection
+from pipeline.report.pages.sensitivity import sensitivity_findings, sensitivity_pages
+from pipeline.report.pages.stability import stability_pages
+from pipeline.report.words.labels import counted, format_number, one_or_many, pretty_name, unit_of
+from pipeline.report.words.tables import Table, _cell, failed_runs_table
+
+
+@dataclass(frozen=True)
+class StudyPages:
+    """What replaces the grid report's grid table, figure sections and table parts."""
+
+    grid: Table
+    grid_intro: str
+    figures: list[FigureSection]
+    tables: list[tuple[str, str, str, list[Table]]]
+    findings: list[str] = field(default_factory=list)  #: sentences for the Findings page
+
+
+def _grid(ranges: dict[str, tuple[float, float]], data: StudyData, what: str) -> Table:
+    rows = [
+        (name, pretty_name(name), unit_of(name) or "–", what,
+         f"{format_number(low)} – {format_number(high)}")
+        for name, (low, high) in ranges.items()
+    ]  # fmt: skip
+    for name, value in data.fixed.items():
+        if name not in ranges:
+            rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", _cell(value)))
+    return Table(
+        "grid-table",
+        "Parameters",
+        f"Each {what} parameter and its range, then the parameters the study fixes.",
+        ("parameter", "name", "unit", "count", "values"),
+        ("Parameter", "Name", "Unit", "Kind", "Range or value"),
+        tuple(rows),
+    )
+
+
+def study_pages(data: StudyData) -> StudyPages | None:
+    """The pages of an optimization, sensitivity or stability study; None for any other."""
+    spec = data.spec
+    stability = spec is not None and spec.analysis == "stability"
+    if spec is None or (spec.optimize is None and spec.sensitivity is None and not stability):
+        return None
+    failed = failed_runs_table(data)
+    failed_part = ("failed-runs", "Failed runs", "" if failed.rows else "No run failed.",
+                   [failed] if failed.rows else [])  # fmt: skip
+    findings: list[str] = []
+    if stability:
+        figures, tables = stability_pages(data, spec)
+        ranges = {
+            a: (float(min(v)), float(max(v)))
+            for a, v in spec.axes.items()
+            if not isinstance(v[0], str)
+        }
+        grid = _grid(ranges, data, "varied")
+        intro = (
+            f"{counted(len(ranges), 'parameter')} varied; every point linearized, none simulated."
+        )
+    elif spec.optimize is not None:
+        figures, tables = optimize_pages(data, spec.optimize)
+        findings = optimize_findings(data, spec.optimize)
+        grid = _grid(spec.optimize.variables, data, "variable")
+        n = len(spec.optimize.variables)
+        intro = f"{counted(n, 'variable')} searched within {one_or_many(n, 'its', 'their')} bounds."
+    else:
+        assert spec.sensitivity is not None
+        figures, tables = sensitivity_pages(data, spec)
+        findings = sensitivity_findings(data, spec)
+        grid = _grid(spec.sensitivity.ranges, data, "sampled")
+        n = len(spec.sensitivity.ranges)
+        ranges_word = one_or_many(n, "its range", "their ranges")
+        intro = f"{counted(n, 'parameter')} sampled over {ranges_word}."
+    return StudyPages(
+        grid=grid,
+        grid_intro=intro,
+        figures=[FigureSection(*part) for part in figures],
+        tables=[*tables, failed_part],
+        findings=findings,
+    )
