@@ -644,7 +644,7 @@ def test_zero_plus_log_spaced_values_get_a_symmetric_log_axis() -> None:
 
 def test_robust_colour_range_ignores_a_few_outliers() -> None:
     """97 values in [0.9, 1.1] and 3 at 6.7: the scale ends near 1.1 and says it clips the top."""
-    from pipeline.report.figures.colour_scales import robust_range
+    from pipeline.report.figures.scales import robust_range
 
     values = np.concatenate([np.linspace(0.9, 1.1, 97), [6.7, 6.7, 6.7]])
     lo, hi, clipped = robust_range(values)
@@ -656,7 +656,7 @@ def test_robust_colour_range_spans_a_regime_and_fits_to_the_runs_asked() -> None
     """20 of 100 values far out are a regime, not outliers: the scale spans them. Fitted
     to a subset (a map's valid runs), the scale is the subset's, and says which ends of
     all the values lie beyond it."""
-    from pipeline.report.figures.colour_scales import MAX_CLIPPED_SHARE, robust_range
+    from pipeline.report.figures.scales import MAX_CLIPPED_SHARE, robust_range
 
     values = np.concatenate([np.linspace(0.9, 1.1, 80), np.linspace(4.0, 5.0, 20)])
     assert 20 / 100 > MAX_CLIPPED_SHARE

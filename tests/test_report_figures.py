@@ -182,3 +182,15 @@ def test_a_history_of_many_periods_gets_a_close_up_of_its_last_ones() -> None:
     fig, body = new_figure()
     histories.draw_history(body, _series(60.0), period_s=20.0)
     assert len(body.axes) == len(histories.HISTORY_PANELS)
+
+
+def test_colours_are_spelled_in_style_alone() -> None:
+    """No module of the report room but style.py writes a hex colour: the others name one
+    of its colours, so a palette change is one edit."""
+    hex_colour = re.compile(r"[\"']#[0-9a-fA-F]{6}[\"']")
+    spelled = [
+        str(path.relative_to(REPORT))
+        for path in sorted(REPORT.rglob("*.py"))
+        if path.name != "style.py" and hex_colour.search(path.read_text(encoding="utf-8"))
+    ]
+    assert not spelled, spelled

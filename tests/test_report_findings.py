@@ -511,3 +511,32 @@ def test_a_best_run_near_lift_off_is_said_so(data: object) -> None:
     assert lift_off_margin(pd.Series({"wob_min_kn": 13.0, "wob_mean_kn": 120.0})) == ""
     assert lift_off_margin(pd.Series({"regime": "smooth"})) == ""
     assert study_findings(data).best_margin == ""  # type: ignore[arg-type]
+
+
+def test_regime_rank_puts_an_unknown_regime_after_the_worst() -> None:
+    """The metrics' regimes rank 0 … 4 mildest first; a regime they do not name ranks 5, so
+    the worst of a cell's runs is that one (it is not hidden behind a milder known regime),
+    lists put it last, and a map has no colour code for it."""
+    from pipeline.report.data.regimes import by_rank, regime_codes, regime_rank, worst_regime
+
+    assert [regime_rank(r) for r in REGIMES] == list(range(len(REGIMES)))
+    assert regime_rank("whirl") == regime_rank(None) == len(REGIMES)
+    assert worst_regime(["smooth", "whirl", "stick-slip"]) == "whirl"
+    assert worst_regime(["stick-slip", "smooth", "oscillating"]) == "stick-slip"
+    assert by_rank(["whirl", "stick-slip", "smooth"]) == ["smooth", "stick-slip", "whirl"]
+    codes = regime_codes(pd.Series(["smooth", "bit-bounce", "whirl"]))
+    assert codes.iloc[:2].tolist() == [0.0, 4.0] and np.isnan(codes.iloc[2])
+
+
+def test_value_with_unit_and_word_lists() -> None:
+    """``with_unit`` adds a unit only where there is one and a number to carry it; lists join
+    with the conjunction asked."""
+    from pipeline.report.words.labels import and_list, with_unit
+
+    assert with_unit("120", "rock.wob_kn") == "120 kN"
+    assert with_unit("0.9", "stick_slip_severity") == "0.9"  # dimensionless
+    assert with_unit("–", "rock.wob_kn") == "–"  # missing
+    assert with_unit("smooth", "regime") == "smooth"  # no unit
+    assert and_list(["a"]) == "a"
+    assert and_list(["a", "b", "c"]) == "a, b and c"
+    assert and_list(["a", "b"], "or") == "a or b"

@@ -15,14 +15,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 
-from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
+from pipeline.report.data.regimes import regime_codes
 from pipeline.report.figures.scales import AxisScale, tick_values
 from pipeline.report.words.labels import axis_label, format_number
-
-
-def regime_order() -> list[str]:
-    """Every regime the metrics name, in their order (the order of colours and codes)."""
-    return list(REGIMES)
 
 
 class MapAxis:
@@ -83,8 +78,7 @@ def reference_position(ref: dict[str, Any], x: MapAxis, y: MapAxis) -> tuple[flo
 
 def metric_values(frame: pd.DataFrame, metric: str) -> pd.Series:
     if metric == "regime":
-        codes = frame["regime"].map({r: i for i, r in enumerate(regime_order())})
-        return pd.to_numeric(codes, errors="coerce")
+        return regime_codes(frame["regime"])
     return pd.to_numeric(frame[metric], errors="coerce")
 
 

@@ -23,10 +23,10 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import TwoSlopeNorm
 
 from pipeline.errors import PipelineError
-from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.data.map_grid import MapAxis, cell_table
+from pipeline.report.data.regimes import regime_codes, worst_regime
 from pipeline.report.data.results import StudyData, load_study_data
-from pipeline.report.figures.colour_scales import robust_range
+from pipeline.report.figures.scales import robust_range
 from pipeline.report.figures.style import RC_PARAMS, new_figure
 from pipeline.report.output.html import render_template
 from pipeline.report.words.labels import axis_label, format_number, lower_first, pretty_name
@@ -71,7 +71,7 @@ def compare_studies(a: StudyData, b: StudyData) -> Comparison:
         numeric = [c for c in columns if c != "regime"]
         agg: dict[str, Any] = {c: "mean" for c in numeric}
         if "regime" in columns:
-            agg["regime"] = lambda s: max(s, key=lambda r: REGIMES.index(r) if r in REGIMES else -1)
+            agg["regime"] = worst_regime
         return ok.groupby(list(shared), as_index=False).agg(agg)
 
     matched = side(a).merge(side(b), on=list(shared), suffixes=("_a", "_b"))
@@ -103,8 +103,7 @@ def _difference_map(c: Comparison, metric: str) -> dict[str, Any]:
     x = MapAxis(x_name, sorted(frame[x_name].unique().tolist()))
     y = MapAxis(y_name, sorted(frame[y_name].unique().tolist()))
     if metric == "regime":
-        codes = {r: i for i, r in enumerate(REGIMES)}
-        values = (frame["regime_b"].map(codes) - frame["regime_a"].map(codes)).astype(float)
+        values = (regime_codes(frame["regime_b"]) - regime_codes(frame["regime_a"])).astype(float)
         label = "Regime change (steps along the regime order, B − A)"
     else:
         values = frame[f"{metric}_diff"].astype(float)

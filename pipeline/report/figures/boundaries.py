@@ -25,18 +25,27 @@ import numpy as np
 import pandas as pd
 
 from pipeline.report.data.results import StudyData
-from pipeline.report.figures.style import LINE_COLOUR, SHADE_COLOUR, ReportFigure, new_figure
+from pipeline.report.figures.style import (
+    BLUE,
+    FAILED_COLOUR,
+    LINE_COLOUR,
+    REDDISH_PURPLE,
+    SHADE_COLOUR,
+    VERMILION,
+    ReportFigure,
+    new_figure,
+)
 from pipeline.report.words.labels import axis_label, point_label, pretty_name
 
 #: Cell classes, in the order the report lists them.
 CLASSES = ("unstable, oscillates", "stable, smooth", "stable, oscillates", "unstable, smooth",
            "unsettled")  # fmt: skip
 _STYLE: dict[str, dict[str, Any]] = {
-    "unstable, oscillates": {"marker": "o", "color": "#d55e00"},
-    "stable, smooth": {"marker": "o", "color": "#0072b2"},
-    "stable, oscillates": {"marker": "D", "color": "#cc79a7"},
+    "unstable, oscillates": {"marker": "o", "color": VERMILION},
+    "stable, smooth": {"marker": "o", "color": BLUE},
+    "stable, oscillates": {"marker": "D", "color": REDDISH_PURPLE},
     "unstable, smooth": {"marker": "X", "color": "black"},
-    "unsettled": {"marker": "s", "color": "#bdbdbd"},
+    "unsettled": {"marker": "s", "color": FAILED_COLOUR},
 }
 
 

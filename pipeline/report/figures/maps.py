@@ -33,16 +33,16 @@ from pipeline.report.data.map_grid import (
     is_grid,
     metric_values,
     reference_position,
-    regime_order,
 )
+from pipeline.report.data.regimes import regime_order
 from pipeline.report.data.results import StudyData, reference_point
-from pipeline.report.figures.colour_scales import MIN_FIT_VALUES, contour_levels, robust_range
 from pipeline.report.figures.marks import (
     MARK_STYLES,
     draw_marks,
     frequency_marks,
     is_frequency_axis,
 )
+from pipeline.report.figures.scales import MIN_FIT_VALUES, contour_levels, robust_range
 from pipeline.report.figures.style import (
     DOUBT_COLOUR,
     FAILED_COLOUR,

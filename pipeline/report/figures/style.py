@@ -53,9 +53,19 @@ METRIC_CMAPS = {
     "off_bottom_fraction": "magma",
 }
 
-#: Curves that stand for different runs or quantities: Okabe–Ito colours (safe for
-#: colour-blind readers), cycled with :data:`LINE_STYLES` so they stay apart in grey.
-SERIES_COLOURS = ("#0072b2", "#d55e00", "#009e73", "#cc79a7")
+#: Okabe–Ito colours, safe for colour-blind readers: every colour a figure names by hand.
+BLUE = "#0072b2"
+VERMILION = "#d55e00"
+BLUISH_GREEN = "#009e73"
+REDDISH_PURPLE = "#cc79a7"
+SKY_BLUE = "#56b4e9"
+#: Curves that stand for different runs or quantities, cycled with :data:`LINE_STYLES` so
+#: they stay apart in grey.
+SERIES_COLOURS = (BLUE, VERMILION, BLUISH_GREEN, REDDISH_PURPLE)
+#: The best run or point of a figure (an optimization's, the trade-off's).
+BEST_COLOUR = VERMILION
+#: Runs drawn as points of one metric against an axis (the middle of viridis).
+POINT_COLOUR = "#21918c"
 LINE_STYLES = ("-", "--", "-.", ":")
 #: Reference lines (targets, natural frequencies) and shaded spans.
 REFERENCE_COLOUR = "0.25"

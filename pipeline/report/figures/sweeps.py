@@ -24,17 +24,17 @@ from pipeline.report.data.choices import (
 )
 from pipeline.report.data.map_grid import tick_label
 from pipeline.report.data.results import StudyData
-from pipeline.report.figures.colour_scales import robust_range
 from pipeline.report.figures.marks import (
     draw_marks,
     frequency_marks,
     is_frequency_axis,
     marks_caption,
 )
-from pipeline.report.figures.scales import AxisScale, tick_values
+from pipeline.report.figures.scales import AxisScale, robust_range, tick_values
 from pipeline.report.figures.style import (
     DOUBT_COLOUR,
     LINE_STYLES,
+    POINT_COLOUR,
     ReportFigure,
     new_figure,
     series_style,
@@ -48,8 +48,8 @@ from pipeline.report.words.labels import (
     one_or_many,
     point_label,
     pretty_name,
-    unit_of,
     upper_first,
+    with_unit,
 )
 
 SWEEP_METRICS = ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity", "wob_std_kn")
@@ -126,13 +126,13 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
     drawn = ok if scatter else pd.concat([groups[i][1] for i in picked]) if picked else ok
     for ax, metric in zip(axes, metrics, strict=False):
         if scatter:
-            for trusted, face in ((True, "#21918c"), (False, "white")):
+            for trusted, face in ((True, POINT_COLOUR), (False, "white")):
                 runs = ok[believed == trusted]
                 ax.plot(
                     runs[axis],
                     runs[metric],
                     "o",
-                    color="#21918c",
+                    color=POINT_COLOUR,
                     markerfacecolor=face,
                     markeredgecolor="black" if trusted else DOUBT_COLOUR,
                     markersize=5,
@@ -213,10 +213,8 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
     if n_failed:
         notes.append(_failed_left_out(n_failed))
     for metric in flat:
-        value = format_number(single[metric])
-        unit = unit_of(metric)
-        with_unit = f"{value} {unit}" if unit not in ("", "–") and value != "–" else value
-        notes.append(f"{pretty_name(metric)} is {with_unit} in every finished run: no panel.")
+        value = with_unit(format_number(single[metric]), metric)
+        notes.append(f"{pretty_name(metric)} is {value} in every finished run: no panel.")
     listed = and_list([lower_first(pretty_name(m)) for m in metrics])
     caption = (
         f"{upper_first(listed)} of the finished runs against "
@@ -227,7 +225,7 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
 
 def _robust_limits(ax: Axes, values: Any) -> str:
     """Fit the y axis to the values a few outliers do not stretch
-    (:func:`~pipeline.report.colour_scales.robust_range`: Tukey's far fences while at most
+    (:func:`~pipeline.report.figures.scales.robust_range`: Tukey's far fences while at most
     ``MAX_CLIPPED_SHARE`` of the runs lie beyond); say how many lie beyond which edge ("" if
     none)."""
     v = np.asarray(values, dtype=float)

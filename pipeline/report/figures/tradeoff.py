@@ -13,8 +13,9 @@ import pandas as pd
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.data.choices import ranking_frame, reference_distance
 from pipeline.report.data.results import StudyData
-from pipeline.report.figures.colour_scales import robust_range
+from pipeline.report.figures.scales import robust_range
 from pipeline.report.figures.style import (
+    BEST_COLOUR,
     DOUBT_COLOUR,
     LINE_COLOUR,
     REGIME_COLOURS,
@@ -85,7 +86,7 @@ def tradeoff_figure(data: StudyData, index: int = 0) -> ReportFigure:
     if len(ranked):
         best = ranked.iloc[0]
         ax.plot(best[X], best[Y], marker="D", markersize=10, markerfacecolor="none",
-                markeredgecolor="#d55e00", markeredgewidth=2, linestyle="none",
+                markeredgecolor=BEST_COLOUR, markeredgewidth=2, linestyle="none",
                 label="best under the objective", zorder=7)  # fmt: skip
         axes_names = list(data.axes)
         where = point_label(axes_names, tuple(best[a] for a in axes_names))

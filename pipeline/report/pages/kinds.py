@@ -14,7 +14,7 @@ from pipeline.report.pages.plan import FigureSection
 from pipeline.report.pages.sensitivity import sensitivity_findings, sensitivity_pages
 from pipeline.report.pages.stability import stability_pages
 from pipeline.report.words.labels import counted, format_number, one_or_many, pretty_name, unit_of
-from pipeline.report.words.tables import Table, _cell, failed_runs_table
+from pipeline.report.words.tables import Table, cell_text, failed_runs_table
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,7 @@ def _grid(ranges: dict[str, tuple[float, float]], data: StudyData, what: str) ->
     ]  # fmt: skip
     for name, value in data.fixed.items():
         if name not in ranges:
-            rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", _cell(value)))
+            rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", cell_text(value)))
     return Table(
         "grid-table",
         "Parameters",

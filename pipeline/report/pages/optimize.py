@@ -17,7 +17,14 @@ import pandas as pd
 from pipeline.report.data.choices import Representative, lift_off_margin
 from pipeline.report.data.results import StudyData
 from pipeline.report.figures.histories import history_figure
-from pipeline.report.figures.style import FAILED_COLOUR, REFERENCE_COLOUR, ReportFigure, new_figure
+from pipeline.report.figures.style import (
+    BEST_COLOUR,
+    BLUE,
+    FAILED_COLOUR,
+    REFERENCE_COLOUR,
+    ReportFigure,
+    new_figure,
+)
 from pipeline.report.words.labels import (
     axis_label,
     counted,
@@ -26,10 +33,10 @@ from pipeline.report.words.labels import (
     one_or_many,
     point_label,
     pretty_name,
-    unit_of,
+    with_unit,
 )
 from pipeline.report.words.objective import conditions_words, objective_words
-from pipeline.report.words.tables import ROUNDING_NOTE, Table, _cell
+from pipeline.report.words.tables import ROUNDING_NOTE, Table, cell_text
 from pipeline.study.optimize import OptimizeSpec
 
 Maker = Callable[[], ReportFigure]
@@ -113,14 +120,14 @@ def convergence_figure(
     trial = rows["trial"].to_numpy(dtype=float)
     value = rows["objective"].to_numpy(dtype=float)
     feasible = rows["feasible"].to_numpy(dtype=bool)
-    ax.scatter(trial[feasible], value[feasible], s=16, color="#0072b2", label="feasible")
+    ax.scatter(trial[feasible], value[feasible], s=16, color=BLUE, label="feasible")
     ax.scatter(trial[~feasible], value[~feasible], s=16, facecolors="none",
                edgecolors=FAILED_COLOUR, label="infeasible")  # fmt: skip
     sign = 1.0 if opt.objective.sense == "maximize" else -1.0
     running = np.where(feasible, sign * value, -np.inf)
     best = sign * np.maximum.accumulate(running) if len(running) else running
     shown = np.isfinite(best)
-    ax.step(trial[shown], best[shown], where="post", color="#d55e00", lw=2,
+    ax.step(trial[shown], best[shown], where="post", color=BEST_COLOUR, lw=2,
             label="best feasible so far")  # fmt: skip
     reference_value = np.nan if reference is None else opt.value(_record(reference))
     if np.isfinite(reference_value):
@@ -174,7 +181,7 @@ def points_figure(data: StudyData, opt: OptimizeSpec, x: str, y: str) -> ReportF
         fig.colorbar(art, ax=ax, label=_objective_label(opt))
     best = best_row(rows, opt)
     if best is not None:
-        ax.scatter([best[x]], [best[y]], marker="*", s=380, color="#d55e00",
+        ax.scatter([best[x]], [best[y]], marker="*", s=380, color=BEST_COLOUR,
                    edgecolors="black", zorder=5, label="best feasible")  # fmt: skip
     reference = opt.reference.overrides
     (x_low, x_high), (y_low, y_high) = opt.variables[x], opt.variables[y]
@@ -208,7 +215,7 @@ def _is_flag(value: object) -> bool:
 
 def _shown(value: object) -> str:
     """A table cell; flags as true/false rather than 1/0."""
-    return str(bool(value)).lower() if _is_flag(value) else _cell(value)
+    return str(bool(value)).lower() if _is_flag(value) else cell_text(value)
 
 
 def comparison_table(data: StudyData, opt: OptimizeSpec) -> Table:
@@ -257,7 +264,7 @@ def top_table(data: StudyData, opt: OptimizeSpec) -> Table:
     keys += [c.metric for c in opt.constraints if c.metric not in keys]
     header = ["Evaluation", "run_id", *(axis_label(k) for k in keys[2:])]
     body = tuple(
-        tuple(str(int(r[k])) if k == "trial" else _cell(r[k]) for k in keys)
+        tuple(str(int(r[k])) if k == "trial" else cell_text(r[k]) for k in keys)
         for _, r in feasible.iterrows()
     )
     caption = f"Up to {TOP_ROWS} feasible evaluations, best first. {ROUNDING_NOTE}"
@@ -333,9 +340,8 @@ def optimize_findings(data: StudyData, opt: OptimizeSpec) -> list[str]:
         return ["No evaluation is stored yet."]
     best = best_row(rows, opt)
     reference = _reference_row(data, opt)
-    metric = lower_first(pretty_name(opt.objective.metric))
-    unit = unit_of(opt.objective.metric)
-    unit = f" {unit}" if unit and unit != "–" else ""
+    objective = opt.objective.metric
+    metric = lower_first(pretty_name(objective))
     found: list[str] = []
     if best is None:
         conditions = conditions_words(opt.constraints)
@@ -343,14 +349,16 @@ def optimize_findings(data: StudyData, opt: OptimizeSpec) -> list[str]:
     else:
         point = point_label(list(opt.variables), [best[k] for k in opt.variables])
         text = (
-            f"Best feasible {metric}: {format_number(best['objective'])}{unit} at {point} "
+            f"Best feasible {metric}: {with_unit(format_number(best['objective']), objective)} "
+            f"at {point} "
             f"(evaluation {int(best['trial'])})"
         )
         ref_value = np.nan if reference is None else opt.value(_record(reference))
         if np.isfinite(ref_value) and ref_value != 0:
             change = 100 * (float(best["objective"]) - ref_value) / abs(ref_value)
             text += (
-                f", against {format_number(ref_value)}{unit} at the reference point "
+                f", against {with_unit(format_number(ref_value), objective)} "
+                "at the reference point "
                 f"({change:+.1f} %)"
             )
         found.append(text + "." + lift_off_margin(best))

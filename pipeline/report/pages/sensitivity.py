@@ -12,7 +12,7 @@ from matplotlib.ticker import MaxNLocator
 
 from pipeline.report.data.results import StudyData
 from pipeline.report.data.sobol import indices_from_summary
-from pipeline.report.figures.style import ReportFigure, new_figure
+from pipeline.report.figures.style import BLUE, SKY_BLUE, ReportFigure, new_figure
 from pipeline.report.words.labels import (
     and_list,
     axis_label,
@@ -26,7 +26,7 @@ from pipeline.study.sensitivity import SensitivityDesign, SobolIndices
 from pipeline.study.types import StudySpec
 
 Maker = Callable[[], ReportFigure]
-FIRST_COLOUR, TOTAL_COLOUR = "#56b4e9", "#0072b2"
+FIRST_COLOUR, TOTAL_COLOUR = SKY_BLUE, BLUE
 
 
 def _interval_text(result: SobolIndices) -> str:
@@ -161,15 +161,6 @@ def sensitivity_pages(data: StudyData, spec: StudySpec) -> tuple[list[Any], list
          [indices_table(r, i) for i, r in enumerate(results)]),
     ]  # fmt: skip
     return figures, tables
-
-
-def range_rows(design: SensitivityDesign) -> list[tuple[str, ...]]:
-    """Grid-table rows: each parameter and its range."""
-    return [
-        (name, pretty_name(name), axis_label(name), "range",
-         f"{format_number(low)} – {format_number(high)}")
-        for name, (low, high) in design.ranges.items()
-    ]  # fmt: skip
 
 
 #: Below this total index a parameter "does not matter" in the findings.

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.data.choices import map_pairs
+from pipeline.report.data.regimes import by_rank, regime_order
 from pipeline.report.data.results import StudyData
 from pipeline.report.words.labels import format_number, lower_first, point_label, pretty_name
 
@@ -20,7 +20,6 @@ from pipeline.report.words.labels import format_number, lower_first, point_label
 MAX_LISTED = 8
 #: Regimes from the most to the least harmful, as the sentences name them: the palette's
 #: order (mildest first) backwards.
-_SEVERITY_ORDER = tuple(reversed(REGIMES))
 
 
 @dataclass(frozen=True)
@@ -63,8 +62,7 @@ def condition_regimes(data: StudyData) -> tuple[tuple[str, str], list[Condition]
     for key, runs in ok.groupby(names, sort=False, dropna=False):
         values = dict(zip(names, key if isinstance(key, tuple) else (key,), strict=True))
         counts = runs["regime"].value_counts()
-        known = [r for r in _SEVERITY_ORDER if r in counts.index]
-        known += [r for r in counts.index if isinstance(r, str) and r not in REGIMES]
+        known = by_rank(r for r in counts.index if isinstance(r, str))[::-1]  # worst first
         shares = tuple((str(r), float(counts[r]) / len(runs)) for r in known)
         found.append(Condition(values, len(runs), shares))
     return (x, y), (found if len(found) > 1 else [])
@@ -75,7 +73,8 @@ def condition_sentences(data: StudyData) -> list[str]:
     (x, y), conditions = condition_regimes(data)
     if not conditions:
         return []
-    worst = next((r for r in _SEVERITY_ORDER[:3] if any(c.share(r) > 0 for c in conditions)), None)
+    worst_three = regime_order()[:-4:-1]  # bit bounce, stalled, stick-slip
+    worst = next((r for r in worst_three if any(c.share(r) > 0 for c in conditions)), None)
     lead = (
         f"Regimes over the {lower_first(pretty_name(x))} × {lower_first(pretty_name(y))} map "
         f"under each of its {len(conditions)} conditions"

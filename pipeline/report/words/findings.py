@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.data.choices import (
     doubt_words,
     doubtful_lead,
@@ -27,6 +26,7 @@ from pipeline.report.data.choices import (
     reference_distance,
     sweep_axes,
 )
+from pipeline.report.data.regimes import by_rank, worst_regime
 from pipeline.report.data.results import StudyData, reference_point
 from pipeline.report.figures.bifurcation import Band, chains, hysteresis_band, is_sweep, swept_axis
 from pipeline.report.words.conditions import condition_sentences
@@ -35,6 +35,7 @@ from pipeline.report.words.labels import (
     counted,
     format_number,
     lower_first,
+    one_or_many,
     point_label,
     pretty_name,
     short_value,
@@ -320,7 +321,7 @@ def _off_reference(held: dict[str, Any]) -> str:
     ]  # fmt: skip
     if not missed:
         return ""
-    noun = "value" if len(missed) == 1 else "values"
+    noun = one_or_many(len(missed), "value", "values")
     return f", the swept {noun} nearest the reference's {', '.join(missed)}"
 
 
@@ -359,10 +360,6 @@ def _point(data: StudyData, row: pd.Series, metric: str, exact: bool = False) ->
     )
 
 
-def _regime_code(regime: Any) -> int:
-    return REGIMES.index(regime) if regime in REGIMES else -1
-
-
 def regimes_along(data: StudyData, axis: str, anchor: pd.Series) -> AxisRegimes | None:
     """Regimes of the finished runs along ``axis`` through ``anchor``'s values of the others.
 
@@ -380,7 +377,7 @@ def regimes_along(data: StudyData, axis: str, anchor: pd.Series) -> AxisRegimes 
     line = line[line["regime"].map(lambda r: isinstance(r, str))]
     if line[axis].nunique() < 3:
         return None
-    worst = line.groupby(axis, sort=True)["regime"].agg(lambda s: max(s, key=_regime_code))
+    worst = line.groupby(axis, sort=True)["regime"].agg(worst_regime)
     segments: list[Segment] = []
     for value, regime in worst.items():
         if segments and segments[-1].regime == regime:
@@ -411,9 +408,7 @@ def study_findings(data: StudyData) -> Findings:
                 along.append(found)
     regimes = ok["regime"] if "regime" in ok.columns else pd.Series(dtype=object)
     counts = regimes.value_counts()
-    regime_counts = tuple(
-        (r, int(counts[r])) for r in sorted(counts.index, key=_regime_code) if isinstance(r, str)
-    )
+    regime_counts = tuple((r, int(counts[r])) for r in by_rank(counts.index) if isinstance(r, str))
     best = _point(data, ranked.iloc[0], objective.metric) if len(ranked) else None
     lead, lead_reason = _doubtful_lead(data, best)
     swept = ""
@@ -456,4 +451,4 @@ def study_findings(data: StudyData) -> Findings:
 
 def _finished_runs(n: int) -> str:
     """ "1 finished run is" / "3 finished runs are": the count's own grammar."""
-    return "1 finished run is" if n == 1 else f"{n} finished runs are"
+    return f"{counted(n, 'finished run')} {one_or_many(n, 'is', 'are')}"

@@ -181,9 +181,12 @@ def one_or_many(n: int, one: str, many: str) -> str:
     return one if n == 1 else many
 
 
-def and_list(items: Sequence[str]) -> str:
-    """``a``, ``a and b``, ``a, b and c``: items as a sentence lists them."""
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+def and_list(items: Sequence[str], conjunction: str = "and") -> str:
+    """``a``, ``a and b``, ``a, b and c``: items as a sentence lists them (``conjunction="or"``:
+    ``a, b or c``)."""
+    if len(items) == 1:
+        return items[0]
+    return ", ".join(items[:-1]) + f" {conjunction} " + items[-1]
 
 
 def unit_of(name: str) -> str:
@@ -218,7 +221,12 @@ def axis_label(name: str) -> str:
 
 def short_value(name: str, value: object) -> str:
     """``value`` with its unit for legends and captions: ``120 kN``."""
-    text = format_number(value)
+    return with_unit(format_number(value), name)
+
+
+def with_unit(text: str, name: str) -> str:
+    """A number already written out, followed by the unit of ``name``: ``120 kN``; alone when
+    the name has no unit or is dimensionless, or the number is missing (``–``)."""
     unit = unit_of(name)
     return f"{text} {unit}" if unit and unit != "–" and text != "–" else text
 

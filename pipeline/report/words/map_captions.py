@@ -6,7 +6,8 @@ from __future__ import annotations
 from typing import Any
 
 from pipeline.report.data.choices import PanelPlan
-from pipeline.report.data.map_grid import DOUBTS, MapAxis, regime_order
+from pipeline.report.data.map_grid import DOUBTS, MapAxis
+from pipeline.report.data.regimes import regime_order
 from pipeline.report.data.results import StudyData
 from pipeline.report.figures.marks import marks_caption
 from pipeline.report.words.labels import (

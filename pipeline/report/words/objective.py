@@ -37,10 +37,6 @@ def _name(metric: str) -> str:
     return lower_first(pretty_name(metric))
 
 
-def _or(items: tuple[str, ...]) -> str:
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " or " + items[-1]
-
-
 def constraint_words(constraint: Constraint) -> str:
     """What a run meeting ``constraint`` does, as a verb phrase: ``do not stall``, ``are not
     in the stick-slip regime``, ``have a stick-slip severity of at most 0.8``, ``have a
@@ -51,12 +47,12 @@ def constraint_words(constraint: Constraint) -> str:
         return known or f"have {name} {'true' if c.equals else 'false'}"
     if c.one_of is not None:
         if c.metric == "regime":
-            return f"are in the {_or(c.one_of)} regime"
-        return f"have {name} {_or(c.one_of)}"
+            return f"are in the {and_list(c.one_of, 'or')} regime"
+        return f"have {name} {and_list(c.one_of, 'or')}"
     if c.none_of is not None:
         if c.metric == "regime":
-            return f"are not in the {_or(c.none_of)} regime"
-        return f"have {name} other than {_or(c.none_of)}"
+            return f"are not in the {and_list(c.none_of, 'or')} regime"
+        return f"have {name} other than {and_list(c.none_of, 'or')}"
     article = "an" if name[:1].lower() in "aeiou" else "a"
     if c.min is not None and c.max is not None:
         bounds = f"{format_number(c.min)}–{short_value(c.metric, c.max)}"

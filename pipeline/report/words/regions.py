@@ -19,10 +19,10 @@ from typing import Any
 
 import pandas as pd
 
-from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.data.choices import axis_values, sweep_axes
+from pipeline.report.data.regimes import by_rank
 from pipeline.report.data.results import StudyData
-from pipeline.report.words.labels import and_list, format_number, short_value, symbol
+from pipeline.report.words.labels import and_list, counted, format_number, short_value, symbol
 
 #: Rows a region may take before only its extent is given.
 MAX_ROWS = 6
@@ -51,7 +51,7 @@ class RegimeRegion:
 
     def sentence(self) -> str:
         """The region in words: ``bit-bounce (13 runs): ω_ex = 1.35–1.5 rad/s at …``."""
-        head = f"{self.regime.capitalize()} ({_runs(self.n_runs)})"
+        head = f"{self.regime.capitalize()} ({counted(self.n_runs, 'run')})"
         if self.rest:
             return f"{head} in every other finished run."
         if self.span_axis is None or self.row_axis is None:
@@ -66,10 +66,6 @@ class RegimeRegion:
             rows = _range(self.row_axis, row.low, row.high)
             parts.append(f"{name}{spans} at {symbol(self.row_axis)} = {rows}")
         return f"{head}: {'; '.join(parts)}."
-
-
-def _runs(n: int) -> str:
-    return f"{n} run" if n == 1 else f"{n} runs"
 
 
 def _range(axis: str, low: Any, high: Any) -> str:
@@ -127,7 +123,7 @@ def regime_regions(data: StudyData) -> tuple[RegimeRegion, ...]:
     counts = ok["regime"].value_counts()
     if len(counts) < 2:
         return ()
-    order = sorted(counts.index, key=lambda r: REGIMES.index(r) if r in REGIMES else len(REGIMES))
+    order = by_rank(counts.index)
     most = max(order, key=lambda r: (int(counts[r]), -order.index(r)))
     values = {a: axis_values(data, a) for a in axes}
     grid = len(axes) == 2 and _is_grid(ok, axes)

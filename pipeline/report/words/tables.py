@@ -43,7 +43,8 @@ class Table:
     rows: tuple[tuple[str, ...], ...]
 
 
-def _cell(value: Any) -> str:
+def cell_text(value: Any) -> str:
+    """A table cell: text as it is, a missing value as ``–``, a number to 4 significant figures."""
     if isinstance(value, str):
         return value
     try:
@@ -62,7 +63,7 @@ def _frame_table(
     keys: list[str],
     header: list[str] | None = None,
 ) -> Table:
-    rows = tuple(tuple(_cell(row[k]) for k in keys) for _, row in frame.iterrows())
+    rows = tuple(tuple(cell_text(row[k]) for k in keys) for _, row in frame.iterrows())
     labels = header or [axis_label(k) if k not in ("run_id", "error") else k for k in keys]
     return Table(id_, title, caption, tuple(keys), tuple(labels), rows)
 
@@ -78,11 +79,11 @@ def grid_table(data: StudyData) -> Table:
                 pretty_name(name),
                 unit_of(name) or "–",
                 str(len(values)),
-                ", ".join(_cell(v) for v in values),
+                ", ".join(cell_text(v) for v in values),
             )
         )
     for name, value in data.fixed.items():
-        rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", _cell(value)))
+        rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", cell_text(value)))
     return Table(
         "grid-table",
         "Grid",
@@ -194,7 +195,7 @@ def _flatten(prefix: str, value: Any, rows: list[tuple[str, str]]) -> None:
     elif isinstance(value, list | tuple):
         rows.append((prefix, ", ".join(str(v) for v in value)))
     else:
-        rows.append((prefix, value if isinstance(value, str) else _cell(value)))
+        rows.append((prefix, value if isinstance(value, str) else cell_text(value)))
 
 
 def provenance_rows(data: StudyData) -> list[tuple[str, str]]:
