@@ -51,17 +51,18 @@ def run(args: argparse.Namespace) -> int:
         with _writing("--out", args.out):
             save_history(args.out, result)
     if args.plot is not None:
-        from pipeline.report.figures.histories import save_run_figure
+        from pipeline.report.figures.histories import run_figure
+        from pipeline.report.figures.style import save_png
 
         with _writing("--plot", args.plot):
-            save_run_figure(
-                args.plot,
+            figure = run_figure(
                 result.timeseries,
                 _title(result.params),
                 window_start_s=result.params.metrics.window_start_s,
                 target_rpm=result.params.top_drive.target_rpm,
                 period_s=_period(result.metrics),
             )
+            save_png(figure, args.plot)
     if args.json:
         document = {
             **result.metrics,

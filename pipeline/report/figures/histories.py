@@ -11,7 +11,6 @@ gets a close-up of its last few periods beside the whole run, on the same scales
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -28,7 +27,6 @@ from pipeline.report.figures.style import (
     SHADE_COLOUR,
     ReportFigure,
     new_figure,
-    save_png,
     series_style,
     standalone_figure,
 )
@@ -216,19 +214,3 @@ def run_figure(
         if title:
             fig.suptitle(title)
     return fig
-
-
-def save_run_figure(
-    path: Path | str,
-    timeseries: Mapping[str, np.ndarray],
-    title: str = "",
-    *,
-    window_start_s: float | None = None,
-    target_rpm: float | None = None,
-    period_s: float | None = None,
-) -> Path:
-    """:func:`run_figure` written to ``path`` (PNG)."""
-    figure = run_figure(
-        timeseries, title, window_start_s=window_start_s, target_rpm=target_rpm, period_s=period_s
-    )
-    return save_png(figure, path)

@@ -10,6 +10,7 @@ map of a pair has the same width.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import matplotlib.patheffects as path_effects
@@ -99,6 +100,21 @@ def map_figure(data: StudyData, x_name: str, y_name: str, index: int, metric: st
     return ReportFigure(f"map-{index}-{metric}", "maps", title, caption, fig)
 
 
+@dataclass(frozen=True)
+class _Panel:
+    """What every panel of one map draws with: the metric, both axes, colours, contour levels."""
+
+    metric: str
+    x: MapAxis
+    y: MapAxis
+    cmap: Any
+    norm: Any
+    levels: list[float]
+
+    def fields(self) -> tuple[str, MapAxis, MapAxis, Any, Any, list[float]]:
+        return self.metric, self.x, self.y, self.cmap, self.norm, self.levels
+
+
 def _draw_panels(
     fig: SubFigure,
     data: StudyData,
@@ -123,10 +139,11 @@ def _draw_panels(
     if norm is not None and metric != "regime":
         drawn.range = (float(norm.vmin), float(norm.vmax))
     levels = contour_levels(norm) if metric == "stick_slip_severity" and norm else []
+    panel = _Panel(metric, x, y, cmap, norm, levels)
     for ax, combo in zip(used, plan.combos, strict=True):
         sub = plan.subset(data.summary, combo)
         draw = _draw_cells if grid else _draw_points
-        draw(ax, sub, metric, x, y, cmap, norm, levels, drawn)
+        draw(ax, sub, panel, drawn)
         if ref_xy is not None:
             ax.plot(
                 *ref_xy,
@@ -217,17 +234,8 @@ def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, s
     return cmap, Normalize(lo, hi), clipped, beyond, valid is not None
 
 
-def _draw_cells(
-    ax: Axes,
-    sub: pd.DataFrame,
-    metric: str,
-    x: MapAxis,
-    y: MapAxis,
-    cmap: Any,
-    norm: Any,
-    levels: list[float],
-    drawn: MapDrawn,
-) -> None:
+def _draw_cells(ax: Axes, sub: pd.DataFrame, panel: _Panel, drawn: MapDrawn) -> None:
+    metric, x, y, cmap, norm, levels = panel.fields()
     ok = sub[sub["status"] == "ok"]
     # Several runs in one cell: numbers average, the regime shows the worst one.
     z = cell_table(ok, metric_values(ok, metric), x, y, "max" if metric == "regime" else "mean")
@@ -238,23 +246,18 @@ def _draw_cells(
     counts = cell_table(failed, pd.Series(np.ones(len(failed))), x, y, "sum")
     for iy, ix in zip(*np.nonzero(np.isfinite(counts) & ~np.isfinite(z)), strict=True):
         drawn.failed = True
-        ax.add_patch(
-            Rectangle(
-                (xe[ix], ye[iy]),
-                xe[ix + 1] - xe[ix],
-                ye[iy + 1] - ye[iy],
-                facecolor=FAILED_COLOUR,
-                edgecolor="black",
-                hatch="xx",
-                linewidth=0.5,
-                zorder=2,
-            )
-        )
+        _add_cell(ax, xe, ye, ix, iy, facecolor=FAILED_COLOUR, edgecolor="black", hatch="xx",
+                  linewidth=0.5, zorder=2)  # fmt: skip
     _hatch_doubtful(ax, ok, x, y, xe, ye, drawn)
     if levels and np.isfinite(z).sum() >= 4 and min(z.shape) >= 2:
         _iso_lines(ax, x.centres, y.centres, z, levels, drawn)
     codes = cell_table(ok, metric_values(ok, "regime"), x, y, "max")
     drawn.transitions |= _draw_boundaries(ax, codes, xe, ye)
+
+
+def _add_cell(ax: Axes, xe: np.ndarray, ye: np.ndarray, ix: int, iy: int, **style: Any) -> None:
+    """Draw the rectangle of cell ``(ix, iy)`` between the edges ``xe``, ``ye``."""
+    ax.add_patch(Rectangle((xe[ix], ye[iy]), xe[ix + 1] - xe[ix], ye[iy + 1] - ye[iy], **style))
 
 
 def _hatch_doubtful(
@@ -273,18 +276,8 @@ def _hatch_doubtful(
     for iy, ix in zip(*np.nonzero(np.isfinite(table)), strict=True):
         k = int(table[iy, ix])
         drawn.doubts.add(k)
-        ax.add_patch(
-            Rectangle(
-                (xe[ix], ye[iy]),
-                xe[ix + 1] - xe[ix],
-                ye[iy + 1] - ye[iy],
-                fill=False,
-                hatch=DOUBTS[k][2],
-                edgecolor=DOUBT_COLOUR,
-                linewidth=0.0,
-                zorder=3,
-            )  # fmt: skip
-        )
+        _add_cell(ax, xe, ye, ix, iy, fill=False, hatch=DOUBTS[k][2], edgecolor=DOUBT_COLOUR,
+                  linewidth=0.0, zorder=3)  # fmt: skip
 
 
 def _iso_lines(
@@ -339,17 +332,8 @@ def _draw_boundaries(
     return pairs
 
 
-def _draw_points(
-    ax: Axes,
-    sub: pd.DataFrame,
-    metric: str,
-    x: MapAxis,
-    y: MapAxis,
-    cmap: Any,
-    norm: Any,
-    levels: list[float],
-    drawn: MapDrawn,
-) -> None:
+def _draw_points(ax: Axes, sub: pd.DataFrame, panel: _Panel, drawn: MapDrawn) -> None:
+    metric, x, y, cmap, norm, levels = panel.fields()
     ok = sub[sub["status"] == "ok"]
     px, py = x.position(ok[x.name]), y.position(ok[y.name])
     if norm is not None and len(ok):
