@@ -32,7 +32,7 @@ ALLOWED_ROOMS: dict[str, set[str]] = {
 #: names, never functions: one owner per constant, no untested copies.
 SHARED_NAMES: dict[tuple[str, str], set[str]] = {
     ("report", "pipeline.metrics"): {"REGIMES", "METRICS_VERSION"},
-    ("report", "pipeline.model.parameters"): {"PARAMETERS"},
+    ("report", "pipeline.model.parameters"): {"PARAMETERS", "RAD_S_TO_RPM"},
     ("storage", "pipeline.model.result"): {"TIMESERIES_NAMES"},
     ("study", "pipeline.metrics"): {
         "TEXT_METRICS",
@@ -149,16 +149,17 @@ def test_computing_rooms_need_only_numpy_scipy_and_the_standard_library(room: st
 
 
 def test_shared_names_are_constants_and_used() -> None:
-    """Each name of SHARED_NAMES is a module-level constant (tuple, dict, frozenset or int, not a
-    callable) of its owner, and some module of the importing room imports it: the
-    exceptions table holds no stale entries."""
+    """Each name of SHARED_NAMES is a module-level constant (tuple, dict, frozenset, int or
+    float, not a callable) of its owner, and some module of the importing room imports it:
+    the exceptions table holds no stale entries."""
     import importlib
 
     for (room, module), names in SHARED_NAMES.items():
         owner = importlib.import_module(module)
         for name in names:
             value = getattr(owner, name)
-            assert not callable(value) and isinstance(value, tuple | dict | frozenset | int), name
+            constant = isinstance(value, tuple | dict | frozenset | int | float)
+            assert not callable(value) and constant, name
         used: set[str] = set()
         for path in _modules():
             if _room(path) == room:
@@ -231,3 +232,130 @@ def test_the_api_and_the_report_physics_load_no_pandas() -> None:
     and the overlay reads the summary without it."""
     statements = "import pipeline.cli, pipeline.api, pipeline.execution.linear_maps"
     assert _loaded_after(statements, ("pandas", "matplotlib")) == []
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Each module of ``pipeline/`` → the modules of ``pipeline/`` it imports.
+
+    Every import statement counts, wherever it stands (inside a function, under
+    ``if TYPE_CHECKING:``): ``from a import b`` is an import of the module ``a.b`` where
+    that is a module, else of ``a``; ``import a.b`` of ``a.b``.
+    """
+    modules = {_module_name(p): p for p in _modules()}
+    graph: dict[str, set[str]] = {name: set() for name in modules}
+    for name, path in modules.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                targets = [
+                    f"{node.module}.{a.name}"
+                    if f"{node.module}.{a.name}" in modules
+                    else node.module
+                    for a in node.names
+                ]
+            else:
+                continue
+            graph[name] |= {t for t in targets if t in modules and t != name}
+    return graph
+
+
+def _circles(graph: dict[str, set[str]]) -> list[frozenset[str]]:
+    """The strongly connected components of ``graph`` with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[frozenset[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = {stack.pop()}
+            while v not in component:
+                component.add(stack.pop())
+            if len(component) > 1:
+                found.append(frozenset(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+#: Import circles the house-core branch removes (its execution/ and study/ changes); the
+#: lead deletes this set when merging that branch. Nothing else may join it.
+CIRCLES_REMOVED_BY_HOUSE_CORE: set[frozenset[str]] = {
+    frozenset({"pipeline.execution.dask_pool", "pipeline.execution.supervise"}),
+    frozenset({"pipeline.study.types", "pipeline.study.optimize", "pipeline.study.sweep"}),
+}
+
+
+def test_no_import_circle_between_modules() -> None:
+    """No two modules of ``pipeline/`` import each other, directly or round a longer circle
+    (strongly connected components of the module import graph, lazy imports included)."""
+    circles = [c for c in _circles(_module_graph()) if c not in CIRCLES_REMOVED_BY_HOUSE_CORE]
+    assert not circles, [sorted(c) for c in circles]
+
+
+def test_the_circle_check_finds_a_circle() -> None:
+    """The check sees a lazy import closing a circle, and a longer circle as one component."""
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}
+    assert _circles(graph) == [frozenset({"a", "b", "c"})]
+    assert _circles({"a": {"b"}, "b": set()}) == []
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def test_no_module_imports_another_modules_private_name() -> None:
+    """A ``_name`` is its module's own: no ``from pipeline.x import _name`` and no
+    ``module._name`` on an imported module of the package. A private module
+    (``study/_problem.py``) is imported only from its own package."""
+    bad = []
+    for path in _modules():
+        here = _module_name(path)
+        package = here if path.name == "__init__.py" else here.rpartition(".")[0]
+        modules: set[str] = set()  # local names bound to a module of the package
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                if not node.module.startswith("pipeline"):
+                    continue
+                for alias in node.names:
+                    if _private(alias.name):
+                        bad.append(f"{here}: from {node.module} import {alias.name}")
+                    modules.add(alias.asname or alias.name)
+                owner = node.module
+            elif isinstance(node, ast.Import):
+                for alias in node.names:
+                    if alias.name.startswith("pipeline") and alias.asname:
+                        modules.add(alias.asname)
+                owner = next((a.name for a in node.names if a.name.startswith("pipeline")), "")
+            else:
+                continue
+            parts = owner.split(".")
+            for k, part in enumerate(parts):
+                if _private(part) and not package.startswith(".".join(parts[:k])):
+                    bad.append(f"{here}: imports the private module {owner}")
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in modules
+                and _private(node.attr)
+            ):
+                bad.append(f"{here}: {node.value.id}.{node.attr}")
+    assert not bad, bad

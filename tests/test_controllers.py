@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pipeline.model import controllers as ctl
-from pipeline.model import stability as st
+from pipeline.model import spectrum as sp
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.parameters import build_params
 from pipeline.model.simulate import simulate
@@ -42,7 +42,7 @@ def test_softspeed_top_drive_is_purely_dissipative_at_the_stick_slip_frequency()
     params = build_params({"top_drive.controller": "softspeed"})
     kp, ki = ctl.controller_gains(params)
     omega = ctl.stick_slip_frequency(params)
-    assert omega == pytest.approx(st.onset_frequency(params, 200.0, 100.0))
+    assert omega == pytest.approx(sp.onset_frequency(params, 200.0, 100.0))
     assert 0.27 < omega < 0.31
     assert omega * params.top_drive.inertia_kg_m2 - ki / omega == pytest.approx(0.0, abs=1e-9)
     assert kp == pytest.approx(ctl.torsional_impedance(params))

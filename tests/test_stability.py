@@ -19,6 +19,7 @@ import scipy.linalg
 import scipy.signal
 
 from pipeline.cli import main
+from pipeline.model import spectrum as sp
 from pipeline.model import stability as st
 from pipeline.model.assembly import assemble
 from pipeline.model.bit_rock import bit_torque_derivatives
@@ -141,18 +142,18 @@ def test_rigid_string_limit() -> None:
         + s.density_kg_m3 * s.polar_moment_m4 * s.length_m
     )
     system = st.torsional_system(params)
-    c_star = st.critical_slope(system)
+    c_star = sp.critical_slope(system)
     assert c_star == pytest.approx(-params.top_drive.kp, rel=1e-4)
-    omega = st.onset_frequency(params, params.top_drive.kp, params.top_drive.ki)
+    omega = sp.onset_frequency(params, params.top_drive.kp, params.top_drive.ki)
     assert omega == pytest.approx(math.sqrt(params.top_drive.ki / j_total), rel=1e-4)
     # Away from the boundary, the controller pair solves the quadratic.
     c = -50.0
     roots = np.roots([j_total, params.top_drive.kp + c, params.top_drive.ki])
-    found = st.spectrum(system, c)
+    found = sp.spectrum(system, c)
     pair = [
         lam
         for lam, m in zip(found.eigenvalues, found.modes, strict=True)
-        if m == st.CONTROLLER_MODE
+        if m == sp.CONTROLLER_MODE
     ]
     np.testing.assert_allclose(_sorted(pair), _sorted(roots), rtol=1e-4)
 
@@ -162,7 +163,7 @@ def test_reference_point_is_unstable_near_the_stick_slip_frequency() -> None:
     about 0.29 rad/s (the 22-s limit cycle of experiment 1 has 0.286 rad/s); the critical
     WOBs lie below 120 kN, the any-mode one at or below the controller one."""
     result = st.analyze(build_params({}))
-    assert not result.stable and result.mode == st.CONTROLLER_MODE
+    assert not result.stable and result.mode == sp.CONTROLLER_MODE
     assert result.growth_rate_1_s > 0.0
     assert result.frequency_rad_s == pytest.approx(0.29, abs=0.015)
     assert result.critical_wob_kn is not None and result.critical_wob_any_kn is not None
@@ -176,7 +177,7 @@ def test_critical_wob_is_where_the_growth_rate_vanishes(controller: str) -> None
     base = {"top_drive.controller": controller, "top_drive.target_rpm": 90.0}
     result = st.analyze(build_params(base))
     for wob, mode in (
-        (result.critical_wob_kn, st.CONTROLLER_MODE),
+        (result.critical_wob_kn, sp.CONTROLLER_MODE),
         (result.critical_wob_any_kn, None),
     ):
         assert wob is not None
@@ -231,9 +232,9 @@ def _fitted_growth(params_overrides: dict, duration_s: float) -> tuple[float, fl
 @pytest.mark.parametrize(
     ("overrides", "mode"),
     [
-        ({"rock.wob_kn": 120.0}, st.CONTROLLER_MODE),
-        ({"rock.wob_kn": 90.0, "string.damping_ratio": 0.02}, st.CONTROLLER_MODE),
-        ({"rock.wob_kn": 90.0}, st.string_mode_name(7)),
+        ({"rock.wob_kn": 120.0}, sp.CONTROLLER_MODE),
+        ({"rock.wob_kn": 90.0, "string.damping_ratio": 0.02}, sp.CONTROLLER_MODE),
+        ({"rock.wob_kn": 90.0}, sp.string_mode_name(7)),
     ],
 )
 def test_growth_rate_from_simulation_matches_leading_eigenvalue(overrides: dict, mode: str) -> None:

@@ -10,6 +10,7 @@ import pytest
 
 from pipeline.execution.linear_maps import linear_overlay
 from pipeline.execution.runner import run_study
+from pipeline.model import spectrum as sp
 from pipeline.model import stability as st
 from pipeline.model.parameters import build_params
 from pipeline.model.stability_maps import growth_map
@@ -20,7 +21,7 @@ from pipeline.study.spec import parse_study
 
 
 def _direct(overrides: dict) -> float:
-    return st.analyze(build_params(overrides)).spectrum.growth_rate(st.CONTROLLER_MODE)
+    return st.analyze(build_params(overrides)).spectrum.growth_rate(sp.CONTROLLER_MODE)
 
 
 @pytest.mark.parametrize(

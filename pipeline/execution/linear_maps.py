@@ -22,13 +22,8 @@ import numpy as np
 from pipeline.errors import PipelineError
 from pipeline.metrics.names import METRICS_VERSION
 from pipeline.model.parameters import PARAMETERS, build_params
-from pipeline.model.stability import (
-    CONTROLLER_MODE,
-    spectra,
-    spectrum,
-    steady_state,
-    torsional_system,
-)
+from pipeline.model.spectrum import CONTROLLER_MODE, spectra, spectrum
+from pipeline.model.stability import steady_state, torsional_system
 from pipeline.model.stability_maps import GAIN_AXES, SLOPE_AXES, growth_map
 from pipeline.storage import read_summary_rows
 from pipeline.study import load_study
@@ -173,7 +168,8 @@ def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
     parameters they depend on (everything but the slope axes).
     """
     from pipeline.execution.records import RunRecord
-    from pipeline.model.stability import critical_slope, critical_wob_n
+    from pipeline.model.spectrum import critical_slope
+    from pipeline.model.stability import critical_wob_n
 
     started = time.perf_counter()
     params = run.params

@@ -11,7 +11,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import pipeline
 from pipeline.model.parameters import MODEL_VERSION
 
 if TYPE_CHECKING:
@@ -43,7 +42,7 @@ def _version(distribution: str) -> str | None:
 
 
 def _git(*args: str) -> str | None:
-    source = Path(pipeline.__file__).resolve().parent
+    source = Path(__file__).resolve().parents[1]  # the package (not imported: it imports us)
     try:
         out = subprocess.run(
             ["git", *args], cwd=source, capture_output=True, text=True, timeout=10, check=True

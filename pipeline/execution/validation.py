@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.execution.point import PointResult, simulate_params
 from pipeline.model.bit_rock import rate_of_penetration
-from pipeline.model.parameters import build_params
+from pipeline.model.parameters import SECONDS_PER_HOUR, build_params
 
 #: The excitation of cases 2 and 3 as the reference study gives it.
 PUBLISHED_OMEGA_RAD_S = 0.287
@@ -117,7 +117,7 @@ def _reduce(name: str, overrides: dict[str, object], point: PointResult) -> Vali
         ok=point.ok,
         message=point.message,
         target_rpm=params.top_drive.target_rpm,
-        rop_full_m_h=3600.0 * drilled / duration,
+        rop_full_m_h=SECONDS_PER_HOUR * drilled / duration,
         penetration_full_m=drilled,
         analysis_start_s=_number(m, "analysis_start_s"),
         rop_window_m_h=_number(m, "rop_window_mean_m_h"),
@@ -138,7 +138,5 @@ def run_validation(runs: Mapping[str, dict[str, object]] = RUNS) -> ValidationRe
         params = build_params({**_BASE, **overrides})
         reduced[name] = _reduce(name, dict(overrides), simulate_params(params))
     base = build_params(_BASE)
-    target = rate_of_penetration(
-        base.top_drive.target_rpm * math.pi / 30.0, base.rock.wob_kn * 1e3, base.rock
-    )
-    return ValidationResults(reduced, float(target) * 3600.0)
+    target = rate_of_penetration(base.top_drive.target_rad_s, base.rock.wob_n, base.rock)
+    return ValidationResults(reduced, float(target) * SECONDS_PER_HOUR)

@@ -19,9 +19,7 @@ from pipeline.metrics.integrals import IntervalIntegrals, readonly_floats, reduc
 from pipeline.metrics.names import LOCKING_OFF, LOCKING_UNLOCKED, MAX_SUBHARMONIC
 from pipeline.metrics.oscillation import MIN_OVERLAP
 from pipeline.metrics.window import Window, per_window
-from pipeline.model.parameters import RPM_TO_RAD_S
-
-_SECONDS_PER_HOUR = 3600.0
+from pipeline.model.parameters import RPM_TO_RAD_S, SECONDS_PER_HOUR
 
 
 # The windows' own compiled summaries (Window.summary), shared by every metric of a history.
@@ -307,7 +305,7 @@ def _bit_power(w: Window) -> tuple[float, bool, float]:
     lowest_w, negative, energy_j = reductions().bit_power(
         *(readonly_floats(x) for x in series),
         1e3 * RPM_TO_RAD_S,  # kN m x RPM -> W
-        1e3 / _SECONDS_PER_HOUR,  # kN x m/h -> W
+        1e3 / SECONDS_PER_HOUR,  # kN x m/h -> W
     )  # fmt: skip
     return float(lowest_w), bool(negative), float(energy_j)
 

@@ -71,7 +71,8 @@ def rop_law_derivatives(w, wob, eps, a1, a2, a3, regularized):
     return d_w * active, d_wob * active
 
 
-def _torque_coefficients(rock: RockParams) -> tuple[float, ...]:
+def torque_coefficients(rock: RockParams) -> tuple[float, ...]:
+    """The coefficients :func:`torque_law` takes after ``(w, wob)``, from ``rock``."""
     return (rock.eps_rad_s, rock.a1_m_s, rock.a2_m_n_s, rock.a3_m_rad, rock.a4_n_rad, rock.a5_n_m)
 
 
@@ -83,13 +84,13 @@ def _rop_coefficients(rock: RockParams) -> tuple[float | bool, ...]:
 def bit_torque(w: np.ndarray | float, wob: np.ndarray | float, rock: RockParams) -> np.ndarray:
     """:func:`torque_law` with the coefficients of ``rock`` [N m]."""
     return np.asarray(
-        torque_law(np.asarray(w, float), np.asarray(wob, float), *_torque_coefficients(rock))
+        torque_law(np.asarray(w, float), np.asarray(wob, float), *torque_coefficients(rock))
     )
 
 
 def bit_torque_derivatives(w: float, wob: float, rock: RockParams) -> tuple[float, float]:
     """:func:`torque_law_derivatives` with the coefficients of ``rock``."""
-    d_w, d_wob = torque_law_derivatives(float(w), float(wob), *_torque_coefficients(rock))
+    d_w, d_wob = torque_law_derivatives(float(w), float(wob), *torque_coefficients(rock))
     return float(d_w), float(d_wob)
 
 

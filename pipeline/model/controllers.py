@@ -25,7 +25,7 @@ kernels and the linear analysis take them unchanged (``top_drive.controller``):
     stick-slip period; here ``ω_s`` is that period predicted from the string: the
     frequency at which the plain PI (``top_drive.kp``, ``top_drive.ki``) loses
     stability (its controller mode at the critical bit slope, see
-    :mod:`pipeline.model.stability`), which depends on the string, the end
+    :mod:`pipeline.model.spectrum`), which depends on the string, the end
     inertias and the gains but not on WOB or speed. After Kyllingstad &
     Nessjøen, "A new stick-slip prevention system", SPE/IADC 119660 (2009)
     (NOV's SoftSpeed), and Dwars, "Recent advances in soft torque rotary
@@ -43,6 +43,7 @@ import math
 import scipy.linalg
 
 from pipeline.model.parameters import ModelParams
+from pipeline.model.spectrum import onset_frequency
 
 #: Names of ``top_drive.controller``.
 CONTROLLERS = ("pi", "impedance", "softspeed")
@@ -76,8 +77,6 @@ def stick_slip_frequency(params: ModelParams) -> float:
     Falls back to :func:`pinned_top_frequency` when no bit slope destabilizes
     the controller mode.
     """
-    from pipeline.model.stability import onset_frequency  # stability imports this module
-
     omega = onset_frequency(params, params.top_drive.kp, params.top_drive.ki)
     return omega if math.isfinite(omega) and omega > 0.0 else pinned_top_frequency(params)
 

@@ -34,6 +34,7 @@ from pipeline.model.bit_rock import (
 from pipeline.model.control import axial_top_force, drive_torque
 from pipeline.model.controllers import controller_gains
 from pipeline.model.parameters import ModelParams
+from pipeline.model.result import HISTORY_SCALES
 from pipeline.model.tridiagonal import Tridiagonal
 
 #: Half-bandwidth kept of the inverse consistent mass in the Jacobian. Its entries
@@ -291,36 +292,36 @@ class DrillStringODE:
 
     # ---------------------------------------------------------------- outputs
     def outputs(self, t_s: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
-        """Reported histories (user units) for states of shape (n, m) at times ``t_s`` (m,)."""
+        """Reported histories for states of shape (n, m) at times ``t_s`` (m,), in their
+        stored units (the SI samples scaled by :data:`~pipeline.model.result.HISTORY_SCALES`,
+        as the compiled kernels scale theirs)."""
         p, lay = self.params, self.layout
-        rad_s_to_rpm = 30.0 / np.pi
         vdd = self.axial_acceleration(t_s, states)
         on_bottom = self.on_bottom(states)
         wob = np.where(on_bottom, self.wob_n(states, vdd), 0.0)
-        lift_mm = (
-            np.where(on_bottom, 0.0, np.maximum(-states[lay.bit_axial], 0.0)) * 1e3
+        lift_m = (
+            np.where(on_bottom, 0.0, np.maximum(-states[lay.bit_axial], 0.0))
             if lay.contact
             else np.zeros(np.shape(t_s))
         )
         top_angle, top_speed = states[lay.twist.start], states[lay.twist_rate.start]
         bit_angle, bit_speed = states[lay.twist.stop - 1], states[lay.twist_rate.stop - 1]
         top_force = axial_top_force(t_s, states[lay.axial_rate.start], p.top_drive, p.excitation)
-        return {
+        samples = {  # SI: rad/s, N m, N, m/s, m
             "t_s": np.asarray(t_s, dtype=float),
-            "top_rpm": top_speed * rad_s_to_rpm,
-            "bit_rpm": bit_speed * rad_s_to_rpm,
+            "top_rpm": top_speed,
+            "bit_rpm": bit_speed,
             "top_angle_rad": top_angle,
             "bit_angle_rad": bit_angle,
-            "torque_top_knm": drive_torque(t_s, top_angle, top_speed, p.top_drive, self.gains)
-            / 1e3,
-            "tob_knm": np.where(on_bottom, bit_torque(bit_speed, wob, p.rock), 0.0) / 1e3,
-            "wob_kn": wob / 1e3,
-            "hook_kn": (self.assembly.static_hook_load_n - top_force) / 1e3,
-            "rop_m_h": np.where(on_bottom, rate_of_penetration(bit_speed, wob, p.rock), 0.0)
-            * 3600.0,
+            "torque_top_knm": drive_torque(t_s, top_angle, top_speed, p.top_drive, self.gains),
+            "tob_knm": np.where(on_bottom, bit_torque(bit_speed, wob, p.rock), 0.0),
+            "wob_kn": wob,
+            "hook_kn": self.assembly.static_hook_load_n - top_force,
+            "rop_m_h": np.where(on_bottom, rate_of_penetration(bit_speed, wob, p.rock), 0.0),
             "penetration_m": states[lay.penetration],
-            "bit_lift_mm": lift_mm,
+            "bit_lift_mm": lift_m,
         }
+        return {name: value * HISTORY_SCALES[name] for name, value in samples.items()}
 
     def energy_j(self, y: np.ndarray) -> float:
         """Kinetic plus strain energy of both blocks around the static configuration [J].

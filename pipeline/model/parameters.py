@@ -21,7 +21,10 @@ from pipeline.model.methods import FAST_METHODS, SCIPY_METHODS
 #: Bumped whenever a change alters simulated numbers; part of every run id.
 MODEL_VERSION = "1"
 
+#: Unit conversions the model and its readers share (one owner each).
 RPM_TO_RAD_S = math.pi / 30.0
+RAD_S_TO_RPM = 30.0 / math.pi
+SECONDS_PER_HOUR = 3600.0
 
 #: Field metadata of a parameter added after run ids were first published
 #: (``x: float = field(default=0.0, metadata=ADDED)``): at its default it is left out of

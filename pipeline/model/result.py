@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline.model.parameters import ModelParams
+from pipeline.model.parameters import RAD_S_TO_RPM, SECONDS_PER_HOUR, ModelParams
 
 #: Sampled histories of every result, in this order, all of equal length.
 TIMESERIES_NAMES = (
@@ -29,6 +29,24 @@ TIMESERIES_NAMES = (
     "penetration_m",
     "bit_lift_mm",  # the bit's height above the hole bottom (0 on bottom, always for a locked bit)
 )
+
+#: Each history's stored unit as a factor on the SI quantity the integrators sample
+#: (rad/s → RPM, N m → kN m, N → kN, m/s → m/h, m → mm): both integrator families, the
+#: scipy reference (``DrillStringODE.outputs``) and the compiled kernels, scale by it.
+HISTORY_SCALES: dict[str, float] = {
+    "t_s": 1.0,
+    "top_rpm": RAD_S_TO_RPM,
+    "bit_rpm": RAD_S_TO_RPM,
+    "top_angle_rad": 1.0,
+    "bit_angle_rad": 1.0,
+    "torque_top_knm": 1e-3,
+    "tob_knm": 1e-3,
+    "wob_kn": 1e-3,
+    "hook_kn": 1e-3,
+    "rop_m_h": SECONDS_PER_HOUR,
+    "penetration_m": 1.0,
+    "bit_lift_mm": 1e3,
+}
 
 #: Columns of :attr:`SimulationResult.contact_events`, one row per lift-off or touch-down.
 CONTACT_EVENT_COLUMNS = ("t_s", "kind", "bit_speed_m_s", "impulse_n_s")

@@ -14,16 +14,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pipeline.model.parameters import ModelParams
-from pipeline.model.stability import (
+from pipeline.model.parameters import RPM_TO_RAD_S, ModelParams
+from pipeline.model.spectrum import (
     CONTROLLER_MODE,
     TorsionalSystem,
-    bit_slope,
     named_spectrum,
     spectra,
     spectrum,
-    torsional_system,
 )
+from pipeline.model.stability import bit_slope, torsional_system
 
 #: Axes that enter only through the bit torque's slope c.
 SLOPE_AXES = (
@@ -89,7 +88,7 @@ def _slope_map(
             if x_name == "rock.wob_kn":
                 slopes[i], _ = bit_slope(row, speed, xs * 1e3)
             else:
-                slopes[i], _ = bit_slope(row, xs * np.pi / 30.0, wob)
+                slopes[i], _ = bit_slope(row, xs * RPM_TO_RAD_S, wob)
         else:
             slopes[i] = [_slopes(row.with_overrides({x_name: float(x)})) for x in xs]
     low, high = float(np.min(slopes)), float(np.max(slopes))

@@ -31,7 +31,7 @@ import shutil
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 LOGGER = logging.getLogger("pipeline.model.fast")
@@ -155,22 +155,33 @@ def cache_folder() -> Path:
     return Path(getattr(cache, "_cache_path", fallback_dir()))
 
 
+#: The run that compiles one method's kernels (a 0.1-s run of the method named), which
+#: the driver gives when it loads (:func:`use_warm_up`): this module builds the driver's
+#: kernels by running them, and the driver asks it to at its first run, so the driver
+#: imports this module and never the other way round.
+_WARM_UP: list[Callable[[str], object]] = []
+
+
+def use_warm_up(run: Callable[[str], object]) -> None:
+    """Let :func:`warm` compile a method by ``run(method)``."""
+    _WARM_UP[:] = [run]
+
+
 def warm(methods: tuple[str, ...] | None = None) -> dict[str, float]:
     """Compile or load the metrics' reductions and every compiled method (a 0.1-s run
     each); seconds of each, by method name and ``"reductions"``."""
     from pipeline.model.fast import reductions
-    from pipeline.model.fast.driver import simulate_fast
     from pipeline.model.methods import INTEGRATORS
-    from pipeline.model.parameters import build_params
 
+    if not _WARM_UP:  # the package imports the driver with this module: never
+        raise RuntimeError("no warm-up run: import pipeline.model.fast, not its cache alone")
     names = methods or tuple(name for name, row in INTEGRATORS.items() if row.compiled)
     started = time.perf_counter()
     reductions.warm()
     seconds = {"reductions": time.perf_counter() - started}
     for name in names:
         started = time.perf_counter()
-        simulate_fast(build_params({"simulation.duration_s": 0.1, "simulation.method": name}),
-                      method=name)  # fmt: skip
+        _WARM_UP[0](name)
         seconds[name] = time.perf_counter() - started
     return seconds
 

@@ -23,14 +23,14 @@ from typing import Any
 import numpy as np
 
 from pipeline.model.assembly import Block, StringAssembly, assemble
-from pipeline.model.bit_rock import torque_law_derivatives
+from pipeline.model.bit_rock import torque_coefficients, torque_law_derivatives
 from pipeline.model.contact import lift_off, off_bottom
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.fast import aot, cache
 from pipeline.model.fast import layout as lo
 from pipeline.model.fast.tableaus import rosenbrock_arguments
 from pipeline.model.methods import INTEGRATORS, Integrator
-from pipeline.model.parameters import ModelParams
+from pipeline.model.parameters import ModelParams, build_params
 from pipeline.model.result import (
     TIMESERIES_NAMES,
     Deadline,
@@ -102,16 +102,7 @@ def stiffness_ratio(ode: DrillStringODE) -> float:
     ratio = max(decay / omega for omega, decay in bounds)
     rock = p.rock
     speeds = np.linspace(-10.0, 10.0, 401) * rock.eps_rad_s
-    slope, _ = torque_law_derivatives(
-        speeds,
-        rock.wob_n,
-        rock.eps_rad_s,
-        rock.a1_m_s,
-        rock.a2_m_n_s,
-        rock.a3_m_rad,
-        rock.a4_n_rad,
-        rock.a5_n_m,
-    )
+    slope, _ = torque_law_derivatives(speeds, rock.wob_n, *torque_coefficients(rock))
     friction_rate = float(np.max(np.abs(slope))) / p.bit.inertia_kg_m2
     return max(ratio, friction_rate / omega_max)
 
@@ -297,6 +288,15 @@ def simulate_fast(
 #: Sample-time grids of earlier runs, by ``(duration_s, output_dt_s)``: a study's runs
 #: share one. Never written (the kernels read it); its values are those of output_times.
 _TIMES: dict[tuple[float, float], np.ndarray] = {}
+
+
+def _warm_up(method: str) -> None:
+    """A 0.1-s run of ``method``: what compiles its kernels (:func:`cache.warm`)."""
+    simulate_fast(build_params({"simulation.duration_s": 0.1, "simulation.method": method}),
+                  method=method)  # fmt: skip
+
+
+cache.use_warm_up(_warm_up)
 
 
 def _sample_times(params: ModelParams) -> np.ndarray:

@@ -59,6 +59,7 @@ from pipeline.model.fast.layout import (
     OUT_HOOK,
     OUT_PENETRATION,
     OUT_ROP,
+    OUT_SCALES,
     OUT_T,
     OUT_TOB,
     OUT_TOP_ANGLE,
@@ -91,8 +92,6 @@ _rop = njit(cache=True, error_model="numpy")(rop_law)
 _rop_derivatives = njit(cache=True, error_model="numpy")(rop_law_derivatives)
 _pi_torque = njit(cache=True, error_model="numpy")(pi_torque_law)
 _axial_force = njit(cache=True, error_model="numpy")(axial_force_law)
-
-_RAD_S_TO_RPM = 30.0 / np.pi
 
 # _NON_NEGATIVE: each kernel returns at once if a state offset read from ``idx`` were
 # negative or the axial block empty. That never happens, but it tells the compiler so,
@@ -307,27 +306,28 @@ def write_sample(t, y, top_force, wob, par, idx, out, column):
         return
     w = y[phid + nt - 1]
     out[OUT_T, column] = t
-    out[OUT_TOP_RPM, column] = y[phid] * _RAD_S_TO_RPM
-    out[OUT_BIT_RPM, column] = w * _RAD_S_TO_RPM
+    out[OUT_TOP_RPM, column] = y[phid] * OUT_SCALES[OUT_TOP_RPM]
+    out[OUT_BIT_RPM, column] = w * OUT_SCALES[OUT_BIT_RPM]
     out[OUT_TOP_ANGLE, column] = y[phi]
     out[OUT_BIT_ANGLE, column] = y[phi + nt - 1]
     out[OUT_TOP_TORQUE, column] = (
-        _pi_torque(t, y[phi], y[phid], par[TARGET], par[KP], par[KI]) * 1e-3
+        _pi_torque(t, y[phi], y[phid], par[TARGET], par[KP], par[KI]) * OUT_SCALES[OUT_TOP_TORQUE]
     )
     out[OUT_TOB, column] = (
-        _torque(w, wob, par[EPS], par[A1], par[A2], par[A3], par[A4], par[A5]) * 1e-3
+        _torque(w, wob, par[EPS], par[A1], par[A2], par[A3], par[A4], par[A5]) * OUT_SCALES[OUT_TOB]
     )
-    out[OUT_WOB, column] = wob * 1e-3
-    out[OUT_HOOK, column] = (par[HOOK_STATIC] - top_force) * 1e-3
+    out[OUT_WOB, column] = wob * OUT_SCALES[OUT_WOB]
+    out[OUT_HOOK, column] = (par[HOOK_STATIC] - top_force) * OUT_SCALES[OUT_HOOK]
     out[OUT_ROP, column] = (
-        _rop(w, wob, par[EPS], par[A1], par[A2], par[A3], par[REGULARIZED] != 0.0) * 3600.0
+        _rop(w, wob, par[EPS], par[A1], par[A2], par[A3], par[REGULARIZED] != 0.0)
+        * OUT_SCALES[OUT_ROP]
     )
     out[OUT_PENETRATION, column] = y[idx[PENETRATION]]
     out[OUT_BIT_LIFT, column] = 0.0
     if flying(y, idx):  # no rock force: no torque, no cutting
         out[OUT_TOB, column] = 0.0
         out[OUT_ROP, column] = 0.0
-        out[OUT_BIT_LIFT, column] = max(-y[idx[BIT_AXIAL]], 0.0) * 1e3
+        out[OUT_BIT_LIFT, column] = max(-y[idx[BIT_AXIAL]], 0.0) * OUT_SCALES[OUT_BIT_LIFT]
 
 
 @njit(cache=True, error_model="numpy")

@@ -35,7 +35,7 @@ import numpy as np
 
 from pipeline.model.contact import REST_SPEED_M_S
 from pipeline.model.parameters import RPM_TO_RAD_S
-from pipeline.model.result import TIMESERIES_NAMES
+from pipeline.model.result import HISTORY_SCALES, TIMESERIES_NAMES
 
 if TYPE_CHECKING:
     from pipeline.model.dynamics import DrillStringODE, StateLayout
@@ -153,6 +153,8 @@ OUT_ROP = TIMESERIES_NAMES.index("rop_m_h")
 OUT_PENETRATION = TIMESERIES_NAMES.index("penetration_m")
 OUT_BIT_LIFT = TIMESERIES_NAMES.index("bit_lift_mm")
 N_OUTPUTS = len(TIMESERIES_NAMES)
+#: Each output row's factor from the SI sample to its stored unit (result.HISTORY_SCALES).
+OUT_SCALES = tuple(HISTORY_SCALES[name] for name in TIMESERIES_NAMES)
 
 _BLOCK_FIELDS = (
     (MASS_DIAG, "mass", "diag"),

@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from pipeline.model.parameters import RAD_S_TO_RPM  # a name the model owns (docs/architecture.md)
 from pipeline.report.figures.histories import shade_start_up
 from pipeline.report.figures.style import (
     RC_PARAMS,
@@ -30,8 +31,6 @@ from pipeline.report.words.labels import axis_label
 History = tuple[str, Mapping[str, np.ndarray]]
 #: ``(wob_kn, bit speed [rad/s], torque on bit [kN m])`` of one bit-torque curve.
 Curve = tuple[float, np.ndarray, np.ndarray]
-
-RPM_PER_RAD_S = 30.0 / np.pi
 
 
 def _new_figure(rows: int, height_per_row_in: float = 2.1) -> tuple[Figure, list[Axes]]:
@@ -153,11 +152,11 @@ def penetration_figure(
 
 
 def _to_rpm(w: Any) -> Any:
-    return np.asarray(w) * RPM_PER_RAD_S
+    return np.asarray(w) * RAD_S_TO_RPM
 
 
 def _to_rad_s(rpm: Any) -> Any:
-    return np.asarray(rpm) / RPM_PER_RAD_S
+    return np.asarray(rpm) / RAD_S_TO_RPM
 
 
 def bit_torque_figure(
@@ -177,7 +176,7 @@ def bit_torque_figure(
             ax.axvline(sign * eps_rad_s, color=REFERENCE_COLOUR, ls=":", lw=1.0,
                        label=f"w = ±ε = ±{eps_rad_s:g} rad/s" if sign > 0 else None)  # fmt: skip
     if operating_rpm:
-        ax.axvline(operating_rpm / RPM_PER_RAD_S, color=REFERENCE_COLOUR, ls="-.", lw=1.0,
+        ax.axvline(operating_rpm / RAD_S_TO_RPM, color=REFERENCE_COLOUR, ls="-.", lw=1.0,
                    label=f"operating point {operating_rpm:g} RPM")  # fmt: skip
     ax.set_xlabel("Bit speed w [rad/s]")
     ax.set_ylabel("Torque on bit T_bit [kN·m]")
