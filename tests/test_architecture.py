@@ -3,7 +3,9 @@
 An ``ast`` walk over every module of ``pipeline/`` (imports inside functions
 included) checks that each room imports only the rooms and third-party
 libraries it is allowed to, except for the constants of :data:`SHARED_NAMES`:
-a room may import a *name* another room owns instead of keeping a copy.
+a room may import a *name* another room owns instead of keeping a copy. It checks
+files as well: no import circle between two modules (the strongly connected components
+of the module import graph) and no import of another module's private name.
 """
 
 from __future__ import annotations
