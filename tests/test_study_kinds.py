@@ -14,7 +14,7 @@ import pytest
 
 from pipeline.errors import StudySpecError
 from pipeline.execution.kinds import EXECUTORS
-from pipeline.report.study_pages import KIND_PAGES
+from pipeline.report.pages.kinds import KIND_PAGES
 from pipeline.study import KINDS, load_study, parse_study
 from pipeline.study.kinds import kind_of
 

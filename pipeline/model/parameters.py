@@ -24,7 +24,10 @@ from pipeline.model.methods import FAST_METHODS, SCIPY_METHODS
 #: Bumped whenever a change alters simulated numbers; part of every run id.
 MODEL_VERSION = "1"
 
+#: Unit conversions the model and its readers share (one owner each).
 RPM_TO_RAD_S = math.pi / 30.0
+RAD_S_TO_RPM = 30.0 / math.pi
+SECONDS_PER_HOUR = 3600.0
 
 #: What a parameter's field metadata may say (:func:`declare` writes it).
 _DECLARED_KEYS = ("meaning", "unit", "allowed", "added")

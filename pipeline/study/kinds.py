@@ -2,7 +2,7 @@
 how it expands its section into runs.
 
 Every room that treats the kinds differently keeps its own table keyed by these names
-(``pipeline.execution.kinds.EXECUTORS``: how it runs; ``pipeline.report.study_pages.
+(``pipeline.execution.kinds.EXECUTORS``: how it runs; ``pipeline.report.pages.kinds.
 KIND_PAGES``: which pages its report adds); ``tests/test_study_kinds.py`` checks that each
 table covers every kind. Nothing branches on a study's sections: it looks up
 ``spec.kind``. Adding a kind: its section module (parse and :class:`Expanded`), an
