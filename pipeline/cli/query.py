@@ -8,6 +8,9 @@ from typing import Any
 
 from pipeline.cli._common import add_results_option
 
+#: Default time limit of a query [s] (``--timeout``).
+DEFAULT_TIMEOUT_S = 60.0
+
 #: Rows the table output shows at most (CSV output has no limit).
 MAX_TABLE_ROWS = 1000
 
@@ -31,6 +34,11 @@ def register(subparsers: Any) -> None:
         help="lift the sandbox: let the SQL write files, read files outside the study, "
         "attach databases and install extensions (default: read the study's views only)",
     )  # fmt: skip
+    parser.add_argument(
+        "--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="SECONDS",
+        help=f"stop a query running longer than this (default {DEFAULT_TIMEOUT_S:g} s; "
+        "0 for no limit)",
+    )  # fmt: skip
     add_results_option(parser)
     parser.set_defaults(func=run)
 
@@ -38,7 +46,11 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.api import query_study
 
-    frame = query_study(args.name, args.sql, results_root=args.results, sandbox=not args.unsafe_sql)
+    timeout = None if args.timeout == 0 else args.timeout
+    frame = query_study(
+        args.name, args.sql, results_root=args.results, sandbox=not args.unsafe_sql,
+        timeout_s=timeout,
+    )  # fmt: skip
     if frame is None:
         return 0
     if args.csv:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import math
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -72,8 +74,12 @@ def _sql_list(paths: list[Path]) -> str:
     return f"[{quoted}]"
 
 
-#: Statement kinds a sandboxed query may run: reading only.
-READ_ONLY_STATEMENTS = ("SELECT", "EXPLAIN")
+#: Statement kinds a sandboxed query may run: reading only (DuckDB files DESCRIBE, SHOW,
+#: SUMMARIZE, VALUES, FROM-first and PIVOT with its values listed under SELECT). EXPLAIN
+#: runs when the statement it explains is one of these.
+READ_ONLY_STATEMENTS = ("SELECT",)
+#: Seconds a query may run before it is stopped (``pipeline query --timeout``).
+DEFAULT_TIMEOUT_S = 60.0
 
 
 def _readable(path: Path) -> bool:
@@ -86,9 +92,13 @@ def _readable(path: Path) -> bool:
     return True
 
 
-def _sandbox(con: Any, directory: Path) -> None:
-    """Let DuckDB read only inside ``directory``: no other file, no extension, no settings."""
-    con.execute(f"SET allowed_directories = {_sql_list([directory.resolve()])}")
+def _sandbox(con: Any, files: list[Path]) -> None:
+    """Let DuckDB read only ``files`` (the views' Parquet): no other file, no extension,
+    no spilling to a temporary folder (DuckDB's default, ``.tmp`` under the working
+    directory, would be writable), no settings once the views exist."""
+    if files:
+        con.execute(f"SET allowed_paths = {_sql_list([p.resolve() for p in files])}")
+    con.execute("SET temp_directory = ''")
     con.execute("SET enable_external_access = false")
     con.execute("SET autoinstall_known_extensions = false")
     con.execute("SET autoload_known_extensions = false")
@@ -102,7 +112,7 @@ def connect(directory: Path, *, sandbox: bool = True) -> Any:
     interrupted). ``timeseries`` reads each stored run's histories from the file of
     the newest part that lists it (a copied part adds no rows); a file that cannot be
     read is skipped with a :class:`CorruptPartWarning` naming it. With ``sandbox``
-    DuckDB may read files under ``directory`` only, load no extension and change no
+    DuckDB may read the views' files only, write none, load no extension and change no
     setting afterwards.
     """
     import duckdb
@@ -110,10 +120,12 @@ def connect(directory: Path, *, sandbox: bool = True) -> Any:
 
     directory = Path(directory)
     con = duckdb.connect(":memory:")
-    if sandbox:
-        _sandbox(con, directory)
     summary = summary_path(directory)
-    if summary_is_current(directory) and _readable(summary):
+    use_summary = summary_is_current(directory) and _readable(summary)
+    files = [p for p in timeseries_files(directory) if _readable(p)]
+    if sandbox:
+        _sandbox(con, [summary, *files] if use_summary else files)
+    if use_summary:
         con.execute(f"CREATE VIEW runs AS SELECT * FROM read_parquet({_sql_list([summary])})")
     else:
         con.register("_parts", read_parts(directory))
@@ -122,7 +134,6 @@ def connect(directory: Path, *, sandbox: bool = True) -> Any:
     for part, table in scan_parts(directory, columns=["run_id"]):
         for run_id in table.column("run_id").to_pylist():
             owners[run_id] = str(timeseries_dir(directory) / part.name)
-    files = [p for p in timeseries_files(directory) if _readable(p)]
     if files:
         con.register(
             "_owners", pd.DataFrame({"file": list(owners.values()), "run_id": list(owners)})
@@ -145,19 +156,130 @@ def _one_line(error: Exception) -> str:
     return " ".join(line for line in lines if line and set(line) != {"^"})
 
 
-def query_results(directory: Path, sql: str, *, sandbox: bool = True) -> pd.DataFrame | None:
-    """Run ``sql`` over the study's views; None for a statement that returns no rows.
+def _explained(sql: str) -> str | None:
+    """The statement an ``EXPLAIN [ANALYZE] [(options)]`` explains; None if it is not one."""
+    import duckdb
 
-    With ``sandbox`` (the default) only reading statements (SELECT, WITH, DESCRIBE,
-    SHOW, SUMMARIZE, EXPLAIN) run, and only files of the study can be read; without
-    it DuckDB may read and write any file the user can, attach databases and
-    install extensions.
+    tokens = [(start, kind) for start, kind in duckdb.tokenize(sql)
+              if kind != duckdb.token_type.comment]  # fmt: skip
+    words = [(start, sql[start:].split(None, 1)[0].upper()) for start, _ in tokens]
+    if not words or words[0][1] != "EXPLAIN":
+        return None
+    i = 1
+    if i < len(words) and words[i][1].rstrip("(") in ("ANALYZE", "ANALYSE"):
+        i += 1
+    if i < len(words) and sql[words[i][0]] == "(":  # EXPLAIN (FORMAT json) ...
+        depth = 0
+        while i < len(words):
+            depth += sql[words[i][0]] == "("
+            depth -= sql[words[i][0]] == ")"
+            i += 1
+            if depth == 0:
+                break
+    return sql[words[i][0] :] if i < len(words) else ""
+
+
+def check_read_only(con: Any, sql: str) -> None:
+    """Refuse ``sql`` unless it is one reading statement (or EXPLAIN of one).
+
+    DuckDB's own parser decides the statement's kind, so no wrapping (comments, CTEs,
+    EXPLAIN ANALYZE, PREPARE, PIVOT's hidden CREATE TYPE) hides a write.
 
     Raises
     ------
     PipelineError
-        ``SQL: <DuckDB's message on one line>`` for an invalid query, an empty one or,
-        sandboxed, a statement that would write or reach outside the study.
+        ``SQL: …`` on one line naming what is not allowed.
+    """
+    statements = con.extract_statements(sql)
+    if not statements:
+        raise PipelineError("SQL: the query holds no statement (only comments?)")
+    if len(statements) > 1:
+        raise PipelineError(
+            f"SQL: the query holds {len(statements)} statements; give one at a time"
+        )
+    kind = statements[0].type.name
+    if kind == "EXPLAIN":
+        inner = _explained(statements[0].query)
+        inner_statements = con.extract_statements(inner) if inner else []
+        if len(inner_statements) == 1 and inner_statements[0].type.name in READ_ONLY_STATEMENTS:
+            return
+        kind = f"EXPLAIN of {inner_statements[0].type.name if inner_statements else 'nothing'}"
+    if kind not in READ_ONLY_STATEMENTS:
+        hint = ("; list PIVOT's values (ON col IN (...)) to make it a plain read"
+                if kind == "MULTI" else "")  # fmt: skip
+        raise PipelineError(
+            f"SQL: {kind} statements are not allowed; queries only read the study's views "
+            f"(pass --unsafe-sql to lift the sandbox){hint}"
+        )
+
+
+def _run_interruptibly(con: Any, sql: str, timeout_s: float | None) -> pd.DataFrame | None:
+    """``con.sql(sql)`` as a DataFrame, in a thread the caller interrupts.
+
+    DuckDB holds the main thread inside C++ while it works, so neither Ctrl-C nor a
+    time limit would be seen there; the query runs in a worker thread while this one
+    waits in short steps, and an interrupt or the deadline calls ``con.interrupt()``.
+    """
+    import threading
+    import time
+
+    outcome: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            relation = con.sql(sql)
+            outcome["frame"] = None if relation is None else relation.df()
+        except BaseException as error:  # handed to the waiting thread
+            outcome["error"] = error
+
+    def stop() -> None:  # repeated: an interrupt before DuckDB starts work is lost
+        for _ in range(100):
+            con.interrupt()
+            worker.join(0.05)
+            if not worker.is_alive():
+                return
+
+    worker = threading.Thread(target=work, name="pipeline-query", daemon=True)
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.05)
+            if deadline is not None and time.monotonic() > deadline and worker.is_alive():
+                stop()
+                raise PipelineError(
+                    f"SQL: the query ran longer than its limit of {timeout_s:g} s and was "
+                    "stopped (raise it with --timeout SECONDS)"
+                )
+    except KeyboardInterrupt:
+        stop()
+        raise
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome.get("frame")
+
+
+def query_results(
+    directory: Path,
+    sql: str,
+    *,
+    sandbox: bool = True,
+    timeout_s: float | None = DEFAULT_TIMEOUT_S,
+) -> pd.DataFrame | None:
+    """Run ``sql`` over the study's views; None for a statement that returns no rows.
+
+    With ``sandbox`` (the default) only one reading statement (SELECT, WITH, DESCRIBE,
+    SHOW, SUMMARIZE, VALUES, PIVOT with listed values, or EXPLAIN of one) runs, and
+    only the views' files can be read; without it DuckDB may read and write any file
+    the user can, attach databases and install extensions. A query running longer
+    than ``timeout_s`` (None: no limit) or interrupted (Ctrl-C, SIGTERM) is stopped.
+
+    Raises
+    ------
+    PipelineError
+        ``SQL: <DuckDB's message on one line>`` for an invalid query, an empty one, one
+        of several statements, one past its time limit or, sandboxed, a statement that
+        would write or reach outside the study.
     """
     import duckdb
 
@@ -165,22 +287,17 @@ def query_results(directory: Path, sql: str, *, sandbox: bool = True) -> pd.Data
         raise PipelineError(
             'SQL: the query is empty; give one statement, e.g. "SELECT count(*) FROM runs"'
         )
+    if timeout_s is not None and not (math.isfinite(timeout_s) and timeout_s > 0):
+        raise PipelineError(f"--timeout: {timeout_s:g} is not a positive number of seconds")
     con = connect(directory, sandbox=sandbox)
     try:
-        statements = con.extract_statements(sql)
-        if not statements:
-            raise PipelineError("SQL: the query holds no statement (only comments?)")
         if sandbox:
-            for statement in statements:
-                kind = statement.type.name
-                if kind not in READ_ONLY_STATEMENTS:
-                    raise PipelineError(
-                        f"SQL: {kind} statements are not allowed; queries only read the "
-                        "study's views (pass --unsafe-sql to lift the sandbox)"
-                    )
-        relation = con.sql(sql)
-        return None if relation is None else relation.df()
+            check_read_only(con, sql)
+        elif len(con.extract_statements(sql)) > 1:
+            raise PipelineError("SQL: the query holds several statements; give one at a time")
+        return _run_interruptibly(con, sql, timeout_s)
     except duckdb.Error as error:
         raise PipelineError(f"SQL: {_one_line(error)}") from None
     finally:
-        con.close()
+        with contextlib.suppress(duckdb.Error):  # busy: a worker that would not stop
+            con.close()
