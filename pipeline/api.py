@@ -130,20 +130,29 @@ def parameter_rows() -> list[ParameterRow]:
     return rows
 
 
-def simulate_point(overrides: Mapping[str, object] | None = None) -> PointResult:
+def simulate_point(
+    overrides: Mapping[str, object] | None = None, *, memory_budget_gib: float | None = 2.0
+) -> PointResult:
     """Run one simulation of the reference point with dotted-name ``overrides``.
 
-    Bad parameter names or values raise :class:`pipeline.errors.ParameterError`.
+    Bad parameter names or values raise :class:`pipeline.errors.ParameterError`; a run
+    whose outputs would not fit ``memory_budget_gib`` (None: no check) is refused with it
+    before it starts, as a study's run is.
 
     Examples
     --------
     >>> result = simulate_point({"rock.wob_kn": 100, "excitation.amplitude_kn": 25})
     >>> result.metrics["rop_mean_m_h"]  # doctest: +SKIP
     """
+    from pipeline.errors import ParameterError
     from pipeline.execution.point import simulate_params
     from pipeline.model.parameters import build_params
+    from pipeline.study.budget import over_budget
 
-    return simulate_params(build_params(overrides or {}))
+    params = build_params(overrides or {})
+    if memory_budget_gib is not None and (reason := over_budget(params, memory_budget_gib)):
+        raise ParameterError(reason.replace("--max-run-memory", "the budget"))
+    return simulate_params(params)
 
 
 def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityResult:
@@ -338,7 +347,12 @@ def write_study_index(
 
 
 def query_study(
-    name: str, sql: str, *, results_root: Path = Path("results"), sandbox: bool = True
+    name: str,
+    sql: str,
+    *,
+    results_root: Path = Path("results"),
+    sandbox: bool = True,
+    timeout_s: float | None = 60.0,
 ) -> Any:
     """Run ``sql`` (DuckDB) over study ``name``'s views ``runs`` and ``timeseries``.
 
@@ -346,9 +360,11 @@ def query_study(
     Returns a pandas DataFrame, or None for a statement without rows; raises
     PipelineError for missing results or bad SQL. With ``sandbox`` (default) the
     SQL may only read, and only the study's files (see
-    :func:`pipeline.storage.query_results`).
+    :func:`pipeline.storage.query_results`); a query running longer than ``timeout_s``
+    seconds (None: no limit) is stopped.
     """
-    return query_results(find_results(name, results_root), sql, sandbox=sandbox)
+    directory = find_results(name, results_root)
+    return query_results(directory, sql, sandbox=sandbox, timeout_s=timeout_s)
 
 
 @dataclass(frozen=True)

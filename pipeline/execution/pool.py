@@ -117,9 +117,9 @@ def worth_starting(study_file: Path, results_root: Path, force: bool, retry_fail
         if name is None or _OTHER_KINDS.search(text):
             return False
         directory = storage.study_dir(results_root, name.group(1))
-    except (OSError, UnicodeDecodeError, PipelineError):
+        return runs_expected(directory, text, None, force, retry_failed)
+    except (OSError, UnicodeDecodeError, ValueError, PipelineError):  # NUL, damaged files
         return False
-    return runs_expected(directory, text, None, force, retry_failed)
 
 
 def end_workers() -> None:

@@ -44,6 +44,14 @@ def _name(group: str, field_name: str) -> str:
     return f"{group}.{field_name}"
 
 
+#: Most elements a string may have: 10-cm elements over 10 km (a run's state and its
+#: matrices grow with it; beyond, one run would not fit in memory).
+MAX_ELEMENTS = 100_000
+#: Largest weight on bit [kN]: far beyond any rig (about 1 000 t), and well below where
+#: the bit-rock law's products overflow.
+MAX_WOB_KN = 1e4
+
+
 def _require(condition: bool, name: str, allowed: str, value: object) -> None:
     if not condition:
         raise ParameterError(f"`{name}` must be {allowed}, got {value!r}")
@@ -110,9 +118,9 @@ class StringParams:
             self.inner_radius_m,
         )
         _require(
-            isinstance(self.n_elements, int) and self.n_elements >= 1,
+            isinstance(self.n_elements, int) and 1 <= self.n_elements <= MAX_ELEMENTS,
             "string.n_elements",
-            "an integer >= 1",
+            f"an integer in [1, {MAX_ELEMENTS}]",
             self.n_elements,
         )
         _require(
@@ -205,6 +213,8 @@ class RockParams:
     def __post_init__(self) -> None:
         _non_negative("rock", self, "wob_kn", "a1_m_s", "a2_m_n_s", "a3_m_rad", "a4_n_rad")
         _non_negative("rock", self, "a5_n_m")
+        limit = f"at most {MAX_WOB_KN:g} kN"
+        _require(self.wob_kn <= MAX_WOB_KN, "rock.wob_kn", limit, self.wob_kn)
         _positive("rock", self, "eps_rad_s")
         _choice("rock", self, "rop_law")
 
@@ -437,7 +447,13 @@ def coerce_value(spec: ParameterSpec, raw: object) -> float | int | str:
             return number
         raise ParameterError(f"`{spec.name}` must be an integer, got {raw!r}")
     if isinstance(number, int | float):
-        return float(number)
+        try:
+            return float(number)
+        except OverflowError:  # an integer of hundreds of digits
+            digits = len(str(abs(number)))
+            raise ParameterError(
+                f"`{spec.name}` must be a finite number, got an integer of {digits} digits"
+            ) from None
     raise ParameterError(f"`{spec.name}` must be {_type_word(spec)}, got {raw!r}")
 
 

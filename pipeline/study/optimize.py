@@ -188,6 +188,12 @@ def parse_optimize(
                 f"{key}.variables.{name}",
                 f"`{name}` is also set in base; a variable takes its values from the optimizer",
             )
+    for name, bounds in variables.items():  # both ends must be values the model accepts
+        for end in bounds:
+            try:
+                build_params({**base, name: end})
+            except ParameterError as error:
+                raise SpecProblem(f"{key}.variables.{name}", str(error)) from None
     objective = _objective(section["objective"], section.get("subject_to"), key)
     budget = count(section["budget"], f"{key}.budget", minimum=1)
     seed = count(section.get("seed", 0), f"{key}.seed", minimum=0)

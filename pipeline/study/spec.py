@@ -78,6 +78,11 @@ DEFAULT_MAX_RUNS = 20_000
 MAX_MESSAGE_CHARS = 500
 #: Values (YAML nodes) a study file may expand to once its aliases are replaced.
 MAX_EXPANDED_NODES = 100_000
+#: Largest study file [bytes], checked before it is parsed (a study of 20 000 runs needs
+#: a few kB: axes are written as linspace, geomspace or logspace).
+MAX_STUDY_FILE_BYTES = 1_000_000
+#: Longest study name: it names the results folder and the report's files.
+MAX_NAME_CHARS = 100
 
 _SLUG = re.compile(r"[a-z0-9_][a-z0-9_-]*")  # no leading "-": it would read as an option
 _DOTTED = re.compile(r"[a-z_]+\.[a-z0-9_]+")
@@ -136,6 +141,13 @@ def load_study(
     """
     path = study_path(name_or_path, studies_dir)
     try:
+        size = path.stat().st_size
+        if size > MAX_STUDY_FILE_BYTES:
+            raise StudySpecError(
+                f"{path}: the study file is {size / 1e6:.1f} MB, more than the limit of "
+                f"{MAX_STUDY_FILE_BYTES / 1e6:g} MB; write long axes as linspace, geomspace "
+                "or logspace"
+            )
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise StudySpecError(f"{path}: cannot read the study file: {error}") from None
@@ -151,6 +163,12 @@ def parse_study(
 ) -> StudySpec:
     """Validate and expand the YAML ``text`` of a study (``path`` only labels messages)."""
     label = str(path) if path is not None else "<study>"
+    if len(text) > MAX_STUDY_FILE_BYTES:
+        raise _one_line(f"{label}: the study text holds {len(text)} characters, more than the "
+                        f"limit of {MAX_STUDY_FILE_BYTES}")  # fmt: skip
+    if "\x00" in text:
+        line = text[: text.index("\x00")].count("\n") + 1
+        raise _one_line(f"{label}: line {line}: a NUL byte; a study file is text")
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.MarkedYAMLError as error:
@@ -202,8 +220,9 @@ class _UniqueKeyLoader(yaml.SafeLoader):
             raise yaml.constructor.ConstructorError(
                 None,
                 None,
-                f"the document expands to more than {MAX_EXPANDED_NODES} values once its "
-                "aliases (*name) are replaced; a study needs far fewer, so write them out",
+                f"the document holds more than {MAX_EXPANDED_NODES} values (counting each "
+                "alias *name as what it stands for); a study needs far fewer: write long "
+                "axes as linspace, geomspace or logspace",
                 node.start_mark,
             )
         return node
@@ -332,6 +351,12 @@ def _build(
     if data.get("optimize") is not None:
         points = points if (grid or zipped or design) else []
         optimize = parse_optimize(data["optimize"], "optimize", base, points)
+        if optimize.budget > max_runs:
+            raise SpecProblem(
+                "optimize.budget",
+                f"{optimize.budget} evaluations are more than the limit of {max_runs} runs "
+                "(raise it with --max-runs)",
+            )
     sweep = None
     if data.get("sweep") is not None:
         if sensitivity is not None or optimize is not None:
@@ -402,6 +427,8 @@ def _name(data: Mapping[object, object]) -> str:
         raise SpecProblem(
             "name", f"must be a slug of a-z, 0-9, _ and - not starting with -, got {name!r}"
         )
+    if len(name) > MAX_NAME_CHARS:
+        raise SpecProblem("name", f"is {len(name)} characters long, more than {MAX_NAME_CHARS}")
     return name
 
 
