@@ -18,6 +18,8 @@ import os
 import pkgutil
 import signal
 import sys
+import threading
+import time
 import warnings
 from collections.abc import Sequence
 from typing import Any
@@ -30,8 +32,71 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from pipeline.errors import PipelineError  # noqa: E402
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (``Error: pipeline query: …``), exit status 2."""
+
+    def error(self, message: str) -> Any:  # type: ignore[override]
+        print(f"Error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM: the command stops as on Ctrl-C."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise _Terminated(signum)
+
+
+#: Seconds the main thread may stay inside one compiled call after SIGINT/SIGTERM.
+STUCK_AFTER_SIGNAL_S = 0.6
+_WATCHER = "pipeline-signal-watch"
+
+
+def _watch_signals() -> None:
+    """End the process when a signal finds the main thread stuck in compiled code.
+
+    Python runs a signal's handler only between bytecodes; inside one long call into
+    C (a numba compilation, an eigensolver, a DuckDB scan) Ctrl-C would wait for it.
+    The interpreter's C-level handler writes each signal's number to a wake-up pipe;
+    this thread reads it and, when the main thread is still at the same instruction
+    :data:`STUCK_AFTER_SIGNAL_S` later (its handler never ran), prints the one line of
+    an interrupt and exits with 128 + the signal number. Every file is written under a
+    temporary name and renamed, so nothing stored is left half-written.
+    """
+    read_end, write_end = os.pipe()
+    os.set_blocking(write_end, False)
+    try:
+        signal.set_wakeup_fd(write_end, warn_on_full_buffer=False)
+    except ValueError:  # not the main thread (an embedding caller): leave signals alone
+        return
+    main = threading.main_thread()
+
+    def position() -> tuple[int, int] | None:
+        frame = sys._current_frames().get(main.ident or -1)
+        return None if frame is None else (id(frame), frame.f_lasti)
+
+    def watch() -> None:
+        while data := os.read(read_end, 64):
+            signum = data[-1]
+            if signum not in (signal.SIGINT, signal.SIGTERM):
+                continue
+            before = position()
+            time.sleep(STUCK_AFTER_SIGNAL_S)
+            if before is not None and position() == before:
+                name = signal.Signals(signum).name
+                print(f"Interrupted ({name}).", file=sys.stderr, flush=True)
+                os._exit(128 + signum)
+
+    threading.Thread(target=watch, name=_WATCHER, daemon=True).start()
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="pipeline", description="Drill-string vibration simulator and study pipeline."
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
@@ -58,6 +123,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not args.debug:
         warnings.showwarning = _warning_line
+    if args.command != "study" and threading.current_thread() is threading.main_thread():
+        # A study stops on SIGTERM in its own way (storing what finished, then its workers).
+        signal.signal(signal.SIGTERM, _terminate)
+        _watch_signals()
     try:
         return int(args.func(args))
     except PipelineError as error:
@@ -99,10 +168,10 @@ def exit_now(status: int) -> None:
     (a study's workers and their managers) the ordinary exit joins them instead.
     """
     import atexit
-    import threading
 
     processes = sys.modules.get("multiprocessing")  # none if never imported
-    if threading.active_count() > 1 or (processes is not None and processes.active_children()):
+    others = [t for t in threading.enumerate() if t.name != _WATCHER]
+    if len(others) > 1 or (processes is not None and processes.active_children()):
         sys.exit(status)
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):

@@ -13,12 +13,15 @@ The calling process joins in drawing the figures left when it calls ``finish``.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import gc
 import io
 import multiprocessing
 import os
 import queue as _queue
+import signal
 import struct
+import sys
 import traceback
 import weakref
 import zlib
@@ -261,7 +264,9 @@ class FigureRendering:
         self._counter = _Counter(len(self.makers), context.Value("i", 0))
         for k in range(self.n_workers - 1):
             process = context.Process(
-                target=_worker, args=(self.makers, self._counter, k, self._queue), daemon=True
+                target=_worker,
+                args=(self.makers, self._counter, k, self._queue, os.getpid()),
+                daemon=True,
             )
             process.start()
             self._processes.append(process)
@@ -335,7 +340,10 @@ def _stop(processes: Sequence[Any]) -> None:
             process.join(timeout=5)
 
 
-def _worker(makers: Sequence[Maker], counter: _Counter, k: int, queue: Any) -> None:
+def _worker(
+    makers: Sequence[Maker], counter: _Counter, k: int, queue: Any, parent_pid: int
+) -> None:
+    _die_with_parent(parent_pid)
     try:
         buffer = io.BytesIO()
         with _pdf_pages(buffer) as pdf:
@@ -344,3 +352,16 @@ def _worker(makers: Sequence[Maker], counter: _Counter, k: int, queue: Any) -> N
         queue.put(("pdf", (k, buffer.getvalue())))
     except BaseException:  # report it to the parent, which is waiting for this worker
         queue.put(("error", traceback.format_exc()))
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """In a forked child: be killed by the kernel when the parent ends (Linux).
+
+    A parent killed outright (SIGKILL, the OOM killer) runs no clean-up, and the
+    child would go on alone for a minute or more.
+    """
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PDEATHSIG
+    if os.getppid() != parent_pid:  # the parent died before the guard was set
+        os._exit(1)

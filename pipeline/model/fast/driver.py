@@ -45,8 +45,9 @@ from pipeline.model.result import (
 CHUNK_S = 0.25
 #: Steps of the first call under a budget, before the step rate is known.
 FIRST_CHUNK_STEPS = 2_000
-#: Steps of one call without a budget: the whole run.
-UNLIMITED_STEPS = 2**62
+#: Steps of the first call without a budget; later calls last about :data:`CHUNK_S` too,
+#: so that Ctrl-C (seen by Python only between compiled calls) stops a run within it.
+UNLIMITED_STEPS = 20_000
 
 #: ``fast`` takes the Rosenbrock method when the fastest decay rate of the
 #: linearized model exceeds this multiple of its highest natural frequency: an
@@ -93,8 +94,9 @@ def stiffness_ratio(ode: DrillStringODE) -> float:
     """Fastest decay rate of the linearized model over its highest natural frequency.
 
     Decay rates: Rayleigh and viscous damping on the highest mode (at most
-    ``(α + c/ρA)/2 + β ω_max²``)
-    and the steepest slope ``∂T/∂w`` of the bit torque over the bit inertia.
+    ``(α + c/ρA)/2 + β ω_max²``), the steepest slope ``∂T/∂w`` of the bit torque over
+    the bit inertia, and the controller's proportional gain over the top drive's
+    inertia (``k_p = 10¹²`` would otherwise hold the explicit method to picosecond steps).
     """
     p = ode.params
     bounds = [_block_bounds(blk) for blk in (ode.assembly.axial, ode.assembly.torsion)]
@@ -113,7 +115,8 @@ def stiffness_ratio(ode: DrillStringODE) -> float:
         rock.a5_n_m,
     )
     friction_rate = float(np.max(np.abs(slope))) / p.bit.inertia_kg_m2
-    return max(ratio, friction_rate / omega_max)
+    controller_rate = ode.gains[0] / p.top_drive.inertia_kg_m2
+    return max(ratio, max(friction_rate, controller_rate) / omega_max)
 
 
 def choose_method(ode: DrillStringODE, method: str) -> str:
