@@ -61,7 +61,11 @@ def run(args: argparse.Namespace) -> int:
         f"  critical WOB at {p.top_drive.target_rpm:g} RPM: controller mode "
         f"{_kn(result.critical_wob_kn)}, any mode {_kn(result.critical_wob_any_kn)}"
     )
+    shown = len(result.spectrum.eigenvalues)
+    total = 2 * (p.string.n_elements + 1) - (result.ki == 0.0)
     print("\n  growth [1/s]   frequency [rad/s]  mode")
+    if shown < total:
+        print(f"  (the {shown} eigenvalues of lowest frequency, of {total})")
     for lam, mode in zip(result.spectrum.eigenvalues, result.spectrum.modes, strict=True):
         if lam.imag < 0:
             continue  # one line per conjugate pair

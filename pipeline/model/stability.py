@@ -35,6 +35,20 @@ from pipeline.model.parameters import ModelParams
 
 CONTROLLER_MODE = "controller"
 
+#: Above this many nodes the torsional system is solved on its tridiagonal structure
+#: (critical slopes from the bit's receptance, a few eigenvalues by shift-invert
+#: Arnoldi); at and below it dense eigenproblems are quicker and name every mode.
+DENSE_MAX_NODES = 121
+#: Eigenvalues a banded spectrum holds: the lowest in frequency (nearest the origin),
+#: where the least damped torsional modes of a drill string lie.
+BANDED_EIGENVALUES = 24
+#: Points per mode of the frequency scan for the receptance's real-part roots.
+_POINTS_PER_MODE = 6
+#: Sign changes of the scan refined to a crossing: those whose rough slope is nearest 0.
+_REFINED_BRACKETS = 12
+#: Most iterations of the vectorized root refinement.
+_ROOT_ITERATIONS = 200
+
 #: Slopes ``c`` scanned for the critical one, in units of the slope scale
 #: (largest of ``k_p``, the pipe's impedance and the bit torque's zero-speed slope).
 _SLOPE_SCAN = -np.geomspace(1e-4, 1e3, 200)
@@ -52,7 +66,9 @@ class TorsionalSystem:
     Dense ``(n, n)`` matrices, ``n = N + 1`` nodes (node 0 the top drive, node N
     the bit); ``damping`` includes ``k_p`` and ``stiffness`` includes ``k_i`` at
     the top node. ``modes`` holds the undamped free–free mode shapes (columns,
-    mass-normalized, rigid rotation first) used to name the eigenvectors.
+    mass-normalized, rigid rotation first) used to name the eigenvectors: all of
+    them, or with ``bands`` (a system above :data:`DENSE_MAX_NODES` nodes) the lowest
+    few. ``bands`` holds the same three matrices as tridiagonal ``(diag, off)`` pairs.
     """
 
     mass: np.ndarray  #: [kg m²]
@@ -62,10 +78,17 @@ class TorsionalSystem:
     kp: float  #: [N m s/rad]
     ki: float  #: [N m/rad]
     slope_scale: float  #: a typical damping coefficient, to scale slope searches [N m s/rad]
+    #: (mass, damping, stiffness) as ``(diagonal, off-diagonal)`` pairs; None: solve dense
+    bands: tuple[tuple[np.ndarray, np.ndarray], ...] | None = None
 
     @property
     def size(self) -> int:
         return self.mass.shape[0]
+
+    @functools.cached_property
+    def _crossings(self) -> list[tuple[float, float]]:
+        """The banded system's imaginary-axis crossings (:func:`_scan_crossings`), once."""
+        return _scan_crossings(self)
 
     @functools.cached_property
     def _split(self) -> tuple[np.ndarray, np.ndarray]:
@@ -168,24 +191,49 @@ class StabilityResult:
 
 
 def torsional_system(
-    params: ModelParams, gains: tuple[float, float] | None = None
+    params: ModelParams, gains: tuple[float, float] | None = None, *, banded: bool | None = None
 ) -> TorsionalSystem:
     """Assemble the torsional block of ``params`` with ``gains`` ``(k_p, k_i)``.
 
-    Without ``gains``, those of ``top_drive.controller``.
+    Without ``gains``, those of ``top_drive.controller``. ``banded`` chooses the solution
+    path (default: banded above :data:`DENSE_MAX_NODES` nodes).
     """
     torsion = assemble(params).torsion
     mass = torsion.mass.to_dense()
     stiffness = torsion.stiffness.to_dense()
     damping = torsion.damping.to_dense()
-    _, modes = scipy.linalg.eigh(stiffness, mass)
+    banded = mass.shape[0] > DENSE_MAX_NODES if banded is None else banded
+    modes = _lowest_modes(torsion) if banded else scipy.linalg.eigh(stiffness, mass)[1]
     kp, ki = controller_gains(params) if gains is None else gains
     damping[0, 0] += kp
     stiffness[0, 0] += ki
+    bands = None
+    if banded:
+        pairs = [(m.diag.astype(float), m.off.astype(float))
+                 for m in (torsion.mass, torsion.damping, torsion.stiffness)]  # fmt: skip
+        pairs[1][0][0] += kp
+        pairs[2][0][0] += ki
+        bands = tuple(pairs)
     s, rock = params.string, params.rock
     impedance = s.polar_moment_m4 * math.sqrt(s.shear_modulus_pa * s.density_kg_m3)
     scale = max(kp, impedance, rock.a5_n_m / rock.eps_rad_s)
-    return TorsionalSystem(mass, damping, stiffness, modes, kp, ki, scale)
+    return TorsionalSystem(mass, damping, stiffness, modes, kp, ki, scale, bands)
+
+
+def _lowest_modes(torsion: object) -> np.ndarray:
+    """The lowest free–free mode shapes (mass-normalized columns), rigid rotation first."""
+    import scipy.sparse.linalg
+
+    mass, stiffness = torsion.mass, torsion.stiffness  # type: ignore[attr-defined]
+    count = BANDED_EIGENVALUES // 2 + 8
+    if count >= mass.size - 1:
+        return np.asarray(scipy.linalg.eigh(stiffness.to_dense(), mass.to_dense())[1])
+    # Shift below the rigid rotation's zero: K - σM is then positive definite.
+    shift = -1e-3 * float(np.min(stiffness.diag / mass.diag))
+    values, vectors = scipy.sparse.linalg.eigsh(
+        stiffness.to_sparse(), k=count, M=mass.to_sparse(), sigma=shift, which="LM"
+    )
+    return np.asarray(vectors[:, np.argsort(values)])
 
 
 def spectrum(system: TorsionalSystem, bit_slope: float) -> Spectrum:
@@ -197,11 +245,47 @@ def spectrum(system: TorsionalSystem, bit_slope: float) -> Spectrum:
     action (``k_i = 0``) the neutral eigenvalue of a uniform angle shift, which
     no speed sees, is dropped.
     """
+    if system.bands is not None:
+        return _banded_spectrum(system, bit_slope)
     return spectrum_of(system, system.first_order(bit_slope))
+
+
+def _banded_spectrum(system: TorsionalSystem, bit_slope: float) -> Spectrum:
+    """The :data:`BANDED_EIGENVALUES` eigenvalues nearest the origin, by shift-invert Arnoldi
+    on the sparse first-order pencil ``[[0, I], [-K, -C]] x = λ [[I, 0], [0, M]] x``."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg
+
+    assert system.bands is not None
+    n = system.size
+    (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
+    c_d = c_d.copy()
+    c_d[-1] += bit_slope
+
+    def tri(d: np.ndarray, o: np.ndarray) -> sp.csc_matrix:
+        return sp.diags([o, d, o], [-1, 0, 1], format="csc")
+
+    eye = sp.identity(n, format="csc")
+    a = sp.bmat([[None, eye], [-tri(k_d, k_o), -tri(c_d, c_o)]], format="csc")
+    b = sp.bmat([[eye, None], [None, tri(m_d, m_o)]], format="csc")
+    # A small shift off the origin: without integral action λ = 0 is an eigenvalue.
+    # Arnoldi on (A − σB)⁻¹B, whose largest eigenvalues μ are λ = σ + 1/μ nearest σ.
+    shift = 1e-6 * system.slope_scale / float(np.sum(m_d))
+    solve = scipy.sparse.linalg.splu((a - shift * b).tocsc()).solve
+    operator = scipy.sparse.linalg.LinearOperator(
+        (2 * n, 2 * n), matvec=lambda x: solve(np.asarray(b @ x)), dtype=float
+    )
+    k = min(BANDED_EIGENVALUES, 2 * n - 2)
+    mu, vectors = scipy.sparse.linalg.eigs(operator, k=k, which="LM", ncv=min(2 * n, 2 * k + 20))
+    values = shift + 1.0 / mu
+    vectors = vectors / np.linalg.norm(vectors, axis=0, keepdims=True)
+    return named_spectrum(system, values, vectors)
 
 
 def spectra(system: TorsionalSystem, bit_slopes: np.ndarray) -> list[Spectrum]:
     """:func:`spectrum` at each of ``bit_slopes``: the eigenproblems solved in one call."""
+    if system.bands is not None:
+        return [_banded_spectrum(system, float(c)) for c in bit_slopes]
     stack = np.stack([system.first_order(float(c)) for c in bit_slopes])
     values, vectors = np.linalg.eig(stack)
     return [named_spectrum(system, v, w) for v, w in zip(values, vectors, strict=True)]
@@ -218,14 +302,18 @@ def named_spectrum(system: TorsionalSystem, values: np.ndarray, vectors: np.ndar
     matrix of ``system``, sorted, each named after the mode its eigenvector lies in most."""
     n = system.size
     angles = vectors[:n]
-    modal = system.modes.T @ system.mass @ angles  # modal coordinates of each eigenvector
+    if system.bands is not None:
+        weighted = _tri_matvec(*system.bands[0], angles)
+    else:
+        weighted = system.mass @ angles
+    modal = system.modes.T @ weighted  # modal coordinates of each eigenvector
     share = np.abs(modal) ** 2
     share /= np.maximum(share.sum(axis=0, keepdims=True), 1e-300)
     # Two slots per mode: rows are slots, columns eigenvalues.
     rows, cols = linear_sum_assignment(-np.log(np.repeat(share, 2, axis=0) + 1e-300))
-    owner = np.empty(2 * n, dtype=int)
+    owner = np.empty(values.size, dtype=int)
     owner[cols] = rows // 2
-    keep = np.ones(2 * n, dtype=bool)
+    keep = np.ones(values.size, dtype=bool)
     if system.ki == 0.0:
         keep[int(np.argmin(np.abs(values)))] = False
     order = [i for i in np.lexsort((-values.imag, -values.real)) if keep[i]]
@@ -244,6 +332,9 @@ def critical_slope(system: TorsionalSystem, mode: str | None = CONTROLLER_MODE) 
     change of the growth rate; NaN when no slope on the scan destabilizes it.
     """
 
+    if system.bands is not None:
+        return _banded_critical_slope(system, mode)
+
     def growth(c: float) -> float:
         return spectrum(system, c).growth_rate(mode)
 
@@ -255,6 +346,148 @@ def critical_slope(system: TorsionalSystem, mode: str | None = CONTROLLER_MODE) 
         if g >= 0.0:
             return float(brentq(growth, c, previous_c, xtol=1e-10 * system.slope_scale, rtol=1e-12))
         previous_c, previous_g = float(c), g
+    return math.nan
+
+
+def _last_pivots(system: TorsionalSystem, omega: np.ndarray) -> np.ndarray:
+    """``1 / e_bitᵀ Z(ω)⁻¹ e_bit`` with ``Z = K − ω²M + iωC`` (no bit slope), per ``ω``.
+
+    The last pivot of ``Z``'s LDLᵀ elimination from the top drive down: ``n`` steps,
+    each vectorized over the frequencies.
+    """
+    assert system.bands is not None
+    (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
+    w = np.asarray(omega, dtype=float)
+    w2 = w * w
+    pivot = k_d[0] - w2 * m_d[0] + 1j * w * c_d[0]
+    for i in range(1, system.size):
+        off = k_o[i - 1] - w2 * m_o[i - 1] + 1j * w * c_o[i - 1]
+        pivot = (k_d[i] - w2 * m_d[i] + 1j * w * c_d[i]) - off * off / pivot
+    return np.asarray(pivot)
+
+
+def _illinois(system: TorsionalSystem, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Roots of ``Re d(ω)`` in each bracket ``[low, high]`` at once (Illinois regula falsi)."""
+    f_low = _last_pivots(system, low).real
+    f_high = _last_pivots(system, high).real
+    root = low.copy()
+    side = np.zeros(low.size)
+    for _ in range(_ROOT_ITERATIONS):
+        root = (low * f_high - high * f_low) / (f_high - f_low)
+        root = np.where(np.isfinite(root), np.clip(root, low, high), 0.5 * (low + high))
+        f_root = _last_pivots(system, root).real
+        left = np.sign(f_root) == np.sign(f_low)
+        low, f_low = np.where(left, root, low), np.where(left, f_root, f_low)
+        high, f_high = np.where(left, high, root), np.where(left, f_high, f_root)
+        # Illinois: halve the value at the end that stayed, so both ends converge
+        f_high = np.where(left & (side > 0), 0.5 * f_high, f_high)
+        f_low = np.where(~left & (side < 0), 0.5 * f_low, f_low)
+        side = np.where(left, 1.0, -1.0)
+        if np.all(high - low <= 1e-13 * high):
+            break
+    return np.asarray(root)
+
+
+def _top_value(value: float, n: int) -> np.ndarray:
+    out = np.zeros(n)
+    out[0] = value
+    return out
+
+
+def _tri_matvec(diag: np.ndarray, off: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``T @ x`` for the symmetric tridiagonal ``T`` of ``(diag, off)``; ``x`` (n,) or (n, m)."""
+    d = diag.reshape(-1, *([1] * (x.ndim - 1)))
+    o = off.reshape(-1, *([1] * (x.ndim - 1)))
+    y = d * x
+    y[:-1] += o * x[1:]
+    y[1:] += o * x[:-1]
+    return np.asarray(y)
+
+
+def _scan_crossings(system: TorsionalSystem) -> list[tuple[float, float]]:
+    """``(−c, ω)`` of the imaginary-axis crossings ``iω`` at bit slopes ``c < 0``, nearest
+    ``c = 0`` first (see :func:`_banded_critical_slope`)."""
+    assert system.bands is not None
+    n = system.size
+    (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
+    rows = np.abs(k_d).copy()
+    rows[:-1] += np.abs(k_o)
+    rows[1:] += np.abs(k_o)
+    lumped = m_d.copy()
+    lumped[:-1] -= np.abs(m_o)
+    lumped[1:] -= np.abs(m_o)
+    omega_max = 1.5 * math.sqrt(float(np.max(rows / np.maximum(lumped, 1e-300))))
+    theta = np.linspace(0.0, math.pi, _POINTS_PER_MODE * n + 1)[1:]
+    omega = omega_max * np.sin(theta / 2.0)
+    # The end bodies pull the lowest modes far below a uniform bar's: sample between the
+    # lowest free–free frequencies too, finely.
+    k_modes = system.modes.T @ _tri_matvec(k_d - _top_value(system.ki, n), k_o, system.modes)
+    low = np.sqrt(np.maximum(np.diag(k_modes), 0.0))
+    knots = np.concatenate([[0.0], np.sort(low), [1.5 * float(np.max(low))]])
+    fine = [np.linspace(a, b, 8 * _POINTS_PER_MODE, endpoint=False)
+            for a, b in zip(knots[:-1], knots[1:], strict=True)]  # fmt: skip
+    omega = np.unique(np.concatenate([*fine, omega]))
+    omega = omega[omega > 0.0]
+    pivots = _last_pivots(system, omega)
+    real = pivots.real
+    brackets = np.flatnonzero(np.sign(real[:-1]) * np.sign(real[1:]) < 0)
+    # c = −Im d / ω at the bracket's ends: a pole's bracket has |c| huge, a root's near
+    # its value. Only the brackets nearest c = 0 are refined.
+    ends = -np.stack([pivots[brackets].imag / omega[brackets],
+                      pivots[brackets + 1].imag / omega[brackets + 1]])  # fmt: skip
+    rough = np.where(np.all(ends < 0.0, axis=0), np.max(ends, axis=0), -np.inf)
+    order = np.argsort(-rough)[:_REFINED_BRACKETS]
+    picked = brackets[order][np.isfinite(rough[order])]
+    roots = _illinois(system, omega[picked], omega[picked + 1])
+    pivots = _last_pivots(system, roots)
+    slopes = -pivots.imag / roots
+    genuine = (np.abs(pivots.real) <= 1e-6 * np.abs(pivots)) & (slopes < 0.0)  # not poles
+    pairs = zip(slopes[genuine], roots[genuine], strict=True)
+    candidates = [(float(-c), float(w)) for c, w in pairs]
+    return sorted(candidates)
+
+
+def _banded_critical_slope(system: TorsionalSystem, mode: str | None) -> float:
+    """:func:`critical_slope` from the bit's receptance: ``O(n)`` per frequency.
+
+    An eigenvalue ``iω`` with bit slope ``c`` makes ``Z(ω) + iωc e eᵀ`` singular, that is
+    ``d(ω) + iωc = 0`` for the last pivot ``d`` of :func:`_last_pivots`: ``Re d(ω) = 0``
+    and ``c = −Im d(ω) / ω``. The roots of ``Re d`` are scanned for over the whole
+    spectrum (:data:`_POINTS_PER_MODE` points per mode, spaced as a uniform bar's
+    modes are, and finely between the lowest modes), refined by Brent's method, and
+    the crossing nearest ``c = 0`` from below is the critical slope. Without integral
+    action the rigid rotation's real eigenvalue also crosses, at ``c = −1ᵀC1``. The
+    crossing's eigenvector ``Z(ω)⁻¹e`` names its mode: the controller mode when the
+    rigid rotation holds the largest share of it.
+    """
+    import scipy.linalg
+
+    assert system.bands is not None
+    n = system.size
+    (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
+    candidates = list(system._crossings)
+    if system.ki == 0.0 and mode in (None, CONTROLLER_MODE):
+        drag = float(np.sum(c_d) + 2.0 * np.sum(c_o))  # 1ᵀC1
+        candidates = sorted([*candidates, (drag, 0.0)])
+    if mode is None:
+        return -candidates[0][0] if candidates else math.nan
+    rigid = np.ones(n) / math.sqrt(float(np.sum(m_d) + 2.0 * np.sum(m_o)))
+    for neg_slope, w in candidates:  # nearest c = 0 first: the first the mode owns
+        if w == 0.0:
+            return -neg_slope  # the rigid rotation itself
+        off = k_o - w**2 * m_o + 1j * w * c_o
+        rhs = np.zeros(n, dtype=complex)
+        rhs[-1] = 1.0
+        banded = np.zeros((3, n), dtype=complex)
+        banded[0, 1:], banded[1], banded[2, :-1] = off, k_d - w**2 * m_d + 1j * w * c_d, off
+        shape = scipy.linalg.solve_banded((1, 1), banded, rhs)  # Z(ω)⁻¹ e: the eigenvector
+        weighted = _tri_matvec(m_d, m_o, shape)
+        total = float(np.real(np.vdot(shape, weighted)))
+        shares = np.abs(system.modes.T @ weighted) ** 2 / max(total, 1e-300)
+        rest = 1.0 - float(np.sum(shares))  # the modes above the lowest few, together
+        rigid_share = abs(rigid @ weighted) ** 2 / max(total, 1e-300)
+        if rigid_share >= max(float(np.max(shares[1:])), rest):
+            return -neg_slope
     return math.nan
 
 
@@ -349,7 +582,13 @@ def steady_state(params: ModelParams, system: TorsionalSystem | None = None) -> 
     elastic = system.stiffness - _top(system.ki, system.size)
     top = -torque / system.ki if system.ki > 0.0 else 0.0
     twist = np.full(system.size, top)
-    twist[1:] += np.linalg.lstsq(elastic[1:, 1:], load[1:], rcond=None)[0]
+    if system.bands is not None:  # a clamped-top tridiagonal: solved in O(n)
+        sub = elastic[1:, 1:]
+        banded = np.zeros((3, system.size - 1))
+        banded[0, 1:], banded[1], banded[2, :-1] = np.diag(sub, 1), np.diag(sub), np.diag(sub, -1)
+        twist[1:] += scipy.linalg.solve_banded((1, 1), banded, load[1:])
+    else:
+        twist[1:] += np.linalg.lstsq(elastic[1:, 1:], load[1:], rcond=None)[0]
     c, per_wob = bit_slope(params, speed)
     return SteadyState(speed, twist, torque, bit, float(c), float(per_wob))
 

@@ -1,0 +1,80 @@
+"""The banded solution of the linear stability problem against the dense one.
+
+Above ``DENSE_MAX_NODES`` nodes the critical slopes come from the bit's receptance
+(``Re d(ω) = 0``, ``c = −Im d / ω``, with ``d`` the last pivot of ``K − ω²M + iωC``) and
+the spectrum from shift-invert Arnoldi; the dense path is the reference below it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.model import stability as st
+from pipeline.model.parameters import build_params
+
+
+def _wob_kn(params, system, slope: float) -> float:
+    steady = st.steady_state(params, system)
+    return float(st.critical_wob_n(params, slope, steady.speed_rad_s)) / 1e3
+
+
+CASES = [{}, {"top_drive.ki": 0.0}, {"top_drive.controller": "softspeed"},
+         {"string.damping_ratio": 0.05}]  # fmt: skip
+
+
+@pytest.mark.parametrize("n", [7, 20])
+@pytest.mark.parametrize("extra", CASES)
+def test_controller_mode_critical_wob_matches_dense(n: int, extra: dict) -> None:
+    """The controller mode's critical WOB of both paths agrees to 1e-6 kN."""
+    params = build_params({"string.n_elements": n, **extra})
+    dense = st.torsional_system(params, banded=False)
+    banded = st.torsional_system(params, banded=True)
+    expected = _wob_kn(params, dense, st.critical_slope(dense))
+    assert _wob_kn(params, dense, st.critical_slope(banded)) == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.parametrize("n", [7, 20])
+def test_any_mode_crossing_is_on_the_axis_and_the_first(n: int) -> None:
+    """At the banded c* the dense spectrum has an eigenvalue on the imaginary axis
+    (|Re λ| < 1e-7 1/s), and half-way between c* and 0 none lies to the right of
+    -1e-9 beyond round-off of the near-neutral modes (Re λ < 1e-7)."""
+    params = build_params({"string.n_elements": n})
+    dense = st.torsional_system(params, banded=False)
+    slope = st.critical_slope(st.torsional_system(params, banded=True), None)
+    at = st.spectrum(dense, slope).eigenvalues
+    assert np.min(np.abs(at.real[np.abs(at.imag) > 0])) < 1e-7
+    before = st.spectrum(dense, 0.5 * slope).eigenvalues
+    assert np.max(before.real) < 1e-7
+
+
+def test_banded_spectrum_holds_the_leading_eigenvalues() -> None:
+    """At 30 elements the banded spectrum's leading eigenvalues and names are the dense ones."""
+    params = build_params({"string.n_elements": 30})
+    dense = st.torsional_system(params, banded=False)
+    banded = st.torsional_system(params, banded=True)
+    c = st.steady_state(params, dense).bit_slope
+    full, few = st.spectrum(dense, c), st.spectrum(banded, c)
+    assert few.eigenvalues.size == st.BANDED_EIGENVALUES
+    np.testing.assert_allclose(few.eigenvalues[:6], full.eigenvalues[:6], rtol=1e-9, atol=1e-12)
+    assert few.modes[:6] == full.modes[:6]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("extra", CASES[:3])
+def test_controller_mode_critical_wob_matches_dense_at_100_elements(extra: dict) -> None:
+    """The brief's top mesh: both paths' controller-mode critical WOB agree to 1e-6 kN."""
+    test_controller_mode_critical_wob_matches_dense(100, extra)
+
+
+@pytest.mark.slow
+def test_a_thousand_elements_converge_to_the_coarse_mesh() -> None:
+    """1 000 elements: the controller mode's critical WOB is the 100-element one to 0.01 kN
+    (mesh convergence), and the leading eigenvalue is the controller mode."""
+    fine = st.analyze(build_params({"string.n_elements": 1000}))
+    coarse = st.analyze(build_params({"string.n_elements": 100}))
+    assert fine.critical_wob_kn is not None and coarse.critical_wob_kn is not None
+    assert math.isclose(fine.critical_wob_kn, coarse.critical_wob_kn, abs_tol=0.01)
+    assert fine.mode == st.CONTROLLER_MODE
