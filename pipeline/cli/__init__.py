@@ -35,7 +35,7 @@ from pipeline.errors import PipelineError  # noqa: E402
 class _Parser(argparse.ArgumentParser):
     """argparse with its errors on one line (``Error: pipeline query: …``), exit status 2."""
 
-    def error(self, message: str) -> Any:  # type: ignore[override]
+    def error(self, message: str) -> Any:
         print(f"Error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(2)
 
