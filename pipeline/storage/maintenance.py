@@ -22,7 +22,10 @@ from pipeline.storage.layout import (
     CORRUPT_SUFFIX,
     LOCK_FILE,
     PART_GLOB,
+    manifest_path,
     part_files,
+    study_file_path,
+    summary_path,
     timeseries_dir,
 )
 from pipeline.storage.parts import CorruptPartWarning
@@ -70,6 +73,45 @@ def _quarantine(path: Path, why: str) -> None:
     )
     with contextlib.suppress(FileNotFoundError):
         os.replace(path, path.with_name(path.name + CORRUPT_SUFFIX))
+
+
+def _metadata_damage(path: Path, text: bool) -> str:
+    """Why ``path`` (present) cannot serve as the study's metadata file ("" when it can)."""
+    if not path.is_file():
+        return "not a regular file"
+    if text:
+        try:
+            path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError:
+            return "not UTF-8 text"
+    return ""
+
+
+def _set_aside_damaged_metadata(directory: Path) -> None:
+    """Move a damaged ``manifest.json``, ``study.yaml`` or ``summary.parquet`` aside.
+
+    Each is rebuilt from the parts at the end of the run (the parts hold every stored
+    run), so nothing is lost; the damaged one is kept as ``NAME.corrupt`` (numbered when
+    that name is taken) for whoever wants to look.
+    """
+    for path, text in ((manifest_path(directory), True), (study_file_path(directory), True),
+                       (summary_path(directory), False)):  # fmt: skip
+        if not (path.exists() or path.is_symlink()):
+            continue
+        why = _metadata_damage(path, text)
+        if not why:
+            continue
+        target = path.with_name(path.name + CORRUPT_SUFFIX)
+        number = 1
+        while target.exists() or target.is_symlink():
+            number += 1
+            target = path.with_name(f"{path.name}{CORRUPT_SUFFIX}.{number}")
+        warnings.warn(
+            f"moving aside {path} ({why}) as {target.name}; it is rebuilt from the stored runs",
+            CorruptPartWarning,
+            stacklevel=3,
+        )
+        os.replace(path, target)
 
 
 def verified_table(path: Path) -> pa.Table | None:
@@ -144,6 +186,7 @@ def repair(directory: Path) -> None:
     not list. Call it only while holding :func:`study_lock`.
     """
     remove_temp_files(directory)
+    _set_aside_damaged_metadata(directory)
     tables: dict[Path, pa.Table] = {}
     for part in part_files(directory):
         table = verified_table(part)

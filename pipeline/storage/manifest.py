@@ -34,6 +34,8 @@ def read_manifest(directory: Path) -> dict[str, Any]:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ResultsNotFoundError(f"no manifest at {path}; run the study first") from None
+    except (IsADirectoryError, UnicodeDecodeError) as error:
+        raise ResultsCorruptedError(f"{path} is not a UTF-8 text file: {error}") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:
