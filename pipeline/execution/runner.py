@@ -269,12 +269,16 @@ def run_study(
             spec.timeseries_dt_s if spec.timeseries else None,
             metrics_version=METRICS_VERSION,
         )
-        if force:
+        # --force recomputes every run into new parts, which supersede the stored rows as
+        # they land: a kill at any moment leaves each run stored (old) or recomputed.
+        # Sweeps and optimizations resume from what is stored, so theirs is forgotten first.
+        replace_all = force and spec.sweep is None and spec.optimize is None
+        if force and not replace_all:
             storage.retract(directory, ids)
         elif retry_failed:
             statuses = storage.run_statuses(directory)
             storage.retract(directory, [i for i in ids if statuses.get(i, "ok") != "ok"])
-        done = storage.completed_run_ids(directory) & set(ids)
+        done = set() if replace_all else storage.completed_run_ids(directory) & set(ids)
         todo = [run for run in spec.runs if run.run_id not in done]
         if spec.sweep is not None:  # chains resume at their first run not stored as ok
             from pipeline.execution.sweep import chain_tasks, execute_chains
