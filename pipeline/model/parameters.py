@@ -120,7 +120,7 @@ class StringParams:
         _require(
             isinstance(self.n_elements, int) and 1 <= self.n_elements <= MAX_ELEMENTS,
             "string.n_elements",
-            f"an integer in [1, {MAX_ELEMENTS}]",
+            f"an integer >= 1 and at most {MAX_ELEMENTS}",
             self.n_elements,
         )
         _require(
