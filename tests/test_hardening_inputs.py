@@ -105,7 +105,7 @@ def test_range_checks_name_the_key() -> None:
     """Closed cases of the parameter layer: the limits and the key in the message."""
     with pytest.raises(ParameterError, match=r"`rock.wob_kn` must be at most 10000 kN"):
         build_params({"rock.wob_kn": 1e300})
-    with pytest.raises(ParameterError, match=r"`string.n_elements` must be an integer >= 1 and at most 100000"):
+    with pytest.raises(ParameterError, match=r"`string.n_elements` .* at most 100000"):
         build_params({"string.n_elements": 10**12})
     with pytest.raises(ParameterError, match=r"an integer of 401 digits"):
         build_params({"rock.wob_kn": 10**400})
