@@ -39,6 +39,10 @@ class Planned:
     def pooled(self) -> bool:
         return self.how == "chunks"
 
+    @property
+    def replaces_on_force(self) -> bool:
+        return self.how != "chains"  # chains resume at their first run not stored as ok
+
     def total(self, spec: StudySpec) -> int:
         return len(spec.runs)
 
@@ -47,7 +51,7 @@ class Planned:
 
     def plan(self, session: Session) -> None:
         spec, ids = session.spec, set(session.order)
-        done = storage.completed_run_ids(session.directory) & ids
+        done = set() if session.replacing else storage.completed_run_ids(session.directory) & ids
         if self.how == "chains":  # chains resume at their first run not stored as ok
             session.work = chain_tasks(spec, session.directory)
             done = ids - {run.run_id for task in session.work for run in task.runs}

@@ -274,6 +274,7 @@ class OptimizeExecutor:
     pooled = False  #: batches go to joblib's workers as they are asked
     planned = False
     retry_failed = False
+    replaces_on_force = False  #: its search resumes from the stored evaluations
 
     def total(self, spec: StudySpec) -> int:
         opt = spec.optimize

@@ -121,9 +121,9 @@ def worth_starting(
         if not EXECUTORS[file.kind].pooled:
             return False
         directory = storage.study_dir(results_root, file.name)
-    except PipelineError:
+        return runs_expected(directory, file.text, None, force, retry_failed)
+    except (OSError, UnicodeDecodeError, ValueError, PipelineError):  # NUL, damaged files
         return False
-    return runs_expected(directory, file.text, None, force, retry_failed)
 
 
 def end_workers() -> None:

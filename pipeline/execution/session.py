@@ -71,6 +71,7 @@ class Session:
     order: list[str]  #: run ids of the study, in the summary's order (an executor may extend it)
     total: int  #: runs the study counts (an optimization: its budget and reference)
     bar: Progress
+    replacing: bool = False  #: --force recomputes every run into parts that supersede the old
     done_before: int | None = None  #: runs stored before this invocation, when known up front
     computed: int = 0
     failures: list[tuple[str, str]] = field(default_factory=list)
@@ -136,6 +137,13 @@ class Executor(Protocol):
     @property
     def retry_failed(self) -> bool:
         """``--retry-failed`` applies."""
+        ...
+
+    @property
+    def replaces_on_force(self) -> bool:
+        """Under ``--force`` its runs are recomputed into new parts that supersede the
+        stored ones as they land (a kill leaves each run stored or recomputed); otherwise
+        the stored runs are forgotten first (a sweep or optimization resumes from them)."""
         ...
 
     def total(self, spec: StudySpec) -> int:
@@ -240,13 +248,14 @@ def run_session(
         belonging, step = executor.belonging(spec, directory)
         stale = storage.set_aside_stale(directory, belonging, step, metrics_version=METRICS_VERSION)
         ids = [run.run_id for run in spec.runs]
-        if options.force:
+        replacing = options.force and executor.replaces_on_force
+        if options.force and not replacing:
             storage.retract(directory, ids if executor.planned else list(belonging))
         elif options.retry_failed:
             statuses = storage.run_statuses(directory)
             storage.retract(directory, [i for i in ids if statuses.get(i, "ok") != "ok"])
         placeholder = Progress(spec.name, 0, enabled=False)  # the plan sets the real one
-        session = Session(spec, directory, options, list(ids), len(ids), placeholder)
+        session = Session(spec, directory, options, list(ids), len(ids), placeholder, replacing)
         executor.plan(session)
         state = "interrupted"  # unless the block below ends otherwise
         try:

@@ -83,6 +83,14 @@ def _name(group: str, field_name: str) -> str:
     return f"{group}.{field_name}"
 
 
+#: Most elements a string may have: 10-cm elements over 10 km (a run's state and its
+#: matrices grow with it; beyond, one run would not fit in memory).
+MAX_ELEMENTS = 100_000
+#: Largest weight on bit [kN]: far beyond any rig (about 1 000 t), and well below where
+#: the bit-rock law's products overflow.
+MAX_WOB_KN = 1e4
+
+
 def _require(condition: bool, name: str, allowed: str, value: object) -> None:
     if not condition:
         raise ParameterError(f"`{name}` must be {allowed}, got {value!r}")
@@ -209,9 +217,9 @@ class StringParams:
             self.inner_radius_m,
         )
         _require(
-            isinstance(self.n_elements, int) and self.n_elements >= 1,
+            isinstance(self.n_elements, int) and 1 <= self.n_elements <= MAX_ELEMENTS,
             "string.n_elements",
-            "an integer >= 1",
+            f"an integer >= 1 and at most {MAX_ELEMENTS}",
             self.n_elements,
         )
         _require(
@@ -497,6 +505,8 @@ class RockParams:
         _non_negative("rock", self, "a5_n_m")
         _positive("rock", self, "intrinsic_energy_pa")
         _non_negative("rock", self, "cutting_inclination", "contact_stress_pa")
+        limit = f"at most {MAX_WOB_KN:g} kN"
+        _require(self.wob_kn <= MAX_WOB_KN, "rock.wob_kn", limit, self.wob_kn)
         _positive("rock", self, "eps_rad_s")
         _choice("rock", self, "rop_law")
 
@@ -839,7 +849,13 @@ def coerce_value(spec: ParameterSpec, raw: object) -> float | int | str:
             return number
         raise ParameterError(f"`{spec.name}` must be an integer, got {raw!r}")
     if isinstance(number, int | float):
-        return float(number)
+        try:
+            return float(number)
+        except OverflowError:  # an integer of hundreds of digits
+            digits = len(str(abs(number)))
+            raise ParameterError(
+                f"`{spec.name}` must be a finite number, got an integer of {digits} digits"
+            ) from None
     raise ParameterError(f"`{spec.name}` must be {_type_word(spec)}, got {raw!r}")
 
 

@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 from scipy.optimize import brentq
 
 from pipeline.model.bit_rock import torque_coefficients, torque_law, torque_law_derivatives
@@ -103,13 +104,15 @@ class StabilityResult:
 
 
 def torsional_system(
-    params: ModelParams, gains: tuple[float, float] | None = None
+    params: ModelParams, gains: tuple[float, float] | None = None, *, banded: bool | None = None
 ) -> TorsionalSystem:
     """Assemble the torsional block of ``params`` with ``gains`` ``(k_p, k_i)``.
 
-    Without ``gains``, those of ``top_drive.controller``.
+    Without ``gains``, those of ``top_drive.controller``. ``banded`` chooses the solution
+    path (default: banded above :data:`~pipeline.model.spectrum.DENSE_MAX_NODES` nodes).
     """
-    return system_with_gains(params, controller_gains(params) if gains is None else gains)
+    chosen = controller_gains(params) if gains is None else gains
+    return system_with_gains(params, chosen, banded=banded)
 
 
 def bit_slope(
@@ -172,7 +175,13 @@ def steady_state(params: ModelParams, system: TorsionalSystem | None = None) -> 
     elastic = system.stiffness - _top(system.ki, system.size)
     top = -torque / system.ki if system.ki > 0.0 else 0.0
     twist = np.full(system.size, top)
-    twist[1:] += np.linalg.lstsq(elastic[1:, 1:], load[1:], rcond=None)[0]
+    if system.bands is not None:  # a clamped-top tridiagonal: solved in O(n)
+        sub = elastic[1:, 1:]
+        banded = np.zeros((3, system.size - 1))
+        banded[0, 1:], banded[1], banded[2, :-1] = np.diag(sub, 1), np.diag(sub), np.diag(sub, -1)
+        twist[1:] += scipy.linalg.solve_banded((1, 1), banded, load[1:])
+    else:
+        twist[1:] += np.linalg.lstsq(elastic[1:, 1:], load[1:], rcond=None)[0]
     c, per_wob = bit_slope(params, speed)
     return SteadyState(speed, twist, torque, bit, float(c), float(per_wob))
 
