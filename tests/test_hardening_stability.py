@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from pipeline.model import spectrum as sp
 from pipeline.model import stability as st
 from pipeline.model.parameters import build_params
 
@@ -57,7 +58,7 @@ def test_banded_spectrum_holds_the_leading_eigenvalues() -> None:
     banded = st.torsional_system(params, banded=True)
     c = st.steady_state(params, dense).bit_slope
     full, few = st.spectrum(dense, c), st.spectrum(banded, c)
-    assert few.eigenvalues.size == st.BANDED_EIGENVALUES
+    assert few.eigenvalues.size == sp.BANDED_EIGENVALUES
     np.testing.assert_allclose(few.eigenvalues[:6], full.eigenvalues[:6], rtol=1e-9, atol=1e-12)
     assert few.modes[:6] == full.modes[:6]
 
