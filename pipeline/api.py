@@ -124,6 +124,8 @@ def parameter_rows() -> list[ParameterRow]:
             meaning = pretty_name(name)
         if spec.choices:
             allowed = " | ".join(spec.choices)
+        elif spec.type is tuple:
+            allowed = "a list of sections: name, length_m, od_mm, id_mm, … (docs/model.md §12)"
         else:
             allowed = _accepted(name, spec.default)
         rows.append(ParameterRow(name, spec.default, unit_of(name) or "–", allowed, meaning))

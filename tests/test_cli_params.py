@@ -21,7 +21,8 @@ def test_every_parameter_is_listed_with_default_unit_range_and_meaning(
     assert [r["name"] for r in rows] == list(PARAMETERS)
     by_name = {r["name"]: r for r in rows}
     for name, spec in PARAMETERS.items():
-        assert by_name[name]["default"] == spec.default
+        default = list(spec.default) if isinstance(spec.default, tuple) else spec.default
+        assert by_name[name]["default"] == default
         assert by_name[name]["meaning"]
     assert (by_name["rock.wob_kn"]["unit"], by_name["rock.wob_kn"]["allowed"]) == ("kN", "≥ 0")
     assert by_name["excitation.amplitude_kn"]["allowed"] == "any number"

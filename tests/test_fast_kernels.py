@@ -639,6 +639,10 @@ def test_assembly_key_holds_everything_assemble_reads() -> None:
     for name, spec in PARAMETERS.items():
         if spec.choices:
             value: object = next(c for c in spec.choices if c != spec.default)
+        elif name == "string.element_length_m":  # 0.1 m would make 30 000 elements
+            value = 500.0
+        elif spec.type is tuple:  # string.sections
+            value = [{"name": "pipe", "length_m": 3000, "od_mm": 127, "id_mm": 100}]
         elif spec.type is int:
             value = int(spec.default) + 1
         else:

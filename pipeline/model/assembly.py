@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from pipeline.model.elements import element_gravity_load, element_mass, element_stiffness
+from pipeline.model.elements import element_masses, element_stiffnesses
+from pipeline.model.mesh import Mesh, build_mesh
 from pipeline.model.parameters import ModelParams
 from pipeline.model.tridiagonal import Tridiagonal, assemble_tridiagonal
 
@@ -41,7 +42,7 @@ class StringAssembly:
     """
 
     params: ModelParams
-    element_length_m: float
+    element_length_m: float  #: the longest element's length [m]
     axial_full: Block
     axial: Block
     torsion: Block
@@ -49,10 +50,37 @@ class StringAssembly:
     static_displacement_m: np.ndarray  #: (N + 1,) u_s with u_s(0) = 0 [m]
     static_hook_load_n: float  #: upward hook load at rest: suspended weight − WOB [N]
     suspended_weight_n: float  #: string plus bit [N]
+    mesh: Mesh  #: element lengths and properties (:mod:`pipeline.model.mesh`)
+    #: (N + 1,) static effective tension at each node, positive in tension: the buoyed
+    #: weight of everything below it minus the WOB (the hook load at node 0, the bit's
+    #: buoyed weight minus the WOB at node N) [N]
+    static_tension_n: np.ndarray
 
     @property
     def n_elements(self) -> int:
-        return self.params.string.n_elements
+        return self.mesh.n_elements
+
+    @property
+    def element_lengths_m(self) -> np.ndarray:
+        """(N,) element lengths [m]."""
+        return self.mesh.element_lengths_m
+
+    @property
+    def node_depth_m(self) -> np.ndarray:
+        """(N + 1,) measured depth of each node below the top drive [m]."""
+        return self.mesh.node_depth_m
+
+    @property
+    def element_outer_radius_m(self) -> np.ndarray:
+        """(N,) the radius that touches the wall: the tool joints' where there are any [m]."""
+        return self.mesh.contact_radius_m
+
+    @property
+    def element_buoyed_weight_n_m(self) -> np.ndarray:
+        """(N,) buoyed weight per metre, tool joints' steel spread over their spacing [N/m]."""
+        s = self.params.string
+        buoyancy = 1.0 - self.params.well.mud_density_kg_m3 / self.mesh.density_kg_m3
+        return self.mesh.steel_per_length_kg_m * s.gravity_m_s2 * buoyancy
 
     @property
     def n_axial(self) -> int:
@@ -64,11 +92,11 @@ class StringAssembly:
 
 
 def _field_matrices(
-    inertia_per_length: float, rigidity: float, n_elements: int, h: float, lumped: bool
+    inertia_per_length: np.ndarray, rigidity: np.ndarray, lengths_m: np.ndarray, lumped: bool
 ) -> tuple[Tridiagonal, Tridiagonal]:
-    mass_e = np.broadcast_to(element_mass(inertia_per_length, h, lumped), (n_elements, 2, 2))
-    stiff_e = np.broadcast_to(element_stiffness(rigidity, h), (n_elements, 2, 2))
-    return assemble_tridiagonal(np.asarray(mass_e)), assemble_tridiagonal(np.asarray(stiff_e))
+    mass_e = element_masses(inertia_per_length, lengths_m, lumped)
+    stiff_e = element_stiffnesses(rigidity, lengths_m)
+    return assemble_tridiagonal(mass_e), assemble_tridiagonal(stiff_e)
 
 
 def _with_end_bodies(mass: Tridiagonal, top: float, bit: float) -> Tridiagonal:
@@ -134,7 +162,7 @@ def _block(
 
 
 def _viscous_damping(
-    coefficient_per_m: float, n_elements: int, h: float, lumped: bool
+    coefficient_per_m: float, lengths_m: np.ndarray, lumped: bool
 ) -> Tridiagonal | None:
     """The damping matrix of a distributed drag ``c v`` per metre (``c`` in N s/m per m).
 
@@ -143,21 +171,25 @@ def _viscous_damping(
     """
     if coefficient_per_m == 0.0:
         return None
-    shape = np.broadcast_to(element_mass(coefficient_per_m, h, lumped), (n_elements, 2, 2))
-    return assemble_tridiagonal(np.asarray(shape))
+    return assemble_tridiagonal(
+        element_masses(np.full(lengths_m.size, coefficient_per_m), lengths_m, lumped)
+    )
 
 
 def assemble(params: ModelParams) -> StringAssembly:
     """Assemble both fields for ``params`` and solve the static configuration (model.md §4–5)."""
     s = params.string
-    n = s.n_elements
-    h = s.length_m / n
+    mesh = build_mesh(s)
+    n = mesh.n_elements
+    h = mesh.element_lengths_m
     lumped = s.mass_matrix == "lumped"
-    rho_a = s.density_kg_m3 * s.area_m2
-    rho_j = s.density_kg_m3 * s.polar_moment_m4
+    rho_a, rho_j = mesh.mass_per_length_kg_m, mesh.inertia_per_length_kg_m
 
-    mass_a, stiff_a = _field_matrices(rho_a, s.youngs_modulus_pa * s.area_m2, n, h, lumped)
-    mass_t, stiff_t = _field_matrices(rho_j, s.shear_modulus_pa * s.polar_moment_m4, n, h, lumped)
+    mass_a, stiff_a = _field_matrices(rho_a, mesh.axial_rigidity_n, h, lumped)
+    mass_t, stiff_t = _field_matrices(rho_j, mesh.torsional_rigidity_n_m2, h, lumped)
+    if mesh.joint_mass_kg.size:  # lumped tool joints: point bodies on the nodes
+        mass_a = Tridiagonal(mass_a.diag + mesh.node_mass_kg, mass_a.off)
+        mass_t = Tridiagonal(mass_t.diag + mesh.node_inertia_kg_m2, mass_t.off)
     mass_a = _with_end_bodies(mass_a, params.top_drive.mass_kg, params.bit.mass_kg)
     mass_t = _with_end_bodies(mass_t, params.top_drive.inertia_kg_m2, params.bit.inertia_kg_m2)
 
@@ -175,25 +207,42 @@ def assemble(params: ModelParams) -> StringAssembly:
             flexible_frequencies(mass_t, stiff_t, 2, skip_rigid=True),
         )
 
-    viscous_a = _viscous_damping(s.viscous_damping_axial, n, h, lumped)
-    viscous_t = _viscous_damping(s.viscous_damping_torsional, n, h, lumped)
-    rate_a, rate_t = s.viscous_damping_axial / rho_a, s.viscous_damping_torsional / rho_j
+    viscous_a = _viscous_damping(s.viscous_damping_axial, h, lumped)
+    viscous_t = _viscous_damping(s.viscous_damping_torsional, h, lumped)
+    # The fastest decay the drag gives a mode: on the lightest element.
+    rate_a = s.viscous_damping_axial / float(np.min(rho_a))
+    rate_t = s.viscous_damping_torsional / float(np.min(rho_j))
 
     # Buoyancy in the effective-tension (pressure-area) form: the mud takes ρ_mud A g off
     # every metre's weight, and a steel bit loses the same share of its weight.
-    buoyancy = 1.0 - params.well.mud_density_kg_m3 / s.density_kg_m3
+    mud = params.well.mud_density_kg_m3
+    g = s.gravity_m_s2
     gravity = np.zeros(n + 1)
-    w = rho_a * s.gravity_m_s2 * buoyancy
-    gravity[:-1] += element_gravity_load(w, h)[0]
-    gravity[1:] += element_gravity_load(w, h)[1]
-    bit_weight = params.bit.mass_kg * s.gravity_m_s2 * buoyancy
+    w = rho_a * g * (1.0 - mud / mesh.density_kg_m3)
+    load = w * h / 2.0  # the consistent nodal load of a uniform weight, on each node
+    gravity[:-1] += load
+    gravity[1:] += load
+    joint_weight = mesh.joint_mass_kg * g * (1.0 - mud / mesh.joint_density_kg_m3)
+    if joint_weight.size:
+        gravity += mesh.on_nodes(joint_weight)
+    bit_weight = params.bit.mass_kg * g * (1.0 - mud / s.density_kg_m3)
     gravity[-1] += bit_weight  # the top drive's weight is the derrick's
     displacement = static_displacement(stiff_a, gravity, params.rock.wob_n)
-    weight = w * s.length_m + bit_weight
+    # Σ per section of w L (one section: exactly w L, as a uniform pipe always had it).
+    first = mesh.boundary_nodes[:-1]
+    section_lengths = [p.length_m for p in s.resolved_sections()]
+    body = sum(float(w[e]) * length for e, length in zip(first, section_lengths, strict=True))
+    weight = body + float(np.sum(joint_weight)) + bit_weight
+
+    # Effective tension at each node: the weight below it, less the WOB.
+    below = np.concatenate([np.cumsum((w * h)[::-1])[::-1], [0.0]])
+    if joint_weight.size:
+        below += np.array([joint_weight[mesh.joint_depth_m > x].sum() for x in mesh.node_depth_m])
+    tension = below + bit_weight - params.rock.wob_n
 
     return StringAssembly(
         params=params,
-        element_length_m=h,
+        element_length_m=float(np.max(h)),
         axial_full=_block(mass_a, stiff_a, alpha_a, beta_a, viscous_a, rate_a),
         axial=_block(
             mass_a_red,
@@ -208,6 +257,8 @@ def assemble(params: ModelParams) -> StringAssembly:
         static_displacement_m=displacement,
         static_hook_load_n=weight - params.rock.wob_n,
         suspended_weight_n=weight,
+        mesh=mesh,
+        static_tension_n=tension,
     )
 
 

@@ -25,7 +25,7 @@ STARTS = ("steady", "default")
 
 
 def _layout(params: ModelParams) -> StateLayout:
-    n = params.string.n_elements
+    n = params.string.element_count
     return StateLayout(n, n + 1, params.bit.unilateral)
 
 

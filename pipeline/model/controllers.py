@@ -49,9 +49,12 @@ CONTROLLERS = ("pi", "impedance", "softspeed")
 
 
 def torsional_impedance(params: ModelParams) -> float:
-    """The pipe's characteristic torsional impedance ``ζ = J √(G ρ)`` [N m s/rad]."""
-    s = params.string
-    return s.polar_moment_m4 * math.sqrt(s.shear_modulus_pa * s.density_kg_m3)
+    """The pipe's characteristic torsional impedance ``ζ = J √(G ρ)`` [N m s/rad].
+
+    Of the top section (the pipe the top drive turns) when the string has sections.
+    """
+    s = params.string.top_section
+    return s.polar_moment_m4 * math.sqrt(float(s.shear_modulus_pa) * float(s.density_kg_m3))
 
 
 def pinned_top_frequency(params: ModelParams) -> float:

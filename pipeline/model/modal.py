@@ -15,6 +15,19 @@ The continuous bar with the same end bodies has the frequency equations
 Both left-hand sides are a positive amplitude times ``sin θ(β)`` of a phase that
 grows strictly with ``β`` (see :func:`_axial_phase_slope`, :func:`_torsion_phase_slope`),
 so the roots are simple, ordered, and the ``n``-th one is where ``θ`` passes ``nπ``.
+
+A string of sections (model.md §12) is a piecewise-uniform bar. Its frequencies are
+the roots of transfer matrices: across a uniform length ``l`` with mass (or polar
+inertia) ``m`` per metre and rigidity ``R`` (EA or GJ), ``k = ω √(m / R)``, the state
+``(u, N = R u')`` goes through
+
+    [[cos kl, sin kl / (R k)], [−R k sin kl, cos kl]],
+
+and across a point body of mass ``M`` (an end body, a lumped tool joint) through
+``[[1, 0], [−M ω², 1]]``. From ``(1, 0)`` above the top drive, the axial frequency
+function is ``u`` at the locked bit; the torsional one is ``N`` below the bit body (free).
+Both are entire in ``ω`` (``sin(kl)/k`` has no pole), so their roots are bracketed by
+sign changes on a grid fine against the string's travel time (:func:`transfer_roots`).
 """
 
 from __future__ import annotations
@@ -27,6 +40,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from pipeline.model.assembly import assemble, flexible_frequencies
+from pipeline.model.mesh import section_properties
 from pipeline.model.parameters import ModelParams
 
 #: Largest phase advance allowed across one cell of the root-bracketing grid [rad].
@@ -147,8 +161,112 @@ def torsion_eigenvalues(r0: float, r1: float, count: int) -> np.ndarray:
     )
 
 
+#: Grid cells per π/τ of frequency (τ the wave's travel time down the string) when
+#: bracketing transfer-matrix roots; consecutive roots of a uniform bar are π/τ apart.
+TRANSFER_CELLS_PER_ROOT = 64
+
+
+@dataclass(frozen=True)
+class BarPiece:
+    """A uniform length of bar, or (``length_m = 0``) a point body, for transfer matrices."""
+
+    length_m: float  #: [m]; 0 for a point body
+    inertia_per_length: float  #: ρA [kg/m] or ρJ [kg m]; a point body's mass or inertia
+    rigidity: float  #: EA [N] or GJ [N m²]; unused for a point body
+
+
+def transfer_state(pieces: list[BarPiece], omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(u, N)`` below the last piece for ``(1, 0)`` above the first, at each ``ω`` [rad/s]."""
+    w = np.asarray(omega, dtype=float)
+    u, force = np.ones_like(w), np.zeros_like(w)
+    for piece in pieces:
+        if piece.length_m == 0.0:
+            force = force - piece.inertia_per_length * w * w * u
+            continue
+        k = w * math.sqrt(piece.inertia_per_length / piece.rigidity)
+        kl = k * piece.length_m
+        cos, sin = np.cos(kl), np.sin(kl)
+        # sin(kl) / (R k) = l sinc(kl) / R: finite at ω = 0.
+        compliance = piece.length_m * np.sinc(kl / math.pi) / piece.rigidity
+        u, force = cos * u + compliance * force, -piece.rigidity * k * sin * u + cos * force
+    return u, force
+
+
+def string_pieces(params: ModelParams, field: str) -> list[BarPiece]:
+    """The string of ``params`` as pieces, top drive to bit (``field``: axial or torsion).
+
+    Tool joints as ``string.tool_joints`` says: smeared into the sections, or lumped point
+    bodies at the joints. The end bodies are point bodies at both ends.
+    """
+    axial = field == "axial"
+    top = params.top_drive.mass_kg if axial else params.top_drive.inertia_kg_m2
+    bit = params.bit.mass_kg if axial else params.bit.inertia_kg_m2
+    pieces = [BarPiece(0.0, top, 0.0)]
+    for p in section_properties(params.string):
+        m = p.mass_per_length_kg_m if axial else p.inertia_per_length_kg_m
+        rigidity = p.axial_rigidity_n if axial else p.torsional_rigidity_n_m2
+        joint = p.joint_mass_kg if axial else p.joint_inertia_kg_m2
+        at = 0.0
+        for depth in p.joint_depths_m:
+            pieces += [BarPiece(depth - at, m, rigidity), BarPiece(0.0, joint, 0.0)]
+            at = depth
+        pieces.append(BarPiece(p.section.length_m - at, m, rigidity))
+    pieces.append(BarPiece(0.0, bit, 0.0))
+    return pieces
+
+
+def _frequency_function(pieces: list[BarPiece], axial: bool) -> Callable[[np.ndarray], np.ndarray]:
+    if axial:  # the bit's axial dof is locked: its body plays no part
+        inner = pieces[:-1]
+        return lambda w: transfer_state(inner, w)[0]
+    return lambda w: transfer_state(pieces, w)[1]
+
+
+def transfer_roots(pieces: list[BarPiece], axial: bool, count: int) -> np.ndarray:
+    """The lowest ``count`` positive roots [rad/s] of the string's frequency function.
+
+    Sign changes on a grid of :data:`TRANSFER_CELLS_PER_ROOT` cells per ``π/τ``, refined by
+    Brent's method; ``ω = 0`` (the free–free torsion's rigid rotation) is excluded.
+    """
+    f = _frequency_function(pieces, axial)
+    travel_s = sum(
+        p.length_m * math.sqrt(p.inertia_per_length / p.rigidity) for p in pieces if p.length_m
+    )
+    step = math.pi / travel_s / TRANSFER_CELLS_PER_ROOT
+    roots: list[float] = []
+    start = step * 1e-3
+    while len(roots) < count:
+        grid = start + step * np.arange(TRANSFER_CELLS_PER_ROOT * (count + 2) + 1)
+        values = f(grid)
+        for i in np.flatnonzero(np.sign(values[:-1]) * np.sign(values[1:]) <= 0):
+            a, b = float(grid[i]), float(grid[i + 1])
+            if values[i] == 0.0:
+                roots.append(a)
+            elif values[i + 1] != 0.0:
+                roots.append(brentq(lambda w: float(f(np.array([w]))[0]), a, b, xtol=1e-13,
+                                    rtol=4 * np.finfo(float).eps))  # fmt: skip
+            if len(roots) == count:
+                break
+        start = float(grid[-1])
+    return np.asarray(roots)
+
+
+def transfer_frequencies(params: ModelParams, count: int) -> ModalFrequencies:
+    """Lowest ``count`` frequencies [rad/s] of the piecewise-uniform bar by transfer matrices."""
+    return ModalFrequencies(
+        axial_rad_s=transfer_roots(string_pieces(params, "axial"), True, count),
+        torsional_rad_s=transfer_roots(string_pieces(params, "torsion"), False, count),
+    )
+
+
 def exact_frequencies(params: ModelParams, count: int) -> ModalFrequencies:
-    """Lowest ``count`` frequencies [rad/s] of the continuous bar with the same end bodies."""
+    """Lowest ``count`` frequencies [rad/s] of the continuous bar with the same end bodies.
+
+    A uniform pipe by its closed-form frequency equations; a string of sections by
+    :func:`transfer_frequencies`.
+    """
+    if params.string.sections:
+        return transfer_frequencies(params, count)
     s = params.string
     axial_speed_m_s = math.sqrt(s.youngs_modulus_pa / s.density_kg_m3)
     shear_speed_m_s = math.sqrt(s.shear_modulus_pa / s.density_kg_m3)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -31,6 +32,7 @@ ADDED: Mapping[str, bool] = {"added": True}
 
 CHOICES: dict[str, tuple[str, ...]] = {
     "string.mass_matrix": ("consistent", "lumped"),
+    "string.tool_joints": ("smeared", "lumped"),
     "string.damping_model": ("rayleigh", "stiffness"),
     "top_drive.controller": ("pi", "impedance", "softspeed"),
     "bit.contact": ("locked", "unilateral"),
@@ -38,6 +40,41 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
     "metrics.window": ("fixed", "auto"),
 }
+
+
+#: The unit each numeric parameter is in, spelled for the units library that converts a
+#: value given with a unit (``30 klbf``) at the edges (``pipeline.study.units``): by the
+#: parameter's name where its suffix does not say, else by the suffix (first match).
+UNITS_BY_NAME: dict[str, str] = {
+    "top_drive.kp": "N*m*s/rad",
+    "top_drive.ki": "N*m/rad",
+    "top_drive.kd": "N*s/m",
+    "rock.a1_m_s": "m/s",
+    "rock.a2_m_n_s": "m/(N*s)",
+    "rock.a3_m_rad": "m/rad",
+    "rock.a4_n_rad": "N*rad",
+    "string.viscous_damping_axial": "N*s/m**2",
+    "string.viscous_damping_torsional": "N*m*s/rad/m",
+}
+UNIT_SUFFIXES: tuple[tuple[str, str], ...] = (
+    ("_kg_m3", "kg/m**3"), ("_kg_m2", "kg*m**2"), ("_m_s2", "m/s**2"), ("_rad_s", "rad/s"),
+    ("_m_s", "m/s"), ("_n_m", "N*m"), ("_knm", "kN*m"), ("_kn", "kN"), ("_mm", "mm"),
+    ("_kg", "kg"), ("_rpm", "rpm"), ("_pa", "Pa"), ("_s", "s"), ("_m", "m"), ("_n", "N"),
+)  # fmt: skip
+
+
+def parameter_unit(name: str) -> str | None:
+    """The unit of a dotted parameter (or a section key such as ``od_mm``); None: a pure
+    number, a count or a choice, which takes no unit."""
+    if name in UNITS_BY_NAME:
+        return UNITS_BY_NAME[name]
+    spec = PARAMETERS.get(name)
+    if spec is not None and spec.type is not float:
+        return None
+    for suffix, unit in UNIT_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return None
 
 
 def _name(group: str, field_name: str) -> str:
@@ -75,6 +112,148 @@ def _choice(group: str, obj: object, field_name: str) -> None:
     _require(value in CHOICES[name], name, "one of " + ", ".join(CHOICES[name]), value)
 
 
+#: The keys of one section in YAML, on the command line and in run ids (user units).
+SECTION_KEYS = (
+    "name", "length_m", "od_mm", "id_mm", "density_kg_m3", "youngs_modulus_pa",
+    "shear_modulus_pa", "tool_joint",
+)  # fmt: skip
+TOOL_JOINT_KEYS = ("od_mm", "id_mm", "length_m", "spacing_m")
+
+
+@dataclass(frozen=True)
+class ToolJoint:
+    """The tool joints of a section: a short upset of larger diameter every ``spacing_m``."""
+
+    outer_radius_m: float
+    inner_radius_m: float
+    length_m: float  #: length of one joint's upset (box and pin together) [m]
+    spacing_m: float  #: distance between consecutive joints (9.1 m for range-2 pipe) [m]
+
+
+@dataclass(frozen=True)
+class Section:
+    """One uniform length of the string (drill pipe, heavy-weight pipe, collars), top to bottom.
+
+    ``None`` material properties take the string's (``string.density_kg_m3`` …).
+    """
+
+    name: str
+    length_m: float
+    outer_radius_m: float
+    inner_radius_m: float
+    density_kg_m3: float | None = None
+    youngs_modulus_pa: float | None = None
+    shear_modulus_pa: float | None = None
+    tool_joint: ToolJoint | None = None
+
+    @property
+    def area_m2(self) -> float:
+        return math.pi * (self.outer_radius_m**2 - self.inner_radius_m**2)
+
+    @property
+    def polar_moment_m4(self) -> float:
+        return 0.5 * math.pi * (self.outer_radius_m**4 - self.inner_radius_m**4)
+
+
+def _section_error(i: int, name: object, detail: str) -> ParameterError:
+    label = f"string.sections[{i}]" + (f" ({name})" if isinstance(name, str) and name else "")
+    return ParameterError(f"`{label}`: {detail}")
+
+
+def _section_number(i: int, name: object, key: str, raw: object, *, positive: bool) -> float:
+    if isinstance(raw, bool) or not isinstance(raw, int | float | str):
+        raise _section_error(i, name, f"{key} must be a number, got {raw!r}")
+    try:
+        value = float(raw)
+    except ValueError:
+        raise _section_error(i, name, f"{key} must be a number, got {raw!r}") from None
+    if not math.isfinite(value) or value < 0 or (positive and value == 0):
+        bound = "> 0" if positive else ">= 0"
+        raise _section_error(i, name, f"{key} must be a finite number {bound}, got {raw!r}")
+    return value
+
+
+def _diameters(i: int, name: object, raw: Mapping[str, object], what: str) -> tuple[float, float]:
+    od = _section_number(i, name, f"{what}od_mm", raw.get("od_mm"), positive=True)
+    inner = _section_number(i, name, f"{what}id_mm", raw.get("id_mm", 0.0), positive=False)
+    if inner >= od:
+        raise _section_error(
+            i, name, f"{what}id_mm ({inner:g}) must be smaller than {what}od_mm ({od:g})"
+        )
+    return od / 2000.0, inner / 2000.0
+
+
+def _section_from_mapping(i: int, raw: object) -> Section:
+    if not isinstance(raw, Mapping):
+        raise _section_error(i, None, f"a section is a mapping of {', '.join(SECTION_KEYS)}")
+    name = raw.get("name")
+    unknown = [str(k) for k in raw if k not in SECTION_KEYS]
+    if unknown:
+        raise _section_error(
+            i, name, f"unknown key {unknown[0]!r}; allowed: {', '.join(SECTION_KEYS)}"
+        )
+    if not isinstance(name, str) or not name.strip():
+        raise _section_error(i, None, f"every section needs a name (text), got {name!r}")
+    missing = [k for k in ("length_m", "od_mm") if k not in raw]
+    if missing:
+        raise _section_error(i, name, f"{missing[0]} is missing")
+    length = _section_number(i, name, "length_m", raw["length_m"], positive=True)
+    outer, inner = _diameters(i, name, raw, "")
+    material = {
+        key: _section_number(i, name, key, raw[key], positive=True)
+        for key in ("density_kg_m3", "youngs_modulus_pa", "shear_modulus_pa")
+        if raw.get(key) is not None
+    }
+    joint = None
+    tj = raw.get("tool_joint")
+    if tj is not None:
+        if not isinstance(tj, Mapping):
+            raise _section_error(
+                i, name, f"tool_joint is a mapping of {', '.join(TOOL_JOINT_KEYS)}"
+            )
+        bad = [str(k) for k in tj if k not in TOOL_JOINT_KEYS] + [
+            k for k in TOOL_JOINT_KEYS if k not in tj
+        ]
+        if bad:
+            raise _section_error(
+                i, name, f"tool_joint needs exactly the keys {', '.join(TOOL_JOINT_KEYS)}"
+            )
+        j_outer, j_inner = _diameters(i, name, tj, "tool_joint.")
+        j_length = _section_number(i, name, "tool_joint.length_m", tj["length_m"], positive=True)
+        spacing = _section_number(i, name, "tool_joint.spacing_m", tj["spacing_m"], positive=True)
+        if j_length >= spacing:
+            raise _section_error(
+                i, name, f"tool_joint.length_m ({j_length:g}) must be shorter than "
+                f"tool_joint.spacing_m ({spacing:g})",
+            )  # fmt: skip
+        joint = ToolJoint(j_outer, j_inner, j_length, spacing)
+    return Section(name.strip(), length, outer, inner, tool_joint=joint, **material)
+
+
+def parse_sections(raw: object) -> tuple[Section, ...]:
+    """``string.sections`` from its YAML form: a list of mappings (or their JSON text), or
+    sections already built. Lengths in m, diameters in mm, as the keys say."""
+    if isinstance(raw, str):
+        try:
+            raw = json.loads(raw) if raw.strip() else []
+        except ValueError:
+            raise ParameterError(
+                f"`string.sections` must be a list of sections, got {raw[:60]!r}"
+            ) from None
+    if isinstance(raw, tuple) and all(isinstance(s, Section) for s in raw):
+        return raw
+    if not isinstance(raw, list | tuple):
+        raise ParameterError(f"`string.sections` must be a list of sections, got {raw!r}")
+    return tuple(
+        s if isinstance(s, Section) else _section_from_mapping(i, s) for i, s in enumerate(raw)
+    )
+
+
+def sections_data(sections: tuple[Section, ...]) -> list[dict[str, Any]]:
+    """The sections as plain data in SI (the run id's canonical form): ``dataclasses.asdict``."""
+    return [dataclasses.asdict(s) for s in sections]
+
+
 @dataclass(frozen=True)
 class StringParams:
     """The drill pipe: a hollow steel tube hanging from the top drive."""
@@ -96,13 +275,43 @@ class StringParams:
     #: distributed viscous damping of the rotation, torque per angular velocity per metre
     #: [N m s/rad per m]
     viscous_damping_torsional: float = field(default=0.0, metadata=ADDED)
+    #: the string top to bottom (drill pipe, heavy-weight pipe, collars); empty: one
+    #: uniform pipe of the radii above. With sections the length is their sum [-]
+    sections: tuple[Section, ...] = field(default=(), metadata=ADDED)
+    #: target element length: each section gets elements no longer than this
+    #: (0: ``n_elements`` elements in all) [m]
+    element_length_m: float = field(default=0.0, metadata=ADDED)
+    tool_joints: str = field(default="smeared", metadata=ADDED)  #: smeared | lumped
 
     def __post_init__(self) -> None:
         g = "string"
         _positive(g, self, "length_m", "outer_radius_m", "density_kg_m3")
         _positive(g, self, "youngs_modulus_pa", "shear_modulus_pa")
-        _non_negative(g, self, "inner_radius_m", "gravity_m_s2")
+        _non_negative(g, self, "inner_radius_m", "gravity_m_s2", "element_length_m")
         _non_negative(g, self, "viscous_damping_axial", "viscous_damping_torsional")
+        _choice(g, self, "tool_joints")
+        _require(
+            isinstance(self.sections, tuple) and all(isinstance(s, Section) for s in self.sections),
+            "string.sections",
+            "a list of sections",
+            self.sections,
+        )
+        if self.sections:
+            total = math.fsum(sec.length_m for sec in self.sections)
+            _require(
+                abs(self.length_m - total) <= 1e-9 * total,
+                "string.length_m",
+                f"the sum of string.sections' lengths ({total:g}) or left out",
+                self.length_m,
+            )
+            if self.element_length_m == 0.0:
+                _require(
+                    isinstance(self.n_elements, int) and self.n_elements >= len(self.sections),
+                    "string.n_elements",
+                    f"at least the number of string.sections ({len(self.sections)}): every "
+                    "section has an element",
+                    self.n_elements,
+                )
         _require(
             self.inner_radius_m < self.outer_radius_m,
             "string.inner_radius_m",
@@ -131,6 +340,44 @@ class StringParams:
     @property
     def polar_moment_m4(self) -> float:
         return 0.5 * math.pi * (self.outer_radius_m**4 - self.inner_radius_m**4)
+
+    def resolved_sections(self) -> tuple[Section, ...]:
+        """The sections with every material property filled in; without ``sections`` the
+        uniform pipe as one section."""
+        if not self.sections:
+            return (
+                Section(
+                    "pipe",
+                    self.length_m,
+                    self.outer_radius_m,
+                    self.inner_radius_m,
+                    self.density_kg_m3,
+                    self.youngs_modulus_pa,
+                    self.shear_modulus_pa,
+                ),
+            )
+        return tuple(
+            dataclasses.replace(
+                s,
+                density_kg_m3=s.density_kg_m3 or self.density_kg_m3,
+                youngs_modulus_pa=s.youngs_modulus_pa or self.youngs_modulus_pa,
+                shear_modulus_pa=s.shear_modulus_pa or self.shear_modulus_pa,
+            )
+            for s in self.sections
+        )
+
+    @property
+    def top_section(self) -> Section:
+        """The section at the top drive (the pipe whose impedance the controllers see)."""
+        return self.resolved_sections()[0]
+
+    @property
+    def element_count(self) -> int:
+        """The mesh's number of elements: ``n_elements``, or as ``element_length_m`` sets it."""
+        from pipeline.model.mesh import element_counts  # the mesh rule lives with the mesh
+
+        lengths = [s.length_m for s in self.resolved_sections()]
+        return sum(element_counts(lengths, self.n_elements, self.element_length_m))
 
 
 @dataclass(frozen=True)
@@ -330,10 +577,14 @@ class ModelParams:
     well: WellParams = field(default_factory=WellParams)
 
     def __post_init__(self) -> None:
+        lightest = min(
+            [self.string.density_kg_m3]
+            + [s.density_kg_m3 for s in self.string.sections if s.density_kg_m3 is not None]
+        )
         _require(
-            self.well.mud_density_kg_m3 < self.string.density_kg_m3,
+            self.well.mud_density_kg_m3 < lightest,
             "well.mud_density_kg_m3",
-            f"smaller than string.density_kg_m3 ({self.string.density_kg_m3}): the string sinks",
+            f"smaller than the string's density ({lightest}): the string sinks",
             self.well.mud_density_kg_m3,
         )
         _require(
@@ -350,13 +601,22 @@ class ModelParams:
             spec = parameter_spec(name)
             group, field_name = name.split(".", 1)
             per_group.setdefault(group, {})[field_name] = coerce_value(spec, raw)
+        string_changes = per_group.get("string", {})
+        if "sections" in string_changes and "length_m" not in string_changes:
+            # With sections the length is their sum; without, the default pipe's.
+            sections = string_changes["sections"]
+            string_changes["length_m"] = (
+                math.fsum(s.length_m for s in sections)
+                if sections
+                else PARAMETERS["string.length_m"].default
+            )
         changes = {
             group: dataclasses.replace(getattr(self, group), **fields)
             for group, fields in per_group.items()
         }
         return dataclasses.replace(self, **changes)
 
-    def flat(self) -> dict[str, float | int | str]:
+    def flat(self) -> dict[str, Any]:
         """Every parameter under its dotted name, in declaration order."""
         return {
             spec.name: getattr(getattr(self, spec.group), spec.field)
@@ -371,8 +631,8 @@ class ParameterSpec:
     name: str
     group: str
     field: str
-    type: type  #: float, int or str
-    default: float | int | str
+    type: type  #: float, int, str, or tuple (``string.sections``)
+    default: Any
     choices: tuple[str, ...] | None
     added: bool = False  #: left out of the run id while at its default (see ``ADDED``)
 
@@ -414,8 +674,10 @@ def parameter_spec(name: str) -> ParameterSpec:
         raise ParameterError(f"unknown parameter `{name}`{hint}") from None
 
 
-def coerce_value(spec: ParameterSpec, raw: object) -> float | int | str:
+def coerce_value(spec: ParameterSpec, raw: object) -> Any:
     """Convert a YAML or CLI value to the parameter's type, or raise naming the parameter."""
+    if spec.type is tuple:
+        return parse_sections(raw)
     if isinstance(raw, bool):
         raise ParameterError(f"`{spec.name}` must be {_type_word(spec)}, got {raw!r}")
     if spec.type is str:
@@ -444,7 +706,9 @@ def coerce_value(spec: ParameterSpec, raw: object) -> float | int | str:
 def _type_word(spec: ParameterSpec) -> str:
     if spec.choices is not None:
         return "one of " + ", ".join(spec.choices)
-    return {float: "a number", int: "an integer", str: "a string"}[spec.type]
+    return {float: "a number", int: "an integer", str: "a string", tuple: "a list of sections"}[
+        spec.type
+    ]
 
 
 def build_params(overrides: Mapping[str, object] | None = None) -> ModelParams:

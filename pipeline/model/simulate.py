@@ -83,7 +83,7 @@ def simulate(
 def _check_initial_state(params: ModelParams, state: np.ndarray) -> None:
     from pipeline.model.dynamics import StateLayout
 
-    n = params.string.n_elements
+    n = params.string.element_count
     size = StateLayout(n, n + 1, params.bit.unilateral).size
     shape = np.shape(state)
     if shape != (size,) or not np.all(np.isfinite(state)):

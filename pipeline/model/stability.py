@@ -30,7 +30,7 @@ from scipy.optimize import brentq, linear_sum_assignment
 
 from pipeline.model.assembly import assemble
 from pipeline.model.bit_rock import torque_law, torque_law_derivatives
-from pipeline.model.controllers import controller_gains
+from pipeline.model.controllers import controller_gains, torsional_impedance
 from pipeline.model.parameters import ModelParams
 
 CONTROLLER_MODE = "controller"
@@ -182,8 +182,8 @@ def torsional_system(
     kp, ki = controller_gains(params) if gains is None else gains
     damping[0, 0] += kp
     stiffness[0, 0] += ki
-    s, rock = params.string, params.rock
-    impedance = s.polar_moment_m4 * math.sqrt(s.shear_modulus_pa * s.density_kg_m3)
+    rock = params.rock
+    impedance = torsional_impedance(params)
     scale = max(kp, impedance, rock.a5_n_m / rock.eps_rad_s)
     return TorsionalSystem(mass, damping, stiffness, modes, kp, ki, scale)
 
@@ -395,7 +395,7 @@ def steady_drilling_state(params: ModelParams) -> np.ndarray:
     from pipeline.model.dynamics import StateLayout  # dynamics assembles more than we need
 
     steady = steady_state(params)
-    n = params.string.n_elements
+    n = params.string.element_count
     layout = StateLayout(n, n + 1, params.bit.unilateral)
     y = np.zeros(layout.size)
     y[layout.twist] = steady.twist_rad

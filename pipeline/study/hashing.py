@@ -5,15 +5,18 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Iterable
+from typing import Any
 
-from pipeline.model.parameters import MODEL_VERSION, PARAMETERS, ModelParams
+from pipeline.model.parameters import MODEL_VERSION, PARAMETERS, ModelParams, sections_data
 
 #: Hex characters kept of the sha256 digest (64 bits: no collision in any realistic study).
 RUN_ID_LENGTH = 16
 
 
-def _canonical_value(name: str, value: float | int | str) -> float | int | str:
+def _canonical_value(name: str, value: Any) -> Any:
     kind = PARAMETERS[name].type
+    if kind is tuple:  # string.sections: each section's fields in SI, in order
+        return sections_data(value)
     if kind is float:
         # float() folds ints and numpy scalars into one spelling; + 0.0 turns -0.0 into 0.0,
         # so parameters that compare equal always hash equal.
@@ -29,8 +32,8 @@ def _left_out(name: str, value: object) -> bool:
     return spec.added and value == spec.default
 
 
-def _record(params: ModelParams) -> dict[str, float | int | str]:
-    record: dict[str, float | int | str] = {
+def _record(params: ModelParams) -> dict[str, Any]:
+    record: dict[str, Any] = {
         name: _canonical_value(name, value)
         for name, value in params.flat().items()
         if not _left_out(name, value)
@@ -56,9 +59,13 @@ def run_id_for(params: ModelParams) -> str:
     return _id_of(canonical_json(params))
 
 
-def _fragment(key: str, value: float | int | str) -> str:
+def _fragment(key: str, value: Any) -> str:
     """``"key":value`` as :func:`canonical_json` writes one entry."""
-    return json.dumps(key) + ":" + json.dumps(value, allow_nan=False)
+    return (
+        json.dumps(key)
+        + ":"
+        + json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    )
 
 
 class RunIds:

@@ -150,7 +150,8 @@ _CHOICES: dict[Hashable, str] = {}
 def assembly_key(params: ModelParams) -> Hashable:
     """Every parameter :func:`~pipeline.model.assembly.assemble` reads (a test keeps it so)."""
     drive = params.top_drive
-    return (params.string, params.bit, drive.mass_kg, drive.inertia_kg_m2, params.rock.wob_n)
+    return (params.string, params.bit, drive.mass_kg, drive.inertia_kg_m2, params.rock.wob_n,
+            params.well)  # fmt: skip
 
 
 def _prepare(params: ModelParams) -> tuple[DrillStringODE, _Prepared, Hashable]:
