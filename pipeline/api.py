@@ -31,6 +31,7 @@ from pipeline.storage import (
     summary_statuses,
 )
 from pipeline.study import StudySpec, load_study
+from pipeline.study.strings import load_config, normalize_overrides
 
 if TYPE_CHECKING:
     from pipeline.execution.paper import PaperResults
@@ -49,6 +50,7 @@ __all__ = [
     "build_report",
     "write_study_index",
     "compare_modes",
+    "load_config",
     "load_study",
     "parameter_rows",
     "paper_table",
@@ -145,7 +147,7 @@ def simulate_point(overrides: Mapping[str, object] | None = None) -> PointResult
     from pipeline.execution.point import simulate_params
     from pipeline.model.parameters import build_params
 
-    return simulate_params(build_params(overrides or {}))
+    return simulate_params(build_params(normalize_overrides(overrides or {})))
 
 
 def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityResult:
@@ -165,7 +167,7 @@ def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityR
     from pipeline.model.parameters import build_params
     from pipeline.model.stability import analyze
 
-    return analyze(build_params(overrides or {}))
+    return analyze(build_params(normalize_overrides(overrides or {})))
 
 
 def save_history(path: Path | str, result: PointResult) -> Path:
@@ -194,7 +196,7 @@ def compare_modes(overrides: Mapping[str, object], count: int) -> ModalCompariso
     from pipeline.model.modal import exact_frequencies, fem_frequencies
     from pipeline.model.parameters import build_params
 
-    params = build_params(overrides)
+    params = build_params(normalize_overrides(overrides))
     return ModalComparison(params, fem_frequencies(params, count), exact_frequencies(params, count))
 
 

@@ -1,4 +1,4 @@
-"""``pipeline modes [--set NAME=VALUE]... [--count K] [--json]``: FEM vs exact frequencies."""
+"""``pipeline modes [--config FILE] [--set NAME=VALUE]... [--count K] [--json]``: FEM vs exact frequencies."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.cli._common import add_set_option, parse_overrides
+from pipeline.cli._common import add_set_option, overrides_of
 from pipeline.errors import PipelineError
 
 WIDTHS = (6, 14, 14, 11, 17)  #: table column widths
@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
         raise PipelineError(f"--count must be an integer >= 1, got {args.count}")
     from pipeline.api import compare_modes
 
-    modes = compare_modes(parse_overrides(args.overrides), args.count)
+    modes = compare_modes(overrides_of(args), args.count)
     params, fem, exact = modes.params, modes.fem, modes.exact
     if args.json:
         print(
@@ -52,7 +52,9 @@ def run(args: argparse.Namespace) -> int:
         )
         return 0
     s = params.string
-    print(f"Natural frequencies: {s.n_elements} elements, {s.mass_matrix} mass")
+    exact_kind = "transfer matrices of the sections" if s.sections else "closed form"
+    print(f"Natural frequencies: {s.element_count} elements, {s.mass_matrix} mass; "
+          f"exact: {exact_kind}")  # fmt: skip
     _print_table("axial (top drive free, bit locked)", fem.axial_rad_s, exact.axial_rad_s)
     _print_table(
         "torsional (free-free, rigid rotation excluded)", fem.torsional_rad_s, exact.torsional_rad_s

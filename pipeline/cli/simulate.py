@@ -1,4 +1,4 @@
-"""``pipeline simulate [--set NAME=VALUE]... [--out F.parquet] [--plot F.png] [--json]``."""
+"""``pipeline simulate [--config FILE] [--set NAME=VALUE]... [--out F.parquet] [--plot F.png] [--json]``."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from pipeline.cli._common import add_set_option, parse_overrides
+from pipeline.cli._common import add_set_option, overrides_of
 from pipeline.errors import PipelineError
 
 
@@ -41,7 +41,7 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.api import simulate_point
 
-    result = simulate_point(parse_overrides(args.overrides))
+    result = simulate_point(overrides_of(args))
     if not result.ok:
         print(f"Simulation failed: {result.message}", file=sys.stderr)
         return 1

@@ -1,4 +1,4 @@
-"""``pipeline stability [--set NAME=VALUE]... [--json]``: linear stability of steady drilling."""
+"""``pipeline stability [--config FILE] [--set NAME=VALUE]... [--json]``: linear stability of steady drilling."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import sys
 from typing import Any
 
-from pipeline.cli._common import add_set_option, parse_overrides
+from pipeline.cli._common import add_set_option, overrides_of
 
 
 def register(subparsers: Any) -> None:
@@ -30,7 +30,7 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.api import stability_point
 
-    result = stability_point(parse_overrides(args.overrides))
+    result = stability_point(overrides_of(args))
     if result.params.excitation.amplitude_kn != 0.0:
         print(
             "Note: the axial excitation is left out; the analysis is about steady drilling at "

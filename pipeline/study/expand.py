@@ -185,9 +185,19 @@ def spec_for(name: object, key: str) -> ParameterSpec:
 
 
 def coerce(spec: ParameterSpec, raw: object, key: str) -> Value:
-    """``raw`` as the parameter's type (via :func:`coerce_value`), or a problem at ``key``."""
+    """``raw`` as the parameter's type (via :func:`coerce_value`), or a problem at ``key``.
+
+    A number with a unit is converted first, and a section list is kept as its canonical
+    JSON text (:func:`pipeline.study.strings.value_of`).
+    """
+    from pipeline.study.strings import SECTIONS, value_of
+
     try:
-        return coerce_value(spec, raw)
+        raw = value_of(spec.name, raw, key)
+        if spec.name == SECTIONS:
+            coerce_value(spec, raw)  # checked; the run records the text
+            return str(raw)
+        return coerce_value(spec, raw)  # type: ignore[no-any-return]
     except ParameterError as error:
         raise SpecProblem(key, str(error)) from None
 
@@ -195,6 +205,13 @@ def coerce(spec: ParameterSpec, raw: object, key: str) -> Value:
 def parse_axis(name: object, raw: object, key: str, limit: int) -> tuple[Value, ...]:
     """The coerced values of one axis (non-empty)."""
     spec = spec_for(name, key)
+    if spec.type is tuple:  # string.sections: a list of section lists or {ref: NAME}
+        from pipeline.study.strings import axis_sections
+
+        try:
+            return axis_sections(raw)
+        except ParameterError as error:
+            raise SpecProblem(key, str(error)) from None
     raws = raw_axis_values(raw, key, limit)
     if not raws:
         raise SpecProblem(key, "an axis needs at least one value, got none")

@@ -275,7 +275,7 @@ def _build(
     for pname, raw in mapping(data.get("base"), "base").items():
         key = f"base.{pname}"
         spec = _parameter(pname, raw, key)
-        if isinstance(raw, list | Mapping):
+        if isinstance(raw, list | Mapping) and spec.type is not tuple:  # tuple: sections
             raise SpecProblem(key, "base takes one value per parameter; put axes in grid: or zip:")
         places.claim(spec.name, key)
         base[spec.name] = coerce(spec, raw, key)

@@ -1,0 +1,23 @@
+# The string of vertical_3000m.yaml in a deviated well (build to 60° and hold). This file
+# holds the string; the well path's keys (well.survey or its short form) are set by the
+# deviated-well studies and by the wall-friction model's documentation.
+string.sections:
+  - name: drill pipe            # 5" 19.5 ppf grade S, NC50 tool joints, range 2
+    length_m: 2660
+    od_mm: 5 in
+    id_mm: 108.6
+    tool_joint: {od_mm: 6.625 in, id_mm: 3.25 in, length_m: 0.5, spacing_m: 9.1}
+  - name: HWDP                  # 5" heavy-weight pipe, 3" bore
+    length_m: 140
+    od_mm: 5 in
+    id_mm: 76.2
+    tool_joint: {od_mm: 6.625 in, id_mm: 3.0625 in, length_m: 1.2, spacing_m: 9.3}
+  - name: drill collars         # 6 1/2" x 2 13/16" slick collars
+    length_m: 200
+    od_mm: 6.5 in
+    id_mm: 71.4
+string.element_length_m: 10
+bit.mass_kg: 300
+bit.inertia_kg_m2: 2.0
+bit.diameter_m: 8.5 in
+well.mud_density_kg_m3: 10 ppg

@@ -1,0 +1,26 @@
+# A 3 000 m vertical string in an 8 1/2" hole: 5" 19.5 ppf drill pipe, 5" heavy-weight
+# drill pipe and 6 1/2" drill collars, top to bottom, in 10 ppg mud.
+#
+# Use it with `pipeline simulate --config strings/vertical_3000m.yaml` (and modes,
+# stability), or in a study as `string.sections: {ref: vertical_3000m}` (a reference takes
+# the sections only: set the other keys below in the study's base).
+string.sections:
+  - name: drill pipe            # 5" 19.5 ppf grade S, NC50 tool joints, range 2
+    length_m: 2660
+    od_mm: 5 in                 # 127 mm
+    id_mm: 108.6
+    tool_joint: {od_mm: 6.625 in, id_mm: 3.25 in, length_m: 0.5, spacing_m: 9.1}
+  - name: HWDP                  # 5" heavy-weight pipe, 3" bore, 15 joints
+    length_m: 140
+    od_mm: 5 in
+    id_mm: 76.2
+    tool_joint: {od_mm: 6.625 in, id_mm: 3.0625 in, length_m: 1.2, spacing_m: 9.3}
+  - name: drill collars         # 6 1/2" x 2 13/16" slick collars (about 92 lb/ft)
+    length_m: 200
+    od_mm: 6.5 in
+    id_mm: 71.4
+string.element_length_m: 10
+bit.mass_kg: 300                # an 8 1/2" PDC bit with its bit sub; the BHA is the collars
+bit.inertia_kg_m2: 2.0
+bit.diameter_m: 8.5 in
+well.mud_density_kg_m3: 10 ppg  # 1 198 kg/m³
