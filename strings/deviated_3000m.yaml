@@ -17,6 +17,11 @@ string.sections:
     od_mm: 6.5 in
     id_mm: 71.4
 string.element_length_m: 10
+# Damping of the pipe in mud: 1 % of critical on the first flexible mode of each field,
+# proportional to stiffness, so the short waves a 10-m mesh carries die out (undamped, they
+# ring on and cost the integrator 100 times the steps) and the rigid rotation feels none.
+string.damping_model: stiffness
+string.damping_ratio: 0.01
 bit.mass_kg: 300
 bit.inertia_kg_m2: 2.0
 bit.diameter_m: 8.5 in

@@ -2,13 +2,15 @@ name: field_vertical
 description: >
   Stick-slip map of a real string: the shipped 3 000 m vertical string
   (strings/vertical_3000m.yaml: 2 660 m of 5" drill pipe with tool joints,
-  140 m of heavy-weight pipe, 200 m of 6 1/2" collars, a 300-kg bit, 10 ppg mud)
+  140 m of heavy-weight pipe, 200 m of 6 1/2" collars, a 300-kg bit, 10 ppg mud, 1 % stiffness-proportional damping)
   at 10-m elements, over target WOB and target top-drive speed, the reference
   PI gains and bit-rock law otherwise. The linear stability boundary is drawn
   over the map; compare with wob_rpm_map, the uniform reference string.
 base:
   string.sections: {ref: vertical_3000m}
   string.element_length_m: 10
+  string.damping_model: stiffness       # as in the string file: 1 % on the first modes
+  string.damping_ratio: 0.01
   bit.mass_kg: 300
   bit.inertia_kg_m2: 2.0
   bit.diameter_m: 8.5 in

@@ -55,6 +55,7 @@ RESTRICTED_LIBRARIES: dict[str, set[str]] = {
     "pandas": {"storage", "report", "study"},  # study: objective.feasible/rank on summaries
     "yaml": {"study", "report"},
     "tqdm": {"execution"},
+    "pint": {"study"},
 }
 
 

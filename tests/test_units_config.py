@@ -72,7 +72,9 @@ def test_a_study_hashes_the_converted_values_and_takes_sections_by_reference() -
     )
     (run,) = spec.runs
     data = load_config(VERTICAL)
-    si = build_params({"rock.wob_kn": 30 * 4.4482216152605, "string.sections": data["string.sections"]})
+    si = build_params(
+        {"rock.wob_kn": 30 * 4.4482216152605, "string.sections": data["string.sections"]}
+    )
     assert run.params.rock.wob_kn == pytest.approx(133.446648457815, rel=1e-12)
     assert run_id_for(run.params) == run_id_for(si) == run.run_id
     assert [s.name for s in run.params.string.sections] == ["drill pipe", "HWDP", "drill collars"]
@@ -81,14 +83,17 @@ def test_a_study_hashes_the_converted_values_and_takes_sections_by_reference() -
         "name: t\ngrid:\n  string.sections: [{ref: vertical_3000m}, []]\n", path=Path("t.yaml")
     )
     assert len(grid.runs) == 2 and grid.runs[0].run_id != grid.runs[1].run_id
-    assert grid.runs[1].params.string.sections == () and grid.runs[1].params.string.length_m == 3000.0
+    assert (
+        grid.runs[1].params.string.sections == () and grid.runs[1].params.string.length_m == 3000.0
+    )
     assert json.loads(str(grid.runs[0].overrides["string.sections"]))[0]["od_mm"] == 127.0
 
 
 def test_study_errors_in_sections_name_the_file_key_and_section() -> None:
     with pytest.raises(StudySpecError, match=r"t.yaml: base.string.sections: .*\[1\] \(b\).*id_mm"):
         parse_study(
-            "name: t\nbase:\n  string.sections:\n    - {name: a, length_m: 10, od_mm: 100, id_mm: 50}\n"
+            "name: t\nbase:\n  string.sections:\n"
+            "    - {name: a, length_m: 10, od_mm: 100, id_mm: 50}\n"
             "    - {name: b, length_m: 10, od_mm: 100, id_mm: 5 in}\n",
             path=Path("t.yaml"),
         )

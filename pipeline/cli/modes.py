@@ -1,4 +1,7 @@
-"""``pipeline modes [--config FILE] [--set NAME=VALUE]... [--count K] [--json]``: FEM vs exact frequencies."""
+"""``pipeline modes [--config FILE] [--set NAME=VALUE]... [--count K] [--json]``.
+
+FEM vs exact frequencies.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``pipeline simulate [--config FILE] [--set NAME=VALUE]... [--out F.parquet] [--plot F.png] [--json]``."""
+"""``pipeline simulate [--config FILE] [--set NAME=VALUE]... [--out F] [--plot F] [--json]``."""
 
 from __future__ import annotations
 

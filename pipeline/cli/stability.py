@@ -1,4 +1,7 @@
-"""``pipeline stability [--config FILE] [--set NAME=VALUE]... [--json]``: linear stability of steady drilling."""
+"""``pipeline stability [--config FILE] [--set NAME=VALUE]... [--json]``.
+
+Linear stability of steady drilling.
+"""
 
 from __future__ import annotations
 

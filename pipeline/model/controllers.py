@@ -54,7 +54,9 @@ def torsional_impedance(params: ModelParams) -> float:
     Of the top section (the pipe the top drive turns) when the string has sections.
     """
     s = params.string.top_section
-    return s.polar_moment_m4 * math.sqrt(float(s.shear_modulus_pa) * float(s.density_kg_m3))
+    shear, density = s.shear_modulus_pa, s.density_kg_m3
+    assert shear is not None and density is not None  # resolved: the string's if not given
+    return s.polar_moment_m4 * math.sqrt(shear * density)
 
 
 def pinned_top_frequency(params: ModelParams) -> float:

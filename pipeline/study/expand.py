@@ -197,7 +197,7 @@ def coerce(spec: ParameterSpec, raw: object, key: str) -> Value:
         if spec.name == SECTIONS:
             coerce_value(spec, raw)  # checked; the run records the text
             return str(raw)
-        return coerce_value(spec, raw)  # type: ignore[no-any-return]
+        return coerce_value(spec, raw)
     except ParameterError as error:
         raise SpecProblem(key, str(error)) from None
 

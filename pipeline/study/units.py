@@ -45,7 +45,7 @@ EXAMPLES = {
 def _registry() -> Any:
     import pint  # lazy: only a value with a unit needs it
 
-    registry = pint.UnitRegistry()
+    registry: Any = pint.UnitRegistry()
     for definition in OILFIELD_UNITS:
         registry.define(definition)
     return registry
