@@ -16,6 +16,7 @@ from typing import Any
 
 from bench import (
     bounce,
+    field_string,
     optimize,
     overhead,
     peer,
@@ -55,6 +56,7 @@ BENCHMARKS: dict[str, Benchmark] = {
     overhead.NAME: lambda quick: overhead.run(*((1, 8) if quick else ())),
     report.NAME: lambda quick: report.run(*((1, True) if quick else ())),
     rgd.NAME: lambda quick: rgd.run(*((1, 1, 5.0) if quick else ())),
+    field_string.NAME: lambda quick: field_string.run(*((1,) if quick else ())),
 }
 
 

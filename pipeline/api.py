@@ -31,6 +31,7 @@ from pipeline.storage import (
     summary_statuses,
 )
 from pipeline.study import StudySpec, load_study
+from pipeline.study.strings import load_config, normalize_overrides
 
 if TYPE_CHECKING:
     from pipeline.execution.paper import PaperResults
@@ -49,6 +50,7 @@ __all__ = [
     "build_report",
     "write_study_index",
     "compare_modes",
+    "load_config",
     "load_study",
     "parameter_rows",
     "paper_table",
@@ -107,7 +109,7 @@ def simulate_point(
     from pipeline.model.parameters import build_params
     from pipeline.study.budget import over_budget
 
-    params = build_params(overrides or {})
+    params = build_params(normalize_overrides(overrides or {}))
     if memory_budget_gib is not None and (reason := over_budget(params, memory_budget_gib)):
         raise ParameterError(reason.replace("--max-run-memory", "the budget"))
     return simulate_params(params)
@@ -130,7 +132,7 @@ def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityR
     from pipeline.model.parameters import build_params
     from pipeline.model.stability import analyze
 
-    return analyze(build_params(overrides or {}))
+    return analyze(build_params(normalize_overrides(overrides or {})))
 
 
 def save_history(path: Path | str, result: PointResult) -> Path:
@@ -159,7 +161,7 @@ def compare_modes(overrides: Mapping[str, object], count: int) -> ModalCompariso
     from pipeline.model.modal import exact_frequencies, fem_frequencies
     from pipeline.model.parameters import build_params
 
-    params = build_params(overrides)
+    params = build_params(normalize_overrides(overrides))
     return ModalComparison(params, fem_frequencies(params, count), exact_frequencies(params, count))
 
 

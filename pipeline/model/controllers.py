@@ -48,16 +48,10 @@ import math
 import scipy.linalg
 
 from pipeline.model.parameters import ModelParams
-from pipeline.model.spectrum import onset_frequency
+from pipeline.model.spectrum import onset_frequency, torsional_impedance
 
 #: Names of ``top_drive.controller``.
 CONTROLLERS = ("pi", "impedance", "softspeed", "prescribed")
-
-
-def torsional_impedance(params: ModelParams) -> float:
-    """The pipe's characteristic torsional impedance ``ζ = J √(G ρ)`` [N m s/rad]."""
-    s = params.string
-    return s.polar_moment_m4 * math.sqrt(s.shear_modulus_pa * s.density_kg_m3)
 
 
 def pinned_top_frequency(params: ModelParams) -> float:

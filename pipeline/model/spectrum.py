@@ -45,6 +45,17 @@ _ROOT_ITERATIONS = 200
 _SLOPE_SCAN = -np.geomspace(1e-4, 1e3, 200)
 
 
+def torsional_impedance(params: ModelParams) -> float:
+    """The pipe's characteristic torsional impedance ``ζ = J √(G ρ)`` [N m s/rad].
+
+    Of the top section (the pipe the top drive turns) when the string has sections.
+    """
+    s = params.string.top_section
+    shear, density = s.shear_modulus_pa, s.density_kg_m3
+    assert shear is not None and density is not None  # resolved: the string's if not given
+    return s.polar_moment_m4 * math.sqrt(shear * density)
+
+
 def string_mode_name(n: int) -> str:
     """The label of flexible torsional mode ``n`` (1 = the first)."""
     return f"string mode {n}"
@@ -142,8 +153,8 @@ def system_with_gains(
         pairs[1][0][0] += kp
         pairs[2][0][0] += ki
         bands = tuple(pairs)
-    s, rock = params.string, params.rock
-    impedance = s.polar_moment_m4 * math.sqrt(s.shear_modulus_pa * s.density_kg_m3)
+    rock = params.rock
+    impedance = torsional_impedance(params)
     scale = max(kp, impedance, rock.a5_n_m / rock.eps_rad_s)
     return TorsionalSystem(mass, damping, stiffness, modes, kp, ki, scale, bands)
 

@@ -227,7 +227,7 @@ def steady_drilling_state(params: ModelParams) -> np.ndarray:
     from pipeline.model.dynamics import StateLayout  # dynamics assembles more than we need
 
     steady = steady_state(params)
-    n = params.string.n_elements
+    n = params.string.element_count
     layout = StateLayout(n, n + 1, params.bit.unilateral)
     y = np.zeros(layout.size)
     y[layout.twist] = steady.twist_rad
