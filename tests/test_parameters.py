@@ -246,6 +246,9 @@ def test_the_declared_ranges_are_what_the_checks_accept() -> None:
         if spec.choices is not None:
             assert spec.allowed == " | ".join(spec.choices)
             continue
+        if spec.type is tuple:  # a structured value (string.sections): its own tests
+            assert spec.allowed.startswith("a list of")
+            continue
         head = spec.allowed.split(" and ")[0]  # "≥ 0 and < string.outer_radius_m"
         expected = probes[head]
         for value, ok in expected.items():

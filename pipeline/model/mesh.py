@@ -21,35 +21,12 @@ the choice.
 from __future__ import annotations
 
 import dataclasses
-import heapq
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.model.parameters import Section, StringParams
-
-
-def element_counts(
-    lengths_m: Sequence[float], n_elements: int, element_length_m: float = 0.0
-) -> list[int]:
-    """Elements per section: ``element_length_m > 0`` gives ``ceil(L_i / h)`` each (at least
-    one); otherwise ``n_elements`` in all, handed out one at a time to the section whose
-    elements are currently the longest (ties to the upper one), each section starting with
-    one. With one section this is ``[n_elements]``."""
-    if element_length_m > 0.0:
-        return [
-            max(1, math.ceil(length / element_length_m * (1.0 - 1e-12))) for length in lengths_m
-        ]
-    counts = [1] * len(lengths_m)
-    heap = [(-length, i) for i, length in enumerate(lengths_m)]
-    heapq.heapify(heap)
-    for _ in range(n_elements - len(lengths_m)):
-        _, i = heapq.heappop(heap)
-        counts[i] += 1
-        heapq.heappush(heap, (-lengths_m[i] / counts[i], i))
-    return counts
+from pipeline.model.parameters import Section, StringParams, element_counts
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import heapq
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -301,6 +302,27 @@ def sections_data(sections: tuple[Section, ...]) -> list[dict[str, Any]]:
     return [dataclasses.asdict(s) for s in sections]
 
 
+def element_counts(
+    lengths_m: Sequence[float], n_elements: int, element_length_m: float = 0.0
+) -> list[int]:
+    """Elements per section: ``element_length_m > 0`` gives ``ceil(L_i / h)`` each (at least
+    one); otherwise ``n_elements`` in all, handed out one at a time to the section whose
+    elements are currently the longest (ties to the upper one), each section starting with
+    one. With one section this is ``[n_elements]``."""
+    if element_length_m > 0.0:
+        return [
+            max(1, math.ceil(length / element_length_m * (1.0 - 1e-12))) for length in lengths_m
+        ]
+    counts = [1] * len(lengths_m)
+    heap = [(-length, i) for i, length in enumerate(lengths_m)]
+    heapq.heapify(heap)
+    for _ in range(n_elements - len(lengths_m)):
+        _, i = heapq.heappop(heap)
+        counts[i] += 1
+        heapq.heappush(heap, (-lengths_m[i] / counts[i], i))
+    return counts
+
+
 @dataclass(frozen=True)
 class StringParams:
     """The drill pipe: a hollow steel tube hanging from the top drive."""
@@ -500,8 +522,6 @@ class StringParams:
     @property
     def element_count(self) -> int:
         """The mesh's number of elements: ``n_elements``, or as ``element_length_m`` sets it."""
-        from pipeline.model.mesh import element_counts  # the mesh rule lives with the mesh
-
         lengths = [s.length_m for s in self.resolved_sections()]
         return sum(element_counts(lengths, self.n_elements, self.element_length_m))
 
