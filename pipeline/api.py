@@ -39,6 +39,7 @@ if TYPE_CHECKING:
     from pipeline.model.modal import ModalFrequencies
     from pipeline.model.parameters import ModelParams
     from pipeline.model.stability import StabilityResult
+    from pipeline.model.stability_rgd import RgdStability
     from pipeline.report import ReportOutput
     from pipeline.report.paper_tables import PaperTable
 
@@ -146,7 +147,9 @@ def simulate_point(overrides: Mapping[str, object] | None = None) -> PointResult
     return simulate_params(build_params(overrides or {}))
 
 
-def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityResult:
+def stability_point(
+    overrides: Mapping[str, object] | None = None,
+) -> StabilityResult | RgdStability:
     """Linearize the reference point with dotted-name ``overrides`` at its steady state.
 
     Returns the eigenvalues of the torsional system, the leading one's growth rate,
@@ -163,7 +166,12 @@ def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityR
     from pipeline.model.parameters import build_params
     from pipeline.model.stability import analyze
 
-    return analyze(build_params(overrides or {}))
+    params = build_params(overrides or {})
+    if params.bit.law == "rgd":  # the delayed characteristic equation (model.md §13)
+        from pipeline.model.stability_rgd import analyze_rgd
+
+        return analyze_rgd(params)
+    return analyze(params)
 
 
 def save_history(path: Path | str, result: PointResult) -> Path:

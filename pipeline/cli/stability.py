@@ -41,6 +41,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(document, allow_nan=False))
         return 0
+    if result.params.bit.law == "rgd":
+        return _print_rgd(result)
     p = result.params
     print(
         f"Steady drilling at {p.rock.wob_kn:g} kN, {p.top_drive.target_rpm:g} RPM, "
@@ -66,6 +68,30 @@ def run(args: argparse.Namespace) -> int:
         if lam.imag < 0:
             continue  # one line per conjugate pair
         print(f"  {lam.real:+12.6g}   {abs(lam.imag):17.6g}  {mode}")
+    return 0
+
+
+def _print_rgd(result: Any) -> int:
+    """The text report of the delayed analysis (``bit.law = rgd``)."""
+    p, st = result.params, result.steady
+    print(
+        f"Steady RGD drilling at {p.top_drive.target_rpm:g} RPM: ROP {st.rop_m_s * 3600:.4g} m/h, "
+        f"depth of cut {st.depth_of_cut_m * 1e3:.4g} mm/rev, WOB {st.wob_n / 1e3:.4g} kN, "
+        f"TOB {st.tob_n_m / 1e3:.4g} kN·m"
+    )
+    verdict = "stable" if result.stable else "UNSTABLE"
+    print(
+        f"  {verdict}: rightmost root {result.growth_rate_1_s:+.6g} "
+        f"± {result.frequency_rad_s:.6g}i 1/s ({result.mode}); torsional analysis (bit's "
+        f"axial motion frozen) {result.torsional_growth_rate_1_s:+.6g} 1/s"
+    )
+    print(
+        f"  critical WOB at {p.top_drive.target_rpm:g} RPM: torsional "
+        f"{_kn(result.critical_wob_kn)}, any mode {_kn(result.critical_wob_any_kn)}"
+    )
+    print("\n  growth [1/s]   frequency [rad/s]  mode")
+    for root, mode in zip(result.roots, result.modes, strict=True):
+        print(f"  {root.real:+12.6g}   {abs(root.imag):17.6g}  {mode}")
     return 0
 
 

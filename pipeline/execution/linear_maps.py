@@ -35,7 +35,9 @@ from pipeline.study import load_study
 from pipeline.study.types import StudySpec
 
 #: Fine-grid points per axis: slope axes cost one interpolation each, gains one eigenproblem.
-FINE_POINTS = {"slope": 300, "gains": 80}
+FINE_POINTS = {"slope": 300, "gains": 80, "rgd": 16}
+#: Axes of an RGD map whose delayed analysis is drawn (one root search per fine point).
+RGD_AXES = ("rock.wob_kn", "top_drive.target_rpm", "top_drive.feed_rate_m_h")
 
 
 def _fine(values: Any, n: int) -> tuple[np.ndarray, str]:
@@ -52,6 +54,8 @@ def _cheap_pair(x: str, y: str) -> str | None:
         return "slope"
     if {x, y} <= set(GAIN_AXES):
         return "gains"
+    if {x, y} <= set(RGD_AXES):
+        return "rgd"
     return None
 
 
@@ -84,6 +88,7 @@ def cell_growth_rates(rows: list[dict[str, Any]]) -> dict[str, float]:
     """
     order: list[str] = []
     systems: dict[Any, tuple[Any, list[str], list[float]]] = {}  # key → system, runs, slopes
+    delayed: dict[str, float] = {}
     for row in rows:
         if row.get("status") != "ok":
             continue
@@ -91,6 +96,12 @@ def cell_growth_rates(rows: list[dict[str, Any]]) -> dict[str, float]:
         if _excited(overrides):
             continue
         params = build_params(overrides)
+        if params.bit.law == "rgd":  # the delayed analysis, run by run
+            from pipeline.model.stability_rgd import torsional_growth_rate
+
+            delayed[str(row["run_id"])] = torsional_growth_rate(params)
+            order.append(str(row["run_id"]))
+            continue
         key = _critical_key(params)
         if key not in systems:
             systems[key] = (torsional_system(params), [], [])
@@ -98,7 +109,7 @@ def cell_growth_rates(rows: list[dict[str, Any]]) -> dict[str, float]:
         ids.append(str(row["run_id"]))
         slopes.append(steady_state(params, system).bit_slope)
         order.append(ids[-1])
-    rates: dict[str, float] = {}
+    rates: dict[str, float] = dict(delayed)
     for system, ids, slopes in systems.values():  # each system's eigenproblems in one call
         for run_id, found in zip(ids, spectra(system, np.array(slopes)), strict=True):
             rates[run_id] = found.growth_rate(CONTROLLER_MODE)
@@ -177,6 +188,8 @@ def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
 
     started = time.perf_counter()
     params = run.params
+    if params.bit.law == "rgd":
+        return _rgd_record(run, started)
     try:
         key = _critical_key(params)
         if key not in cache:
@@ -197,6 +210,34 @@ def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
             "bit_slope_n_m_s": steady.bit_slope,
             "critical_wob_kn": wobs[0],
             "critical_wob_any_kn": wobs[1],
+        }
+        status, error = "ok", ""
+    except Exception as exc:  # a failed point is a row, not a crash
+        metrics = {name: None for name in STABILITY_COLUMNS}
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+    return RunRecord(
+        run_id=run.run_id, status=status, error=error,
+        elapsed_s=time.perf_counter() - started, n_steps=0, n_rhs=0,
+        overrides=dict(run.overrides), metrics=metrics,
+    )  # fmt: skip
+
+
+def _rgd_record(run: Any, started: float) -> Any:
+    """:func:`stability_record` under ``bit.law = rgd``: the delayed analysis (§13)."""
+    from pipeline.execution.records import RunRecord
+    from pipeline.model.stability_rgd import analyze_rgd
+
+    try:
+        result = analyze_rgd(run.params)
+        metrics: dict[str, float | str | None] = {
+            "growth_rate_1_s": result.growth_rate_1_s,
+            "frequency_rad_s": result.frequency_rad_s,
+            "mode": result.mode,
+            "stable": result.stable,
+            "controller_growth_rate_1_s": result.torsional_growth_rate_1_s,
+            "bit_slope_n_m_s": None,
+            "critical_wob_kn": result.critical_wob_kn,
+            "critical_wob_any_kn": result.critical_wob_any_kn,
         }
         status, error = "ok", ""
     except Exception as exc:  # a failed point is a row, not a crash

@@ -32,8 +32,10 @@ ADDED: Mapping[str, bool] = {"added": True}
 CHOICES: dict[str, tuple[str, ...]] = {
     "string.mass_matrix": ("consistent", "lumped"),
     "string.damping_model": ("rayleigh", "stiffness"),
-    "top_drive.controller": ("pi", "impedance", "softspeed"),
+    "top_drive.controller": ("pi", "impedance", "softspeed", "prescribed"),
+    "top_drive.axial": ("hook_load", "feed"),
     "bit.contact": ("locked", "unilateral"),
+    "bit.law": ("tucker_wang", "rgd"),
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
     "metrics.window": ("fixed", "auto"),
@@ -148,12 +150,18 @@ class TopDriveParams:
     kp: float = 200.0  #: proportional gain [N m s/rad]
     ki: float = 100.0  #: integral gain [N m/rad]
     kd: float = 0.0  #: axial direct velocity feedback gain [N s/m]
-    controller: str = "pi"  #: pi | impedance | softspeed
+    controller: str = "pi"  #: pi | impedance | softspeed | prescribed (top speed held)
+    #: what holds the top axially: ``hook_load`` (the static hook load) or ``feed``
+    #: (the top driven down at ``feed_rate_m_h``)
+    axial: str = field(default="hook_load", metadata=ADDED)
+    #: prescribed top feed velocity under ``axial = "feed"`` [m/h]
+    feed_rate_m_h: float = field(default=30.0, metadata=ADDED)
 
     def __post_init__(self) -> None:
         _positive("top_drive", self, "mass_kg", "inertia_kg_m2", "target_rpm")
-        _non_negative("top_drive", self, "kp", "ki", "kd")
+        _non_negative("top_drive", self, "kp", "ki", "kd", "feed_rate_m_h")
         _choice("top_drive", self, "controller")
+        _choice("top_drive", self, "axial")
 
     @property
     def target_rad_s(self) -> float:
@@ -172,10 +180,27 @@ class BitParams:
     contact: str = "locked"
     #: coefficient of restitution at touch-down under ``unilateral`` (0: plastic) [-]
     restitution: float = 0.0
+    #: bit-rock law: ``tucker_wang`` (model.md §6) or ``rgd`` (Richard, Germay &
+    #: Detournay, with the depth of cut from the blade-passage delay, §13)
+    law: str = field(default="tucker_wang", metadata=ADDED)
+    blades: int = field(default=4, metadata=ADDED)  #: number of blades n (RGD) [-]
+    #: total wear-flat length l (RGD; Aarsnes & van de Wouw 2019) [m]
+    wear_flat_m: float = field(default=11e-3, metadata=ADDED)
+    friction: float = field(default=0.6, metadata=ADDED)  #: bit-rock friction μ (RGD) [-]
+    geometry: float = field(default=1.0, metadata=ADDED)  #: bit geometry number γ (RGD) [-]
 
     def __post_init__(self) -> None:
         _positive("bit", self, "mass_kg", "inertia_kg_m2", "diameter_m")
         _choice("bit", self, "contact")
+        _choice("bit", self, "law")
+        _require(
+            isinstance(self.blades, int) and self.blades >= 1,
+            "bit.blades",
+            "an integer >= 1",
+            self.blades,
+        )
+        _non_negative("bit", self, "wear_flat_m", "friction")
+        _positive("bit", self, "geometry")
         _require(
             math.isfinite(self.restitution) and 0.0 <= self.restitution <= 1.0,
             "bit.restitution",
@@ -201,10 +226,17 @@ class RockParams:
     a3_m_rad: float = 1.374e-4
     a4_n_rad: float = 9.537e6
     a5_n_m: float = 1.475e3
+    #: intrinsic specific energy ε of the RGD cutting law [Pa]
+    intrinsic_energy_pa: float = field(default=60e6, metadata=ADDED)
+    #: cutting-force inclination ζ of the RGD law (W_c = a ζ ε d) [-]
+    cutting_inclination: float = field(default=0.6, metadata=ADDED)
+    #: contact stress σ under the wear flats (RGD) [Pa]
+    contact_stress_pa: float = field(default=60e6, metadata=ADDED)
 
     def __post_init__(self) -> None:
         _non_negative("rock", self, "wob_kn", "a1_m_s", "a2_m_n_s", "a3_m_rad", "a4_n_rad")
-        _non_negative("rock", self, "a5_n_m")
+        _non_negative("rock", self, "a5_n_m", "contact_stress_pa")
+        _positive("rock", self, "intrinsic_energy_pa", "cutting_inclination")
         _positive("rock", self, "eps_rad_s")
         _choice("rock", self, "rop_law")
 

@@ -61,6 +61,10 @@ def growth_map(
     """
     xs = np.asarray(x_values, dtype=float)
     ys = np.asarray(y_values, dtype=float)
+    if params.bit.law == "rgd":  # the delayed analysis (§13), point by point
+        from pipeline.model.stability_rgd import growth_map_rgd
+
+        return growth_map_rgd(params, x_name, xs, y_name, ys)
     names = {x_name, y_name}
     if names <= set(SLOPE_AXES):
         return _slope_map(params, x_name, xs, y_name, ys, mode)

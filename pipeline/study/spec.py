@@ -56,6 +56,8 @@ from pipeline.study.expand import (
     zip_points,
 )
 from pipeline.study.hashing import RunIds
+from pipeline.study.nondim import resolve as resolve_nondim
+from pipeline.study.nondim import with_columns as nondim_columns
 from pipeline.study.metric_names import numeric_metrics
 from pipeline.study.objective import parse_objective
 from pipeline.study.optimize import parse_optimize
@@ -262,6 +264,8 @@ def _build(
         raise SpecProblem(
             "top level", f"a study is a mapping with the keys {', '.join(TOP_LEVEL_KEYS)}"
         )
+    resolved = resolve_nondim(data, max_runs)  # nondim.* keys → parameters
+    nondim_used, data = resolved is not data, resolved
     check_keys(data, TOP_LEVEL_KEYS, "", what="top-level key")
     name = _name(data)
     description = data.get("description", "")
@@ -361,6 +365,8 @@ def _build(
             timeseries_dt_s if timeseries else None,
             max_run_memory_gib,
         )
+    if nondim_used:
+        runs = nondim_columns(runs)
     if sensitivity is not None:
         run_of = {tuple(run.overrides[n] for n in sensitivity.names): run.run_id for run in runs}
         row_ids = tuple(run_of[tuple(p.values())] for p in rows)
