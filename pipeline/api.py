@@ -167,7 +167,7 @@ def stability_point(
     from pipeline.model.stability import analyze
 
     params = build_params(overrides or {})
-    if params.bit.law == "rgd":  # the delayed characteristic equation (model.md §13)
+    if params.bit.law == "rgd":  # the delayed characteristic equation (model.md §11, under RGD)
         from pipeline.model.stability_rgd import analyze_rgd
 
         return analyze_rgd(params)

@@ -1,4 +1,4 @@
-"""The delayed linearization of steady RGD drilling (pipeline.model.stability_rgd, model.md §13)."""
+"""The delayed linearization of steady RGD drilling (pipeline.model.stability_rgd, model.md §11)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 from pipeline.model import stability_rgd as sr
 from pipeline.model.nondim import from_nondim, scales
-from pipeline.model.parameters import build_params
+from pipeline.model.parameters import ModelParams, build_params
 
 
 def test_steady_drilling_closed_form() -> None:
@@ -31,7 +31,7 @@ def test_steady_drilling_closed_form() -> None:
     assert hook.rop_m_s == pytest.approx(0.01, rel=1e-12)
 
 
-def _rigid_params() -> object:
+def _rigid_params() -> ModelParams:
     """The reference string made 10⁵ times stiffer (a rigid body), PI top drive, hook load
     with axial feedback k_d, under RGD at 100 RPM and 120 kN."""
     return build_params({
@@ -85,7 +85,7 @@ def test_rigid_string_limit_matches_the_closed_form_roots() -> None:
         assert fem[k] == pytest.approx(closed[k], rel=1e-3), k
 
 
-def _aarsnes(n_elements: int) -> object:
+def _aarsnes(n_elements: int) -> ModelParams:
     base = build_params({"string.n_elements": n_elements, "bit.mass_kg": 1e-3,
                          "bit.inertia_kg_m2": 1e-6})  # fmt: skip
     numbers = {"c_bar": 1.6, "eta_a": 0.7, "eta_t": 0.7, "k_a": 10.0, "beta": 0.1, "w_f": 200.0,

@@ -29,6 +29,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.api import stability_point
+    from pipeline.model.stability_rgd import RgdStability
 
     result = stability_point(parse_overrides(args.overrides))
     if result.params.excitation.amplitude_kn != 0.0:
@@ -41,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(document, allow_nan=False))
         return 0
-    if result.params.bit.law == "rgd":
+    if isinstance(result, RgdStability):
         return _print_rgd(result)
     p = result.params
     print(

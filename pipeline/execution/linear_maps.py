@@ -223,7 +223,7 @@ def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
 
 
 def _rgd_record(run: Any, started: float) -> Any:
-    """:func:`stability_record` under ``bit.law = rgd``: the delayed analysis (§13)."""
+    """:func:`stability_record` under ``bit.law = rgd``: the delayed analysis."""
     from pipeline.execution.records import RunRecord
     from pipeline.model.stability_rgd import analyze_rgd
 

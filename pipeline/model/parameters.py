@@ -181,7 +181,7 @@ class BitParams:
     #: coefficient of restitution at touch-down under ``unilateral`` (0: plastic) [-]
     restitution: float = 0.0
     #: bit-rock law: ``tucker_wang`` (model.md §6) or ``rgd`` (Richard, Germay &
-    #: Detournay, with the depth of cut from the blade-passage delay, §13)
+    #: Detournay, with the depth of cut from the blade-passage delay)
     law: str = field(default="tucker_wang", metadata=ADDED)
     blades: int = field(default=4, metadata=ADDED)  #: number of blades n (RGD) [-]
     #: total wear-flat length l (RGD; Aarsnes & van de Wouw 2019) [m]

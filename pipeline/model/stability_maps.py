@@ -61,7 +61,7 @@ def growth_map(
     """
     xs = np.asarray(x_values, dtype=float)
     ys = np.asarray(y_values, dtype=float)
-    if params.bit.law == "rgd":  # the delayed analysis (§13), point by point
+    if params.bit.law == "rgd":  # the delayed analysis, point by point
         from pipeline.model.stability_rgd import growth_map_rgd
 
         return growth_map_rgd(params, x_name, xs, y_name, ys)

@@ -1,4 +1,4 @@
-"""Linear stability of steady drilling under the RGD law, with its blade-passage delay (§13).
+"""Linear stability of steady drilling under the RGD law, with its delay (model.md §11).
 
 Steady drilling: the bit turns at ``Ω`` and advances at ``V``, so the depth of cut
 per revolution is ``d₀ = 2π V / Ω`` and ``WOB = a ζ ε d₀ + a l σ``,
@@ -219,7 +219,7 @@ def newton(system: RgdSystem, s0: complex, iterations: int = 40) -> complex | No
 
 
 def rightmost_roots(system: RgdSystem, band_rad_s: float, count: int = 8) -> np.ndarray:
-    """The ``count`` rightmost roots of ``g`` with ``0 ≤ Im s ≤ band_rad_s``, by decreasing real part.
+    """The ``count`` rightmost roots of ``g`` with ``0 ≤ Im s ≤ band_rad_s``, rightmost first.
 
     Starting points from the pseudo-spectral discretization with enough nodes to
     resolve the band over the delay (about ``band τ / 2 + 24``); each polished by

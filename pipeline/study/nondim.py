@@ -37,14 +37,12 @@ SETS = {
 _SECTIONS = ("base", "grid", "zip")
 
 
-def resolve(data: object, max_runs: int) -> object:
+def resolve(data: Mapping[Any, Any], max_runs: int) -> Mapping[Any, Any]:
     """``data`` (a parsed study document) with its ``nondim.*`` keys turned into parameters.
 
     A document without them is returned unchanged (the same object). Raises
     :class:`~pipeline.study._problem.SpecProblem` at the offending key.
     """
-    if not isinstance(data, Mapping):
-        return data
     found: dict[str, tuple[str, Any]] = {}  # short name → (section, raw)
     for section in _SECTIONS:
         entries = data.get(section)
@@ -102,10 +100,10 @@ def resolve(data: object, max_runs: int) -> object:
             continue
         rewritten: dict[Any, Any] = {}
         for key, raw in entries.items():
-            short = str(key)[len(PREFIX) :] if str(key).startswith(PREFIX) else None
-            if short is None:
+            if not str(key).startswith(PREFIX):
                 rewritten[key] = raw
                 continue
+            short = str(key)[len(PREFIX) :]
             column: list[float] = []
             for i, value in enumerate(axes[short]):
                 try:

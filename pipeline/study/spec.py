@@ -56,9 +56,9 @@ from pipeline.study.expand import (
     zip_points,
 )
 from pipeline.study.hashing import RunIds
+from pipeline.study.metric_names import numeric_metrics
 from pipeline.study.nondim import resolve as resolve_nondim
 from pipeline.study.nondim import with_columns as nondim_columns
-from pipeline.study.metric_names import numeric_metrics
 from pipeline.study.objective import parse_objective
 from pipeline.study.optimize import parse_optimize
 from pipeline.study.sensitivity import parse_sensitivity
