@@ -16,8 +16,8 @@ import pytest
 
 from pipeline.metrics import METRIC_NAMES
 from pipeline.model import stability_rgd as sr
-from pipeline.model.nondim import scales
 from pipeline.model.parameters import ModelParams
+from pipeline.study.nondim_numbers import scales
 from pipeline.study.spec import load_study
 from pipeline.study.types import RunSpec
 

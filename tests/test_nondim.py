@@ -1,4 +1,4 @@
-"""Aarsnes & van de Wouw's non-dimensional numbers ↔ model parameters (pipeline.model.nondim)."""
+"""Aarsnes & van de Wouw's non-dimensional numbers ↔ model parameters (study.nondim_numbers)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from pipeline.errors import ParameterError, StudySpecError
-from pipeline.model.nondim import from_nondim, scales, to_nondim
 from pipeline.model.parameters import build_params
+from pipeline.study.nondim_numbers import from_nondim, scales, to_nondim
 from pipeline.study.spec import load_study, parse_study
 
 #: Their dimensional case ("Coupled/parameters.m"): 2000 m of 127/108 mm pipe, a = 0.108 m,

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from pipeline.model import stability_rgd as sr
-from pipeline.model.nondim import from_nondim, scales
 from pipeline.model.parameters import ModelParams, build_params
+from pipeline.study.nondim_numbers import from_nondim, scales
 
 
 def test_steady_drilling_closed_form() -> None:

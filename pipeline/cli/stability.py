@@ -29,9 +29,8 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.api import stability_point
-    from pipeline.model.stability_rgd import RgdStability
 
-    result = stability_point(parse_overrides(args.overrides))
+    result: Any = stability_point(parse_overrides(args.overrides))
     if result.params.excitation.amplitude_kn != 0.0:
         print(
             "Note: the axial excitation is left out; the analysis is about steady drilling at "
@@ -42,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(document, allow_nan=False))
         return 0
-    if isinstance(result, RgdStability):
+    if result.params.bit.law == "rgd":
         return _print_rgd(result)
     p = result.params
     print(

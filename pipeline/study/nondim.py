@@ -1,7 +1,7 @@
 """A study written in Aarsnes & van de Wouw's non-dimensional numbers (``nondim.*`` keys).
 
 ``base``, ``grid`` and ``zip`` may set ``nondim.<number>`` (the numbers of
-:mod:`pipeline.model.nondim`: ``c_bar``, ``eta_a``, ``eta_t``, ``k_a``, ``beta``,
+:mod:`pipeline.study.nondim_numbers`: ``c_bar``, ``eta_a``, ``eta_t``, ``k_a``, ``beta``,
 ``w_f``, ``omega0`` and ``v0`` or ``w0``). :func:`resolve` rewrites such a
 document into model parameters before anything else reads it: each number becomes
 the one parameter it sets (``omega0`` → ``top_drive.target_rpm``, ``v0`` →
@@ -21,10 +21,10 @@ from collections.abc import Mapping
 from typing import Any
 
 from pipeline.errors import ParameterError
-from pipeline.model.nondim import NUMBERS, PREFIX, SCALE_NUMBERS, from_nondim, to_nondim
 from pipeline.model.parameters import build_params
 from pipeline.study._problem import SpecProblem
 from pipeline.study.expand import number, raw_axis_values
+from pipeline.study.nondim_numbers import NUMBERS, PREFIX, SCALE_NUMBERS, from_nondim, to_nondim
 
 #: The parameter each number that may vary sets.
 SETS = {

@@ -60,7 +60,7 @@ class Scales:
 
 
 def scales(params: ModelParams) -> Scales:
-    """The units :mod:`pipeline.model.nondim` measures ``params`` in."""
+    """The units :mod:`pipeline.study.nondim_numbers` measures ``params`` in."""
     s, bit, rock = params.string, params.bit, params.rock
     rho = s.density_kg_m3
     c_t = math.sqrt(s.shear_modulus_pa / rho)
