@@ -40,6 +40,7 @@ if TYPE_CHECKING:
     from pipeline.model.modal import ModalFrequencies
     from pipeline.model.parameters import ModelParams
     from pipeline.model.stability import StabilityResult
+    from pipeline.model.stability_rgd import RgdStability
     from pipeline.report import ReportOutput
     from pipeline.report.documents.paper_tables import PaperTable
 
@@ -115,7 +116,9 @@ def simulate_point(
     return simulate_params(params)
 
 
-def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityResult:
+def stability_point(
+    overrides: Mapping[str, object] | None = None,
+) -> StabilityResult | RgdStability:
     """Linearize the reference point with dotted-name ``overrides`` at its steady state.
 
     Returns the eigenvalues of the torsional system, the leading one's growth rate,
@@ -132,7 +135,12 @@ def stability_point(overrides: Mapping[str, object] | None = None) -> StabilityR
     from pipeline.model.parameters import build_params
     from pipeline.model.stability import analyze
 
-    return analyze(build_params(normalize_overrides(overrides or {})))
+    params = build_params(normalize_overrides(overrides or {}))
+    if params.bit.law == "rgd":  # the delayed characteristic equation (model.md §11, under RGD)
+        from pipeline.model.stability_rgd import analyze_rgd
+
+        return analyze_rgd(params)
+    return analyze(params)
 
 
 def save_history(path: Path | str, result: PointResult) -> Path:

@@ -55,6 +55,8 @@ from pipeline.study.expand import (
     zip_points,
 )
 from pipeline.study.kinds import KINDS, kind_of
+from pipeline.study.nondim import resolve as resolve_nondim
+from pipeline.study.nondim import with_columns as nondim_columns
 from pipeline.study.objective import parse_objective
 from pipeline.study.run import Expansion
 from pipeline.study.types import MapSpec, StudySpec
@@ -328,7 +330,9 @@ class _Places:
 
 
 def _build(file: StudyFile, max_runs: int, max_run_memory_gib: float) -> StudySpec:
-    data, name, kind = file.data, file.name, file.kind
+    name, kind = file.name, file.kind
+    data = resolve_nondim(file.data, max_runs)  # nondim.* keys → parameters
+    nondim_used = data is not file.data
     description = data.get("description", "")
     if description is None:
         description = ""
@@ -395,6 +399,8 @@ def _build(file: StudyFile, max_runs: int, max_run_memory_gib: float) -> StudySp
     expanded = KINDS[kind].expand(context)  # the kind's own section
     maps = _maps(data, expanded.axes)
     runs = expanded.runs()
+    if nondim_used:
+        runs = nondim_columns(runs)
     return StudySpec(
         name=name,
         description=description.strip(),
