@@ -100,7 +100,7 @@ def test_shipped_study_list_gives_each_studys_run_count() -> None:
     text = _text("docs/studies.md")
     section = text[text.index("## The shipped studies") : text.index("### What `bounce_map`")]
     section = " ".join(section.split())
-    named = dict(re.findall(r"`([a-z_]+)` \((\d[\d  ]*)", section))
+    named = dict(re.findall(r"`([a-z_0-9]+)` \((\d[\d  ]*)", section))
     assert set(named) | {"optimize_excitation"} == {p.stem for p in STUDIES.glob("*.yaml")}
     for name, runs in named.items():
         assert int(runs.replace(" ", "").replace(" ", "")) == _expected_runs(name), name

@@ -179,4 +179,7 @@ def test_ctrl_c_stops_pipeline_query_within_a_second(study: Path) -> None:
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=10)
     assert time.monotonic() - sent < 1.0
-    assert process.returncode == 130 and "Interrupted (SIGINT)" in err
+    assert process.returncode == 130 and "Interrupted (SIGINT)" in err, (
+        process.returncode,
+        err[-2000:],
+    )

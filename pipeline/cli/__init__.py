@@ -170,7 +170,9 @@ def exit_now(status: int) -> None:
     import atexit
 
     processes = sys.modules.get("multiprocessing")  # none if never imported
-    others = [t for t in threading.enumerate() if t.name != _WATCHER]
+    # Daemon threads (the watcher, a query's DuckDB worker still unwinding) are joined by
+    # no exit: tearing the interpreter down under one still in C++ aborts the process.
+    others = [t for t in threading.enumerate() if not t.daemon]
     if len(others) > 1 or (processes is not None and processes.active_children()):
         sys.exit(status)
     atexit._run_exitfuncs()

@@ -125,7 +125,11 @@ def _literal(value: object) -> str:
         return f"{value}::BIGINT"
     if isinstance(value, float):
         return f"{value!r}::DOUBLE"
-    raise TypeError(f"a parameter default must be a number or text, got {value!r}")
+    if isinstance(value, list | tuple):  # a structured value (string.sections): stored as JSON
+        import json
+
+        return _literal(json.dumps(list(value), sort_keys=True, separators=(",", ":")))
+    raise TypeError(f"a parameter default must be a number, text or a list, got {value!r}")
 
 
 def _quoted(name: str) -> str:
