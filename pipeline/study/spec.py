@@ -275,8 +275,8 @@ class _UniqueKeyLoader(yaml.SafeLoader):
             raise yaml.constructor.ConstructorError(
                 None,
                 None,
-                f"the document holds more than {MAX_EXPANDED_NODES} values (counting each "
-                "alias *name as what it stands for); a study needs far fewer: write long "
+                f"the document holds more than {MAX_EXPANDED_NODES} values (aliases counted "
+                "as what they stand for); a study needs far fewer: write long "
                 "axes as linspace, geomspace or logspace",
                 node.start_mark,
             )
@@ -433,7 +433,9 @@ def _name(data: Mapping[object, object]) -> str:
             "name", f"must be a slug of a-z, 0-9, _ and - not starting with -, got {name!r}"
         )
     if len(name) > MAX_NAME_CHARS:
-        raise SpecProblem("name", f"is {len(name)} characters long, more than {MAX_NAME_CHARS}")
+        raise SpecProblem(
+            "name", f"is too long: {len(name)} characters, more than {MAX_NAME_CHARS}"
+        )
     return name
 
 
