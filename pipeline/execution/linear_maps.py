@@ -181,34 +181,15 @@ def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
     parameters they depend on (everything but the slope axes).
     """
     from pipeline.execution.records import RunRecord
-    from pipeline.model.spectrum import critical_slope
-    from pipeline.model.stability import critical_wob_n
 
     started = time.perf_counter()
     params = run.params
-    if params.bit.law == "rgd":
-        return _rgd_record(run, started)
+    metrics: dict[str, float | str | None]
     try:
-        key = _critical_key(params)
-        if key not in cache:
-            shared = torsional_system(params)
-            cache[key] = (shared, critical_slope(shared), critical_slope(shared, None))
-        system, *slopes = cache[key]
-        steady = steady_state(params, system)
-        found = spectrum(system, steady.bit_slope)
-        wobs = [float(critical_wob_n(params, c, steady.speed_rad_s)) / 1e3
-                if math.isfinite(c) else math.nan for c in slopes]  # fmt: skip
-        lam = complex(found.eigenvalues[0])
-        metrics: dict[str, float | str | None] = {
-            "growth_rate_1_s": lam.real,
-            "frequency_rad_s": abs(lam.imag),
-            "mode": found.modes[0],
-            "stable": bool(lam.real < 0.0),
-            "controller_growth_rate_1_s": found.growth_rate(CONTROLLER_MODE),
-            "bit_slope_n_m_s": steady.bit_slope,
-            "critical_wob_kn": wobs[0],
-            "critical_wob_any_kn": wobs[1],
-        }
+        if params.bit.law == "rgd":
+            metrics = _rgd_metrics(params)
+        else:
+            metrics = _tucker_wang_metrics(params, cache)
         status, error = "ok", ""
     except Exception as exc:  # a failed point is a row, not a crash
         metrics = {name: None for name in STABILITY_COLUMNS}
@@ -220,32 +201,48 @@ def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
     )  # fmt: skip
 
 
-def _rgd_record(run: Any, started: float) -> Any:
-    """:func:`stability_record` under ``bit.law = rgd``: the delayed analysis."""
-    from pipeline.execution.records import RunRecord
+def _tucker_wang_metrics(params: Any, cache: dict[Any, Any]) -> dict[str, float | str | None]:
+    """The stability columns of one point under the Tucker–Wang law (§11)."""
+    from pipeline.model.spectrum import critical_slope
+    from pipeline.model.stability import critical_wob_n
+
+    key = _critical_key(params)
+    if key not in cache:
+        shared = torsional_system(params)
+        cache[key] = (shared, critical_slope(shared), critical_slope(shared, None))
+    system, *slopes = cache[key]
+    steady = steady_state(params, system)
+    found = spectrum(system, steady.bit_slope)
+    wobs = [float(critical_wob_n(params, c, steady.speed_rad_s)) / 1e3
+            if math.isfinite(c) else math.nan for c in slopes]  # fmt: skip
+    lam = complex(found.eigenvalues[0])
+    return {
+        "growth_rate_1_s": lam.real,
+        "frequency_rad_s": abs(lam.imag),
+        "mode": found.modes[0],
+        "stable": bool(lam.real < 0.0),
+        "controller_growth_rate_1_s": found.growth_rate(CONTROLLER_MODE),
+        "bit_slope_n_m_s": steady.bit_slope,
+        "critical_wob_kn": wobs[0],
+        "critical_wob_any_kn": wobs[1],
+    }
+
+
+def _rgd_metrics(params: Any) -> dict[str, float | str | None]:
+    """The stability columns of one point under ``bit.law = rgd``: the delayed analysis."""
     from pipeline.model.stability_rgd import analyze_rgd
 
-    try:
-        result = analyze_rgd(run.params)
-        metrics: dict[str, float | str | None] = {
-            "growth_rate_1_s": result.growth_rate_1_s,
-            "frequency_rad_s": result.frequency_rad_s,
-            "mode": result.mode,
-            "stable": result.stable,
-            "controller_growth_rate_1_s": result.torsional_growth_rate_1_s,
-            "bit_slope_n_m_s": None,
-            "critical_wob_kn": result.critical_wob_kn,
-            "critical_wob_any_kn": result.critical_wob_any_kn,
-        }
-        status, error = "ok", ""
-    except Exception as exc:  # a failed point is a row, not a crash
-        metrics = {name: None for name in STABILITY_COLUMNS}
-        status, error = "failed", f"{type(exc).__name__}: {exc}"
-    return RunRecord(
-        run_id=run.run_id, status=status, error=error,
-        elapsed_s=time.perf_counter() - started, n_steps=0, n_rhs=0,
-        overrides=dict(run.overrides), metrics=metrics,
-    )  # fmt: skip
+    result = analyze_rgd(params)
+    return {
+        "growth_rate_1_s": result.growth_rate_1_s,
+        "frequency_rad_s": result.frequency_rad_s,
+        "mode": result.mode,
+        "stable": result.stable,
+        "controller_growth_rate_1_s": result.torsional_growth_rate_1_s,
+        "bit_slope_n_m_s": None,
+        "critical_wob_kn": result.critical_wob_kn,
+        "critical_wob_any_kn": result.critical_wob_any_kn,
+    }
 
 
 def execute_stability(todo: list[Any], session: Any) -> None:
