@@ -601,6 +601,7 @@ def test_registry_and_layout() -> None:
         lo.OUT_ROP,
         lo.OUT_PENETRATION,
         lo.OUT_BIT_LIFT,
+        lo.OUT_FRICTION,
     ]
     assert rows == list(range(len(TIMESERIES_NAMES))) == list(range(lo.N_OUTPUTS))
     ode = DrillStringODE(build_params({"string.n_elements": 5}))

@@ -30,7 +30,8 @@ EXPECTED_NAMES = (
     "excitation_locking, locking_ratio, tob_max_knm, tob_mean_knm, torque_top_max_knm, "
     "torque_top_mean_knm, wob_mean_kn, wob_min_kn, wob_max_kn, wob_std_kn, mse_mpa, "
     "rock_drives_bit, bit_bounce, wob_negative_fraction, off_bottom_fraction, bit_lift_max_mm, "
-    "impact_count, impact_speed_max_m_s, backward_rotation_fraction, "
+    "impact_count, impact_speed_max_m_s, friction_torque_knm, off_bottom_torque_max_knm, "
+    "off_bottom_torque_min_knm, backward_rotation_fraction, "
     "bit_speed_ratio, stalled, analysis_start_s, cycles_in_window, settle_drift, settled, valid, "
     "regime"
 ).split(", ")

@@ -8,6 +8,7 @@ from collections.abc import Callable
 from pipeline.metrics import contact as _c
 from pipeline.metrics import definitions as _d
 from pipeline.metrics import validity as _v
+from pipeline.metrics import wall as _w
 from pipeline.metrics.names import BOOL_METRICS, METRIC_NAMES, TEXT_METRICS
 from pipeline.metrics.window import Window
 from pipeline.model.result import SimulationResult
@@ -52,6 +53,9 @@ METRICS: dict[str, Callable[[Window], MetricValue]] = {
     "bit_lift_max_mm": _c.bit_lift_max_mm,
     "impact_count": _c.impact_count,
     "impact_speed_max_m_s": _c.impact_speed_max_m_s,
+    "friction_torque_knm": _w.friction_torque_knm,
+    "off_bottom_torque_max_knm": _w.off_bottom_torque_max_knm,
+    "off_bottom_torque_min_knm": _w.off_bottom_torque_min_knm,
     "backward_rotation_fraction": _v.backward_rotation_fraction,
     "bit_speed_ratio": _v.bit_speed_ratio,
     "stalled": _v.stalled,

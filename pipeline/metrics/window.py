@@ -46,6 +46,7 @@ class Window:
     rop_m_h: np.ndarray
     penetration_m: np.ndarray
     bit_lift_mm: np.ndarray
+    friction_torque_knm: np.ndarray
     #: all the run's contact events, the window's and those before it, which give the
     #: phase at its start (``result.CONTACT_EVENT_COLUMNS``)
     contact_events: np.ndarray = field(default_factory=no_contact_events)
@@ -65,6 +66,8 @@ class Window:
         series = dict(result.timeseries)
         if "bit_lift_mm" not in series and "t_s" in series:  # histories from before lift-off
             series["bit_lift_mm"] = np.zeros_like(np.asarray(series["t_s"], dtype=float))
+        if "friction_torque_knm" not in series and "t_s" in series:  # from before the wall
+            series["friction_torque_knm"] = np.zeros_like(np.asarray(series["t_s"], dtype=float))
         missing = [name for name in TIMESERIES_NAMES if name not in series]
         if missing:
             raise ValueError(f"simulation result lacks the histories {', '.join(missing)}")

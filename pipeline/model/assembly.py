@@ -13,9 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from pipeline.model.elements import element_gravity_load, element_mass, element_stiffness
+from pipeline.model.elements import element_mass, element_stiffness
 from pipeline.model.parameters import ModelParams
 from pipeline.model.tridiagonal import Tridiagonal, assemble_tridiagonal
+from pipeline.model.well_path import build_and_hold, normal_force_per_length, path_at
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,15 @@ class StringAssembly:
     static_displacement_m: np.ndarray  #: (N + 1,) u_s with u_s(0) = 0 [m]
     static_hook_load_n: float  #: upward hook load at rest: suspended weight − WOB [N]
     suspended_weight_n: float  #: string plus bit [N]
+    element_lengths_m: np.ndarray  #: (N,) element lengths [m]
+    node_depth_m: np.ndarray  #: (N + 1,) measured depth of each node [m]
+    element_outer_radius_m: np.ndarray  #: (N,) contact radius on the wall [m]
+    element_buoyed_weight_n_m: np.ndarray  #: (N,) buoyed weight per length w [N/m]
+    #: (N + 1,) static effective tension, positive in tension (buoyed, axial weight only) [N]
+    static_tension_n: np.ndarray
+    #: (N + 1,) each node's share of the wall's normal force, ∫ w_n over its half elements [N]
+    wall_normal_n: np.ndarray
+    node_contact_radius_m: np.ndarray  #: (N + 1,) contact radius at each node [m]
 
     @property
     def n_elements(self) -> int:
@@ -182,14 +192,30 @@ def assemble(params: ModelParams) -> StringAssembly:
     # Buoyancy in the effective-tension (pressure-area) form: the mud takes ρ_mud A g off
     # every metre's weight, and a steel bit loses the same share of its weight.
     buoyancy = 1.0 - params.well.mud_density_kg_m3 / s.density_kg_m3
+    wob = params.rock.wob_n if params.bit.on_bottom else 0.0
+    lengths = np.full(n, h)
+    depth = np.r_[0.0, np.cumsum(lengths)]
+    radius = np.full(n, s.outer_radius_m)
+    w = np.full(n, rho_a * s.gravity_m_s2 * buoyancy)
+    path = WellPath.of(params, depth)
     gravity = np.zeros(n + 1)
-    w = rho_a * s.gravity_m_s2 * buoyancy
-    gravity[:-1] += element_gravity_load(w, h)[0]
-    gravity[1:] += element_gravity_load(w, h)[1]
-    bit_weight = params.bit.mass_kg * s.gravity_m_s2 * buoyancy
+    axial_weight = w * np.cos(path.element_inclination_rad)  # only the axial part loads the bar
+    gravity[:-1] += axial_weight * lengths / 2.0
+    gravity[1:] += axial_weight * lengths / 2.0
+    bit_weight = params.bit.mass_kg * s.gravity_m_s2 * buoyancy * np.cos(path.bit_inclination_rad)
     gravity[-1] += bit_weight  # the top drive's weight is the derrick's
-    displacement = static_displacement(stiff_a, gravity, params.rock.wob_n)
-    weight = w * s.length_m + bit_weight
+    displacement = static_displacement(stiff_a, gravity, wob)
+    weight = (
+        float(np.sum(axial_weight * lengths)) if params.well.inclined else w[0] * s.length_m
+    ) + bit_weight
+    # The tension in the pipe at each node: what hangs below it, less the WOB.
+    tension = np.r_[np.cumsum((axial_weight * lengths)[::-1])[::-1], 0.0] + bit_weight - wob
+    normal = np.zeros(n + 1)
+    if params.well.friction:
+        per_length = wall_normal_per_length(params, w, tension, path)
+        normal[:-1] += per_length * lengths / 2.0
+        normal[1:] += per_length * lengths / 2.0
+    node_radius = np.r_[radius[0], np.maximum(radius[:-1], radius[1:]), radius[-1]]
 
     return StringAssembly(
         params=params,
@@ -206,8 +232,66 @@ def assemble(params: ModelParams) -> StringAssembly:
         torsion=_block(mass_t, stiff_t, alpha_t, beta_t, viscous_t, rate_t),
         gravity_load_n=gravity,
         static_displacement_m=displacement,
-        static_hook_load_n=weight - params.rock.wob_n,
+        static_hook_load_n=weight - wob,
         suspended_weight_n=weight,
+        element_lengths_m=lengths,
+        node_depth_m=depth,
+        element_outer_radius_m=radius,
+        element_buoyed_weight_n_m=w,
+        static_tension_n=tension,
+        wall_normal_n=normal,
+        node_contact_radius_m=node_radius,
+    )
+
+
+@dataclass(frozen=True)
+class WellPath:
+    """The hole's direction along the string: at element midpoints and at the bit."""
+
+    element_inclination_rad: np.ndarray  #: (N,) θ at each element's midpoint [rad]
+    element_inclination_rate_rad_m: np.ndarray  #: (N,) θ' there [rad/m]
+    element_azimuth_rate_rad_m: np.ndarray  #: (N,) α' there [rad/m]
+    bit_inclination_rad: float  #: θ at the bit [rad]
+
+    @staticmethod
+    def of(params: ModelParams, node_depth_m: np.ndarray) -> WellPath:
+        """The path of ``params.well`` (vertical by default) on nodes at ``node_depth_m``."""
+        wp = params.well
+        n = node_depth_m.size - 1
+        if not wp.inclined:
+            zero = np.zeros(n)
+            return WellPath(zero, zero, zero, 0.0)
+        stations = build_and_hold(
+            wp.kickoff_depth_m, wp.build_rate_deg_30m, wp.hold_inclination_deg, wp.azimuth_deg
+        )
+        mid = path_at(stations, 0.5 * (node_depth_m[:-1] + node_depth_m[1:]))
+        bit = path_at(stations, node_depth_m[-1:])
+        return WellPath(
+            mid.inclination_rad,
+            mid.inclination_rate_rad_m,
+            mid.azimuth_rate_rad_m,
+            float(bit.inclination_rad[0]),
+        )
+
+
+def wall_normal_per_length(
+    params: ModelParams, weight_n_m: np.ndarray, tension_n: np.ndarray, path: WellPath
+) -> np.ndarray:
+    """(N,) wall contact force per metre at the element midpoints [N/m]: Johancsik's
+    soft-string form with the static tension (``well.normal_force = soft_string``), or the
+    weight's low-side part ``w sin θ`` alone (``weight``)."""
+    theta = path.element_inclination_rad
+    if params.well.normal_force == "weight":
+        return np.abs(weight_n_m * np.sin(theta))
+    mid_tension = 0.5 * (tension_n[:-1] + tension_n[1:])
+    return np.asarray(
+        normal_force_per_length(
+            weight_n_m,
+            mid_tension,
+            theta,
+            path.element_inclination_rate_rad_m,
+            path.element_azimuth_rate_rad_m,
+        )
     )
 
 
@@ -223,3 +307,9 @@ def static_displacement(stiffness: Tridiagonal, gravity_n: np.ndarray, wob_n: fl
     u = np.zeros_like(load)
     u[1:] = scipy.linalg.solve_banded((1, 1), bands, load[1:])
     return u
+
+
+def wall_torque_n_m(assembly: StringAssembly, friction: float) -> float:
+    """``Σ μ N_i r_i`` over the nodes: the wall's torque on the whole string when every
+    node slides in rotation with friction coefficient ``friction`` [N m]."""
+    return float(friction * np.sum(assembly.wall_normal_n * assembly.node_contact_radius_m))

@@ -8,9 +8,11 @@ numba. The ``RockParams`` wrappers below are what the rest of the model calls.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from pipeline.model.parameters import RockParams
+from pipeline.model.parameters import ModelParams, RockParams
 
 
 def torque_law(w, wob, eps, a1, a2, a3, a4, a5):
@@ -106,3 +108,14 @@ def rate_of_penetration_derivatives(w: float, wob: float, rock: RockParams) -> t
     """:func:`rop_law_derivatives` under ``rock.rop_law``."""
     d_w, d_wob = rop_law_derivatives(float(w), float(wob), *_rop_coefficients(rock))
     return float(d_w), float(d_wob)
+
+
+def acting_rock(params: ModelParams) -> RockParams:
+    """The rock law the bit feels: ``params.rock`` on bottom; off bottom
+    (``bit.on_bottom = false``) no WOB and every coefficient 0, so that the bit's
+    torque and penetration rate vanish identically."""
+    if params.bit.on_bottom:
+        return params.rock
+    return dataclasses.replace(
+        params.rock, wob_kn=0.0, a1_m_s=0.0, a2_m_n_s=0.0, a3_m_rad=0.0, a4_n_rad=0.0, a5_n_m=0.0
+    )

@@ -26,6 +26,7 @@ import scipy.sparse.linalg as spla
 
 from pipeline.model.assembly import StringAssembly, assemble
 from pipeline.model.bit_rock import (
+    acting_rock,
     bit_torque,
     bit_torque_derivatives,
     rate_of_penetration,
@@ -35,6 +36,7 @@ from pipeline.model.control import axial_top_force, drive_torque
 from pipeline.model.controllers import controller_gains
 from pipeline.model.parameters import ModelParams
 from pipeline.model.tridiagonal import Tridiagonal
+from pipeline.model.wall_friction import friction_law, friction_law_derivatives
 
 #: Half-bandwidth kept of the inverse consistent mass in the Jacobian. Its entries
 #: decay like (2 − √3)^k ≈ 0.27^k away from the diagonal, so the dropped part is
@@ -142,7 +144,13 @@ class DrillStringODE:
         self._bit_row_mass = float(a.axial_full.mass.off[-1])
         self._bit_row_damping = float(a.axial_full.damping.off[-1])
         self._bit_row_stiffness = float(a.axial_full.stiffness.off[-1])
-        self._wob_static_n = params.rock.wob_n
+        #: the rock law the bit feels (all zero off bottom)
+        self.rock = acting_rock(params)
+        self._wob_static_n = self.rock.wob_n
+        #: wall friction: each node's normal force [N] and contact radius [m], or None
+        self.friction: WallFriction | None = (
+            WallFriction.of(params, self.assembly) if params.well.friction else None
+        )
         #: ``(k_p, k_i)`` of ``top_drive.controller``.
         self.gains = controller_gains(params)
         self._jacobian_constant: sp.csr_matrix | None = None
@@ -173,6 +181,8 @@ class DrillStringODE:
         v, vd = y[lay.axial], y[lay.axial_rate]
         force = -blk.stiffness.matvec(v) - blk.damping.matvec(vd)
         force[0] += axial_top_force(t, vd[0], self.params.top_drive, self.params.excitation)
+        if self.friction is not None:
+            force += self.friction.forces(vd, y[lay.twist_rate][: lay.n_axial])[0]
         return self._axial_mass.solve(force)
 
     def on_bottom(self, y: np.ndarray) -> bool | np.ndarray:
@@ -222,12 +232,14 @@ class DrillStringODE:
         torque = -blk.stiffness.matvec(phi) - blk.damping.matvec(phid)
         torque[0] += float(drive_torque(t, phi[0], phid[0], p.top_drive, self.gains))
         if not flying:
-            torque[-1] -= float(bit_torque(w, wob, p.rock))
+            torque[-1] -= float(bit_torque(w, wob, self.rock))
+        if self.friction is not None:
+            torque += self.friction.torques(y[lay.axial_rate], phid)
         dydt[lay.axial] = y[lay.axial_rate]
         dydt[lay.twist] = phid
         dydt[lay.axial_rate] = vdd
         dydt[lay.twist_rate] = self._torsion_mass.solve(torque)
-        dydt[lay.penetration] = 0.0 if flying else float(rate_of_penetration(w, wob, p.rock))
+        dydt[lay.penetration] = 0.0 if flying else float(rate_of_penetration(w, wob, self.rock))
         if lay.contact:
             dydt[lay.bit_axial] = y[lay.bit_axial_rate]
             dydt[lay.bit_axial_rate] = acc[-1] if flying else 0.0
@@ -254,25 +266,32 @@ class DrillStringODE:
             blocks[3][3] = -(inv_t @ (tor.damping.to_sparse() + self.gains[0] * e0_t))
             blocks[4][4] = sp.csr_matrix((1, 1))
             self._jacobian_constant = sp.bmat(blocks, format="csr")
+            self._inverse_axial, self._inverse_torsion = inv_a, inv_t
             self._inverse_torsion_last_column = inv_t[:, [nt - 1]].toarray().ravel()
         return self._jacobian_constant
 
     def jacobian(self, t: float, y: np.ndarray) -> sp.csr_matrix:
         """Banded ``∂f/∂y``: constant linear part plus the bit's nonlinear rank-one terms."""
-        lay, rock = self.layout, self.params.rock
+        lay, rock = self.layout, self.rock
         constant = self._constant_jacobian()
+        if self.friction is not None:
+            constant = constant + self._friction_jacobian(y)
         vdd = self.axial_acceleration(t, y)
         wob = float(self.wob_n(y, vdd))
         w = float(y[lay.twist_rate.stop - 1])
-        # ∂WOB/∂(v, v̇): through v̈_{N−1} (a row of the constant part) and directly.
+        # ∂WOB/∂(v, v̇, φ̇): through v̈_{N−1} (a row of the linear and friction part) and
+        # directly; the twist rates enter only through the wall friction.
         states = np.r_[
             np.arange(lay.axial.start, lay.axial.stop),
             np.arange(lay.axial_rate.start, lay.axial_rate.stop),
+            np.arange(lay.twist_rate.start, lay.twist_rate.stop - 1)
+            if self.friction is not None
+            else np.arange(0),
         ]
         acc_row = constant[lay.axial_rate.stop - 1][:, states].toarray().ravel()
         d_wob = -self._bit_row_mass * acc_row
         d_wob[lay.n_axial - 1] -= self._bit_row_stiffness
-        d_wob[-1] -= self._bit_row_damping
+        d_wob[2 * lay.n_axial - 1] -= self._bit_row_damping
         dt_dw, dt_dwob = bit_torque_derivatives(w, wob, rock)
         drop_dw, drop_dwob = rate_of_penetration_derivatives(w, wob, rock)
         row_cols = np.r_[states, lay.twist_rate.stop - 1]
@@ -289,13 +308,45 @@ class DrillStringODE:
         update = sp.csr_matrix((v_all, (r_all, c_all)), shape=constant.shape)
         return constant + update
 
+    def _friction_jacobian(self, y: np.ndarray) -> sp.csr_matrix:
+        """The wall friction's part of ``∂f/∂y``: per node a 2 × 2 block in (u̇_i, φ̇_i),
+        spread by the inverse masses into the rows of the accelerations."""
+        lay = self.layout
+        assert self.friction is not None
+        self._constant_jacobian()  # sets the banded inverses
+        na, nt = lay.n_axial, lay.n_torsion
+        d_aa, d_at, d_ta, d_tt = self.friction.derivatives(y[lay.axial_rate], y[lay.twist_rate])
+        rows_a = sp.csr_matrix((d_aa[:na], (np.arange(na), np.arange(na))), shape=(na, na))
+        cross_a = sp.csr_matrix((d_at[:na], (np.arange(na), np.arange(na))), shape=(na, nt))
+        cross_t = sp.csr_matrix((d_ta[:na], (np.arange(na), np.arange(na))), shape=(nt, na))
+        rows_t = sp.csr_matrix((d_tt, (np.arange(nt), np.arange(nt))), shape=(nt, nt))
+        inv_a, inv_t = self._inverse_axial, self._inverse_torsion
+        blocks: list[list[sp.csr_matrix | None]] = [[None] * 5 for _ in range(5)]
+        blocks[0][0] = sp.csr_matrix((na, na))
+        blocks[1][1] = sp.csr_matrix((nt, nt))
+        blocks[2][2] = inv_a @ rows_a
+        blocks[2][3] = inv_a @ cross_a
+        blocks[3][2] = inv_t @ cross_t
+        blocks[3][3] = inv_t @ rows_t
+        blocks[4][4] = sp.csr_matrix((lay.size - lay.penetration, lay.size - lay.penetration))
+        return sp.bmat(blocks, format="csr")
+
+    def friction_torque_n_m(self, states: np.ndarray) -> np.ndarray:
+        """The wall's friction torque on the whole string [N m], positive against a forward
+        rotation: the part of the surface torque the wall takes; 0 without friction."""
+        lay = self.layout
+        if self.friction is None:
+            return np.zeros(states.shape[1:]) if states.ndim > 1 else np.zeros(())
+        torques = self.friction.torques(states[lay.axial_rate], states[lay.twist_rate])
+        return np.asarray(-np.sum(torques, axis=0))
+
     # ---------------------------------------------------------------- outputs
     def outputs(self, t_s: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
         """Reported histories (user units) for states of shape (n, m) at times ``t_s`` (m,)."""
         p, lay = self.params, self.layout
         rad_s_to_rpm = 30.0 / np.pi
         vdd = self.axial_acceleration(t_s, states)
-        on_bottom = self.on_bottom(states)
+        on_bottom = self.on_bottom(states) & p.bit.on_bottom
         wob = np.where(on_bottom, self.wob_n(states, vdd), 0.0)
         lift_mm = (
             np.where(on_bottom, 0.0, np.maximum(-states[lay.bit_axial], 0.0)) * 1e3
@@ -313,13 +364,14 @@ class DrillStringODE:
             "bit_angle_rad": bit_angle,
             "torque_top_knm": drive_torque(t_s, top_angle, top_speed, p.top_drive, self.gains)
             / 1e3,
-            "tob_knm": np.where(on_bottom, bit_torque(bit_speed, wob, p.rock), 0.0) / 1e3,
+            "tob_knm": np.where(on_bottom, bit_torque(bit_speed, wob, self.rock), 0.0) / 1e3,
             "wob_kn": wob / 1e3,
             "hook_kn": (self.assembly.static_hook_load_n - top_force) / 1e3,
-            "rop_m_h": np.where(on_bottom, rate_of_penetration(bit_speed, wob, p.rock), 0.0)
+            "rop_m_h": np.where(on_bottom, rate_of_penetration(bit_speed, wob, self.rock), 0.0)
             * 3600.0,
             "penetration_m": states[lay.penetration],
             "bit_lift_mm": lift_mm,
+            "friction_torque_knm": self.friction_torque_n_m(states) / 1e3,
         }
 
     def energy_j(self, y: np.ndarray) -> float:
@@ -349,3 +401,58 @@ class DrillStringODE:
             + phid @ a.torsion.mass.matvec(phid)
             + phi @ a.torsion.stiffness.matvec(phi)
         )
+
+
+@dataclass(frozen=True)
+class WallFriction:
+    """The wall friction on each node (:mod:`pipeline.model.wall_friction`), vectorized.
+
+    Node ``N`` (the bit) slides only in rotation when the bit is held axially: callers
+    pass the axial rates of nodes ``0 … N − 1`` and the missing last one counts as 0.
+    """
+
+    normal_n: np.ndarray  #: (N + 1,) each node's share of the normal force [N]
+    radius_m: np.ndarray  #: (N + 1,) contact radius [m]
+    mu_static: float
+    mu_kinetic: float
+    speed_m_s: float  #: regularization speed v_s [m/s]
+    stribeck_m_s: float  #: Stribeck speed v_st [m/s]
+
+    @staticmethod
+    def of(params: ModelParams, assembly: StringAssembly) -> WallFriction:
+        w = params.well
+        return WallFriction(
+            assembly.wall_normal_n,
+            assembly.node_contact_radius_m,
+            w.friction_static,
+            w.friction_kinetic,
+            w.friction_speed_m_s,
+            w.friction_stribeck_m_s,
+        )
+
+    def _args(self, axial_rate: np.ndarray, twist_rate: np.ndarray):
+        n = twist_rate.shape[0]
+        shape = (n,) + (1,) * (twist_rate.ndim - 1)
+        ud = np.zeros_like(twist_rate)
+        ud[: axial_rate.shape[0]] = axial_rate
+        return (
+            ud,
+            twist_rate,
+            self.normal_n[:n].reshape(shape),
+            self.radius_m[:n].reshape(shape),
+            self.mu_static,
+            self.mu_kinetic,
+            self.speed_m_s,
+            self.stribeck_m_s,
+        )
+
+    def forces(self, axial_rate: np.ndarray, twist_rate: np.ndarray):
+        """``(axial forces, torques)`` on the nodes of ``twist_rate`` (its first axis)."""
+        return friction_law(*self._args(axial_rate, twist_rate))
+
+    def torques(self, axial_rate: np.ndarray, twist_rate: np.ndarray) -> np.ndarray:
+        return np.asarray(friction_law(*self._args(axial_rate, twist_rate))[1])
+
+    def derivatives(self, axial_rate: np.ndarray, twist_rate: np.ndarray):
+        """``(∂F/∂u̇, ∂F/∂φ̇, ∂T/∂u̇, ∂T/∂φ̇)`` per node."""
+        return friction_law_derivatives(*self._args(axial_rate, twist_rate))

@@ -37,6 +37,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
     "metrics.window": ("fixed", "auto"),
+    "well.normal_force": ("soft_string", "weight"),
 }
 
 
@@ -172,10 +173,18 @@ class BitParams:
     contact: str = "locked"
     #: coefficient of restitution at touch-down under ``unilateral`` (0: plastic) [-]
     restitution: float = 0.0
+    #: false: the bit turns off bottom (no weight, torque or penetration at the bit)
+    on_bottom: bool = field(default=True, metadata=ADDED)
 
     def __post_init__(self) -> None:
         _positive("bit", self, "mass_kg", "inertia_kg_m2", "diameter_m")
         _choice("bit", self, "contact")
+        _require(
+            self.on_bottom or self.contact == "locked",
+            "bit.on_bottom",
+            "true with bit.contact = unilateral (off bottom the bit's axial dof stays held)",
+            self.on_bottom,
+        )
         _require(
             math.isfinite(self.restitution) and 0.0 <= self.restitution <= 1.0,
             "bit.restitution",
@@ -299,9 +308,61 @@ class WellParams:
     #: density of the drilling mud; it buoys the string in the static state and the
     #: hook load (0: a string in air, the reference study) [kg/m³]
     mud_density_kg_m3: float = field(default=0.0, metadata=ADDED)
+    #: build-and-hold path: measured depth where the well leaves the vertical [m]
+    kickoff_depth_m: float = field(default=0.0, metadata=ADDED)
+    #: build-and-hold path: inclination gained per 30 m of measured depth [deg/30 m]
+    build_rate_deg_30m: float = field(default=0.0, metadata=ADDED)
+    #: build-and-hold path: inclination held below the build (0: a vertical well) [deg]
+    hold_inclination_deg: float = field(default=0.0, metadata=ADDED)
+    #: azimuth of the build-and-hold path, clockwise from north [deg]
+    azimuth_deg: float = field(default=0.0, metadata=ADDED)
+    #: static Coulomb coefficient of the string on the wall (0: no wall friction) [-]
+    friction_static: float = field(default=0.0, metadata=ADDED)
+    #: kinetic Coulomb coefficient of the string on the wall, at most the static one [-]
+    friction_kinetic: float = field(default=0.0, metadata=ADDED)
+    #: sliding speed at which the regularized friction reaches the static coefficient [m/s]
+    friction_speed_m_s: float = field(default=0.01, metadata=ADDED)
+    #: speed scale of the fall from static to kinetic friction beyond that speed [m/s]
+    friction_stribeck_m_s: float = field(default=0.05, metadata=ADDED)
+    #: wall normal force: soft_string (Johancsik: weight and tension in curved hole) or
+    #: weight (w sin θ alone, as in Aarsnes & Shor 2018)
+    normal_force: str = field(default="soft_string", metadata=ADDED)
 
     def __post_init__(self) -> None:
-        _non_negative("well", self, "mud_density_kg_m3")
+        g = "well"
+        _non_negative(g, self, "mud_density_kg_m3", "kickoff_depth_m", "build_rate_deg_30m")
+        _non_negative(g, self, "friction_static", "friction_kinetic")
+        _positive(g, self, "friction_speed_m_s", "friction_stribeck_m_s")
+        _finite(g, self, "azimuth_deg")
+        _require(
+            math.isfinite(self.hold_inclination_deg) and 0 <= self.hold_inclination_deg <= 90,
+            "well.hold_inclination_deg",
+            "a number in [0, 90]",
+            self.hold_inclination_deg,
+        )
+        _require(
+            self.hold_inclination_deg == 0 or self.build_rate_deg_30m > 0,
+            "well.build_rate_deg_30m",
+            "a number > 0 when well.hold_inclination_deg is set",
+            self.build_rate_deg_30m,
+        )
+        _require(
+            self.friction_kinetic <= self.friction_static,
+            "well.friction_kinetic",
+            f"at most well.friction_static ({self.friction_static})",
+            self.friction_kinetic,
+        )
+        _choice(g, self, "normal_force")
+
+    @property
+    def inclined(self) -> bool:
+        """True when the path leaves the vertical."""
+        return self.hold_inclination_deg > 0.0
+
+    @property
+    def friction(self) -> bool:
+        """True when the string rubs on the wall (a friction coefficient > 0)."""
+        return self.friction_static > 0.0
 
 
 GROUPS: dict[str, type] = {
@@ -335,6 +396,12 @@ class ModelParams:
             "well.mud_density_kg_m3",
             f"smaller than string.density_kg_m3 ({self.string.density_kg_m3}): the string sinks",
             self.well.mud_density_kg_m3,
+        )
+        _require(
+            not (self.well.friction and self.bit.unilateral),
+            "well.friction_static",
+            "0 with bit.contact = unilateral (wall friction needs the bit held axially)",
+            self.well.friction_static,
         )
         _require(
             self.metrics.window_start_s < self.simulation.duration_s,
@@ -371,8 +438,8 @@ class ParameterSpec:
     name: str
     group: str
     field: str
-    type: type  #: float, int or str
-    default: float | int | str
+    type: type  #: float, int, str or bool
+    default: float | int | str | bool
     choices: tuple[str, ...] | None
     added: bool = False  #: left out of the run id while at its default (see ``ADDED``)
 
@@ -416,6 +483,12 @@ def parameter_spec(name: str) -> ParameterSpec:
 
 def coerce_value(spec: ParameterSpec, raw: object) -> float | int | str:
     """Convert a YAML or CLI value to the parameter's type, or raise naming the parameter."""
+    if spec.type is bool:
+        if isinstance(raw, str) and raw.strip().lower() in ("true", "false"):
+            return raw.strip().lower() == "true"
+        if not isinstance(raw, bool):
+            raise ParameterError(f"`{spec.name}` must be true or false, got {raw!r}")
+        return raw
     if isinstance(raw, bool):
         raise ParameterError(f"`{spec.name}` must be {_type_word(spec)}, got {raw!r}")
     if spec.type is str:
@@ -444,7 +517,7 @@ def coerce_value(spec: ParameterSpec, raw: object) -> float | int | str:
 def _type_word(spec: ParameterSpec) -> str:
     if spec.choices is not None:
         return "one of " + ", ".join(spec.choices)
-    return {float: "a number", int: "an integer", str: "a string"}[spec.type]
+    return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}[spec.type]
 
 
 def build_params(overrides: Mapping[str, object] | None = None) -> ModelParams:

@@ -28,6 +28,7 @@ TIMESERIES_NAMES = (
     "rop_m_h",
     "penetration_m",
     "bit_lift_mm",  # the bit's height above the hole bottom (0 on bottom, always for a locked bit)
+    "friction_torque_knm",  # the wall friction's torque on the whole string (0 without friction)
 )
 
 #: Columns of :attr:`SimulationResult.contact_events`, one row per lift-off or touch-down.

@@ -28,10 +28,11 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
-from pipeline.model.assembly import assemble
-from pipeline.model.bit_rock import torque_law, torque_law_derivatives
+from pipeline.model.assembly import StringAssembly, assemble
+from pipeline.model.bit_rock import acting_rock, torque_law, torque_law_derivatives
 from pipeline.model.controllers import controller_gains
 from pipeline.model.parameters import ModelParams
+from pipeline.model.wall_friction import friction_law, friction_law_derivatives
 
 CONTROLLER_MODE = "controller"
 
@@ -62,6 +63,12 @@ class TorsionalSystem:
     kp: float  #: [N m s/rad]
     ki: float  #: [N m/rad]
     slope_scale: float  #: a typical damping coefficient, to scale slope searches [N m s/rad]
+    #: (n,) the wall friction's slope at the target speed, per node, already in
+    #: ``damping`` (no drag on the steady rotation: its torque is in the steady load)
+    #: [N m s/rad]
+    friction_slope: np.ndarray | None = None
+    #: (n,) the wall friction's torque on each node at the target speed, resisting [N m]
+    friction_torque: np.ndarray | None = None
 
     @property
     def size(self) -> int:
@@ -174,7 +181,8 @@ def torsional_system(
 
     Without ``gains``, those of ``top_drive.controller``.
     """
-    torsion = assemble(params).torsion
+    assembly = assemble(params)
+    torsion = assembly.torsion
     mass = torsion.mass.to_dense()
     stiffness = torsion.stiffness.to_dense()
     damping = torsion.damping.to_dense()
@@ -182,10 +190,38 @@ def torsional_system(
     kp, ki = controller_gains(params) if gains is None else gains
     damping[0, 0] += kp
     stiffness[0, 0] += ki
-    s, rock = params.string, params.rock
+    s, rock = params.string, acting_rock(params)
     impedance = s.polar_moment_m4 * math.sqrt(s.shear_modulus_pa * s.density_kg_m3)
     scale = max(kp, impedance, rock.a5_n_m / rock.eps_rad_s)
-    return TorsionalSystem(mass, damping, stiffness, modes, kp, ki, scale)
+    slope = torque = None
+    if params.well.friction:
+        slope, torque = friction_linearization(params, assembly, params.top_drive.target_rad_s)
+        damping += np.diag(slope)
+    return TorsionalSystem(mass, damping, stiffness, modes, kp, ki, scale, slope, torque)
+
+
+def friction_linearization(
+    params: ModelParams, assembly: StringAssembly, speed_rad_s: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(slope, torque)`` per node of the wall friction in steady rotation at ``speed_rad_s``
+    with no axial sliding: the torque ``N r_o μ(r_o Ω)`` that resists it and its slope
+    ``−∂T/∂φ̇ = N r_o² μ'(r_o Ω)`` (negative on the falling, Stribeck branch: it feeds the
+    torsional modes like the bit's velocity weakening). Both from the same law as the
+    simulation (:mod:`pipeline.model.wall_friction`)."""
+    w = params.well
+    args = (
+        assembly.wall_normal_n,
+        assembly.node_contact_radius_m,
+        w.friction_static,
+        w.friction_kinetic,
+        w.friction_speed_m_s,
+        w.friction_stribeck_m_s,
+    )
+    still = np.zeros(assembly.wall_normal_n.size)
+    speed = np.full(still.size, speed_rad_s)
+    _, torque = friction_law(still, speed, *args)
+    *_, d_twist = friction_law_derivatives(still, speed, *args)
+    return -np.asarray(d_twist), -np.asarray(torque)
 
 
 def spectrum(system: TorsionalSystem, bit_slope: float) -> Spectrum:
@@ -282,7 +318,7 @@ def bit_slope(
 
     ``c`` is affine in WOB: ``c = c₀ + (∂c/∂WOB) · WOB``; arrays broadcast.
     """
-    rock = params.rock
+    rock = acting_rock(params)
     wob = rock.wob_n if wob_n is None else wob_n
     coefficients = (
         rock.eps_rad_s,
@@ -315,7 +351,7 @@ def steady_state(params: ModelParams, system: TorsionalSystem | None = None) -> 
     that Rayleigh mass damping puts on a uniform rotation, ``α Ω J_total``.
     """
     system = system if system is not None else torsional_system(params)
-    td, rock = params.top_drive, params.rock
+    td, rock = params.top_drive, acting_rock(params)
     coefficients = (
         rock.eps_rad_s,
         rock.a1_m_s,
@@ -325,10 +361,19 @@ def steady_state(params: ModelParams, system: TorsionalSystem | None = None) -> 
         rock.a5_n_m,
     )
     ones = np.ones(system.size)
-    drag_per_speed = float(ones @ (system.damping - _top(system.kp, system.size)) @ ones)
+    drag = system.damping - _top(system.kp, system.size)
+    wall = np.zeros(system.size)
+    if system.friction_slope is not None and system.friction_torque is not None:
+        drag -= np.diag(system.friction_slope)  # a slope, not a drag on the steady rotation
+        wall = system.friction_torque  # at the target speed
+    drag_per_speed = float(ones @ drag @ ones)
 
     def needed(speed: float) -> float:
-        return float(torque_law(speed, rock.wob_n, *coefficients)) + drag_per_speed * speed
+        return (
+            float(torque_law(speed, rock.wob_n, *coefficients))
+            + drag_per_speed * speed
+            + float(wall.sum())
+        )
 
     if system.ki > 0.0:
         speed = td.target_rad_s
@@ -343,7 +388,7 @@ def steady_state(params: ModelParams, system: TorsionalSystem | None = None) -> 
     torque = needed(speed)
     bit = float(torque_law(speed, rock.wob_n, *coefficients))
     # K ψ = T e_top − T_bit e_bit − drag, with ψ_top fixed by the PI integral.
-    load = -(system.damping - _top(system.kp, system.size)) @ ones * speed
+    load = -drag @ ones * speed - wall
     load[0] += torque
     load[-1] -= bit
     elastic = system.stiffness - _top(system.ki, system.size)

@@ -106,6 +106,9 @@ _PRETTY: dict[str, str] = {
     "bit_lift_max_mm": "Max bit lift",
     "impact_count": "Bit impacts",
     "impact_speed_max_m_s": "Max impact speed",
+    "friction_torque_knm": "Wall friction torque",
+    "off_bottom_torque_max_knm": "Off-bottom torque bound τ_max",
+    "off_bottom_torque_min_knm": "Off-bottom torque bound τ_min",
     "bit.restitution": "Restitution e",
     "regime": "Regime",
     "rop_window_mean_m_h": "Window-mean ROP",
@@ -131,6 +134,7 @@ _PRETTY: dict[str, str] = {
     "hook_kn": "Hook load",
     "rop_m_h": "ROP",
     "bit_lift_mm": "Bit lift",
+    "friction_torque_knm": "Wall friction torque",
 }
 
 

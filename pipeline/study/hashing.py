@@ -18,6 +18,8 @@ def _canonical_value(name: str, value: float | int | str) -> float | int | str:
         # float() folds ints and numpy scalars into one spelling; + 0.0 turns -0.0 into 0.0,
         # so parameters that compare equal always hash equal.
         return float(value) + 0.0
+    if kind is bool:
+        return bool(value)
     if kind is int:
         return int(value)
     return str(value)

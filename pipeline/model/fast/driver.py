@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.model.assembly import Block, StringAssembly, assemble
-from pipeline.model.bit_rock import torque_law_derivatives
+from pipeline.model.bit_rock import acting_rock, torque_law_derivatives
 from pipeline.model.contact import lift_off, off_bottom
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.fast import aot, cache
@@ -100,7 +100,7 @@ def stiffness_ratio(ode: DrillStringODE) -> float:
     bounds = [_block_bounds(blk) for blk in (ode.assembly.axial, ode.assembly.torsion)]
     omega_max = max(omega for omega, _ in bounds)
     ratio = max(decay / omega for omega, decay in bounds)
-    rock = p.rock
+    rock = ode.rock
     speeds = np.linspace(-10.0, 10.0, 401) * rock.eps_rad_s
     slope, _ = torque_law_derivatives(
         speeds,
@@ -113,6 +113,15 @@ def stiffness_ratio(ode: DrillStringODE) -> float:
         rock.a5_n_m,
     )
     friction_rate = float(np.max(np.abs(slope))) / p.bit.inertia_kg_m2
+    wall = ode.friction
+    if wall is not None:  # the wall friction's steepest slope, 2 μ_s N / v_s at rest
+        steepest = 2.0 * wall.mu_static * wall.normal_n / wall.speed_m_s
+        a = ode.assembly
+        friction_rate = max(
+            friction_rate,
+            float(np.max(steepest * wall.radius_m**2 / a.torsion.mass.diag)),
+            float(np.max(steepest[:-1] / a.axial.mass.diag)),
+        )
     return max(ratio, friction_rate / omega_max)
 
 
@@ -150,7 +159,14 @@ _CHOICES: dict[Hashable, str] = {}
 def assembly_key(params: ModelParams) -> Hashable:
     """Every parameter :func:`~pipeline.model.assembly.assemble` reads (a test keeps it so)."""
     drive = params.top_drive
-    return (params.string, params.bit, drive.mass_kg, drive.inertia_kg_m2, params.rock.wob_n)
+    return (
+        params.string,
+        params.bit,
+        drive.mass_kg,
+        drive.inertia_kg_m2,
+        params.rock.wob_n,
+        params.well,
+    )
 
 
 def _prepare(params: ModelParams) -> tuple[DrillStringODE, _Prepared, Hashable]:
@@ -222,7 +238,12 @@ def simulate_fast(
     deadline = deadline if deadline is not None else Deadline(None)
     compiled = compiled_functions()
     ode, prepared, key = _prepare(params)
-    choice_key = (key, params.rock, method)  # what stiffness_ratio reads beyond the key
+    choice_key = (
+        key,
+        acting_rock(params),
+        params.well,
+        method,
+    )  # what stiffness_ratio reads beyond the key
     chosen = _CHOICES.get(choice_key) or _CHOICES.setdefault(
         choice_key, choose_method(ode, method))  # fmt: skip
     info = INTEGRATORS[chosen]

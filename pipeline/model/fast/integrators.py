@@ -42,6 +42,7 @@ from pipeline.model.fast.kernels import (
     solve_shifted,
     time_derivative,
     top_force_at,
+    wall_slopes,
     wob_at,
     write_sample,
 )
@@ -49,6 +50,7 @@ from pipeline.model.fast.layout import (
     BIT_AXIAL,
     DIVERGENCE,
     ERR_OLD,
+    FRICTION,
     H_OLD,
     JAC_EVALS,
     MAX_EVENTS,
@@ -190,9 +192,12 @@ def dopri5(
     # A locked bit's WOB is linear in the axial state (and the top force), so a step's
     # WOB interpolant follows from a few sums over the axial block (_wob_interpolant),
     # and each sample interpolates six components instead of the whole axial block.
+    # Wall friction makes it nonlinear (and adds a sum over the nodes): then every
+    # sampled component is interpolated, as under contact.
+    dense = contact or par[FRICTION] != 0.0
     read, axial = linear_sample_components(idx)
     gains = np.empty(axial.size)
-    force_gain = 0.0 if contact else reaction_gains(par, coef, idx, axial, gains, n)
+    force_gain = 0.0 if dense else reaction_gains(par, coef, idx, axial, gains, n)
     reaction_coefficients = np.empty(5)
     exponent = 0.2 - PI_BETA * 0.75
     status = STATUS_RUNNING
@@ -250,7 +255,7 @@ def dopri5(
             h_new = h / factor
             err_old = max(err, 1e-4)
             due = i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new
-            if contact:
+            if dense:
                 # Continuous-extension coefficients once per step, then each sample is cheap.
                 _dopri_dense(sampled, h, y, y_new, f, k3, k4, k5, k6, k7, r2, r3, r4, r5)
             elif due:
@@ -266,7 +271,7 @@ def dopri5(
             t_reach = t_new if theta_event < 0.0 else t + theta_event * h
             while i_out < t_out.size and t_out[i_out] <= t_reach + 1e-12 * t_reach:
                 theta = (t_out[i_out] - t) / h
-                if contact:
+                if dense:
                     dense_at(theta, y, r2, r3, r4, r5, sampled, ys)
                     sample(t_out[i_out], ys, par, coef, idx, out, i_out)
                 else:
@@ -407,7 +412,7 @@ def rosenbrock(
     f_t = np.empty(n)
     b = np.empty(n)
     ys = y.copy()
-    fac = np.empty((idx[N_TORSION], N_SHIFTED))
+    fac = np.zeros((idx[N_TORSION], N_SHIFTED))
     sens = np.empty(4)
     r2, r3, r4, r5 = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
     every = np.arange(n)
@@ -432,6 +437,7 @@ def rosenbrock(
             shifted_factor_flight(s, par, coef, idx, fac)
         else:
             time_derivative(t, sens, par, coef, idx, f_t)
+            wall_slopes(y, par, coef, idx, fac)
             shifted_factor(s, t_w, par, coef, idx, fac)
         for st in range(stages):
             if st == 0:

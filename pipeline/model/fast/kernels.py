@@ -26,6 +26,7 @@ from pipeline.model.bit_rock import (
     torque_law_derivatives,
 )
 from pipeline.model.control import axial_force_law, pi_torque_law
+from pipeline.model.wall_friction import friction_law, friction_law_derivatives
 from pipeline.model.fast.flight import flying, rhs_flight
 from pipeline.model.fast.layout import (
     A1,
@@ -43,6 +44,8 @@ from pipeline.model.fast.layout import (
     EPS,
     FLIGHT_BLOCK,
     FREQUENCY,
+    FRICTION,
+    FRICTION_SPEED,
     HOOK_STATIC,
     KD,
     KI,
@@ -51,11 +54,15 @@ from pipeline.model.fast.layout import (
     MASS_DIAG,
     MASS_INV_PIVOT,
     MASS_OFF,
+    MU_KINETIC,
+    MU_STATIC,
     N_AXIAL,
+    NORMAL,
     N_TORSION,
     OUT_BIT_ANGLE,
     OUT_BIT_LIFT,
     OUT_BIT_RPM,
+    OUT_FRICTION,
     OUT_HOOK,
     OUT_PENETRATION,
     OUT_ROP,
@@ -66,6 +73,7 @@ from pipeline.model.fast.layout import (
     OUT_TOP_TORQUE,
     OUT_WOB,
     PENETRATION,
+    RADIUS,
     REGULARIZED,
     ROW_DAMPING,
     ROW_MASS,
@@ -75,7 +83,10 @@ from pipeline.model.fast.layout import (
     SHIFTED_INV_PIVOT,
     SHIFTED_OFF,
     SHIFTED_TORSION,
+    SLOPE_AXIAL,
+    SLOPE_TORSION,
     STIFF_DIAG,
+    STRIBECK_SPEED,
     STIFF_OFF,
     TARGET,
     TORSION_BLOCK,
@@ -91,6 +102,8 @@ _rop = njit(cache=True, error_model="numpy")(rop_law)
 _rop_derivatives = njit(cache=True, error_model="numpy")(rop_law_derivatives)
 _pi_torque = njit(cache=True, error_model="numpy")(pi_torque_law)
 _axial_force = njit(cache=True, error_model="numpy")(axial_force_law)
+_friction = njit(cache=True, error_model="numpy")(friction_law)
+_friction_derivatives = njit(cache=True, error_model="numpy")(friction_law_derivatives)
 
 _RAD_S_TO_RPM = 30.0 / np.pi
 
@@ -136,6 +149,11 @@ def rhs(t, y, out, par, coef, idx):
         + coef[0, _TKO] * y[phi + 1]
         + coef[0, _TDO] * y[phid + 1]
     )
+    walls = par[FRICTION] != 0.0
+    if walls:
+        fw, tw = _wall(y[vd], y[phid], 0, par, coef)
+        fa += fw
+        ft += tw
     xa = fa * coef[0, _AIP]
     xt = ft * coef[0, _TIP]
     out[vd] = xa
@@ -157,6 +175,10 @@ def rhs(t, y, out, par, coef, idx):
             + coef[i, _TKO] * y[phi + i + 1]
             + coef[i, _TDO] * y[phid + i + 1]
         )
+        if walls:
+            fw, tw = _wall(y[vd + i], y[phid + i], i, par, coef)
+            fa += fw
+            ft += tw
         xa = (fa - coef[i - 1, _AMO] * xa) * coef[i, _AIP]
         xt = (ft - coef[i - 1, _TMO] * xt) * coef[i, _TIP]
         out[vd + i] = xa
@@ -171,6 +193,8 @@ def rhs(t, y, out, par, coef, idx):
         + coef[i - 1, _TKO] * y[phi + i - 1]
         + coef[i - 1, _TDO] * y[phid + i - 1]
     )
+    if walls:  # the bit node slides in rotation only (its axial dof held)
+        ft += _wall(0.0, w, i, par, coef)[1]
     xt = (ft - coef[i - 1, _TMO] * xt) * coef[i, _TIP]
     out[phid + i] = xt
     for j in range(na - 1):  # back substitutions, interleaved
@@ -194,6 +218,65 @@ def rhs(t, y, out, par, coef, idx):
         out[b + 1] = 0.0
         out[b + 2] = 0.0
     return wob
+
+
+@njit(cache=True, error_model="numpy")
+def _wall(axial_rate, twist_rate, i, par, coef):
+    """The wall friction ``(axial force [N], torque [N m])`` on node ``i``."""
+    return _friction(
+        axial_rate,
+        twist_rate,
+        coef[i, NORMAL],
+        coef[i, RADIUS],
+        par[MU_STATIC],
+        par[MU_KINETIC],
+        par[FRICTION_SPEED],
+        par[STRIBECK_SPEED],
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def wall_torque(y, par, coef, idx):
+    """The wall friction's torque on the whole string [N m], positive against a forward
+    rotation (0 without friction)."""
+    if par[FRICTION] == 0.0:
+        return 0.0
+    na, nt = idx[N_AXIAL], idx[N_TORSION]
+    vd, phid = idx[AXIAL_RATE], idx[TWIST_RATE]
+    if vd < 0 or phid < 0:  # never: see _NON_NEGATIVE
+        return 0.0
+    total = 0.0
+    for i in range(nt):
+        total -= _wall(y[vd + i] if i < na else 0.0, y[phid + i], i, par, coef)[1]
+    return total
+
+
+@njit(cache=True, error_model="numpy")
+def wall_slopes(y, par, coef, idx, fac):
+    """The wall friction's slopes ``−∂F/∂u̇`` and ``−∂T/∂φ̇`` per node into ``fac``'s
+    ``SLOPE_*`` columns (zero without friction): the diagonal of its Jacobian. Its
+    cross terms ``∂F/∂φ̇ = ∂T/∂u̇`` (nonzero only while a node slides both ways) are left
+    out of the implicit methods' matrix, which then is a W-method's approximation."""
+    na, nt = idx[N_AXIAL], idx[N_TORSION]
+    vd, phid = idx[AXIAL_RATE], idx[TWIST_RATE]
+    if par[FRICTION] == 0.0 or vd < 0 or phid < 0:
+        for i in range(nt):
+            fac[i, SLOPE_AXIAL] = 0.0
+            fac[i, SLOPE_TORSION] = 0.0
+        return
+    for i in range(nt):
+        d_aa, _, _, d_tt = _friction_derivatives(
+            y[vd + i] if i < na else 0.0,
+            y[phid + i],
+            coef[i, NORMAL],
+            coef[i, RADIUS],
+            par[MU_STATIC],
+            par[MU_KINETIC],
+            par[FRICTION_SPEED],
+            par[STRIBECK_SPEED],
+        )
+        fac[i, SLOPE_AXIAL] = -d_aa if i < na else 0.0
+        fac[i, SLOPE_TORSION] = -d_tt
 
 
 @njit(cache=True, error_model="numpy")
@@ -237,6 +320,10 @@ def bit_row_reaction(top_force, y, par, coef, idx):
         + coef[0, _AKO] * y[v + 1]
         + coef[0, _ADO] * y[vd + 1]
     )
+    walls = par[FRICTION] != 0.0
+    phid = idx[TWIST_RATE]
+    if walls:
+        fa += _wall(y[vd], y[phid], 0, par, coef)[0]
     xa = fa * coef[0, _AIP]
     for i in range(1, na):
         fa = -(
@@ -247,6 +334,8 @@ def bit_row_reaction(top_force, y, par, coef, idx):
             + coef[i, _AKO] * y[v + i + 1]
             + coef[i, _ADO] * y[vd + i + 1]
         )
+        if walls:
+            fa += _wall(y[vd + i], y[phid + i], i, par, coef)[0]
         xa = (fa - coef[i - 1, _AMO] * xa) * coef[i, _AIP]
     return _row_reaction(par, xa, y[vd + na - 1], y[v + na - 1])
 
@@ -279,6 +368,8 @@ def sample(t, y, par, coef, idx, out, column):
     top_force = top_force_at(t, y, par, idx)
     wob = _wob_with_force(top_force, y, par, coef, idx)
     write_sample(t, y, top_force, wob, par, idx, out, column)
+    if par[FRICTION] != 0.0:
+        out[OUT_FRICTION, column] = wall_torque(y, par, coef, idx) * 1e-3
 
 
 @njit(cache=True, error_model="numpy")
@@ -324,6 +415,7 @@ def write_sample(t, y, top_force, wob, par, idx, out, column):
     )
     out[OUT_PENETRATION, column] = y[idx[PENETRATION]]
     out[OUT_BIT_LIFT, column] = 0.0
+    out[OUT_FRICTION, column] = 0.0  # sample() fills it in (wall friction needs coef)
     if flying(y, idx):  # no rock force: no torque, no cutting
         out[OUT_TOB, column] = 0.0
         out[OUT_ROP, column] = 0.0
@@ -342,8 +434,10 @@ def bit_sensitivities(y, wob, par, idx):
 
 
 @njit(cache=True, error_model="numpy")
-def _shifted_block(coef, base, s, d0, dn, k0, fac, col, n):
-    """Thomas factors of one block's ``M + s D' + s² K'`` into ``fac[:, col + …]``."""
+def _shifted_block(coef, base, s, d0, dn, k0, fac, col, n, slope_col, walls):
+    """Thomas factors of one block's ``M + s D' + s² K'`` into ``fac[:, col + …]``; with
+    ``walls``, ``fac[:, slope_col]`` holds the wall friction's slopes, part of ``D'``
+    (:func:`wall_slopes`)."""
     s2 = s * s
     m, mo = base + MASS_DIAG, base + MASS_OFF
     k, ko = base + STIFF_DIAG, base + STIFF_OFF
@@ -353,6 +447,8 @@ def _shifted_block(coef, base, s, d0, dn, k0, fac, col, n):
     off = 0.0
     for i in range(n):
         pivot = coef[i, m] + s * coef[i, d] + s2 * coef[i, k] - off * back
+        if walls:
+            pivot += s * fac[i, slope_col]
         if i == 0:
             pivot += s * d0 + s2 * k0
         if i == n - 1:
@@ -371,11 +467,35 @@ def shifted_factor(s, t_w, par, coef, idx, fac):
 
     ``D'`` and ``K'`` add the linearized controller gains at node 0 (``kd`` axially,
     ``kp`` and ``ki`` in torsion) and the bit's friction slope ``t_w`` at the last
-    torsional node to the blocks' damping and stiffness.
+    torsional node to the blocks' damping and stiffness, and the wall friction's slopes
+    of :func:`wall_slopes` (in ``fac``) when it acts.
     """
-    _shifted_block(coef, AXIAL_BLOCK, s, par[KD], 0.0, 0.0, fac, SHIFTED_AXIAL, idx[N_AXIAL])
+    walls = par[FRICTION] != 0.0
     _shifted_block(
-        coef, TORSION_BLOCK, s, par[KP], t_w, par[KI], fac, SHIFTED_TORSION, idx[N_TORSION]
+        coef,
+        AXIAL_BLOCK,
+        s,
+        par[KD],
+        0.0,
+        0.0,
+        fac,
+        SHIFTED_AXIAL,
+        idx[N_AXIAL],
+        SLOPE_AXIAL,
+        walls,
+    )
+    _shifted_block(
+        coef,
+        TORSION_BLOCK,
+        s,
+        par[KP],
+        t_w,
+        par[KI],
+        fac,
+        SHIFTED_TORSION,
+        idx[N_TORSION],
+        SLOPE_TORSION,
+        walls,
     )
 
 
@@ -383,9 +503,32 @@ def shifted_factor(s, t_w, par, coef, idx, fac):
 def shifted_factor_flight(s, par, coef, idx, fac):
     """Thomas factors of ``M + s D' + s² K'`` in flight: the flight block and the torsion
     block without the bit's friction slope."""
-    _shifted_block(coef, FLIGHT_BLOCK, s, par[KD], 0.0, 0.0, fac, SHIFTED_AXIAL, idx[N_AXIAL] + 1)
+    walls = par[FRICTION] != 0.0
     _shifted_block(
-        coef, TORSION_BLOCK, s, par[KP], 0.0, par[KI], fac, SHIFTED_TORSION, idx[N_TORSION]
+        coef,
+        FLIGHT_BLOCK,
+        s,
+        par[KD],
+        0.0,
+        0.0,
+        fac,
+        SHIFTED_AXIAL,
+        idx[N_AXIAL] + 1,
+        SLOPE_AXIAL,
+        walls,
+    )
+    _shifted_block(
+        coef,
+        TORSION_BLOCK,
+        s,
+        par[KP],
+        0.0,
+        par[KI],
+        fac,
+        SHIFTED_TORSION,
+        idx[N_TORSION],
+        SLOPE_TORSION,
+        walls,
     )
 
 

@@ -62,7 +62,12 @@ DIVERGENCE = 17  #: top or bit speed that ends a run as diverged [rad/s]
 HOOK_STATIC = 18  #: upward hook load at rest [N]
 RESTITUTION = 19  #: coefficient of restitution of a touch-down [-]
 REST_SPEED = 20  #: a rebound slower than this ends in contact [m/s]
-N_SCALARS = 21
+FRICTION = 21  #: 1.0 when the wall friction acts (``coef[:, NORMAL]`` set), else 0.0
+MU_STATIC = 22  #: wall friction: static and kinetic coefficients [-] …
+MU_KINETIC = 23
+FRICTION_SPEED = 24  #: … its regularization speed v_s [m/s] …
+STRIBECK_SPEED = 25  #: … and its Stribeck speed v_st [m/s]
+N_SCALARS = 26
 
 # ----------------------------------------------------- node-major coefficients coef[i, …]
 MASS_DIAG = 0
@@ -81,7 +86,10 @@ TORSION_BLOCK = BLOCK_WIDTH
 FLIGHT_BLOCK = 2 * BLOCK_WIDTH
 #: ``M⁻¹ e_b`` of the flight block: velocity change per unit impulse on the bit [1/kg]
 IMPACT_RESPONSE = 3 * BLOCK_WIDTH
-N_COEFFICIENTS = 3 * BLOCK_WIDTH + 1
+#: the node's share of the wall's normal force [N] and its contact radius [m]
+NORMAL = 3 * BLOCK_WIDTH + 1
+RADIUS = 3 * BLOCK_WIDTH + 2
+N_COEFFICIENTS = 3 * BLOCK_WIDTH + 3
 
 # ---------------------- factors of the shifted system M + s D' + s² K', fac[i, …]
 SHIFTED_OFF = 0  #: off-diagonal entry (i, i + 1)
@@ -89,7 +97,11 @@ SHIFTED_INV_PIVOT = 1
 SHIFTED_BACK = 2  #: back-substitution multiplier
 SHIFTED_AXIAL = 0  #: block bases
 SHIFTED_TORSION = 3
-N_SHIFTED = 6
+#: the wall friction's slopes −∂F/∂u̇ and −∂T/∂φ̇ at the step's start, per node (the
+#: diagonal of its Jacobian, added to ``D'``; zero without friction)
+SLOPE_AXIAL = 6
+SLOPE_TORSION = 7
+N_SHIFTED = 8
 
 # ----------------------------------------------------------- state slots idx[…]
 AXIAL = 0  #: first axial displacement
@@ -152,6 +164,7 @@ OUT_HOOK = TIMESERIES_NAMES.index("hook_kn")
 OUT_ROP = TIMESERIES_NAMES.index("rop_m_h")
 OUT_PENETRATION = TIMESERIES_NAMES.index("penetration_m")
 OUT_BIT_LIFT = TIMESERIES_NAMES.index("bit_lift_mm")
+OUT_FRICTION = TIMESERIES_NAMES.index("friction_torque_knm")
 N_OUTPUTS = len(TIMESERIES_NAMES)
 
 _BLOCK_FIELDS = (
@@ -198,19 +211,22 @@ def pack_structure(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray, np.ndar
         inv_pivot, back = _thomas(blk.mass.diag, blk.mass.off)
         coef[:n, base + MASS_INV_PIVOT] = inv_pivot
         coef[: n - 1, base + MASS_BACK] = back
+    if ode.friction is not None:
+        coef[:, NORMAL] = ode.friction.normal_n
+        coef[:, RADIUS] = ode.friction.radius_m
     idx = np.zeros(N_SLOTS, dtype=np.int64)
     idx[AXIAL], idx[TWIST] = lay.axial.start, lay.twist.start
     idx[AXIAL_RATE], idx[TWIST_RATE] = lay.axial_rate.start, lay.twist_rate.start
     idx[PENETRATION], idx[STATE_SIZE] = lay.penetration, lay.size
     idx[N_AXIAL], idx[N_TORSION] = lay.n_axial, lay.n_torsion
     idx[BIT_AXIAL] = lay.bit_axial
-    return coef, idx, sampled_components(lay)
+    return coef, idx, sampled_components(lay, ode.friction is not None)
 
 
 def pack_scalars(ode: DrillStringODE) -> np.ndarray:
     """``par``: the scalars of one run."""
     p, a = ode.params, ode.assembly
-    rock, drive = p.rock, p.top_drive
+    rock, drive = ode.rock, p.top_drive
     par = np.zeros(N_SCALARS)
     par[KP], par[KI] = ode.gains  # those of top_drive.controller
     par[KD], par[TARGET] = drive.kd, drive.target_rad_s
@@ -228,18 +244,25 @@ def pack_scalars(ode: DrillStringODE) -> np.ndarray:
     par[HOOK_STATIC] = a.static_hook_load_n
     par[RESTITUTION] = p.bit.restitution
     par[REST_SPEED] = REST_SPEED_M_S
+    well = p.well
+    par[FRICTION] = 1.0 if ode.friction is not None else 0.0
+    par[MU_STATIC], par[MU_KINETIC] = well.friction_static, well.friction_kinetic
+    par[FRICTION_SPEED], par[STRIBECK_SPEED] = well.friction_speed_m_s, well.friction_stribeck_m_s
     return par
 
 
-def sampled_components(lay: StateLayout) -> np.ndarray:
+def sampled_components(lay: StateLayout, friction: bool = False) -> np.ndarray:
     """Indices of the state a history sample reads: the whole axial block (for the WOB),
-    both ends of the twist and its rate, and the penetration."""
+    both ends of the twist and its rate, and the penetration; with wall friction every
+    twist rate too (the friction's torque and its share in the WOB)."""
     ends = [lay.twist.start, lay.twist.stop - 1, lay.twist_rate.start, lay.twist_rate.stop - 1]
     parts = [
         np.arange(lay.axial.start, lay.axial.stop),
         np.arange(lay.axial_rate.start, lay.axial_rate.stop),
         np.array(ends + [lay.penetration]),
     ]
+    if friction:
+        parts.append(np.arange(lay.twist_rate.start, lay.twist_rate.stop))
     if lay.contact:
         parts.append(np.arange(lay.bit_axial, lay.size))
     return np.unique(np.concatenate(parts)).astype(np.int64)

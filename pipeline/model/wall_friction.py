@@ -1,0 +1,76 @@
+"""Wall friction of the string on the hole: regularized Coulomb on the sliding velocity.
+
+A node's contact point slides with the velocity ``s = (u̇, r_o φ̇)`` (axial, surface)
+and speed ``v = |s|``. The wall pushes back along ``−ŝ`` with the force ``μ(v) N``
+(``N`` the node's share of the normal force [N]): the axial drag is ``−μ N u̇ / v``
+and the torque ``−μ N r_o · r_o φ̇ / v``, so rotation takes over the friction that
+axial sliding would feel (the drag reduction by rotation).
+
+The friction coefficient of the sliding speed, with ``v_s`` the regularization speed
+and ``v_st`` the Stribeck speed (docs/model.md, wall friction):
+
+    μ(v) = μ_s x (2 − x),  x = v / v_s                      for v ≤ v_s
+    μ(v) = μ_k + (μ_s − μ_k) exp(−((v − v_s) / v_st)²)       for v > v_s
+
+It rises from 0 to ``μ_s`` at ``v_s`` with zero slope there (C¹), then falls to ``μ_k``:
+a pipe at rest holds any load up to ``μ_s N`` by creeping slower than ``v_s``, and
+slides at ``μ_k`` once well above it. ``μ(v) / v`` is finite at ``v = 0``
+(``2 μ_s / v_s``), so the force is smooth there.
+
+The laws are plain arithmetic on numbers or arrays (``np.minimum`` / ``np.maximum``, no
+branches), so the compiled kernels wrap the same functions with numba.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def friction_coefficient(v, mu_s, mu_k, v_s, v_st):
+    """``(μ(v), μ(v)/v [s/m], dμ/dv [s/m])`` at sliding speed ``v ≥ 0`` [m/s]."""
+    x = np.minimum(v / v_s, 1.0)
+    over = np.maximum(v - v_s, 0.0)
+    decay = np.exp(-((over / v_st) ** 2))
+    drop = (mu_s - mu_k) * (1.0 - decay)
+    mu = mu_s * x * (2.0 - x) - drop
+    per_speed = (mu_s * (2.0 - x) - drop) / np.maximum(v, v_s)  # x (2 − x) / v = (2 − x) / v_s
+    slope = 2.0 * mu_s * (1.0 - x) / v_s - 2.0 * (mu_s - mu_k) * over / (v_st * v_st) * decay
+    return mu, per_speed, slope
+
+
+def friction_law(axial_rate, twist_rate, normal_n, radius_m, mu_s, mu_k, v_s, v_st):
+    """``(axial force [N], torque [N m])`` of the wall on a node, both opposing the sliding.
+
+    ``axial_rate`` u̇ [m/s], ``twist_rate`` φ̇ [rad/s], ``normal_n`` the node's normal
+    force N [N], ``radius_m`` its contact radius r_o [m].
+    """
+    surface = radius_m * twist_rate
+    v = np.sqrt(axial_rate * axial_rate + surface * surface)
+    # μ(v)/v of friction_coefficient, written out: the kernels compile this function alone
+    x = np.minimum(v / v_s, 1.0)
+    drop = (mu_s - mu_k) * (1.0 - np.exp(-((np.maximum(v - v_s, 0.0) / v_st) ** 2)))
+    k = normal_n * (mu_s * (2.0 - x) - drop) / np.maximum(v, v_s)
+    return -k * axial_rate, -k * radius_m * surface
+
+
+def friction_law_derivatives(axial_rate, twist_rate, normal_n, radius_m, mu_s, mu_k, v_s, v_st):
+    """``(∂F/∂u̇, ∂F/∂φ̇, ∂T/∂u̇, ∂T/∂φ̇)`` of :func:`friction_law`; ``∂F/∂φ̇ = ∂T/∂u̇``.
+
+    With ``g = μ/v`` and ``μ' = dμ/dv``, ``∂(force)/∂s = −N (g (I − ŝŝᵀ) + μ' ŝŝᵀ)``:
+    the friction's slope along the sliding direction and ``μ/v`` across it.
+    """
+    surface = radius_m * twist_rate
+    v = np.sqrt(axial_rate * axial_rate + surface * surface)
+    # friction_coefficient's μ/v and dμ/dv, written out (the kernels compile this alone)
+    x = np.minimum(v / v_s, 1.0)
+    over = np.maximum(v - v_s, 0.0)
+    decay = np.exp(-((over / v_st) ** 2))
+    g = (mu_s * (2.0 - x) - (mu_s - mu_k) * (1.0 - decay)) / np.maximum(v, v_s)
+    slope = 2.0 * mu_s * (1.0 - x) / v_s - 2.0 * (mu_s - mu_k) * over / (v_st * v_st) * decay
+    inv = 1.0 / np.maximum(v, 1e-300)
+    a = axial_rate * inv
+    b = surface * inv
+    cross = -normal_n * (slope - g) * a * b * radius_m
+    d_axial = -normal_n * (g * (1.0 - a * a) + slope * a * a)
+    d_twist = -normal_n * radius_m * radius_m * (g * (1.0 - b * b) + slope * b * b)
+    return d_axial, cross, cross, d_twist
