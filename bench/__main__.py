@@ -16,6 +16,7 @@ from typing import Any
 
 from bench import (
     bounce,
+    deviated,
     optimize,
     overhead,
     peer,
@@ -53,6 +54,7 @@ BENCHMARKS: dict[str, Benchmark] = {
     bounce.NAME: lambda quick: bounce.run(*((2, 1) if quick else ())),
     overhead.NAME: lambda quick: overhead.run(*((1, 8) if quick else ())),
     report.NAME: lambda quick: report.run(*((1, True) if quick else ())),
+    deviated.NAME: lambda quick: deviated.run(*((1, 5.0) if quick else ())),
 }
 
 

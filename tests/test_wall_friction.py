@@ -166,18 +166,18 @@ def test_friction_derivatives_match_finite_differences(ud, wd):
     args = (800.0, 0.08, MU_S, MU_K, V_S, V_ST)
     exact = friction_law_derivatives(ud, wd, *args)
     d = 1e-7
-    fu = [(a - b) / (2 * d) for a, b in zip(friction_law(ud + d, wd, *args),
-                                            friction_law(ud - d, wd, *args), strict=True)]  # fmt: skip
-    fw = [(a - b) / (2 * d) for a, b in zip(friction_law(ud, wd + d, *args),
-                                            friction_law(ud, wd - d, *args), strict=True)]  # fmt: skip
+    up_u, down_u = friction_law(ud + d, wd, *args), friction_law(ud - d, wd, *args)
+    up_w, down_w = friction_law(ud, wd + d, *args), friction_law(ud, wd - d, *args)
+    fu = [(a - b) / (2 * d) for a, b in zip(up_u, down_u, strict=True)]
+    fw = [(a - b) / (2 * d) for a, b in zip(up_w, down_w, strict=True)]
     np.testing.assert_allclose(exact, [fu[0], fw[0], fu[1], fw[1]], rtol=1e-5, atol=1e-3)
 
 
 def test_the_jacobian_with_wall_friction_matches_finite_differences():
     """``DrillStringODE.jacobian`` with friction, axial motion and the bit on bottom, against
     central differences of ``rhs`` (the friction's 2 × 2 per node and its share in the WOB)."""
-    p = build_params({**STRAIGHT_30, "string.n_elements": 12, "excitation.amplitude_kn": 40.0,
-                      "excitation.frequency_rad_s": 3.0})  # fmt: skip
+    excited = {"excitation.amplitude_kn": 40.0, "excitation.frequency_rad_s": 3.0}
+    p = build_params({**STRAIGHT_30, "string.n_elements": 12, **excited})
     ode = DrillStringODE(p)
     lay = ode.layout
     rng = np.random.default_rng(3)

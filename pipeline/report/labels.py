@@ -133,8 +133,7 @@ _PRETTY: dict[str, str] = {
     "wob_kn": "WOB",
     "hook_kn": "Hook load",
     "rop_m_h": "ROP",
-    "bit_lift_mm": "Bit lift",
-    "friction_torque_knm": "Wall friction torque",
+    "bit_lift_mm": "Bit lift",  # friction_torque_knm: the metric's name above
 }
 
 

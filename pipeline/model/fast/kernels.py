@@ -26,7 +26,6 @@ from pipeline.model.bit_rock import (
     torque_law_derivatives,
 )
 from pipeline.model.control import axial_force_law, pi_torque_law
-from pipeline.model.wall_friction import friction_law, friction_law_derivatives
 from pipeline.model.fast.flight import flying, rhs_flight
 from pipeline.model.fast.layout import (
     A1,
@@ -57,8 +56,8 @@ from pipeline.model.fast.layout import (
     MU_KINETIC,
     MU_STATIC,
     N_AXIAL,
-    NORMAL,
     N_TORSION,
+    NORMAL,
     OUT_BIT_ANGLE,
     OUT_BIT_LIFT,
     OUT_BIT_RPM,
@@ -86,14 +85,15 @@ from pipeline.model.fast.layout import (
     SLOPE_AXIAL,
     SLOPE_TORSION,
     STIFF_DIAG,
-    STRIBECK_SPEED,
     STIFF_OFF,
+    STRIBECK_SPEED,
     TARGET,
     TORSION_BLOCK,
     TWIST,
     TWIST_RATE,
     WOB_STATIC,
 )
+from pipeline.model.wall_friction import friction_law, friction_law_derivatives
 
 # Every kernel is compiled with numpy's error model: no zero-division checks in the loops.
 _torque = njit(cache=True, error_model="numpy")(torque_law)
