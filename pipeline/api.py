@@ -87,7 +87,14 @@ def _field_comments(cls: type) -> dict[str, str]:
     except (OSError, TypeError):
         return {}
     found = re.findall(r"^[ \t]+(\w+)[ \t]*:[^=#\n]*=[^#\n]*#:[ \t]*(.+?)[ \t]*$", source, re.M)
-    return {name: text for name, text in found}
+    # and fields whose ``#:`` comment stands on the lines above them
+    above = re.findall(r"((?:^[ \t]+#:.*\n)+)[ \t]+(\w+)[ \t]*:[^=\n]*=", source, re.M)
+    texts = {
+        name: " ".join(line.strip()[2:].strip() for line in block.splitlines())
+        for block, name in above
+    }
+    texts.update({name: text for name, text in found})
+    return texts
 
 
 def _accepted(name: str, default: object) -> str:
@@ -101,6 +108,8 @@ def _accepted(name: str, default: object) -> str:
             return False
         return True
 
+    if isinstance(default, bool):
+        return "true | false"
     kind = int if isinstance(default, int) else float
     negative, zero = ok(kind(-1)), ok(kind(0))
     if negative:

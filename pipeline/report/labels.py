@@ -11,6 +11,8 @@ from typing import Any
 
 #: Suffix → unit, longest suffixes first (``_m_h`` must win over ``_h``, ``_kg_m2`` over ``_m2``).
 _SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
+    ("_deg_30m", "°/30 m"),
+    ("_deg", "°"),
     ("_m2_h2", "m²/h²"),
     ("_m_n_s", "m/(N·s)"),
     ("_kg_m3", "kg/m³"),
