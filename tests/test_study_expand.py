@@ -220,10 +220,18 @@ def test_every_run_has_the_id_and_parameters_of_its_whole_overrides() -> None:
 
 
 def test_canonical_json_has_every_parameter_and_model_version() -> None:
-    """The canonical JSON holds all flat parameters plus model_version, keys sorted."""
+    """The canonical JSON holds all flat parameters plus model_version, keys sorted; the
+    parameters added later are left out at their default (``parameters.ADDED``)."""
+    from pipeline.model.parameters import PARAMETERS
+
     record = json.loads(canonical_json(ModelParams()))
     assert record.pop("model_version") == MODEL_VERSION
-    assert record == ModelParams().flat()
+    kept = {
+        name: value
+        for name, value in ModelParams().flat().items()
+        if not (PARAMETERS[name].added and value == PARAMETERS[name].default)
+    }
+    assert record == kept
     keys = list(json.loads(canonical_json(ModelParams())))
     assert keys == sorted(keys)
 
