@@ -16,6 +16,7 @@ from typing import Any
 
 from bench import (
     bounce,
+    deviated,
     field_string,
     optimize,
     overhead,
@@ -57,6 +58,7 @@ BENCHMARKS: dict[str, Benchmark] = {
     report.NAME: lambda quick: report.run(*((1, True) if quick else ())),
     rgd.NAME: lambda quick: rgd.run(*((1, 1, 5.0) if quick else ())),
     field_string.NAME: lambda quick: field_string.run(*((1,) if quick else ())),
+    deviated.NAME: lambda quick: deviated.run(*((1, 5.0) if quick else ())),
 }
 
 

@@ -31,6 +31,7 @@ EXPECTED_NAMES = (
     "torque_top_mean_knm, wob_mean_kn, wob_min_kn, wob_max_kn, wob_std_kn, mse_mpa, "
     "rock_drives_bit, bit_bounce, wob_negative_fraction, off_bottom_fraction, bit_lift_max_mm, "
     "impact_count, impact_speed_max_m_s, utr, depth_of_cut_mm, axial_stick_fraction, "
+    "friction_torque_knm, off_bottom_torque_max_knm, off_bottom_torque_min_knm, "
     "backward_rotation_fraction, "
     "bit_speed_ratio, stalled, analysis_start_s, cycles_in_window, settle_drift, settled, valid, "
     "regime"

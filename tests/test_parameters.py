@@ -220,9 +220,15 @@ def test_every_parameter_declares_a_meaning_unit_and_range() -> None:
                 break
 
 
+#: Parameters whose range holds only beside another's value (an inclination needs a build).
+_COMPANIONS: dict[str, dict[str, object]] = {
+    "well.hold_inclination_deg": {"well.build_rate_deg_30m": 3.0},
+}
+
+
 def _accepts(name: str, value: object) -> bool:
     try:
-        build_params({name: value})
+        build_params({**_COMPANIONS.get(name, {}), name: value})
     except ParameterError:
         return False
     return True
@@ -231,7 +237,7 @@ def _accepts(name: str, value: object) -> bool:
 def test_the_declared_ranges_are_what_the_checks_accept() -> None:
     """A number's declared range agrees with ``__post_init__``: "any number" takes -1,
     "≥ 0" takes 0 but not -1, "> 0" and "≥ 1" neither; "[0, 1)" takes 0 not 1, "[0, 1]"
-    takes 1, "(0, 1)" neither 0 nor 1."""
+    takes 1, "(0, 1)" neither 0 nor 1, "[0, 90]" 90 but not 90.1; a flag both values."""
     probes = {
         "any number": {-1: True, 0: True},
         "≥ 0": {-1: False, 0: True},
@@ -240,6 +246,8 @@ def test_the_declared_ranges_are_what_the_checks_accept() -> None:
         "[0, 1)": {-0.1: False, 0: True, 1: False},
         "[0, 1]": {-0.1: False, 0: True, 1: True},
         "(0, 1)": {0: False, 1: False, 0.5: True},
+        "[0, 90]": {-0.1: False, 0: True, 90: True, 90.1: False},
+        "true | false": {True: True, False: True},
     }
     checked = 0
     for name, spec in PARAMETERS.items():

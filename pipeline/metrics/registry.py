@@ -8,6 +8,7 @@ from collections.abc import Callable
 from pipeline.metrics import contact as _c
 from pipeline.metrics import definitions as _d
 from pipeline.metrics import validity as _v
+from pipeline.metrics import wall as _w
 from pipeline.metrics.names import BOOL_METRICS, METRIC_NAMES, TEXT_METRICS
 from pipeline.metrics.window import Window
 from pipeline.model.result import SimulationResult
@@ -16,7 +17,7 @@ from pipeline.model.result import SimulationResult
 MetricValue = float | bool | str | None
 
 #: The modules that define the metric functions, each named as its metric.
-_DEFINED_IN = (_d, _v, _c)
+_DEFINED_IN = (_d, _v, _c, _w)
 
 
 def _metric(name: str) -> Callable[[Window], MetricValue]:

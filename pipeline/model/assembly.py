@@ -17,6 +17,7 @@ from pipeline.model.elements import element_masses, element_stiffnesses
 from pipeline.model.mesh import Mesh, build_mesh
 from pipeline.model.parameters import ModelParams
 from pipeline.model.tridiagonal import Tridiagonal, assemble_tridiagonal
+from pipeline.model.well_path import build_and_hold, normal_force_per_length, path_at
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,11 @@ class StringAssembly:
     #: weight of everything below it minus the WOB (the hook load at node 0, the bit's
     #: buoyed weight minus the WOB at node N) [N]
     static_tension_n: np.ndarray
+    #: (N + 1,) each node's share of the wall's normal force, ∫ w_n over its half elements [N]
+    wall_normal_n: np.ndarray
+    #: (N + 1,) the lever arm of that force at each node: the contact radius of the
+    #: elements beside it, weighted by their shares of the force [m]
+    node_contact_radius_m: np.ndarray
 
     @property
     def n_elements(self) -> int:
@@ -162,18 +168,17 @@ def _block(
 
 
 def _viscous_damping(
-    coefficient_per_m: float, lengths_m: np.ndarray, lumped: bool
+    coefficient_per_m: np.ndarray, lengths_m: np.ndarray, lumped: bool
 ) -> Tridiagonal | None:
     """The damping matrix of a distributed drag ``c v`` per metre (``c`` in N s/m per m).
 
-    Its weak form is the mass matrix's with ``c`` in place of ``ρA``: consistent (or
+    ``c`` per element (each its section's). Its weak form is the mass matrix's with ``c`` in
+    place of ``ρA``: consistent (or
     lumped) like the mass, so a uniform speed feels ``c L`` in all.
     """
-    if coefficient_per_m == 0.0:
+    if not np.any(coefficient_per_m):
         return None
-    return assemble_tridiagonal(
-        element_masses(np.full(lengths_m.size, coefficient_per_m), lengths_m, lumped)
-    )
+    return assemble_tridiagonal(element_masses(coefficient_per_m, lengths_m, lumped))
 
 
 def assemble(params: ModelParams) -> StringAssembly:
@@ -207,38 +212,66 @@ def assemble(params: ModelParams) -> StringAssembly:
             flexible_frequencies(mass_t, stiff_t, 2, skip_rigid=True),
         )
 
-    viscous_a = _viscous_damping(s.viscous_damping_axial, h, lumped)
-    viscous_t = _viscous_damping(s.viscous_damping_torsional, h, lumped)
-    # The fastest decay the drag gives a mode: on the lightest element.
-    rate_a = s.viscous_damping_axial / float(np.min(rho_a))
-    rate_t = s.viscous_damping_torsional / float(np.min(rho_j))
+    sections = s.resolved_sections()
+    drag_a = np.array([float(sections[k].viscous_damping_axial or 0.0)
+                       for k in mesh.section_of_element])  # fmt: skip
+    drag_t = np.array([float(sections[k].viscous_damping_torsional or 0.0)
+                       for k in mesh.section_of_element])  # fmt: skip
+    viscous_a = _viscous_damping(drag_a, h, lumped)
+    viscous_t = _viscous_damping(drag_t, h, lumped)
+    # The fastest decay the drag gives a mode: on the element with the most drag per inertia.
+    rate_a = float(np.max(drag_a / rho_a))
+    rate_t = float(np.max(drag_t / rho_j))
 
     # Buoyancy in the effective-tension (pressure-area) form: the mud takes ρ_mud A g off
     # every metre's weight, and a steel bit loses the same share of its weight.
     mud = params.well.mud_density_kg_m3
     g = s.gravity_m_s2
+    wob = params.rock.wob_n if params.bit.on_bottom else 0.0
+    path = WellPath.of(params, mesh.node_depth_m)
+    cos_mid = np.cos(path.element_inclination_rad)
+    cos_bit = float(np.cos(path.bit_inclination_rad))
     gravity = np.zeros(n + 1)
     w = rho_a * g * (1.0 - mud / mesh.density_kg_m3)
-    load = w * h / 2.0  # the consistent nodal load of a uniform weight, on each node
+    w_axial = w * cos_mid  # only the axial part of the weight loads the bar
+    load = w_axial * h / 2.0  # the consistent nodal load of a uniform weight, on each node
     gravity[:-1] += load
     gravity[1:] += load
     joint_weight = mesh.joint_mass_kg * g * (1.0 - mud / mesh.joint_density_kg_m3)
     if joint_weight.size:
+        joint_weight = joint_weight * np.cos(path.element_inclination_rad[mesh.joint_element])
         gravity += mesh.on_nodes(joint_weight)
-    bit_weight = params.bit.mass_kg * g * (1.0 - mud / s.density_kg_m3)
+    bit_weight = params.bit.mass_kg * g * (1.0 - mud / s.density_kg_m3) * cos_bit
     gravity[-1] += bit_weight  # the top drive's weight is the derrick's
-    displacement = static_displacement(stiff_a, gravity, params.rock.wob_n)
-    # Σ per section of w L (one section: exactly w L, as a uniform pipe always had it).
-    first = mesh.boundary_nodes[:-1]
-    section_lengths = [p.length_m for p in s.resolved_sections()]
-    body = sum(float(w[e]) * length for e, length in zip(first, section_lengths, strict=True))
+    displacement = static_displacement(stiff_a, gravity, wob)
+    if params.well.inclined:
+        body = float(np.sum(w_axial * h))
+    else:  # Σ per section of w L (one section: exactly w L, as a uniform pipe always had it)
+        first = mesh.boundary_nodes[:-1]
+        section_lengths = [p.length_m for p in s.resolved_sections()]
+        body = sum(float(w[e]) * length for e, length in zip(first, section_lengths, strict=True))
     weight = body + float(np.sum(joint_weight)) + bit_weight
 
-    # Effective tension at each node: the weight below it, less the WOB.
-    below = np.concatenate([np.cumsum((w * h)[::-1])[::-1], [0.0]])
+    # Effective tension at each node: the (axial) weight below it, less the WOB.
+    below = np.concatenate([np.cumsum((w_axial * h)[::-1])[::-1], [0.0]])
     if joint_weight.size:
         below += np.array([joint_weight[mesh.joint_depth_m > x].sum() for x in mesh.node_depth_m])
-    tension = below + bit_weight - params.rock.wob_n
+    tension = below + bit_weight - wob
+
+    normal = np.zeros(n + 1)
+    lever = np.zeros(n + 1)
+    if params.well.friction:
+        weight_per_length = mesh.steel_per_length_kg_m * g * (1.0 - mud / mesh.density_kg_m3)
+        per_length = wall_normal_per_length(params, weight_per_length, tension, path)
+        for share in (slice(0, -1), slice(1, None)):
+            normal[share] += per_length * h / 2.0
+            lever[share] += per_length * mesh.contact_radius_m * h / 2.0
+    widest = np.r_[
+        mesh.contact_radius_m[0],
+        np.maximum(mesh.contact_radius_m[:-1], mesh.contact_radius_m[1:]),
+        mesh.contact_radius_m[-1],
+    ]
+    node_radius = np.where(normal > 0.0, lever / np.where(normal > 0.0, normal, 1.0), widest)
 
     return StringAssembly(
         params=params,
@@ -255,10 +288,63 @@ def assemble(params: ModelParams) -> StringAssembly:
         torsion=_block(mass_t, stiff_t, alpha_t, beta_t, viscous_t, rate_t),
         gravity_load_n=gravity,
         static_displacement_m=displacement,
-        static_hook_load_n=weight - params.rock.wob_n,
+        static_hook_load_n=weight - wob,
         suspended_weight_n=weight,
         mesh=mesh,
         static_tension_n=tension,
+        wall_normal_n=normal,
+        node_contact_radius_m=node_radius,
+    )
+
+
+@dataclass(frozen=True)
+class WellPath:
+    """The hole's direction along the string: at element midpoints and at the bit."""
+
+    element_inclination_rad: np.ndarray  #: (N,) θ at each element's midpoint [rad]
+    element_inclination_rate_rad_m: np.ndarray  #: (N,) θ' there [rad/m]
+    element_azimuth_rate_rad_m: np.ndarray  #: (N,) α' there [rad/m]
+    bit_inclination_rad: float  #: θ at the bit [rad]
+
+    @staticmethod
+    def of(params: ModelParams, node_depth_m: np.ndarray) -> WellPath:
+        """The path of ``params.well`` (vertical by default) on nodes at ``node_depth_m``."""
+        wp = params.well
+        n = node_depth_m.size - 1
+        if not wp.inclined:
+            zero = np.zeros(n)
+            return WellPath(zero, zero, zero, 0.0)
+        stations = build_and_hold(
+            wp.kickoff_depth_m, wp.build_rate_deg_30m, wp.hold_inclination_deg, wp.azimuth_deg
+        )
+        mid = path_at(stations, 0.5 * (node_depth_m[:-1] + node_depth_m[1:]))
+        bit = path_at(stations, node_depth_m[-1:])
+        return WellPath(
+            mid.inclination_rad,
+            mid.inclination_rate_rad_m,
+            mid.azimuth_rate_rad_m,
+            float(bit.inclination_rad[0]),
+        )
+
+
+def wall_normal_per_length(
+    params: ModelParams, weight_n_m: np.ndarray, tension_n: np.ndarray, path: WellPath
+) -> np.ndarray:
+    """(N,) wall contact force per metre at the element midpoints [N/m]: Johancsik's
+    soft-string form with the static tension (``well.normal_force = soft_string``), or the
+    weight's low-side part ``w sin θ`` alone (``weight``)."""
+    theta = path.element_inclination_rad
+    if params.well.normal_force == "weight":
+        return np.abs(weight_n_m * np.sin(theta))
+    mid_tension = 0.5 * (tension_n[:-1] + tension_n[1:])
+    return np.asarray(
+        normal_force_per_length(
+            weight_n_m,
+            mid_tension,
+            theta,
+            path.element_inclination_rate_rad_m,
+            path.element_azimuth_rate_rad_m,
+        )
     )
 
 
@@ -274,3 +360,9 @@ def static_displacement(stiffness: Tridiagonal, gravity_n: np.ndarray, wob_n: fl
     u = np.zeros_like(load)
     u[1:] = scipy.linalg.solve_banded((1, 1), bands, load[1:])
     return u
+
+
+def wall_torque_n_m(assembly: StringAssembly, friction: float) -> float:
+    """``Σ μ N_i r_i`` over the nodes: the wall's torque on the whole string when every
+    node slides in rotation with friction coefficient ``friction`` [N m]."""
+    return float(friction * np.sum(assembly.wall_normal_n * assembly.node_contact_radius_m))

@@ -79,6 +79,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
     "metrics.window": ("fixed", "auto"),
+    "well.normal_force": ("soft_string", "weight"),
 }
 
 
@@ -163,7 +164,7 @@ def _choice(group: str, obj: object, field_name: str) -> None:
 #: The keys of one section in YAML, on the command line and in run ids (user units).
 SECTION_KEYS = (
     "name", "length_m", "od_mm", "id_mm", "density_kg_m3", "youngs_modulus_pa",
-    "shear_modulus_pa", "tool_joint",
+    "shear_modulus_pa", "viscous_damping_axial", "viscous_damping_torsional", "tool_joint",
 )  # fmt: skip
 TOOL_JOINT_KEYS = ("od_mm", "id_mm", "length_m", "spacing_m")
 
@@ -193,6 +194,10 @@ class Section:
     youngs_modulus_pa: float | None = None
     shear_modulus_pa: float | None = None
     tool_joint: ToolJoint | None = None
+    #: the mud's drag on this section, per metre (None: the string's
+    #: ``viscous_damping_axial`` / ``viscous_damping_torsional``) [N s/m per m], [N m s/rad per m]
+    viscous_damping_axial: float | None = None
+    viscous_damping_torsional: float | None = None
 
     @property
     def area_m2(self) -> float:
@@ -251,6 +256,10 @@ def _section_from_mapping(i: int, raw: object) -> Section:
         key: _section_number(i, name, key, raw[key], positive=True)
         for key in ("density_kg_m3", "youngs_modulus_pa", "shear_modulus_pa")
         if raw.get(key) is not None
+    } | {
+        key: _section_number(i, name, key, raw[key], positive=False)
+        for key in ("viscous_damping_axial", "viscous_damping_torsional")
+        if raw.get(key) is not None
     }
     joint = None
     tj = raw.get("tool_joint")
@@ -298,8 +307,13 @@ def parse_sections(raw: object) -> tuple[Section, ...]:
 
 
 def sections_data(sections: tuple[Section, ...]) -> list[dict[str, Any]]:
-    """The sections as plain data in SI (the run id's canonical form): ``dataclasses.asdict``."""
-    return [dataclasses.asdict(s) for s in sections]
+    """The sections as plain data in SI (the run id's canonical form): ``dataclasses.asdict``,
+    without the keys added later while unset (so earlier run ids stay)."""
+    later = ("viscous_damping_axial", "viscous_damping_torsional")
+    return [
+        {k: v for k, v in dataclasses.asdict(s).items() if not (k in later and v is None)}
+        for s in sections
+    ]
 
 
 def element_counts(
@@ -502,6 +516,8 @@ class StringParams:
                     self.density_kg_m3,
                     self.youngs_modulus_pa,
                     self.shear_modulus_pa,
+                    viscous_damping_axial=self.viscous_damping_axial,
+                    viscous_damping_torsional=self.viscous_damping_torsional,
                 ),
             )
         return tuple(
@@ -510,6 +526,16 @@ class StringParams:
                 density_kg_m3=s.density_kg_m3 or self.density_kg_m3,
                 youngs_modulus_pa=s.youngs_modulus_pa or self.youngs_modulus_pa,
                 shear_modulus_pa=s.shear_modulus_pa or self.shear_modulus_pa,
+                viscous_damping_axial=(
+                    self.viscous_damping_axial
+                    if s.viscous_damping_axial is None
+                    else s.viscous_damping_axial
+                ),
+                viscous_damping_torsional=(
+                    self.viscous_damping_torsional
+                    if s.viscous_damping_torsional is None
+                    else s.viscous_damping_torsional
+                ),
             )
             for s in self.sections
         )
@@ -676,6 +702,15 @@ class BitParams:
             added=True,
         ),
     )
+    on_bottom: bool = field(
+        default=True,
+        metadata=declare(
+            "false: the bit turns off bottom (no weight, torque or penetration at the bit)",
+            "–",
+            "true | false",
+            added=True,
+        ),
+    )
 
     def __post_init__(self) -> None:
         _positive("bit", self, "mass_kg", "inertia_kg_m2", "diameter_m")
@@ -689,6 +724,12 @@ class BitParams:
         )
         _non_negative("bit", self, "wear_flat_m", "friction", "geometry")
         _positive("bit", self, "rgd_axial_speed_m_s", "rgd_angular_speed_rad_s")
+        _require(
+            self.on_bottom or self.contact == "locked",
+            "bit.on_bottom",
+            "true with bit.contact = unilateral (off bottom the bit's axial dof stays held)",
+            self.on_bottom,
+        )
         _require(
             math.isfinite(self.restitution) and 0.0 <= self.restitution <= 1.0,
             "bit.restitution",
@@ -974,9 +1015,128 @@ class WellParams:
             added=True,
         ),
     )
+    kickoff_depth_m: float = field(
+        default=0.0,
+        metadata=declare(
+            "build-and-hold path: measured depth where the well leaves the vertical",
+            "m",
+            added=True,
+        ),
+    )
+    build_rate_deg_30m: float = field(
+        default=0.0,
+        metadata=declare(
+            "build-and-hold path: inclination gained per 30 m of measured depth",
+            "deg/30 m",
+            "≥ 0 and > 0 when well.hold_inclination_deg is set",
+            added=True,
+        ),
+    )
+    hold_inclination_deg: float = field(
+        default=0.0,
+        metadata=declare(
+            "build-and-hold path: inclination held below the build (0: a vertical well)",
+            "deg",
+            "[0, 90]",
+            added=True,
+        ),
+    )
+    azimuth_deg: float = field(
+        default=0.0,
+        metadata=declare(
+            "azimuth of the build-and-hold path, clockwise from north",
+            "deg",
+            ANY_NUMBER,
+            added=True,
+        ),
+    )
+    friction_static: float = field(
+        default=0.0,
+        metadata=declare(
+            "static Coulomb coefficient of the string on the wall (0: no wall friction)",
+            added=True,
+        ),
+    )
+    friction_kinetic: float = field(
+        default=0.0,
+        metadata=declare(
+            "kinetic Coulomb coefficient of the string on the wall",
+            "–",
+            "≥ 0 and ≤ well.friction_static",
+            added=True,
+        ),
+    )
+    friction_speed_m_s: float = field(
+        default=0.01,
+        metadata=declare(
+            "sliding speed at which the regularized wall friction reaches the static coefficient",
+            "m/s",
+            ABOVE_0,
+            added=True,
+        ),
+    )
+    friction_stribeck_m_s: float = field(
+        default=0.05,
+        metadata=declare(
+            "speed scale of the fall from static to kinetic wall friction beyond that speed",
+            "m/s",
+            ABOVE_0,
+            added=True,
+        ),
+    )
+    friction_plateau_rad_s: float = field(
+        default=0.0,
+        metadata=declare(
+            "angular speed up to which the wall friction stays static before it falls to "
+            "kinetic (Aarsnes & Shor's threshold; 0: it falls from the regularization speed)",
+            "rad/s",
+            added=True,
+        ),
+    )
+    normal_force: str = field(
+        default="soft_string",
+        metadata=declare(
+            "wall normal force: soft_string (Johancsik: weight and tension in curved hole) or "
+            "weight (w sin θ alone, as in Aarsnes & Shor 2018)",
+            added=True,
+        ),
+    )
 
     def __post_init__(self) -> None:
-        _non_negative("well", self, "mud_density_kg_m3")
+        g = "well"
+        _non_negative(g, self, "mud_density_kg_m3", "kickoff_depth_m", "build_rate_deg_30m")
+        _non_negative(g, self, "friction_static", "friction_kinetic", "friction_plateau_rad_s")
+        _positive(g, self, "friction_speed_m_s", "friction_stribeck_m_s")
+        _finite(g, self, "azimuth_deg")
+        _require(
+            math.isfinite(self.hold_inclination_deg) and 0 <= self.hold_inclination_deg <= 90,
+            "well.hold_inclination_deg",
+            "a number in [0, 90]",
+            self.hold_inclination_deg,
+        )
+        _require(
+            self.hold_inclination_deg == 0 or self.build_rate_deg_30m > 0,
+            "well.build_rate_deg_30m",
+            "a number > 0 when well.hold_inclination_deg is set",
+            self.build_rate_deg_30m,
+        )
+        _require(
+            self.friction_kinetic <= self.friction_static,
+            "well.friction_kinetic",
+            f"at most well.friction_static ({self.friction_static})",
+            self.friction_kinetic,
+        )
+        _choice(g, self, "normal_force")
+
+    @property
+    def inclined(self) -> bool:
+        """True when the path leaves the vertical."""
+        return self.hold_inclination_deg > 0.0
+
+    @property
+    def friction(self) -> bool:
+        """True when the string rubs on the wall (a friction coefficient > 0)."""
+        return self.friction_static > 0.0
 
 
 GROUPS: dict[str, type] = {
@@ -1014,6 +1174,22 @@ class ModelParams:
             "well.mud_density_kg_m3",
             f"smaller than the string's density ({lightest}): the string sinks",
             self.well.mud_density_kg_m3,
+        )
+        _require(
+            not (
+                self.well.friction
+                and (self.bit.rgd or self.top_drive.prescribed or self.top_drive.feed)
+            ),
+            "well.friction_static",
+            "0 with bit.law = rgd, top_drive.controller = prescribed or top_drive.axial = feed "
+            "(wall friction acts under the Tucker–Wang law and a PI top with a hook load)",
+            self.well.friction_static,
+        )
+        _require(
+            not (self.well.friction and self.bit.unilateral),
+            "well.friction_static",
+            "0 with bit.contact = unilateral (wall friction needs the bit held axially)",
+            self.well.friction_static,
         )
         _require(
             self.metrics.window_start_s < self.simulation.duration_s,
@@ -1070,7 +1246,7 @@ class ParameterSpec:
     name: str
     group: str
     field: str
-    type: type  #: float, int, str, or tuple (``string.sections``)
+    type: type  #: float, int, str, bool, or tuple (``string.sections``)
     default: Any
     choices: tuple[str, ...] | None
     added: bool = False  #: left out of the run id while at its default (see ``ADDED``)
@@ -1129,6 +1305,12 @@ def coerce_value(spec: ParameterSpec, raw: object) -> Any:
     """Convert a YAML or CLI value to the parameter's type, or raise naming the parameter."""
     if spec.type is tuple:
         return parse_sections(raw)
+    if spec.type is bool:
+        if isinstance(raw, str) and raw.strip().lower() in ("true", "false"):
+            return raw.strip().lower() == "true"
+        if not isinstance(raw, bool):
+            raise ParameterError(f"`{spec.name}` must be true or false, got {raw!r}")
+        return raw
     if isinstance(raw, bool):
         raise ParameterError(f"`{spec.name}` must be {_type_word(spec)}, got {raw!r}")
     if spec.type is str:
@@ -1163,9 +1345,13 @@ def coerce_value(spec: ParameterSpec, raw: object) -> Any:
 def _type_word(spec: ParameterSpec) -> str:
     if spec.choices is not None:
         return "one of " + ", ".join(spec.choices)
-    return {float: "a number", int: "an integer", str: "a string", tuple: "a list of sections"}[
-        spec.type
-    ]
+    return {
+        float: "a number",
+        int: "an integer",
+        str: "a string",
+        bool: "true or false",
+        tuple: "a list of sections",
+    }[spec.type]
 
 
 def build_params(overrides: Mapping[str, object] | None = None) -> ModelParams:

@@ -28,6 +28,7 @@ TIMESERIES_NAMES = (
     "rop_m_h",
     "penetration_m",
     "bit_lift_mm",  # the bit's height above the hole bottom (0 on bottom, always for a locked bit)
+    "friction_torque_knm",  # the wall friction's torque on the whole string (0 without friction)
 )
 
 #: Each history's stored unit as a factor on the SI quantity the integrators sample
@@ -46,6 +47,7 @@ HISTORY_SCALES: dict[str, float] = {
     "rop_m_h": SECONDS_PER_HOUR,
     "penetration_m": 1.0,
     "bit_lift_mm": 1e3,
+    "friction_torque_knm": 1e-3,
 }
 
 #: Columns of :attr:`SimulationResult.contact_events`, one row per lift-off or touch-down.

@@ -21,8 +21,9 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
-from pipeline.model.assembly import assemble
+from pipeline.model.assembly import StringAssembly, assemble
 from pipeline.model.parameters import ModelParams
+from pipeline.model.wall_friction import friction_law, friction_law_derivatives
 
 CONTROLLER_MODE = "controller"
 
@@ -82,6 +83,12 @@ class TorsionalSystem:
     slope_scale: float  #: a typical damping coefficient, to scale slope searches [N m s/rad]
     #: (mass, damping, stiffness) as ``(diagonal, off-diagonal)`` pairs; None: solve dense
     bands: tuple[tuple[np.ndarray, np.ndarray], ...] | None = None
+    #: (n,) the wall friction's slope at the target speed, per node, already in
+    #: ``damping`` (no drag on the steady rotation: its torque is in the steady load)
+    #: [N m s/rad]; None without wall friction
+    friction_slope: np.ndarray | None = None
+    #: (n,) the wall friction's torque on each node at the target speed, resisting [N m]
+    friction_torque: np.ndarray | None = None
 
     @property
     def size(self) -> int:
@@ -137,10 +144,15 @@ def system_with_gains(
     ``banded`` chooses the solution path (default: banded above :data:`DENSE_MAX_NODES`
     nodes).
     """
-    torsion = assemble(params).torsion
+    assembly = assemble(params)
+    torsion = assembly.torsion
     mass = torsion.mass.to_dense()
     stiffness = torsion.stiffness.to_dense()
     damping = torsion.damping.to_dense()
+    slope = torque = None
+    if params.well.friction:
+        slope, torque = friction_linearization(params, assembly, params.top_drive.target_rad_s)
+        damping += np.diag(slope)
     banded = mass.shape[0] > DENSE_MAX_NODES if banded is None else banded
     modes = _lowest_modes(torsion) if banded else scipy.linalg.eigh(stiffness, mass)[1]
     kp, ki = gains
@@ -152,11 +164,38 @@ def system_with_gains(
                  for m in (torsion.mass, torsion.damping, torsion.stiffness)]  # fmt: skip
         pairs[1][0][0] += kp
         pairs[2][0][0] += ki
+        if slope is not None:
+            pairs[1][0][:] += slope
         bands = tuple(pairs)
     rock = params.rock
     impedance = torsional_impedance(params)
     scale = max(kp, impedance, rock.a5_n_m / rock.eps_rad_s)
-    return TorsionalSystem(mass, damping, stiffness, modes, kp, ki, scale, bands)
+    return TorsionalSystem(mass, damping, stiffness, modes, kp, ki, scale, bands, slope, torque)
+
+
+def friction_linearization(
+    params: ModelParams, assembly: StringAssembly, speed_rad_s: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(slope, torque)`` per node of the wall friction in steady rotation at ``speed_rad_s``
+    with no axial sliding: the torque ``N r_o μ(r_o Ω)`` that resists it and its slope
+    ``−∂T/∂φ̇ = N r_o² μ'(r_o Ω)`` (negative on the falling, Stribeck branch: it feeds the
+    torsional modes like the bit's velocity weakening). Both from the same law as the
+    simulation (:mod:`pipeline.model.wall_friction`)."""
+    w = params.well
+    args = (
+        assembly.wall_normal_n,
+        assembly.node_contact_radius_m,
+        w.friction_static,
+        w.friction_kinetic,
+        w.friction_speed_m_s,
+        w.friction_stribeck_m_s,
+        w.friction_plateau_rad_s,
+    )
+    still = np.zeros(assembly.wall_normal_n.size)
+    speed = np.full(still.size, speed_rad_s)
+    _, torque = friction_law(still, speed, *args)
+    *_, d_twist = friction_law_derivatives(still, speed, *args)
+    return -np.asarray(d_twist), -np.asarray(torque)
 
 
 def _lowest_modes(torsion: object) -> np.ndarray:

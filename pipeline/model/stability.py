@@ -27,7 +27,12 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq
 
-from pipeline.model.bit_rock import torque_coefficients, torque_law, torque_law_derivatives
+from pipeline.model.bit_rock import (
+    acting_rock,
+    torque_coefficients,
+    torque_law,
+    torque_law_derivatives,
+)
 from pipeline.model.controllers import controller_gains
 from pipeline.model.parameters import ModelParams
 from pipeline.model.spectrum import (
@@ -122,7 +127,7 @@ def bit_slope(
 
     ``c`` is affine in WOB: ``c = c₀ + (∂c/∂WOB) · WOB``; arrays broadcast.
     """
-    rock = params.rock
+    rock = acting_rock(params)
     wob = rock.wob_n if wob_n is None else wob_n
     coefficients = torque_coefficients(rock)
     w = np.asarray(speed_rad_s, dtype=float)
@@ -148,13 +153,22 @@ def steady_state(params: ModelParams, system: TorsionalSystem | None = None) -> 
     that Rayleigh mass damping puts on a uniform rotation, ``α Ω J_total``.
     """
     system = system if system is not None else torsional_system(params)
-    td, rock = params.top_drive, params.rock
+    td, rock = params.top_drive, acting_rock(params)
     coefficients = torque_coefficients(rock)
     ones = np.ones(system.size)
-    drag_per_speed = float(ones @ (system.damping - _top(system.kp, system.size)) @ ones)
+    drag = system.damping - _top(system.kp, system.size)
+    wall = np.zeros(system.size)
+    if system.friction_slope is not None and system.friction_torque is not None:
+        drag -= np.diag(system.friction_slope)  # a slope, not a drag on the steady rotation
+        wall = system.friction_torque  # at the target speed
+    drag_per_speed = float(ones @ drag @ ones)
 
     def needed(speed: float) -> float:
-        return float(torque_law(speed, rock.wob_n, *coefficients)) + drag_per_speed * speed
+        return (
+            float(torque_law(speed, rock.wob_n, *coefficients))
+            + drag_per_speed * speed
+            + float(wall.sum())
+        )
 
     if system.ki > 0.0:
         speed = td.target_rad_s
@@ -169,7 +183,7 @@ def steady_state(params: ModelParams, system: TorsionalSystem | None = None) -> 
     torque = needed(speed)
     bit = float(torque_law(speed, rock.wob_n, *coefficients))
     # K ψ = T e_top − T_bit e_bit − drag, with ψ_top fixed by the PI integral.
-    load = -(system.damping - _top(system.kp, system.size)) @ ones * speed
+    load = -drag @ ones * speed - wall
     load[0] += torque
     load[-1] -= bit
     elastic = system.stiffness - _top(system.ki, system.size)

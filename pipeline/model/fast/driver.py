@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.model.assembly import Block, StringAssembly, assemble
-from pipeline.model.bit_rock import torque_coefficients, torque_law_derivatives
+from pipeline.model.bit_rock import acting_rock, torque_coefficients, torque_law_derivatives
 from pipeline.model.contact import lift_off, off_bottom
 from pipeline.model.dynamics import DrillStringODE
 from pipeline.model.fast import aot, cache
@@ -102,10 +102,19 @@ def stiffness_ratio(ode: DrillStringODE) -> float:
     bounds = [_block_bounds(blk) for blk in (ode.assembly.axial, ode.assembly.torsion)]
     omega_max = max(omega for omega, _ in bounds)
     ratio = max(decay / omega for omega, decay in bounds)
-    rock = p.rock
+    rock = ode.rock
     speeds = np.linspace(-10.0, 10.0, 401) * rock.eps_rad_s
     slope, _ = torque_law_derivatives(speeds, rock.wob_n, *torque_coefficients(rock))
     friction_rate = float(np.max(np.abs(slope))) / p.bit.inertia_kg_m2
+    wall = ode.friction
+    if wall is not None:  # the wall friction's steepest slope, 2 μ_s N / v_s at rest
+        steepest = 2.0 * wall.mu_static * wall.normal_n / wall.speed_m_s
+        a = ode.assembly
+        friction_rate = max(
+            friction_rate,
+            float(np.max(steepest * wall.radius_m**2 / a.torsion.mass.diag)),
+            float(np.max(steepest[:-1] / a.axial.mass.diag)),
+        )
     controller_rate = ode.gains[0] / p.top_drive.inertia_kg_m2
     return max(ratio, max(friction_rate, controller_rate) / omega_max)
 
@@ -223,7 +232,12 @@ def simulate_fast(
     deadline = deadline if deadline is not None else Deadline(None)
     compiled = compiled_functions()
     ode, prepared, key = _prepare(params)
-    choice_key = (key, params.rock, method)  # what stiffness_ratio reads beyond the key
+    choice_key = (
+        key,
+        acting_rock(params),
+        params.well,
+        method,
+    )  # what stiffness_ratio reads beyond the key
     chosen = _CHOICES.get(choice_key) or _CHOICES.setdefault(
         choice_key, choose_method(ode, method))  # fmt: skip
     info = INTEGRATORS[chosen]

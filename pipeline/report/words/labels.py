@@ -11,6 +11,8 @@ from typing import Any
 
 #: Suffix → unit, longest suffixes first (``_m_h`` must win over ``_h``, ``_kg_m2`` over ``_m2``).
 _SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
+    ("_deg_30m", "°/30 m"),
+    ("_deg", "°"),
     ("_m2_h2", "m²/h²"),
     ("_m_n_s", "m/(N·s)"),
     ("_kg_m3", "kg/m³"),
@@ -112,6 +114,9 @@ _PRETTY: dict[str, str] = {
     "bit_lift_max_mm": "Max bit lift",
     "impact_count": "Bit impacts",
     "impact_speed_max_m_s": "Max impact speed",
+    "friction_torque_knm": "Wall friction torque",
+    "off_bottom_torque_max_knm": "Off-bottom torque bound τ_max",
+    "off_bottom_torque_min_knm": "Off-bottom torque bound τ_min",
     "bit.restitution": "Restitution e",
     "regime": "Regime",
     "rop_window_mean_m_h": "Window-mean ROP",
@@ -136,7 +141,7 @@ _PRETTY: dict[str, str] = {
     "wob_kn": "WOB",
     "hook_kn": "Hook load",
     "rop_m_h": "ROP",
-    "bit_lift_mm": "Bit lift",
+    "bit_lift_mm": "Bit lift",  # friction_torque_knm: the metric's name above
 }
 
 
