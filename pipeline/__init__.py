@@ -10,7 +10,17 @@ linearizes the same point at its steady state (eigenvalues, critical WOB);
 
 from __future__ import annotations
 
+import os
 from typing import Any
+
+# Before numpy loads: the model's matrices are small (a few hundred rows; the compiled
+# kernels use no BLAS), so BLAS threads only contend for the cores, with each other and
+# with a study's or report's workers (OpenBLAS also spins a thread per core at start-up,
+# 0.1 s of CPU a process). One 202 × 202 eigenproblem took 0.30 s with OpenBLAS's
+# threads on a busy two-core machine, 0.03 s on one. An environment that sets them keeps
+# its choice.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 
 __all__ = [
     "build_report",

@@ -1,6 +1,7 @@
-# The string of vertical_3000m.yaml in a deviated well (build to 60° and hold). This file
-# holds the string; the well path's keys (well.survey or its short form) are set by the
-# deviated-well studies and by the wall-friction model's documentation.
+# The string of vertical_3000m.yaml in a deviated well: vertical to 500 m, a build of
+# 3°/30 m to 60° (at 1 100 m MD) and a 60° tangent to 3 000 m MD, with soft-string wall
+# friction in water-based mud (μ_s 0.30 static, μ_k 0.25 kinetic: the open-hole range of
+# torque-and-drag practice). `pipeline simulate --config strings/deviated_3000m.yaml`.
 string.sections:
   - name: drill pipe            # 5" 19.5 ppf grade S, NC50 tool joints, range 2
     length_m: 2660
@@ -26,3 +27,10 @@ bit.mass_kg: 300
 bit.inertia_kg_m2: 2.0
 bit.diameter_m: 8.5 in
 well.mud_density_kg_m3: 10 ppg
+well.kickoff_depth_m: 500
+well.build_rate_deg_30m: 3.0
+well.hold_inclination_deg: 60
+well.azimuth_deg: 0
+well.normal_force: soft_string
+well.friction_static: 0.30
+well.friction_kinetic: 0.25

@@ -24,12 +24,7 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-# Before numpy loads: OpenBLAS otherwise starts a thread per core that spins at start-up
-# (0.1 s of CPU a process) and helps nothing here: the matrices of a command are small
-# (the compiled kernels use no BLAS), and the cores go to the study's or report's workers.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
-from pipeline.errors import PipelineError  # noqa: E402
+from pipeline.errors import PipelineError  # the package's import set the BLAS threads
 
 
 class _Parser(argparse.ArgumentParser):

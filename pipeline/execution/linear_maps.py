@@ -149,10 +149,43 @@ def linear_overlay(directory: Path | str) -> dict[str, Any] | None:
                 left_out.append(", ".join(f"{k} = {v}" for k, v in fixed.items()))
                 continue
             grid = growth_map(build_params(overrides), x, xs, y, ys)
-            boundaries.append({"x": x, "y": y, "fixed": fixed, "x_values": xs.tolist(),
-                               "y_values": ys.tolist(), "growth": grid.tolist(),
-                               "x_scale": x_scale, "y_scale": y_scale})  # fmt: skip
+            entry = {"x": x, "y": y, "fixed": fixed, "x_values": xs.tolist(),
+                     "y_values": ys.tolist(), "growth": grid.tolist(),
+                     "x_scale": x_scale, "y_scale": y_scale}  # fmt: skip
+            uniform = reference_string_overrides(overrides)
+            if uniform is not None and kind == "slope":
+                reference = growth_map(build_params(uniform), x, xs, y, ys)
+                entry["reference_growth"] = reference.tolist()
+            boundaries.append(entry)
     return {"boundaries": boundaries, "cells": cell_growth_rates(rows), "left_out": left_out}
+
+
+#: Parameters that describe the string in the hole rather than the reference study's
+#: uniform pipe in air: sections, tool joints, mesh rule, mud, drag, path and wall.
+#: The reference study lumps its BHA into the bit's mass and inertia, so those go too.
+_REAL_STRING_GROUPS = ("string.", "well.")
+_REAL_STRING_KEYS = ("bit.mass_kg", "bit.inertia_kg_m2", "bit.on_bottom")
+
+
+def reference_string_overrides(overrides: dict[str, object]) -> dict[str, object] | None:
+    """``overrides`` on the reference study's uniform string in air (every string, well and
+    bit-body parameter at its default), or None when they describe that string already.
+
+    The boundary of the same map on it shows how the real string (its sections, the mud,
+    the well's friction) moves the stick-slip boundary."""
+    real = {k: v for k, v in overrides.items()
+            if k.startswith(_REAL_STRING_GROUPS) or k in _REAL_STRING_KEYS}  # fmt: skip
+    if not any(
+        k in real
+        for k in (
+            "string.sections",
+            "well.friction_static",
+            "well.hold_inclination_deg",
+            "well.mud_density_kg_m3",
+        )
+    ):
+        return None
+    return {k: v for k, v in overrides.items() if k not in real}
 
 
 def _column(rows: list[dict[str, Any]], name: str) -> np.ndarray:

@@ -327,6 +327,10 @@ def critical_slope(system: TorsionalSystem, mode: str | None = CONTROLLER_MODE) 
     return math.nan
 
 
+#: Entries of Z's diagonal held at once by :func:`_last_pivots` (nodes × frequencies).
+_PIVOT_BLOCK_ENTRIES = 2_000_000
+
+
 def _last_pivots(system: TorsionalSystem, omega: np.ndarray) -> np.ndarray:
     """``1 / e_bitᵀ Z(ω)⁻¹ e_bit`` with ``Z = K − ω²M + iωC`` (no bit slope), per ``ω``.
 
@@ -335,13 +339,30 @@ def _last_pivots(system: TorsionalSystem, omega: np.ndarray) -> np.ndarray:
     """
     assert system.bands is not None
     (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
-    w = np.asarray(omega, dtype=float)
-    w2 = w * w
-    pivot = k_d[0] - w2 * m_d[0] + 1j * w * c_d[0]
-    for i in range(1, system.size):
-        off = k_o[i - 1] - w2 * m_o[i - 1] + 1j * w * c_o[i - 1]
-        pivot = (k_d[i] - w2 * m_d[i] + 1j * w * c_d[i]) - off * off / pivot
-    return np.asarray(pivot)
+    w = np.asarray(omega, dtype=float).ravel()
+    out = np.empty(w.size, dtype=complex)
+    # Z's diagonal and squared off-diagonal for a block of frequencies at once, then the
+    # sequential elimination in real arithmetic: numpy's complex division (Smith's
+    # algorithm, with its branches) costs several times these few real operations.
+    block = max(1, _PIVOT_BLOCK_ENTRIES // system.size)
+    for start in range(0, w.size, block):
+        wb = w[start : start + block]
+        w2 = wb * wb
+        diag_re = k_d[:, None] - w2 * m_d[:, None]
+        diag_im = wb * c_d[:, None]
+        off_re = k_o[:, None] - w2 * m_o[:, None]
+        off_im = wb * c_o[:, None]
+        sq_re = off_re * off_re - off_im * off_im
+        sq_im = 2.0 * off_re * off_im
+        p_re, p_im = diag_re[0].copy(), diag_im[0].copy()
+        for i in range(1, system.size):
+            norm = p_re * p_re + p_im * p_im
+            q_re = (sq_re[i - 1] * p_re + sq_im[i - 1] * p_im) / norm
+            q_im = (sq_im[i - 1] * p_re - sq_re[i - 1] * p_im) / norm
+            p_re = diag_re[i] - q_re
+            p_im = diag_im[i] - q_im
+        out[start : start + block] = p_re + 1j * p_im
+    return out.reshape(np.shape(omega))
 
 
 def _illinois(system: TorsionalSystem, low: np.ndarray, high: np.ndarray) -> np.ndarray:

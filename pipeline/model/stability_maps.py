@@ -31,8 +31,12 @@ SLOPE_AXES = (
 )  # fmt: skip
 #: Axes that enter only through the top node's gains (with the ``pi`` controller).
 GAIN_AXES = ("top_drive.kp", "top_drive.ki")
-#: Points of the dense ``g(c)`` curve behind maps over slope axes.
-SLOPE_SAMPLES = 2001
+#: Most points of the ``g(c)`` curve behind maps over slope axes, and the even grid it
+#: starts from before halving the intervals where interpolation is off.
+SLOPE_SAMPLES = 4097
+SLOPE_START = 65
+#: Largest error of interpolating ``g(c)`` linearly, relative to the largest ``|g|``.
+CURVE_TOLERANCE = 1e-5
 
 
 def growth_rate(system: TorsionalSystem, slope: float, mode: str | None = CONTROLLER_MODE) -> float:
@@ -65,7 +69,7 @@ def growth_map(
 
         return growth_map_rgd(params, x_name, xs, y_name, ys)
     names = {x_name, y_name}
-    if names <= set(SLOPE_AXES):
+    if names <= set(SLOPE_AXES) and not _friction_varies(params, x_name, xs, y_name, ys):
         return _slope_map(params, x_name, xs, y_name, ys, mode)
     if names <= set(GAIN_AXES) and params.top_drive.controller == "pi":
         return _gain_map(params, x_name, xs, y_name, ys, mode)
@@ -75,6 +79,26 @@ def growth_map(
             point = params.with_overrides({x_name: x, y_name: y})
             out[i, j] = growth_rate(torsional_system(point), _slopes(point), mode)
     return out
+
+
+def _friction_varies(
+    params: ModelParams, x_name: str, xs: np.ndarray, y_name: str, ys: np.ndarray
+) -> bool:
+    """True when the wall friction's slope changes over the map's target speeds: then the
+    target speed enters the system itself, not only through the bit slope. On the
+    friction's kinetic plateau (the usual case) it is zero at every speed."""
+    speed = "top_drive.target_rpm"
+    if not params.well.friction or speed not in (x_name, y_name):
+        return False
+    from pipeline.model.assembly import assemble
+    from pipeline.model.spectrum import friction_linearization
+
+    assembly = assemble(params)
+    values = xs if x_name == speed else ys
+    slopes = [friction_linearization(params, assembly, float(v) * RPM_TO_RAD_S)[0]
+              for v in np.unique(values)]  # fmt: skip
+    scale = torsional_system(params).slope_scale
+    return bool(np.max(np.abs(np.ptp(np.array(slopes), axis=0))) > 1e-9 * scale)
 
 
 def _slope_map(
@@ -98,9 +122,43 @@ def _slope_map(
     low, high = float(np.min(slopes)), float(np.max(slopes))
     if high - low < 1e-12 * max(1.0, abs(high)):
         return np.full(slopes.shape, growth_rate(system, low, mode))
-    curve_c = np.linspace(low, high, SLOPE_SAMPLES)
-    curve_g = np.array([found.growth_rate(mode) for found in spectra(system, curve_c)])
+    curve_c, curve_g = growth_curve(system, low, high, mode)
     return np.interp(slopes, curve_c, curve_g)
+
+
+def growth_curve(
+    system: TorsionalSystem, low: float, high: float, mode: str | None = CONTROLLER_MODE
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(c, g(c))`` sampled over ``[low, high]`` densely enough that linear interpolation
+    between the samples is within :data:`CURVE_TOLERANCE` of ``g`` (relative to its largest
+    magnitude) at every interval's midpoint: intervals are halved where it is not.
+
+    The curve is smooth but for kinks where the leading mode changes; a uniform grid fine
+    enough for the kinks wastes eigenproblems on the smooth stretches (2 001 of them, 16 s
+    at 100 elements), the halving spends them at the kinks.
+    """
+
+    def rates(c: np.ndarray) -> np.ndarray:
+        return np.array([found.growth_rate(mode) for found in spectra(system, c)])
+
+    c = np.linspace(low, high, SLOPE_START)
+    g = rates(c)
+    scale = max(float(np.max(np.abs(g[np.isfinite(g)]), initial=0.0)), 1e-12)
+    wide = np.ones(c.size - 1, dtype=bool)  # intervals still to check
+    while np.any(wide) and c.size < SLOPE_SAMPLES:
+        left = np.flatnonzero(wide)
+        mid = 0.5 * (c[left] + c[left + 1])
+        g_mid = rates(mid)
+        off = np.abs(g_mid - 0.5 * (g[left] + g[left + 1])) > CURVE_TOLERANCE * scale
+        off &= (c[left + 1] - c[left]) > (high - low) * 2.0**-20
+        c = np.insert(c, left + 1, mid)
+        g = np.insert(g, left + 1, g_mid)
+        # Both halves of an interval whose midpoint was off are checked next round.
+        wide = np.zeros(c.size - 1, dtype=bool)
+        where = left + np.arange(left.size)  # the left half's index after the insertion
+        wide[where[off]] = True
+        wide[where[off] + 1] = True
+    return c, g
 
 
 def _gain_map(

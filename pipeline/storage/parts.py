@@ -93,7 +93,10 @@ def compacted_parts(directory: Path, order: Sequence[str] | None = None) -> pa.T
     """
     tables = [table for _, table in scan_parts(directory)]
     if not tables:
-        return pa.table({c: pa.array([], type=pa.null()) for c in RUN_COLUMNS})
+        # from buffers, not pa.table / pa.array: those import pandas (a second of a
+        # study's Ctrl-C, when nothing was stored yet)
+        empty = pa.Array.from_buffers(pa.null(), 0, [None])
+        return table_of({c: empty for c in RUN_COLUMNS})
     table = concat_tables(tables).replace_schema_metadata(None)
     ids = table.column("run_id").to_pylist()
     newest = {run_id: i for i, run_id in enumerate(ids)}  # the last row of an id wins

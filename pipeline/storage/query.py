@@ -70,6 +70,8 @@ def find_results(name: str, results_root: Path) -> Path:
     if "/" in name or "\\" in name:
         raise ResultsNotFoundError(f"{name} holds no study results (no summary.parquet, no parts)")
     directory = study_dir(results_root, name)
+    if not _has_results(directory) and _has_results(study_dir(results_root, name.lower())):
+        directory = study_dir(results_root, name.lower())  # study names are lower case
     if not _has_results(directory):
         known = studies_with_results(results_root)
         hint = f"; studies with results: {', '.join(known)}" if known else ""

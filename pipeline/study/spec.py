@@ -107,6 +107,9 @@ def study_path(name_or_path: str | Path, studies_dir: Path = Path("studies")) ->
     path = Path(studies_dir) / f"{text}.yaml"
     if path.is_file():
         return path
+    lower = Path(studies_dir) / f"{text.lower()}.yaml"
+    if lower.is_file():  # study names are lower case: aarsnes_shor_wellB is aarsnes_shor_wellb
+        return lower
     available = available_studies(studies_dir)
     close = difflib.get_close_matches(text, available, n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""

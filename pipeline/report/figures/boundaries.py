@@ -35,6 +35,7 @@ from pipeline.report.figures.style import (
     ReportFigure,
     new_figure,
 )
+from pipeline.report.words.boundary_shift import boundary_shift_sentences
 from pipeline.report.words.labels import axis_label, point_label, pretty_name
 
 #: Cell classes, in the order the report lists them.
@@ -104,6 +105,12 @@ def boundary_figure(data: StudyData, entry: dict[str, Any], index: int) -> Repor
     ax.contourf(xs, ys, (growth > 0).astype(float), levels=[0.5, 1.5], colors=[SHADE_COLOUR])
     if np.nanmin(growth) < 0.0 < np.nanmax(growth):
         ax.contour(xs, ys, growth, levels=[0.0], colors=[LINE_COLOUR], linewidths=2)
+    reference = np.asarray(entry.get("reference_growth", []))
+    drew_reference = bool(reference.size and np.nanmin(reference) < 0.0 < np.nanmax(reference))
+    if drew_reference:
+        ax.contour(xs, ys, reference, levels=[0.0], colors=[LINE_COLOUR], linewidths=1.5,
+                   linestyles="dashed")  # fmt: skip
+        ax.plot([], [], color=LINE_COLOUR, linestyle="dashed", label="uniform reference string")
     rows = data.ok
     for name, value in fixed.items():
         rows = rows[rows[name] == value]
@@ -130,7 +137,9 @@ def boundary_figure(data: StudyData, entry: dict[str, Any], index: int) -> Repor
         "simulated runs of this panel by class: "
         + ", ".join(f"{k} {counts.get(k, 0)}" for k in CLASSES)
         + ". Bistable cells lie on the stable side yet oscillate."
-    )
+        + (" Dashed: the same boundary for the reference study's uniform string in air "
+           "(3 000 m of 5\" pipe, its BHA as the bit's mass)." if drew_reference else "")
+    )  # fmt: skip
     return ReportFigure(f"linear-{index}", "linear", title, caption, page)
 
 
@@ -145,6 +154,9 @@ def linear_section_parts(data: StudyData) -> tuple[str, list[dict[str, Any]]]:
         "drilling, computed without simulating) drawn over the simulated runs. "
         + agreement_text(counts)
     )
+    shifts = boundary_shift_sentences(data)
+    if shifts:
+        intro += " " + " ".join(shifts)
     if linear.get("left_out"):
         intro += (
             " Panels with axial excitation have no steady state and are left out: "

@@ -29,6 +29,7 @@ from pipeline.report.data.choices import (
 from pipeline.report.data.regimes import by_rank, worst_regime
 from pipeline.report.data.results import StudyData, reference_point
 from pipeline.report.figures.bifurcation import Band, chains, hysteresis_band, is_sweep, swept_axis
+from pipeline.report.words.boundary_shift import boundary_shift_sentences
 from pipeline.report.words.conditions import condition_sentences
 from pipeline.report.words.convergence import convergence_sentence
 from pipeline.report.words.labels import (
@@ -114,6 +115,9 @@ class Findings:
     #: the regimes on the map under each condition (:mod:`.conditions`), in words
     conditions: tuple[str, ...] = ()
     convergence: str = ""  #: mesh convergence over the element axis (:mod:`.convergence`)
+    #: how the real string moves the linear boundary against the reference string
+    #: (:mod:`.boundary_shift`)
+    boundary_shift: tuple[str, ...] = ()
     best_margin: str = ""  #: the best run near lift-off (:func:`.lift_off_margin`), or ""
 
     @property
@@ -138,6 +142,7 @@ class Findings:
         words += [_along_sentence(a) for a in self.along]
         words += [region.sentence() for region in self.regions]
         words += list(self.conditions)
+        words += list(self.boundary_shift)
         words.append(self.convergence)
         if self.reference is not None:
             words.append(self._reference_sentence())
@@ -445,6 +450,7 @@ def study_findings(data: StudyData) -> Findings:
         bands=bands,
         conditions=tuple(condition_sentences(data)),
         convergence=convergence_sentence(data),
+        boundary_shift=boundary_shift_sentences(data),
         best_margin=lift_off_margin(ranked.iloc[0]) if len(ranked) else "",
     )
 
