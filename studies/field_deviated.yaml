@@ -31,5 +31,6 @@ zip:                                    # WOB 0 is the string rotating off botto
 grid:
   top_drive.target_rpm: {range: [40, 180, 20]}  # 8 values [RPM]
 report:
+  units: oilfield                       # klbf, kft·lbf, ft/h: the report in field units
   maps:
     - {x: top_drive.target_rpm, y: rock.wob_kn}

@@ -18,7 +18,7 @@ from typing import Any
 import matplotlib
 
 from pipeline import storage as _storage
-from pipeline.report.data.results import StudyData, load_study_data
+from pipeline.report.data.results import StudyData, load_study_data, shown_value
 from pipeline.report.figures.bifurcation import band_table, is_sweep
 from pipeline.report.figures.style import RC_PARAMS
 from pipeline.report.output.html import Section, encode_png, render_html
@@ -37,7 +37,7 @@ from pipeline.report.output.text_pdf import write_pdf
 from pipeline.report.pages.kinds import study_pages
 from pipeline.report.pages.plan import figure_sections
 from pipeline.report.words.findings import study_findings
-from pipeline.report.words.labels import counted
+from pipeline.report.words.labels import counted, display_factor
 from pipeline.report.words.tables import (
     Table,
     axis_stats_tables,
@@ -127,9 +127,22 @@ def build_report(
             modes = {k: tuple(float(w) for w in v) for k, v in natural_frequencies.items()}
             data = replace(data, natural_frequencies=modes)
         if linear:
-            data = replace(data, linear=dict(linear))
+            data = replace(data, linear=_linear_in_display_units(dict(linear)))
         with long_lived_frozen():  # the modules and the study's data: not garbage
             return _build(data, progress, workers, None if out_dir is None else Path(out_dir))
+
+
+def _linear_in_display_units(linear: dict[str, Any]) -> dict[str, Any]:
+    """The linear overlay's map axes (computed in SI) in the report's unit system, as
+    :func:`~pipeline.report.data.results.load_study_data` scaled the runs."""
+    boundaries = []
+    for entry in linear.get("boundaries", []):
+        fx, fy = display_factor(entry["x"]), display_factor(entry["y"])
+        fixed = {k: shown_value(k, v) for k, v in (entry.get("fixed") or {}).items()}
+        boundaries.append({**entry, "fixed": fixed,
+                           "x_values": [v * fx for v in entry["x_values"]],
+                           "y_values": [v * fy for v in entry["y_values"]]})  # fmt: skip
+    return {**linear, "boundaries": boundaries}
 
 
 def _meta(manifest: dict[str, Any], *keys: str) -> str:

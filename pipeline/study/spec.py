@@ -71,7 +71,9 @@ TOP_LEVEL_KEYS = (
 #: ``analysis:`` values: simulate every run, or only linearize it (pipeline.model.stability).
 ANALYSES = ("simulation", "stability")
 OUTPUT_KEYS = ("timeseries", "timeseries_dt_s")
-REPORT_KEYS = ("maps", "objective")
+REPORT_KEYS = ("maps", "objective", "units")
+#: ``report.units``: the unit systems a report can be shown in.
+REPORT_UNITS = ("si", "oilfield")
 MAP_KEYS = ("x", "y")
 DEFAULT_MAX_RUNS = 20_000
 #: Longest error message; longer ones (a huge value quoted) are cut with an ellipsis.
@@ -388,6 +390,11 @@ def _build(file: StudyFile, max_runs: int, max_run_memory_gib: float) -> StudySp
     )
     timeseries, timeseries_dt_s = _outputs(data)
     objective = parse_objective(mapping(data.get("report"), "report").get("objective"))
+    units = mapping(data.get("report"), "report").get("units", "si")
+    if units not in REPORT_UNITS:
+        raise SpecProblem(
+            "report.units", f"expected one of {', '.join(REPORT_UNITS)}, got {units!r}"
+        )
     context = Expansion(
         data=data,
         base=base,
@@ -416,6 +423,7 @@ def _build(file: StudyFile, max_runs: int, max_run_memory_gib: float) -> StudySp
         timeseries_dt_s=timeseries_dt_s,
         maps=maps,
         objective=objective,
+        report_units=str(units),
         kind=kind,
         **expanded.fields(runs),  # type: ignore[arg-type]
     )

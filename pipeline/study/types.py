@@ -39,6 +39,7 @@ class StudySpec:
     sensitivity: SensitivityDesign | None = None  #: a ``sensitivity:`` section, its rows' runs
     optimize: OptimizeSpec | None = None  #: an ``optimize:`` section (runs: its start design)
     objective: Objective = DEFAULT_OBJECTIVE  #: what "best" means in the report
+    report_units: str = "si"  #: ``report.units``: the report in ``si`` or ``oilfield`` units
     sweep: SweepSpec | None = None  #: a ``sweep:`` section: runs in chains, state carried over
     analysis: str = "simulation"  #: ``simulation`` or ``stability`` (linearize, no simulation)
     #: its kind, a key of :data:`pipeline.study.kinds.KINDS` (every room looks it up there)

@@ -18,14 +18,16 @@ from pipeline import storage as _storage
 from pipeline.errors import PipelineError, ResultsCorruptedError
 from pipeline.metrics import METRICS_VERSION  # a name the metrics own (docs/architecture.md)
 from pipeline.model.parameters import PARAMETERS  # a name the model owns (docs/architecture.md)
+from pipeline.report.words.labels import display_factor, set_unit_system
 from pipeline.study import load_study
 from pipeline.study.objective import DEFAULT_OBJECTIVE, Objective
 from pipeline.study.types import StudySpec
 
 
 def reference_point() -> dict[str, float | int | str]:
-    """The model's default of every parameter by dotted name (model.md §8, the operating point)."""
-    return {name: spec.default for name, spec in PARAMETERS.items()}
+    """The model's default of every parameter by dotted name (model.md §8, the operating
+    point), in the report's unit system as the runs are."""
+    return {name: shown_value(name, spec.default) for name, spec in PARAMETERS.items()}
 
 
 @dataclass(frozen=True)
@@ -77,7 +79,7 @@ class StudyData:
         """Stored histories of ``run_ids`` (one frame, ``run_id`` column), possibly empty."""
         if not self.has_timeseries or not run_ids:
             return pd.DataFrame(columns=["run_id", *_storage.TIMESERIES_COLUMNS])
-        return _storage.read_timeseries(self.directory, list(run_ids))
+        return in_display_units(_storage.read_timeseries(self.directory, list(run_ids)))
 
 
 def load_study_data(directory: Path | str) -> StudyData:
@@ -107,6 +109,13 @@ def load_study_data(directory: Path | str) -> StudyData:
     spec, description, axes_declared, maps_declared, text, notes, objective = _read_study_file(
         directory
     )
+    # The report's unit system (report.units): values are scaled once, here, and every
+    # label asks labels.unit_of, so figures, tables and words show the same units.
+    set_unit_system(spec.report_units if spec is not None else "si")
+    summary = in_display_units(summary)
+    axes_declared = {
+        name: tuple(shown_value(name, v) for v in values) for name, values in axes_declared.items()
+    }
     manifest = _read_manifest(directory, notes)
     provenance = _read_provenance(directory)
     axes, fixed, axis_notes = _axes_from_summary(summary, axes_declared)
@@ -144,6 +153,31 @@ def load_study_data(directory: Path | str) -> StudyData:
         objective=objective,
         spec=spec,
     )
+
+
+def shown_value(name: str, value: Any) -> Any:
+    """A stored value of ``name`` in the report's unit system."""
+    factor = display_factor(name)
+    if factor == 1.0 or isinstance(value, bool) or not isinstance(value, int | float):
+        return value
+    return float(value) * factor
+
+
+def in_display_units(frame: pd.DataFrame) -> pd.DataFrame:
+    """``frame`` with every numeric column whose unit the report's unit system shows
+    otherwise scaled to it (a copy; the same frame in SI)."""
+    factors = {
+        c: display_factor(str(c))
+        for c in frame.columns
+        if pd.api.types.is_numeric_dtype(frame[c]) and not pd.api.types.is_bool_dtype(frame[c])
+    }
+    factors = {c: f for c, f in factors.items() if f != 1.0}
+    if not factors:
+        return frame
+    out = frame.copy()
+    for column, factor in factors.items():
+        out[column] = out[column].astype(float) * factor
+    return out
 
 
 def _read_summary(directory: Path) -> pd.DataFrame:

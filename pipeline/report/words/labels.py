@@ -200,8 +200,59 @@ def and_list(items: Sequence[str], conjunction: str = "and") -> str:
     return ", ".join(items[:-1]) + f" {conjunction} " + items[-1]
 
 
+#: The report's unit systems (``report.units`` of a study).
+UNIT_SYSTEMS = ("si", "oilfield")
+#: SI unit (as :func:`unit_of` names it) → its oilfield unit and the factor from one to
+#: the other. RPM, seconds, radians and ratios are the same in both.
+OILFIELD_UNITS: dict[str, tuple[str, float]] = {
+    "kN": ("klbf", 1e3 / 4448.2216152605),
+    "kN·m": ("kft·lbf", 1e3 / 1355.8179483314),
+    "N·m": ("ft·lbf", 1.0 / 1.3558179483314),
+    "m/h": ("ft/h", 1.0 / 0.3048),
+    "m/s": ("ft/s", 1.0 / 0.3048),
+    "m": ("ft", 1.0 / 0.3048),
+    "mm": ("in", 1.0 / 25.4),
+    "kg": ("lb", 1.0 / 0.45359237),
+    "kg/m³": ("ppg", 3.785411784e-3 / 0.45359237),
+    "MPa": ("psi", 1e6 / 6894.757293168),
+    "°/30 m": ("°/100 ft", 30.48 / 30.0),
+    "m²/h²": ("ft²/h²", 1.0 / 0.3048**2),
+}
+_display = {"system": "si"}
+
+
+def set_unit_system(system: str) -> None:
+    """Show units (and, via :func:`display_factor`, values) in ``system`` from now on:
+    one report at a time, in this process and the figure workers it forks."""
+    if system not in UNIT_SYSTEMS:
+        raise ValueError(f"unit system must be one of {', '.join(UNIT_SYSTEMS)}, got {system!r}")
+    _display["system"] = system
+
+
+def unit_system() -> str:
+    """The unit system the report is shown in (``si`` unless set)."""
+    return _display["system"]
+
+
+def display_factor(name: str) -> float:
+    """The factor from a value of ``name`` as stored (SI and the name's unit) to the one
+    shown in the report's unit system (1 in SI)."""
+    if _display["system"] == "si":
+        return 1.0
+    return OILFIELD_UNITS.get(stored_unit(name), ("", 1.0))[1]
+
+
 def unit_of(name: str) -> str:
-    """The unit of a parameter or metric name ("–" when dimensionless, "" when unknown)."""
+    """The unit of a parameter or metric name as the report shows it ("–" when
+    dimensionless, "" when unknown): its stored unit, or that unit in oilfield units."""
+    unit = stored_unit(name)
+    if _display["system"] == "oilfield" and unit in OILFIELD_UNITS:
+        return OILFIELD_UNITS[unit][0]
+    return unit
+
+
+def stored_unit(name: str) -> str:
+    """The unit ``name``'s values are stored in ("–" when dimensionless, "" when unknown)."""
     if name in _NAME_UNITS:
         return _NAME_UNITS[name]
     leaf = name.rsplit(".", 1)[-1]
