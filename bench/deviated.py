@@ -1,16 +1,18 @@
-"""Benchmark: a 100-s run of the reference string in a deviated well with wall friction.
+"""Benchmark: a 100-s run of the shipped deviated string, with wall friction.
 
-The 3 000 m reference pipe at 10-m elements (300 elements) in a well that kicks off at
-500 m, builds at 3°/30 m to 60° and holds, with soft-string wall friction (μ_s 0.3,
-μ_k 0.2) and the bit on bottom at the reference point: CPU time of ``simulate`` on the
-default path, and its accuracy against the compiled Rosenbrock method at rtol 1e-10
-(a tight reference on the same right-hand side: the reference path's Python right-hand
-side would take hours at this size).
+``strings/deviated_3000m.yaml``: the shipped string (drill pipe, HWDP, collars at 10-m
+elements: 300 elements) in a well that kicks off at 500 m, builds at 3°/30 m to 60° and
+holds, with soft-string wall friction (μ_s 0.30, μ_k 0.25), 10 ppg mud, the bit on bottom
+at the reference point: CPU time of ``simulate`` on the default path (the target: at
+most 2 s), and its accuracy against the compiled Rosenbrock method at rtol 1e-10 (a tight
+reference on the same right-hand side: the reference path's Python right-hand side
+would take hours at this size). The same run without friction is timed beside it.
 """
 
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,18 +20,12 @@ import numpy as np
 from bench._common import Row
 from pipeline.model.parameters import build_params
 from pipeline.model.simulate import simulate
+from pipeline.study.strings import load_config
 
 NAME = "deviated"
-DEVIATED = {
-    "string.n_elements": 300,
-    "simulation.duration_s": 100.0,
-    "well.kickoff_depth_m": 500.0,
-    "well.build_rate_deg_30m": 3.0,
-    "well.hold_inclination_deg": 60.0,
-    "well.friction_static": 0.3,
-    "well.friction_kinetic": 0.2,
-}
+STRING_FILE = Path(__file__).resolve().parents[1] / "strings" / "deviated_3000m.yaml"
 TIGHT = {"simulation.method": "fast-rosenbrock", "simulation.rtol": 1e-10, "simulation.atol": 1e-12}
+WITHOUT_FRICTION = {"well.friction_static": 0.0, "well.friction_kinetic": 0.0}
 
 
 def _cpu(params: Any) -> tuple[float, Any]:
@@ -40,12 +36,14 @@ def _cpu(params: Any) -> tuple[float, Any]:
 
 def run(repeats: int = 3, duration_s: float = 100.0) -> tuple[dict[str, Any], list[Row]]:
     """Median CPU time [s] of the deviated run and its largest bit-speed error [RPM]."""
-    params = build_params({**DEVIATED, "simulation.duration_s": duration_s})
+    overrides = load_config(STRING_FILE)
+    params = build_params({**overrides, "simulation.duration_s": duration_s})
     simulate(params.with_overrides({"simulation.duration_s": 1.0}))  # warm-up
-    times, result = [], None
+    times, plain, result = [], [], None
     for _ in range(repeats):
         seconds, result = _cpu(params)
         times.append(seconds)
+        plain.append(_cpu(params.with_overrides(WITHOUT_FRICTION))[0])
     assert result is not None
     _, tight = _cpu(params.with_overrides(TIGHT))
     error = float(np.max(np.abs(result.timeseries["bit_rpm"] - tight.timeseries["bit_rpm"])))
@@ -54,8 +52,9 @@ def run(repeats: int = 3, duration_s: float = 100.0) -> tuple[dict[str, Any], li
     )
     median = float(np.median(times))
     results = {
-        "params": DEVIATED,
+        "string_file": STRING_FILE.name,
         "median_cpu_s": median,
+        "median_cpu_without_friction_s": float(np.median(plain)),
         "times_s": times,
         "method": result.method,
         "n_steps": result.n_steps,
@@ -66,10 +65,11 @@ def run(repeats: int = 3, duration_s: float = 100.0) -> tuple[dict[str, Any], li
     rows = [
         Row(
             "deviated well",
-            f"fast ({result.method}), 100 s, 300 el, friction",
+            f"fast ({result.method}), 100 s, shipped string, friction",
             median,
             "s CPU",
-            f"target <= 2; {result.n_steps} steps",
+            f"target <= 2; {result.n_steps} steps; without friction "
+            f"{float(np.median(plain)):.2f} s",
         ),
         Row(
             "deviated well",

@@ -242,6 +242,19 @@ def test_straight_inclined_well_off_bottom_surface_torque_is_the_wall_torque(met
     assert ts["hook_kn"][0] == pytest.approx(assemble(p).suspended_weight_n / 1e3)
 
 
+def test_a_string_turning_off_bottom_is_not_bit_bounce():
+    """Off bottom the WOB is 0 by design: the run is valid and its regime is the bit
+    speed's (here smooth, on the kinetic plateau), not bit bounce."""
+    from pipeline.metrics import compute_metrics
+
+    p = build_params({**OFF_BOTTOM, "simulation.duration_s": 20.0,
+                      "metrics.window_start_s": 5.0})  # fmt: skip
+    metrics = compute_metrics(simulate(p, initial_state=steady_drilling_state(p)))
+    assert metrics["bit_bounce"] is False
+    assert metrics["regime"] != "bit-bounce"
+    assert metrics["wob_max_kn"] == 0.0
+
+
 def test_off_bottom_and_on_bottom_differ_only_by_the_bit():
     """Off bottom the static state carries no WOB: the hook load is the whole buoyed weight."""
     on, off = assemble(build_params()), assemble(build_params({"bit.on_bottom": False}))

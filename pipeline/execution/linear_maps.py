@@ -172,7 +172,9 @@ def reference_string_overrides(overrides: dict[str, object]) -> dict[str, object
     bit-body parameter at its default), or None when they describe that string already.
 
     The boundary of the same map on it shows how the real string (its sections, the mud,
-    the well's friction) moves the stick-slip boundary."""
+    the well's friction) moves the stick-slip boundary. None off bottom too: no bit there."""
+    if overrides.get("bit.on_bottom", True) in (False, "false", "False"):
+        return None  # off bottom no bit law acts: there is no boundary to set against
     real = {k: v for k, v in overrides.items()
             if k.startswith(_REAL_STRING_GROUPS) or k in _REAL_STRING_KEYS}  # fmt: skip
     if not any(

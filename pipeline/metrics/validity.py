@@ -34,7 +34,10 @@ from pipeline.metrics.window import Window, per_window
 @per_window
 def bit_bounce(w: Window) -> bool:
     """True if the weight on bit is ≤ 0 at any sample of the window, or (unilateral
-    contact) the bit was off bottom at any time of it."""
+    contact) the bit was off bottom at any time of it. A string turning off bottom
+    (``bit.on_bottom: false``) carries no weight on its bit by design: never bit bounce."""
+    if not w.params.bit.on_bottom:
+        return False
     lowest_kn = _d.wob_range(w)[0]
     if math.isnan(lowest_kn):  # some sample is NaN: whether another is <= 0
         pulled = bool(np.any(w.wob_kn <= 0.0))
