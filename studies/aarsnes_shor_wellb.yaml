@@ -24,6 +24,10 @@ base:
   well.friction_plateau_rad_s: 1.5
   well.friction_speed_m_s: 0.01
   well.friction_stribeck_m_s: 0.01
+  # Explicit Dormand–Prince: the default picks the Rosenbrock method for wall friction's
+  # steep slope at rest, which here takes 3 times the steps and 6 times the CPU
+  # (177 473 steps, 18.8 s against 55 505, 3.3 s for 20 s at 40 RPM).
+  simulation.method: fast-rk
   simulation.initial_rpm: 0.0
   simulation.duration_s: 120.0
   metrics.window_start_s: 60
@@ -33,3 +37,6 @@ grid:
 report:
   maps:
     - {x: top_drive.target_rpm, y: well.friction_kinetic}
+  # Off bottom there is no ROP to win: the best setting is the smoothest rotation.
+  objective:
+    minimize: stick_slip_severity

@@ -68,6 +68,32 @@ def _frame_table(
     return Table(id_, title, caption, tuple(keys), tuple(labels), rows)
 
 
+def _mm(section: dict[str, object], diameter_mm: str, radius_m: str) -> float:
+    """A diameter in mm from a section as stored (``od_mm``) or as built (radius in m)."""
+    if diameter_mm in section:
+        return float(section[diameter_mm])  # type: ignore[arg-type]
+    return float(section[radius_m]) * 2e3  # type: ignore[arg-type]
+
+
+def sections_text(value: object) -> str:
+    """A section list (its canonical JSON) as a driller lists it: name, length, OD × ID,
+    top to bottom; the raw text when it is not such a list."""
+    import json
+
+    try:
+        sections = json.loads(str(value))
+        parts = [
+            f"{s['name']} {format_number(float(s['length_m']))} m, "
+            f"OD {format_number(_mm(s, 'od_mm', 'outer_radius_m'))} × "
+            f"ID {format_number(_mm(s, 'id_mm', 'inner_radius_m'))} mm"
+            + (" with tool joints" if s.get("tool_joint") else "")
+            for s in sections
+        ]
+    except (ValueError, TypeError, KeyError):
+        return cell_text(value)
+    return "; ".join(parts) if parts else "uniform pipe"
+
+
 def grid_table(data: StudyData) -> Table:
     """Each varied axis with its unit and values, then the parameters the study fixes."""
     rows = []
@@ -83,7 +109,8 @@ def grid_table(data: StudyData) -> Table:
             )
         )
     for name, value in data.fixed.items():
-        rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", cell_text(value)))
+        text = sections_text(value) if name == "string.sections" else cell_text(value)
+        rows.append((name, pretty_name(name), unit_of(name) or "–", "fixed", text))
     return Table(
         "grid-table",
         "Grid",
