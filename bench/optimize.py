@@ -5,7 +5,7 @@ Variables: excitation frequency (0.05–2 rad/s) and amplitude (0–40 kN); 150-
 bounce) and the run is valid and not stalled. Two objectives on the same runs: maximize
 mean ROP (the shipped study's) and minimize the ROP standard deviation (smoother
 drilling). The reference is the best feasible point of a 40 × 40 grid (1 600 runs);
-each optimization (Optuna TPE through ``run_optimization``, batches of 8 on 2 workers,
+each optimization (Optuna TPE through ``run_study``, batches of 8 on 2 workers,
 every evaluation a stored run) has a budget of 400 and is repeated for several seeds.
 Reported: the evaluations each needed to come within 1 % of the grid's optimum, and the
 final gap.
@@ -21,7 +21,6 @@ from typing import Any
 import numpy as np
 
 from bench._common import Row
-from pipeline.execution.optimize import run_optimization
 from pipeline.execution.runner import run_study
 from pipeline.storage import read_summary
 from pipeline.study import parse_study
@@ -87,8 +86,8 @@ def run(
                 spec = parse_study(_optimize_text(direction, metric, budget, seed))
                 assert spec.optimize is not None
                 started = time.perf_counter()
-                outcome = run_optimization(spec, results_root=root / f"{metric}-{seed}",
-                                           jobs=jobs, progress=False)  # fmt: skip
+                outcome = run_study(spec, results_root=root / f"{metric}-{seed}",
+                                    jobs=jobs, progress=False)  # fmt: skip
                 wall = time.perf_counter() - started
                 summary = read_summary(outcome.directory)
                 trials = summary[summary["trial"].notna()].sort_values("trial")

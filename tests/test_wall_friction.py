@@ -17,6 +17,8 @@ from pipeline.model.wall_friction import (
     friction_coefficient,
     friction_law,
     friction_law_derivatives,
+    friction_law_derivatives_scalar,
+    friction_law_scalar,
 )
 from pipeline.model.well_path import (
     build_and_hold,
@@ -180,6 +182,25 @@ def test_the_static_plateau_holds_mu_s_up_to_the_threshold_speed_then_falls_to_k
     assert float(torque) == pytest.approx(-MU_S * 800.0 * 0.08, rel=1e-12)
     _, fast = friction_law(0.0, 6.0, 800.0, 0.08, MU_S, MU_K, V_S, V_ST, 1.5)
     assert float(fast) == pytest.approx(-MU_K * 800.0 * 0.08, rel=1e-12)
+
+
+@pytest.mark.parametrize("omega_p", [0.0, 1.5])
+def test_the_kernels_scalar_law_is_the_array_law(omega_p):
+    """The compiled kernels' one-node forms (force and Jacobian) agree with the array forms
+    to round-off in every branch: at rest, regularized, plateau, Stribeck fall, kinetic,
+    both signs."""
+    rates = np.concatenate([[0.0], np.geomspace(1e-6, 30.0, 400)])
+    for ud in (0.0, 1e-4, -0.02, 0.3):
+        for wd in np.concatenate([rates, -rates]):
+            args = (ud, float(wd), 800.0, 0.08, MU_S, MU_K, V_S, V_ST, omega_p)
+            force, torque = friction_law(*args)
+            scalar = friction_law_scalar(*args)
+            assert scalar[0] == pytest.approx(float(force), rel=1e-13, abs=1e-12)
+            assert scalar[1] == pytest.approx(float(torque), rel=1e-13, abs=1e-12)
+            exact = friction_law_derivatives(*args)
+            one = friction_law_derivatives_scalar(*args)
+            for got, want in zip(one, exact, strict=True):
+                assert got == pytest.approx(float(want), rel=1e-12, abs=1e-9)
 
 
 @pytest.mark.parametrize("omega_p", [0.0, 1.5])

@@ -23,12 +23,22 @@ kinetic. ``μ(v) / v`` is finite at ``v = 0``
 (``2 μ_s / v_s``), so the force is smooth there.
 
 The laws are plain arithmetic on numbers or arrays (``np.minimum`` / ``np.maximum``, no
-branches), so the compiled kernels wrap the same functions with numba.
+branches), for the reference path's vectors of nodes. The compiled kernels evaluate the
+force once per node and right-hand side (37 million times in a 100-s run of the deviated
+string), so they compile :func:`friction_law_scalar`, the same law for one node with
+branches: 6 ns a call against 18 ns for the branch-free form; the tests hold the two to
+round-off over every branch.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+#: Beyond this many Stribeck speeds past the plateau the fall to kinetic is complete to
+#: round-off (exp(−36) = 2e-16): the scalar form skips the exponential there.
+_STRIBECK_SPAN = 6.0
 
 
 def friction_coefficient(v, mu_s, mu_k, v_s, v_st, v_p=0.0):
@@ -61,6 +71,24 @@ def friction_law(axial_rate, twist_rate, normal_n, radius_m, mu_s, mu_k, v_s, v_
     return -k * axial_rate, -k * radius_m * surface
 
 
+def friction_law_scalar(axial_rate, twist_rate, normal_n, radius_m, mu_s, mu_k, v_s, v_st, omega_p):
+    """:func:`friction_law` for one node (floats), with branches instead of ``np.minimum``
+    and the exponential left out where it is below round-off."""
+    surface = radius_m * twist_rate
+    v = math.sqrt(axial_rate * axial_rate + surface * surface)
+    if v <= v_s:  # the regularized zone: μ/v = μ_s (2 − x) / v_s
+        k = normal_n * mu_s * (2.0 - v / v_s) / v_s
+    else:
+        over = v - max(v_s, omega_p * radius_m)
+        if over <= 0.0:  # on the static plateau
+            k = normal_n * mu_s / v
+        else:
+            z = over / v_st
+            kept = math.exp(-z * z) if z < _STRIBECK_SPAN else 0.0
+            k = normal_n * (mu_k + (mu_s - mu_k) * kept) / v
+    return -k * axial_rate, -k * radius_m * surface
+
+
 def friction_law_derivatives(
     axial_rate, twist_rate, normal_n, radius_m, mu_s, mu_k, v_s, v_st, omega_p
 ):
@@ -78,6 +106,35 @@ def friction_law_derivatives(
     g = (mu_s * (2.0 - x) - (mu_s - mu_k) * (1.0 - decay)) / np.maximum(v, v_s)
     slope = 2.0 * mu_s * (1.0 - x) / v_s - 2.0 * (mu_s - mu_k) * over / (v_st * v_st) * decay
     inv = 1.0 / np.maximum(v, 1e-300)
+    a = axial_rate * inv
+    b = surface * inv
+    cross = -normal_n * (slope - g) * a * b * radius_m
+    d_axial = -normal_n * (g * (1.0 - a * a) + slope * a * a)
+    d_twist = -normal_n * radius_m * radius_m * (g * (1.0 - b * b) + slope * b * b)
+    return d_axial, cross, cross, d_twist
+
+
+def friction_law_derivatives_scalar(
+    axial_rate, twist_rate, normal_n, radius_m, mu_s, mu_k, v_s, v_st, omega_p
+):
+    """:func:`friction_law_derivatives` for one node (floats), with branches as
+    :func:`friction_law_scalar`; the kernels' Jacobian compiles this form."""
+    surface = radius_m * twist_rate
+    v = math.sqrt(axial_rate * axial_rate + surface * surface)
+    if v <= v_s:
+        x = v / v_s
+        g = mu_s * (2.0 - x) / v_s
+        slope = 2.0 * mu_s * (1.0 - x) / v_s
+    else:
+        over = v - max(v_s, omega_p * radius_m)
+        if over <= 0.0:
+            g, slope = mu_s / v, 0.0
+        else:
+            z = over / v_st
+            kept = math.exp(-z * z) if z < _STRIBECK_SPAN else 0.0
+            g = (mu_k + (mu_s - mu_k) * kept) / v
+            slope = -2.0 * (mu_s - mu_k) * over / (v_st * v_st) * kept
+    inv = 1.0 / max(v, 1e-300)
     a = axial_rate * inv
     b = surface * inv
     cross = -normal_n * (slope - g) * a * b * radius_m

@@ -95,7 +95,7 @@ from pipeline.model.fast.layout import (
     TWIST_RATE,
     WOB_STATIC,
 )
-from pipeline.model.wall_friction import friction_law, friction_law_derivatives
+from pipeline.model.wall_friction import friction_law_derivatives_scalar, friction_law_scalar
 
 # Every kernel is compiled with numpy's error model: no zero-division checks in the loops.
 _torque = njit(cache=True, error_model="numpy")(torque_law)
@@ -104,8 +104,8 @@ _rop = njit(cache=True, error_model="numpy")(rop_law)
 _rop_derivatives = njit(cache=True, error_model="numpy")(rop_law_derivatives)
 _pi_torque = njit(cache=True, error_model="numpy")(pi_torque_law)
 _axial_force = njit(cache=True, error_model="numpy")(axial_force_law)
-_friction = njit(cache=True, error_model="numpy")(friction_law)
-_friction_derivatives = njit(cache=True, error_model="numpy")(friction_law_derivatives)
+_friction = njit(cache=True, error_model="numpy")(friction_law_scalar)
+_friction_derivatives = njit(cache=True, error_model="numpy")(friction_law_derivatives_scalar)
 
 # _NON_NEGATIVE: each kernel returns at once if a state offset read from ``idx`` were
 # negative or the axial block empty. That never happens, but it tells the compiler so,
