@@ -53,7 +53,11 @@ from pipeline.model.rgd import (
     steady_wob,
 )
 from pipeline.model.tridiagonal import Tridiagonal
-from pipeline.model.wall_friction import friction_law, friction_law_derivatives
+from pipeline.model.wall_friction import (
+    friction_law,
+    friction_law_derivatives,
+    law_coefficients,
+)
 
 #: Half-bandwidth kept of the inverse consistent mass in the Jacobian. Its entries
 #: decay like (2 − √3)^k ≈ 0.27^k away from the diagonal, so the dropped part is
@@ -671,15 +675,8 @@ class WallFriction:
 
     @staticmethod
     def of(params: ModelParams, assembly: StringAssembly) -> WallFriction:
-        w = params.well
         return WallFriction(
-            assembly.wall_normal_n,
-            assembly.node_contact_radius_m,
-            w.friction_static,
-            w.friction_kinetic,
-            w.friction_speed_m_s,
-            w.friction_stribeck_m_s,
-            w.friction_plateau_rad_s,
+            assembly.wall_normal_n, assembly.node_contact_radius_m, *law_coefficients(params.well)
         )
 
     def _args(self, axial_rate: np.ndarray, twist_rate: np.ndarray):

@@ -23,7 +23,11 @@ from scipy.optimize import brentq, linear_sum_assignment
 
 from pipeline.model.assembly import StringAssembly, assemble
 from pipeline.model.parameters import ModelParams
-from pipeline.model.wall_friction import friction_law, friction_law_derivatives
+from pipeline.model.wall_friction import (
+    friction_law,
+    friction_law_derivatives,
+    law_coefficients,
+)
 
 CONTROLLER_MODE = "controller"
 
@@ -181,16 +185,7 @@ def friction_linearization(
     ``−∂T/∂φ̇ = N r_o² μ'(r_o Ω)`` (negative on the falling, Stribeck branch: it feeds the
     torsional modes like the bit's velocity weakening). Both from the same law as the
     simulation (:mod:`pipeline.model.wall_friction`)."""
-    w = params.well
-    args = (
-        assembly.wall_normal_n,
-        assembly.node_contact_radius_m,
-        w.friction_static,
-        w.friction_kinetic,
-        w.friction_speed_m_s,
-        w.friction_stribeck_m_s,
-        w.friction_plateau_rad_s,
-    )
+    args = (assembly.wall_normal_n, assembly.node_contact_radius_m, *law_coefficients(params.well))
     still = np.zeros(assembly.wall_normal_n.size)
     speed = np.full(still.size, speed_rad_s)
     _, torque = friction_law(still, speed, *args)

@@ -41,6 +41,18 @@ import numpy as np
 _STRIBECK_SPAN = 6.0
 
 
+def law_coefficients(well) -> tuple[float, float, float, float, float]:
+    """``(μ_s, μ_k, v_s, v_st, ω_p)`` of a :class:`~pipeline.model.parameters.WellParams`,
+    in the order the laws below take them after the node's normal force and radius."""
+    return (
+        well.friction_static,
+        well.friction_kinetic,
+        well.friction_speed_m_s,
+        well.friction_stribeck_m_s,
+        well.friction_plateau_rad_s,
+    )
+
+
 def friction_coefficient(v, mu_s, mu_k, v_s, v_st, v_p=0.0):
     """``(μ(v), μ(v)/v [s/m], dμ/dv [s/m])`` at sliding speed ``v ≥ 0`` [m/s], the static
     plateau ending at ``max(v_s, v_p)`` [m/s]."""
