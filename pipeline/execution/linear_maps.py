@@ -288,7 +288,59 @@ def execute_stability(todo: list[Any], session: Any) -> None:
     per distinct set of gains and mesh), so a 300 × 300 map takes seconds.
     """
     cache: dict[Any, Any] = {}
+    # Every point sharing a torsional system in one batch (its fixed cost, a few hundred
+    # eigenproblems, paid once), then committed part by part.
+    batched = _batched_records(todo, cache)
     for start in range(0, len(todo), STABILITY_CHUNK):
-        session.commit(
-            [stability_record(run, cache) for run in todo[start : start + STABILITY_CHUNK]]
-        )
+        chunk = todo[start : start + STABILITY_CHUNK]
+        session.commit([batched.get(run.run_id) or stability_record(run, cache) for run in chunk])
+
+
+def _batched_records(runs: list[Any], cache: dict[Any, Any]) -> dict[str, Any]:
+    """The records of the Tucker–Wang points of ``runs``, those sharing a torsional system
+    (all but their slope axes) solved together by :func:`~pipeline.model.spectrum.leading_roots`:
+    a few hundred eigenproblems per system instead of one per point, the same numbers to
+    round-off. Points it cannot take (RGD, a failure) are left to :func:`stability_record`."""
+    from pipeline.execution.records import RunRecord
+    from pipeline.model.spectrum import critical_slope, leading_roots
+    from pipeline.model.stability import critical_wob_n
+
+    groups: dict[Any, list[tuple[Any, Any]]] = {}
+    for run in runs:
+        if run.params.bit.law == "rgd":
+            continue
+        try:
+            key = _critical_key(run.params)
+            if key not in cache:
+                shared = torsional_system(run.params)
+                cache[key] = (shared, critical_slope(shared), critical_slope(shared, None))
+            steady = steady_state(run.params, cache[key][0])
+        except Exception:  # noqa: BLE001  # the point's own record says what failed
+            continue
+        groups.setdefault(key, []).append((run, steady))
+    records: dict[str, Any] = {}
+    for key, members in groups.items():
+        system, *slopes = cache[key]
+        started = time.perf_counter()
+        roots = leading_roots(system, np.array([steady.bit_slope for _, steady in members]))
+        each_s = (time.perf_counter() - started) / len(members)
+        for k, (run, steady) in enumerate(members):
+            params = run.params
+            wobs = [float(critical_wob_n(params, c, steady.speed_rad_s)) / 1e3
+                    if math.isfinite(c) else math.nan for c in slopes]  # fmt: skip
+            lam = complex(roots.leading[k])
+            metrics = {
+                "growth_rate_1_s": lam.real,
+                "frequency_rad_s": abs(lam.imag),
+                "mode": roots.leading_mode[k],
+                "stable": bool(lam.real < 0.0),
+                "controller_growth_rate_1_s": float(roots.controller[k].real),
+                "bit_slope_n_m_s": steady.bit_slope,
+                "critical_wob_kn": wobs[0],
+                "critical_wob_any_kn": wobs[1],
+            }
+            records[run.run_id] = RunRecord(
+                run_id=run.run_id, status="ok", error="", elapsed_s=each_s, n_steps=0, n_rhs=0,
+                overrides=dict(run.overrides), metrics=metrics,
+            )  # fmt: skip
+    return records

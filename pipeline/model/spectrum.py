@@ -500,3 +500,127 @@ def onset_frequency(params: ModelParams, kp: float, ki: float) -> float:
         for lam, m in zip(found.eigenvalues, found.modes, strict=True)
         if m == CONTROLLER_MODE
     )
+
+
+#: Slopes at which :func:`leading_roots` solves the whole eigenproblem before polishing
+#: every point's roots, and the bisections that close in on a change of leading mode.
+ROOT_SAMPLES = 129
+ROOT_SWITCH_BISECTIONS = 12
+_NEWTON_STEPS = 12
+
+
+@dataclass(frozen=True)
+class LeadingRoots:
+    """Per bit slope: the leading eigenvalue and its mode, and the controller mode's."""
+
+    leading: np.ndarray  #: (P,) complex [1/s]
+    leading_mode: tuple[str, ...]
+    controller: np.ndarray  #: (P,) complex [1/s]; its real part is the mode's growth rate
+
+
+def leading_roots(system: TorsionalSystem, slopes: np.ndarray) -> LeadingRoots:
+    """:func:`spectrum`'s leading eigenvalue, its mode, and the controller mode's
+    eigenvalue at every bit slope of ``slopes``, without an eigenproblem per slope.
+
+    The whole spectrum is solved at :data:`ROOT_SAMPLES` slopes over their range (and,
+    where the leading mode changes between two, bisected until the change is pinned to
+    2⁻¹² of the interval). Each point's roots start from the samples' roots interpolated
+    in ``c`` and are polished by Newton's method on the bit's receptance,
+    ``d(λ) + λ c = 0`` (``d`` the last pivot of ``K + λC + λ²M``, O(n) a point): exact
+    to round-off. A point whose Newton step fails, or that lies where the leading mode
+    changes, gets its own eigenproblem.
+    """
+    slopes = np.asarray(slopes, dtype=float)
+    low, high = float(np.min(slopes)), float(np.max(slopes))
+    samples = np.unique(np.linspace(low, high, ROOT_SAMPLES)) if high > low else np.array([low])
+    found = dict(zip(samples.tolist(), spectra(system, samples), strict=True))
+
+    def lead_name(c: float) -> str:
+        return found[c].modes[0]
+
+    # Pin each change of leading mode between neighbouring samples.
+    for _ in range(ROOT_SWITCH_BISECTIONS):
+        ordered = sorted(found)
+        mids = [0.5 * (a + b) for a, b in zip(ordered[:-1], ordered[1:], strict=True)
+                if lead_name(a) != lead_name(b)]  # fmt: skip
+        if not mids:
+            break
+        found.update(zip(mids, spectra(system, np.array(mids)), strict=True))
+    keys = np.array(sorted(found))
+    lead = np.array([found[float(c)].eigenvalues[0] for c in keys])
+    control = np.array([_controller_root(found[float(c)]) for c in keys])
+    names = [lead_name(float(c)) for c in keys]
+
+    right = np.clip(np.searchsorted(keys, slopes), 1, max(keys.size - 1, 1))
+    left = right - 1 if keys.size > 1 else np.zeros_like(right)
+    right = right if keys.size > 1 else np.zeros_like(right)
+    span = np.where(keys[right] > keys[left], keys[right] - keys[left], 1.0)
+    weight = np.clip((slopes - keys[left]) / span, 0.0, 1.0)
+
+    def guess(values: np.ndarray) -> np.ndarray:
+        return values[left] * (1.0 - weight) + values[right] * weight
+
+    same = np.array([names[i] == names[j] for i, j in zip(left, right, strict=True)])
+    lead_roots, lead_ok = _polish(system, guess(lead), slopes)
+    control_roots, control_ok = _polish(system, guess(control), slopes)
+    mode = [names[i] if w < 0.5 else names[j] for i, j, w in zip(left, right, weight, strict=True)]
+    for p in np.flatnonzero(~(same & lead_ok & control_ok)):  # the few left: solve them whole
+        exact = spectrum(system, float(slopes[p]))
+        lead_roots[p], mode[p] = exact.eigenvalues[0], exact.modes[0]
+        control_roots[p] = _controller_root(exact)
+    return LeadingRoots(lead_roots, tuple(mode), control_roots)
+
+
+def _controller_root(found: Spectrum) -> complex:
+    """The controller mode's eigenvalue of largest real part (upper half-plane on ties)."""
+    picked = [lam for lam, m in zip(found.eigenvalues, found.modes, strict=True)
+              if m == CONTROLLER_MODE]  # fmt: skip
+    if not picked:
+        return complex(-math.inf, 0.0)
+    best = max(picked, key=lambda lam: (lam.real, lam.imag))
+    return complex(best.real, abs(best.imag))
+
+
+def _receptance(
+    system: TorsionalSystem, lam: np.ndarray, slopes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``d(λ) + λ c`` per point, with its derivative in ``λ``: the last pivot of
+    ``K + λC + λ²M`` (and its derivative, by the same recurrence) plus the bit's slope."""
+    if system.bands is not None:
+        (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
+    else:
+        m_d, c_d, k_d = (np.diag(a).copy() for a in (system.mass, system.damping, system.stiffness))
+        m_o, c_o, k_o = (
+            np.diag(a, 1).copy() for a in (system.mass, system.damping, system.stiffness)
+        )
+    lam2 = lam * lam
+    pivot = k_d[0] + lam * c_d[0] + lam2 * m_d[0]
+    rate = c_d[0] + 2.0 * lam * m_d[0]
+    for i in range(1, system.size):
+        off = k_o[i - 1] + lam * c_o[i - 1] + lam2 * m_o[i - 1]
+        off_rate = c_o[i - 1] + 2.0 * lam * m_o[i - 1]
+        ratio = off / pivot
+        rate = (c_d[i] + 2.0 * lam * m_d[i]) - ratio * (2.0 * off_rate - ratio * rate)
+        pivot = (k_d[i] + lam * c_d[i] + lam2 * m_d[i]) - off * ratio
+    return np.asarray(pivot + lam * slopes), np.asarray(rate + slopes)
+
+
+def _polish(
+    system: TorsionalSystem, start: np.ndarray, slopes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Newton's method on :func:`_receptance` from ``start``: the roots, and where it
+    converged (its last step within 1e-10 of the root's size, the next one then at
+    round-off; within a tenth of it from the start)."""
+    lam = np.asarray(start, dtype=complex).copy()
+    finite = np.isfinite(lam)
+    lam[~finite] = 0.0
+    done = np.zeros(lam.size, dtype=bool)
+    for _ in range(_NEWTON_STEPS):
+        f, slope = _receptance(system, lam, slopes)
+        step = np.where(slope != 0.0, f / np.where(slope != 0.0, slope, 1.0), 0.0)
+        lam = np.where(done, lam, lam - step)
+        done |= np.abs(step) <= 1e-10 * np.maximum(1.0, np.abs(lam))  # round-off: 1e-12
+        if np.all(done):
+            break
+    near = np.abs(lam - start) <= 0.1 * np.maximum(1.0, np.abs(start))
+    return lam, done & near & finite

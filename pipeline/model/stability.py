@@ -189,13 +189,12 @@ def steady_state(params: ModelParams, system: TorsionalSystem | None = None) -> 
     elastic = system.stiffness - _top(system.ki, system.size)
     top = -torque / system.ki if system.ki > 0.0 else 0.0
     twist = np.full(system.size, top)
-    if system.bands is not None:  # a clamped-top tridiagonal: solved in O(n)
-        sub = elastic[1:, 1:]
-        banded = np.zeros((3, system.size - 1))
-        banded[0, 1:], banded[1], banded[2, :-1] = np.diag(sub, 1), np.diag(sub), np.diag(sub, -1)
-        twist[1:] += scipy.linalg.solve_banded((1, 1), banded, load[1:])
-    else:
-        twist[1:] += np.linalg.lstsq(elastic[1:, 1:], load[1:], rcond=None)[0]
+    # The clamped-top stiffness is tridiagonal: solved in O(n) (a dense least-squares
+    # solve cost 1 ms a point at 100 elements, half of a 19 206-point stability map).
+    sub = elastic[1:, 1:]
+    banded = np.zeros((3, system.size - 1))
+    banded[0, 1:], banded[1], banded[2, :-1] = np.diag(sub, 1), np.diag(sub), np.diag(sub, -1)
+    twist[1:] += scipy.linalg.solve_banded((1, 1), banded, load[1:])
     c, per_wob = bit_slope(params, speed)
     return SteadyState(speed, twist, torque, bit, float(c), float(per_wob))
 
