@@ -79,3 +79,46 @@ def test_a_thousand_elements_converge_to_the_coarse_mesh() -> None:
     assert fine.critical_wob_kn is not None and coarse.critical_wob_kn is not None
     assert math.isclose(fine.critical_wob_kn, coarse.critical_wob_kn, abs_tol=0.01)
     assert fine.mode == st.CONTROLLER_MODE
+
+
+@pytest.mark.parametrize(
+    "n, extra", [(7, {}), (7, {"top_drive.ki": 0.0}), (30, {"string.damping_ratio": 0.02})]
+)
+def test_batched_roots_are_the_eigenproblems_roots(n: int, extra: dict) -> None:
+    """leading_roots at 500 slopes (both sides of the boundary, c > 0 too): the leading
+    eigenvalue, its mode and the controller mode's growth of each point's own
+    eigenproblem, to 1e-10 1/s."""
+    params = build_params({"string.n_elements": n, **extra})
+    system = st.torsional_system(params)
+    slopes = np.random.default_rng(3).uniform(-600.0, 200.0, 500)
+    roots = sp.leading_roots(system, slopes)
+    for k in range(0, slopes.size, 10):
+        exact = st.spectrum(system, float(slopes[k]))
+        assert abs(roots.leading[k] - exact.eigenvalues[0]) < 1e-10 * max(
+            1.0, abs(roots.leading[k])
+        )
+        assert roots.leading_mode[k] == exact.modes[0]
+        control = exact.growth_rate(sp.CONTROLLER_MODE)
+        assert roots.controller[k].real == pytest.approx(control, abs=1e-10)
+
+
+def test_a_stability_study_stores_what_each_point_alone_gives(tmp_path) -> None:
+    """The batched stability study's rows against the per-point record (the reference):
+    growth, frequency, mode, controller growth and critical WOBs alike."""
+    from pipeline.execution.linear_maps import _batched_records, stability_record
+    from pipeline.study import parse_study
+
+    spec = parse_study(
+        "name: s\nanalysis: stability\nbase: {string.n_elements: 12}\n"
+        "grid: {rock.wob_kn: {linspace: [60, 200, 15]}, top_drive.target_rpm: [40, 120, 200]}\n"
+    )
+    batched = _batched_records(list(spec.runs), {})
+    assert set(batched) == {run.run_id for run in spec.runs}
+    for run in spec.runs:
+        alone = stability_record(run, {}).metrics
+        together = batched[run.run_id].metrics
+        assert together["mode"] == alone["mode"]
+        for name in ("growth_rate_1_s", "frequency_rad_s", "controller_growth_rate_1_s"):
+            assert together[name] == pytest.approx(alone[name], abs=1e-10), name
+        for name in ("critical_wob_kn", "critical_wob_any_kn", "bit_slope_n_m_s"):
+            assert together[name] == alone[name], name
