@@ -284,8 +284,9 @@ def execute_stability(todo: list[Any], session: Any) -> None:
     """Linearize every run of an ``analysis: stability`` study in this process; commit each
     part through the session (:meth:`~pipeline.execution.session.Session.commit`).
 
-    No simulation: each point costs one small eigenproblem (plus a critical-slope search
-    per distinct set of gains and mesh), so a 300 × 300 map takes seconds.
+    No simulation: the points sharing a torsional system are solved together
+    (:func:`_batched_records`), plus a critical-slope search per distinct set of gains
+    and mesh, so a 300 × 300 map takes seconds.
     """
     cache: dict[Any, Any] = {}
     # Every point sharing a torsional system in one batch (its fixed cost, a few hundred
