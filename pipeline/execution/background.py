@@ -64,9 +64,11 @@ class Pending(Generic[T]):
         return value
 
     def cancel(self) -> None:
-        """Stop the computation if it still runs (its result is not needed)."""
+        """Stop the computation if it still runs (its result is not needed): SIGKILL, as a
+        child forked a moment ago still runs the parent's SIGTERM handler, whose
+        traceback it would print."""
         if self._process is not None and self._process.is_alive():
-            self._process.terminate()
+            self._process.kill()
             self._process.join()
 
 

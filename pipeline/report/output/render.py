@@ -316,7 +316,7 @@ class FigureRendering:
         for process in self._processes:
             process.join(timeout=5)
             if process.is_alive():
-                process.terminate()
+                process.kill()
         return Rendered([figures[i] for i in range(total)], [pdfs[k] for k in sorted(pdfs)])
 
     def _wait(self) -> tuple[str, Any]:
@@ -334,9 +334,12 @@ class FigureRendering:
 
 
 def _stop(processes: Sequence[Any]) -> None:
+    """End the figure workers at once (Ctrl-C, an error): SIGKILL, not SIGTERM. They only
+    draw into memory, and a worker forked a moment ago still runs the parent's SIGTERM
+    handler, which would print its traceback on the way out."""
     for process in processes:
         if process.is_alive():
-            process.terminate()
+            process.kill()
             process.join(timeout=5)
 
 
