@@ -14,6 +14,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -236,31 +237,46 @@ def stability_record(run: Any, cache: dict[Any, Any]) -> Any:
     )  # fmt: skip
 
 
-def _tucker_wang_metrics(params: Any, cache: dict[Any, Any]) -> dict[str, float | str | None]:
-    """The stability columns of one point under the Tucker–Wang law (§11)."""
+def _shared_system(params: Any, cache: dict[Any, Any]) -> tuple[Any, float, float]:
+    """``(system, c*, c* of any mode)`` of the points sharing ``params``' torsional system
+    (everything but the slope axes), assembled and searched once per ``cache``."""
     from pipeline.model.spectrum import critical_slope
-    from pipeline.model.stability import critical_wob_n
 
     key = _critical_key(params)
     if key not in cache:
         shared = torsional_system(params)
         cache[key] = (shared, critical_slope(shared), critical_slope(shared, None))
-    system, *slopes = cache[key]
-    steady = steady_state(params, system)
-    found = spectrum(system, steady.bit_slope)
+    return cache[key]
+
+
+def _point_metrics(
+    params: Any, steady: Any, slopes: Sequence[float], lam: complex, mode: str, control: float
+) -> dict[str, float | str | None]:
+    """The stability columns of one point from its leading eigenvalue ``lam`` (of mode
+    ``mode``), its controller mode's growth ``control`` and its system's critical slopes."""
+    from pipeline.model.stability import critical_wob_n
+
     wobs = [float(critical_wob_n(params, c, steady.speed_rad_s)) / 1e3
             if math.isfinite(c) else math.nan for c in slopes]  # fmt: skip
-    lam = complex(found.eigenvalues[0])
     return {
         "growth_rate_1_s": lam.real,
         "frequency_rad_s": abs(lam.imag),
-        "mode": found.modes[0],
+        "mode": mode,
         "stable": bool(lam.real < 0.0),
-        "controller_growth_rate_1_s": found.growth_rate(CONTROLLER_MODE),
+        "controller_growth_rate_1_s": control,
         "bit_slope_n_m_s": steady.bit_slope,
         "critical_wob_kn": wobs[0],
         "critical_wob_any_kn": wobs[1],
     }
+
+
+def _tucker_wang_metrics(params: Any, cache: dict[Any, Any]) -> dict[str, float | str | None]:
+    """The stability columns of one point under the Tucker–Wang law (§11)."""
+    system, *slopes = _shared_system(params, cache)
+    steady = steady_state(params, system)
+    found = spectrum(system, steady.bit_slope)
+    return _point_metrics(params, steady, slopes, complex(found.eigenvalues[0]), found.modes[0],
+                          found.growth_rate(CONTROLLER_MODE))  # fmt: skip
 
 
 def _rgd_metrics(params: Any) -> dict[str, float | str | None]:
@@ -303,8 +319,7 @@ def _batched_records(runs: list[Any], cache: dict[Any, Any]) -> dict[str, Any]:
     a few hundred eigenproblems per system instead of one per point, the same numbers to
     round-off. Points it cannot take (RGD, a failure) are left to :func:`stability_record`."""
     from pipeline.execution.records import RunRecord
-    from pipeline.model.spectrum import critical_slope, leading_roots
-    from pipeline.model.stability import critical_wob_n
+    from pipeline.model.spectrum import leading_roots
 
     groups: dict[Any, list[tuple[Any, Any]]] = {}
     for run in runs:
@@ -312,10 +327,7 @@ def _batched_records(runs: list[Any], cache: dict[Any, Any]) -> dict[str, Any]:
             continue
         try:
             key = _critical_key(run.params)
-            if key not in cache:
-                shared = torsional_system(run.params)
-                cache[key] = (shared, critical_slope(shared), critical_slope(shared, None))
-            steady = steady_state(run.params, cache[key][0])
+            steady = steady_state(run.params, _shared_system(run.params, cache)[0])
         except Exception:  # noqa: BLE001  # the point's own record says what failed
             continue
         groups.setdefault(key, []).append((run, steady))
@@ -326,20 +338,10 @@ def _batched_records(runs: list[Any], cache: dict[Any, Any]) -> dict[str, Any]:
         roots = leading_roots(system, np.array([steady.bit_slope for _, steady in members]))
         each_s = (time.perf_counter() - started) / len(members)
         for k, (run, steady) in enumerate(members):
-            params = run.params
-            wobs = [float(critical_wob_n(params, c, steady.speed_rad_s)) / 1e3
-                    if math.isfinite(c) else math.nan for c in slopes]  # fmt: skip
-            lam = complex(roots.leading[k])
-            metrics = {
-                "growth_rate_1_s": lam.real,
-                "frequency_rad_s": abs(lam.imag),
-                "mode": roots.leading_mode[k],
-                "stable": bool(lam.real < 0.0),
-                "controller_growth_rate_1_s": float(roots.controller[k].real),
-                "bit_slope_n_m_s": steady.bit_slope,
-                "critical_wob_kn": wobs[0],
-                "critical_wob_any_kn": wobs[1],
-            }
+            lam, control = complex(roots.leading[k]), float(roots.controller[k].real)
+            metrics = _point_metrics(
+                run.params, steady, slopes, lam, roots.leading_mode[k], control
+            )
             records[run.run_id] = RunRecord(
                 run_id=run.run_id, status="ok", error="", elapsed_s=each_s, n_steps=0, n_rhs=0,
                 overrides=dict(run.overrides), metrics=metrics,

@@ -581,22 +581,27 @@ def _controller_root(found: Spectrum) -> complex:
     return complex(best.real, abs(best.imag))
 
 
+def _tridiagonal_bands(system: TorsionalSystem) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """``(mass, damping, stiffness)`` as ``(diagonal, off-diagonal)`` pairs: the banded
+    system's own, or read off the dense matrices (tridiagonal all the same)."""
+    if system.bands is not None:
+        return system.bands
+    return tuple(
+        (np.diag(a).copy(), np.diag(a, 1).copy())
+        for a in (system.mass, system.damping, system.stiffness)
+    )
+
+
 def _receptance(
-    system: TorsionalSystem, lam: np.ndarray, slopes: np.ndarray
+    bands: tuple[tuple[np.ndarray, np.ndarray], ...], lam: np.ndarray, slopes: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """``d(λ) + λ c`` per point, with its derivative in ``λ``: the last pivot of
     ``K + λC + λ²M`` (and its derivative, by the same recurrence) plus the bit's slope."""
-    if system.bands is not None:
-        (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
-    else:
-        m_d, c_d, k_d = (np.diag(a).copy() for a in (system.mass, system.damping, system.stiffness))
-        m_o, c_o, k_o = (
-            np.diag(a, 1).copy() for a in (system.mass, system.damping, system.stiffness)
-        )
+    (m_d, m_o), (c_d, c_o), (k_d, k_o) = bands
     lam2 = lam * lam
     pivot = k_d[0] + lam * c_d[0] + lam2 * m_d[0]
     rate = c_d[0] + 2.0 * lam * m_d[0]
-    for i in range(1, system.size):
+    for i in range(1, m_d.size):
         off = k_o[i - 1] + lam * c_o[i - 1] + lam2 * m_o[i - 1]
         off_rate = c_o[i - 1] + 2.0 * lam * m_o[i - 1]
         ratio = off / pivot
@@ -615,8 +620,9 @@ def _polish(
     finite = np.isfinite(lam)
     lam[~finite] = 0.0
     done = np.zeros(lam.size, dtype=bool)
+    bands = _tridiagonal_bands(system)
     for _ in range(_NEWTON_STEPS):
-        f, slope = _receptance(system, lam, slopes)
+        f, slope = _receptance(bands, lam, slopes)
         step = np.where(slope != 0.0, f / np.where(slope != 0.0, slope, 1.0), 0.0)
         lam = np.where(done, lam, lam - step)
         done |= np.abs(step) <= 1e-10 * np.maximum(1.0, np.abs(lam))  # round-off: 1e-12
