@@ -22,6 +22,7 @@ import queue as _queue
 import signal
 import struct
 import sys
+import threading
 import traceback
 import weakref
 import zlib
@@ -262,14 +263,15 @@ class FigureRendering:
         context = multiprocessing.get_context("fork")
         self._queue = context.Queue()
         self._counter = _Counter(len(self.makers), context.Value("i", 0))
-        for k in range(self.n_workers - 1):
-            process = context.Process(
-                target=_worker,
-                args=(self.makers, self._counter, k, self._queue, os.getpid()),
-                daemon=True,
-            )
-            process.start()
-            self._processes.append(process)
+        with _interrupts_held():
+            for k in range(self.n_workers - 1):
+                process = context.Process(
+                    target=_worker,
+                    args=(self.makers, self._counter, k, self._queue, os.getpid()),
+                    daemon=True,
+                )
+                process.start()
+                self._processes.append(process)
         # Should the caller fail before :meth:`finish`, the workers go when this object does.
         weakref.finalize(self, _stop, list(self._processes))
 
@@ -331,6 +333,24 @@ class FigureRendering:
                     raise PipelineError(
                         f"a process drawing report figures died (exit code {dead[0]})"
                     ) from None
+
+
+@contextlib.contextmanager
+def _interrupts_held() -> Any:
+    """Hold Ctrl-C while the workers fork, and raise it after: a KeyboardInterrupt raised
+    inside ``os.fork``'s own hooks is printed and dropped, so the report would finish as
+    though it never came."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if pending:
+        raise KeyboardInterrupt
 
 
 def _stop(processes: Sequence[Any]) -> None:
