@@ -15,6 +15,7 @@ import pytest
 from pipeline.model import spectrum as sp
 from pipeline.model import stability as st
 from pipeline.model.parameters import build_params
+from pipeline.model.roots import leading_roots
 
 
 def _wob_kn(params, system, slope: float) -> float:
@@ -49,6 +50,51 @@ def test_any_mode_crossing_is_on_the_axis_and_the_first(n: int) -> None:
     assert np.min(np.abs(at.real[np.abs(at.imag) > 0])) < 1e-7
     before = st.spectrum(dense, 0.5 * slope).eigenvalues
     assert np.max(before.real) < 1e-7
+
+
+@pytest.mark.parametrize("n", [7, 20])
+@pytest.mark.parametrize("extra", [*CASES, {"top_drive.kp": 800.0}])
+def test_any_mode_critical_wob_matches_dense(n: int, extra: dict) -> None:
+    """The WOB at which any mode turns unstable, of both paths, agrees to 1e-6 kN: on an
+    undamped string the first mode to cross is the top string mode, lightly damped and
+    found by the banded path's mode-by-mode Newton solve, not by its frequency scan."""
+    params = build_params({"string.n_elements": n, **extra})
+    dense = st.torsional_system(params, banded=False)
+    banded = st.torsional_system(params, banded=True)
+    expected = _wob_kn(params, dense, st.critical_slope(dense, None))
+    found = _wob_kn(params, dense, st.critical_slope(banded, None))
+    assert found == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.slow
+def test_any_mode_critical_wob_matches_dense_at_100_elements() -> None:
+    """The brief's top mesh, undamped (its 100 string modes all cross within 3e-4 N m s/rad
+    of each other, 1e-14 1/s from neutral: where the dense path needs its polish): any
+    mode's critical WOB to 1e-6 kN. (Measured at 50 and 100 elements, with and without
+    integral action and under SoftSpeed: within 4e-9 kN; 20 s each, so one here.)"""
+    test_any_mode_critical_wob_matches_dense(100, {})
+
+
+def test_the_mode_by_mode_solve_finds_what_the_scan_misses() -> None:
+    """The undamped 7-element string's top mode (23.72 rad/s) crosses where ``Re d``
+    changes sign within a band narrower than the scan's spacing: the scan misses it,
+    the mode-by-mode solve finds it, and the dense spectrum there has that eigenvalue
+    on the imaginary axis (its real part polished on the characteristic equation)."""
+    from pipeline.model import receptance as rc
+
+    params = build_params({"string.n_elements": 7})
+    system = st.torsional_system(params, banded=True)
+    assert system.bands is not None
+    top = 23.72
+    scanned = rc.scan_crossings(system.bands, system.modes, system.ki)
+    assert all(abs(w - top) > 0.5 for _, w in scanned)
+    (neg_slope, omega), *_ = [(c, w) for c, w in rc.mode_crossings(system.bands)
+                              if abs(w - top) < 0.1]  # fmt: skip
+    dense = st.torsional_system(params, banded=False)
+    values = st.spectrum(dense, -neg_slope).eigenvalues
+    on_axis = values[np.argmin(np.abs(values - 1j * omega))]
+    polished, ok = rc.polish(dense.tridiagonal, np.array([on_axis]), np.array([-neg_slope]))
+    assert ok[0] and abs(polished[0].real) < 1e-12 and polished[0].imag == pytest.approx(omega)
 
 
 def test_banded_spectrum_holds_the_leading_eigenvalues() -> None:
@@ -91,7 +137,7 @@ def test_batched_roots_are_the_eigenproblems_roots(n: int, extra: dict) -> None:
     params = build_params({"string.n_elements": n, **extra})
     system = st.torsional_system(params)
     slopes = np.random.default_rng(3).uniform(-600.0, 200.0, 500)
-    roots = sp.leading_roots(system, slopes)
+    roots = leading_roots(system, slopes)
     for k in range(0, slopes.size, 10):
         exact = st.spectrum(system, float(slopes[k]))
         assert abs(roots.leading[k] - exact.eigenvalues[0]) < 1e-10 * max(

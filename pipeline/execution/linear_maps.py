@@ -315,11 +315,11 @@ def execute_stability(todo: list[Any], session: Any) -> None:
 
 def _batched_records(runs: list[Any], cache: dict[Any, Any]) -> dict[str, Any]:
     """The records of the Tucker–Wang points of ``runs``, those sharing a torsional system
-    (all but their slope axes) solved together by :func:`~pipeline.model.spectrum.leading_roots`:
+    (all but their slope axes) solved together by :func:`~pipeline.model.roots.leading_roots`:
     a few hundred eigenproblems per system instead of one per point, the same numbers to
     round-off. Points it cannot take (RGD, a failure) are left to :func:`stability_record`."""
     from pipeline.execution.records import RunRecord
-    from pipeline.model.spectrum import leading_roots
+    from pipeline.model.roots import leading_roots
 
     groups: dict[Any, list[tuple[Any, Any]]] = {}
     for run in runs:

@@ -21,8 +21,10 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
+from pipeline.model import receptance
 from pipeline.model.assembly import StringAssembly, assemble
 from pipeline.model.parameters import ModelParams
+from pipeline.model.tridiagonal import Tridiagonal
 from pipeline.model.wall_friction import (
     friction_law,
     friction_law_derivatives,
@@ -38,13 +40,6 @@ DENSE_MAX_NODES = 121
 #: Eigenvalues a banded spectrum holds: the lowest in frequency (nearest the origin),
 #: where the least damped torsional modes of a drill string lie.
 BANDED_EIGENVALUES = 24
-#: Points per mode of the frequency scan for the receptance's real-part roots.
-_POINTS_PER_MODE = 6
-#: Sign changes of the scan refined to a crossing: those whose rough slope is nearest 0.
-_REFINED_BRACKETS = 12
-#: Most iterations of the vectorized root refinement.
-_ROOT_ITERATIONS = 200
-
 #: Slopes ``c`` scanned for the critical one, in units of the slope scale
 #: (largest of ``k_p``, the pipe's impedance and the bit torque's zero-speed slope).
 _SLOPE_SCAN = -np.geomspace(1e-4, 1e3, 200)
@@ -99,9 +94,23 @@ class TorsionalSystem:
         return self.mass.shape[0]
 
     @functools.cached_property
-    def _crossings(self) -> list[tuple[float, float]]:
-        """The banded system's imaginary-axis crossings (:func:`_scan_crossings`), once."""
-        return _scan_crossings(self)
+    def crossings(self) -> list[tuple[float, float]]:
+        """``(−c, ω)`` of the banded system's imaginary-axis crossings at bit slopes
+        ``c < 0``, nearest ``c = 0`` first (:func:`pipeline.model.receptance.crossings`),
+        found once."""
+        assert self.bands is not None
+        return receptance.crossings(self.bands, self.modes, self.ki)
+
+    @functools.cached_property
+    def tridiagonal(self) -> receptance.Bands:
+        """``(mass, damping, stiffness)`` as ``(diagonal, off-diagonal)`` pairs: the banded
+        system's own, or read off the dense matrices (tridiagonal all the same)."""
+        if self.bands is not None:
+            return self.bands
+        return tuple(
+            (np.diag(a).copy(), np.diag(a, 1).copy())
+            for a in (self.mass, self.damping, self.stiffness)
+        )
 
     @functools.cached_property
     def _split(self) -> tuple[np.ndarray, np.ndarray]:
@@ -276,7 +285,7 @@ def named_spectrum(system: TorsionalSystem, values: np.ndarray, vectors: np.ndar
     n = system.size
     angles = vectors[:n]
     if system.bands is not None:
-        weighted = _tri_matvec(*system.bands[0], angles)
+        weighted = Tridiagonal(*system.bands[0]).matvec(angles)
     else:
         weighted = system.mass @ angles
     modal = system.modes.T @ weighted  # modal coordinates of each eigenvector
@@ -306,10 +315,25 @@ def critical_slope(system: TorsionalSystem, mode: str | None = CONTROLLER_MODE) 
     """
 
     if system.bands is not None:
-        return _banded_critical_slope(system, mode)
+        found = system.crossings
+        args = (system.bands, system.modes, found, system.ki)
+        return receptance.banded_critical_slope(*args, mode, CONTROLLER_MODE)
 
     def growth(c: float) -> float:
-        return spectrum(system, c).growth_rate(mode)
+        found = spectrum(system, c)
+        values = found.eigenvalues
+        # The eigensolver's real parts carry round-off of some 1e-14 1/s; a string that
+        # is nearly undamped has many modes within it of neutral near c*, so those are
+        # polished on the characteristic equation itself (exact to 1e-17 there).
+        near = np.abs(values.real) <= 1e-9 * np.maximum(1.0, np.abs(values))
+        if np.any(near):
+            slopes = np.full(int(near.sum()), c)
+            polished, ok = receptance.polish(system.tridiagonal, values[near], slopes)
+            values = values.copy()
+            values[np.flatnonzero(near)[ok]] = polished[ok]
+        picked = [lam.real for lam, m in zip(values, found.modes, strict=True)
+                  if mode is None or m == mode]  # fmt: skip
+        return max(picked) if picked else -math.inf
 
     previous_c, previous_g = 0.0, growth(0.0)
     if previous_g >= 0.0:
@@ -319,169 +343,6 @@ def critical_slope(system: TorsionalSystem, mode: str | None = CONTROLLER_MODE) 
         if g >= 0.0:
             return float(brentq(growth, c, previous_c, xtol=1e-10 * system.slope_scale, rtol=1e-12))
         previous_c, previous_g = float(c), g
-    return math.nan
-
-
-#: Entries of Z's diagonal held at once by :func:`_last_pivots` (nodes × frequencies).
-_PIVOT_BLOCK_ENTRIES = 2_000_000
-
-
-def _last_pivots(system: TorsionalSystem, omega: np.ndarray) -> np.ndarray:
-    """``1 / e_bitᵀ Z(ω)⁻¹ e_bit`` with ``Z = K − ω²M + iωC`` (no bit slope), per ``ω``.
-
-    The last pivot of ``Z``'s LDLᵀ elimination from the top drive down: ``n`` steps,
-    each vectorized over the frequencies.
-    """
-    assert system.bands is not None
-    (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
-    w = np.asarray(omega, dtype=float).ravel()
-    out = np.empty(w.size, dtype=complex)
-    # Z's diagonal and squared off-diagonal for a block of frequencies at once, then the
-    # sequential elimination in real arithmetic: numpy's complex division (Smith's
-    # algorithm, with its branches) costs several times these few real operations.
-    block = max(1, _PIVOT_BLOCK_ENTRIES // system.size)
-    for start in range(0, w.size, block):
-        wb = w[start : start + block]
-        w2 = wb * wb
-        diag_re = k_d[:, None] - w2 * m_d[:, None]
-        diag_im = wb * c_d[:, None]
-        off_re = k_o[:, None] - w2 * m_o[:, None]
-        off_im = wb * c_o[:, None]
-        sq_re = off_re * off_re - off_im * off_im
-        sq_im = 2.0 * off_re * off_im
-        p_re, p_im = diag_re[0].copy(), diag_im[0].copy()
-        for i in range(1, system.size):
-            norm = p_re * p_re + p_im * p_im
-            q_re = (sq_re[i - 1] * p_re + sq_im[i - 1] * p_im) / norm
-            q_im = (sq_im[i - 1] * p_re - sq_re[i - 1] * p_im) / norm
-            p_re = diag_re[i] - q_re
-            p_im = diag_im[i] - q_im
-        out[start : start + block] = p_re + 1j * p_im
-    return out.reshape(np.shape(omega))
-
-
-def _illinois(system: TorsionalSystem, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """Roots of ``Re d(ω)`` in each bracket ``[low, high]`` at once (Illinois regula falsi)."""
-    f_low = _last_pivots(system, low).real
-    f_high = _last_pivots(system, high).real
-    root = low.copy()
-    side = np.zeros(low.size)
-    for _ in range(_ROOT_ITERATIONS):
-        root = (low * f_high - high * f_low) / (f_high - f_low)
-        root = np.where(np.isfinite(root), np.clip(root, low, high), 0.5 * (low + high))
-        f_root = _last_pivots(system, root).real
-        left = np.sign(f_root) == np.sign(f_low)
-        low, f_low = np.where(left, root, low), np.where(left, f_root, f_low)
-        high, f_high = np.where(left, high, root), np.where(left, f_high, f_root)
-        # Illinois: halve the value at the end that stayed, so both ends converge
-        f_high = np.where(left & (side > 0), 0.5 * f_high, f_high)
-        f_low = np.where(~left & (side < 0), 0.5 * f_low, f_low)
-        side = np.where(left, 1.0, -1.0)
-        if np.all(high - low <= 1e-13 * high):
-            break
-    return np.asarray(root)
-
-
-def _top_value(value: float, n: int) -> np.ndarray:
-    out = np.zeros(n)
-    out[0] = value
-    return out
-
-
-def _tri_matvec(diag: np.ndarray, off: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``T @ x`` for the symmetric tridiagonal ``T`` of ``(diag, off)``; ``x`` (n,) or (n, m)."""
-    d = diag.reshape(-1, *([1] * (x.ndim - 1)))
-    o = off.reshape(-1, *([1] * (x.ndim - 1)))
-    y = d * x
-    y[:-1] += o * x[1:]
-    y[1:] += o * x[:-1]
-    return np.asarray(y)
-
-
-def _scan_crossings(system: TorsionalSystem) -> list[tuple[float, float]]:
-    """``(−c, ω)`` of the imaginary-axis crossings ``iω`` at bit slopes ``c < 0``, nearest
-    ``c = 0`` first (see :func:`_banded_critical_slope`)."""
-    assert system.bands is not None
-    n = system.size
-    (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
-    rows = np.abs(k_d).copy()
-    rows[:-1] += np.abs(k_o)
-    rows[1:] += np.abs(k_o)
-    lumped = m_d.copy()
-    lumped[:-1] -= np.abs(m_o)
-    lumped[1:] -= np.abs(m_o)
-    omega_max = 1.5 * math.sqrt(float(np.max(rows / np.maximum(lumped, 1e-300))))
-    theta = np.linspace(0.0, math.pi, _POINTS_PER_MODE * n + 1)[1:]
-    omega = omega_max * np.sin(theta / 2.0)
-    # The end bodies pull the lowest modes far below a uniform bar's: sample between the
-    # lowest free–free frequencies too, finely.
-    k_modes = system.modes.T @ _tri_matvec(k_d - _top_value(system.ki, n), k_o, system.modes)
-    low = np.sqrt(np.maximum(np.diag(k_modes), 0.0))
-    knots = np.concatenate([[0.0], np.sort(low), [1.5 * float(np.max(low))]])
-    fine = [np.linspace(a, b, 8 * _POINTS_PER_MODE, endpoint=False)
-            for a, b in zip(knots[:-1], knots[1:], strict=True)]  # fmt: skip
-    omega = np.unique(np.concatenate([*fine, omega]))
-    omega = omega[omega > 0.0]
-    pivots = _last_pivots(system, omega)
-    real = pivots.real
-    brackets = np.flatnonzero(np.sign(real[:-1]) * np.sign(real[1:]) < 0)
-    # c = −Im d / ω at the bracket's ends: a pole's bracket has |c| huge, a root's near
-    # its value. Only the brackets nearest c = 0 are refined.
-    ends = -np.stack([pivots[brackets].imag / omega[brackets],
-                      pivots[brackets + 1].imag / omega[brackets + 1]])  # fmt: skip
-    rough = np.where(np.all(ends < 0.0, axis=0), np.max(ends, axis=0), -np.inf)
-    order = np.argsort(-rough)[:_REFINED_BRACKETS]
-    picked = brackets[order][np.isfinite(rough[order])]
-    roots = _illinois(system, omega[picked], omega[picked + 1])
-    pivots = _last_pivots(system, roots)
-    slopes = -pivots.imag / roots
-    genuine = (np.abs(pivots.real) <= 1e-6 * np.abs(pivots)) & (slopes < 0.0)  # not poles
-    pairs = zip(slopes[genuine], roots[genuine], strict=True)
-    candidates = [(float(-c), float(w)) for c, w in pairs]
-    return sorted(candidates)
-
-
-def _banded_critical_slope(system: TorsionalSystem, mode: str | None) -> float:
-    """:func:`critical_slope` from the bit's receptance: ``O(n)`` per frequency.
-
-    An eigenvalue ``iω`` with bit slope ``c`` makes ``Z(ω) + iωc e eᵀ`` singular, that is
-    ``d(ω) + iωc = 0`` for the last pivot ``d`` of :func:`_last_pivots`: ``Re d(ω) = 0``
-    and ``c = −Im d(ω) / ω``. The roots of ``Re d`` are scanned for over the whole
-    spectrum (:data:`_POINTS_PER_MODE` points per mode, spaced as a uniform bar's
-    modes are, and finely between the lowest modes), refined by Brent's method, and
-    the crossing nearest ``c = 0`` from below is the critical slope. Without integral
-    action the rigid rotation's real eigenvalue also crosses, at ``c = −1ᵀC1``. The
-    crossing's eigenvector ``Z(ω)⁻¹e`` names its mode: the controller mode when the
-    rigid rotation holds the largest share of it.
-    """
-    import scipy.linalg
-
-    assert system.bands is not None
-    n = system.size
-    (m_d, m_o), (c_d, c_o), (k_d, k_o) = system.bands
-    candidates = list(system._crossings)
-    if system.ki == 0.0 and mode in (None, CONTROLLER_MODE):
-        drag = float(np.sum(c_d) + 2.0 * np.sum(c_o))  # 1ᵀC1
-        candidates = sorted([*candidates, (drag, 0.0)])
-    if mode is None:
-        return -candidates[0][0] if candidates else math.nan
-    rigid = np.ones(n) / math.sqrt(float(np.sum(m_d) + 2.0 * np.sum(m_o)))
-    for neg_slope, w in candidates:  # nearest c = 0 first: the first the mode owns
-        if w == 0.0:
-            return -neg_slope  # the rigid rotation itself
-        off = k_o - w**2 * m_o + 1j * w * c_o
-        rhs = np.zeros(n, dtype=complex)
-        rhs[-1] = 1.0
-        banded = np.zeros((3, n), dtype=complex)
-        banded[0, 1:], banded[1], banded[2, :-1] = off, k_d - w**2 * m_d + 1j * w * c_d, off
-        shape = scipy.linalg.solve_banded((1, 1), banded, rhs)  # Z(ω)⁻¹ e: the eigenvector
-        weighted = _tri_matvec(m_d, m_o, shape)
-        total = float(np.real(np.vdot(shape, weighted)))
-        shares = np.abs(system.modes.T @ weighted) ** 2 / max(total, 1e-300)
-        rest = 1.0 - float(np.sum(shares))  # the modes above the lowest few, together
-        rigid_share = abs(rigid @ weighted) ** 2 / max(total, 1e-300)
-        if rigid_share >= max(float(np.max(shares[1:])), rest):
-            return -neg_slope
     return math.nan
 
 
@@ -500,133 +361,3 @@ def onset_frequency(params: ModelParams, kp: float, ki: float) -> float:
         for lam, m in zip(found.eigenvalues, found.modes, strict=True)
         if m == CONTROLLER_MODE
     )
-
-
-#: Slopes at which :func:`leading_roots` solves the whole eigenproblem before polishing
-#: every point's roots, and the bisections that close in on a change of leading mode.
-ROOT_SAMPLES = 129
-ROOT_SWITCH_BISECTIONS = 12
-_NEWTON_STEPS = 12
-
-
-@dataclass(frozen=True)
-class LeadingRoots:
-    """Per bit slope: the leading eigenvalue and its mode, and the controller mode's."""
-
-    leading: np.ndarray  #: (P,) complex [1/s]
-    leading_mode: tuple[str, ...]
-    controller: np.ndarray  #: (P,) complex [1/s]; its real part is the mode's growth rate
-
-
-def leading_roots(system: TorsionalSystem, slopes: np.ndarray) -> LeadingRoots:
-    """:func:`spectrum`'s leading eigenvalue, its mode, and the controller mode's
-    eigenvalue at every bit slope of ``slopes``, without an eigenproblem per slope.
-
-    The whole spectrum is solved at :data:`ROOT_SAMPLES` slopes over their range (and,
-    where the leading mode changes between two, bisected until the change is pinned to
-    2⁻¹² of the interval). Each point's roots start from the samples' roots interpolated
-    in ``c`` and are polished by Newton's method on the bit's receptance,
-    ``d(λ) + λ c = 0`` (``d`` the last pivot of ``K + λC + λ²M``, O(n) a point): exact
-    to round-off. A point whose Newton step fails, or that lies where the leading mode
-    changes, gets its own eigenproblem.
-    """
-    slopes = np.asarray(slopes, dtype=float)
-    low, high = float(np.min(slopes)), float(np.max(slopes))
-    samples = np.unique(np.linspace(low, high, ROOT_SAMPLES)) if high > low else np.array([low])
-    found = dict(zip(samples.tolist(), spectra(system, samples), strict=True))
-
-    def lead_name(c: float) -> str:
-        return found[c].modes[0]
-
-    # Pin each change of leading mode between neighbouring samples.
-    for _ in range(ROOT_SWITCH_BISECTIONS):
-        ordered = sorted(found)
-        mids = [0.5 * (a + b) for a, b in zip(ordered[:-1], ordered[1:], strict=True)
-                if lead_name(a) != lead_name(b)]  # fmt: skip
-        if not mids:
-            break
-        found.update(zip(mids, spectra(system, np.array(mids)), strict=True))
-    keys = np.array(sorted(found))
-    lead = np.array([found[float(c)].eigenvalues[0] for c in keys])
-    control = np.array([_controller_root(found[float(c)]) for c in keys])
-    names = [lead_name(float(c)) for c in keys]
-
-    right = np.clip(np.searchsorted(keys, slopes), 1, max(keys.size - 1, 1))
-    left = right - 1 if keys.size > 1 else np.zeros_like(right)
-    right = right if keys.size > 1 else np.zeros_like(right)
-    span = np.where(keys[right] > keys[left], keys[right] - keys[left], 1.0)
-    weight = np.clip((slopes - keys[left]) / span, 0.0, 1.0)
-
-    def guess(values: np.ndarray) -> np.ndarray:
-        return values[left] * (1.0 - weight) + values[right] * weight
-
-    same = np.array([names[i] == names[j] for i, j in zip(left, right, strict=True)])
-    lead_roots, lead_ok = _polish(system, guess(lead), slopes)
-    control_roots, control_ok = _polish(system, guess(control), slopes)
-    mode = [names[i] if w < 0.5 else names[j] for i, j, w in zip(left, right, weight, strict=True)]
-    for p in np.flatnonzero(~(same & lead_ok & control_ok)):  # the few left: solve them whole
-        exact = spectrum(system, float(slopes[p]))
-        lead_roots[p], mode[p] = exact.eigenvalues[0], exact.modes[0]
-        control_roots[p] = _controller_root(exact)
-    return LeadingRoots(lead_roots, tuple(mode), control_roots)
-
-
-def _controller_root(found: Spectrum) -> complex:
-    """The controller mode's eigenvalue of largest real part (upper half-plane on ties)."""
-    picked = [lam for lam, m in zip(found.eigenvalues, found.modes, strict=True)
-              if m == CONTROLLER_MODE]  # fmt: skip
-    if not picked:
-        return complex(-math.inf, 0.0)
-    best = max(picked, key=lambda lam: (lam.real, lam.imag))
-    return complex(best.real, abs(best.imag))
-
-
-def _tridiagonal_bands(system: TorsionalSystem) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
-    """``(mass, damping, stiffness)`` as ``(diagonal, off-diagonal)`` pairs: the banded
-    system's own, or read off the dense matrices (tridiagonal all the same)."""
-    if system.bands is not None:
-        return system.bands
-    return tuple(
-        (np.diag(a).copy(), np.diag(a, 1).copy())
-        for a in (system.mass, system.damping, system.stiffness)
-    )
-
-
-def _receptance(
-    bands: tuple[tuple[np.ndarray, np.ndarray], ...], lam: np.ndarray, slopes: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """``d(λ) + λ c`` per point, with its derivative in ``λ``: the last pivot of
-    ``K + λC + λ²M`` (and its derivative, by the same recurrence) plus the bit's slope."""
-    (m_d, m_o), (c_d, c_o), (k_d, k_o) = bands
-    lam2 = lam * lam
-    pivot = k_d[0] + lam * c_d[0] + lam2 * m_d[0]
-    rate = c_d[0] + 2.0 * lam * m_d[0]
-    for i in range(1, m_d.size):
-        off = k_o[i - 1] + lam * c_o[i - 1] + lam2 * m_o[i - 1]
-        off_rate = c_o[i - 1] + 2.0 * lam * m_o[i - 1]
-        ratio = off / pivot
-        rate = (c_d[i] + 2.0 * lam * m_d[i]) - ratio * (2.0 * off_rate - ratio * rate)
-        pivot = (k_d[i] + lam * c_d[i] + lam2 * m_d[i]) - off * ratio
-    return np.asarray(pivot + lam * slopes), np.asarray(rate + slopes)
-
-
-def _polish(
-    system: TorsionalSystem, start: np.ndarray, slopes: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Newton's method on :func:`_receptance` from ``start``: the roots, and where it
-    converged (its last step within 1e-10 of the root's size, the next one then at
-    round-off; within a tenth of it from the start)."""
-    lam = np.asarray(start, dtype=complex).copy()
-    finite = np.isfinite(lam)
-    lam[~finite] = 0.0
-    done = np.zeros(lam.size, dtype=bool)
-    bands = _tridiagonal_bands(system)
-    for _ in range(_NEWTON_STEPS):
-        f, slope = _receptance(bands, lam, slopes)
-        step = np.where(slope != 0.0, f / np.where(slope != 0.0, slope, 1.0), 0.0)
-        lam = np.where(done, lam, lam - step)
-        done |= np.abs(step) <= 1e-10 * np.maximum(1.0, np.abs(lam))  # round-off: 1e-12
-        if np.all(done):
-            break
-    near = np.abs(lam - start) <= 0.1 * np.maximum(1.0, np.abs(start))
-    return lam, done & near & finite
