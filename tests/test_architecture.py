@@ -21,13 +21,14 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pipeline"
 ALLOWED_ROOMS: dict[str, set[str]] = {
     "cli": {"cli", "api", "study", "execution", "report"},
     "api": {"api", "study", "execution", "storage", "report", "model"},
-    "execution": {"execution", "model", "metrics", "study", "storage"},
-    "report": {"report", "storage", "study"},
+    "execution": {"execution", "model", "metrics", "study", "storage", "processes"},
+    "report": {"report", "storage", "study", "processes"},
     "study": {"study", "model.parameters"},
     "metrics": {"metrics", "model"},
     "storage": {"storage"},
     "model": {"model"},
     "errors": set(),
+    "processes": set(),
 }
 
 #: (importing room, owning module) → the constants it may import across the arrows. Only

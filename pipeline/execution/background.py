@@ -9,18 +9,15 @@ function runs when its result is asked for.
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import multiprocessing
 import os
 import pickle
-import signal
-import sys
 import traceback
 from collections.abc import Callable
 from typing import Any, Generic, TypeVar
 
 from pipeline.errors import PipelineError
+from pipeline.processes import die_with_parent
 
 T = TypeVar("T")
 
@@ -73,7 +70,7 @@ class Pending(Generic[T]):
 
 
 def _child(function: Callable[[], Any], pipe: Any, parent_pid: int) -> None:
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid)
     try:
         message: tuple[str, Any] = ("ok", function())
     except BaseException as error:
@@ -84,16 +81,3 @@ def _child(function: Callable[[], Any], pipe: Any, parent_pid: int) -> None:
             message = ("error", PipelineError(traceback.format_exc()))
     pipe.send(message)
     pipe.close()
-
-
-def _die_with_parent(parent_pid: int) -> None:
-    """In a forked child: be killed by the kernel when the parent ends (Linux).
-
-    A parent killed outright (SIGKILL, the OOM killer) runs no clean-up, and the
-    child would go on alone for a minute or more.
-    """
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PDEATHSIG
-    if os.getppid() != parent_pid:  # the parent died before the guard was set
-        os._exit(1)

@@ -13,7 +13,6 @@ The calling process joins in drawing the figures left when it calls ``finish``.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import gc
 import io
 import multiprocessing
@@ -21,7 +20,6 @@ import os
 import queue as _queue
 import signal
 import struct
-import sys
 import threading
 import traceback
 import weakref
@@ -38,6 +36,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
 
 from pipeline.errors import PipelineError
+from pipeline.processes import die_with_parent
 from pipeline.report.figures.style import ReportFigure
 from pipeline.report.output.pdf import caption_figure, freeze_layout
 
@@ -366,7 +365,7 @@ def _stop(processes: Sequence[Any]) -> None:
 def _worker(
     makers: Sequence[Maker], counter: _Counter, k: int, queue: Any, parent_pid: int
 ) -> None:
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid)
     try:
         buffer = io.BytesIO()
         with _pdf_pages(buffer) as pdf:
@@ -375,16 +374,3 @@ def _worker(
         queue.put(("pdf", (k, buffer.getvalue())))
     except BaseException:  # report it to the parent, which is waiting for this worker
         queue.put(("error", traceback.format_exc()))
-
-
-def _die_with_parent(parent_pid: int) -> None:
-    """In a forked child: be killed by the kernel when the parent ends (Linux).
-
-    A parent killed outright (SIGKILL, the OOM killer) runs no clean-up, and the
-    child would go on alone for a minute or more.
-    """
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PDEATHSIG
-    if os.getppid() != parent_pid:  # the parent died before the guard was set
-        os._exit(1)
