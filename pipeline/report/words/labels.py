@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 #: Suffix → unit, longest suffixes first (``_m_h`` must win over ``_h``, ``_kg_m2`` over ``_m2``).
 _SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
     ("_deg_30m", "°/30 m"),
@@ -297,8 +299,8 @@ def format_number(value: object, digits: int = 4) -> str:
     """Numbers to ``digits`` significant figures (the report's stated rounding); others as text."""
     if value is None:
         return "–"
-    if isinstance(value, bool):
-        return str(value)
+    if isinstance(value, bool | np.bool_):  # before the numbers: a numpy bool is not a 1
+        return "true" if value else "false"
     if isinstance(value, int):
         return str(value)
     if isinstance(value, float):
