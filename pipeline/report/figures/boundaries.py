@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from pipeline.report.data.results import StudyData
 from pipeline.report.figures.style import (
@@ -120,15 +122,25 @@ def boundary_figure(data: StudyData, entry: dict[str, Any], index: int) -> Repor
     for name in CLASSES:
         chosen = rows[(panel == name).to_numpy()]
         if len(chosen):
+            # Not clipped: the runs on the map's edges are whole markers, not halves.
             ax.scatter(chosen[x], chosen[y], s=36, edgecolors="black", linewidths=0.5,
-                       label=f"{name} ({len(chosen)})", **_STYLE[name])  # fmt: skip
+                       label=f"{name} ({len(chosen)})", clip_on=False, zorder=4,
+                       **_STYLE[name])  # fmt: skip
     ax.set_xlabel(axis_label(x))
     ax.set_ylabel(axis_label(y))
     ax.set_xscale(entry.get("x_scale", "linear"))
     ax.set_yscale(entry.get("y_scale", "linear"))
     ax.set_xlim(xs[0], xs[-1])
     ax.set_ylim(ys[0], ys[-1])
-    fig.legend(loc="outside right upper", title="simulated cells")
+    handles, labels = ax.get_legend_handles_labels()
+    handles.insert(0, Patch(facecolor=SHADE_COLOUR, label="linearly unstable (growth > 0)"))
+    labels.insert(0, "linearly unstable (growth > 0)")
+    if np.nanmin(growth) < 0.0 < np.nanmax(growth):
+        handles.insert(1, Line2D([], [], color=LINE_COLOUR, linewidth=2))
+        labels.insert(1, "linear boundary")
+    # Below the panel, where it hides neither the title nor the runs.
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4),
+               title="shading, lines and simulated cells")  # fmt: skip
     counts = Counter(panel.tolist())
     caption = (
         "Grey: where steady drilling is linearly unstable in the controller mode (growth rate "
