@@ -472,17 +472,17 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
 
 @pytest.mark.slow  # builds a whole report
 def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
-    """7 frequencies × 3 WOBs × 3 gains, no named maps: every pair of the 3 numeric axes is
-    mapped (3 × 4 = 12 maps, 3 sweeps). Over (WOB, k_p) the 7 frequencies exceed
+    """9 frequencies × 3 WOBs × 3 gains, no named maps: every pair of the 3 numeric axes is
+    mapped (3 × 4 = 12 maps, 5 sweeps). Over (WOB, k_p) the 9 frequencies exceed
     MAX_PANELS, so frequency is fixed at 0 rad/s (nearest the reference); the other two
     pairs get one panel per value of the third axis."""
-    assert MAX_PANELS < 7
+    assert MAX_PANELS < 9
     make_study(
         tmp_path,
         "three",
         named_maps=False,
         kp_values=(100, 200, 400),
-        frequencies=(0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0),
+        frequencies=(0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0),
         wobs=(100, 120, 140),
     )
     data = load_study_data(tmp_path / "three")
@@ -505,7 +505,13 @@ def test_extra_axes_become_small_multiples_or_are_fixed(tmp_path: Path) -> None:
         {},
         {"excitation.frequency_rad_s": 0.0},
     ]
-    assert len([make() for make in sections["sweeps"].makers]) == 3
+    # 3 × 3 other-axis combinations exceed MAX_LINES for the frequency sweep: a figure per
+    # k_p, WOB as lines (3); over WOB and k_p the 9 frequencies are held at the reference (1 + 1).
+    sweeps = [make() for make in sections["sweeps"].makers]
+    assert len(sweeps) == 5
+    assert [f.title.split(" at ")[-1] for f in sweeps[:3]] == [
+        f"k_p = {kp} N·m·s/rad" for kp in (100, 200, 400)
+    ]
 
 
 def test_axes_of_two_values_get_no_map_but_a_comparison(tmp_path: Path) -> None:
@@ -606,7 +612,8 @@ def test_sweep_points_in_doubt_are_hollow_and_counted(tmp_path: Path) -> None:
             line.get_markerfacecolor(), "white"
         )
 
-    hollow = [line for line in panel.lines if is_hollow(line)]
+    # Points drawn where they lie (the edge markers of points beyond the axis are not clipped).
+    hollow = [line for line in panel.lines if is_hollow(line) and line.get_clip_on()]
     expected = summary[bounce].sort_values("rock.wob_kn")
     hollow_points = sorted((float(x), float(y)) for line in hollow for x, y in line.get_xydata())
     assert hollow_points == sorted(

@@ -22,8 +22,9 @@ from pipeline.report.words.labels import (
 )
 from pipeline.study.objective import rank
 
-#: At most this many panels in one small-multiples map figure.
-MAX_PANELS = 6
+#: At most this many panels in one small-multiples map figure (two rows of four: the four
+#: controller variants of a study at two values of ε).
+MAX_PANELS = 8
 #: At most this many lines in one sweep panel.
 MAX_LINES = 8
 #: Fewest distinct values an axis needs to be a map axis or a sweep's x axis.
@@ -50,6 +51,49 @@ def sweep_axes(data: StudyData) -> list[str]:
     return [a for a in data.numeric_axes() if mappable(data, a)]
 
 
+#: At most this many sweep figures per axis when its lines are split (one per value of ε…).
+MAX_SWEEP_SPLITS = 4
+
+
+def sweep_slices(data: StudyData, axis: str) -> list[dict[str, Any]]:
+    """The other axes' values each sweep figure over ``axis`` holds ({} for one figure).
+
+    While the combinations of the other axes fit :data:`MAX_LINES` lines, or the other
+    axes are one factor, one figure draws them all. Otherwise each figure answers one
+    question: its lines are one factor's levels (the last that is not numeric, such as
+    the controller variants; else the one with fewest levels), a figure per level of the
+    factors with few levels (while at most :data:`MAX_SWEEP_SPLITS` figures), and the
+    rest held at the value nearest the reference point (their own maps show them all).
+    """
+    others = factors(data, [a for a in data.axes if a != axis])
+    counts = {f: len(levels(data, f)) for f in others}
+    combos = len(data.summary[[n for f in others for n in f]].drop_duplicates()) if others else 0
+    if len(others) <= 1 or combos <= MAX_LINES:
+        return [{}]
+    numeric = pd.api.types.is_numeric_dtype
+    words = [f for f in others if not all(numeric(data.summary[n]) for n in f)]
+    lines = words[-1] if words else min(others, key=lambda f: (counts[f], others.index(f)))
+    ref = reference_point()
+    split: list[tuple[str, ...]] = []
+    held: dict[str, Any] = {}
+    n_figures = 1
+    for factor in others:
+        if factor == lines:
+            continue
+        if counts[factor] * n_figures <= MAX_SWEEP_SPLITS and counts[factor] <= MAX_LINES:
+            split.append(factor)
+            n_figures *= counts[factor]
+            continue
+        for name in factor:
+            values = axis_values(data, name)
+            held[name] = nearest_value(values, ref.get(name, values[0]))
+    slices = [dict(held)]
+    for factor in split:
+        slices = [{**s, **dict(zip(factor, level, strict=True))}
+                  for s in slices for level in levels(data, factor)]  # fmt: skip
+    return slices
+
+
 def nearest_value(values: Sequence[Any], target: Any) -> Any:
     """The element of ``values`` closest to ``target`` (exact match for strings, else the first)."""
     if not values:
@@ -64,6 +108,51 @@ def axis_values(data: StudyData, name: str) -> list[Any]:
     return sorted(data.summary[name].dropna().unique().tolist())
 
 
+def study_order(data: StudyData, name: str) -> list[Any]:
+    """Distinct values of axis ``name`` present in the results, in the study file's order
+    (then any others, sorted): the reference PI first, as the study lists it."""
+    present = axis_values(data, name)
+    declared = [v for v in dict.fromkeys(data.axes.get(name, ())) if v in present]
+    return declared + [v for v in present if v not in declared]
+
+
+def factors(data: StudyData, names: Sequence[str]) -> list[tuple[str, ...]]:
+    """``names`` grouped into the study's factors: axes zipped together (their runs hold
+    fewer combinations of their values than the product, as a ``zip:`` block's do) form
+    one factor; the others are a factor each. In study order."""
+    groups: list[list[str]] = []
+    for name in names:
+        linked = [g for g in groups if any(_zipped(data, name, other) for other in g)]
+        merged = [n for g in linked for n in g] + [name]
+        groups = [g for g in groups if g not in linked] + [merged]
+    order = {n: i for i, n in enumerate(names)}
+    return sorted((tuple(sorted(g, key=order.__getitem__)) for g in groups),
+                  key=lambda g: order[g[0]])  # fmt: skip
+
+
+def _zipped(data: StudyData, a: str, b: str) -> bool:
+    pairs = data.summary[[a, b]].dropna().drop_duplicates()
+    return len(pairs) < len(axis_values(data, a)) * len(axis_values(data, b))
+
+
+def levels(data: StudyData, factor: Sequence[str]) -> list[tuple[Any, ...]]:
+    """The combinations of a factor's axes the runs hold, in the study file's order (a zip's
+    rows in its order; one axis: :func:`study_order`)."""
+    if len(factor) == 1:
+        return [(v,) for v in study_order(data, factor[0])]
+    present = set(map(tuple, data.summary[list(factor)].dropna().drop_duplicates().to_numpy()))
+    declared = [data.axes.get(n, ()) for n in factor]
+    found: list[tuple[Any, ...]] = []
+    if len({len(d) for d in declared}) == 1:
+        found = [c for c in dict.fromkeys(zip(*declared, strict=True)) if c in present]
+    orders = [study_order(data, n) for n in factor]
+
+    def position(combo: tuple[Any, ...]) -> tuple[int, ...]:
+        return tuple(o.index(v) for o, v in zip(orders, combo, strict=True))
+
+    return found + sorted((c for c in present if c not in found), key=position)
+
+
 @dataclass(frozen=True)
 class PanelPlan:
     """How a map over (x, y) splits: one panel per ``combos`` entry, other axes fixed."""
@@ -73,6 +162,8 @@ class PanelPlan:
     multiples: tuple[str, ...]  #: axes that make the small multiples
     combos: tuple[tuple[Any, ...], ...]  #: values of ``multiples`` per panel ((),) for one panel
     fixed: dict[str, Any]  #: further varied axes held at one value
+    #: panels per row: the levels of the last factor when the panels are two factors' grid
+    columns: int = 0
 
     def describe(self) -> str:
         """One sentence on how extra axes were handled (empty for a plain two-axis map)."""
@@ -104,24 +195,35 @@ class PanelPlan:
 def plan_panels(data: StudyData, x: str, y: str) -> PanelPlan:
     """Extra axes become small multiples while there are at most :data:`MAX_PANELS` panels.
 
-    Axes are taken greedily in study order; the rest are fixed at the value nearest
-    the reference point.
+    The other axes are taken greedily by :func:`factors` in study order (zipped axes
+    together, so a zip's every row has its panel), each factor's levels in the study
+    file's order; the rest are fixed at the value nearest the reference point. Panels of
+    two or more factors are laid out a row per level of the first ones.
     """
     ref = reference_point()
     multiples: list[str] = []
     fixed: dict[str, Any] = {}
-    n_panels = 1
-    for name in data.axes:
-        if name in (x, y):
-            continue
-        values = axis_values(data, name)
-        if n_panels * len(values) <= MAX_PANELS:
-            multiples.append(name)
-            n_panels *= len(values)
+    combos: list[tuple[Any, ...]] = [()]
+    last = 0
+    for factor in factors(data, [a for a in data.axes if a not in (x, y)]):
+        found = levels(data, factor)
+        if len(combos) * len(found) <= MAX_PANELS:
+            multiples.extend(factor)
+            combos = [c + f for c in combos for f in found]
+            last = len(found)
         else:
-            fixed[name] = nearest_value(values, ref.get(name, values[0]))
-    combos = tuple(itertools.product(*(axis_values(data, m) for m in multiples)))
-    return PanelPlan(x, y, tuple(multiples), combos, fixed)
+            for name in factor:
+                values = axis_values(data, name)
+                fixed[name] = nearest_value(values, ref.get(name, values[0]))
+    if multiples:  # only the combinations some run has (fixed axes held)
+        held = data.summary
+        for name, value in fixed.items():
+            held = held[held[name] == value]
+        present = set(map(tuple, held[multiples].dropna().drop_duplicates().to_numpy()))
+        combos = [c for c in combos if c in present] or combos
+    rows = len(combos) // last if last else 1
+    columns = last if 1 < rows and rows * last == len(combos) and last <= 4 else 0
+    return PanelPlan(x, y, tuple(multiples), tuple(combos), fixed, columns)
 
 
 def reference_distance(data: StudyData, frame: pd.DataFrame) -> np.ndarray:

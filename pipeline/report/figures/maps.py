@@ -42,8 +42,15 @@ from pipeline.report.figures.marks import (
     draw_marks,
     frequency_marks,
     is_frequency_axis,
+    reach,
 )
-from pipeline.report.figures.scales import MIN_FIT_VALUES, contour_levels, robust_range
+from pipeline.report.figures.scales import (
+    MIN_FIT_VALUES,
+    MIN_SPAN_SHARE,
+    contour_levels,
+    robust_range,
+    widened,
+)
 from pipeline.report.figures.style import (
     DOUBT_COLOUR,
     FAILED_COLOUR,
@@ -55,7 +62,7 @@ from pipeline.report.figures.style import (
     ReportFigure,
     new_figure,
 )
-from pipeline.report.words.labels import axis_label, format_number, pretty_name
+from pipeline.report.words.labels import axis_label, format_number, pretty_name, short_value
 from pipeline.report.words.map_captions import MapDrawn, map_caption
 
 #: What every map pair shows, in order.
@@ -72,10 +79,26 @@ def regime_colour(regime: str) -> str:
 BOUNCE_MAP_METRIC = "off_bottom_fraction"
 
 
+def constant_metrics(data: StudyData) -> dict[str, float]:
+    """The numeric metrics of :data:`MAP_METRICS` with one value in every finished run, and
+    that value: a map of them would be one colour on a scale that pretends it varies."""
+    constant = {}
+    for metric in MAP_METRICS:
+        if metric == "regime" or metric not in data.ok.columns:
+            continue
+        v = pd.to_numeric(data.ok[metric], errors="coerce").to_numpy(dtype=float)
+        v = v[np.isfinite(v)]
+        if len(v) and float(v.max() - v.min()) <= 1e-9 * max(1.0, float(np.abs(v).max())):
+            constant[metric] = float(v[0])
+    return constant
+
+
 def map_metrics(data: StudyData) -> list[str]:
-    """The metrics of :data:`MAP_METRICS` the summary has, and the time off bottom when
-    some run's bit was off bottom."""
-    names = [m for m in MAP_METRICS if m in data.summary.columns]
+    """The metrics of :data:`MAP_METRICS` the summary has (but those with one value in every
+    finished run, :func:`constant_metrics`), and the time off bottom when some run's bit
+    was off bottom."""
+    constant = constant_metrics(data)
+    names = [m for m in MAP_METRICS if m in data.summary.columns and m not in constant]
     summary = data.summary
     if BOUNCE_MAP_METRIC in summary.columns:
         share = pd.to_numeric(summary[BOUNCE_MAP_METRIC], errors="coerce")
@@ -95,8 +118,8 @@ def map_figure(data: StudyData, x_name: str, y_name: str, index: int, metric: st
     fig, body = new_figure()
     title = f"{pretty_name(metric)} over {pretty_name(x_name)} and {pretty_name(y_name)}"
     body.suptitle(title)
-    drawn = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
-    caption = map_caption(data, metric, plan, grid, drawn, ref_xy, x, y, ref)
+    drawn, notes = _draw_panels(body, data, plan, metric, x, y, grid, ref_xy)
+    caption = " ".join([map_caption(data, metric, plan, grid, drawn, ref_xy, x, y, ref), *notes])
     return ReportFigure(f"map-{index}-{metric}", "maps", title, caption, fig)
 
 
@@ -124,9 +147,11 @@ def _draw_panels(
     y: MapAxis,
     grid: bool,
     ref_xy: tuple[float, float] | None,
-) -> MapDrawn:
+) -> tuple[MapDrawn, list[str]]:
+    """Draw every panel; what they showed, and sentences for the caption beyond what
+    :func:`~pipeline.report.words.map_captions.map_caption` says."""
     n = len(plan.combos)
-    ncols = min(3, n)
+    ncols = plan.columns or min(3 if n <= 6 else 4, n)
     nrows = math.ceil(n / ncols)
     axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
     for ax in axes.flat[n:]:
@@ -135,7 +160,17 @@ def _draw_panels(
     drawn = MapDrawn()
     if is_frequency_axis(x.name) and not x.categorical:
         drawn.marks = frequency_marks(data, float(x.centres.min()), float(x.centres.max()))
-    cmap, norm, drawn.clipped, drawn.beyond, drawn.fitted_to_valid = _colours(data, plan, metric)
+    cmap, norm, drawn.clipped, drawn.beyond, drawn.fitted_to_valid, mean = _colours(
+        data, plan, metric
+    )
+    notes = []
+    if mean is not None and norm is not None:
+        notes.append(
+            f"The runs differ by less than {format_number(100 * MIN_SPAN_SHARE, 2)} % of their "
+            f"mean ({short_value(metric, mean)}), so the colour scale is widened to "
+            f"{format_number(float(norm.vmin), 4)}–{format_number(float(norm.vmax), 4)}: "
+            "colours that look alike are alike."
+        )
     if norm is not None and metric != "regime":
         drawn.range = (float(norm.vmin), float(norm.vmax))
     levels = contour_levels(norm) if metric == "stick_slip_severity" and norm else []
@@ -156,12 +191,13 @@ def _draw_panels(
                 zorder=7,
             )
         if plan.multiples:
-            ax.set_title(plan.panel_title(combo), fontsize=11)
+            ax.set_title(wrap_title(plan.panel_title(combo), ncols), fontsize=11)
         if drawn.marks:
             draw_marks([ax], drawn.marks)
         x.style(ax, "x", 12 if ncols == 1 else 6)
         y.style(ax, "y", 12 if nrows == 1 else 8)
-        ax.set_xlim(x.edges()[[0, -1]])
+        left, right = x.edges()[[0, -1]]
+        ax.set_xlim(left, reach(float(right), float(left), drawn.marks))
         ax.set_ylim(y.edges()[[0, -1]])
     for i, ax in enumerate(used):
         # Labels on the outer panels only: left column, and the lowest panel of each column.
@@ -177,8 +213,31 @@ def _draw_panels(
         _colour_bar(fig, used, metric, cmap, norm, drawn)
     handles = _legend_handles(drawn, ref_xy is not None)
     if handles:
-        fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 6))
-    return drawn
+        fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 4))
+    return drawn, notes
+
+
+#: Characters of an 11-point panel title that fit a page-wide row of panels (less four a
+#: panel for the gaps between them).
+TITLE_CHARS = 120
+
+
+def wrap_title(text: str, ncols: int) -> str:
+    """``text`` (``a = 1, b = 2, …``) on as many lines as a panel of a row of ``ncols`` needs,
+    broken after commas (a name and its value together), or after a name's ``=`` when the
+    pair alone is too long."""
+    width = max(12, TITLE_CHARS // max(ncols, 1) - 4)
+    lines: list[str] = []
+    parts = []
+    for part in text.split(", "):
+        name, equals, value = part.partition(" = ")
+        parts += [name + equals.rstrip(), value] if equals and len(part) > width else [part]
+    for part in parts:
+        if lines and len(lines[-1]) + 2 + len(part) <= width and not lines[-1].endswith("="):
+            lines[-1] += ", " + part
+        else:
+            lines.append(part)
+    return "\n".join(lines)
 
 
 def _colour_bar(
@@ -201,9 +260,13 @@ def _colour_bar(
         bar.ax.axhline(level, color=LINE_COLOUR, lw=1.0)
 
 
-def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, str, int, bool]:
+def _colours(
+    data: StudyData, plan: PanelPlan, metric: str
+) -> tuple[Any, Any, str, int, bool, float | None]:
     """Colour map, norm shared by every panel, which end of the scale is clipped, how many
-    runs lie beyond it, and whether it was fitted to the valid runs.
+    runs lie beyond it, whether it was fitted to the valid runs, and the runs' mean when
+    the scale had to be widened to :data:`~pipeline.report.figures.scales.MIN_SPAN_SHARE`
+    of it (None when it did not).
 
     The scale is fitted to the valid runs when the summary says which they are: runs whose
     numbers are in doubt (hatched) must not set the colours of those that are not (a few
@@ -214,15 +277,15 @@ def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, s
         regimes = regime_order()
         listed = ListedColormap([regime_colour(r) for r in regimes])
         norm = BoundaryNorm(np.arange(len(regimes) + 1) - 0.5, len(regimes))
-        return listed, norm, "neither", 0, False
+        return listed, norm, "neither", 0, False, None
     frames = [plan.subset(data.ok, combo) for combo in plan.combos]
     values = pd.to_numeric(pd.concat([f[metric] for f in frames]), errors="coerce")
     cmap = METRIC_CMAPS.get(metric, "viridis")
     if values.dropna().empty:
-        return cmap, None, "neither", 0, False
+        return cmap, None, "neither", 0, False, None
     v = values.to_numpy(dtype=float)
     if metric == BOUNCE_MAP_METRIC:  # mostly zeros: fences would clip every bouncing run
-        return cmap, Normalize(0.0, max(float(np.nanmax(v)), 1e-6)), "neither", 0, False
+        return cmap, Normalize(0.0, max(float(np.nanmax(v)), 1e-6)), "neither", 0, False, None
     valid = None
     if "valid" in data.ok.columns:
         flags = pd.concat([f["valid"] for f in frames]).eq(True).to_numpy(dtype=bool)
@@ -230,8 +293,15 @@ def _colours(data: StudyData, plan: PanelPlan, metric: str) -> tuple[Any, Any, s
         if MIN_FIT_VALUES <= n_valid < int(np.isfinite(v).sum()):  # some runs are in doubt
             valid = v[flags]
     lo, hi, clipped = robust_range(v, within=valid)
+    fitted = v if valid is None else valid
+    lo, hi, wide = widened(lo, hi, fitted)
     beyond = int(((v < lo) | (v > hi)).sum())
-    return cmap, Normalize(lo, hi), clipped, beyond, valid is not None
+    if wide:
+        clipped = {(False, False): "neither", (True, False): "min", (False, True): "max"}.get(
+            (bool(np.nanmin(v) < lo), bool(np.nanmax(v) > hi)), "both"
+        )
+    mean = float(np.nanmean(fitted)) if wide else None
+    return cmap, Normalize(lo, hi), clipped, beyond, valid is not None, mean
 
 
 def _draw_cells(ax: Axes, sub: pd.DataFrame, panel: _Panel, drawn: MapDrawn) -> None:
@@ -280,6 +350,76 @@ def _hatch_doubtful(
                   linewidth=0.0, zorder=3)  # fmt: skip
 
 
+#: Contours are drawn over connected patches of at least this many smooth quads (the
+#: squares between four cell centres that a contour crosses).
+MIN_SMOOTH_QUADS = 4
+#: A cell is rough when it lies off the line through its neighbours by more than this
+#: share of the step between contour levels...
+ROUGH_SHARE = 0.5
+#: ... or is a peak or dip along a row or column by more than this share of the step.
+WIGGLE_SHARE = 0.05
+#: A map with more than this share of its varying cells rough gets no contour at all.
+MAX_ROUGH_SHARE = 0.25
+
+
+def smooth_cells(z: np.ndarray, levels: list[float]) -> np.ndarray:
+    """(ny, nx) True where the field ``z`` is smooth over a patch of more than a few cells.
+
+    A cell is rough when its value is more than :data:`ROUGH_SHARE` of the contour step
+    off the line through its two neighbours along a row or a column (a single hot cell, a
+    regime's jump), or
+    when it is a peak or a dip between its neighbours along a row or a column by more than
+    :data:`WIGGLE_SHARE` of the step (noise a level would zigzag through). When more than
+    :data:`MAX_ROUGH_SHARE` of the cells that vary are rough, none is smooth; otherwise
+    the smooth cells are the corners of quads of four smooth cells lying in connected
+    patches of at least :data:`MIN_SMOOTH_QUADS`.
+    """
+    z = np.asarray(z, dtype=float)
+    if min(z.shape) < 2:
+        return np.zeros(z.shape, dtype=bool)
+    step = float(np.diff(levels).min()) if len(levels) > 1 else float(np.nanstd(z)) or 1.0
+    padded = np.pad(z, 1, constant_values=np.nan)
+    around = np.stack([padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]])
+    with np.errstate(invalid="ignore"):
+        # Off the line through its two neighbours along a row or a column (a second
+        # difference; 0 on any plane, edges included).
+        residual = np.zeros(z.shape)
+        for before, after in ((around[2], around[3]), (around[0], around[1])):
+            residual = np.fmax(residual, np.abs(z - 0.5 * (before + after)))
+        smooth = np.isfinite(z) & (residual <= ROUGH_SHARE * step)
+        # A wiggle: the cell is a peak or a dip between its two neighbours along a row or a
+        # column (each wiggle is a level crossed twice).
+        for before, after in ((around[2], around[3]), (around[0], around[1])):
+            wiggle = ((z - before) * (after - z) < 0) & (
+                np.minimum(np.abs(z - before), np.abs(z - after)) > WIGGLE_SHARE * step
+            )
+            smooth &= ~wiggle
+        change = np.max(np.nan_to_num(np.abs(around - z)), axis=0)
+        varying = np.isfinite(z) & (change > 1e-9 * step)
+    if (varying & ~smooth).sum() > MAX_ROUGH_SHARE * max(int(varying.sum()), 1):
+        return np.zeros(z.shape, dtype=bool)
+    quads = smooth[:-1, :-1] & smooth[1:, :-1] & smooth[:-1, 1:] & smooth[1:, 1:]
+    keep = np.zeros(z.shape, dtype=bool)
+    seen = np.zeros(quads.shape, dtype=bool)
+    qy, qx = quads.shape
+    for start in zip(*np.nonzero(quads), strict=True):
+        if seen[start]:
+            continue
+        patch, todo = [], [start]
+        seen[start] = True
+        while todo:
+            iy, ix = todo.pop()
+            patch.append((iy, ix))
+            for jy, jx in ((iy - 1, ix), (iy + 1, ix), (iy, ix - 1), (iy, ix + 1)):
+                if 0 <= jy < qy and 0 <= jx < qx and quads[jy, jx] and not seen[jy, jx]:
+                    seen[jy, jx] = True
+                    todo.append((jy, jx))
+        if len(patch) >= MIN_SMOOTH_QUADS:
+            for iy, ix in patch:
+                keep[iy : iy + 2, ix : ix + 2] = True
+    return keep
+
+
 def _iso_lines(
     ax: Axes,
     xc: np.ndarray,
@@ -288,8 +428,12 @@ def _iso_lines(
     levels: list[float],
     drawn: MapDrawn,
 ) -> None:
-    """Thin iso-severity contours through the cell centres, labelled with their level."""
-    zm = np.ma.masked_invalid(z)
+    """Thin iso-severity contours through the cell centres, labelled with their level,
+    drawn only over :func:`smooth_cells` (elsewhere a level's crossing is noise: a line
+    zigzagging across rows, or a closed loop round one cell)."""
+    zm = np.ma.masked_where(~smooth_cells(z, levels), z)
+    if not zm.count():
+        return
     try:
         contour = ax.contour(xc, yc, zm, levels=levels, colors=LINE_COLOUR, linewidths=1.0,
                              linestyles="--", zorder=4)  # fmt: skip

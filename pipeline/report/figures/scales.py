@@ -178,8 +178,79 @@ def robust_range(values: np.ndarray, within: np.ndarray | None = None) -> tuple[
     return lo, hi, clipped.get((clip_lo, clip_hi), "both")
 
 
+#: A colour scale spans at least this share of the magnitude of its values' mean: a map
+#: whose runs differ by 1 % must not read as hot and cold spots.
+MIN_SPAN_SHARE = 0.1
+
+
+def widened(lo: float, hi: float, values: np.ndarray) -> tuple[float, float, bool]:
+    """(low, high, widened) of a scale spanning at least :data:`MIN_SPAN_SHARE` of the
+    magnitude of the mean of ``values``, widened about its middle (not below 0 when every
+    value is at or above 0); ``widened`` says whether it had to be."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    need = MIN_SPAN_SHARE * abs(float(v.mean())) if len(v) else 0.0
+    if hi - lo >= need or need <= 0:
+        return lo, hi, False
+    middle = 0.5 * (lo + hi)
+    new_lo, new_hi = middle - 0.5 * need, middle + 0.5 * need
+    if new_lo < 0.0 <= float(v.min()):
+        new_lo, new_hi = 0.0, need
+    return new_lo, new_hi, True
+
+
 def contour_levels(norm: Normalize) -> list[float]:
     """Round iso-severity levels strictly inside the colour range."""
     lo, hi = float(norm.vmin or 0.0), float(norm.vmax or 0.0)
     levels = MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
     return [float(v) for v in levels if lo < v < hi]
+
+
+def valid_limits(values: np.ndarray, valid: np.ndarray) -> tuple[float, float] | None:
+    """Axis limits (5 % margin) fitted to the ``valid`` values: within their fences, at
+    least :data:`MIN_SPAN_SHARE` of their mean wide; None when matplotlib's own limits
+    (every value) do as well (nothing lies beyond and no widening was needed)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    ok = np.asarray(valid, dtype=float)
+    ok = ok[np.isfinite(ok)]
+    if len(v) < MIN_FIT_VALUES:
+        return None
+    lo, hi, clipped = robust_range(v, within=ok if len(ok) >= MIN_FIT_VALUES else None)
+    lo, hi, wide = widened(lo, hi, ok if len(ok) >= MIN_FIT_VALUES else v)
+    if clipped == "neither" and not wide:
+        return None
+    pad = 0.05 * (hi - lo)
+    return lo - pad, hi + pad
+
+
+def mark_beyond(
+    ax: Axes, which: str, x: Any, y: Any, limits: tuple[float, float], **style: Any
+) -> int:
+    """Markers at the edge of ``ax`` for the points (x, y) beyond ``limits`` along ``which``
+    ("x" or "y"): a triangle pointing out, drawn outside the clip. Returns how many."""
+    from matplotlib.transforms import blended_transform_factory
+
+    px, py = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    along = py if which == "y" else px
+    # A point beyond both limits sits in the corner: the other coordinate is held inside.
+    if which == "y":
+        lo, hi = sorted(ax.get_xlim())
+        px = np.clip(px, lo, hi)
+    else:
+        lo, hi = sorted(ax.get_ylim())
+        py = np.clip(py, lo, hi)
+    count = 0
+    for edge, out, marker in ((1.0, along > limits[1], "^>"), (0.0, along < limits[0], "v<")):
+        if not out.any():
+            continue
+        count += int(out.sum())
+        if which == "y":
+            edge_tf = blended_transform_factory(ax.transData, ax.transAxes)
+            ax.plot(px[out], np.full(out.sum(), edge), linestyle="none", marker=marker[0],
+                    transform=edge_tf, clip_on=False, zorder=6, **style)  # fmt: skip
+        else:
+            edge_tf = blended_transform_factory(ax.transAxes, ax.transData)
+            ax.plot(np.full(out.sum(), edge), py[out], linestyle="none", marker=marker[1],
+                    transform=edge_tf, clip_on=False, zorder=6, **style)  # fmt: skip
+    return count

@@ -14,6 +14,7 @@ import pandas as pd
 from matplotlib import colormaps
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
+from matplotlib.transforms import blended_transform_factory
 
 from pipeline.report.data.choices import (
     MAX_LINES,
@@ -30,7 +31,7 @@ from pipeline.report.figures.marks import (
     is_frequency_axis,
     marks_caption,
 )
-from pipeline.report.figures.scales import AxisScale, robust_range, tick_values
+from pipeline.report.figures.scales import AxisScale, tick_values, valid_limits
 from pipeline.report.figures.style import (
     DOUBT_COLOUR,
     LINE_STYLES,
@@ -78,18 +79,24 @@ def _single_value(values: Any) -> float | None:
     return float(first) if same else None
 
 
-def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
+def sweep_figure(
+    data: StudyData, axis: str, index: int, where: dict[str, Any] | None = None
+) -> ReportFigure:
     """Metrics of finished runs against ``axis``; each combination of the other axes one line.
 
     A metric with one value in every finished run (the WOB's spread of a study without
     axial excitation is 0) gets no panel: the caption gives its value instead. A point
     whose runs' numbers are in doubt (not valid, or stalled: bit bounce, say) is drawn
     hollow, as in the trade-off figure, so that a rise the model cannot stand behind
-    does not read as a finding.
+    does not read as a finding. ``where``: the other axes' values this figure holds
+    (:func:`~pipeline.report.data.choices.sweep_slices`), named in its title.
     """
-    ok = data.ok
+    where = where or {}
+    ok, failed = data.ok, data.failed
+    for name, value in where.items():
+        ok, failed = ok[ok[name] == value], failed[failed[name] == value]
     believed = valid_mask(ok) if len(ok) else pd.Series(dtype=bool)
-    others = [a for a in data.axes if a != axis]
+    others = [a for a in data.axes if a != axis and a not in where]
     metrics = [m for m in SWEEP_METRICS if m in ok.columns]
     single = {m: _single_value(ok[m]) for m in metrics}
     flat = [m for m in metrics if single[m] is not None]
@@ -99,6 +106,8 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
         flat = []
     page, fig = new_figure()
     title = f"Sweep over {pretty_name(axis)}"
+    if where:
+        title += f" at {point_label(list(where), list(where.values()))}"
     fig.suptitle(title)
     axes = list(fig.subplots(2, 2, squeeze=False, sharex=True).flat)
     groups = list(ok.groupby(others, sort=True, dropna=False)) if others else [((), ok)]
@@ -164,7 +173,7 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
                     markerfacecolor="white",
                 )
         ax.set_ylabel(axis_label(metric))
-        beyond = _robust_limits(ax, ok[metric])
+        beyond = _robust_limits(ax, ok[metric], ok[metric][believed])
         if beyond:
             notes.append(f"{pretty_name(metric)}: {beyond}.")
         scale.apply(ax, "x")
@@ -209,7 +218,12 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
         notes.append(marks_caption(data, marks, max(values)))
     if scale.nonlinear:
         notes.append(f"The {lower_first(pretty_name(axis))} axis is {scale.describe()}.")
-    n_failed = len(data.failed)
+    n_failed = len(failed)
+    if where:
+        notes.append(
+            f"This figure holds {point_label(list(where), list(where.values()))}; the other "
+            "sweeps over this axis hold the other values."
+        )
     if n_failed:
         notes.append(_failed_left_out(n_failed))
     for metric in flat:
@@ -223,26 +237,47 @@ def sweep_figure(data: StudyData, axis: str, index: int) -> ReportFigure:
     return ReportFigure(f"sweep-{index}", "sweeps", title, caption, page)
 
 
-def _robust_limits(ax: Axes, values: Any) -> str:
-    """Fit the y axis to the values a few outliers do not stretch
+def _robust_limits(ax: Axes, values: Any, believed: Any) -> str:
+    """Fit the y axis to the believed values (the valid runs) a few outliers do not stretch
     (:func:`~pipeline.report.figures.scales.robust_range`: Tukey's far fences while at most
-    ``MAX_CLIPPED_SHARE`` of the runs lie beyond); say how many lie beyond which edge ("" if
-    none)."""
+    ``MAX_CLIPPED_SHARE`` of the runs lie beyond), so that runs in doubt far from the rest do
+    not flatten them; points beyond are marked at the edge they lie beyond (a triangle
+    pointing out). Says how many runs lie beyond which edge ("" if none)."""
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     if len(v) < 4:
         return ""
-    lo, hi, clipped = robust_range(v)
-    if clipped == "neither":
+    limits = valid_limits(v, np.asarray(believed, dtype=float))
+    if limits is None:
         return ""
-    above, below = int((v > hi).sum()), int((v < lo).sum())
-    pad = 0.05 * (hi - lo)
-    ax.set_ylim(lo - pad, hi + pad)
+    ax.set_ylim(*limits)
+    _mark_beyond(ax, *limits)
+    above, below = int((v > limits[1]).sum()), int((v < limits[0]).sum())
     edges = [
-        _beyond(above, "far above the rest", "beyond the top of the panel"),
-        _beyond(below, "far below the rest", "beyond its bottom"),
+        _beyond(above, "far above the rest", "beyond the top of the panel (▲ at the edge)"),
+        _beyond(below, "far below the rest", "beyond its bottom (▼ at the edge)"),
     ]
     return "; ".join(e for e in edges if e)
+
+
+def _mark_beyond(ax: Axes, bottom: float, top: float) -> None:
+    """A triangle at the top (bottom) edge of ``ax`` over every drawn point above (below)
+    the limits, in its line's colour, hollow when the point is."""
+    edge = blended_transform_factory(ax.transData, ax.transAxes)
+    for line in list(ax.get_lines()):
+        x = np.asarray(line.get_xdata(), dtype=float)
+        y = np.asarray(line.get_ydata(), dtype=float)
+        if line.get_marker() in (None, "None", "", " ") or x.size != y.size:
+            continue
+        every = line.get_markevery()
+        shown = np.ones(len(x), dtype=bool) if every is None else np.asarray(every, dtype=bool)
+        for where, marker, out in ((1.0, "^", y > top), (0.0, "v", y < bottom)):
+            pick = out & shown & np.isfinite(x)
+            if pick.any():
+                ax.plot(x[pick], np.full(pick.sum(), where), linestyle="none", marker=marker,
+                        color=line.get_color(), markerfacecolor=line.get_markerfacecolor(),
+                        markeredgecolor=line.get_markeredgecolor(), markersize=7,
+                        transform=edge, clip_on=False, zorder=6)  # fmt: skip
 
 
 def _beyond(n: int, which: str, where: str) -> str:

@@ -13,7 +13,7 @@ import pandas as pd
 from pipeline.metrics import REGIMES  # a name the metrics own (docs/architecture.md)
 from pipeline.report.data.choices import ranking_frame, reference_distance
 from pipeline.report.data.results import StudyData
-from pipeline.report.figures.scales import robust_range
+from pipeline.report.figures.scales import mark_beyond, valid_limits
 from pipeline.report.figures.style import (
     BEST_COLOUR,
     DOUBT_COLOUR,
@@ -27,8 +27,10 @@ from pipeline.report.words.labels import (
     axis_label,
     counted,
     format_number,
+    lower_first,
     one_or_many,
     point_label,
+    pretty_name,
 )
 from pipeline.study.objective import Constraint, Objective, feasible, pareto_front, rank
 
@@ -93,16 +95,21 @@ def tradeoff_figure(data: StudyData, index: int = 0) -> ReportFigure:
         words.append(
             f"The diamond is the best run under the objective, {best['run_id']} ({where})."
         )
-    severity = ok[X].to_numpy(dtype=float)
-    severity = severity[np.isfinite(severity)]
-    if len(severity) >= 4:
-        lo, hi, clipped = robust_range(severity)
-        if clipped != "neither":
-            ax.set_xlim(min(0.0, lo), hi * 1.05)
-            beyond = int((severity > hi).sum())
+    # Both axes fit the believable runs: a few bit-bouncing runs at 22 m/h must not
+    # flatten the valid ones (17.3–17.5 m/h) onto one line; runs beyond sit at the edge.
+    edge_style = {"markersize": 8, "markerfacecolor": "white", "markeredgecolor": DOUBT_COLOUR}
+    for which, name in (("x", X), ("y", Y)):
+        limits = valid_limits(ok[name].to_numpy(dtype=float), believable[name].to_numpy(float))
+        if limits is None:
+            continue
+        (ax.set_xlim if which == "x" else ax.set_ylim)(*limits)
+        n = mark_beyond(ax, which, ok[X], ok[Y], limits, **edge_style)
+        if n:
+            edge = "right or left edge" if which == "x" else "top or bottom edge"
             words.append(
-                f"{counted(beyond, 'run')} with severity above {format_number(hi, 3)} "
-                f"{one_or_many(beyond, 'lies', 'lie')} beyond the right edge."
+                f"The {lower_first(pretty_name(name))} axis fits the valid runs: "
+                f"{counted(n, 'run')} beyond it {one_or_many(n, 'is', 'are')} marked by a "
+                f"triangle at its {edge}."
             )
     ax.set_xlabel(axis_label(X))
     ax.set_ylabel(axis_label(Y))

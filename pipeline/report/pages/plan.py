@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import pandas as pd
 
@@ -19,16 +20,23 @@ from pipeline.report.data.choices import (
     plan_panels,
     representative_runs,
     sweep_axes,
+    sweep_slices,
 )
 from pipeline.report.data.results import StudyData
 from pipeline.report.figures.bifurcation import bifurcation_figure, is_sweep
 from pipeline.report.figures.boundaries import boundary_figure, linear_section_parts
 from pipeline.report.figures.histories import history_figure
-from pipeline.report.figures.maps import map_figure, map_metrics
+from pipeline.report.figures.maps import constant_metrics, map_figure, map_metrics
 from pipeline.report.figures.style import ReportFigure
 from pipeline.report.figures.sweeps import compared_runs_figure, sweep_figure
 from pipeline.report.figures.tradeoff import has_tradeoff, tradeoff_figure
-from pipeline.report.words.labels import counted, one_or_many, pretty_name
+from pipeline.report.words.labels import (
+    counted,
+    format_number,
+    one_or_many,
+    pretty_name,
+    with_unit,
+)
 
 Maker = Callable[[], ReportFigure]
 
@@ -113,6 +121,11 @@ def _maps(data: StudyData) -> FigureSection:
         "ROP standard deviation and regime. Black-and-white lines are regime boundaries: "
         "edges between neighbouring runs of different regime."
     ]
+    for metric, value in constant_metrics(data).items():
+        words.append(
+            f"{pretty_name(metric)} is {with_unit(format_number(value), metric)} in every "
+            "finished run: no map."
+        )
     for x, y in pairs:
         described = plan_panels(data, x, y).describe()
         if described:
@@ -123,8 +136,8 @@ def _maps(data: StudyData) -> FigureSection:
     return FigureSection("maps", title, " ".join(words), makers, full)
 
 
-def _sweep_maker(data: StudyData, axis: str, index: int) -> Maker:
-    return lambda: sweep_figure(data, axis, index)
+def _sweep_maker(data: StudyData, axis: str, index: int, where: dict[str, Any]) -> Maker:
+    return lambda: sweep_figure(data, axis, index, where)
 
 
 def _sweeps(data: StudyData) -> FigureSection:
@@ -144,7 +157,13 @@ def _sweeps(data: StudyData) -> FigureSection:
         f"Metrics against each varied numeric axis ({names}), one line per combination of "
         "the other axes (at most 8 shown; the caption says which)."
     )
-    makers = tuple(_sweep_maker(data, axis, i) for i, axis in enumerate(axes))
+    jobs = [(axis, where) for axis in axes for where in sweep_slices(data, axis)]
+    if len(jobs) > len(axes):
+        intro += (
+            " Where the other axes' combinations are too many for one figure, each figure "
+            "holds some of them (its title says which) and its lines are one factor's values."
+        )
+    makers = tuple(_sweep_maker(data, axis, i, where) for i, (axis, where) in enumerate(jobs))
     return FigureSection("sweeps", "Sweeps", intro, makers)
 
 
