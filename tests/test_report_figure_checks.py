@@ -245,7 +245,8 @@ def test_linear_boundary_legend_names_the_grey_region_and_hides_no_title() -> No
     cells = {str(r["run_id"]): float(r[WOB] - r[RPM]) for _, r in panel.iterrows()}
     data = _data(data.summary, data.axes, linear={"cells": cells})
     entry = {"x": RPM, "y": WOB, "fixed": {EPS: 2.0, CONTROLLER: "pi", AMP: 0.0},
-             "x_values": xs.tolist(), "y_values": ys.tolist(), "growth": growth.tolist()}  # fmt: skip
+             "x_values": xs.tolist(), "y_values": ys.tolist(),
+             "growth": growth.tolist()}  # fmt: skip
     figure = boundary_figure(data, entry, 0)
     renderer = FigureCanvasAgg(figure.figure).get_renderer()
     figure.figure.draw(renderer)
