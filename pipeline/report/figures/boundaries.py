@@ -132,14 +132,14 @@ def boundary_figure(data: StudyData, entry: dict[str, Any], index: int) -> Repor
     ax.set_yscale(entry.get("y_scale", "linear"))
     ax.set_xlim(xs[0], xs[-1])
     ax.set_ylim(ys[0], ys[-1])
-    handles, labels = ax.get_legend_handles_labels()
+    handles, names = ax.get_legend_handles_labels()
     handles.insert(0, Patch(facecolor=SHADE_COLOUR, label="linearly unstable (growth > 0)"))
-    labels.insert(0, "linearly unstable (growth > 0)")
+    names.insert(0, "linearly unstable (growth > 0)")
     if np.nanmin(growth) < 0.0 < np.nanmax(growth):
         handles.insert(1, Line2D([], [], color=LINE_COLOUR, linewidth=2))
-        labels.insert(1, "linear boundary")
+        names.insert(1, "linear boundary")
     # Below the panel, where it hides neither the title nor the runs.
-    fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4),
+    fig.legend(handles, names, loc="outside lower center", ncols=min(len(names), 4),
                title="shading, lines and simulated cells")  # fmt: skip
     counts = Counter(panel.tolist())
     caption = (
