@@ -172,8 +172,9 @@ def _controllers() -> StudyData:
             "rop_mean_m_h": 10 + r / 20 + w / 50, "rop_std_m_h": w / 100 + r / 200,
             "regime": "stick-slip" if w > r else "smooth", "valid": True, "stalled": False,
         })  # fmt: skip
-    axes = {EPS: eps, WOB: wobs, RPM: rpms, CONTROLLER: tuple(c for c, _ in zipped),
-            AMP: tuple(a for _, a in zipped)}  # fmt: skip
+    # As the study file's axes are stored: each zipped axis' distinct values.
+    axes = {EPS: eps, WOB: wobs, RPM: rpms, CONTROLLER: ("pi", "impedance", "softspeed"),
+            AMP: (0.0, 25.0)}  # fmt: skip
     return _data(pd.DataFrame(rows), axes)
 
 
@@ -217,6 +218,10 @@ def test_sweeps_are_split_so_each_has_one_factors_lines() -> None:
     labels = figure.body.axes[0].get_legend_handles_labels()[1]
     assert len(labels) == 4
     assert all("ε" not in label for label in labels)
+    # In the study file's order, the reference PI first (they were alphabetical).
+    assert [label.split("= ")[1].split(",")[0] for label in labels] == [
+        "pi", "impedance", "softspeed", "pi"
+    ]  # fmt: skip
     assert "ε = 2" in figure.title
 
 

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pipeline.report.data.results import StudyData, reference_point
+from pipeline.report.data.results import StudyData, reference_point, shown_value
 from pipeline.report.figures.scales import AxisScale
 from pipeline.report.words.labels import (
     format_number,
@@ -137,20 +137,17 @@ def _zipped(data: StudyData, a: str, b: str) -> bool:
 
 def levels(data: StudyData, factor: Sequence[str]) -> list[tuple[Any, ...]]:
     """The combinations of a factor's axes the runs hold, in the study file's order (a zip's
-    rows in its order; one axis: :func:`study_order`)."""
+    rows in its order, as the study's runs expand; without the study file, as the summary
+    first holds them; one axis: :func:`study_order`)."""
     if len(factor) == 1:
         return [(v,) for v in study_order(data, factor[0])]
-    present = set(map(tuple, data.summary[list(factor)].dropna().drop_duplicates().to_numpy()))
-    declared = [data.axes.get(n, ()) for n in factor]
-    found: list[tuple[Any, ...]] = []
-    if len({len(d) for d in declared}) == 1:
-        found = [c for c in dict.fromkeys(zip(*declared, strict=True)) if c in present]
-    orders = [study_order(data, n) for n in factor]
-
-    def position(combo: tuple[Any, ...]) -> tuple[int, ...]:
-        return tuple(o.index(v) for o, v in zip(orders, combo, strict=True))
-
-    return found + sorted((c for c in present if c not in found), key=position)
+    rows = data.summary[list(factor)].dropna().drop_duplicates()
+    present = set(map(tuple, rows.to_numpy()))
+    # The study's runs in expansion order: a zip's rows come in the order it lists them.
+    runs = data.spec.runs if data.spec is not None else ()
+    expanded = (tuple(shown_value(n, run.overrides.get(n)) for n in factor) for run in runs)
+    found = [c for c in dict.fromkeys(expanded) if c in present]
+    return found + [c for c in dict.fromkeys(map(tuple, rows.to_numpy())) if c not in found]
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,8 @@ from pipeline.report.data.choices import (
     MAX_LINES,
     axis_values,
     doubt_sentence,
+    factors,
+    levels,
     reference_distance,
     valid_mask,
 )
@@ -69,6 +71,18 @@ def _pick_lines(combos: list[tuple[Any, ...]], keep: tuple[Any, ...] | None) -> 
     return sorted(chosen)
 
 
+def _position(
+    orders: list[tuple[tuple[int, ...], list[tuple[Any, ...]]]], combo: tuple[Any, ...]
+) -> tuple[int, ...]:
+    """Where ``combo`` sits in the study's order of each factor: ``orders`` holds each
+    factor's places in ``combo`` and its levels (unknown values last)."""
+    keys = []
+    for places, found in orders:
+        part = tuple(combo[i] for i in places)
+        keys.append(found.index(part) if part in found else len(found))
+    return tuple(keys)
+
+
 def _single_value(values: Any) -> float | None:
     """The one value every finished run has (NaN counts as a value), else None."""
     v = np.asarray(values, dtype=float)
@@ -112,6 +126,11 @@ def sweep_figure(
     axes = list(fig.subplots(2, 2, squeeze=False, sharex=True).flat)
     groups = list(ok.groupby(others, sort=True, dropna=False)) if others else [((), ok)]
     combos = [k if isinstance(k, tuple) else (k,) for k, _ in groups]
+    # Lines in the study file's order (the reference PI first), not alphabetical.
+    groups_of = factors(data, others) if others else []
+    orders = [(tuple(others.index(n) for n in f), levels(data, f)) for f in groups_of]
+    order = sorted(range(len(combos)), key=lambda i: _position(orders, combos[i]))
+    groups, combos = [groups[i] for i in order], [combos[i] for i in order]
     scatter = bool(others) and np.median([len(g) for _, g in groups]) < 2
     notes = []
     if scatter:
