@@ -164,3 +164,51 @@ def test_pdf_reads_with_poppler(report: Any, tmp_path: Path) -> None:
     pixels = np.asarray(Image.open(png).convert("L"), dtype=float)
     assert pixels.shape[0] > pixels.shape[1]  # portrait: two landscape figures, one above the other
     assert (pixels < 128).mean() > 0.05  # a heat map, not an empty page
+
+
+def _probe(report: Any, ix: int, iy: int, name: str, drop_plotly: bool = False) -> Path:
+    """A copy of the report, beside it, that opens the first interactive map, moves the
+    mouse over cell (ix, iy) of its first panel, clicks there, and writes the hovered and
+    clicked run ids and the page's anchor onto ``<body>`` (tests/data/interactive_probe.js).
+    ``drop_plotly``: the copy loads a script that is not there."""
+    html = report.html.read_text(encoding="utf-8")
+    probe = (Path(__file__).parent / "data" / "interactive_probe.js").read_text(encoding="utf-8")
+    probe = probe.replace("IX", str(ix)).replace("IY", str(iy))
+    if drop_plotly:
+        html = html.replace('script.src = "plotly.min.js"', 'script.src = "missing.min.js"')
+    page = report.html.with_name(name)
+    page.write_text(html.replace("</body>", f"<script>{probe}</script></body>"), encoding="utf-8")
+    return page
+
+
+@needs_chromium
+def test_interactive_map_hover_and_click_name_the_cells_run(report: Any, tmp_path: Path) -> None:
+    """Hovering and clicking a cell of the interactive map (real mouse events on Plotly's
+    drag layer) name the run at that cell's frequency and WOB; a run whose history the
+    report shows sends the page to it. The same probe on a copy whose plotly.min.js is
+    missing reads no run: the check can fail."""
+    from pipeline.storage import read_summary
+
+    assert (report.html.parent / "plotly.min.js").is_file()
+    summary = read_summary(report.html.parent)
+    ok = summary[summary["status"] == "ok"]
+    freqs = sorted(summary["excitation.frequency_rad_s"].unique())
+    wobs = sorted(summary["rock.wob_kn"].unique())
+    html = report.html.read_text(encoding="utf-8")
+    checked = 0
+    for ix, iy in ((1, 2), (2, 0), (0, 1)):
+        at = ok[(ok["excitation.frequency_rad_s"] == freqs[ix]) & (ok["rock.wob_kn"] == wobs[iy])]
+        if len(at) != 1:
+            continue
+        expected = str(at["run_id"].iloc[0])
+        attrs, console = _load(_probe(report, ix, iy, f"probe-{ix}{iy}.html"), tmp_path / "p")
+        assert console == []
+        assert attrs.get("data-test-hovered") == expected
+        assert attrs.get("data-test-clicked") == expected
+        anchor = re.search(rf'"{expected}":"(history-\d+)"', html)
+        assert attrs.get("data-test-hash") == (f"#{anchor.group(1)}" if anchor else "")
+        checked += 1
+    assert checked >= 2
+    attrs, _console = _load(_probe(report, 1, 2, "probe-broken.html", True), tmp_path / "p")
+    assert attrs.get("data-test-hovered") in (None, "")
+    assert attrs.get("data-test-clicked") in (None, "")

@@ -264,3 +264,28 @@ def test_linear_boundary_legend_names_the_grey_region_and_hides_no_title() -> No
     assert not box.overlaps(ax.get_window_extent(renderer))
     scatters = [c for c in ax.collections if c.get_label().startswith(("unstable", "stable"))]
     assert scatters and not any(c.get_clip_on() for c in scatters)
+
+
+def test_interactive_map_data_hold_every_finished_run_once(tmp_path: Path) -> None:
+    """The interactive map's JSON: each finished run of the panel in exactly one cell, at
+    its own axis values, its hover text naming it; failed runs in none."""
+    import json
+
+    from pipeline.report.output.interactive import interactive_maps
+
+    data = _controllers()
+    data = StudyData(**{**data.__dict__, "maps": ((RPM, WOB),)})
+    (block,) = interactive_maps(data, {"r000": "history-0"})
+    payload = json.loads(block["json"].replace("<\\/", "</"))
+    assert len(payload["panels"]) == 8
+    seen = []
+    wobs, rpms = sorted(data.summary[WOB].unique()), sorted(data.summary[RPM].unique())
+    for panel in payload["panels"]:
+        for iy, row in enumerate(panel["runs"]):
+            for ix, index in enumerate(row):
+                run = data.summary.iloc[index]
+                assert (run[RPM], run[WOB]) == (rpms[ix], wobs[iy])
+                assert payload["hover"][index].startswith(f"run {run['run_id']}")
+                seen.append(index)
+    assert sorted(seen) == list(range(len(data.summary)))
+    assert payload["histories"] == {"r000": "history-0"}

@@ -22,6 +22,7 @@ from pipeline.report.data.results import StudyData, load_study_data, shown_value
 from pipeline.report.figures.bifurcation import band_table, is_sweep
 from pipeline.report.figures.style import RC_PARAMS
 from pipeline.report.output.html import Section, encode_png, render_html
+from pipeline.report.output.interactive import PLOTLY_JS, copy_plotly, interactive_maps
 from pipeline.report.output.pdf import (
     PageRef,
     assemble,
@@ -277,15 +278,33 @@ def _build(
     for id_, title, intro, tables in table_parts:
         sections.append(Section(id_, title, intro, tables=tables))
     n_pages = assemble(pdf_path, pdfs, sheets, overview["title"])
+    plotly_js = _interactive(data, pages is None, figure_parts, sections, html_path.parent)
     render_html(
         html_path,
         sections,
+        plotly_js=plotly_js,
         provenance=provenance,
         study_text=data.study_text,
         notes=notes,
         **overview,
     )
     return ReportOutput(html_path, pdf_path, number, n_pages)
+
+
+def _interactive(
+    data: StudyData, grid: bool, parts: Sequence[Any], sections: list[Section], folder: Path
+) -> str:
+    """Attach the interactive maps to the maps section of a grid report and put the script
+    they load next to the report; its file name, or "" when there is none."""
+    maps = next((s for s in sections if s.id == "maps"), None)
+    if not grid or maps is None or not maps.figures:
+        return ""
+    histories = {run: anchor for part in parts for run, anchor in getattr(part, "anchors", ())}
+    blocks = interactive_maps(data, histories)
+    if not blocks or not copy_plotly(folder):
+        return ""
+    maps.interactive = blocks
+    return PLOTLY_JS
 
 
 def _contents(

@@ -195,7 +195,12 @@ def history_figure(
         else ""
     )
     caption = f"Run {pick.run_id} — {roles}: {metrics}.{why}{shaded}{close_up}"
-    return ReportFigure(f"history-{index}", "histories", title, caption, page)
+    return ReportFigure(history_id(index), "histories", title, caption, page)
+
+
+def history_id(index: int) -> str:
+    """The figure id (the HTML anchor) of a report's ``index``-th time history."""
+    return f"history-{index}"
 
 
 def run_figure(

@@ -260,6 +260,15 @@ def _colour_bar(
         bar.ax.axhline(level, color=LINE_COLOUR, lw=1.0)
 
 
+def colour_range(data: StudyData, plan: PanelPlan, metric: str) -> tuple[float, float] | None:
+    """The colour scale's (low, high) of ``metric``'s map (None for the regime, or no value):
+    the same as the static map's, for the interactive one."""
+    _cmap, norm, *_rest = _colours(data, plan, metric)
+    if metric == "regime" or norm is None:
+        return None
+    return float(norm.vmin), float(norm.vmax)
+
+
 def _colours(
     data: StudyData, plan: PanelPlan, metric: str
 ) -> tuple[Any, Any, str, int, bool, float | None]:

@@ -247,10 +247,13 @@ def mark_beyond(
         count += int(out.sum())
         if which == "y":
             edge_tf = blended_transform_factory(ax.transData, ax.transAxes)
-            ax.plot(px[out], np.full(out.sum(), edge), linestyle="none", marker=marker[0],
-                    transform=edge_tf, clip_on=False, zorder=6, **style)  # fmt: skip
+            (line,) = ax.plot(px[out], np.full(out.sum(), edge), linestyle="none",
+                              marker=marker[0], transform=edge_tf, clip_on=False, zorder=6,
+                              **style)  # fmt: skip
         else:
             edge_tf = blended_transform_factory(ax.transAxes, ax.transData)
-            ax.plot(np.full(out.sum(), edge), py[out], linestyle="none", marker=marker[1],
-                    transform=edge_tf, clip_on=False, zorder=6, **style)  # fmt: skip
+            (line,) = ax.plot(np.full(out.sum(), edge), py[out], linestyle="none",
+                              marker=marker[1], transform=edge_tf, clip_on=False, zorder=6,
+                              **style)  # fmt: skip
+        line.set_in_layout(False)  # on the spine: the layout need not make room for it
     return count

@@ -293,10 +293,13 @@ def _mark_beyond(ax: Axes, bottom: float, top: float) -> None:
         for where, marker, out in ((1.0, "^", y > top), (0.0, "v", y < bottom)):
             pick = out & shown & np.isfinite(x)
             if pick.any():
-                ax.plot(x[pick], np.full(pick.sum(), where), linestyle="none", marker=marker,
-                        color=line.get_color(), markerfacecolor=line.get_markerfacecolor(),
-                        markeredgecolor=line.get_markeredgecolor(), markersize=7,
-                        transform=edge, clip_on=False, zorder=6)  # fmt: skip
+                style: dict[str, Any] = {"color": line.get_color(), "markersize": 7,
+                         "markerfacecolor": line.get_markerfacecolor(),
+                         "markeredgecolor": line.get_markeredgecolor()}  # fmt: skip
+                (edge_line,) = ax.plot(x[pick], np.full(pick.sum(), where), linestyle="none",
+                                       marker=marker, transform=edge, clip_on=False, zorder=6,
+                                       **style)  # fmt: skip
+                edge_line.set_in_layout(False)  # on the spine: no room needed
 
 
 def _beyond(n: int, which: str, where: str) -> str:

@@ -98,11 +98,13 @@ def tradeoff_figure(data: StudyData, index: int = 0) -> ReportFigure:
     # Both axes fit the believable runs: a few bit-bouncing runs at 22 m/h must not
     # flatten the valid ones (17.3–17.5 m/h) onto one line; runs beyond sit at the edge.
     edge_style = {"markersize": 8, "markerfacecolor": "white", "markeredgecolor": DOUBT_COLOUR}
+    fitted = {}
     for which, name in (("x", X), ("y", Y)):
         limits = valid_limits(ok[name].to_numpy(dtype=float), believable[name].to_numpy(float))
-        if limits is None:
-            continue
-        (ax.set_xlim if which == "x" else ax.set_ylim)(*limits)
+        if limits is not None:
+            (ax.set_xlim if which == "x" else ax.set_ylim)(*limits)
+            fitted[which, name] = limits
+    for (which, name), limits in fitted.items():  # both axes set: corners land inside
         n = mark_beyond(ax, which, ok[X], ok[Y], limits, **edge_style)
         if n:
             edge = "right or left edge" if which == "x" else "top or bottom edge"

@@ -41,6 +41,8 @@ class Section:
     tables: list[Table] = field(default_factory=list)
     figures: list[HtmlFigure] = field(default_factory=list)
     items: list[str] = field(default_factory=list)  #: a bulleted list after the intro
+    #: interactive maps after the figures (``output.interactive.interactive_maps``)
+    interactive: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def entries(self) -> list[dict[str, str]]:

@@ -25,7 +25,7 @@ from pipeline.report.data.choices import (
 from pipeline.report.data.results import StudyData
 from pipeline.report.figures.bifurcation import bifurcation_figure, is_sweep
 from pipeline.report.figures.boundaries import boundary_figure, linear_section_parts
-from pipeline.report.figures.histories import history_figure
+from pipeline.report.figures.histories import history_figure, history_id
 from pipeline.report.figures.maps import constant_metrics, map_figure, map_metrics
 from pipeline.report.figures.style import ReportFigure
 from pipeline.report.figures.sweeps import compared_runs_figure, sweep_figure
@@ -52,6 +52,9 @@ class FigureSection:
     #: Per maker: whether its figure needs a PDF page of its own (small multiples);
     #: the others go two to a sheet. Empty: none does.
     full_page: tuple[bool, ...] = ()
+    #: (run id, figure id) of the time histories this section shows: where a click on an
+    #: interactive map's cell goes.
+    anchors: tuple[tuple[str, str], ...] = ()
 
     def page_flags(self) -> list[bool]:
         """:attr:`full_page` for every maker."""
@@ -193,9 +196,9 @@ def _histories(data: StudyData) -> FigureSection:
     if missing:
         runs = one_or_many(len(missing), "run", "runs")
         intro += f" No stored time series for {runs} {', '.join(missing)}."
+    shown = [(i, pick) for i, pick in enumerate(picks) if pick.run_id not in missing]
     makers = tuple(
-        _history_maker(data, pick, histories[ids == pick.run_id], i)
-        for i, pick in enumerate(picks)
-        if pick.run_id not in missing
+        _history_maker(data, pick, histories[ids == pick.run_id], i) for i, pick in shown
     )
-    return FigureSection("histories", title, intro, makers)
+    anchors = tuple((pick.run_id, history_id(i)) for i, pick in shown)
+    return FigureSection("histories", title, intro, makers, anchors=anchors)
