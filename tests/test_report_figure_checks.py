@@ -109,6 +109,7 @@ def test_iso_lines_only_where_the_field_is_smooth() -> None:
     rows and closed a loop round one cell); a smooth ramp over the same grid does."""
     noisy = map_figure(_freq_sweep(noisy=True), FREQ, AMP, 0, "stick_slip_severity")
     assert _contour_paths(noisy) == 0
+    assert "No iso-severity lines" in noisy.caption
     smooth = map_figure(_freq_sweep(noisy=False), FREQ, AMP, 0, "stick_slip_severity")
     assert _contour_paths(smooth) > 0
 

@@ -209,6 +209,12 @@ def _draw_panels(
             ax.tick_params(labelbottom=False)
         else:
             ax.tick_params(labelbottom=True)
+    if levels and grid and not drawn.contour_levels:
+        notes.append(
+            "No iso-severity lines: the severity is not smooth over more than a few cells "
+            "(it changes from cell to cell by more than the lines could follow), so they "
+            "would zigzag through noise."
+        )
     if norm is not None:
         _colour_bar(fig, used, metric, cmap, norm, drawn)
     handles = _legend_handles(drawn, ref_xy is not None)
