@@ -167,7 +167,10 @@ class PanelPlan:
         parts = []
         if self.multiples:
             names = ", ".join(pretty_name(m) for m in self.multiples)
-            parts.append(f"one panel per value of {names}")
+            if len(self.multiples) == 1:
+                parts.append(f"one panel per value of {names}")
+            else:  # a zip's rows, not every product of its axes
+                parts.append(f"one panel per combination of {names} that the runs hold")
         if self.fixed:
             held = ", ".join(
                 f"{pretty_name(k)} = {short_value(k, v)}" for k, v in self.fixed.items()
