@@ -87,11 +87,11 @@ def sweep_slices(data: StudyData, axis: str) -> list[dict[str, Any]]:
         for name in factor:
             values = axis_values(data, name)
             held[name] = nearest_value(values, ref.get(name, values[0]))
-    slices = [dict(held)]
+    slices: list[dict[str, Any]] = [{}]
     for factor in split:
         slices = [{**s, **dict(zip(factor, level, strict=True))}
                   for s in slices for level in levels(data, factor)]  # fmt: skip
-    return slices
+    return [{**s, **held} for s in slices]  # the split axes first: the titles name them first
 
 
 def nearest_value(values: Sequence[Any], target: Any) -> Any:

@@ -122,7 +122,6 @@ def _payload(data: StudyData, x: MapAxis, y: MapAxis, histories: dict[str, str])
         "ids": ids,
         "hover": runs,
         "histories": {i: histories[i] for i in ids if i in histories},
-        "fixed": plan.describe(),
     }
 
 
