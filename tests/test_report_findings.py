@@ -43,7 +43,20 @@ def data(tmp_path: Path) -> object:
     return replace(data, summary=summary)
 
 
-def _expected_best(summary: pd.DataFrame) -> pd.Series:
+def _within_limits(ok: pd.DataFrame) -> pd.Series:
+    """The default vibration limits, from the stored columns: ROP spread at most 25 % of
+    the mean ROP, severity at most 1.2, WOB swing at most its mean, lowest WOB at least a
+    quarter of its mean."""
+    low, high, mean = (ok[c].astype(float) for c in ("wob_min_kn", "wob_max_kn", "wob_mean_kn"))
+    return (
+        (ok["rop_cv"].astype(float) <= 0.25)
+        & (ok["stick_slip_severity"].astype(float) <= 1.2)
+        & ((high - low) / mean <= 1.0)
+        & (low / mean >= 0.25)
+    )
+
+
+def _believable_pool(summary: pd.DataFrame, limits: bool = True) -> pd.DataFrame:
     ok = summary[summary["status"] == "ok"]
     pool = ok[
         (ok["valid"] == True)  # noqa: E712  (object column of flags)
@@ -51,7 +64,16 @@ def _expected_best(summary: pd.DataFrame) -> pd.Series:
         & (ok["regime"] != "stick-slip")
         & np.isfinite(ok["rop_mean_m_h"].astype(float))
     ]
-    return pool.loc[pool["rop_mean_m_h"].astype(float).idxmax()]
+    return pool[_within_limits(pool)] if limits else pool
+
+
+def _expected_best(summary: pd.DataFrame, limits: bool = True) -> pd.Series:
+    """The fastest believable run; among runs within 0.1 % of it (no real gain), the one
+    of the smallest ROP spread (the default objective's tie-break)."""
+    pool = _believable_pool(summary, limits)
+    rop = pool["rop_mean_m_h"].astype(float)
+    close = pool[(rop.max() - rop) <= 0.001 * abs(rop.max())]
+    return close.loc[close["rop_std_m_h"].astype(float).idxmin()]
 
 
 def test_counts_and_reasons_match_the_summary(data: object) -> None:
@@ -82,7 +104,9 @@ def test_counts_and_reasons_match_the_summary(data: object) -> None:
 
 def test_reference_best_and_improvement_match_the_summary(data: object) -> None:
     """The reference (0 rad/s, 120 kN) is a run of the grid; the best run is the valid,
-    not stalled, not stick-slip run of highest mean ROP; the gain is their difference."""
+    not stalled, not stick-slip run within the vibration limits of highest mean ROP; the
+    gain is their difference. (Behaviour changed with the limits: before, every valid,
+    not stalled, not stick-slip run took part.)"""
     summary = data.summary  # type: ignore[attr-defined]
     found = study_findings(data)  # type: ignore[arg-type]
     ref = summary[(summary[FREQ] == 0.0) & (summary[WOB] == 120)].iloc[0]
@@ -92,9 +116,8 @@ def test_reference_best_and_improvement_match_the_summary(data: object) -> None:
     best = _expected_best(summary)
     assert found.best is not None and found.best.run_id == best["run_id"]
     assert found.best.metric == pytest.approx(best["rop_mean_m_h"])
-    pool = summary[(summary["status"] == "ok") & (summary["valid"] == True)]  # noqa: E712
-    pool = pool[(pool["stalled"] == False) & (pool["regime"] != "stick-slip")]  # noqa: E712
-    assert found.n_feasible == len(pool)
+    assert found.n_feasible == len(_believable_pool(summary))
+    assert len(_believable_pool(summary)) < len(_believable_pool(summary, limits=False))
     gain = best["rop_mean_m_h"] - ref["rop_mean_m_h"]
     assert found.improvement == pytest.approx(gain)
     assert found.improvement_percent == pytest.approx(100 * gain / abs(ref["rop_mean_m_h"]))
@@ -104,6 +127,7 @@ def test_reference_best_and_improvement_match_the_summary(data: object) -> None:
     assert short_value("rop_mean_m_h", float(best["rop_mean_m_h"])) in text
     assert f"+{short_value('rop_mean_m_h', abs(gain))}" in text
     assert f"{format_number(abs(100 * gain / ref['rop_mean_m_h']), 3)} %" in text
+    pool = _believable_pool(summary)
     assert f"The highest mean ROP among the {len(pool)} finished runs that are valid" in text
 
 
@@ -360,7 +384,10 @@ def test_the_objective_is_worded_for_an_engineer(data: object) -> None:
         assert raw not in text
     assert objective_words(DEFAULT_OBJECTIVE) == (
         "the highest mean ROP among the finished runs that are valid (settled, and the WOB "
-        "never zero on a locked bit), do not stall and are not in the stick-slip regime"
+        "never zero on a locked bit), do not stall, are not in the stick-slip regime, have "
+        "a ROP spread / mean ROP of at most 0.25, have a stick-slip severity of at most "
+        "1.2, have a WOB swing / mean WOB of at most 1 and have a lift-off margin (min / "
+        "mean WOB) of at least 0.25"
     )
     assert constraint_words(Constraint("stick_slip_severity", max=0.8)) == (
         "have a stick-slip severity of at most 0.8"
@@ -488,16 +515,22 @@ def test_mesh_convergence_is_read_off_the_summary(data: object) -> None:
 
 
 def test_a_best_run_near_lift_off_is_said_so(data: object) -> None:
-    """The best run's lowest WOB at 1.7 kN of a 120-kN mean: the best sentence adds how
-    close to lift-off it is; a bit off bottom at times is at the edge of bit bounce; a
-    WOB that stays above a tenth of its mean adds nothing."""
+    """The best run's lowest WOB at 1.7 kN of a 120-kN mean: the default limits keep it from
+    being best (lift-off margin 1.4 % < 25 %); under an objective without them the best
+    sentence adds how close to lift-off it is; a bit off bottom at times is at the edge
+    of bit bounce; a WOB that stays above a tenth of its mean adds nothing."""
     from pipeline.report.data.choices import lift_off_margin
 
     summary = data.summary.copy()  # type: ignore[attr-defined]
-    best = _expected_best(summary)
+    no_limits = parse_objective(
+        {"maximize": "rop_mean_m_h", "subject_to": {"regime": {"not_in": ["stick-slip"]}}}
+    )
+    best = _expected_best(summary, limits=False)
     position = summary.index[summary["run_id"] == best["run_id"]][0]
     summary.loc[position, ["wob_min_kn", "wob_mean_kn"]] = [1.7, 120.0]
-    found = study_findings(replace(data, summary=summary))  # type: ignore[arg-type]
+    limited = study_findings(replace(data, summary=summary))  # type: ignore[arg-type]
+    assert limited.best is not None and limited.best.run_id != best["run_id"]
+    found = study_findings(replace(data, summary=summary, objective=no_limits))  # type: ignore[arg-type]
     margin = (
         " Its WOB falls to 1.7 kN, 1.4 % of its mean (120 kN): close to the bit leaving the rock."
     )

@@ -13,9 +13,15 @@ A study's ``report:`` section may name an objective::
 Whatever the objective says, only finished runs that are ``valid`` and not
 ``stalled`` can be best: a run whose numbers cannot be believed never heads a
 table. Without ``subject_to`` the constraints are :data:`DEFAULT_CONSTRAINTS`
-(regime not stick-slip); an empty ``subject_to: {}`` keeps only the required
-ones. The default objective, :data:`DEFAULT_OBJECTIVE`, maximizes the mean ROP
-among valid, not stalled, not stick-slip runs.
+(regime not stick-slip, and the :data:`VIBRATION_LIMITS`: ROP spread, stick-slip
+severity, WOB swing and lift-off margin); an empty ``subject_to: {}`` keeps only the
+required ones. The default objective, :data:`DEFAULT_OBJECTIVE`, maximizes the mean
+ROP among valid, not stalled, not stick-slip runs within those limits, and among runs
+whose mean ROP is within :data:`TIE_PERCENT` of the fastest (no real gain) prefers the
+steadiest (the smallest ROP spread).
+
+Besides the stored metrics a constraint may bound the ratios in :data:`DERIVED_METRICS`
+(``wob_swing``, ``lift_off_margin``), computed from stored columns when needed.
 
 :func:`feasible`, :func:`rank` and :func:`pareto_front` are pure functions of a
 summary table (one row per run, as ``summary.parquet``). A constraint on a
@@ -25,8 +31,9 @@ column the table lacks fails for every run; a missing flag or a NaN number fails
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from pipeline.metrics import BOOL_METRICS, NUMERIC_METRICS, REGIMES, TEXT_METRICS
 from pipeline.study._problem import SpecProblem, check_keys, mapping
@@ -39,6 +46,67 @@ NUMBER_KEYS = ("min", "max")
 LABEL_KEYS = ("in", "not_in")
 #: Labels a text metric may be compared with (None: any text).
 LABEL_VALUES: dict[str, tuple[str, ...] | None] = {"regime": REGIMES, "excitation_locking": None}
+
+
+@dataclass(frozen=True)
+class DerivedMetric:
+    """A ratio of stored metrics that an objective may bound (never stored itself)."""
+
+    name: str
+    meaning: str  #: one line, as :data:`pipeline.metrics.names.METRIC_MEANINGS` words a metric
+    inputs: tuple[str, ...]  #: the stored metrics it is computed from
+    compute: Callable[..., Any]  #: ``compute(*columns)``, one array per input
+
+    def column(self, summary: pd.DataFrame) -> pd.Series:
+        """Its value per row of ``summary`` (NaN where an input is missing or undefined)."""
+        import numpy as np
+        import pandas as pd
+
+        if not all(name in summary.columns for name in self.inputs):
+            return pd.Series(np.nan, index=summary.index)
+        columns = [pd.to_numeric(summary[n], errors="coerce").astype(float) for n in self.inputs]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            values = self.compute(*columns)
+        return pd.Series(values, index=summary.index).where(lambda v: np.isfinite(v))
+
+
+def _swing(low: Any, high: Any, mean: Any) -> Any:
+    return (high - low) / mean.where(mean > 0)
+
+
+def _margin(low: Any, mean: Any) -> Any:
+    return low / mean.where(mean > 0)
+
+
+#: Ratios of stored metrics a constraint may bound, by name.
+DERIVED_METRICS: dict[str, DerivedMetric] = {
+    d.name: d
+    for d in (
+        DerivedMetric(
+            "wob_swing",
+            "WOB swing relative to its mean: (highest − lowest WOB) / mean WOB in the window",
+            ("wob_min_kn", "wob_max_kn", "wob_mean_kn"),
+            _swing,
+        ),
+        DerivedMetric(
+            "lift_off_margin",
+            "lift-off margin: lowest WOB / mean WOB in the window (0: the bit leaves the rock)",
+            ("wob_min_kn", "wob_mean_kn"),
+            _margin,
+        ),
+    )
+}
+
+
+def metric_column(summary: pd.DataFrame, metric: str) -> pd.Series:
+    """Column ``metric`` of ``summary``, or its value computed from stored columns when it
+    is one of :data:`DERIVED_METRICS` (None: neither)."""
+    if metric in summary.columns:
+        return summary[metric]
+    derived = DERIVED_METRICS.get(metric)
+    if derived is None:
+        return None  # type: ignore[return-value]
+    return derived.column(summary)
 
 
 @dataclass(frozen=True)
@@ -56,9 +124,9 @@ class Constraint:
         """Boolean Series over ``summary``'s rows: True where the condition holds."""
         import pandas as pd
 
-        if self.metric not in summary.columns:
+        column = metric_column(summary, self.metric)
+        if column is None:
             return pd.Series(False, index=summary.index)
-        column = summary[self.metric]
         if self.equals is not None:
             return column.map(lambda v: _is_flag(v) and bool(v) == self.equals).astype(bool)
         if self.one_of is not None or self.none_of is not None:
@@ -101,8 +169,26 @@ REQUIRED_CONSTRAINTS: tuple[Constraint, ...] = (
     Constraint("valid", equals=True),
     Constraint("stalled", equals=False),
 )
+#: The vibration limits of an objective that gives no ``subject_to``: a recommended run
+#: drills without a large ROP swing, without the bit nearly stopping, and with the WOB
+#: neither swinging by more than its mean nor falling near lift-off. A study changes them
+#: under ``report.objective.subject_to`` (which then replaces all of them).
+VIBRATION_LIMITS: tuple[Constraint, ...] = (
+    Constraint("rop_cv", max=0.25),
+    Constraint("stick_slip_severity", max=1.2),
+    Constraint("wob_swing", max=1.0),
+    Constraint("lift_off_margin", min=0.25),
+)
 #: The constraints of an objective that gives no ``subject_to``.
-DEFAULT_CONSTRAINTS: tuple[Constraint, ...] = (Constraint("regime", none_of=("stick-slip",)),)
+DEFAULT_CONSTRAINTS: tuple[Constraint, ...] = (
+    Constraint("regime", none_of=("stick-slip",)),
+    *VIBRATION_LIMITS,
+)
+#: Runs whose metric is within this share [%] of the best one's bring no real gain over
+#: it: the default objective ranks them by :data:`TIE_BREAK` instead.
+TIE_PERCENT = 0.1
+#: What decides among runs of no real difference in the objective's metric (smaller first).
+TIE_BREAK = "rop_std_m_h"
 
 
 @dataclass(frozen=True)
@@ -112,6 +198,9 @@ class Objective:
     metric: str = "rop_mean_m_h"
     sense: str = "maximize"  #: maximize | minimize
     subject_to: tuple[Constraint, ...] = DEFAULT_CONSTRAINTS
+    #: among runs within :data:`TIE_PERCENT` of the best value, the smallest of this
+    #: metric ranks first (None: the metric alone decides)
+    tie_break: str | None = None
 
     @property
     def constraints(self) -> tuple[Constraint, ...]:
@@ -130,10 +219,13 @@ class Objective:
         prose words it for an engineer (``pipeline.report.words.objective``).
         """
         conditions = ", ".join(c.describe() for c in self.constraints)
-        return f"{self.sense} {self.metric} among finished runs with {conditions}"
+        text = f"{self.sense} {self.metric} among finished runs with {conditions}"
+        if self.tie_break:
+            text += f"; within {TIE_PERCENT:g} % of the best, the smallest {self.tie_break}"
+        return text
 
 
-DEFAULT_OBJECTIVE = Objective()
+DEFAULT_OBJECTIVE = Objective(tie_break=TIE_BREAK)
 
 
 def feasible(summary: pd.DataFrame, objective: Objective = DEFAULT_OBJECTIVE) -> pd.Series:
@@ -158,7 +250,15 @@ def rank(summary: pd.DataFrame, objective: Objective = DEFAULT_OBJECTIVE) -> pd.
     if key is None:
         return rows
     order = key.sort_values(ascending=objective.ascending, kind="stable").index
-    return rows.loc[order]
+    ranked = rows.loc[order]
+    tie = objective.tie_break
+    if tie is None or tie not in ranked.columns:
+        return ranked
+    best = float(key[order[0]])
+    close = (key[order] - best).abs() <= abs(best) * TIE_PERCENT / 100.0
+    ties = ranked[close.to_numpy()]
+    steadiest = pd.to_numeric(ties[tie], errors="coerce").sort_values(kind="stable").index
+    return pd.concat([ties.loc[steadiest], ranked[~close.to_numpy()]])
 
 
 def pareto_front(
@@ -217,7 +317,8 @@ def parse_objective(raw: object, key: str = "report.objective") -> Objective:
             f"{key}.{sense}", f"{metric!r} is not a numeric metric; allowed: {_numeric_list()}"
         )
     if "subject_to" not in section:
-        return Objective(metric=str(metric), sense=sense)
+        tie = TIE_BREAK if (metric, sense) == ("rop_mean_m_h", "maximize") else None
+        return Objective(metric=str(metric), sense=sense, tie_break=tie)
     constraints = mapping(section["subject_to"], f"{key}.subject_to")
     return Objective(
         metric=str(metric),
@@ -246,7 +347,7 @@ def _constraint(name: object, raw: object, key: str) -> Constraint:
         return Constraint(metric, equals=raw)
     if metric in TEXT_METRICS:
         return _label_constraint(metric, raw, key)
-    if metric in NUMERIC_METRICS:
+    if metric in NUMERIC_METRICS or metric in DERIVED_METRICS:
         bounds = mapping(raw, key, optional=False)
         check_keys(bounds, NUMBER_KEYS, key)
         if not bounds:
@@ -263,7 +364,7 @@ def _constraint(name: object, raw: object, key: str) -> Constraint:
         if "min" in values and "max" in values and values["min"] > values["max"]:
             raise SpecProblem(key, f"min {values['min']:g} is larger than max {values['max']:g}")
         return Constraint(metric, min=values.get("min"), max=values.get("max"))
-    allowed = ", ".join((*NUMERIC_METRICS, *BOOL_METRICS, *TEXT_METRICS))
+    allowed = ", ".join((*NUMERIC_METRICS, *DERIVED_METRICS, *BOOL_METRICS, *TEXT_METRICS))
     raise SpecProblem(key, f"unknown metric {metric!r}; allowed: {allowed}")
 
 

@@ -69,6 +69,8 @@ _NAME_UNITS: dict[str, str] = {
     "cycles_in_window": "–",
     "settle_drift": "–",
     "locking_ratio": "–",
+    "wob_swing": "–",
+    "lift_off_margin": "–",
 }
 
 #: Short human names; anything else is derived from the dotted name.
@@ -87,7 +89,9 @@ _PRETTY: dict[str, str] = {
     "rop_mean_m_h": "Mean ROP",
     "rop_std_m_h": "ROP std. dev.",
     "rop_var_m2_h2": "ROP variance",
-    "rop_cv": "ROP coefficient of variation",
+    "rop_cv": "ROP spread / mean ROP",
+    "wob_swing": "WOB swing / mean WOB",
+    "lift_off_margin": "Lift-off margin (min / mean WOB)",
     "penetration_m": "Penetration",
     "bit_rpm_mean": "Mean bit speed",
     "bit_rpm_max": "Max bit speed",
