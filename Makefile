@@ -47,7 +47,7 @@ paper: $(KERNELS)  ## the reference study's three experiments -> results/paper/
 	$(PY) -m pipeline paper --out results/paper
 
 study: $(KERNELS)  ## run studies/$(NAME).yaml and build its report
-	$(PY) -m pipeline study $(NAME) --jobs $(JOBS)
+	$(PY) -m pipeline study $(NAME) --jobs $(JOBS) --no-headline
 	$(PY) -m pipeline report $(NAME)
 
 report: $(KERNELS)  ## build results/$(NAME)/report.html and report.pdf

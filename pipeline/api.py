@@ -25,6 +25,7 @@ from pipeline.storage import (
     find_results,
     part_files,
     query_results,
+    read_headline,
     read_manifest,
     run_statuses,
     study_dir,
@@ -255,6 +256,15 @@ def _report_physics(directory: Path) -> tuple[dict[str, list[float]], dict[str, 
     return frequencies, linear_overlay(directory)
 
 
+def study_headline(study: str | Path, results_root: str | Path = "results") -> list[str]:
+    """The headline sentences of a study's stored results: its answer in three to five
+    sentences, as its report opens with them (:mod:`pipeline.report.words.headline`)."""
+    from pipeline.report import load_study_data, resolve_study_dir
+    from pipeline.report.words.headline import headline_sentences
+
+    return headline_sentences(load_study_data(resolve_study_dir(study, results_root)))
+
+
 def study_run_counts(spec: StudySpec, results_root: Path | str = "results") -> tuple[int, int, int]:
     """(runs of ``spec`` stored, of which failed, runs in all) under ``results_root``.
 
@@ -300,7 +310,8 @@ def write_study_index(
             sessions = manifest.get("sessions")
             entries.append(
                 IndexEntry(directory.name, state, runs, len(statuses), failed, last and str(last),
-                           sessions=len(sessions) if isinstance(sessions, list) else 0)
+                           sessions=len(sessions) if isinstance(sessions, list) else 0,
+                           headline=tuple(read_headline(directory)))
             )  # fmt: skip
     for path in sorted(Path(studies_dir).glob("*.yaml")):
         if path.stem not in seen:

@@ -341,10 +341,18 @@ def test_figure_count_is_what_the_study_implies(built: dict[str, Any]) -> None:
 
 
 def test_best_runs_table_matches_summary(built: dict[str, Any]) -> None:
-    """The best-runs table lists the 10 ok, non-stick-slip runs of highest mean ROP, in order,
-    every cell equal to the summary value rounded to 4 significant figures."""
+    """The best-runs table lists the 10 ok, non-stick-slip runs within the default vibration
+    limits of highest mean ROP, in order, every cell equal to the summary value rounded to 4
+    significant figures. (Before the limits, every non-stick-slip run took part.)"""
     summary, table = built["summary"], built["page"].tables["best-runs-table"]
     eligible = summary[(summary["status"] == "ok") & (summary["regime"] != "stick-slip")]
+    low, high, mean = (eligible[c] for c in ("wob_min_kn", "wob_max_kn", "wob_mean_kn"))
+    eligible = eligible[
+        (eligible["rop_cv"] <= 0.25)
+        & (eligible["stick_slip_severity"] <= 1.2)
+        & ((high - low) / mean <= 1.0)
+        & (low / mean >= 0.25)
+    ]
     expected = eligible.sort_values("rop_mean_m_h", ascending=False).head(10)
     assert [r[0] for r in table["rows"]] == expected["run_id"].tolist()
     assert "rop_mean_m_h" in table["keys"] and "rock.wob_kn" in table["keys"]
@@ -412,7 +420,7 @@ def test_run_counts_and_map_captions(built: dict[str, Any]) -> None:
 
 
 def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
-    """The PDF has 16 pages (title, 2 of contents, findings, grid, 10 figures two to a sheet
+    """The PDF has 17 pages (title, 2 of contents, 2 of findings, grid, 10 figures two to a sheet
     within a section: 2 + 1 + 1 + 2, best, failed, 2 axis tables, provenance); the contents
     give each section's
     pages; a sheet of two figures is portrait with both captions; its text carries the
@@ -422,31 +430,31 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
 
     output, summary = built["output"], built["summary"]
     reader = PdfReader(str(output.pdf))
-    assert len(reader.pages) == output.n_pdf_pages == 16
+    assert len(reader.pages) == output.n_pdf_pages == 17
     contents = reader.pages[1].extract_text() + reader.pages[2].extract_text()
     for entry in (
-        "Findings — page 4",
-        "Grid — page 5",
-        "Stability maps — pages 6–7",
-        "Trade-off: ROP against severity — page 8",
-        "Sweeps — page 9",
-        "Time histories — pages 10–11",
-        "Best runs — page 12",
-        "Failed runs — page 13",
-        "Summary by axis value — pages 14–15",
-        "Provenance — page 16",
+        "Findings — pages 4–5",
+        "Grid — page 6",
+        "Stability maps — pages 7–8",
+        "Trade-off: ROP against severity — page 9",
+        "Sweeps — page 10",
+        "Time histories — pages 11–12",
+        "Best runs — page 13",
+        "Failed runs — page 14",
+        "Summary by axis value — pages 15–16",
+        "Provenance — page 17",
     ):
         assert entry in contents, entry
     assert "Findings" in reader.pages[3].extract_text()
-    sheet = reader.pages[5]
+    sheet = reader.pages[6]
     assert float(sheet.mediabox.height) > float(sheet.mediabox.width)  # portrait
     assert "Figure 1." in sheet.extract_text() and "Figure 2." in sheet.extract_text()
-    assert "Sweep over" in reader.pages[8].extract_text()
-    assert float(reader.pages[4].mediabox.width) > float(reader.pages[4].mediabox.height)
-    assert "Provenance" in reader.pages[15].extract_text()
-    best_page = reader.pages[11].extract_text()
+    assert "Sweep over" in reader.pages[9].extract_text()
+    assert float(reader.pages[5].mediabox.width) > float(reader.pages[5].mediabox.height)
+    assert "Provenance" in reader.pages[16].extract_text()
+    best_page = reader.pages[12].extract_text()
     assert "Best runs: Best runs" not in best_page and "Best runs by" in best_page
-    grid_page = " ".join(reader.pages[4].extract_text().split())
+    grid_page = " ".join(reader.pages[5].extract_text().split())
     assert "…" not in grid_page
     text = "\n".join(page.extract_text() for page in reader.pages)
     for expected in (

@@ -59,4 +59,8 @@ def run(args: argparse.Namespace) -> int:
         f"wrote {output.html} and {output.pdf} ({output.n_figures} figures, "
         f"{output.n_pdf_pages} PDF pages){index}"
     )
+    if output.headline:
+        print("In short:")
+        for sentence in output.headline:
+            print(f"  • {sentence}")
     return 0

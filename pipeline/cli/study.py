@@ -60,6 +60,11 @@ def register(subparsers: Any) -> None:
         help="where bare study names are looked up (default: studies)",
     )  # fmt: skip
     parser.add_argument("--quiet", action="store_true", help="no progress output")
+    parser.add_argument(
+        "--no-headline", action="store_true",
+        help="do not end with the study's headline sentences (`make study` leaves them to "
+        "the report that follows)",
+    )  # fmt: skip
     parser.set_defaults(func=run)
 
 
@@ -159,4 +164,21 @@ def _run(args: argparse.Namespace, file: Any, max_runs: int, memory_gib: float) 
             f"  see all failures: pipeline query {outcome.name} "
             "\"SELECT run_id, error FROM runs WHERE status = 'failed'\""
         )
+    if not args.no_headline and outcome.ok:
+        print_headline(outcome.directory)
     return outcome.exit_status
+
+
+def print_headline(directory: Any) -> None:
+    """The study's headline sentences (what its report opens with), one a line."""
+    from pipeline.api import study_headline
+    from pipeline.errors import PipelineError
+
+    try:
+        sentences = study_headline(Path(directory))
+    except PipelineError as error:  # results a report cannot read: the study still ran
+        print(f"  (no headline: {error})")
+        return
+    print("In short:")
+    for sentence in sentences:
+        print(f"  • {sentence}")

@@ -9,6 +9,7 @@ The PDF runs: title page, contents (with page numbers), grid, figures by section
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime
@@ -37,6 +38,7 @@ from pipeline.report.output.text_pdf import write_pdf
 from pipeline.report.pages.kinds import study_pages
 from pipeline.report.pages.plan import figure_sections
 from pipeline.report.words.findings import study_findings
+from pipeline.report.words.headline import MAX_SENTENCES, headline_sentences
 from pipeline.report.words.labels import counted, display_factor
 from pipeline.report.words.tables import (
     Table,
@@ -65,6 +67,8 @@ class ReportOutput:
     pdf: Path
     n_figures: int
     n_pdf_pages: int
+    #: the study's answer in three to five sentences (:func:`.headline_sentences`)
+    headline: tuple[str, ...] = ()
 
 
 def resolve_study_dir(study: str | Path, results_root: str | Path = "results") -> Path:
@@ -229,9 +233,16 @@ def _build(
     if is_sweep(data):
         table_parts.insert(0, ("bands", "Hysteresis bands", "", [band_table(data)]))
     provenance = provenance_rows(data)
-    findings = study_findings(data).sentences() if pages is None else pages.findings
+    found = study_findings(data) if pages is None else None
+    findings = found.sentences() if found is not None else pages.findings  # type: ignore[union-attr]
+    headline = headline_sentences(data, found) if found is not None else findings[:MAX_SENTENCES]
+    _storage.atomic_write_text(
+        _storage.headline_path(html_path.parent), json.dumps(headline, ensure_ascii=False)
+    )
     counts = overview["counts"]
+    answer = [("In short" if i == 0 else "", f"• {s}") for i, s in enumerate(headline)]
     title_blocks = [
+        *answer,
         ("", overview["description"]),
         ("Run", f"Ran {overview['ran']}. Report built {overview['built']}."),
         ("Runs", f"{counts['total']} runs: {counts['ok']} finished, {counts['failed']} failed."),
@@ -280,12 +291,13 @@ def _build(
     render_html(
         html_path,
         sections,
+        headline=headline,
         provenance=provenance,
         study_text=data.study_text,
         notes=notes,
         **overview,
     )
-    return ReportOutput(html_path, pdf_path, number, n_pages)
+    return ReportOutput(html_path, pdf_path, number, n_pages, tuple(headline))
 
 
 def _contents(

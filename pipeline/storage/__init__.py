@@ -16,7 +16,9 @@ if TYPE_CHECKING:
     from pipeline.storage.decimation import TIMESERIES_COLUMNS, decimate, decimation_step
     from pipeline.storage.layout import (
         ResultsNotFoundError,
+        headline_path,
         part_files,
+        read_headline,
         report_paths,
         study_dir,
         study_file_path,
@@ -67,9 +69,11 @@ __all__ = [
     "decimate",
     "decimation_step",
     "find_results",
+    "headline_path",
     "metrics_versions",
     "part_files",
     "query_results",
+    "read_headline",
     "read_manifest",
     "read_parts",
     "read_provenance",

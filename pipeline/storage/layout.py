@@ -10,6 +10,8 @@
         manifest.json                              provenance and counts of the last invocation
         study.yaml                                 the study file as run
         report.html, report.pdf                    the report (pipeline report)
+        headline.json                              the report's headline sentences (the
+                                                   results index shows them)
         stale/<UTC time>/parts/, timeseries/       runs that no longer belong to the study,
                                                    set aside (delete the folder to prune)
 
@@ -30,6 +32,7 @@ MANIFEST_FILE = "manifest.json"
 STUDY_FILE = "study.yaml"
 REPORT_HTML_FILE = "report.html"
 REPORT_PDF_FILE = "report.pdf"
+HEADLINE_FILE = "headline.json"
 LOCK_FILE = ".lock"
 STALE_DIR = "stale"
 
@@ -79,6 +82,25 @@ def study_file_path(directory: Path) -> Path:
 def report_paths(directory: Path) -> tuple[Path, Path]:
     """``(report.html, report.pdf)`` of the study's results directory."""
     return Path(directory) / REPORT_HTML_FILE, Path(directory) / REPORT_PDF_FILE
+
+
+def headline_path(directory: Path) -> Path:
+    """``headline.json`` beside the report: the headline sentences the report opens with."""
+    return Path(directory) / HEADLINE_FILE
+
+
+def read_headline(directory: Path) -> list[str]:
+    """The headline sentences the last report of ``directory`` wrote ([] when none, or the
+    file is unreadable: the index that reads it must not fail on it)."""
+    import json
+
+    try:
+        sentences = json.loads(headline_path(directory).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    if not isinstance(sentences, list):
+        return []
+    return [str(s) for s in sentences]
 
 
 def part_files(directory: Path) -> list[Path]:

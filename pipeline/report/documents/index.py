@@ -30,6 +30,8 @@ class IndexEntry:
     #: (relative link, label) of what it wrote, for an entry that is not a study's results
     #: (``make paper``'s validation page and metrics table); its report links stay None
     links: tuple[tuple[str, str], ...] = ()
+    #: the study's headline sentences, as its last report wrote them (``headline.json``)
+    headline: tuple[str, ...] = ()
 
 
 def with_links(entries: Sequence[IndexEntry], results_root: Path) -> list[IndexEntry]:

@@ -29,6 +29,7 @@ from pipeline.report.data.choices import (
 from pipeline.report.data.regimes import by_rank, worst_regime
 from pipeline.report.data.results import StudyData, reference_point
 from pipeline.report.figures.bifurcation import Band, chains, hysteresis_band, is_sweep, swept_axis
+from pipeline.report.words import advice as _advice
 from pipeline.report.words.boundary_shift import boundary_shift_sentences
 from pipeline.report.words.conditions import condition_sentences
 from pipeline.report.words.convergence import convergence_sentence
@@ -119,6 +120,12 @@ class Findings:
     #: (:mod:`.boundary_shift`)
     boundary_shift: tuple[str, ...] = ()
     best_margin: str = ""  #: the best run near lift-off (:func:`.lift_off_margin`), or ""
+    #: the limits, which of them bound the choice, the grid's edge, like with like
+    #: (:mod:`.advice`)
+    advice: tuple[str, ...] = ()
+    #: how far the runs move the mean ROP, the ROP spread, the severity and the share of
+    #: stick-slip against the reference run (:mod:`.advice`)
+    effects: tuple[str, ...] = ()
 
     @property
     def improvement(self) -> float | None:
@@ -147,6 +154,8 @@ class Findings:
         if self.reference is not None:
             words.append(self._reference_sentence())
         words.append(self._best_sentence())
+        words += list(self.advice)
+        words += list(self.effects)
         words.append(self._doubtful_lead_sentence())
         words.append(self._bands_sentence())
         return [w for w in words if w]
@@ -452,7 +461,27 @@ def study_findings(data: StudyData) -> Findings:
         convergence=convergence_sentence(data),
         boundary_shift=boundary_shift_sentences(data),
         best_margin=lift_off_margin(ranked.iloc[0]) if len(ranked) else "",
+        advice=_advice_sentences(data),
+        effects=_effect_sentences(data),
     )
+
+
+def _advice_sentences(data: StudyData) -> tuple[str, ...]:
+    advice = _advice.recommendation(data)
+    words = (
+        _advice.limits_sentence(data),
+        _advice.binding_sentence(data, advice),
+        _advice.edge_sentence(data, advice.best),
+        _advice.like_with_like_sentence(data, advice),
+    )
+    return tuple(w for w in words if w)
+
+
+def _effect_sentences(data: StudyData) -> tuple[str, ...]:
+    advice = _advice.recommendation(data)
+    words = [_advice.effect_sentence(data, e) for e in _advice.effects(data, advice)]
+    words += _advice.stick_slip_share_sentences(data)
+    return tuple(w for w in words if w)
 
 
 def _finished_runs(n: int) -> str:

@@ -1,0 +1,112 @@
+"""The study's answer in three to five sentences: the one function every reader of it calls.
+
+The HTML report opens with them, the PDF's first page states them, ``pipeline study``
+prints them and ``results/index.html`` shows them per study (from the ``headline.json``
+the report writes). :func:`headline_sentences` words them from the same numbers as the
+findings (:mod:`.findings`, :mod:`.advice`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.report.data.results import StudyData
+from pipeline.report.words.advice import (
+    Recommendation,
+    binding_sentence,
+    edge_sentence,
+    effect_sentence,
+    effects,
+    like_with_like_sentence,
+    percent_words,
+    recommendation,
+    where,
+)
+from pipeline.report.words.findings import NO_GAIN_PERCENT, Findings, study_findings
+from pipeline.report.words.labels import lower_first, pretty_name, short_value
+from pipeline.report.words.objective import objective_words
+
+#: Most sentences a headline has.
+MAX_SENTENCES = 5
+#: A fall of the ROP spread by at least this share [%] against the reference is headline news.
+SPREAD_NEWS_PERCENT = 20.0
+
+
+def headline_sentences(data: StudyData, findings: Findings | None = None) -> list[str]:
+    """Three to five sentences: the recommendation, what bounds it, the largest effect on
+    the vibration, and how many runs cannot be believed."""
+    found = findings if findings is not None else study_findings(data)
+    advice = recommendation(data)
+    middle = [
+        edge_sentence(data, advice.best),
+        binding_sentence(data, advice),
+        like_with_like_sentence(data, advice),
+        _spread_news(data, advice),
+    ]
+    middle = [m for m in middle if m]
+    return [_answer(data, advice), *middle[: MAX_SENTENCES - 2], _trust(found)]
+
+
+def _answer(data: StudyData, advice: Recommendation) -> str:
+    objective, best, ref = data.objective, advice.best, advice.reference
+    metric = objective.metric
+    name = lower_first(pretty_name(metric))
+    if best is None:
+        return f"No run is recommended: none qualifies as {objective_words(objective)}."
+    value = float(best[metric])
+    text = (
+        f"Recommended: {where(data, best)} (run {best['run_id']}), "
+        f"{name} {short_value(metric, value)}"
+    )
+    if ref is not None and best["run_id"] == ref["run_id"]:
+        text += ", the reference point itself"
+    elif ref is not None and np.isfinite(float(ref[metric])) and float(ref[metric]) != 0:
+        change = 100.0 * (value - float(ref[metric])) / abs(float(ref[metric]))
+        text += f" ({percent_words(change)} against the reference run"
+        if abs(change) < NO_GAIN_PERCENT:
+            text += ": no real gain"
+        text += ")"
+    spread = _value(best, "rop_std_m_h")
+    if np.isfinite(spread):
+        text += f", ROP spread {short_value('rop_std_m_h', spread)}"
+        ref_spread = _value(ref, "rop_std_m_h") if ref is not None else float("nan")
+        if np.isfinite(ref_spread) and ref is not None and best["run_id"] != ref["run_id"]:
+            text += f" (reference {short_value('rop_std_m_h', ref_spread)})"
+    regime = best.get("regime")
+    if isinstance(regime, str):
+        text += f", {regime}"
+    text += ", within every limit." if objective.subject_to else "."
+    return text
+
+
+def _value(row: object, metric: str) -> float:
+    try:
+        return float(row[metric])  # type: ignore[index]
+    except (KeyError, TypeError, ValueError):
+        return float("nan")
+
+
+def _spread_news(data: StudyData, advice: Recommendation) -> str:
+    """The ROP spread's effect when some valid run cuts it by :data:`SPREAD_NEWS_PERCENT`."""
+    for effect in effects(data, advice):
+        fall = effect.change(effect.low)
+        if effect.metric == "rop_std_m_h" and fall <= -SPREAD_NEWS_PERCENT:
+            return effect_sentence(data, effect)
+    return ""
+
+
+def _trust(found: Findings) -> str:
+    """``120 runs: 107 valid, 13 not valid (13 with bit bounce), 0 failed; only …``."""
+    valid = found.n_ok - found.n_invalid
+    text = f"{found.n_runs} runs: {valid} valid"
+    if found.n_invalid:
+        why = []
+        if found.n_bit_bounce:
+            why.append(f"{found.n_bit_bounce} with bit bounce")
+        if found.n_unsettled:
+            why.append(f"{found.n_unsettled} not settled")
+        text += f", {found.n_invalid} not valid" + (f" ({', '.join(why)})" if why else "")
+    if found.n_stalled:
+        text += f", {found.n_stalled} stalled"
+    text += f", {found.n_failed} failed; only valid runs are ever recommended."
+    return text
