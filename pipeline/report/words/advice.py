@@ -170,8 +170,20 @@ def edge_sentence(data: StudyData, best: pd.Series | None) -> str:
 
 
 def condition_axes(data: StudyData) -> list[str]:
-    """The varied axes whose values are names (a controller, a law): compared like with like."""
-    return [a for a in data.axes if a not in data.numeric_axes()]
+    """The varied axes whose values are names (a controller, a law), and the numeric axes
+    zipped with them (their pairs with the named axes are not a full grid, as
+    ``controllers``' excitation amplitude with its controller): compared like with like."""
+    named = [a for a in data.axes if a not in data.numeric_axes()]
+    if not named:
+        return []
+    ok = data.ok
+    full = int(np.prod([ok[a].nunique() for a in named]))
+    tied = [
+        a
+        for a in data.numeric_axes()
+        if len(ok[[*named, a]].drop_duplicates()) < full * ok[a].nunique()
+    ]
+    return [a for a in data.axes if a in named or a in tied]
 
 
 def like_with_like_sentence(data: StudyData, advice: Recommendation) -> str:
@@ -180,7 +192,7 @@ def like_with_like_sentence(data: StudyData, advice: Recommendation) -> str:
     conditions, best = condition_axes(data), advice.best
     if not conditions or best is None:
         return ""
-    numeric = data.numeric_axes()
+    numeric = [a for a in data.numeric_axes() if a not in conditions]
     ok = data.ok
     same = np.ones(len(ok), dtype=bool)
     for axis in numeric:
@@ -191,12 +203,15 @@ def like_with_like_sentence(data: StudyData, advice: Recommendation) -> str:
     point = point_label(numeric, tuple(best[a] for a in numeric))
     parts = []
     for _, row in rows.iterrows():
-        label = ", ".join(str(row[a]) for a in conditions)
-        extra = [f"{symbol(a)} = {short_value(a, row[a])}" for a in numeric if a in data.axes
-                 and row[a] != best[a]]  # fmt: skip
+        label = ", ".join(
+            str(row[a])
+            if a not in data.numeric_axes()
+            else f"{symbol(a)} = {short_value(a, row[a])}"
+            for a in conditions
+        )
         regime = row.get("regime")
         parts.append(
-            f"{label}{' (' + ', '.join(extra) + ')' if extra else ''}: "
+            f"{label}: "
             f"{short_value('rop_mean_m_h', _number(row, 'rop_mean_m_h'))}, "
             f"ROP spread {short_value('rop_std_m_h', _number(row, 'rop_std_m_h'))}, "
             f"{regime if isinstance(regime, str) else 'no regime'}"
