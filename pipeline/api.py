@@ -256,6 +256,14 @@ def _report_physics(directory: Path) -> tuple[dict[str, list[float]], dict[str, 
     return frequencies, linear_overlay(directory)
 
 
+def metric_definitions() -> dict[str, str]:
+    """Every metric (and ratio an objective may bound) with its one-line definition, as the
+    reports' glossary words it."""
+    from pipeline.report.words.glossary import definitions
+
+    return definitions()
+
+
 def study_headline(study: str | Path, results_root: str | Path = "results") -> list[str]:
     """The headline sentences of a study's stored results: its answer in three to five
     sentences, as its report opens with them (:mod:`pipeline.report.words.headline`)."""

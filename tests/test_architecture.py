@@ -33,7 +33,12 @@ ALLOWED_ROOMS: dict[str, set[str]] = {
 #: (importing room, owning module) → the constants it may import across the arrows. Only
 #: names, never functions: one owner per constant, no untested copies.
 SHARED_NAMES: dict[tuple[str, str], set[str]] = {
-    ("report", "pipeline.metrics"): {"REGIMES", "METRICS_VERSION"},
+    ("report", "pipeline.metrics"): {
+        "REGIMES",
+        "METRICS_VERSION",
+        "METRIC_MEANINGS",
+        "METRIC_THRESHOLDS",
+    },
     ("report", "pipeline.model.parameters"): {"PARAMETERS", "RAD_S_TO_RPM"},
     ("storage", "pipeline.model.result"): {"TIMESERIES_NAMES"},
     ("study", "pipeline.metrics"): {

@@ -420,8 +420,9 @@ def test_run_counts_and_map_captions(built: dict[str, Any]) -> None:
 
 
 def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
-    """The PDF has 17 pages (title, 2 of contents, 2 of findings, grid, 10 figures two to a sheet
-    within a section: 2 + 1 + 1 + 2, best, failed, 2 axis tables, provenance); the contents
+    """The PDF has 19 pages (title, 2 of contents, 2 of findings, grid, 10 figures two to a sheet
+    within a section: 2 + 1 + 1 + 2, best, failed, 2 axis tables, 2 of glossary, provenance);
+    the contents
     give each section's
     pages; a sheet of two figures is portrait with both captions; its text carries the
     headings, axis labels with units, the best run's id and the commit; no table title is
@@ -430,7 +431,7 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
 
     output, summary = built["output"], built["summary"]
     reader = PdfReader(str(output.pdf))
-    assert len(reader.pages) == output.n_pdf_pages == 17
+    assert len(reader.pages) == output.n_pdf_pages == 19
     contents = reader.pages[1].extract_text() + reader.pages[2].extract_text()
     for entry in (
         "Findings — pages 4–5",
@@ -442,7 +443,8 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
         "Best runs — page 13",
         "Failed runs — page 14",
         "Summary by axis value — pages 15–16",
-        "Provenance — page 17",
+        "Glossary — pages 17–18",
+        "Provenance — page 19",
     ):
         assert entry in contents, entry
     assert "Findings" in reader.pages[3].extract_text()
@@ -451,7 +453,8 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
     assert "Figure 1." in sheet.extract_text() and "Figure 2." in sheet.extract_text()
     assert "Sweep over" in reader.pages[9].extract_text()
     assert float(reader.pages[5].mediabox.width) > float(reader.pages[5].mediabox.height)
-    assert "Provenance" in reader.pages[16].extract_text()
+    assert "Glossary" in reader.pages[16].extract_text()
+    assert "Provenance" in reader.pages[18].extract_text()
     best_page = reader.pages[12].extract_text()
     assert "Best runs: Best runs" not in best_page and "Best runs by" in best_page
     grid_page = " ".join(reader.pages[5].extract_text().split())

@@ -35,6 +35,7 @@ def test_optimization_report(tmp_path: Path) -> None:
     html = output.html.read_text()
     assert _sections(html) == [
         "findings", "grid", "optimize", "optimum-histories", "optimum", "failed-runs",
+        "glossary",
     ]  # fmt: skip
     assert output.n_figures == 4
     for anchor in ("optimize-convergence", "optimize-points", "optimum-table",

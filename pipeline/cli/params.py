@@ -23,10 +23,17 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("pattern", nargs="?", default="", help="only names containing this")
     parser.add_argument("--json", action="store_true", help="one JSON object per parameter")
+    parser.add_argument(
+        "--metrics", action="store_true",
+        help="list the metrics and flags of every run instead, each with its definition "
+        "(the reports' glossary)",
+    )  # fmt: skip
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.metrics:
+        return _metrics(args)
     from pipeline.api import parameter_rows
 
     rows = [r for r in parameter_rows() if args.pattern in r.name]
@@ -42,4 +49,19 @@ def run(args: argparse.Namespace) -> int:
     for line in (header, *table):
         cells = [cell.ljust(width) for cell, width in zip(line[:-1], widths, strict=True)]
         print("  ".join([*cells, line[-1]]).rstrip())
+    return 0
+
+
+def _metrics(args: argparse.Namespace) -> int:
+    """Every metric whose name contains the pattern, with its definition."""
+    from pipeline.api import metric_definitions
+
+    rows = {k: v for k, v in metric_definitions().items() if args.pattern in k}
+    if args.json:
+        for name, text in rows.items():
+            print(json.dumps({"name": name, "meaning": text}, ensure_ascii=False))
+        return 0
+    width = min(MAX_WIDTH, max((len(k) for k in rows), default=0))
+    for name, text in rows.items():
+        print(f"{name.ljust(width)}  {text}")
     return 0

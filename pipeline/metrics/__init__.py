@@ -2,7 +2,9 @@
 
 from pipeline.metrics.names import (
     BOOL_METRICS,
+    METRIC_MEANINGS,
     METRIC_NAMES,
+    METRIC_THRESHOLDS,
     METRICS_VERSION,
     NUMERIC_METRICS,
     REGIMES,
@@ -15,7 +17,9 @@ from pipeline.metrics.window import Window
 __all__ = [
     "BOOL_METRICS",
     "METRICS",
+    "METRIC_MEANINGS",
     "METRIC_NAMES",
+    "METRIC_THRESHOLDS",
     "METRICS_VERSION",
     "NUMERIC_METRICS",
     "REGIMES",

@@ -38,6 +38,7 @@ from pipeline.report.output.text_pdf import write_pdf
 from pipeline.report.pages.kinds import study_pages
 from pipeline.report.pages.plan import figure_sections
 from pipeline.report.words.findings import study_findings
+from pipeline.report.words.glossary import glossary_table
 from pipeline.report.words.headline import MAX_SENTENCES, headline_sentences
 from pipeline.report.words.labels import counted, display_factor
 from pipeline.report.words.tables import (
@@ -54,6 +55,10 @@ FINDINGS_INTRO = (
     "through the reference point, where each regime occurs over the whole map (and under "
     "each of the study's other conditions), the reference point itself, the best run under "
     "the study's objective, and the runs whose numbers cannot be believed."
+)
+GLOSSARY_INTRO = (
+    "What each metric and flag in this report means, and the thresholds and limits that "
+    "decide a run's regime, whether it is believed and whether it may be recommended."
 )
 #: ``progress(done, total, title)``: called as each figure is drawn.
 Progress = Callable[[int, int, str], None]
@@ -217,7 +222,7 @@ def _build(
     rendering.start()  # the workers draw while this process lays out the tables and text
     failed = failed_runs_table(data)
     table_parts: list[tuple[str, str, str, list[Table]]] = (
-        pages.tables
+        list(pages.tables)
         if pages
         else [
             ("best-runs", "Best runs", "", [best_runs_table(data)]),
@@ -232,6 +237,8 @@ def _build(
     )
     if is_sweep(data):
         table_parts.insert(0, ("bands", "Hysteresis bands", "", [band_table(data)]))
+    shown = [grid, *(t for part in table_parts for t in part[3])]
+    table_parts.append(("glossary", "Glossary", GLOSSARY_INTRO, [glossary_table(data, shown)]))
     provenance = provenance_rows(data)
     found = study_findings(data) if pages is None else None
     findings = found.sentences() if found is not None else pages.findings  # type: ignore[union-attr]
