@@ -124,10 +124,12 @@ def test_failed_simulation_exits_1(tmp_path: Path, capsys: pytest.CaptureFixture
 
 
 def test_unwritable_out_is_a_user_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """``--out`` naming a directory: status 2 and one line naming the option and the path."""
+    """``--out`` naming a directory: status 2 and one line naming the option and the path
+    (after the warnings that a 1-s run is neither settled nor valid, printed first)."""
     assert main(["simulate", "--set", "simulation.duration_s=1", "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("Error: --out") and str(tmp_path) in err and "\n" not in err
+    lines = capsys.readouterr().err.strip().splitlines()
+    errors = [line for line in lines if not line.startswith("Warning: ")]
+    assert len(errors) == 1 and errors[0].startswith("Error: --out") and str(tmp_path) in errors[0]
 
 
 def test_overrides_reach_the_model(capsys: pytest.CaptureFixture[str]) -> None:

@@ -45,6 +45,10 @@ def run(args: argparse.Namespace) -> int:
     if not result.ok:
         print(f"Simulation failed: {result.message}", file=sys.stderr)
         return 1
+    from pipeline.execution.settling import run_warnings
+
+    for warning in run_warnings(result.params, result.metrics):
+        print(f"Warning: {warning}", file=sys.stderr)
     if args.out is not None:
         from pipeline.api import save_history
 
@@ -58,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
             figure = run_figure(
                 result.timeseries,
                 _title(result.params),
-                window_start_s=result.params.metrics.window_start_s,
+                window_start_s=_window_start(result),
                 target_rpm=result.params.top_drive.target_rpm,
                 period_s=_period(result.metrics),
             )
@@ -119,6 +123,15 @@ def _title(params: Any) -> str:
         f"A_ex {p.excitation.amplitude_kn:g} kN at {p.excitation.frequency_rad_s:g} rad/s, "
         f"k_d {p.top_drive.kd:g} N·s/m, {p.rock.rop_law} ROP law"
     )
+
+
+def _window_start(result: Any) -> float:
+    """Where the analysis window really starts [s]: the later of metrics.window_start_s and
+    metrics.window_start_fraction of the run (the plot greys out what comes before)."""
+    start = result.metrics.get("analysis_start_s")
+    if isinstance(start, float) and math.isfinite(start):
+        return start
+    return float(result.params.metrics.window_start_s)
 
 
 def _period(metrics: dict[str, Any]) -> float | None:
