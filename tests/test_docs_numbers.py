@@ -56,7 +56,7 @@ def test_no_page_quotes_a_test_count() -> None:
 
 def test_quoted_run_ids_are_runs_of_the_study_they_name() -> None:
     """Every 16-hex run id in the pages is a run of the shipped study named just before it,
-    at the parameters quoted beside it (``freq_sweep``'s doubtful run at 1.5 rad/s, 40 kN)."""
+    at the parameters quoted beside it (``freq_sweep``'s recommended run at 0.3 rad/s, 25 kN)."""
     quoted = 0
     for path in DOCS:
         text = path.read_text(encoding="utf-8")
@@ -179,9 +179,13 @@ def test_readmes_query_prints_what_the_readme_shows(freq_sweep_results: Path) ->
 
 @pytest.mark.slow
 def test_findings_quoted_from_freq_sweep(freq_sweep_results: Path) -> None:
-    """results.md quotes freq_sweep's best run (+1.02 % mean ROP at 1.3 rad/s, 25 kN, its
-    WOB falling to 2.7 kN, 2.2 % of its mean) and the run in doubt (22.48 m/h, +28.4 %)."""
+    """results.md quotes freq_sweep's recommended run (0.3 rad/s, 25 kN: mean ROP 17.34 m/h,
+    ROP spread 1.566 m/h against the reference's 3.274 m/h), within every default limit,
+    and the fastest valid run (+1.02 % mean ROP at 1.3 rad/s, 25 kN, ROP spread 11.17 m/h,
+    its WOB falling to 2.7 kN, 2.2 % of its mean), which breaks three of them."""
     import pandas as pd
+
+    from pipeline.study.objective import VIBRATION_LIMITS, Constraint
 
     runs = pd.read_parquet(freq_sweep_results / "freq_sweep" / "summary.parquet")
     at = {
@@ -193,16 +197,28 @@ def test_findings_quoted_from_freq_sweep(freq_sweep_results: Path) -> None:
             strict=True,
         )
     }
-    reference, best, doubt = at[(0.25, 0.0)], at[(1.3, 25.0)], at[(1.5, 40.0)]
+    reference, fastest, chosen = at[(0.25, 0.0)], at[(1.3, 25.0)], at[(0.3, 25.0)]
     text = " ".join(_text("docs/results.md").split())
-    gain = 100 * (best["rop_mean_m_h"] / reference["rop_mean_m_h"] - 1)
+    gain = 100 * (chosen["rop_mean_m_h"] / reference["rop_mean_m_h"] - 1)
+    assert "Recommended: ω_ex = 0.3 rad/s, A_ex = 25 kN" in text
+    assert f"mean ROP {chosen['rop_mean_m_h']:.2f} m/h (+{gain:.3f} % against the reference" in (
+        text
+    )
+    assert f"ROP spread {chosen['rop_std_m_h']:.3f} m/h (reference " in text
+    assert f"(reference {reference['rop_std_m_h']:.3f} m/h)" in text
+
+    def breaks(row: dict[str, object]) -> list[Constraint]:
+        frame = pd.DataFrame([row])
+        return [c for c in VIBRATION_LIMITS if not bool(c.holds(frame).iloc[0])]
+
+    assert breaks(chosen) == [] and chosen["valid"]
+    gain = 100 * (fastest["rop_mean_m_h"] / reference["rop_mean_m_h"] - 1)
     assert f"+{gain:.2f} % at 1.3 rad/s and 25 kN" in text
-    share = 100 * best["wob_min_kn"] / best["wob_mean_kn"]
-    assert f"WOB falls to {best['wob_min_kn']:.1f} kN, {share:.1f} % of its mean" in text
-    over = 100 * (doubt["rop_mean_m_h"] / best["rop_mean_m_h"] - 1)
-    assert f"run {doubt['run_id']} (ω_ex = 1.5 rad/s, A_ex = 40 kN)" in text
-    assert f"mean ROP {doubt['rop_mean_m_h']:.2f} m/h (+{over:.1f} %" in text
-    assert not doubt["valid"] and doubt["bit_bounce"]
+    assert f"largest ROP spread of the valid runs, {fastest['rop_std_m_h']:.2f} m/h" in text
+    share = 100 * fastest["wob_min_kn"] / fastest["wob_mean_kn"]
+    assert f"WOB falls to {fastest['wob_min_kn']:.1f} kN, {share:.1f} % of its mean" in text
+    assert len(breaks(fastest)) == 3 and "it breaks three limits" in text
+    assert fastest["valid"]
 
 
 # ------------------------------------------------------- the paper table, computed
