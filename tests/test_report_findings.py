@@ -128,7 +128,7 @@ def test_reference_best_and_improvement_match_the_summary(data: object) -> None:
     assert f"+{short_value('rop_mean_m_h', abs(gain))}" in text
     assert f"{format_number(abs(100 * gain / ref['rop_mean_m_h']), 3)} %" in text
     pool = _believable_pool(summary)
-    assert f"The highest mean ROP among the {len(pool)} finished runs that are valid" in text
+    assert f"among the {len(pool)} finished runs that are valid" in text
 
 
 def test_a_run_in_doubt_that_would_rank_first_is_called_no_result(data: object) -> None:
@@ -383,7 +383,8 @@ def test_the_objective_is_worded_for_an_engineer(data: object) -> None:
     for raw in ("rop_mean_m_h", "is true", "is false", "not in {", "maximize"):
         assert raw not in text
     assert objective_words(DEFAULT_OBJECTIVE) == (
-        "the highest mean ROP among the finished runs that are valid (settled, and the WOB "
+        "the highest mean ROP (of those within 0.1 % of it, the smallest ROP std. dev.) "
+        "among the finished runs that are valid (settled, and the WOB "
         "never zero on a locked bit), do not stall, are not in the stick-slip regime, have "
         "a ROP spread / mean ROP of at most 0.25, have a stick-slip severity of at most "
         "1.2, have a WOB swing / mean WOB of at most 1 and have a lift-off margin (min / "

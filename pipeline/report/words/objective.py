@@ -16,7 +16,7 @@ from pipeline.report.words.labels import (
     pretty_name,
     short_value,
 )
-from pipeline.study.objective import Constraint, Objective
+from pipeline.study.objective import TIE_PERCENT, Constraint, Objective
 
 #: (flag, required value) → what a run that meets it does, as a verb phrase.
 FLAG_WORDS: dict[tuple[str, bool], str] = {
@@ -78,4 +78,10 @@ def objective_words(objective: Objective, n_runs: int | None = None) -> str:
     among = "the finished runs"
     if n_runs is not None:
         among = f"the {n_runs} finished runs" if n_runs != 1 else "the finished runs (one)"
-    return f"the {extreme} {_name(objective.metric)} among {among} that {and_list(clauses)}"
+    tie = ""
+    if objective.tie_break:
+        tie = (
+            f" (of those within {format_number(TIE_PERCENT)} % of it, the smallest "
+            f"{_name(objective.tie_break)})"
+        )
+    return f"the {extreme} {_name(objective.metric)}{tie} among {among} that {and_list(clauses)}"
