@@ -192,3 +192,29 @@ def test_condition_axis_is_compared_at_the_same_operating_point(tmp_path: Path) 
             f"{row['top_drive.controller']}: {format_number(float(row['rop_mean_m_h']))} m/h"
             in (sentence)
         )
+
+
+def test_axis_effects_are_the_medians_of_the_valid_runs_at_each_value(data: Any) -> None:
+    """Along the frequency axis: the median ROP spread of the valid runs at each frequency,
+    its lowest and highest against the reference run's, in per cent, at the value named."""
+    from pipeline.report.data.choices import valid_mask
+    from pipeline.report.words.advice import axis_effect_sentence, percent_words
+
+    advice = recommendation(data)
+    ref = advice.reference
+    sentence = axis_effect_sentence(data, FREQ, ref)
+    ok = data.ok[valid_mask(data.ok)]
+    medians = ok.groupby(FREQ)["rop_std_m_h"].median()
+    change = 100 * (medians / float(ref["rop_std_m_h"]) - 1)
+    high = medians.idxmax()
+    assert sentence.startswith("Along excitation frequency ω_ex (medians of the valid runs")
+    if abs(change[high]) >= 1:
+        assert (
+            f"highest {format_number(float(medians[high]))} m/h ({percent_words(change[high])}) "
+            f"at {format_number(float(high))} rad/s"
+        ) in sentence
+    share = data.ok.groupby(FREQ)["regime"].agg(lambda r: (r == "stick-slip").mean())
+    if share.max() == share.min():
+        assert "in stick-slip throughout" in sentence
+    else:
+        assert f"to {format_number(100 * float(share.max()), 2)} %" in sentence

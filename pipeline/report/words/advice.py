@@ -305,28 +305,6 @@ def effect_sentence(data: StudyData, effect: Effect) -> str:
     return f"{upper_first(name)} against the reference run ({reference}): {'; '.join(parts)}."
 
 
-def stick_slip_share_sentences(data: StudyData) -> list[str]:
-    """Along each swept axis, the share of the finished runs in stick-slip at each end of
-    the axis, when it changes ("" for axes where it does not)."""
-    ok = data.ok
-    if "regime" not in ok.columns or ok.empty:
-        return []
-    words = []
-    for axis in sweep_axes(data):
-        share = ok.groupby(axis)["regime"].agg(lambda r: float((r == "stick-slip").mean()))
-        if share.max() == share.min():
-            continue
-        low, high = share.index[0], share.index[-1]
-        most = share.index[int(np.argmax(share.to_numpy()))]
-        words.append(
-            f"Share of the runs in stick-slip along {lower_first(pretty_name(axis))}: "
-            f"{format_number(100 * share[low], 2)} % at {short_value(axis, low)}, "
-            f"{format_number(100 * share[high], 2)} % at {short_value(axis, high)} "
-            f"(most, {format_number(100 * share[most], 2)} %, at {short_value(axis, most)})."
-        )
-    return words
-
-
 def limits_sentence(data: StudyData) -> str:
     """The objective's conditions in words, and where to change them."""
     own = [c for c in data.objective.subject_to if c not in REQUIRED_CONSTRAINTS]
@@ -347,3 +325,76 @@ def _has_own_objective(data: StudyData) -> bool:
 def values_of(data: StudyData, row: pd.Series | None) -> dict[str, Any]:
     """The row's value of each varied axis (empty for None)."""
     return {} if row is None else {a: row[a] for a in data.axes}
+
+
+#: What the per-axis effects call each metric.
+AXIS_EFFECT_NAMES = {
+    "rop_mean_m_h": "mean ROP",
+    "rop_std_m_h": "ROP spread",
+    "stick_slip_severity": "severity",
+}
+
+
+def axis_medians(data: StudyData, axis: str, metric: str) -> pd.Series:
+    """The median of ``metric`` over the valid runs at each value of ``axis`` (the other
+    axes free), by value."""
+    ok = data.ok
+    pool = ok[valid_mask(ok)] if len(ok) else ok
+    if metric not in pool.columns or pool.empty:
+        return pd.Series(dtype=float)
+    values = pd.to_numeric(pool[metric], errors="coerce")
+    return values.groupby(pool[axis]).median().dropna().sort_index()
+
+
+def axis_effect_sentence(data: StudyData, axis: str, reference: pd.Series) -> str:
+    """How the median mean ROP, ROP spread and severity of the valid runs change along
+    ``axis`` against the reference run's, and where most; then the share in stick-slip."""
+    parts = []
+    for metric, name in AXIS_EFFECT_NAMES.items():
+        medians = axis_medians(data, axis, metric)
+        ref = _number(reference, metric)
+        if medians.empty or not np.isfinite(ref) or ref == 0:
+            continue
+        change = 100.0 * (medians - ref) / abs(ref)
+        if float(change.abs().max()) < NO_EFFECT_PERCENT:
+            parts.append(f"{name} within {format_number(NO_EFFECT_PERCENT)} % of the reference's "
+                         f"{short_value(metric, ref)} throughout")  # fmt: skip
+            continue
+        array = medians.to_numpy(dtype=float)
+        words = []
+        for label, i in (("lowest", int(np.argmin(array))), ("highest", int(np.argmax(array)))):
+            if abs(float(change.iloc[i])) >= NO_EFFECT_PERCENT:
+                words.append(
+                    f"{label} {short_value(metric, float(array[i]))} "
+                    f"({percent_words(float(change.iloc[i]))}) at "
+                    f"{short_value(axis, medians.index[i])}"
+                )
+        parts.append(f"{name} {' and '.join(words)} (reference {short_value(metric, ref)})")
+    ok = data.ok
+    if "regime" in ok.columns and len(ok):
+        share = ok.groupby(axis)["regime"].agg(lambda r: float((r == "stick-slip").mean()))
+        if share.max() == share.min():
+            parts.append(f"{format_number(100 * float(share.max()), 2)} % in stick-slip throughout")
+        else:
+            most = share.index[int(np.argmax(share.to_numpy()))]
+            least = share.index[int(np.argmin(share.to_numpy()))]
+            parts.append(
+                f"stick-slip in {format_number(100 * float(share[least]), 2)} % of the runs at "
+                f"{short_value(axis, least)} to {format_number(100 * float(share[most]), 2)} % "
+                f"at {short_value(axis, most)}"
+            )
+    if not parts:
+        return ""
+    return (
+        f"Along {lower_first(pretty_name(axis))} (medians of the valid runs at each value): "
+        + "; ".join(parts)
+        + "."
+    )
+
+
+def axis_effect_sentences(data: StudyData, advice: Recommendation) -> list[str]:
+    """:func:`axis_effect_sentence` for each swept numeric axis."""
+    if advice.reference is None:
+        return []
+    words = [axis_effect_sentence(data, axis, advice.reference) for axis in sweep_axes(data)]
+    return [w for w in words if w]

@@ -479,8 +479,8 @@ def _advice_sentences(data: StudyData) -> tuple[str, ...]:
 
 def _effect_sentences(data: StudyData) -> tuple[str, ...]:
     advice = _advice.recommendation(data)
-    words = [_advice.effect_sentence(data, e) for e in _advice.effects(data, advice)]
-    words += _advice.stick_slip_share_sentences(data)
+    words = _advice.axis_effect_sentences(data, advice)
+    words += [_advice.effect_sentence(data, e) for e in _advice.effects(data, advice)]
     return tuple(w for w in words if w)
 
 
