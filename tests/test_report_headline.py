@@ -218,3 +218,39 @@ def test_axis_effects_are_the_medians_of_the_valid_runs_at_each_value(data: Any)
         assert "in stick-slip throughout" in sentence
     else:
         assert f"to {format_number(100 * float(share.max()), 2)} %" in sentence
+
+
+def test_the_front_sentence_matches_the_pareto_front(data: Any) -> None:
+    """On the front when :func:`pareto_front` lists the recommended run; else the count of
+    valid runs at least as fast with no more severity."""
+    from pipeline.report.words.advice import front_sentence
+    from pipeline.study.objective import pareto_front
+
+    advice = recommendation(data)
+    best = advice.best
+    front = pareto_front(ranking_frame(data)[0])
+    sentence = front_sentence(data, advice)
+    if best["run_id"] in set(front["run_id"]):
+        assert sentence.startswith("The recommended run is on the Pareto front")
+    else:
+        pool = advice.believable
+        n = int(
+            (
+                (pool["rop_mean_m_h"].astype(float) >= float(best["rop_mean_m_h"]))
+                & (pool["stick_slip_severity"].astype(float) <= float(best["stick_slip_severity"]))
+                & (pool["run_id"] != best["run_id"])
+            ).sum()
+        )
+        assert f": {n} valid run" in sentence
+
+
+def test_pipeline_study_ends_with_the_headline(
+    built: dict[str, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`pipeline study` prints 'In short:' and the same sentences the report opens with."""
+    from pipeline.cli.study import print_headline
+
+    print_headline(built["dir"])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "In short:"
+    assert [line.removeprefix("  • ") for line in lines[1:]] == list(built["output"].headline)

@@ -33,7 +33,13 @@ from pipeline.report.words.labels import (
     upper_first,
 )
 from pipeline.report.words.objective import constraint_words
-from pipeline.study.objective import REQUIRED_CONSTRAINTS, Constraint, metric_column, rank
+from pipeline.study.objective import (
+    REQUIRED_CONSTRAINTS,
+    Constraint,
+    metric_column,
+    pareto_front,
+    rank,
+)
 
 #: The metrics whose change against the reference the effects name, in this order.
 EFFECT_METRICS = ("rop_mean_m_h", "rop_std_m_h", "stick_slip_severity")
@@ -143,6 +149,42 @@ def _broken(c: Constraint, n: int) -> str:
     if c.min is not None and c.max is None:
         return f"{n} {have} {article} {name} below {short_value(c.metric, c.min)}"
     return f"{n} {'does' if n == 1 else 'do'} not meet “{constraint_words(c)}”"
+
+
+def front_sentence(data: StudyData, advice: Recommendation) -> str:
+    """Where the recommended run sits against the ROP–severity Pareto front (the trade-off
+    figure's line): on it, or how many believable runs drill faster with less severity."""
+    best = advice.best
+    if best is None or "stick_slip_severity" not in data.summary.columns:
+        return ""
+    frame = ranking_frame(data)[0]
+    front = pareto_front(frame)
+    if front.empty:
+        return ""
+    if best["run_id"] in set(front["run_id"]):
+        return (
+            "The recommended run is on the Pareto front of mean ROP against stick-slip severity "
+            "(the trade-off figure): no valid run drills faster with less severity."
+        )
+    pool = advice.believable
+    rop = pd.to_numeric(pool["rop_mean_m_h"], errors="coerce")
+    severity = pd.to_numeric(pool["stick_slip_severity"], errors="coerce")
+    better = pool[
+        (rop >= float(best["rop_mean_m_h"])) & (severity <= float(best["stick_slip_severity"]))
+    ]
+    better = better[better["run_id"] != best["run_id"]]
+    n = len(better)
+    within = int(better["run_id"].isin(advice.ranked["run_id"]).sum())
+    why = []
+    if within:
+        why.append(f"{within} within the limits but with a larger ROP spread and no real gain")
+    if n - within:
+        why.append(f"{n - within} breaking a limit")
+    return (
+        f"The recommended run is off the Pareto front of mean ROP against stick-slip severity "
+        f"(the trade-off figure): {n} valid {'run drills' if n == 1 else 'runs drill'} at least "
+        f"as fast with no more severity, {and_list(why)}."
+    )
 
 
 def edge_sentence(data: StudyData, best: pd.Series | None) -> str:

@@ -472,6 +472,7 @@ def _advice_sentences(data: StudyData) -> tuple[str, ...]:
         _advice.limits_sentence(data),
         _advice.binding_sentence(data, advice),
         _advice.edge_sentence(data, advice.best),
+        _advice.front_sentence(data, advice),
         _advice.like_with_like_sentence(data, advice),
     )
     return tuple(w for w in words if w)
