@@ -254,3 +254,20 @@ def test_pipeline_study_ends_with_the_headline(
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == "In short:"
     assert [line.removeprefix("  • ") for line in lines[1:]] == list(built["output"].headline)
+
+
+def test_a_reference_outside_the_limits_is_said_so(data: Any) -> None:
+    """The answer adds that the reference itself is outside the limits exactly when the
+    objective does not rank it (the fixture's reference is in stick-slip); with its ROP
+    spread raised to 90 % of its mean as well, still so."""
+    advice = recommendation(data)
+    ref = advice.reference
+    outside = not advice.ranked["run_id"].eq(ref["run_id"]).any()
+    answer = headline_sentences(data)[0]
+    assert ("is outside the limits." in answer) == outside
+    if outside and isinstance(ref.get("regime"), str):
+        assert f"The reference run itself, {ref['regime']}, is outside the limits." in answer
+    summary = data.summary.copy()
+    summary.loc[summary["run_id"] == ref["run_id"], "rop_cv"] = 0.9
+    answer = headline_sentences(replace(data, summary=summary))[0]
+    assert answer.endswith("is outside the limits.")

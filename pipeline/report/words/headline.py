@@ -76,6 +76,11 @@ def _answer(data: StudyData, advice: Recommendation) -> str:
     if isinstance(regime, str):
         text += f", {regime}"
     text += ", within every limit." if objective.subject_to else "."
+    if ref is not None and objective.subject_to and ref["run_id"] != best["run_id"]:
+        if not advice.ranked["run_id"].eq(ref["run_id"]).any():
+            regime = ref.get("regime")
+            state = f", {regime}" if isinstance(regime, str) else ""
+            text += f" The reference run itself{state}, is outside the limits."
     return text
 
 
