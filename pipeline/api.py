@@ -268,9 +268,9 @@ def study_headline(study: str | Path, results_root: str | Path = "results") -> l
     """The headline sentences of a study's stored results: its answer in three to five
     sentences, as its report opens with them (:mod:`pipeline.report.words.headline`)."""
     from pipeline.report import load_study_data, resolve_study_dir
-    from pipeline.report.words.headline import headline_sentences
+    from pipeline.report.words.headline import report_headline
 
-    return headline_sentences(load_study_data(resolve_study_dir(study, results_root)))
+    return report_headline(load_study_data(resolve_study_dir(study, results_root)))
 
 
 def study_run_counts(spec: StudySpec, results_root: Path | str = "results") -> tuple[int, int, int]:

@@ -179,6 +179,9 @@ def print_headline(directory: Any) -> None:
     except PipelineError as error:  # results a report cannot read: the study still ran
         print(f"  (no headline: {error})")
         return
+    except Exception as error:  # the study ran and is stored: its summary never fails it
+        print(f"  (no headline: {type(error).__name__}: {error})")
+        return
     print("In short:")
     for sentence in sentences:
         print(f"  • {sentence}")

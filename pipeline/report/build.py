@@ -39,7 +39,7 @@ from pipeline.report.pages.kinds import study_pages
 from pipeline.report.pages.plan import figure_sections
 from pipeline.report.words.findings import study_findings
 from pipeline.report.words.glossary import glossary_table
-from pipeline.report.words.headline import MAX_SENTENCES, headline_sentences
+from pipeline.report.words.headline import report_headline
 from pipeline.report.words.labels import counted, display_factor
 from pipeline.report.words.tables import (
     Table,
@@ -242,7 +242,7 @@ def _build(
     provenance = provenance_rows(data)
     found = study_findings(data) if pages is None else None
     findings = found.sentences() if found is not None else pages.findings  # type: ignore[union-attr]
-    headline = headline_sentences(data, found) if found is not None else findings[:MAX_SENTENCES]
+    headline = report_headline(data, pages, found)
     _storage.atomic_write_text(
         _storage.headline_path(html_path.parent), json.dumps(headline, ensure_ascii=False)
     )

@@ -8,6 +8,8 @@ findings (:mod:`.findings`, :mod:`.advice`).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from pipeline.report.data.results import StudyData
@@ -26,10 +28,28 @@ from pipeline.report.words.findings import NO_GAIN_PERCENT, Findings, study_find
 from pipeline.report.words.labels import lower_first, pretty_name, short_value
 from pipeline.report.words.objective import objective_words
 
+_UNSET: Any = object()
 #: Most sentences a headline has.
 MAX_SENTENCES = 5
 #: A fall of the ROP spread by at least this share [%] against the reference is headline news.
 SPREAD_NEWS_PERCENT = 20.0
+
+
+def report_headline(
+    data: StudyData, pages: Any = _UNSET, findings: Findings | None = None
+) -> list[str]:
+    """What a report opens with, ``pipeline study`` prints and the index shows:
+    :func:`headline_sentences` for a grid, the first findings of a kind with pages of its
+    own (optimization, sensitivity, stability). ``pages`` (the kind's
+    :func:`~pipeline.report.pages.kinds.study_pages`, None for a grid) and ``findings``
+    when the caller has them already."""
+    if pages is _UNSET:
+        from pipeline.report.pages.kinds import study_pages
+
+        pages = study_pages(data)
+    if pages is not None:
+        return list(pages.findings[:MAX_SENTENCES])
+    return headline_sentences(data, findings)
 
 
 def headline_sentences(data: StudyData, findings: Findings | None = None) -> list[str]:
