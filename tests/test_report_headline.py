@@ -24,6 +24,7 @@ from pipeline.report.words.advice import (
     effects,
     like_with_like_sentence,
     recommendation,
+    same_point_reference,
 )
 from pipeline.report.words.headline import headline_sentences
 from pipeline.report.words.labels import format_number
@@ -187,6 +188,16 @@ def test_condition_axis_is_compared_at_the_same_operating_point(tmp_path: Path) 
         f"At the recommended operating point (ω_ex = {format_number(float(best[FREQ]))} rad/s"
     )
     same = both[(both[FREQ] == best[FREQ]) & (both[WOB] == best[WOB]) & (both["status"] == "ok")]
+    ref = advice.reference
+    twin = same_point_reference(data, advice)
+    if best["top_drive.controller"] == ref["top_drive.controller"]:
+        assert twin is None
+    else:  # the answer compares with the reference's controller at the same point
+        assert twin is not None
+        assert twin["top_drive.controller"] == ref["top_drive.controller"]
+        assert (twin[FREQ], twin[WOB]) == (best[FREQ], best[WOB])
+        answer = headline_sentences(data)[0]
+        assert f"against {ref['top_drive.controller']} at the same point" in answer
     for _, row in same.iterrows():
         assert (
             f"{row['top_drive.controller']}: {format_number(float(row['rop_mean_m_h']))} m/h"

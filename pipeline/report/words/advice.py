@@ -228,6 +228,33 @@ def condition_axes(data: StudyData) -> list[str]:
     return [a for a in data.axes if a in named or a in tied]
 
 
+def same_point_reference(data: StudyData, advice: Recommendation) -> pd.Series | None:
+    """The finished run at the recommended run's operating point (every other axis) under
+    the reference's conditions (its controller, …): what the recommendation is compared
+    with when the study has condition axes (None without them, or when it is the
+    recommended run itself or was not run)."""
+    conditions, best, ref = condition_axes(data), advice.best, advice.reference
+    if not conditions or best is None or ref is None:
+        return None
+    ok = data.ok
+    mask = np.ones(len(ok), dtype=bool)
+    for axis in data.axes:
+        wanted = ref[axis] if axis in conditions else best[axis]
+        mask &= (ok[axis] == wanted).to_numpy()
+    rows = ok[mask]
+    if rows.empty or rows["run_id"].iloc[0] == best["run_id"]:
+        return None
+    return rows.iloc[0]
+
+
+def conditions_label(data: StudyData, row: pd.Series) -> str:
+    """``pi, A_ex = 0 kN``: the row's values of the condition axes."""
+    return ", ".join(
+        f"{symbol(a)} = {short_value(a, row[a])}" if a in data.numeric_axes() else str(row[a])
+        for a in condition_axes(data)
+    )
+
+
 def like_with_like_sentence(data: StudyData, advice: Recommendation) -> str:
     """At the recommended run's operating point (its values of every numeric axis), each
     value of the condition axes, side by side ("" without such an axis)."""
@@ -315,6 +342,8 @@ def percent_words(change: float) -> str:
     from 10 % on."""
     sign = "+" if change >= 0 else "−"
     size = abs(change)
+    if size < 0.001:
+        return "±0 %"
     return f"{sign}{size:.0f} %" if size >= 10 else f"{sign}{format_number(size, 2)} %"
 
 

@@ -16,12 +16,14 @@ from pipeline.report.data.results import StudyData
 from pipeline.report.words.advice import (
     Recommendation,
     binding_sentence,
+    conditions_label,
     edge_sentence,
     effect_sentence,
     effects,
     like_with_like_sentence,
     percent_words,
     recommendation,
+    same_point_reference,
     where,
 )
 from pipeline.report.words.findings import NO_GAIN_PERCENT, Findings, study_findings
@@ -78,20 +80,29 @@ def _answer(data: StudyData, advice: Recommendation) -> str:
         f"Recommended: {where(data, best)} (run {best['run_id']}), "
         f"{name} {short_value(metric, value)}"
     )
+    # With condition axes (a controller) the comparison is at the same operating point.
+    same = same_point_reference(data, advice)
+    against, label, short = ref, "the reference run", "reference"
+    if same is not None:
+        against = same
+        label = f"{conditions_label(data, same)} at the same point"
+        short = f"{label}:"
     if ref is not None and best["run_id"] == ref["run_id"]:
         text += ", the reference point itself"
-    elif ref is not None and np.isfinite(float(ref[metric])) and float(ref[metric]) != 0:
-        change = 100.0 * (value - float(ref[metric])) / abs(float(ref[metric]))
-        text += f" ({percent_words(change)} against the reference run"
+    elif (
+        against is not None and np.isfinite(float(against[metric])) and float(against[metric]) != 0
+    ):
+        change = 100.0 * (value - float(against[metric])) / abs(float(against[metric]))
+        text += f" ({percent_words(change)} against {label}"
         if abs(change) < NO_GAIN_PERCENT:
             text += ": no real gain"
         text += ")"
     spread = _value(best, "rop_std_m_h")
     if np.isfinite(spread):
         text += f", ROP spread {short_value('rop_std_m_h', spread)}"
-        ref_spread = _value(ref, "rop_std_m_h") if ref is not None else float("nan")
-        if np.isfinite(ref_spread) and ref is not None and best["run_id"] != ref["run_id"]:
-            text += f" (reference {short_value('rop_std_m_h', ref_spread)})"
+        ref_spread = _value(against, "rop_std_m_h") if against is not None else float("nan")
+        if np.isfinite(ref_spread) and best["run_id"] != against["run_id"]:  # type: ignore[index]
+            text += f" ({short} {short_value('rop_std_m_h', ref_spread)})"
     regime = best.get("regime")
     if isinstance(regime, str):
         text += f", {regime}"
