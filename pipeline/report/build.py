@@ -9,6 +9,7 @@ The PDF runs: title page, contents (with page numbers), grid, figures by section
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime
@@ -38,6 +39,8 @@ from pipeline.report.output.text_pdf import write_pdf
 from pipeline.report.pages.kinds import study_pages
 from pipeline.report.pages.plan import figure_sections
 from pipeline.report.words.findings import study_findings
+from pipeline.report.words.glossary import glossary_table
+from pipeline.report.words.headline import report_headline
 from pipeline.report.words.labels import counted, display_factor
 from pipeline.report.words.tables import (
     Table,
@@ -54,6 +57,10 @@ FINDINGS_INTRO = (
     "each of the study's other conditions), the reference point itself, the best run under "
     "the study's objective, and the runs whose numbers cannot be believed."
 )
+GLOSSARY_INTRO = (
+    "What each metric and flag in this report means, and the thresholds and limits that "
+    "decide a run's regime, whether it is believed and whether it may be recommended."
+)
 #: ``progress(done, total, title)``: called as each figure is drawn.
 Progress = Callable[[int, int, str], None]
 
@@ -66,6 +73,8 @@ class ReportOutput:
     pdf: Path
     n_figures: int
     n_pdf_pages: int
+    #: the study's answer in three to five sentences (:func:`.headline_sentences`)
+    headline: tuple[str, ...] = ()
 
 
 def resolve_study_dir(study: str | Path, results_root: str | Path = "results") -> Path:
@@ -214,7 +223,7 @@ def _build(
     rendering.start()  # the workers draw while this process lays out the tables and text
     failed = failed_runs_table(data)
     table_parts: list[tuple[str, str, str, list[Table]]] = (
-        pages.tables
+        list(pages.tables)
         if pages
         else [
             ("best-runs", "Best runs", "", [best_runs_table(data)]),
@@ -229,10 +238,19 @@ def _build(
     )
     if is_sweep(data):
         table_parts.insert(0, ("bands", "Hysteresis bands", "", [band_table(data)]))
+    shown = [grid, *(t for part in table_parts for t in part[3])]
+    table_parts.append(("glossary", "Glossary", GLOSSARY_INTRO, [glossary_table(data, shown)]))
     provenance = provenance_rows(data)
-    findings = study_findings(data).sentences() if pages is None else pages.findings
+    found = study_findings(data) if pages is None else None
+    findings = found.sentences() if found is not None else pages.findings  # type: ignore[union-attr]
+    headline = report_headline(data, pages, found)
+    _storage.atomic_write_text(
+        _storage.headline_path(html_path.parent), json.dumps(headline, ensure_ascii=False)
+    )
     counts = overview["counts"]
+    answer = [("In short" if i == 0 else "", f"• {s}") for i, s in enumerate(headline)]
     title_blocks = [
+        *answer,
         ("", overview["description"]),
         ("Run", f"Ran {overview['ran']}. Report built {overview['built']}."),
         ("Runs", f"{counts['total']} runs: {counts['ok']} finished, {counts['failed']} failed."),
@@ -283,12 +301,13 @@ def _build(
         html_path,
         sections,
         plotly_js=plotly_js,
+        headline=headline,
         provenance=provenance,
         study_text=data.study_text,
         notes=notes,
         **overview,
     )
-    return ReportOutput(html_path, pdf_path, number, n_pages)
+    return ReportOutput(html_path, pdf_path, number, n_pages, tuple(headline))
 
 
 def _interactive(
