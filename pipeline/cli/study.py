@@ -59,7 +59,11 @@ def register(subparsers: Any) -> None:
         "--studies", type=Path, default=Path("studies"), metavar="DIR",
         help="where bare study names are looked up (default: studies)",
     )  # fmt: skip
-    parser.add_argument("--quiet", action="store_true", help="no progress output")
+    parser.add_argument(
+        "--quiet", action="store_true",
+        help="no progress output and no headline: the one-line summary only (scripts and "
+        "benchmarks; the headline reads the results with pandas, some 0.5 s)",
+    )  # fmt: skip
     parser.add_argument(
         "--no-headline", action="store_true",
         help="do not end with the study's headline sentences (`make study` leaves them to "
@@ -164,7 +168,7 @@ def _run(args: argparse.Namespace, file: Any, max_runs: int, memory_gib: float) 
             f"  see all failures: pipeline query {outcome.name} "
             "\"SELECT run_id, error FROM runs WHERE status = 'failed'\""
         )
-    if not args.no_headline and outcome.ok:
+    if not (args.no_headline or args.quiet) and outcome.ok:
         print_headline(outcome.directory)
     return outcome.exit_status
 
