@@ -65,11 +65,12 @@ def _built_module() -> object:
 @needs_module
 def test_module_is_built_by_make_venv_and_exports_every_kernel() -> None:
     """``make venv`` (which ``make test`` runs first) leaves a module for this model version
-    holding the run helpers, the metrics' reductions and the kernel of every compiled
-    method of the registry."""
+    holding the run helpers, the metrics' reductions, the kernel of every compiled
+    method of the registry and the RGD path's helpers and kernel."""
     module = _built_module()
     kernels = {row.kernel for row in INTEGRATORS.values() if row.compiled}
-    exported = {"rhs", "sample", "initial_step", *REDUCTIONS, *kernels}
+    rgd = {"rgd_rhs", "rgd_sample", "rgd_initial_step", "rosenbrock_rgd"}
+    exported = {"rhs", "sample", "initial_step", *REDUCTIONS, *kernels, *rgd}
     for name in exported:
         assert callable(getattr(module, name)), name
     assert set(aot.jit_functions()) == exported

@@ -125,11 +125,13 @@ def test_surface_keeps_the_deeper_cut_where_a_blade_did_not_cut() -> None:
     assert surface.depth_of_cut(two_pi + math.pi, 0.0) == pytest.approx(0.5e-3, abs=1e-12)
 
 
-def test_steady_drilling_matches_the_closed_form() -> None:
+@pytest.mark.parametrize("method", ["default", "Radau"], ids=["compiled", "scipy"])
+def test_steady_drilling_matches_the_closed_form(method: str) -> None:
     """Prescribed rotation Ω and feed V on a stiff short string, started in the steady
     state: d = 2πV/Ω per revolution, WOB = a ζ ε d + a l σ, TOB = ½ a² ε d + ½ μ γ a² l σ,
-    ROP = V, the bit turning at Ω, held to the solver's tolerance over the run."""
-    params = build_params(STIFF_SHORT)
+    ROP = V, the bit turning at Ω, held to the solver's tolerance over the run, on the
+    compiled path (``default``: RODAS4) and on scipy's Radau."""
+    params = build_params({**STIFF_SHORT, "simulation.method": method})
     ode = DrillStringODE(params)
     bit, rock, drive = params.bit, params.rock, params.top_drive
     a, v, omega = bit.radius_m, drive.feed_rate_m_s, drive.target_rad_s
@@ -180,7 +182,12 @@ def test_prescribed_rotation_under_tucker_wang_holds_the_top_speed() -> None:
 
 
 def _stick_slip_bit_rpm(tol: float, **overrides: object) -> np.ndarray:
-    settings = {**STICK_SLIP, "simulation.rtol": tol, "simulation.atol": tol * 1e-2}
+    settings = {
+        **STICK_SLIP,
+        "simulation.method": "Radau",  # the reference path (the compiled one: test_rgd_fast)
+        "simulation.rtol": tol,
+        "simulation.atol": tol * 1e-2,
+    }
     return simulate(build_params({**settings, **overrides})).timeseries["bit_rpm"]
 
 
@@ -248,12 +255,18 @@ def test_bad_rgd_parameters_name_the_key(
     assert key in err and "Traceback" not in err
 
 
-def test_compiled_methods_are_refused_under_rgd() -> None:
-    """The compiled kernels do not carry the RGD law yet: naming one is a ParameterError
-    on ``simulation.method``; ``default`` takes the scipy reference path."""
+def test_the_explicit_method_is_refused_under_rgd() -> None:
+    """The regularized stick terms are stiff: naming the explicit compiled method is a
+    ParameterError on ``simulation.method``; ``default`` takes the compiled RGD path
+    (and a Tucker–Wang run with a prescribed top still the scipy reference path)."""
     with pytest.raises(ParameterError, match=r"simulation\.method"):
         build_params({"bit.law": "rgd", "simulation.method": "fast-rk"})
-    assert resolve_method(build_params({"bit.law": "rgd"})) == "Radau"
+    assert resolve_method(build_params({"bit.law": "rgd"})) == "fast"
+    assert simulate(build_params({**STICK_SLIP, "simulation.duration_s": 0.2})).method == (
+        "fast-rosenbrock"
+    )
+    with pytest.raises(ParameterError, match=r"simulation\.method"):
+        build_params({"top_drive.controller": "prescribed", "simulation.method": "fast"})
 
 
 def test_feed_under_tucker_wang_settles_where_the_rop_equals_the_feed() -> None:

@@ -214,6 +214,11 @@ class DrillStringODE:
         self._flight_below_top = _MassSolver(_below_top(a.axial_full.mass))
         self._axial_below_top = _MassSolver(_below_top(a.axial.mass))
 
+    @property
+    def static_wob_n(self) -> float:
+        """The WOB the static configuration carries [N] (under RGD feed: steady drilling's)."""
+        return self._wob_static_n
+
     # ----------------------------------------------------------------- state
     def initial_state(self) -> np.ndarray:
         """Static configuration, no twist, every node turning at ``simulation.initial_rpm``

@@ -141,3 +141,7 @@ INTEGRATORS: dict[str, Integrator] = {
 FAST_METHODS: tuple[str, ...] = ("fast", *(n for n, m in INTEGRATORS.items() if m.compiled))
 #: ``simulation.method`` values served by scipy.
 SCIPY_METHODS: tuple[str, ...] = tuple(n for n, m in INTEGRATORS.items() if not m.compiled)
+#: Compiled methods without a Jacobian solve (explicit): refused under the stiff RGD law.
+EXPLICIT_FAST_METHODS: tuple[str, ...] = tuple(
+    n for n, m in INTEGRATORS.items() if m.compiled and not m.tableau
+)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from pipeline.errors import ParameterError
-from pipeline.model.methods import FAST_METHODS, SCIPY_METHODS
+from pipeline.model.methods import EXPLICIT_FAST_METHODS, FAST_METHODS, SCIPY_METHODS
 
 #: Bumped whenever a change alters simulated numbers; part of every run id.
 MODEL_VERSION = "1"
@@ -1198,14 +1198,22 @@ class ModelParams:
             self.metrics.window_start_s,
         )
 
-        reference_only = self.bit.rgd or self.top_drive.prescribed or self.top_drive.feed
+        reference_only = not self.bit.rgd and (self.top_drive.prescribed or self.top_drive.feed)
         _require(
             not reference_only or self.simulation.method not in FAST_METHODS,
             "simulation.method",
             "default or a scipy method ("
             + ", ".join(SCIPY_METHODS)
-            + ") under bit.law = rgd, top_drive.controller = prescribed or top_drive.axial"
-            " = feed (the compiled kernels do not carry them yet)",
+            + ") under top_drive.controller = prescribed or top_drive.axial = feed with "
+            "bit.law = tucker_wang (the compiled kernels carry them under rgd only)",
+            self.simulation.method,
+        )
+        _require(
+            not self.bit.rgd or self.simulation.method not in EXPLICIT_FAST_METHODS,
+            "simulation.method",
+            "not an explicit method ("
+            + ", ".join(EXPLICIT_FAST_METHODS)
+            + ") under bit.law = rgd (its regularized stick terms are stiff)",
             self.simulation.method,
         )
 

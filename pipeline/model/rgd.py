@@ -32,12 +32,14 @@ TWO_PI = 2.0 * math.pi
 
 
 def saturation(x):
-    """Odd C¹ saturation: ``x (3 − x²)/2`` on ``|x| < 1``, ``sign(x)`` beyond [-]."""
-    if x >= 1.0:
-        return 1.0
-    if x <= -1.0:
-        return -1.0
-    return 0.5 * x * (3.0 - x * x)
+    """Odd C¹ saturation: ``x (3 − x²)/2`` on ``|x| < 1``, ``sign(x)`` beyond [-].
+
+    Written on the clipped argument, ``sat(x) = c (3 − c²)/2`` with ``c = clip(x, −1, 1)``
+    (exactly ±1 beyond), the form the laws below repeat inline: numba compiles a law
+    only when it calls no plain Python function.
+    """
+    c = min(max(x, -1.0), 1.0)
+    return 0.5 * c * (3.0 - c * c)
 
 
 def rgd_forces(d, u_rate, w, a, zeta, eps, sigma, wear, mu, gamma, v_s, w_s):
@@ -58,12 +60,40 @@ def rgd_forces(d, u_rate, w, a, zeta, eps, sigma, wear, mu, gamma, v_s, w_s):
     """
     if d <= 0.0:
         return 0.0, 0.0
-    s_w = saturation(w / w_s)
+    c_w = min(max(w / w_s, -1.0), 1.0)  # saturation(), inline (see there)
+    c_u = min(max(u_rate / v_s, -1.0), 1.0)
+    s_w = 0.5 * c_w * (3.0 - c_w * c_w)
     w_c = a * zeta * eps * d
     t_c = 0.5 * a * a * eps * d * 0.5 * (1.0 + s_w)
-    w_f = a * wear * sigma * 0.5 * (1.0 + saturation(u_rate / v_s))
+    w_f = a * wear * sigma * 0.5 * (1.0 + 0.5 * c_u * (3.0 - c_u * c_u))
     t_f = 0.5 * mu * gamma * a * w_f * s_w
     return w_c + w_f, t_c + t_f
+
+
+def saturation_slope(x):
+    """``d sat / dx``: ``3 (1 − c²)/2`` with ``c = clip(x, −1, 1)``: 0 beyond ±1 [-]."""
+    c = min(max(x, -1.0), 1.0)
+    return 1.5 * (1.0 - c * c)
+
+
+def rgd_force_derivatives(d, u_rate, w, a, zeta, eps, sigma, wear, mu, gamma, v_s, w_s):
+    """Partial derivatives of :func:`rgd_forces` (same arguments), for implicit integrators:
+    ``(∂W/∂d, ∂W/∂u̇_b, ∂T/∂d, ∂T/∂u̇_b, ∂T/∂w)`` [N/m, N s/m, N, N s, N m s/rad].
+
+    ``∂W/∂u̇_b = a l σ · ½ sat'/v_s`` and ``∂T/∂w`` are the regularization's steep slopes
+    (the stiffness of the law); off bottom (``d ≤ 0``) all vanish.
+    """
+    if d <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    c_w = min(max(w / w_s, -1.0), 1.0)  # saturation() and its slope, inline (see there)
+    c_u = min(max(u_rate / v_s, -1.0), 1.0)
+    s_w = 0.5 * c_w * (3.0 - c_w * c_w)
+    ds_w = 1.5 * (1.0 - c_w * c_w) / w_s
+    w_f = a * wear * sigma * 0.5 * (1.0 + 0.5 * c_u * (3.0 - c_u * c_u))
+    dw_f = a * wear * sigma * 0.75 * (1.0 - c_u * c_u) / v_s
+    t_c_per_d = 0.5 * a * a * eps * 0.5 * (1.0 + s_w)
+    d_tob_dw = 0.5 * a * a * eps * d * 0.5 * ds_w + 0.5 * mu * gamma * a * w_f * ds_w
+    return a * zeta * eps, dw_f, t_c_per_d, 0.5 * mu * gamma * a * dw_f * s_w, d_tob_dw
 
 
 def steady_depth_of_cut(wob_n, a, zeta, eps, sigma, wear):
@@ -82,7 +112,7 @@ def steady_tob(d, a, eps, sigma, wear, mu, gamma):
     return 0.5 * a * a * eps * d + 0.5 * mu * gamma * a * a * wear * sigma
 
 
-def _hermite5(s, h, p0, v0, a0, p1, v1, a1):
+def hermite5(s, h, p0, v0, a0, p1, v1, a1):
     """Quintic Hermite interpolant at ``s ∈ [0, 1]`` of a step of length ``h`` and its
     time derivative: values, first and second derivatives at both ends."""
     s2 = s * s
@@ -176,7 +206,7 @@ class RockSurface:
         s = (psi - a0) / (a1 - a0)
         tol = 1e-12 * (a1 - a0)
         for _ in range(60):
-            angle, rate = _hermite5(s, h, a0, ar0, aa0, a1, ar1, aa1)
+            angle, rate = hermite5(s, h, a0, ar0, aa0, a1, ar1, aa1)
             g = angle - psi
             if abs(g) <= tol:
                 break
@@ -186,7 +216,7 @@ class RockSurface:
                 lo = s
             s_new = s - g / (rate * h) if rate > 0.0 else -1.0
             s = s_new if lo < s_new < hi else 0.5 * (lo + hi)
-        return _hermite5(s, h, u0, ur0, ua0, u1, ur1, ua1)[0]
+        return hermite5(s, h, u0, ur0, ua0, u1, ur1, ua1)[0]
 
     def depth_of_cut(self, angle: float, position: float) -> float:
         """Depth of cut per revolution [m]: ``n (u_b − S(φ_b − 2π/n))``."""

@@ -22,17 +22,19 @@ from pipeline.model.result import (
     output_times,
 )
 
-#: What ``simulation.method = default`` means.
+#: What ``simulation.method = default`` means (under ``bit.law = rgd`` too: the compiled
+#: RGD path, :mod:`pipeline.model.fast.rgd_driver`).
 DEFAULT_METHOD = "fast"
-#: … for a model the compiled kernels do not carry yet (the RGD law, a prescribed top
-#: rotation or feed): scipy's Radau, L-stable for the regularized stick terms.
+#: … for a model the compiled kernels do not carry (a prescribed top rotation or feed
+#: under the Tucker–Wang law): scipy's Radau.
 REFERENCE_METHOD = "Radau"
 
 
 def needs_reference_path(params: ModelParams) -> bool:
-    """True for a model only the scipy path integrates: ``bit.law = rgd``, a prescribed
-    top rotation (``top_drive.controller = prescribed``) or ``top_drive.axial = feed``."""
-    return params.bit.rgd or params.top_drive.prescribed or params.top_drive.feed
+    """True for a model only the scipy path integrates: a prescribed top rotation
+    (``top_drive.controller = prescribed``) or ``top_drive.axial = feed`` under the
+    Tucker–Wang law (the compiled kernels carry them under ``bit.law = rgd`` only)."""
+    return not params.bit.rgd and (params.top_drive.prescribed or params.top_drive.feed)
 
 
 def scipy_solver(method: str) -> type:
@@ -76,7 +78,11 @@ def simulate(
         _check_initial_state(params, initial_state)
     deadline = Deadline(time_limit_s)
     method = resolve_method(params)
-    if method in FAST_METHODS:
+    if method in FAST_METHODS and params.bit.rgd:
+        from pipeline.model.fast import simulate_rgd
+
+        result = simulate_rgd(params, method=method, deadline=deadline, initial_state=initial_state)
+    elif method in FAST_METHODS:
         from pipeline.model.fast import simulate_fast  # numba loads only when a run needs it
 
         result = simulate_fast(
@@ -126,7 +132,7 @@ def _simulate_scipy(
     lay = ode.layout
     options: dict[str, object] = {}
     jacobian = INTEGRATORS[method].jacobian
-    if jacobian and not lay.contact and not needs_reference_path(params):
+    if jacobian and not lay.contact and not needs_reference_path(params) and not ode.rgd:
         # The registry says which solvers take the analytic Jacobian, sparse or dense
         # (LSODA). Under unilateral contact it changes with the phase: scipy estimates it.
         options["jac"] = (

@@ -163,8 +163,10 @@ _WARM_UP: list[Callable[[str], object]] = []
 
 
 def use_warm_up(run: Callable[[str], object]) -> None:
-    """Let :func:`warm` compile a method by ``run(method)``."""
-    _WARM_UP[:] = [run]
+    """Let :func:`warm` compile a method by ``run(method)`` too (the Tucker–Wang driver's
+    run, then the RGD driver's: each compiles the kernels it calls)."""
+    if run not in _WARM_UP:
+        _WARM_UP.append(run)
 
 
 def warm(methods: tuple[str, ...] | None = None) -> dict[str, float]:
@@ -181,7 +183,8 @@ def warm(methods: tuple[str, ...] | None = None) -> dict[str, float]:
     seconds = {"reductions": time.perf_counter() - started}
     for name in names:
         started = time.perf_counter()
-        _WARM_UP[0](name)
+        for run in _WARM_UP:
+            run(name)
         seconds[name] = time.perf_counter() - started
     return seconds
 

@@ -66,7 +66,7 @@ FREQUENCY_SWITCH_RAD_S = 530.0
 EXPLICIT_METHOD = "fast-rk"
 STIFF_METHOD = "fast-rosenbrock"
 
-_STATUS_MESSAGES = {
+STATUS_MESSAGES = {
     lo.STATUS_STEP_TOO_SMALL: "solver failed: step size fell below round-off",
     lo.STATUS_NONFINITE: "non-finite state",
 }
@@ -244,7 +244,7 @@ def simulate_fast(
     kernel, extra = kernel_of(info)
     par, coef, idx, sampled = lo.pack_scalars(ode), prepared.coef, prepared.idx, prepared.sampled
     sim = params.simulation
-    t_out = _sample_times(params)
+    t_out = sample_times(params)
     out = np.empty((lo.N_OUTPUTS, t_out.size))
     y = ode.initial_state() if initial_state is None else np.array(initial_state, dtype=float)
     lay = ode.layout
@@ -293,7 +293,9 @@ def simulate_fast(
             break
         remaining = deadline.remaining_s()
         if remaining < 0.0:
-            return _result(params, chosen, out, state, counters, logged, deadline, deadline.message)
+            return build_result(
+                params, chosen, out, state, counters, logged, deadline, deadline.message
+            )
         rate = steps / max(time.perf_counter() - call_started, 1e-6)
         steps = max(1, int(rate * min(CHUNK_S, remaining)))
     if status == lo.STATUS_DIVERGED:
@@ -301,12 +303,14 @@ def simulate_fast(
             f"diverged: a rotary speed exceeded {sim.divergence_rpm:g} RPM at "
             f"t = {state[lo.T]:.3f} s"
         )
-        return _result(params, chosen, out, state, counters, logged, deadline, message)
+        return build_result(params, chosen, out, state, counters, logged, deadline, message)
     if status != lo.STATUS_DONE:
-        return _result(
-            params, chosen, out, state, counters, logged, deadline, _STATUS_MESSAGES[status]
+        return build_result(
+            params, chosen, out, state, counters, logged, deadline, STATUS_MESSAGES[status]
         )
-    return _result(params, chosen, out, state, counters, logged, deadline, "", final_state=y.copy())
+    return build_result(
+        params, chosen, out, state, counters, logged, deadline, "", final_state=y.copy()
+    )
 
 
 #: Sample-time grids of earlier runs, by ``(duration_s, output_dt_s)``: a study's runs
@@ -323,7 +327,7 @@ def _warm_up(method: str) -> None:
 cache.use_warm_up(_warm_up)
 
 
-def _sample_times(params: ModelParams) -> np.ndarray:
+def sample_times(params: ModelParams) -> np.ndarray:
     """:func:`~pipeline.model.result.output_times` of ``params``, shared with earlier runs."""
     sim = params.simulation
     key = (sim.duration_s, sim.output_dt_s)
@@ -335,7 +339,7 @@ def _sample_times(params: ModelParams) -> np.ndarray:
     return times
 
 
-def _result(
+def build_result(
     params: ModelParams,
     method: str,
     out: np.ndarray,
@@ -357,7 +361,7 @@ def _result(
         "n_rhs": int(counters[lo.RHS_EVALS]),
         "n_jac": int(counters[lo.JAC_EVALS]),
         "wall_time_s": deadline.elapsed_s(),
-        "contact_events": _joined(logged),
+        "contact_events": joined_events(logged),
     }
     if message:
         return failed_result(params, message, method, series, **work)
@@ -366,7 +370,7 @@ def _result(
     )
 
 
-def _joined(logged: list[np.ndarray]) -> np.ndarray:
+def joined_events(logged: list[np.ndarray]) -> np.ndarray:
     """The event rows logged by the kernel calls, in one table."""
     if not logged:
         return no_contact_events()

@@ -101,7 +101,7 @@ _D1, _D3, _D4, _D5, _D6, _D7 = (float(_D[j]) for j in (0, 2, 3, 4, 5, 6))
 
 
 @njit(cache=True, error_model="numpy")
-def _error_norm(err, y0, y1, rtol, atol):
+def error_norm(err, y0, y1, rtol, atol):
     total = 0.0
     n = y0.size
     for i in range(n):
@@ -111,7 +111,7 @@ def _error_norm(err, y0, y1, rtol, atol):
 
 
 @njit(cache=True, error_model="numpy")
-def _speed_check(y, par, idx):
+def speed_check(y, par, idx):
     """O(1) per step: the top and bit speeds within the divergence limit."""
     limit = par[DIVERGENCE]
     top = y[idx[TWIST_RATE]]
@@ -309,7 +309,7 @@ def dopri5(
                 h_new = min(h_new, h)
             rejected = False
             h = h_new
-            status = _speed_check(y, par, idx)
+            status = speed_check(y, par, idx)
             if status != STATUS_RUNNING:
                 break
         else:
@@ -474,7 +474,7 @@ def rosenbrock(
             for i in range(n):
                 y_new[i] += m * u[j, i]
                 b[i] += e * u[j, i]
-        err = _error_norm(b, y, y_new, rtol, atol)
+        err = error_norm(b, y, y_new, rtol, atol)
         if not np.isfinite(err):
             nonfinite = True
             counters[REJECTED] += 1
@@ -547,7 +547,7 @@ def rosenbrock(
                 h_new = min(h_new, h)
             rejected = False
             h = h_new
-            status = _speed_check(y, par, idx)
+            status = speed_check(y, par, idx)
             if status != STATUS_RUNNING:
                 break
         else:

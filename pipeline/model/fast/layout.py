@@ -68,7 +68,24 @@ MU_KINETIC = 23
 FRICTION_SPEED = 24  #: … its regularization speed v_s [m/s] …
 STRIBECK_SPEED = 25  #: … its Stribeck speed v_st [m/s] …
 PLATEAU_SPEED = 26  #: … and the angular speed ending its static plateau ω_p [rad/s]
-N_SCALARS = 27
+#: The RGD law (``bit.law = rgd``, docs/model.md §13): 1.0 when it acts, then its
+#: constants a [m], ζ, ε [Pa], σ [Pa], l [m], μ, γ, the speed scales v_s [m/s], ω_s [rad/s],
+#: the blades n, and the surface's slope in angle before the run, d₀/2π [m/rad]
+RGD = 27
+RGD_RADIUS = 28
+RGD_ZETA = 29
+RGD_EPS = 30
+RGD_SIGMA = 31
+RGD_WEAR = 32
+RGD_MU = 33
+RGD_GAMMA = 34
+RGD_AXIAL_SPEED = 35
+RGD_ANGULAR_SPEED = 36
+BLADES = 37
+SURFACE_SLOPE0 = 38
+PRESCRIBED = 39  #: 1.0 when the top's rotation is prescribed (its acceleration held at 0)
+FEED = 40  #: 1.0 when the top's axial motion is prescribed (``top_drive.axial = feed``)
+N_SCALARS = 41
 
 # ----------------------------------------------------- node-major coefficients coef[i, …]
 MASS_DIAG = 0
@@ -127,7 +144,21 @@ ERR_OLD = 4  #: error norm of the last accepted step (PI / predictive control)
 H_OLD = 5  #: size of the last accepted step [s]
 REJECTED_LAST = 6  #: 1.0 if the last step was rejected
 N_EVENTS = 7  #: contact events written to ``events`` so far
-STATE_SLOTS = 8
+N_KNOTS = 8  #: RGD: knots of the rock surface written to ``knots`` so far
+STATE_SLOTS = 9
+
+# --------------------------------------------- rock-surface knots knots[k, …] (RGD)
+#: one row per accepted step whose end passed the largest bit angle so far, the columns
+#: of ``rgd.RockSurface.knots``: time, bit angle, its rate and acceleration, the bit's
+#: axial position, its rate and acceleration, and 1.0 where the blade cut
+KNOT_T, KNOT_ANGLE, KNOT_RATE, KNOT_ACCELERATION = 0, 1, 2, 3
+KNOT_POSITION, KNOT_VELOCITY, KNOT_AXIAL_ACCELERATION, KNOT_CUT = 4, 5, 6, 7
+N_KNOT_COLUMNS = 8
+#: rows of the first knots buffer; a kernel that fills one returns ``STATUS_KNOTS_FULL``
+#: and the driver doubles it
+KNOTS_START = 4096
+#: rows of the RGD kernels' scratch array ``work`` (RGD_WORK_ROWS, n_torsion)
+RGD_WORK_ROWS = 8
 
 # ------------------------------------------ contact events events[k, …] (unilateral)
 #: one row per lift-off or touch-down, the columns of ``result.CONTACT_EVENT_COLUMNS``
@@ -151,6 +182,7 @@ STATUS_DIVERGED = 2
 STATUS_STEP_TOO_SMALL = 3
 STATUS_NONFINITE = 4
 STATUS_EVENTS_FULL = 5  #: the events buffer is full: the driver empties it and calls again
+STATUS_KNOTS_FULL = 6  #: the knots buffer is full: the driver enlarges it and calls again
 
 # ------------------------------------------- output rows (the model's history names)
 OUT_T = TIMESERIES_NAMES.index("t_s")
@@ -252,6 +284,19 @@ def pack_scalars(ode: DrillStringODE) -> np.ndarray:
     par[MU_STATIC], par[MU_KINETIC] = well.friction_static, well.friction_kinetic
     par[FRICTION_SPEED], par[STRIBECK_SPEED] = well.friction_speed_m_s, well.friction_stribeck_m_s
     par[PLATEAU_SPEED] = well.friction_plateau_rad_s
+    bit = p.bit
+    if bit.rgd:  # the static WOB is the model's: under feed that of steady drilling
+        par[WOB_STATIC] = ode.static_wob_n
+        par[RGD] = 1.0
+        par[RGD_RADIUS], par[RGD_ZETA] = bit.radius_m, p.rock.cutting_inclination
+        par[RGD_EPS], par[RGD_SIGMA] = p.rock.intrinsic_energy_pa, p.rock.contact_stress_pa
+        par[RGD_WEAR], par[RGD_MU], par[RGD_GAMMA] = bit.wear_flat_m, bit.friction, bit.geometry
+        par[RGD_AXIAL_SPEED] = bit.rgd_axial_speed_m_s
+        par[RGD_ANGULAR_SPEED] = bit.rgd_angular_speed_rad_s
+        par[BLADES] = bit.blades
+        par[SURFACE_SLOPE0] = ode.depth0_m / (2.0 * np.pi)
+    par[PRESCRIBED] = 1.0 if drive.prescribed else 0.0
+    par[FEED] = 1.0 if drive.feed else 0.0
     return par
 
 
