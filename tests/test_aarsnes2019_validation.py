@@ -9,7 +9,6 @@ stick-slip at UTR ≥ 0.95 and stable at UTR < 0.1; between, neither.
 from __future__ import annotations
 
 import csv
-import os
 from functools import cache
 from pathlib import Path
 
@@ -74,15 +73,11 @@ def test_stick_slip_cells_are_torsionally_unstable_when_linearized() -> None:
     reason="the simulator on this branch has no RGD law yet (no `utr` metric, "
     "bit.law: rgd is not simulated); runs once the rgd branch is merged",
 )
-@pytest.mark.skipif(
-    os.environ.get("PIPELINE_LONG_VALIDATION") != "1",
-    reason="16 minutes of the RGD law on scipy's Radau (until its compiled path lands): "
-    "run with PIPELINE_LONG_VALIDATION=1",
-)
 def test_the_project_classifies_the_cells_as_their_code_does() -> None:
     """The classified reference cells get the same class from the project's simulation
     of the same map point (its `utr` over the same window) in at least 12 of 14, today's
-    agreement (issue 28 asks for 90 %; docs/validation.md says which two differ)."""
+    agreement (issue 28 asks for 90 %; docs/validation.md says which two differ). On the
+    compiled RGD path the 21 runs take about 10 s of CPU (16 minutes on scipy's Radau)."""
     from pipeline.execution.point import simulate_params
 
     agree = total = 0

@@ -107,7 +107,14 @@ IMPACT_RESPONSE = 3 * BLOCK_WIDTH
 #: the node's share of the wall's normal force [N] and its contact radius [m]
 NORMAL = 3 * BLOCK_WIDTH + 1
 RADIUS = 3 * BLOCK_WIDTH + 2
-N_COEFFICIENTS = 3 * BLOCK_WIDTH + 3
+#: RGD: Thomas factors (inverse pivots, back-substitution multipliers) of the axial block
+#: with the bit and of the torsional block, from the row below the top when the top's
+#: row is held (feed, prescribed rotation); zero otherwise
+RGD_AXIAL_INV_PIVOT = 3 * BLOCK_WIDTH + 3
+RGD_AXIAL_BACK = 3 * BLOCK_WIDTH + 4
+RGD_TORSION_INV_PIVOT = 3 * BLOCK_WIDTH + 5
+RGD_TORSION_BACK = 3 * BLOCK_WIDTH + 6
+N_COEFFICIENTS = 3 * BLOCK_WIDTH + 7
 
 # ---------------------- factors of the shifted system M + s D' + s² K', fac[i, …]
 SHIFTED_OFF = 0  #: off-diagonal entry (i, i + 1)
@@ -157,7 +164,8 @@ N_KNOT_COLUMNS = 8
 #: rows of the first knots buffer; a kernel that fills one returns ``STATUS_KNOTS_FULL``
 #: and the driver doubles it
 KNOTS_START = 4096
-#: rows of the RGD kernels' scratch array ``work`` (RGD_WORK_ROWS, n_torsion)
+#: rows of the RGD kernels' scratch array ``work`` (RGD_WORK_ROWS, n_torsion + 1: the last
+#: column stays 0, the missing neighbour of the last node)
 RGD_WORK_ROWS = 8
 
 # ------------------------------------------ contact events events[k, …] (unilateral)
@@ -246,6 +254,16 @@ def pack_structure(ode: DrillStringODE) -> tuple[np.ndarray, np.ndarray, np.ndar
         inv_pivot, back = _thomas(blk.mass.diag, blk.mass.off)
         coef[:n, base + MASS_INV_PIVOT] = inv_pivot
         coef[: n - 1, base + MASS_BACK] = back
+    if ode.rgd:
+        held = (
+            (RGD_AXIAL_INV_PIVOT, RGD_AXIAL_BACK, a.axial_full, ode.feed),
+            (RGD_TORSION_INV_PIVOT, RGD_TORSION_BACK, a.torsion, ode.prescribed),
+        )
+        for pivot_col, back_col, blk, top_held in held:
+            first = 1 if top_held else 0
+            inv_pivot, back = _thomas(blk.mass.diag[first:], blk.mass.off[first:])
+            coef[first:, pivot_col] = inv_pivot
+            coef[first : a.n_torsion - 1, back_col] = back
     if ode.friction is not None:
         coef[:, NORMAL] = ode.friction.normal_n
         coef[:, RADIUS] = ode.friction.radius_m

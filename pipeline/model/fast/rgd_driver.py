@@ -71,7 +71,7 @@ def simulate_rgd(
     knots = np.zeros((lo.KNOTS_START, lo.N_KNOT_COLUMNS))
     knots[: first.shape[0]] = first
     n_knots = first.shape[0]
-    work = np.zeros((lo.RGD_WORK_ROWS, int(idx[lo.N_TORSION])))
+    work = np.zeros((lo.RGD_WORK_ROWS, int(idx[lo.N_TORSION]) + 1))
     f = np.empty_like(y)
     scratch = np.empty_like(y)
     compiled.rgd_rhs(0.0, y, f, par, coef, idx, knots, n_knots, work)

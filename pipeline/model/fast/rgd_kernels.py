@@ -82,12 +82,16 @@ from pipeline.model.fast.layout import (
     REJECTED,
     REJECTED_LAST,
     RGD_ANGULAR_SPEED,
+    RGD_AXIAL_BACK,
+    RGD_AXIAL_INV_PIVOT,
     RGD_AXIAL_SPEED,
     RGD_EPS,
     RGD_GAMMA,
     RGD_MU,
     RGD_RADIUS,
     RGD_SIGMA,
+    RGD_TORSION_BACK,
+    RGD_TORSION_INV_PIVOT,
     RGD_WEAR,
     RGD_WORK_ROWS,
     RGD_ZETA,
@@ -172,34 +176,58 @@ def _segment(knots, k, psi):
 
 
 @njit(cache=True, error_model="numpy")
+def _first_at_or_above(knots, psi, hi):
+    """The first knot index ``k ≤ hi`` with angle ``≥ psi`` (``hi``: one such, or the knot
+    count): galloping down from ``hi``, then bisection. The queries walk back one blade
+    spacing at a time, a few dozen knots, so this beats bisecting the whole buffer."""
+    lo = hi
+    step = 1
+    j = hi - 1
+    while j >= 0 and knots[j, KNOT_ANGLE] >= psi:
+        lo = j
+        j -= step
+        step *= 2
+    low = max(j + 1, 0)
+    high = lo
+    while low < high:
+        mid = (low + high) // 2
+        if knots[mid, KNOT_ANGLE] < psi:
+            low = mid + 1
+        else:
+            high = mid
+    return low
+
+
+@njit(cache=True, error_model="numpy")
 def surface_height(knots, nk, psi, spacing, slope0):
     """``(S(ψ) [m, down positive], dS/dψ [m/rad])`` of the first ``nk`` knots: the
     reference's :meth:`~pipeline.model.rgd.RockSurface.height`, its recursion into earlier
-    passes (where a blade did not cut) unrolled into a loop."""
+    passes (where a blade did not cut) unrolled into a loop. A pass where neither knot
+    cut adds nothing (the reference returns the pass behind it): its position is not
+    solved for."""
     deepest = -np.inf
     deepest_slope = 0.0
+    value = 0.0
+    slope = 0.0
+    k = nk
     for passes in range(MAX_PASSES + 1):
         if psi <= knots[0, KNOT_ANGLE]:  # before the run: steady drilling at d₀
             value = knots[0, KNOT_POSITION] - (knots[0, KNOT_ANGLE] - psi) * slope0
             slope = slope0
             break
-        lo, hi = 0, nk
-        while lo < hi:  # bisect_left on the knots' angles
-            mid = (lo + hi) // 2
-            if knots[mid, KNOT_ANGLE] < psi:
-                lo = mid + 1
-            else:
-                hi = mid
-        if lo >= nk:  # past the last knot (a delay shorter than a step): held
+        k = _first_at_or_above(knots, psi, k)
+        if k >= nk:  # past the last knot (a delay shorter than a step): held
             value = knots[nk - 1, KNOT_POSITION]
             slope = 0.0
             break
-        value, slope = _segment(knots, lo, psi)
-        cut_left, cut_right = knots[lo - 1, KNOT_CUT] > 0.0, knots[lo, KNOT_CUT] > 0.0
+        cut_left, cut_right = knots[k - 1, KNOT_CUT] > 0.0, knots[k, KNOT_CUT] > 0.0
         if (cut_left and cut_right) or passes >= MAX_PASSES:
+            value, slope = _segment(knots, k, psi)
             break
-        if (cut_left or cut_right) and value > deepest:
-            deepest, deepest_slope = value, slope
+        if cut_left or cut_right:
+            position, position_slope = _segment(knots, k, psi)
+            if position > deepest:
+                deepest, deepest_slope = position, position_slope
         psi -= spacing
     if deepest > value:
         return deepest, deepest_slope
@@ -302,35 +330,13 @@ def _gather(y, idx, work):
 
 
 @njit(cache=True, error_model="numpy")
-def _elastic(coef, k, ko, d, do, q, w, i, m):
-    """``(K q + D w)_i`` of a tridiagonal block of ``m`` rows."""
-    total = coef[i, k] * q[i] + coef[i, d] * w[i]
-    if i > 0:
-        total += coef[i - 1, ko] * q[i - 1] + coef[i - 1, do] * w[i - 1]
-    if i < m - 1:
-        total += coef[i, ko] * q[i + 1] + coef[i, do] * w[i + 1]
-    return total
-
-
-@njit(cache=True, error_model="numpy")
-def _mass_solve(coef, mass, off, g, first, m, x, back):
-    """``x = M⁻¹ g`` on rows ``first … m − 1`` (a held top: ``first = 1``, ``x[0] = 0``)."""
-    for i in range(first):
-        x[i] = 0.0
-    pivot = coef[first, mass]
-    x[first] = g[first] / pivot
-    for i in range(first + 1, m):
-        back[i - 1] = coef[i - 1, off] / pivot
-        pivot = coef[i, mass] - coef[i - 1, off] * back[i - 1]
-        x[i] = (g[i] - coef[i - 1, off] * x[i - 1]) / pivot
-    for i in range(m - 2, first - 1, -1):
-        x[i] -= back[i] * x[i + 1]
-
-
-@njit(cache=True, error_model="numpy")
 def rgd_rhs(t, y, out, par, coef, idx, knots, nk, work):
-    """``out = f(t, y)`` under RGD (``work``: (``WORK_ROWS``, n_torsion) scratch); returns
-    the depth of cut per revolution [m]."""
+    """``out = f(t, y)`` under RGD (``work``: (``WORK_ROWS``, n_torsion + 1) scratch); returns
+    the depth of cut per revolution [m].
+
+    Both blocks' forces node by node, then each mass solved by its Thomas factors
+    (``layout.RGD_*``: from the row below a held top).
+    """
     na, nt = idx[N_AXIAL], idx[N_TORSION]
     v, phi, vd, phid, b = idx[AXIAL], idx[TWIST], idx[AXIAL_RATE], idx[TWIST_RATE], idx[BIT_AXIAL]
     if v < 0 or phi < 0 or vd < 0 or phid < 0 or b < 0 or na < 1:  # never (kernels.py)
@@ -340,32 +346,63 @@ def rgd_rhs(t, y, out, par, coef, idx, knots, nk, work):
     w_bit = y[phid + nt - 1]
     wob, tob = _law(d, y[b + 1], w_bit, par)
     _gather(y, idx, work)
-    qa, wa, qt, wt = work[_QA], work[_XA], work[_QT], work[_XT]
-    ga, gt = work[_GA], work[_GT]
-    for i in range(m):
-        ga[i] = -_elastic(coef, _AK, _AKO, _AD, _ADO, qa, wa, i, m)
-        gt[i] = -_elastic(coef, _TK, _TKO, _TD, _TDO, qt, wt, i, m)
     feed, prescribed = par[FEED] != 0.0, par[PRESCRIBED] != 0.0
-    if not feed:
-        ga[0] += _axial_force(t, wa[0], par[AMPLITUDE], par[FREQUENCY], par[KD])
-    if not prescribed:
-        gt[0] += _pi_torque(t, qt[0], wt[0], par[TARGET], par[KP], par[KI])
-    ga[m - 1] += par[WOB_STATIC] - wob
-    gt[m - 1] -= tob
-    # The accelerations overwrite the scratch rows of the positions (read above).
-    _mass_solve(coef, _AM, _AMO, ga, 1 if feed else 0, m, qa, work[_BA])
-    _mass_solve(coef, _TM, _TMO, gt, 1 if prescribed else 0, m, qt, work[_BT])
+    for i in range(m):  # column m of work is 0: the last node's missing neighbour
+        ga = -(
+            coef[i, _AK] * work[_QA, i]
+            + coef[i, _AD] * work[_XA, i]
+            + coef[i, _AKO] * work[_QA, i + 1]
+            + coef[i, _ADO] * work[_XA, i + 1]
+        )
+        gt = -(
+            coef[i, _TK] * work[_QT, i]
+            + coef[i, _TD] * work[_XT, i]
+            + coef[i, _TKO] * work[_QT, i + 1]
+            + coef[i, _TDO] * work[_XT, i + 1]
+        )
+        if i > 0:
+            ga -= coef[i - 1, _AKO] * work[_QA, i - 1] + coef[i - 1, _ADO] * work[_XA, i - 1]
+            gt -= coef[i - 1, _TKO] * work[_QT, i - 1] + coef[i - 1, _TDO] * work[_XT, i - 1]
+        else:
+            if not feed:
+                ga += _axial_force(t, work[_XA, 0], par[AMPLITUDE], par[FREQUENCY], par[KD])
+            if not prescribed:
+                gt += _pi_torque(t, work[_QT, 0], work[_XT, 0], par[TARGET], par[KP], par[KI])
+        work[_GA, i] = ga
+        work[_GT, i] = gt
+    work[_GA, m - 1] += par[WOB_STATIC] - wob
+    work[_GT, m - 1] -= tob
+    _solve_mass(coef, _AMO, RGD_AXIAL_INV_PIVOT, RGD_AXIAL_BACK, work, _GA, 1 if feed else 0, m)
+    _solve_mass(
+        coef, _TMO, RGD_TORSION_INV_PIVOT, RGD_TORSION_BACK, work, _GT, 1 if prescribed else 0, m
+    )  # noqa: E501
     for i in range(na):
         out[v + i] = y[vd + i]
-        out[vd + i] = qa[i]
+        out[vd + i] = work[_GA, i]
     for i in range(nt):
         out[phi + i] = y[phid + i]
-        out[phid + i] = qt[i]
+        out[phid + i] = work[_GT, i]
     out[idx[PENETRATION]] = y[b + 1]
     out[b] = y[b + 1]
-    out[b + 1] = qa[m - 1]
+    out[b + 1] = work[_GA, m - 1]
     out[b + 2] = 0.0
     return d
+
+
+@njit(cache=True, error_model="numpy")
+def _solve_mass(coef, off, inv_pivot, back, work, row, first, m):
+    """``work[row] ← M⁻¹ work[row]`` by the mass's Thomas factors from row ``first`` (a
+    held top's acceleration row 0)."""
+    x = 0.0
+    for i in range(first, m):
+        g = work[row, i] - (coef[i - 1, off] * x if i > first else 0.0)
+        x = g * coef[i, inv_pivot]
+        work[row, i] = x
+    for i in range(m - 2, first - 1, -1):
+        x = work[row, i] - coef[i, back] * x
+        work[row, i] = x
+    for i in range(first):
+        work[row, i] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -557,20 +594,20 @@ def time_derivative_rgd(t, par, coef, idx, out, work):
     if vd < 0 or phid < 0 or b < 0:  # never (kernels.py)
         return
     m = nt
-    ga, gt = work[_GA], work[_GT]
-    ga[:m] = 0.0
-    gt[:m] = 0.0
+    for i in range(m):
+        work[_GA, i] = 0.0
+        work[_GT, i] = 0.0
     if par[FEED] == 0.0:
-        ga[0] = -par[AMPLITUDE] * par[FREQUENCY] * np.cos(par[FREQUENCY] * t)
-        _mass_solve(coef, _AM, _AMO, ga, 0, m, work[_XA], work[_BA])
+        work[_GA, 0] = -par[AMPLITUDE] * par[FREQUENCY] * np.cos(par[FREQUENCY] * t)
+        _solve_mass(coef, _AMO, RGD_AXIAL_INV_PIVOT, RGD_AXIAL_BACK, work, _GA, 0, m)
         for i in range(na):
-            out[vd + i] = work[_XA, i]
-        out[b + 1] = work[_XA, m - 1]
+            out[vd + i] = work[_GA, i]
+        out[b + 1] = work[_GA, m - 1]
     if par[PRESCRIBED] == 0.0:
-        gt[0] = par[KI] * par[TARGET]
-        _mass_solve(coef, _TM, _TMO, gt, 0, m, work[_XT], work[_BT])
+        work[_GT, 0] = par[KI] * par[TARGET]
+        _solve_mass(coef, _TMO, RGD_TORSION_INV_PIVOT, RGD_TORSION_BACK, work, _GT, 0, m)
         for i in range(nt):
-            out[phid + i] = work[_XT, i]
+            out[phid + i] = work[_GT, i]
 
 
 # ------------------------------------------------------------------ integrator
@@ -651,7 +688,7 @@ def rosenbrock_rgd(
     b = np.empty(n)
     ys = np.empty(n)
     scratch = np.empty(n)
-    work = np.zeros((WORK_ROWS, m))
+    work = np.zeros((WORK_ROWS, m + 1))
     sfac = np.zeros((m, N_SFAC))
     jac = np.zeros(7)
     status = STATUS_RUNNING
