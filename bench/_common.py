@@ -66,6 +66,35 @@ def median_time(function: Callable[[], object], repeats: int) -> tuple[float, li
     return statistics.median(times), times
 
 
+def time_runs(cases: list[tuple[str, Any, int]]) -> dict[str, dict[str, Any]]:
+    """``simulate`` timed per case ``(label, params, repeats)``: one warm-up call (JIT cache
+    load, imports) then the median of ``repeats`` wall and CPU times [s], with the warm-up
+    run's method, steps, right-hand sides and lowest bit speed [RPM], by label."""
+    from pipeline.model.simulate import simulate
+
+    results: dict[str, dict[str, Any]] = {}
+    for label, params, repeats in cases:
+        warm = simulate(params)
+        cpu: list[float] = []
+
+        def timed(p: Any = params, times: list[float] = cpu) -> None:
+            started = time.process_time()
+            simulate(p)
+            times.append(time.process_time() - started)
+
+        median, times = median_time(timed, repeats)
+        results[label] = {
+            "method": warm.method,
+            "median_s": median,
+            "times_s": times,
+            "cpu_median_s": statistics.median(cpu),
+            "n_steps": warm.n_steps,
+            "n_rhs": warm.n_rhs,
+            "bit_rpm_min": float(warm.timeseries["bit_rpm"].min()),
+        }
+    return results
+
+
 def fit_exponent(xs: list[float], ys: list[float]) -> float:
     """Slope of log y against log x (least squares)."""
     import numpy as np

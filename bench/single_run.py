@@ -8,9 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from bench._common import Row, median_time
+from bench._common import Row, time_runs
 from pipeline.model.parameters import build_params
-from pipeline.model.simulate import simulate
 
 NAME = "single_run"
 EXPERIMENT_1 = {"string.n_elements": 7, "simulation.duration_s": 100.0}
@@ -25,16 +24,7 @@ def run(repeats: int = 7, reference_repeats: int = 5) -> tuple[dict[str, Any], l
         "rtol": fast.simulation.rtol,
         "atol": fast.simulation.atol,
     }
-    for label, params, count in (("fast", fast, repeats), ("BDF", bdf, reference_repeats)):
-        warm = simulate(params)  # warm-up: JIT cache load / imports
-        median, times = median_time(lambda p=params: simulate(p), count)
-        results[label] = {
-            "method": warm.method,
-            "median_s": median,
-            "times_s": times,
-            "n_steps": warm.n_steps,
-            "n_rhs": warm.n_rhs,
-        }
+    results.update(time_runs([("fast", fast, repeats), ("BDF", bdf, reference_repeats)]))
     ratio = results["BDF"]["median_s"] / results["fast"]["median_s"]
     results["speedup"] = ratio
     fast_run, bdf_run = results["fast"], results["BDF"]
