@@ -7,9 +7,9 @@ The axial block is linear and driven only by the top-drive force; it feeds the
 torsional block through the dynamic WOB (the bit-row reaction force, docs/model.md §5).
 
 Under ``bit.law = "rgd"`` the same three entries carry the bit's free axial dof (the
-phase stays 1.0): the rock force follows the RGD law (:mod:`pipeline.model.rgd`) from
-the depth of cut against the rock surface the blades left, which the integrator
-records as it goes (:attr:`DrillStringODE.surface`). A prescribed top rotation
+phase stays 1.0): the rock force follows the RGD law from the depth of cut against the
+rock surface the blades left, which the integrator records as it goes
+(:mod:`pipeline.model.rgd_dynamics`, :attr:`DrillStringODE.surface`). A prescribed top rotation
 (``top_drive.controller = "prescribed"``) or feed (``top_drive.axial = "feed"``) holds
 the top node's acceleration at 0 and solves the other rows; the top's torque or force
 is then the top row's reaction.
@@ -45,13 +45,8 @@ from pipeline.model.control import axial_top_force, drive_torque
 from pipeline.model.controllers import controller_gains
 from pipeline.model.parameters import ModelParams
 from pipeline.model.result import HISTORY_SCALES
-from pipeline.model.rgd import (
-    TWO_PI,
-    RockSurface,
-    rgd_forces,
-    steady_depth_of_cut,
-    steady_wob,
-)
+from pipeline.model.rgd import TWO_PI, RockSurface
+from pipeline.model.rgd_dynamics import RgdBit, rgd_rates, steady_start
 from pipeline.model.tridiagonal import Tridiagonal
 from pipeline.model.wall_friction import (
     friction_law,
@@ -166,30 +161,28 @@ class DrillStringODE:
         self.depth0_m = 0.0
         wob_static_n = rock.wob_n
         if self.rgd:
-            law = (bit.radius_m, rock.cutting_inclination, rock.intrinsic_energy_pa)
-            flats = (rock.contact_stress_pa, bit.wear_flat_m)
-            if drive.feed:  # the static WOB is that of steady drilling at the feed rate
-                self.depth0_m = TWO_PI * drive.feed_rate_m_s / drive.target_rad_s
-                wob_static_n = steady_wob(self.depth0_m, *law, *flats)
-                if assembly is None:
-                    steady = dataclasses.replace(rock, wob_kn=wob_static_n / 1e3)
-                    assembly = assemble(dataclasses.replace(params, rock=steady))
-            else:
-                self.depth0_m = steady_depth_of_cut(wob_static_n, *law, *flats)
-            self._rgd_law = (
-                *law,
-                *flats,
-                bit.friction,
-                bit.geometry,
-                bit.rgd_axial_speed_m_s,
-                bit.rgd_angular_speed_rad_s,
-            )
-        #: RGD: the rock surface under the bit, recorded by the integrator
-        #: (:meth:`start_surface`, :meth:`record_surface`)
-        self.surface: RockSurface | None = None
+            start = steady_start(params)
+            self.depth0_m, wob_static_n = start.depth_of_cut_m, start.wob_n
+            if drive.feed and assembly is None:  # static: steady drilling at the feed rate
+                steady = dataclasses.replace(rock, wob_kn=wob_static_n / 1e3)
+                assembly = assemble(dataclasses.replace(params, rock=steady))
         self.assembly = assembly if assembly is not None else assemble(params)
         a = self.assembly
         self.layout = StateLayout(a.n_axial, a.n_torsion, params.bit.free_axial)
+        lay = self.layout
+        #: RGD: the bit's law and the rock surface it cuts (:mod:`pipeline.model.rgd_dynamics`)
+        self.rgd_bit_model: RgdBit | None = (
+            RgdBit(
+                params,
+                self.depth0_m,
+                lay.twist.stop - 1,
+                lay.twist_rate.stop - 1,
+                lay.bit_axial,
+                lay.bit_axial_rate,
+            )
+            if self.rgd
+            else None
+        )
         self._axial_mass = _MassSolver(a.axial.mass)
         self._axial_full_mass = _MassSolver(a.axial_full.mass)
         self._torsion_mass = _MassSolver(a.torsion.mass)
@@ -240,44 +233,27 @@ class DrillStringODE:
         return y0
 
     # ------------------------------------------------------------------- RGD
+    @property
+    def surface(self) -> RockSurface | None:
+        """RGD: the rock surface the integrator has recorded (None before :meth:`start_surface`)."""
+        return self.rgd_bit_model.surface if self.rgd_bit_model is not None else None
+
+    def _rgd(self) -> RgdBit:
+        if self.rgd_bit_model is None:
+            raise RuntimeError("not an RGD model (bit.law = rgd)")
+        return self.rgd_bit_model
+
     def start_surface(self, t: float, y: np.ndarray) -> None:
         """Begin the rock surface at state ``y`` (RGD): steady drilling at ``depth0_m`` before."""
-        lay = self.layout
-        knot = (t, y[lay.twist.stop - 1], y[lay.twist_rate.stop - 1], 0.0)
-        axial = (y[lay.bit_axial], y[lay.bit_axial_rate], 0.0)
-        self.surface = RockSurface(self.params.bit.blades, (*knot, *axial), self.depth0_m)
-        f = self.rhs(t, y)  # the start's accelerations (the surface before it is known)
-        knot = (*knot[:3], f[lay.twist_rate.stop - 1])
-        axial = (*axial[:2], f[lay.bit_axial_rate])
-        self.surface = RockSurface(self.params.bit.blades, (*knot, *axial), self.depth0_m)
+        self._rgd().start(t, y, self.rhs)
 
     def record_surface(self, t: float, y: np.ndarray) -> None:
         """Record an accepted step's end in the rock surface (RGD)."""
-        lay, surface = self.layout, self.surface
-        assert surface is not None
-        angle = float(y[lay.twist.stop - 1])
-        if angle <= surface.last_angle:
-            return
-        f = self.rhs(t, y)
-        surface.record(
-            t,
-            angle,
-            float(y[lay.twist_rate.stop - 1]),
-            float(f[lay.twist_rate.stop - 1]),
-            float(y[lay.bit_axial]),
-            float(y[lay.bit_axial_rate]),
-            float(f[lay.bit_axial_rate]),
-        )
+        self._rgd().record(t, y, self.rhs)
 
     def rgd_bit(self, y: np.ndarray) -> tuple[float, float, float]:
         """``(d [m], WOB [N], TOB [N m])`` of the RGD law at state ``y``."""
-        lay, surface = self.layout, self.surface
-        if surface is None:
-            raise RuntimeError("the RGD rock surface is not started (start_surface)")
-        d = surface.depth_of_cut(float(y[lay.twist.stop - 1]), float(y[lay.bit_axial]))
-        w = float(y[lay.twist_rate.stop - 1])
-        wob, tob = rgd_forces(d, float(y[lay.bit_axial_rate]), w, *self._rgd_law)
-        return d, wob, tob
+        return self._rgd().forces(y)
 
     def _free_axial_acceleration(self, t: float, y: np.ndarray, rock_n: float) -> np.ndarray:
         """Axial accelerations of nodes ``0 … N`` with the bit dof free and the rock's force
@@ -304,19 +280,9 @@ class DrillStringODE:
         return np.asarray(self._torsion_mass.solve(torque))
 
     def _rhs_rgd(self, t: float, y: np.ndarray) -> np.ndarray:
-        lay = self.layout
-        _, wob, tob = self.rgd_bit(y)
-        acc = self._free_axial_acceleration(t, y, wob)
-        dydt = np.empty_like(y)
-        dydt[lay.axial] = y[lay.axial_rate]
-        dydt[lay.twist] = y[lay.twist_rate]
-        dydt[lay.axial_rate] = acc[:-1]
-        dydt[lay.twist_rate] = self._twist_acceleration(t, y, tob)
-        dydt[lay.penetration] = y[lay.bit_axial_rate]
-        dydt[lay.bit_axial] = y[lay.bit_axial_rate]
-        dydt[lay.bit_axial_rate] = acc[-1]
-        dydt[lay.phase] = 0.0
-        return dydt
+        return rgd_rates(
+            t, y, self.layout, self._rgd(), self._free_axial_acceleration, self._twist_acceleration
+        )
 
     def top_reactions(self, t: float, y: np.ndarray) -> tuple[float, float]:
         """``(axial force [N] down, torque [N m])`` the top applies beyond the static hook
