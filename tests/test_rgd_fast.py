@@ -198,3 +198,16 @@ def test_the_explicit_method_fails_a_run_it_is_given_anyway() -> None:
         build_params({**STICK_SLIP, "simulation.duration_s": 0.1}), method="fast-rk"
     )
     assert result.status == "failed" and "stiff" in result.message
+
+
+def test_a_wall_clock_limit_stops_the_run_keeping_its_histories() -> None:
+    """``time_limit_s`` on the compiled RGD path, as on the Tucker–Wang one: a 1 000-s run
+    given 0.2 s fails saying so, within about a compiled call (0.25 s) of its limit, with
+    the histories sampled until then."""
+    params = build_params({"bit.law": "rgd", "simulation.duration_s": 1000.0})
+    result = simulate(params, throw=False, time_limit_s=0.2)
+    assert result.status == "failed" and "wall-time limit" in result.message, result.message
+    assert result.wall_time_s < 2.0
+    t = result.timeseries["t_s"]
+    assert 0 < t.size and t[-1] < 1000.0
+    assert np.all(np.diff(t) > 0)
