@@ -211,3 +211,34 @@ def test_a_wall_clock_limit_stops_the_run_keeping_its_histories() -> None:
     t = result.timeseries["t_s"]
     assert 0 < t.size and t[-1] < 1000.0
     assert np.all(np.diff(t) > 0)
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        {"string.n_elements": 1, "top_drive.controller": "prescribed", "top_drive.axial": "feed"},
+        {"string.n_elements": 2, "top_drive.axial": "feed"},
+        {"string.n_elements": 3, "top_drive.controller": "prescribed"},
+        {"excitation.amplitude_kn": 25.0, "excitation.frequency_rad_s": 3.0, "top_drive.kd": 1e4},
+    ],
+    ids=["1 element, prescribed and feed", "feed", "prescribed", "axial excitation"],
+)
+def test_every_top_boundary_agrees_with_the_reference_path(case: dict[str, object]) -> None:
+    """Both paths at rtol 1e-8 for 2 s: a held top row (rotation, feed, both, on one
+    element), the PI top with an axial excitation and velocity feedback (the time
+    derivative of the Rosenbrock stages): every history within 1e-5 of its scale of
+    Radau's (measured ≤ 4e-7)."""
+    settings = {
+        "bit.law": "rgd",
+        "simulation.duration_s": 2.0,
+        "simulation.rtol": 1e-8,
+        "simulation.atol": 1e-10,
+        **case,
+    }
+    params = build_params(settings)
+    fast = simulate(params)
+    ref = simulate(params.with_overrides({"simulation.method": "Radau"}))
+    assert fast.method == "fast-rosenbrock"
+    for name, want in ref.timeseries.items():
+        scale = max(float(np.ptp(want)), float(np.max(np.abs(want))), 1e-12)
+        assert np.max(np.abs(fast.timeseries[name] - want)) <= 1e-5 * scale, name
