@@ -1211,9 +1211,10 @@ class ModelParams:
         _require(
             not self.bit.rgd or self.simulation.method not in EXPLICIT_FAST_METHODS,
             "simulation.method",
-            "not an explicit method ("
-            + ", ".join(EXPLICIT_FAST_METHODS)
-            + ") under bit.law = rgd (its regularized stick terms are stiff)",
+            "default, "
+            + ", ".join(m for m in FAST_METHODS if m not in EXPLICIT_FAST_METHODS)
+            + " or a scipy method under bit.law = rgd (its regularized stick terms are "
+            "stiff: the explicit " + ", ".join(EXPLICIT_FAST_METHODS) + " would crawl)",
             self.simulation.method,
         )
 
