@@ -17,7 +17,7 @@ import pytest
 
 from pipeline.metrics.registry import compute_metrics
 from pipeline.model.fast import layout as lo
-from pipeline.model.fast import rgd_kernels
+from pipeline.model.fast import rgd_surface
 from pipeline.model.parameters import build_params
 from pipeline.model.rgd import RockSurface
 from pipeline.model.simulate import simulate
@@ -72,13 +72,13 @@ def test_compiled_surface_is_the_reference_surface() -> None:
     spacing, slope0 = surface.spacing, 2e-3 / (2.0 * math.pi)
     angles = np.linspace(knots[0, 1] - 1.0, knots[-1, 1] + 0.5, 2001)
     for psi in angles:
-        got, _ = rgd_kernels.surface_height(knots, knots.shape[0], psi, spacing, slope0)
+        got, _ = rgd_surface.surface_height(knots, knots.shape[0], psi, spacing, slope0)
         assert got == pytest.approx(surface.height(psi), abs=1e-15), psi
     step = 1e-6
     for psi in angles[100:1900:50]:
-        _, slope = rgd_kernels.surface_height(knots, knots.shape[0], psi, spacing, slope0)
-        above = rgd_kernels.surface_height(knots, knots.shape[0], psi + step, spacing, slope0)
-        below = rgd_kernels.surface_height(knots, knots.shape[0], psi - step, spacing, slope0)
+        _, slope = rgd_surface.surface_height(knots, knots.shape[0], psi, spacing, slope0)
+        above = rgd_surface.surface_height(knots, knots.shape[0], psi + step, spacing, slope0)
+        below = rgd_surface.surface_height(knots, knots.shape[0], psi - step, spacing, slope0)
         assert slope == pytest.approx((above[0] - below[0]) / (2 * step), rel=1e-4, abs=1e-9)
 
 

@@ -60,8 +60,8 @@ _HELPERS = {
     "initial_step": "integrators",
     "rgd_rhs": "rgd_kernels",
     "rgd_sample": "rgd_kernels",
-    "rgd_initial_step": "rgd_kernels",
-    "rosenbrock_rgd": "rgd_kernels",
+    "rgd_initial_step": "rgd_integrator",
+    "rosenbrock_rgd": "rgd_integrator",
     "range_and_sum": "reductions",
     "squared_deviations": "reductions",
     "repeat_error": "reductions",
@@ -87,13 +87,14 @@ def export_names() -> tuple[str, ...]:
 
 def jit_functions() -> dict[str, Any]:
     """Numba's dispatchers of :func:`export_names`, by name (kernels in ``integrators``)."""
-    from pipeline.model.fast import integrators, kernels, reductions, rgd_kernels
+    from pipeline.model.fast import integrators, kernels, reductions, rgd_integrator, rgd_kernels
 
     modules = {
         "kernels": kernels,
         "integrators": integrators,
         "reductions": reductions,
         "rgd_kernels": rgd_kernels,
+        "rgd_integrator": rgd_integrator,
     }
     return {
         name: getattr(modules[_HELPERS.get(name, "integrators")], name) for name in export_names()

@@ -3,7 +3,7 @@
 The model is the reference path's (:class:`~pipeline.model.dynamics.DrillStringODE`,
 assembled by itself: under ``top_drive.axial = feed`` its static state is that of steady
 drilling at the feed), packed by :func:`~pipeline.model.fast.layout.pack` and integrated
-by :func:`~pipeline.model.fast.rgd_kernels.rosenbrock_rgd` with the tableau of the
+by :func:`~pipeline.model.fast.rgd_integrator.rosenbrock_rgd` with the tableau of the
 method's row of :data:`~pipeline.model.methods.INTEGRATORS`. The rock surface starts as
 the reference path starts it (:meth:`DrillStringODE.start_surface`: its first knot and
 the steady drilling before it); the kernel records the later knots into a buffer that

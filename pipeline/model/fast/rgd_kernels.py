@@ -1,5 +1,5 @@
-"""Compiled RGD path: the right-hand side, history samples and Rosenbrock integrator of
-``bit.law = rgd`` (docs/model.md §13), with the rock surface carried by bit angle.
+"""Compiled RGD path: the right-hand side, history samples and Rosenbrock stage solves of
+``bit.law = rgd`` (docs/model.md §13).
 
 Same state and physics as the reference path (:class:`pipeline.model.dynamics.DrillStringODE`
 under RGD): the bit's axial dof is free and joins the axial block (nodes ``0 … N``, the
@@ -8,12 +8,9 @@ the model's own regularized law (:func:`pipeline.model.rgd.rgd_forces`, compiled
 and a prescribed top (``PRESCRIBED``, ``FEED``) holds its row's acceleration at 0 while
 the rows below it are solved.
 
-The rock surface is a knot buffer ``knots`` (``layout.N_KNOT_COLUMNS`` columns, the rows of
-:meth:`pipeline.model.rgd.RockSurface.knots`): a knot at every accepted step whose end
-passes the largest bit angle so far, quintic Hermite polynomials in time between knots
-(:func:`pipeline.model.rgd.hermite5`), the position at an angle found by bracketed
-Newton on that step, and, where a blade did not cut, the surface of the pass before
-(:func:`surface_height`, the reference's :meth:`RockSurface.height` without recursion).
+The rock surface the depth of cut is measured against is
+:mod:`~pipeline.model.fast.rgd_surface`'s; the integrator is
+:mod:`~pipeline.model.fast.rgd_integrator`'s.
 
 The regularized terms are stiff (slopes ``a l σ / v_s`` axially, ``½ μ γ a² l σ / ω_s``
 in torsion) and couple the bit's axial and torsional rows both ways (the wear-flat
@@ -29,13 +26,6 @@ import numpy as np
 from numba import njit
 
 from pipeline.model.control import axial_force_law, pi_torque_law
-from pipeline.model.fast.integrators import (
-    ROSENBROCK_MAX_DECREASE as MAX_DECREASE,
-)
-from pipeline.model.fast.integrators import (
-    ROSENBROCK_MAX_INCREASE as MAX_INCREASE,
-)
-from pipeline.model.fast.integrators import SAFETY, error_norm, speed_check
 from pipeline.model.fast.layout import (
     AMPLITUDE,
     AXIAL,
@@ -44,25 +34,17 @@ from pipeline.model.fast.layout import (
     BLADES,
     DAMP_DIAG,
     DAMP_OFF,
-    ERR_OLD,
     FEED,
     FLIGHT_BLOCK,
     FREQUENCY,
-    H_OLD,
     HOOK_STATIC,
-    JAC_EVALS,
     KD,
     KI,
-    KNOT_ANGLE,
-    KNOT_CUT,
-    KNOT_POSITION,
     KP,
     MASS_DIAG,
     MASS_OFF,
     N_AXIAL,
-    N_KNOTS,
     N_TORSION,
-    NEXT_SAMPLE,
     OUT_BIT_ANGLE,
     OUT_BIT_LIFT,
     OUT_BIT_RPM,
@@ -79,8 +61,6 @@ from pipeline.model.fast.layout import (
     OUT_WOB,
     PENETRATION,
     PRESCRIBED,
-    REJECTED,
-    REJECTED_LAST,
     RGD_ANGULAR_SPEED,
     RGD_AXIAL_BACK,
     RGD_AXIAL_INV_PIVOT,
@@ -95,36 +75,23 @@ from pipeline.model.fast.layout import (
     RGD_WEAR,
     RGD_WORK_ROWS,
     RGD_ZETA,
-    RHS_EVALS,
-    SOLVES,
-    STATUS_DONE,
-    STATUS_KNOTS_FULL,
-    STATUS_NONFINITE,
-    STATUS_RUNNING,
-    STATUS_STEP_TOO_SMALL,
-    STEPS,
     STIFF_DIAG,
     STIFF_OFF,
     SURFACE_SLOPE0,
-    T_END,
     TARGET,
     TORSION_BLOCK,
     TWIST,
     TWIST_RATE,
     WOB_STATIC,
-    H,
-    T,
 )
-from pipeline.model.rgd import RockSurface, hermite5, rgd_force_derivatives, rgd_forces
+from pipeline.model.fast.rgd_surface import surface_height
+from pipeline.model.rgd import rgd_force_derivatives, rgd_forces
 
 _forces = njit(cache=True, error_model="numpy")(rgd_forces)
 _force_derivatives = njit(cache=True, error_model="numpy")(rgd_force_derivatives)
-_hermite5 = njit(cache=True, error_model="numpy")(hermite5)
 _pi_torque = njit(cache=True, error_model="numpy")(pi_torque_law)
 _axial_force = njit(cache=True, error_model="numpy")(axial_force_law)
 
-#: Earlier blade passes searched for the surface where a blade did not cut (the reference's).
-MAX_PASSES = RockSurface.MAX_PASSES
 
 #: Rows of the ``work`` scratch array (``layout.RGD_WORK_ROWS``, n_torsion): the axial and
 #: torsional forces, positions and rates (then solutions) and sweep multipliers.
@@ -142,118 +109,6 @@ _TD, _TDO = TORSION_BLOCK + DAMP_DIAG, TORSION_BLOCK + DAMP_OFF
 #: Columns of the factors of the shifted blocks ``sfac`` (n_torsion, ``N_SFAC``).
 _SA_OFF, _SA_INV, _SA_BACK, _ST_OFF, _ST_INV, _ST_BACK = range(6)
 N_SFAC = 6
-
-
-# ------------------------------------------------------------------ the rock surface
-@njit(cache=True, error_model="numpy")
-def _segment(knots, k, psi):
-    """``(position [m], d position / d angle [m/rad])`` where the bit angle reaches ``psi``
-    between knots ``k − 1`` and ``k`` (bracketed Newton on the quintic in time)."""
-    t0, a0, ar0, aa0 = knots[k - 1, 0], knots[k - 1, 1], knots[k - 1, 2], knots[k - 1, 3]
-    u0, ur0, ua0 = knots[k - 1, 4], knots[k - 1, 5], knots[k - 1, 6]
-    t1, a1, ar1, aa1 = knots[k, 0], knots[k, 1], knots[k, 2], knots[k, 3]
-    u1, ur1, ua1 = knots[k, 4], knots[k, 5], knots[k, 6]
-    h = t1 - t0
-    lo, hi = 0.0, 1.0
-    s = (psi - a0) / (a1 - a0)
-    tol = 1e-12 * (a1 - a0)
-    rate = 0.0
-    for _ in range(60):
-        angle, rate = _hermite5(s, h, a0, ar0, aa0, a1, ar1, aa1)
-        g = angle - psi
-        if abs(g) <= tol:
-            break
-        if g > 0.0:
-            hi = s
-        else:
-            lo = s
-        s_new = s - g / (rate * h) if rate > 0.0 else -1.0
-        s = s_new if lo < s_new < hi else 0.5 * (lo + hi)
-    position, velocity = _hermite5(s, h, u0, ur0, ua0, u1, ur1, ua1)
-    # In angle the curve is vertical where the bit stood still: no finite slope there.
-    slope = velocity / rate if rate > 1e-9 else 0.0
-    return position, slope
-
-
-@njit(cache=True, error_model="numpy")
-def _first_at_or_above(knots, psi, hi):
-    """The first knot index ``k ≤ hi`` with angle ``≥ psi`` (``hi``: one such, or the knot
-    count): galloping down from ``hi``, then bisection. The queries walk back one blade
-    spacing at a time, a few dozen knots, so this beats bisecting the whole buffer."""
-    lo = hi
-    step = 1
-    j = hi - 1
-    while j >= 0 and knots[j, KNOT_ANGLE] >= psi:
-        lo = j
-        j -= step
-        step *= 2
-    low = max(j + 1, 0)
-    high = lo
-    while low < high:
-        mid = (low + high) // 2
-        if knots[mid, KNOT_ANGLE] < psi:
-            low = mid + 1
-        else:
-            high = mid
-    return low
-
-
-@njit(cache=True, error_model="numpy")
-def surface_height(knots, nk, psi, spacing, slope0):
-    """``(S(ψ) [m, down positive], dS/dψ [m/rad])`` of the first ``nk`` knots: the
-    reference's :meth:`~pipeline.model.rgd.RockSurface.height`, its recursion into earlier
-    passes (where a blade did not cut) unrolled into a loop. A pass where neither knot
-    cut adds nothing (the reference returns the pass behind it): its position is not
-    solved for."""
-    deepest = -np.inf
-    deepest_slope = 0.0
-    value = 0.0
-    slope = 0.0
-    k = nk
-    for passes in range(MAX_PASSES + 1):
-        if psi <= knots[0, KNOT_ANGLE]:  # before the run: steady drilling at d₀
-            value = knots[0, KNOT_POSITION] - (knots[0, KNOT_ANGLE] - psi) * slope0
-            slope = slope0
-            break
-        k = _first_at_or_above(knots, psi, k)
-        if k >= nk:  # past the last knot (a delay shorter than a step): held
-            value = knots[nk - 1, KNOT_POSITION]
-            slope = 0.0
-            break
-        cut_left, cut_right = knots[k - 1, KNOT_CUT] > 0.0, knots[k, KNOT_CUT] > 0.0
-        if (cut_left and cut_right) or passes >= MAX_PASSES:
-            value, slope = _segment(knots, k, psi)
-            break
-        if cut_left or cut_right:
-            position, position_slope = _segment(knots, k, psi)
-            if position > deepest:
-                deepest, deepest_slope = position, position_slope
-        psi -= spacing
-    if deepest > value:
-        return deepest, deepest_slope
-    return value, slope
-
-
-@njit(cache=True, error_model="numpy")
-def record_knot(knots, nk, t, y, f, par, idx):
-    """Append the knot of state ``y`` (rates ``f``) at ``t`` if its bit angle passes the
-    largest so far; returns the knot count."""
-    nt, b = idx[N_TORSION], idx[BIT_AXIAL]
-    phi, phid = idx[TWIST] + nt - 1, idx[TWIST_RATE] + nt - 1
-    angle = y[phi]
-    if angle <= knots[nk - 1, KNOT_ANGLE]:
-        return nk
-    spacing = 2.0 * np.pi / par[BLADES]
-    behind = surface_height(knots, nk, angle - spacing, spacing, par[SURFACE_SLOPE0])[0]
-    knots[nk, 0] = t
-    knots[nk, 1] = angle
-    knots[nk, 2] = y[phid]
-    knots[nk, 3] = f[phid]
-    knots[nk, 4] = y[b]
-    knots[nk, 5] = y[b + 1]
-    knots[nk, 6] = f[b + 1]
-    knots[nk, 7] = 1.0 if y[b] > behind else 0.0
-    return nk + 1
 
 
 # -------------------------------------------------------------------------- the bit
@@ -608,190 +463,3 @@ def time_derivative_rgd(t, par, coef, idx, out, work):
         _solve_mass(coef, _TMO, RGD_TORSION_INV_PIVOT, RGD_TORSION_BACK, work, _GT, 0, m)
         for i in range(nt):
             out[phid + i] = work[_GT, i]
-
-
-# ------------------------------------------------------------------ integrator
-@njit(cache=True, error_model="numpy")
-def rgd_initial_step(t, y, f, t_end, rtol, atol, startup_order, par, coef, idx, knots, nk, work):
-    """Hairer's starting step (as ``integrators.initial_step``) on the RGD right-hand side."""
-    n = y.size
-    dnf = 0.0
-    dny = 0.0
-    for i in range(n):
-        scale = atol + rtol * abs(y[i])
-        dnf += (f[i] / scale) ** 2
-        dny += (y[i] / scale) ** 2
-    h_max = t_end - t
-    h = 1e-6 if dnf <= 1e-10 or dny <= 1e-10 else 0.01 * np.sqrt(dny / dnf)
-    h = min(h, h_max)
-    y1 = np.empty(n)
-    f1 = np.empty(n)
-    for i in range(n):
-        y1[i] = y[i] + h * f[i]
-    rgd_rhs(t + h, y1, f1, par, coef, idx, knots, nk, work)
-    der2 = 0.0
-    for i in range(n):
-        der2 += ((f1[i] - f[i]) / (atol + rtol * abs(y[i]))) ** 2
-    der12 = max(np.sqrt(der2) / h, np.sqrt(dnf))
-    h1 = max(1e-6, h * 1e-3) if der12 <= 1e-15 else (0.01 / der12) ** (1.0 / startup_order)
-    return min(100.0 * h, h1, h_max)
-
-
-@njit(cache=True, error_model="numpy")
-def rosenbrock_rgd(
-    state,
-    y,
-    f,
-    t_out,
-    out,
-    par,
-    coef,
-    idx,
-    rtol,
-    atol,
-    max_steps,
-    counters,
-    knots,
-    tab_a,
-    tab_c,
-    tab_alpha,
-    tab_gamma_sum,
-    tab_m,
-    tab_e,
-    gamma,
-    error_order,
-):
-    """Advance under RGD with the Rosenbrock method of the tableau, as
-    ``integrators.rosenbrock`` (stages, predictive step control, cubic Hermite samples),
-    the stages solved by :func:`solve_shifted_rgd` and a knot of the rock surface
-    recorded at every accepted step that passes the largest bit angle so far.
-
-    Returns ``STATUS_KNOTS_FULL`` before a step when ``knots`` has no room left; the
-    driver enlarges it and calls again.
-    """
-    n = y.size
-    m = idx[N_TORSION]
-    stages = tab_m.size
-    t, t_end, h = state[T], state[T_END], state[H]
-    i_out = int(state[NEXT_SAMPLE])
-    err_old, h_old = state[ERR_OLD], state[H_OLD]
-    rejected = state[REJECTED_LAST] != 0.0
-    nk = int(state[N_KNOTS])
-    capacity = knots.shape[0]
-    exponent = 1.0 / (error_order + 1.0)
-    u = np.empty((stages, n))
-    y_stage = np.empty(n)
-    y_new = np.empty(n)
-    f_stage = np.empty(n)
-    f_new = np.empty(n)
-    f_t = np.empty(n)
-    b = np.empty(n)
-    ys = np.empty(n)
-    scratch = np.empty(n)
-    work = np.zeros((WORK_ROWS, m + 1))
-    sfac = np.zeros((m, N_SFAC))
-    jac = np.zeros(7)
-    status = STATUS_RUNNING
-    nonfinite = False
-    for _ in range(max_steps):
-        if t >= t_end:
-            status = STATUS_DONE
-            break
-        if nk >= capacity:
-            status = STATUS_KNOTS_FULL
-            break
-        last = t + 1.01 * h >= t_end
-        if last:
-            h = t_end - t
-        bit_jacobian(y, par, idx, knots, nk, jac)
-        counters[JAC_EVALS] += 1
-        s = h * gamma
-        time_derivative_rgd(t, par, coef, idx, f_t, work)
-        shifted_factor_rgd(s, jac, par, coef, idx, sfac)
-        for st in range(stages):
-            if st == 0:
-                for i in range(n):
-                    b[i] = s * (f[i] + tab_gamma_sum[0] * h * f_t[i])
-            else:
-                y_stage[:] = y
-                for j in range(st):
-                    a = tab_a[st, j]
-                    if a != 0.0:
-                        for i in range(n):
-                            y_stage[i] += a * u[j, i]
-                rgd_rhs(t + tab_alpha[st] * h, y_stage, f_stage, par, coef, idx, knots, nk, work)
-                counters[RHS_EVALS] += 1
-                g = tab_gamma_sum[st] * h
-                for i in range(n):
-                    b[i] = f_stage[i] + g * f_t[i]
-                for j in range(st):
-                    c = tab_c[st, j] / h
-                    if c != 0.0:
-                        for i in range(n):
-                            b[i] += c * u[j, i]
-                for i in range(n):
-                    b[i] *= s
-            solve_shifted_rgd(b, u[st], s, jac, par, coef, idx, sfac, work)
-        counters[SOLVES] += stages
-        y_new[:] = y
-        b[:] = 0.0  # the error estimate
-        for j in range(stages):
-            mj, e = tab_m[j], tab_e[j]
-            for i in range(n):
-                y_new[i] += mj * u[j, i]
-                b[i] += e * u[j, i]
-        err = error_norm(b, y, y_new, rtol, atol)
-        if not np.isfinite(err):
-            nonfinite = True
-            counters[REJECTED] += 1
-            rejected = True
-            h *= 0.1
-        elif err <= 1.0:
-            nonfinite = False
-            factor = max(1.0 / MAX_INCREASE, min(1.0 / MAX_DECREASE, err**exponent / SAFETY))
-            if h_old > 0.0:
-                predictive = (h_old / h) * (err * err / err_old) ** exponent / SAFETY
-                factor = max(factor, max(1.0 / MAX_INCREASE, min(1.0 / MAX_DECREASE, predictive)))
-            h_new = h / factor
-            h_old = h
-            err_old = max(1e-2, err)
-            t_new = t_end if last else t + h
-            rgd_rhs(t_new, y_new, f_new, par, coef, idx, knots, nk, work)
-            counters[RHS_EVALS] += 1
-            while i_out < t_out.size and t_out[i_out] <= t_new + 1e-12 * t_new:
-                theta = (t_out[i_out] - t) / h
-                h00 = (1.0 + 2.0 * theta) * (1.0 - theta) ** 2
-                h10 = theta * (1.0 - theta) ** 2 * h
-                h01 = theta * theta * (3.0 - 2.0 * theta)
-                h11 = theta * theta * (theta - 1.0) * h
-                for i in range(n):
-                    ys[i] = h00 * y[i] + h10 * f[i] + h01 * y_new[i] + h11 * f_new[i]
-                rgd_sample(t_out[i_out], ys, par, coef, idx, knots, nk, work, scratch, out, i_out)
-                i_out += 1
-            nk = record_knot(knots, nk, t_new, y_new, f_new, par, idx)
-            for i in range(n):
-                y[i] = y_new[i]
-                f[i] = f_new[i]
-            t = t_new
-            counters[STEPS] += 1
-            if rejected:
-                h_new = min(h_new, h)
-            rejected = False
-            h = h_new
-            status = speed_check(y, par, idx)
-            if status != STATUS_RUNNING:
-                break
-        else:
-            nonfinite = False
-            counters[REJECTED] += 1
-            factor = max(1.0 / MAX_INCREASE, min(1.0 / MAX_DECREASE, err**exponent / SAFETY))
-            h = 0.1 * h if h_old == 0.0 else h / factor
-            rejected = True
-        if not h >= 1e-14 * max(1.0, abs(t)):  # a NaN step fails this too
-            status = STATUS_NONFINITE if nonfinite or not np.isfinite(h) else STATUS_STEP_TOO_SMALL
-            break
-    state[T], state[H], state[NEXT_SAMPLE] = t, h, i_out
-    state[ERR_OLD], state[H_OLD] = err_old, h_old
-    state[REJECTED_LAST] = 1.0 if rejected else 0.0
-    state[N_KNOTS] = nk
-    return status
