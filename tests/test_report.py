@@ -321,14 +321,14 @@ def test_page_has_every_section_and_a_contents_entry_for_each(built: dict[str, A
 
 
 def test_figure_count_is_what_the_study_implies(built: dict[str, Any]) -> None:
-    """One named map pair × 4 metrics + the trade-off + 2 sweeps + 3 distinct representative
-    runs = 10 images,
+    """One named map pair × 4 metrics + the two trade-offs (severity, ROP spread) + 2 sweeps
+    + 3 distinct representative runs = 11 images,
     each an inline PNG, with an anchor in the contents."""
     page, output = built["page"], built["output"]
     data = load_study_data(built["dir"])
     picks = representative_runs(data)
     assert len(picks) == 3  # the baseline (0 rad/s, 120 kN) also has the highest severity
-    assert len(page.images) == 4 + 1 + 2 + 3 == output.n_figures
+    assert len(page.images) == 4 + 2 + 2 + 3 == output.n_figures
     import base64
 
     for image in page.images:
@@ -337,7 +337,7 @@ def test_figure_count_is_what_the_study_implies(built: dict[str, Any]) -> None:
         assert base64.b64decode(image["src"][len(prefix) :])[:8] == b"\x89PNG\r\n\x1a\n"
         assert image["alt"]
     figure_ids = [i for i in page.ids if re.fullmatch(r"(map|tradeoff|sweep|history)-[\w-]+", i)]
-    assert len(figure_ids) == 10
+    assert len(figure_ids) == 11
 
 
 def test_best_runs_table_matches_summary(built: dict[str, Any]) -> None:
@@ -437,7 +437,7 @@ def test_pdf_pages_and_text(built: dict[str, Any]) -> None:
         "Findings — pages 4–5",
         "Grid — page 6",
         "Stability maps — pages 7–8",
-        "Trade-off: ROP against severity — page 9",
+        "Trade-off: ROP against vibration — page 9",
         "Sweeps — page 10",
         "Time histories — pages 11–12",
         "Best runs — page 13",
@@ -712,7 +712,7 @@ def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """`pipeline report NAME --results DIR` exits 0 and names both files; with time series
-    off there is no history figure (4 maps + trade-off + 2 sweeps = 7 images) and the
+    off there is no history figure (4 maps + 2 trade-offs + 2 sweeps = 8 images) and the
     section says the study stored none. An unknown study exits 2 with one `Error:` line
     naming the study and the ones that exist."""
     make_study(tmp_path, "nots", timeseries=False)
@@ -722,7 +722,7 @@ def test_cli_on_a_study_without_timeseries_and_on_a_missing_study(
     html_path = tmp_path / "nots" / "report.html"
     assert (tmp_path / "nots" / "report.pdf").stat().st_size > 0
     page = parse_page(html_path)
-    assert len(page.images) == 7
+    assert len(page.images) == 8
     assert "stored no time series" in html_path.read_text(encoding="utf-8")
     assert cli_main(["report", "nosuch", "--results", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -846,7 +846,7 @@ def test_report_of_a_real_study_run(tmp_path: Path) -> None:
     data = load_study_data(directory)
     n_histories = len(representative_runs(data)) if len(data.ok) else 0
     page = parse_page(directory / "report.html")
-    assert len(page.images) == 1 + 1 + n_histories  # runs compared, trade-off, histories
+    assert len(page.images) == 1 + 2 + n_histories  # runs compared, 2 trade-offs, histories
     table = page.tables["best-runs-table"]
     by_id = summary.set_index("run_id")
     for row in table["rows"]:

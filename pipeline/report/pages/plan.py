@@ -29,7 +29,7 @@ from pipeline.report.figures.histories import history_figure, history_id
 from pipeline.report.figures.maps import constant_metrics, map_figure, map_metrics
 from pipeline.report.figures.style import ReportFigure
 from pipeline.report.figures.sweeps import compared_runs_figure, sweep_figure
-from pipeline.report.figures.tradeoff import has_tradeoff, tradeoff_figure
+from pipeline.report.figures.tradeoff import VIBRATIONS, has_tradeoff, tradeoff_figure
 from pipeline.report.words.labels import (
     counted,
     format_number,
@@ -68,15 +68,18 @@ def figure_sections(data: StudyData) -> list[FigureSection]:
 
 
 def _tradeoff(data: StudyData) -> FigureSection:
-    title = "Trade-off: ROP against severity"
-    if not has_tradeoff(data):
+    title = "Trade-off: ROP against vibration"
+    shown = [v for v in VIBRATIONS if has_tradeoff(data, v)]
+    if not shown:
         intro = "Fewer than three finished runs have both mean ROP and severity: no trade-off."
         return FigureSection("tradeoff", title, intro, ())
     intro = (
-        "Every finished run by its stick-slip severity and mean ROP; the Pareto front joins "
-        "the believable runs that no other beats on both."
+        "Every finished run by its mean ROP against the torsional vibration (stick-slip "
+        "severity) and the axial one (ROP spread); each Pareto front joins the believable "
+        "runs that no other beats on both."
     )
-    return FigureSection("tradeoff", title, intro, (lambda: tradeoff_figure(data),))
+    makers = tuple((lambda v=v, k=k: tradeoff_figure(data, k, v)) for k, v in enumerate(shown))
+    return FigureSection("tradeoff", title, intro, makers)
 
 
 def _linear(data: StudyData) -> FigureSection | None:
