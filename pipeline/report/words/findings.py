@@ -160,6 +160,20 @@ class Findings:
         words.append(self._bands_sentence())
         return [w for w in words if w]
 
+    def invalid_reasons(self, *, short: bool = False) -> list[str]:
+        """Why runs are not valid, counted ("13 with bit bounce, the WOB reaching 0"); the
+        headline's ``short`` form leaves out the explanations."""
+        why = []
+        if self.n_bit_bounce:
+            why.append(
+                f"{self.n_bit_bounce} with bit bounce" + ("" if short else ", the WOB reaching 0")
+            )
+        if self.n_unsettled:
+            why.append(
+                f"{self.n_unsettled} not settled" + ("" if short else " in the analysis window")
+            )
+        return why
+
     def _runs_sentence(self) -> str:
         text = f"{self.n_runs} runs: {self.n_ok} finished, {self.n_failed} failed."
         if self.regime_counts:
@@ -167,11 +181,7 @@ class Findings:
             text += f" Regimes of the finished runs: {shares}."
         doubts = []
         if self.n_invalid:
-            why = []
-            if self.n_bit_bounce:
-                why.append(f"{self.n_bit_bounce} with bit bounce, the WOB reaching 0")
-            if self.n_unsettled:
-                why.append(f"{self.n_unsettled} not settled in the analysis window")
+            why = self.invalid_reasons()
             reason = f" ({'; '.join(why)})" if why else ""
             doubts.append(f"{_finished_runs(self.n_invalid)} not valid{reason}")
         elif self.n_unsettled:

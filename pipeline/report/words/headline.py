@@ -136,11 +136,7 @@ def _trust(found: Findings) -> str:
     valid = found.n_ok - found.n_invalid
     text = f"{found.n_runs} runs: {valid} valid"
     if found.n_invalid:
-        why = []
-        if found.n_bit_bounce:
-            why.append(f"{found.n_bit_bounce} with bit bounce")
-        if found.n_unsettled:
-            why.append(f"{found.n_unsettled} not settled")
+        why = found.invalid_reasons(short=True)
         text += f", {found.n_invalid} not valid" + (f" ({', '.join(why)})" if why else "")
     if found.n_stalled:
         text += f", {found.n_stalled} stalled"
