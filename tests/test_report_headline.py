@@ -22,6 +22,8 @@ from pipeline.report.words.advice import (
     edge_sentence,
     effect_sentence,
     effects,
+    given_axes,
+    given_sentence,
     like_with_like_sentence,
     recommendation,
     same_point_reference,
@@ -203,6 +205,36 @@ def test_condition_axis_is_compared_at_the_same_operating_point(tmp_path: Path) 
             f"{row['top_drive.controller']}: {format_number(float(row['rop_mean_m_h']))} m/h"
             in (sentence)
         )
+
+
+def test_a_rock_axis_is_a_condition_not_a_setting(tmp_path: Path) -> None:
+    """A study that sweeps the rock's ε: the headline does not advise a rock. It says the
+    recommendation holds at the recommended run's ε and names, for each other ε, the best
+    run within the limits there (the objective's ranking restricted to that ε)."""
+    data = load_study_data(make_study(tmp_path))
+    summary = data.summary.copy()
+    summary["rock.eps_rad_s"] = 2.0
+    twin = summary.copy()
+    twin["rock.eps_rad_s"] = 0.5
+    twin["run_id"] = twin["run_id"] + "x"
+    twin["rop_mean_m_h"] = twin["rop_mean_m_h"].astype(float) * 0.8
+    both = pd.concat([summary, twin], ignore_index=True)
+    data = replace(data, summary=both, axes={**data.axes, "rock.eps_rad_s": (0.5, 2.0)})
+    assert given_axes(data) == ["rock.eps_rad_s"]
+    advice = recommendation(data)
+    best = advice.best
+    assert best is not None and float(best["rock.eps_rad_s"]) == 2.0  # the faster rock
+    sentence = given_sentence(data, advice)
+    assert sentence.startswith("ε is a condition of the rock or the model, not a setting")
+    assert "the recommendation holds at ε = 2 rad/s" in sentence
+    at_other = advice.ranked[advice.ranked["rock.eps_rad_s"] == 0.5]
+    if len(at_other):
+        assert f"(run {at_other.iloc[0]['run_id']})" in sentence
+    else:
+        assert "no run under another value is within the limits" in sentence
+    assert sentence in headline_sentences(data)
+    plain = load_study_data(make_study(tmp_path / "plain"))
+    assert given_axes(plain) == [] and given_sentence(plain, recommendation(plain)) == ""
 
 
 def test_axis_effects_are_the_medians_of_the_valid_runs_at_each_value(data: Any) -> None:

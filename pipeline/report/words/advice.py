@@ -228,6 +228,61 @@ def condition_axes(data: StudyData) -> list[str]:
     return [a for a in data.axes if a in named or a in tied]
 
 
+#: Varied parameters that nobody at the rig chooses: the rock's (its law's coefficients and
+#: regularization; the WOB is the driller's) and the model's own (mesh, solver, metrics).
+_GIVEN_PREFIXES = ("rock.", "simulation.", "metrics.")
+_CHOSEN = frozenset({"rock.wob_kn"})
+_NUMERICAL = frozenset({"string.n_elements", "string.element_length_m"})
+
+
+def given_axes(data: StudyData) -> list[str]:
+    """The varied axes that are conditions of the hole or of the model, not settings: a
+    recommendation over them (``ε = 2 rad/s``) would advise a rock, not a driller."""
+    return [
+        a
+        for a in data.axes
+        if (a.startswith(_GIVEN_PREFIXES) and a not in _CHOSEN) or a in _NUMERICAL
+    ]
+
+
+def given_sentence(data: StudyData, advice: Recommendation) -> str:
+    """When the study sweeps a given condition (the rock's ε), that the recommendation holds
+    at the recommended run's value of it, and the best run under each other value
+    ("" without such an axis)."""
+    given, best = given_axes(data), advice.best
+    if not given or best is None:
+        return ""
+    names = and_list([symbol(a) for a in given], "and")
+    held = ", ".join(f"{symbol(a)} = {short_value(a, best[a])}" for a in given)
+    others = []
+    combos = advice.ranked[given].drop_duplicates()
+    for _, combo in combos.iterrows():
+        if all(combo[a] == best[a] for a in given):
+            continue
+        mask = np.ones(len(advice.ranked), dtype=bool)
+        for a in given:
+            mask &= (advice.ranked[a] == combo[a]).to_numpy()
+        top = advice.ranked[mask].iloc[0]
+        label = ", ".join(f"{symbol(a)} = {short_value(a, combo[a])}" for a in given)
+        rest = [a for a in data.axes if a not in given]
+        at = point_label(rest, tuple(top[a] for a in rest)) if rest else ""
+        metric = data.objective.metric
+        others.append(
+            f"at {label}: {at} (run {top['run_id']}), "
+            f"{lower_first(pretty_name(metric))} {short_value(metric, float(top[metric]))}"
+        )
+    text = (
+        f"{names} {'is a condition' if len(given) == 1 else 'are conditions'} "
+        f"of the rock or the model, not {'a setting' if len(given) == 1 else 'settings'}: "
+        f"the recommendation holds at {held}"
+    )
+    if others:
+        text += "; the best within the limits " + "; ".join(others)
+    else:
+        text += "; no run under another value is within the limits"
+    return text + "."
+
+
 def same_point_reference(data: StudyData, advice: Recommendation) -> pd.Series | None:
     """The finished run at the recommended run's operating point (every other axis) under
     the reference's conditions (its controller, …): what the recommendation is compared

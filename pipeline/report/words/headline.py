@@ -20,6 +20,7 @@ from pipeline.report.words.advice import (
     edge_sentence,
     effect_sentence,
     effects,
+    given_sentence,
     like_with_like_sentence,
     percent_words,
     recommendation,
@@ -60,9 +61,10 @@ def headline_sentences(data: StudyData, findings: Findings | None = None) -> lis
     found = findings if findings is not None else study_findings(data)
     advice = recommendation(data)
     middle = [
+        given_sentence(data, advice),
         edge_sentence(data, advice.best),
-        binding_sentence(data, advice),
         like_with_like_sentence(data, advice),
+        binding_sentence(data, advice),
         _spread_news(data, advice),
     ]
     middle = [m for m in middle if m]
