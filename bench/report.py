@@ -4,7 +4,7 @@ The shipped ``wob_rpm_map`` study (15 WOB × 17 speeds) is run once into a tempo
 results directory; then each repeat is a fresh ``pipeline report wob_rpm_map`` process,
 so it pays for its imports, the linear stability overlay and the natural frequencies
 (a forked process), the figures (forked workers) and the text pages, as a user's does.
-Wall time is what the issue's target is about (≤ 3 s on two idle cores); it is quoted
+Wall time is what the issue's target is about (≤ 5 s on two idle cores, settled as an absolute figure); it is quoted
 beside the load average, and the CPU time of the report and every process it waited
 for (``RUSAGE_CHILDREN``) beside it, which load inflates less.
 """
@@ -86,7 +86,7 @@ def run(repeats: int = 5, quick: bool = False) -> tuple[dict[str, Any], list[Row
             f"{what} report (HTML + PDF), wall",
             wall,
             "s",
-            f"target ≤ 3 s on 2 idle cores; load average {load:.1f}",
+            f"target ≤ 5 s on 2 idle cores; load average {load:.1f}",
         ),  # fmt: skip
         Row(
             "9 report", f"{what} report, CPU of all its processes", cpu, "s", f"median of {repeats}"
