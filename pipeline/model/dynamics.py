@@ -33,6 +33,7 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from pipeline.errors import ParameterError
 from pipeline.model.assembly import StringAssembly, assemble
 from pipeline.model.bit_rock import (
     acting_rock,
@@ -217,6 +218,8 @@ class DrillStringODE:
         """Static configuration, no twist, every node turning at ``simulation.initial_rpm``
         (a prescribed top at its target). Under RGD the string moves down at the rate of
         steady drilling: the feed rate, or the initial depth of cut at the bit's speed."""
+        if self.params.simulation.start == "steady":
+            return self.steady_start_state()
         y0 = np.zeros(self.layout.size)
         y0[self.layout.twist_rate] = self.params.simulation.initial_rad_s
         if self.prescribed:
@@ -230,6 +233,63 @@ class DrillStringODE:
                 rate = self.depth0_m * max(self.params.simulation.initial_rad_s, 0.0) / TWO_PI
             y0[self.layout.axial_rate] = rate
             y0[self.layout.bit_axial_rate] = rate
+        return y0
+
+    def steady_start_state(self) -> np.ndarray:
+        """``simulation.start = steady``: steady drilling at the target speed, kicked.
+
+        Every node turns at the target, twisted so that the string carries the steady bit
+        torque and the drag its damping puts on a uniform rotation (the top at its held
+        angle, or at the angle whose integral action supplies that torque); axially the
+        static configuration (under RGD: steady drilling at the feed or at the static WOB's
+        depth of cut, the string moving down at that rate). Then every node below the top
+        is given ``simulation.start_kick`` of the target speed more: a small disturbance
+        that a linearly unstable steady state grows from and a stable one damps out (an
+        exact steady state would stay put). Aarsnes & van de Wouw's runs start so too,
+        their disturbance a unit WOB pulse over the first 15 travel times.
+        """
+        p = self.params
+        kick = p.simulation.start_kick
+        if not self.rgd:
+            from pipeline.model.stability import steady_drilling_state
+
+            y0 = steady_drilling_state(p)
+            y0[self.layout.twist_rate.start + 1 : self.layout.twist_rate.stop] *= 1.0 + kick
+            return y0
+        if p.well.friction:
+            raise ParameterError(
+                "simulation.start = steady under bit.law = rgd does not take wall friction "
+                "(well.friction) yet; use simulation.start = default"
+            )
+        from pipeline.model.stability_rgd import steady
+
+        lay, omega = self.layout, p.top_drive.target_rad_s
+        tor = self.assembly.torsion
+        stiffness, damping = tor.stiffness.to_dense(), tor.damping.to_dense()
+        load = -damping @ np.full(damping.shape[0], omega)
+        load[-1] -= steady(p).tob_n_m
+        top_torque = -float(load.sum())  # K·1 = 0: the top carries the rest
+        if self.prescribed:
+            top_angle = 0.0
+        else:
+            ki = self.gains[1]
+            if ki <= 0.0:
+                raise ParameterError(
+                    "simulation.start = steady under bit.law = rgd needs integral action "
+                    f"(k_i > 0) or a prescribed top; {p.top_drive.controller} has k_i = {ki}"
+                )
+            top_angle = -top_torque / ki  # k_i (Ω_r t − φ_top) at t = 0 supplies it
+        twist = np.full(damping.shape[0], top_angle)
+        twist[1:] += np.linalg.solve(stiffness[1:, 1:], load[1:])
+        y0 = np.zeros(lay.size)
+        y0[lay.twist] = twist
+        y0[lay.twist_rate] = omega
+        y0[lay.twist_rate.start + 1 : lay.twist_rate.stop] *= 1.0 + kick
+        if lay.contact:
+            y0[lay.phase] = 1.0
+        rate = p.top_drive.feed_rate_m_s if self.feed else self.depth0_m * omega / TWO_PI
+        y0[lay.axial_rate] = rate
+        y0[lay.bit_axial_rate] = rate
         return y0
 
     # ------------------------------------------------------------------- RGD

@@ -78,6 +78,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "bit.law": ("tucker_wang", "rgd"),
     "rock.rop_law": ("linear", "regularized"),
     "simulation.method": ("default", *FAST_METHODS, *SCIPY_METHODS),
+    "simulation.start": ("default", "steady"),
     "metrics.window": ("fixed", "auto"),
     "well.normal_force": ("soft_string", "weight"),
 }
@@ -885,6 +886,24 @@ class SimulationParams:
     initial_rpm: float = field(
         default=70.0, metadata=declare("every node's initial rotary speed", "RPM", ANY_NUMBER)
     )
+    start: str = field(
+        default="default",
+        metadata=declare(
+            "initial state: default (no twist, every node at initial_rpm) or steady (steady "
+            "drilling at the target, the string below the top kicked by start_kick)",
+            added=True,
+        ),
+    )
+    start_kick: float = field(
+        default=0.01,
+        metadata=declare(
+            "with start = steady: every node below the top starts this share faster than the "
+            "target (the disturbance an unstable steady state grows from)",
+            "–",
+            "[0, 1)",
+            added=True,
+        ),
+    )
     method: str = field(
         default="default",
         metadata=declare(
@@ -924,6 +943,13 @@ class SimulationParams:
         )
         _require(self.rtol < 1, "simulation.rtol", "a number in (0, 1)", self.rtol)
         _choice(g, self, "method")
+        _choice(g, self, "start")
+        _require(
+            math.isfinite(self.start_kick) and 0 <= self.start_kick < 1,
+            "simulation.start_kick",
+            "a number in [0, 1)",
+            self.start_kick,
+        )
 
     @property
     def initial_rad_s(self) -> float:
