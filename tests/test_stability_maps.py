@@ -67,6 +67,37 @@ def test_cells_are_classified_by_side_regime_and_settling() -> None:
     assert sum(agreement_counts(_data(summary), cells).values()) == 5
 
 
+def test_runs_started_at_steady_drilling_are_judged_in_their_maps_classes() -> None:
+    """Kicked runs (``simulation.start = steady``) with a UTR: stick-slip (UTR ≥ 0.95, or the
+    bit's lowest speed inside the stick band) oscillates, UTR < 0.1 is smooth, in between is
+    neither (not counted), and an unsettled run is not judged, whatever its UTR."""
+    # target 10 rad/s, stick band 0.5 rad/s: UTR 0.96 stops the bit by either reading
+    summary = pd.DataFrame({
+        "run_id": list("abcdefg"),
+        "status": ["ok"] * 7,
+        "regime": ["stick-slip", "smooth", "oscillating", "stick-slip", "smooth", "smooth",
+                   "smooth"],
+        "settled": [True, True, True, True, True, False, True],
+        "utr": [0.96, 0.05, 0.5, 0.955, 0.02, 0.99, 0.3],
+        "simulation.start": ["steady"] * 6 + ["default"],
+        "top_drive.target_rpm": [10.0 * 30.0 / np.pi] * 7,
+        "bit.rgd_angular_speed_rad_s": [0.5] * 7,
+    })  # fmt: skip
+    cells = {"a": 0.1, "b": -0.1, "c": 0.2, "d": -0.05, "e": 0.05, "f": 0.3, "g": 0.1}
+    labels = classify(_data(summary), cells)
+    assert labels.to_dict() == {"a": "unstable, oscillates", "b": "stable, smooth",
+                                "c": "neither", "d": "stable, oscillates",
+                                "e": "unstable, smooth", "f": "unsettled",
+                                "g": "unstable, smooth"}  # fmt: skip
+    counts = agreement_counts(_data(summary), cells)
+    assert (counts["neither"], counts["unsettled"]) == (1, 1)
+    # the stick band alone: UTR 0.92 at a target of 1 rad/s leaves 0.08 rad/s < 0.1
+    summary.loc[0, ["utr", "top_drive.target_rpm", "bit.rgd_angular_speed_rad_s"]] = [
+        0.92, 30.0 / np.pi, 0.1,
+    ]  # fmt: skip
+    assert classify(_data(summary), cells)["a"] == "unstable, oscillates"
+
+
 def test_hysteresis_band_from_the_two_branches() -> None:
     """Up: smooth to 90, oscillating from 100; down: oscillating down to 80, smooth at 70:
     the jump is 100, the fold 80, bistable in [80, 100)."""

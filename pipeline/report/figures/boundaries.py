@@ -14,10 +14,22 @@ in one class:
   boundary, not grown within the run);
 - ``unsettled``: the run's window had not settled (the ``settled`` column), so
   its regime is not counted.
+
+A run started at steady drilling (``simulation.start = steady``: the steady state
+the linearization is taken at, plus a kick of ``simulation.start_kick`` of the
+target speed) with a ``utr`` is judged in the classes of Aarsnes & van de Wouw's
+maps, on its settled window: *oscillates* (stick-slip) when UTR ≥ 0.95 or its bit's
+lowest speed falls inside the RGD law's stick band (below
+``bit.rgd_angular_speed_rad_s``, where the regularized torques hold the bit at a
+creep that their set-valued law would have stopped), *smooth* when UTR < 0.1, and
+``neither`` in between (not counted: a weak cycle or the delayed axial mode's
+vibration driving the torsion, which the torsional linearization does not
+describe, docs/validation.md).
 """
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from typing import Any
 
@@ -42,14 +54,40 @@ from pipeline.report.words.labels import axis_label, point_label, pretty_name
 
 #: Cell classes, in the order the report lists them.
 CLASSES = ("unstable, oscillates", "stable, smooth", "stable, oscillates", "unstable, smooth",
-           "unsettled")  # fmt: skip
+           "neither", "unsettled")  # fmt: skip
 _STYLE: dict[str, dict[str, Any]] = {
     "unstable, oscillates": {"marker": "o", "color": VERMILION},
     "stable, smooth": {"marker": "o", "color": BLUE},
     "stable, oscillates": {"marker": "D", "color": REDDISH_PURPLE},
     "unstable, smooth": {"marker": "X", "color": "black"},
+    "neither": {"marker": "s", "color": "white"},
     "unsettled": {"marker": "s", "color": FAILED_COLOUR},
 }
+
+
+#: Their maps' classes: stick-slip at UTR ≥ this, stable below :data:`STABLE_UTR`.
+STICK_SLIP_UTR, STABLE_UTR = 0.95, 0.1
+
+
+def _started_steady(data: StudyData, ok: pd.DataFrame) -> list[bool]:
+    """Per run: started at steady drilling (``simulation.start``: its column, or the study's)."""
+    if "simulation.start" in ok.columns:
+        return [value == "steady" for value in ok["simulation.start"]]
+    return [data.fixed.get("simulation.start") == "steady"] * len(ok)
+
+
+def _column(data: StudyData, ok: pd.DataFrame, name: str, default: float) -> list[float]:
+    if name in ok.columns:
+        values = [float(v) if v is not None else math.nan for v in ok[name]]
+        return [v if math.isfinite(v) else default for v in values]
+    return [float(data.fixed.get(name, default))] * len(ok)
+
+
+def utr_class(utr: float, target_rad_s: float, stick_band_rad_s: float) -> str:
+    """``oscillates`` (stick-slip), ``smooth`` (stable) or ``neither`` by the UTR (see above)."""
+    if utr >= STICK_SLIP_UTR or target_rad_s * (1.0 - utr) < stick_band_rad_s:
+        return "oscillates"
+    return "smooth" if utr < STABLE_UTR else "neither"
 
 
 def classify(data: StudyData, cells: dict[str, float]) -> pd.Series:
@@ -58,13 +96,26 @@ def classify(data: StudyData, cells: dict[str, float]) -> pd.Series:
     ok = ok[ok["run_id"].astype(str).isin(cells)]
     settled = ok["settled"] if "settled" in ok.columns else pd.Series(True, index=ok.index)
     regimes = ok["regime"].tolist() if "regime" in ok.columns else [None] * len(ok)
+    utrs = ok["utr"].tolist() if "utr" in ok.columns else [math.nan] * len(ok)
+    steady = _started_steady(data, ok)
+    targets = [rpm * math.pi / 30.0 for rpm in _column(data, ok, "top_drive.target_rpm", 0.0)]
+    bands = _column(data, ok, "bit.rgd_angular_speed_rad_s", 0.1)
     labels = {}
-    for run_id, is_settled, regime in zip(ok["run_id"].astype(str), settled, regimes, strict=True):
+    rows = zip(ok["run_id"].astype(str), settled, regimes, utrs, steady, targets, bands,
+               strict=True)  # fmt: skip
+    for run_id, is_settled, regime, utr, kicked, target, band in rows:
         if is_settled is False or (isinstance(is_settled, np.bool_) and not is_settled):
             labels[run_id] = "unsettled"
             continue
         unstable = cells[run_id] > 0.0
-        oscillates = regime not in ("smooth", None)
+        if kicked and utr is not None and math.isfinite(utr):
+            judged = utr_class(float(utr), target, band)
+            if judged == "neither":
+                labels[run_id] = "neither"
+                continue
+            oscillates = judged == "oscillates"
+        else:
+            oscillates = regime not in ("smooth", None)
         side = "unstable" if unstable else "stable"
         labels[run_id] = f"{side}, {'oscillates' if oscillates else 'smooth'}"
     return pd.Series(labels, dtype=object)
@@ -76,13 +127,24 @@ def agreement_counts(data: StudyData, cells: dict[str, float]) -> dict[str, int]
     return {name: int(counted.get(name, 0)) for name in CLASSES}
 
 
-def agreement_text(counts: dict[str, int]) -> str:
-    """One sentence with the counts."""
-    judged = sum(v for k, v in counts.items() if k != "unsettled")
+def agreement_text(counts: dict[str, int], *, kicked: bool = False) -> str:
+    """One sentence with the counts (``kicked``: the runs started at steady drilling, and
+    the sentence states the rule that classifies them)."""
+    judged = sum(v for k, v in counts.items() if k not in ("unsettled", "neither"))
     agree = counts["unstable, oscillates"] + counts["stable, smooth"]
-    return (
-        f"Of {judged} settled finished runs without excitation, {agree} agree with the linear "
-        f"analysis ({counts['unstable, oscillates']} on the unstable side oscillate, "
+    share = f" ({100.0 * agree / judged:.0f} %)" if judged else ""
+    rule = (
+        "The runs start at steady drilling with a small kick and are judged in Aarsnes & van "
+        f"de Wouw's classes on their settled windows: stick-slip (UTR ≥ {STICK_SLIP_UTR:g}, "
+        "or the bit's lowest speed inside the RGD law's stick band) oscillates, stable "
+        f"(UTR < {STABLE_UTR:g}) is smooth, and the {counts['neither']} runs in between "
+        "(neither) are not counted. "
+        if kicked
+        else ""
+    )
+    return rule + (
+        f"Of {judged} settled finished runs without excitation, {agree}{share} agree with the "
+        f"linear analysis ({counts['unstable, oscillates']} on the unstable side oscillate, "
         f"{counts['stable, smooth']} on the stable side are smooth); "
         f"{counts['stable, oscillates']} are bistable (stable steady state, yet the run "
         f"oscillates: it landed on a coexisting stick-slip cycle); "
@@ -161,10 +223,11 @@ def linear_section_parts(data: StudyData) -> tuple[str, list[dict[str, Any]]]:
     if not linear or not linear.get("boundaries"):
         return "", []
     counts = agreement_counts(data, linear.get("cells", {}))
+    kicked = any(_started_steady(data, data.ok))
     intro = (
         "The controller mode's linear stability boundary (the torsional eigenproblem at steady "
         "drilling, computed without simulating) drawn over the simulated runs. "
-        + agreement_text(counts)
+        + agreement_text(counts, kicked=kicked)
     )
     shifts = boundary_shift_sentences(data)
     if shifts:
