@@ -25,6 +25,14 @@ base:
   bit.mass_kg: 1.0          # their bit is massless: a negligible body at the end
   bit.inertia_kg_m2: 0.01
   simulation.duration_s: 38.400000     # 60 torsional travel times L / c_t
+  simulation.start: steady  # steady drilling plus a 1 % speed kick: theirs start at steady drilling
+  # The regularization scales of the RGD law set to their code's stick thresholds, in
+  # the same units (waveStepUpwind.m: the bit sticks at omega_b < 0.02 Omega*, the wear
+  # flat is set-valued at v_b <= 0.01 V*; Omega* = 2.4544 rad/s, V* = 8.3450e-4 m/s for
+  # this string). The defaults (0.1 rad/s, 1e-4 m/s) exceed the lowest feed of the map
+  # (V0 = 0.1: 8.3e-5 m/s) and 5 % of most of its speeds.
+  bit.rgd_angular_speed_rad_s: 0.049087385   # 0.02 Omega*
+  bit.rgd_axial_speed_m_s: 8.3450312e-6      # 0.01 V*
   metrics.window: fixed
   metrics.window_start_fraction: 0.0
   metrics.window_start_s: 25.600000    # the last 20 travel times

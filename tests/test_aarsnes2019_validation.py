@@ -73,11 +73,23 @@ def test_stick_slip_cells_are_torsionally_unstable_when_linearized() -> None:
     reason="the simulator on this branch has no RGD law yet (no `utr` metric, "
     "bit.law: rgd is not simulated); runs once the rgd branch is merged",
 )
+def _project_label(utr: float, params: ModelParams) -> str | None:
+    """The class of a project run: as :func:`_label`, except that the bit counts as stopped
+    once its speed falls into the regularized law's stick band (below
+    ``bit.rgd_angular_speed_rad_s``, which the study sets to their code's stick threshold,
+    0.02 Ω*): inside it the regularized torques hold the bit at a creep, not at rest, so its
+    UTR stays below 1 although their set-valued law would have stopped it."""
+    lowest = params.top_drive.target_rad_s * (1.0 - utr)
+    if lowest < params.bit.rgd_angular_speed_rad_s:
+        return "stick-slip"
+    return _label(utr)
+
+
 def test_the_project_classifies_the_cells_as_their_code_does() -> None:
     """The classified reference cells get the same class from the project's simulation
-    of the same map point (its `utr` over the same window) in at least 12 of 14, today's
-    agreement (issue 28 asks for 90 %; docs/validation.md says which two differ). On the
-    compiled RGD path the 21 runs take about 10 s of CPU (16 minutes on scipy's Radau)."""
+    of the same map point (the study's start at steady drilling, its `utr` over the same
+    window) in at least 13 of 14 (93 %; issue 28 asks for 90 %; docs/validation.md says
+    which one differs). On the compiled RGD path the 21 runs take about 30 s of CPU."""
     from pipeline.execution.point import simulate_params
 
     agree = total = 0
@@ -85,9 +97,10 @@ def test_the_project_classifies_the_cells_as_their_code_does() -> None:
         expected = _label(float(row["utr"]))
         if expected is None:
             continue
-        result = simulate_params(_params(row))
+        params = _params(row)
+        result = simulate_params(params)
         assert result.status == "ok", row
-        got = _label(float(result.metrics["utr"]))  # type: ignore[arg-type]
+        got = _project_label(float(result.metrics["utr"]), params)  # type: ignore[arg-type]
         total += 1
         agree += got == expected
-    assert total >= 14 and agree >= 12, (agree, total)
+    assert total >= 14 and agree >= 13, (agree, total)
