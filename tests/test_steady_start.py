@@ -17,7 +17,8 @@ from pipeline.study.spec import load_study
 def _rates(params: ModelParams) -> tuple[DrillStringODE, np.ndarray, np.ndarray]:
     ode = DrillStringODE(params)
     y0 = ode.initial_state()
-    ode.start_surface(0.0, y0)
+    if ode.rgd:
+        ode.start_surface(0.0, y0)
     return ode, y0, ode.rhs(0.0, y0)
 
 
@@ -28,6 +29,8 @@ def _rates(params: ModelParams) -> tuple[DrillStringODE, np.ndarray, np.ndarray]
         "aarsnes2019",
         # the reference string under RGD: PI top drive, hook load
         "pi_hook_load",
+        # the reference string under Tucker & Wang's law
+        "tucker_wang",
     ],
 )
 def test_the_steady_start_is_an_equilibrium_without_its_kick(case: str) -> None:
@@ -37,15 +40,17 @@ def test_the_steady_start_is_an_equilibrium_without_its_kick(case: str) -> None:
         base = load_study(Path("studies/aarsnes2019.yaml")).runs[15 * 3 + 11].overrides
         params = build_params({**_flat(base), "simulation.start_kick": 0.0})
     else:
+        law = "rgd" if case == "pi_hook_load" else "tucker_wang"
         params = build_params(
-            {"bit.law": "rgd", "rock.wob_kn": 120.0, "top_drive.target_rpm": 100.0,
+            {"bit.law": law, "rock.wob_kn": 120.0, "top_drive.target_rpm": 100.0,
              "simulation.start": "steady", "simulation.start_kick": 0.0}
         )  # fmt: skip
     ode, y0, f = _rates(params)
     lay, omega = ode.layout, params.top_drive.target_rad_s
     assert np.allclose(y0[lay.twist_rate], omega)
     assert np.abs(f[lay.twist_rate]).max() < 1e-8 * max(omega, 1.0)
-    assert abs(f[lay.bit_axial_rate]) < 1e-3  # m/s²: the steady WOB's static field
+    if ode.rgd:
+        assert abs(f[lay.bit_axial_rate]) < 1e-3  # m/s²: the steady WOB's static field
 
 
 def _flat(overrides: dict[str, object]) -> dict[str, object]:

@@ -246,28 +246,27 @@ class DrillStringODE:
         is given ``simulation.start_kick`` of the target speed more: a small disturbance
         that a linearly unstable steady state grows from and a stable one damps out (an
         exact steady state would stay put). Aarsnes & van de Wouw's runs start so too,
-        their disturbance a unit WOB pulse over the first 15 travel times.
+        their disturbance a unit WOB pulse over the first 15 travel times. Under the
+        Tucker–Wang law the bit torque is the law's at the target speed and static WOB.
         """
         p = self.params
         kick = p.simulation.start_kick
-        if not self.rgd:
-            from pipeline.model.stability import steady_drilling_state
-
-            y0 = steady_drilling_state(p)
-            y0[self.layout.twist_rate.start + 1 : self.layout.twist_rate.stop] *= 1.0 + kick
-            return y0
         if p.well.friction:
             raise ParameterError(
-                "simulation.start = steady under bit.law = rgd does not take wall friction "
-                "(well.friction) yet; use simulation.start = default"
+                "simulation.start = steady does not take wall friction (well.friction) yet; "
+                "use simulation.start = default"
             )
-        from pipeline.model.stability_rgd import steady
+        if self.rgd:
+            from pipeline.model.stability_rgd import steady
 
+            bit_nm = steady(p).tob_n_m
+        else:
+            bit_nm = float(bit_torque(p.top_drive.target_rad_s, self.rock.wob_n, self.rock))
         lay, omega = self.layout, p.top_drive.target_rad_s
         tor = self.assembly.torsion
         stiffness, damping = tor.stiffness.to_dense(), tor.damping.to_dense()
         load = -damping @ np.full(damping.shape[0], omega)
-        load[-1] -= steady(p).tob_n_m
+        load[-1] -= bit_nm
         top_torque = -float(load.sum())  # K·1 = 0: the top carries the rest
         if self.prescribed:
             top_angle = 0.0
@@ -275,8 +274,8 @@ class DrillStringODE:
             ki = self.gains[1]
             if ki <= 0.0:
                 raise ParameterError(
-                    "simulation.start = steady under bit.law = rgd needs integral action "
-                    f"(k_i > 0) or a prescribed top; {p.top_drive.controller} has k_i = {ki}"
+                    "simulation.start = steady needs integral action (k_i > 0) or a "
+                    f"prescribed top; {p.top_drive.controller} has k_i = {ki}"
                 )
             top_angle = -top_torque / ki  # k_i (Ω_r t − φ_top) at t = 0 supplies it
         twist = np.full(damping.shape[0], top_angle)
@@ -287,9 +286,10 @@ class DrillStringODE:
         y0[lay.twist_rate.start + 1 : lay.twist_rate.stop] *= 1.0 + kick
         if lay.contact:
             y0[lay.phase] = 1.0
-        rate = p.top_drive.feed_rate_m_s if self.feed else self.depth0_m * omega / TWO_PI
-        y0[lay.axial_rate] = rate
-        y0[lay.bit_axial_rate] = rate
+        if self.rgd:
+            rate = p.top_drive.feed_rate_m_s if self.feed else self.depth0_m * omega / TWO_PI
+            y0[lay.axial_rate] = rate
+            y0[lay.bit_axial_rate] = rate
         return y0
 
     # ------------------------------------------------------------------- RGD
