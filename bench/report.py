@@ -4,9 +4,9 @@ The shipped ``wob_rpm_map`` study (15 WOB × 17 speeds) is run once into a tempo
 results directory; then each repeat is a fresh ``pipeline report wob_rpm_map`` process,
 so it pays for its imports, the linear stability overlay and the natural frequencies
 (a forked process), the figures (forked workers) and the text pages, as a user's does.
-Wall time is what the issue's target is about (≤ 5 s on two idle cores, settled as an absolute figure); it is quoted
-beside the load average, and the CPU time of the report and every process it waited
-for (``RUSAGE_CHILDREN``) beside it, which load inflates less.
+Wall time is what the target is about (≤ 5 s on two idle cores, settled as an absolute
+figure); it is quoted beside the load average, and the CPU time of the report and every
+process it waited for (``RUSAGE_CHILDREN``) beside it, which load inflates less.
 """
 
 from __future__ import annotations
