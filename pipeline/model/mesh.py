@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.model.parameters import Section, StringParams, element_counts
+from pipeline.model.parameters import StringParams
+from pipeline.model.sections import Section, element_counts
 
 
 @dataclass(frozen=True)
